@@ -1,0 +1,262 @@
+//! Gauss digitization of implicit shapes: the voxels `p` of a lattice box with `f(h·p) ≤ 0`.
+//!
+//! [`digitize`] is exact — it produces the same voxels as [`digitize_brute_force`] — but skips
+//! boxes of voxels on which the shape's interval enclosure of `f` is certainly negative (filled)
+//! or certainly positive (left empty), with a relative safety margin of 1e-9 above rounding.
+//! Only boxes of at most [`LEAF_VOXELS`] voxels that straddle the surface are evaluated point by
+//! point, so the cost is about `O(area/h² · leaf + box/leaf)` evaluations instead of `O(box)`.
+//! Slabs of the box are processed in parallel.
+
+use crate::error::{ensure_positive, Error, Result};
+use crate::shape::{Aabb, ImplicitShape};
+use crate::volume::Volume;
+use rayon::prelude::*;
+
+/// Boxes of at most this many voxels that straddle the surface are evaluated point by point.
+pub const LEAF_VOXELS: usize = 64;
+/// Thickness (in z layers) of the slabs processed in parallel.
+const SLAB: usize = 8;
+
+/// An inclusive box `[min, max]` of lattice points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LatticeBox {
+    /// Lowest lattice point.
+    pub min: [i64; 3],
+    /// Highest lattice point (inclusive).
+    pub max: [i64; 3],
+}
+
+impl LatticeBox {
+    /// The lattice points whose Euclidean positions `h·p` cover `bounds`, padded by `pad` voxels
+    /// on every side. Fails on a non-finite box or a box too large for the lattice range.
+    pub fn covering(bounds: Aabb, h: f64, pad: i64) -> Result<LatticeBox> {
+        let h = ensure_positive("grid step h", h)?;
+        let mut min = [0i64; 3];
+        let mut max = [0i64; 3];
+        for a in 0..3 {
+            let (lo, hi) = (bounds.min[a] / h, bounds.max[a] / h);
+            if !(lo.is_finite() && hi.is_finite()) || lo > hi || lo.abs() > 1e15 || hi.abs() > 1e15
+            {
+                return Err(Error::TooLarge(format!(
+                    "shape bounds {bounds:?} at h = {h} are out of the lattice range"
+                )));
+            }
+            min[a] = lo.floor() as i64 - pad;
+            max[a] = hi.ceil() as i64 + pad;
+        }
+        Ok(LatticeBox { min, max })
+    }
+
+    /// Extent `(nx, ny, nz)` of the box (each ≥ 1 when `min ≤ max`).
+    pub fn dims(&self) -> Result<[usize; 3]> {
+        let mut d = [0usize; 3];
+        for a in 0..3 {
+            let n = self.max[a]
+                .checked_sub(self.min[a])
+                .and_then(|v| v.checked_add(1))
+                .filter(|&v| v >= 1)
+                .ok_or_else(|| Error::InvalidArgument(format!("empty or invalid box {self:?}")))?;
+            d[a] = usize::try_from(n).map_err(|_| Error::TooLarge(format!("box {self:?}")))?;
+        }
+        Ok(d)
+    }
+}
+
+/// Euclidean position `h·p` of lattice point `p`; both digitizers use exactly this expression.
+#[inline]
+pub fn lattice_point(h: f64, p: [i64; 3]) -> [f64; 3] {
+    [h * p[0] as f64, h * p[1] as f64, h * p[2] as f64]
+}
+
+fn domain_volume<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    h: f64,
+    domain: Option<LatticeBox>,
+) -> Result<Volume> {
+    let h = ensure_positive("grid step h", h)?;
+    let domain = match domain {
+        Some(d) => d,
+        None => LatticeBox::covering(shape.bounds(), h, 2)?,
+    };
+    Volume::new(domain.dims()?, domain.min, h)
+}
+
+/// Gauss digitization of `shape` at grid step `h` in `domain` (default: the shape's bounds padded
+/// by 2 voxels). Exactly the voxels with `shape.value(h·p) ≤ 0`.
+pub fn digitize<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    h: f64,
+    domain: Option<LatticeBox>,
+) -> Result<Volume> {
+    let mut vol = domain_volume(shape, h, domain)?;
+    let [nx, ny, nz] = vol.dims();
+    let origin = vol.origin();
+    let slab_len = nx * ny * SLAB;
+    vol.data_mut()
+        .par_chunks_mut(slab_len)
+        .enumerate()
+        .for_each(|(s, slab)| {
+            let z0 = s * SLAB;
+            let z1 = (z0 + SLAB).min(nz);
+            let ctx = Fill {
+                shape,
+                h,
+                origin,
+                nx,
+                ny,
+                z0,
+            };
+            ctx.fill(slab, [0, 0, z0], [nx, ny, z1]);
+        });
+    Ok(vol)
+}
+
+struct Fill<'a, S: ?Sized> {
+    shape: &'a S,
+    h: f64,
+    origin: [i64; 3],
+    nx: usize,
+    ny: usize,
+    z0: usize,
+}
+
+impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
+    fn global(&self, i: usize, a: usize) -> i64 {
+        self.origin[a] + i as i64
+    }
+
+    /// Fills local block `[lo, hi)` of the slab (z relative to the volume).
+    fn fill(&self, slab: &mut [u8], lo: [usize; 3], hi: [usize; 3]) {
+        let count = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
+        if count == 0 {
+            return;
+        }
+        let pmin = lattice_point(self.h, [0, 1, 2].map(|a| self.global(lo[a], a)));
+        let pmax = lattice_point(self.h, [0, 1, 2].map(|a| self.global(hi[a] - 1, a)));
+        let range = self.shape.interval(pmin, pmax);
+        if !range.is_undefined() {
+            let margin = 1e-9 * (1.0 + range.magnitude());
+            if range.hi < -margin {
+                self.set_block(slab, lo, hi);
+                return;
+            }
+            if range.lo > margin {
+                return;
+            }
+        }
+        if count <= LEAF_VOXELS {
+            self.evaluate_block(slab, lo, hi);
+            return;
+        }
+        let axis = (0..3).max_by_key(|&a| hi[a] - lo[a]).unwrap_or(0);
+        let mid = (lo[axis] + hi[axis]) / 2;
+        let (mut hi1, mut lo2) = (hi, lo);
+        hi1[axis] = mid;
+        lo2[axis] = mid;
+        self.fill(slab, lo, hi1);
+        self.fill(slab, lo2, hi);
+    }
+
+    fn row_offset(&self, j: usize, k: usize) -> usize {
+        self.nx * (j + self.ny * (k - self.z0))
+    }
+
+    fn set_block(&self, slab: &mut [u8], lo: [usize; 3], hi: [usize; 3]) {
+        for k in lo[2]..hi[2] {
+            for j in lo[1]..hi[1] {
+                let r = self.row_offset(j, k);
+                slab[r + lo[0]..r + hi[0]].fill(1);
+            }
+        }
+    }
+
+    fn evaluate_block(&self, slab: &mut [u8], lo: [usize; 3], hi: [usize; 3]) {
+        for k in lo[2]..hi[2] {
+            for j in lo[1]..hi[1] {
+                let r = self.row_offset(j, k);
+                for i in lo[0]..hi[0] {
+                    let p = [self.global(i, 0), self.global(j, 1), self.global(k, 2)];
+                    slab[r + i] = u8::from(self.shape.value(lattice_point(self.h, p)) <= 0.0);
+                }
+            }
+        }
+    }
+}
+
+/// The reference rule, evaluating `f` at every voxel of the box (parallel over z layers).
+pub fn digitize_brute_force<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    h: f64,
+    domain: Option<LatticeBox>,
+) -> Result<Volume> {
+    let mut vol = domain_volume(shape, h, domain)?;
+    let [nx, ny, _] = vol.dims();
+    let origin = vol.origin();
+    vol.data_mut()
+        .par_chunks_mut(nx * ny)
+        .enumerate()
+        .for_each(|(k, layer)| {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let p = [
+                        origin[0] + i as i64,
+                        origin[1] + j as i64,
+                        origin[2] + k as i64,
+                    ];
+                    layer[i + nx * j] = u8::from(shape.value(lattice_point(h, p)) <= 0.0);
+                }
+            }
+        });
+    Ok(vol)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::{parse_shape, Sphere};
+
+    #[test]
+    fn fast_digitization_equals_brute_force_on_every_shape() {
+        let shapes = [
+            "sphere",
+            "sphere:radius=1.3,cx=0.05,cy=-0.1,cz=0.02",
+            "ellipsoid:a=1,b=0.8,c=0.6",
+            "torus:R=1,r=0.4",
+            "cube:a=1,rx=10,ry=20,rz=30",
+            "cube:a=0.7",
+            "superquadric:a=1",
+            "poly:x^2+y^2+z^2-1",
+        ];
+        for s in shapes {
+            let shape = parse_shape(s).unwrap();
+            for h in [0.2, 0.1, 0.05, 0.037] {
+                let a = digitize(shape.as_ref(), h, None).unwrap();
+                let b = digitize_brute_force(shape.as_ref(), h, None).unwrap();
+                assert_eq!(a, b, "{s} at h = {h}");
+                assert!(a.inside_count() > 0);
+            }
+        }
+        let goursat = parse_shape("goursat").unwrap();
+        let a = digitize(goursat.as_ref(), 0.5, None).unwrap();
+        assert_eq!(a, digitize_brute_force(goursat.as_ref(), 0.5, None).unwrap());
+    }
+
+    #[test]
+    fn points_exactly_on_the_sphere_are_inside() {
+        // h·10 = 1 exactly: (10, 0, 0) lies on the unit sphere and is kept (closed inequality).
+        let v = digitize(&Sphere::unit(), 0.1, None).unwrap();
+        assert!(v.is_inside([10, 0, 0]));
+        assert!(v.is_inside([0, -10, 0]));
+        assert!(!v.is_inside([11, 0, 0]));
+        assert_eq!(v.origin(), [-12, -12, -12]);
+        assert_eq!(v.dims(), [25, 25, 25]);
+    }
+
+    #[test]
+    fn absurd_grids_are_errors() {
+        assert!(digitize(&Sphere::unit(), 1e-6, None).is_err());
+        assert!(digitize(&Sphere::unit(), 0.0, None).is_err());
+        assert!(digitize(&Sphere::unit(), f64::NAN, None).is_err());
+        assert!(digitize(&Sphere::unit(), -0.1, None).is_err());
+    }
+}

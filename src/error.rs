@@ -1,0 +1,75 @@
+//! The crate-wide error type.
+//!
+//! Every fallible operation of digilap returns [`Result`]; nothing in the library panics on bad
+//! input (malformed files, absurd sizes, NaN parameters). The C ABI maps each variant to a fixed
+//! status code.
+
+use std::fmt;
+
+/// Errors reported by digilap.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter is out of its documented domain (NaN, infinite, negative step, …).
+    #[error("invalid argument: {0}")]
+    InvalidArgument(String),
+    /// Input text or bytes that do not follow the expected format (with the position when known).
+    #[error("parse error: {0}")]
+    Parse(String),
+    /// A requested size exceeds the library's limits or would overflow.
+    #[error("size limit exceeded: {0}")]
+    TooLarge(String),
+    /// Memory for a buffer of the given size could not be reserved.
+    #[error("out of memory: could not reserve {0} bytes")]
+    OutOfMemory(usize),
+    /// An operating-system I/O error, with the path or operation concerned.
+    #[error("i/o error ({context}): {source}")]
+    Io {
+        /// What was being done (usually a path).
+        context: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Result alias used throughout digilap.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Wraps an I/O error with a context string (typically the file path).
+    pub fn io(context: impl fmt::Display, source: std::io::Error) -> Self {
+        Error::Io {
+            context: context.to_string(),
+            source,
+        }
+    }
+}
+
+/// Checks that `value` is finite, naming it in the error otherwise.
+pub(crate) fn ensure_finite(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::InvalidArgument(format!("{name} must be finite, got {value}")))
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn ensure_positive(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidArgument(format!(
+            "{name} must be finite and > 0, got {value}"
+        )))
+    }
+}
+
+/// Allocates a zero-filled byte vector, reporting failure instead of aborting.
+pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| Error::OutOfMemory(len))?;
+    v.resize(len, 0);
+    Ok(v)
+}

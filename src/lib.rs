@@ -1,0 +1,37 @@
+//! # digilap
+//!
+//! Laplace–Beltrami operators on digital surfaces — the boundaries of voxel sets — and the
+//! geometry processing built on them, after *Heat kernel Laplace–Beltrami operator on digital
+//! surfaces* (Caissard, Coeurjolly, Lachaud, Roussillon).
+//!
+//! The pipeline, one module per arrow:
+//!
+//! ```text
+//! shape (implicit) ──digitize(h)──▶ Volume ◀── .vol / .raw / caller's mask
+//! Volume ──extract──▶ DigitalSurface (surfels, centroids, trivial normals, adjacency, pointels)
+//! DigitalSurface ──▶ DualMesh (vertices = surfel centroids, faces = pointel rings)
+//! ```
+//!
+//! ## Conventions
+//! - A voxel is an integer point `p ∈ Z³`; with grid step `h` it sits at `h·p`.
+//! - Gauss digitization of `X = {f ≤ 0}` keeps the voxels with `f(h·p) ≤ 0`.
+//! - A surfel is an ordered pair (inside voxel `p`, outside voxel `q = p ± e_k`); its centroid is
+//!   `h·(p + q)/2`, its trivial normal `q − p` (outward).
+//! - Sign of Laplacians (later modules): `Δ = div ∇`, negative semi-definite, `L·1 = 0`.
+
+pub mod digitize;
+pub mod dual_mesh;
+pub mod error;
+pub mod expr;
+pub mod mesh_io;
+pub mod numeric;
+pub mod shape;
+pub mod surface;
+pub mod volume;
+
+pub use digitize::{digitize, digitize_brute_force, LatticeBox};
+pub use dual_mesh::DualMesh;
+pub use error::{Error, Result};
+pub use shape::{parse_shape, ImplicitShape};
+pub use surface::{Adjacency, DigitalSurface};
+pub use volume::Volume;

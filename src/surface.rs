@@ -1,0 +1,646 @@
+//! The digital surface of a volume: every face between an inside and an outside voxel.
+//!
+//! **Order.** Surfels are numbered by their inside voxel in the volume's storage order (x
+//! fastest, then y, then z) and, for one voxel, by outward direction `−x, +x, −y, +y, −z, +z`.
+//! The order depends only on the volume, so ids are stable across runs and thread counts.
+//!
+//! **Geometry.** Surfel `s = (p, q)`, `q = p + n` with `n = ±e_k` the trivial (outward) normal,
+//! has Khalimsky coordinates `p + q + 1` (even along `k`, odd elsewhere) and centroid
+//! `h·(p + q)/2`. Its four edges (linels) are listed counter-clockwise around `n`, seen from
+//! outside: with `(e_i, e_j, e_k)` right-handed, the sides `+e_i, +e_j, −e_i, −e_j` for `n = +e_k`
+//! and `+e_i, −e_j, −e_i, +e_j` for `n = −e_k`. Corner `m` is the pointel shared by edges `m` and
+//! `m + 1`.
+//!
+//! **Adjacency.** Across each edge on side `d`, with `a = p + d` and `b = p + d + n`, the
+//! neighbour is one of `(p, a)` (turn around `p`), `(a, b)` (flat) or `(b, q)` (turn around `q`).
+//! [`Adjacency::Interior`] (the default, DGtal's `SurfelAdjacency(true)`) tests them in that
+//! order; [`Adjacency::Exterior`] in the reverse order. They differ only at linels where two
+//! inside voxels touch along an edge only: interior adjacency keeps their surfaces apart, exterior
+//! adjacency joins them. Both relations are symmetric, so every linel pairs its surfels.
+
+use crate::error::{Error, Result};
+use crate::volume::Volume;
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// How surfels are linked across linels where two inside voxels share only an edge.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Adjacency {
+    /// Interior-to-exterior (DGtal `SurfelAdjacency(true)`): turn around the inside voxel first.
+    #[default]
+    Interior,
+    /// Exterior-to-interior: turn around the outside voxel first.
+    Exterior,
+}
+
+impl std::str::FromStr for Adjacency {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Adjacency> {
+        match s {
+            "interior" => Ok(Adjacency::Interior),
+            "exterior" => Ok(Adjacency::Exterior),
+            _ => Err(Error::Parse(format!(
+                "unknown adjacency '{s}' (interior or exterior)"
+            ))),
+        }
+    }
+}
+
+/// One surfel: the inside voxel `p`, the axis `k` of its normal and the normal's sign.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Surfel {
+    /// Lattice coordinates of the inside voxel `p`.
+    pub inner: [i64; 3],
+    /// Axis `k` (0, 1, 2) of the trivial normal.
+    pub axis: usize,
+    /// Whether the trivial normal is `+e_k` (else `−e_k`).
+    pub positive: bool,
+}
+
+impl Surfel {
+    /// The trivial (outward) normal `q − p` as integers.
+    pub fn normal(&self) -> [i64; 3] {
+        let mut n = [0; 3];
+        n[self.axis] = if self.positive { 1 } else { -1 };
+        n
+    }
+
+    /// The outside voxel `q = p + n`.
+    pub fn outer(&self) -> [i64; 3] {
+        add(self.inner, self.normal())
+    }
+
+    /// Khalimsky coordinates `p + q + 1`.
+    pub fn khalimsky(&self) -> [i64; 3] {
+        let q = self.outer();
+        [0, 1, 2].map(|a| self.inner[a] + q[a] + 1)
+    }
+
+    /// The four edge sides `d_m` (unit vectors), counter-clockwise around the normal.
+    pub fn edge_directions(&self) -> [[i64; 3]; 4] {
+        let (i, j) = ((self.axis + 1) % 3, (self.axis + 2) % 3);
+        let e = |a: usize, s: i64| {
+            let mut v = [0; 3];
+            v[a] = s;
+            v
+        };
+        if self.positive {
+            [e(i, 1), e(j, 1), e(i, -1), e(j, -1)]
+        } else {
+            [e(i, 1), e(j, -1), e(i, -1), e(j, 1)]
+        }
+    }
+
+    /// Khalimsky coordinates of corner `m` (the pointel shared by edges `m` and `m + 1`).
+    pub fn corner(&self, m: usize) -> [i64; 3] {
+        let d = self.edge_directions();
+        let k = self.khalimsky();
+        [0, 1, 2].map(|a| k[a] + d[m % 4][a] + d[(m + 1) % 4][a])
+    }
+
+    /// Khalimsky coordinates of edge `m` (a linel).
+    pub fn edge(&self, m: usize) -> [i64; 3] {
+        add(self.khalimsky(), self.edge_directions()[m % 4])
+    }
+}
+
+fn add(a: [i64; 3], b: [i64; 3]) -> [i64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// Counts of the cells of the surface as a cubical complex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CellCounts {
+    /// 2-cells.
+    pub surfels: usize,
+    /// Distinct 1-cells (a linel where two inside voxels touch along an edge only is one cell
+    /// shared by four surfels).
+    pub linels: usize,
+    /// Distinct 0-cells.
+    pub pointels: usize,
+}
+
+impl CellCounts {
+    /// `χ = pointels − linels + surfels`.
+    pub fn euler_characteristic(&self) -> i64 {
+        self.pointels as i64 - self.linels as i64 + self.surfels as i64
+    }
+}
+
+/// The boundary of a volume's inside voxels, with indexed surfels and their adjacency.
+///
+/// Immutable after construction; shareable across threads. Memory: 8 bytes per surfel for the
+/// surfel codes, 16 for the adjacency, 4 per row of the volume for the index.
+#[derive(Clone, Debug)]
+pub struct DigitalSurface {
+    volume: Arc<Volume>,
+    adjacency: Adjacency,
+    /// `(linear index of the inside voxel) << 3 | direction code`, strictly increasing.
+    keys: Vec<u64>,
+    /// `row_start[j + ny·k]` = first surfel whose inside voxel lies in row `(j, k)`.
+    row_start: Vec<u32>,
+    neighbors: Vec<[u32; 4]>,
+}
+
+const ONES: u64 = 0x0101_0101_0101_0101;
+
+fn word(row: &[u8], i: usize) -> u64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&row[i..i + 8]);
+    u64::from_ne_bytes(b)
+}
+
+impl DigitalSurface {
+    /// Extracts all surfels of `volume` (outside the box counts as outside) and their adjacency.
+    /// Cost: one pass over the voxels (parallel over z layers) plus `O(N log(N/rows))` for the
+    /// adjacency; surfel ids must fit in `u32`.
+    pub fn extract(volume: impl Into<Arc<Volume>>, adjacency: Adjacency) -> Result<DigitalSurface> {
+        let volume = volume.into();
+        let [nx, ny, nz] = volume.dims();
+        let data = volume.data();
+        let layer = nx * ny;
+        let zero_row = vec![0u8; nx];
+        let layers: Vec<Vec<u64>> = (0..nz)
+            .into_par_iter()
+            .map(|k| {
+                let mut out = Vec::new();
+                let row_at = |j: usize, k: usize| &data[nx * (j + ny * k)..nx * (j + ny * k) + nx];
+                for j in 0..ny {
+                    let row = row_at(j, k);
+                    let ym = if j > 0 { row_at(j - 1, k) } else { &zero_row };
+                    let yp = if j + 1 < ny { row_at(j + 1, k) } else { &zero_row };
+                    let zm = if k > 0 { row_at(j, k - 1) } else { &zero_row };
+                    let zp = if k + 1 < nz { row_at(j, k + 1) } else { &zero_row };
+                    let base = (nx * j + layer * k) as u64;
+                    let mut i = 0;
+                    while i < nx {
+                        if i + 8 <= nx {
+                            let w = word(row, i);
+                            if w == 0 {
+                                i += 8;
+                                continue;
+                            }
+                            // Eight inside voxels whose 6 neighbours are all inside: no surfel.
+                            if w == ONES
+                                && i > 0
+                                && i + 8 < nx
+                                && row[i - 1] != 0
+                                && row[i + 8] != 0
+                                && word(ym, i) == ONES
+                                && word(yp, i) == ONES
+                                && word(zm, i) == ONES
+                                && word(zp, i) == ONES
+                            {
+                                i += 8;
+                                continue;
+                            }
+                        }
+                        if row[i] != 0 {
+                            let key = (base + i as u64) << 3;
+                            let outside = [
+                                i == 0 || row[i - 1] == 0,
+                                i + 1 == nx || row[i + 1] == 0,
+                                ym[i] == 0,
+                                yp[i] == 0,
+                                zm[i] == 0,
+                                zp[i] == 0,
+                            ];
+                            for (code, &o) in outside.iter().enumerate() {
+                                if o {
+                                    out.push(key | code as u64);
+                                }
+                            }
+                        }
+                        i += 1;
+                    }
+                }
+                out
+            })
+            .collect();
+        let total: usize = layers.iter().map(Vec::len).sum();
+        if total >= u32::MAX as usize {
+            return Err(Error::TooLarge(format!(
+                "{total} surfels exceed the limit of 2^32 − 1"
+            )));
+        }
+        let mut keys = Vec::new();
+        keys.try_reserve_exact(total)
+            .map_err(|_| Error::OutOfMemory(total * 8))?;
+        for l in layers {
+            keys.extend_from_slice(&l);
+        }
+
+        let rows = ny * nz;
+        let mut row_start = Vec::new();
+        row_start
+            .try_reserve_exact(rows + 1)
+            .map_err(|_| Error::OutOfMemory((rows + 1) * 4))?;
+        row_start.resize(rows + 1, 0u32);
+        for &key in &keys {
+            let row = ((key >> 3) as usize) / nx;
+            row_start[row + 1] += 1;
+        }
+        for r in 0..rows {
+            row_start[r + 1] += row_start[r];
+        }
+
+        let mut surface = DigitalSurface {
+            volume,
+            adjacency,
+            keys,
+            row_start,
+            neighbors: Vec::new(),
+        };
+        surface.neighbors = surface.compute_neighbors()?;
+        Ok(surface)
+    }
+
+    fn compute_neighbors(&self) -> Result<Vec<[u32; 4]>> {
+        let found: Vec<Option<[u32; 4]>> = (0..self.keys.len())
+            .into_par_iter()
+            .map(|id| {
+                let s = self.surfel(id);
+                let n = s.normal();
+                let mut out = [0u32; 4];
+                for (m, d) in s.edge_directions().into_iter().enumerate() {
+                    let a = add(s.inner, d);
+                    let b = add(a, n);
+                    let (ain, bin) = (self.volume.is_inside(a), self.volume.is_inside(b));
+                    let turn_inner = (s.inner, d);
+                    let flat = (a, n);
+                    let turn_outer = (b, d.map(|v| -v));
+                    let (voxel, dir) = match self.adjacency {
+                        Adjacency::Interior if !ain => turn_inner,
+                        Adjacency::Interior if !bin => flat,
+                        Adjacency::Interior => turn_outer,
+                        Adjacency::Exterior if bin => turn_outer,
+                        Adjacency::Exterior if ain => flat,
+                        Adjacency::Exterior => turn_inner,
+                    };
+                    out[m] = self.find(voxel, dir)?;
+                }
+                Some(out)
+            })
+            .collect();
+        found
+            .into_iter()
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| Error::InvalidArgument("inconsistent surfel adjacency".into()))
+    }
+
+    /// Number of surfels `N`.
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Whether the volume has no inside voxel.
+    pub fn is_empty(&self) -> bool {
+        self.keys.is_empty()
+    }
+
+    /// The volume the surface was extracted from.
+    pub fn volume(&self) -> &Arc<Volume> {
+        &self.volume
+    }
+
+    /// Grid step `h`.
+    pub fn h(&self) -> f64 {
+        self.volume.h()
+    }
+
+    /// The adjacency used for [`neighbors`](Self::neighbors).
+    pub fn adjacency(&self) -> Adjacency {
+        self.adjacency
+    }
+
+    /// Surfel number `id` (`id < N`).
+    pub fn surfel(&self, id: usize) -> Surfel {
+        let key = self.keys[id];
+        let code = (key & 7) as usize;
+        let lin = (key >> 3) as usize;
+        let [nx, ny, _] = self.volume.dims();
+        let o = self.volume.origin();
+        let local = [lin % nx, (lin / nx) % ny, lin / (nx * ny)];
+        Surfel {
+            inner: [0, 1, 2].map(|a| o[a] + local[a] as i64),
+            axis: code / 2,
+            positive: code % 2 == 1,
+        }
+    }
+
+    /// Centroid `h·(p + q)/2` of surfel `id`, in Euclidean units.
+    pub fn centroid(&self, id: usize) -> [f64; 3] {
+        let k = self.surfel(id).khalimsky();
+        let h = self.h();
+        k.map(|c| 0.5 * h * (c - 1) as f64)
+    }
+
+    /// All centroids, in surfel order.
+    pub fn centroids(&self) -> Vec<[f64; 3]> {
+        (0..self.len()).into_par_iter().map(|i| self.centroid(i)).collect()
+    }
+
+    /// Trivial outward normal `q − p` of surfel `id` (a unit axis vector).
+    pub fn trivial_normal(&self, id: usize) -> [f64; 3] {
+        self.surfel(id).normal().map(|v| v as f64)
+    }
+
+    /// All trivial normals, in surfel order.
+    pub fn trivial_normals(&self) -> Vec<[f64; 3]> {
+        (0..self.len()).map(|i| self.trivial_normal(i)).collect()
+    }
+
+    /// The four neighbours of surfel `id` across its edges, in the counter-clockwise edge order
+    /// of [`Surfel::edge_directions`].
+    pub fn neighbors(&self, id: usize) -> [u32; 4] {
+        self.neighbors[id]
+    }
+
+    /// The neighbour table of all surfels.
+    pub fn neighbor_table(&self) -> &[[u32; 4]] {
+        &self.neighbors
+    }
+
+    /// The id of the surfel with inside voxel `inner` and outward normal `normal` (a unit axis
+    /// vector), if it is a surfel of this surface. `O(log)` in the surfels of one voxel row.
+    pub fn find(&self, inner: [i64; 3], normal: [i64; 3]) -> Option<u32> {
+        let axis = normal.iter().position(|&v| v != 0)?;
+        if normal.iter().filter(|&&v| v != 0).count() != 1 || normal[axis].abs() != 1 {
+            return None;
+        }
+        let code = (axis as u64) * 2 + u64::from(normal[axis] > 0);
+        let [nx, ny, nz] = self.volume.dims();
+        let o = self.volume.origin();
+        let l = [0, 1, 2].map(|a| inner[a] - o[a]);
+        if l[0] < 0 || l[1] < 0 || l[2] < 0 {
+            return None;
+        }
+        let l = l.map(|v| v as usize);
+        if l[0] >= nx || l[1] >= ny || l[2] >= nz {
+            return None;
+        }
+        let row = l[1] + ny * l[2];
+        let key = ((l[0] + nx * row) as u64) << 3 | code;
+        let (lo, hi) = (self.row_start[row] as usize, self.row_start[row + 1] as usize);
+        self.keys[lo..hi]
+            .binary_search(&key)
+            .ok()
+            .map(|i| (lo + i) as u32)
+    }
+
+    /// The id of the surfel with Khalimsky coordinates `k` (exactly one coordinate even), if any.
+    pub fn find_khalimsky(&self, k: [i64; 3]) -> Option<u32> {
+        let even: Vec<usize> = (0..3).filter(|&a| k[a].rem_euclid(2) == 0).collect();
+        let [axis] = even[..] else { return None };
+        // p + q + 1 = k along the axis: the two voxels are k/2 − 1 and k/2.
+        let base = [0, 1, 2].map(|a| if a == axis { k[a] / 2 - 1 } else { (k[a] - 1) / 2 });
+        let mut e = [0; 3];
+        e[axis] = 1;
+        let upper = add(base, e);
+        match (self.volume.is_inside(base), self.volume.is_inside(upper)) {
+            (true, false) => self.find(base, e),
+            (false, true) => self.find(upper, e.map(|v| -v)),
+            _ => None,
+        }
+    }
+
+    /// Number of surfels sharing edge `m` of surfel `s`: 2, or 4 where two inside voxels touch
+    /// along that edge only.
+    fn linel_multiplicity(&self, s: &Surfel, m: usize) -> u32 {
+        let d = s.edge_directions()[m];
+        let a = add(s.inner, d);
+        let b = add(a, s.normal());
+        if !self.volume.is_inside(a) && self.volume.is_inside(b) {
+            4
+        } else {
+            2
+        }
+    }
+
+    /// Number of surfels incident to the pointel with Khalimsky coordinates `kp` (all even): the
+    /// boundary faces among the 12 inner faces of its 2×2×2 voxel block.
+    pub fn pointel_multiplicity(&self, kp: [i64; 3]) -> u32 {
+        let base = kp.map(|c| c / 2 - 1);
+        let mut config = 0usize;
+        for bit in 0..8 {
+            let v = [base[0] + (bit & 1), base[1] + ((bit >> 1) & 1), base[2] + ((bit >> 2) & 1)];
+            if self.volume.is_inside(v) {
+                config |= 1 << bit;
+            }
+        }
+        u32::from(POINTEL_FACES[config])
+    }
+
+    /// Counts of surfels, distinct linels and distinct pointels (parallel, `O(N)`).
+    pub fn cell_counts(&self) -> CellCounts {
+        let (l2, l4, pointel_hist) = (0..self.len())
+            .into_par_iter()
+            .fold(
+                || (0u64, 0u64, [0u64; 13]),
+                |(mut l2, mut l4, mut hist), id| {
+                    let s = self.surfel(id);
+                    for m in 0..4 {
+                        match self.linel_multiplicity(&s, m) {
+                            4 => l4 += 1,
+                            _ => l2 += 1,
+                        }
+                        hist[self.pointel_multiplicity(s.corner(m)) as usize] += 1;
+                    }
+                    (l2, l4, hist)
+                },
+            )
+            .reduce(
+                || (0, 0, [0; 13]),
+                |a, b| {
+                    let mut h = a.2;
+                    for i in 0..13 {
+                        h[i] += b.2[i];
+                    }
+                    (a.0 + b.0, a.1 + b.1, h)
+                },
+            );
+        // Each linel of multiplicity k is seen k times, each pointel of multiplicity k k times.
+        let pointels: u64 = (1..13).map(|k| pointel_hist[k] / k as u64).sum();
+        CellCounts {
+            surfels: self.len(),
+            linels: (l2 / 2 + l4 / 4) as usize,
+            pointels: pointels as usize,
+        }
+    }
+
+    /// Euler characteristic `pointels − linels + surfels` of the surface's cubical complex.
+    pub fn euler_characteristic(&self) -> i64 {
+        self.cell_counts().euler_characteristic()
+    }
+
+    /// Connected components under the surface's adjacency: their number, and a label per surfel
+    /// (labels numbered in order of their first surfel). `O(N α(N))`.
+    pub fn components(&self) -> (usize, Vec<u32>) {
+        let n = self.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn root(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                let p = parent[x as usize];
+                parent[x as usize] = parent[p as usize];
+                x = p;
+            }
+            x
+        }
+        for (id, nb) in self.neighbors.iter().enumerate() {
+            for &o in nb {
+                let (a, b) = (root(&mut parent, id as u32), root(&mut parent, o));
+                if a != b {
+                    // Attach the larger root under the smaller: roots stay first surfels.
+                    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                    parent[hi as usize] = lo;
+                }
+            }
+        }
+        let mut labels = vec![u32::MAX; n];
+        let mut count = 0u32;
+        for id in 0..n {
+            let r = root(&mut parent, id as u32) as usize;
+            if labels[r] == u32::MAX {
+                labels[r] = count;
+                count += 1;
+            }
+            labels[id] = labels[r];
+        }
+        (count as usize, labels)
+    }
+}
+
+/// Boundary faces among the 12 inner faces of a 2×2×2 block, per inside/outside configuration
+/// (bit `x + 2y + 4z` set = voxel inside).
+const POINTEL_FACES: [u8; 256] = {
+    let mut t = [0u8; 256];
+    let mut c = 0;
+    while c < 256 {
+        let mut count = 0u8;
+        let mut v = 0;
+        while v < 8 {
+            let mut axis = 0;
+            while axis < 3 {
+                let bit = 1 << axis;
+                if v & bit == 0 && ((c >> v) & 1) != ((c >> (v | bit)) & 1) {
+                    count += 1;
+                }
+                axis += 1;
+            }
+            v += 1;
+        }
+        t[c] = count;
+        c += 1;
+    }
+    t
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn surface_of(points: &[[usize; 3]], dims: [usize; 3], adj: Adjacency) -> DigitalSurface {
+        let mut v = Volume::new(dims, [0; 3], 1.0).unwrap();
+        for p in points {
+            v.set_local(p[0], p[1], p[2], true).unwrap();
+        }
+        DigitalSurface::extract(v, adj).unwrap()
+    }
+
+    #[test]
+    fn single_voxel() {
+        let s = surface_of(&[[1, 1, 1]], [3, 3, 3], Adjacency::Interior);
+        assert_eq!(s.len(), 6);
+        let c = s.cell_counts();
+        assert_eq!((c.surfels, c.linels, c.pointels), (6, 12, 8));
+        assert_eq!(s.euler_characteristic(), 2);
+        assert_eq!(s.components().0, 1);
+        // Order: −x, +x, −y, +y, −z, +z of the voxel.
+        let normals: Vec<_> = (0..6).map(|i| s.surfel(i).normal()).collect();
+        assert_eq!(
+            normals,
+            vec![[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]]
+        );
+        assert_eq!(s.centroid(1), [1.5, 1.0, 1.0]);
+        // Each surfel's neighbours are the four surfels of the other axes.
+        for id in 0..6 {
+            let axis = s.surfel(id).axis;
+            for nb in s.neighbors(id) {
+                assert_ne!(s.surfel(nb as usize).axis, axis);
+            }
+        }
+    }
+
+    #[test]
+    fn voxel_touching_the_border_is_closed_by_the_outside() {
+        let s = surface_of(&[[0, 0, 0]], [1, 1, 1], Adjacency::Interior);
+        assert_eq!(s.len(), 6);
+        assert_eq!(s.euler_characteristic(), 2);
+        let full = surface_of(
+            &[[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]],
+            [2, 2, 2],
+            Adjacency::Interior,
+        );
+        assert_eq!(full.len(), 24);
+        let c = full.cell_counts();
+        assert_eq!((c.linels, c.pointels), (48, 26));
+        assert_eq!(full.euler_characteristic(), 2);
+    }
+
+    #[test]
+    fn two_voxels_sharing_an_edge() {
+        for adj in [Adjacency::Interior, Adjacency::Exterior] {
+            let s = surface_of(&[[1, 1, 1], [2, 2, 1]], [4, 4, 3], adj);
+            assert_eq!(s.len(), 12);
+            let c = s.cell_counts();
+            assert_eq!((c.linels, c.pointels), (23, 14));
+            assert_eq!(s.euler_characteristic(), 3);
+            let expected = if adj == Adjacency::Interior { 2 } else { 1 };
+            assert_eq!(s.components().0, expected, "{adj:?}");
+        }
+    }
+
+    #[test]
+    fn two_voxels_sharing_a_corner() {
+        for adj in [Adjacency::Interior, Adjacency::Exterior] {
+            let s = surface_of(&[[1, 1, 1], [2, 2, 2]], [4, 4, 4], adj);
+            assert_eq!(s.len(), 12);
+            let c = s.cell_counts();
+            assert_eq!((c.linels, c.pointels), (24, 15));
+            assert_eq!(s.euler_characteristic(), 3);
+            assert_eq!(s.components().0, 2);
+        }
+    }
+
+    #[test]
+    fn adjacency_is_symmetric_and_index_round_trips() {
+        let pts: Vec<[usize; 3]> = (0..60)
+            .map(|i| [(i * 7) % 5 + 1, (i * 3) % 4 + 1, (i * 11) % 6 + 1])
+            .collect();
+        for adj in [Adjacency::Interior, Adjacency::Exterior] {
+            let s = surface_of(&pts, [8, 7, 9], adj);
+            for id in 0..s.len() {
+                let sf = s.surfel(id);
+                assert_eq!(s.find(sf.inner, sf.normal()), Some(id as u32));
+                assert_eq!(s.find_khalimsky(sf.khalimsky()), Some(id as u32));
+                for (m, nb) in s.neighbors(id).into_iter().enumerate() {
+                    let other = s.neighbors(nb as usize);
+                    assert!(other.contains(&(id as u32)), "{adj:?}: {id} ↔ {nb}");
+                    // They share the linel.
+                    let o = s.surfel(nb as usize);
+                    assert!((0..4).any(|k| o.edge(k) == sf.edge(m)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pointel_face_table() {
+        assert_eq!(POINTEL_FACES[0], 0);
+        assert_eq!(POINTEL_FACES[255], 0);
+        assert_eq!(POINTEL_FACES[1], 3);
+        assert_eq!(POINTEL_FACES[0b1000_0001], 6);
+        assert_eq!(POINTEL_FACES[0b0000_1111], 4);
+        assert_eq!(POINTEL_FACES[0b0110_1001], 12);
+    }
+}
