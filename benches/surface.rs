@@ -15,14 +15,20 @@ fn sphere_256(c: &mut Criterion) {
     g.bench_function("digitize_and_extract", |b| {
         b.iter(|| {
             let v = digitize(&Sphere::unit(), h, None).unwrap();
-            DigitalSurface::extract(v, Adjacency::Interior).unwrap().len()
+            DigitalSurface::extract(v, Adjacency::Interior)
+                .unwrap()
+                .len()
         })
     });
     g.bench_function("digitize", |b| {
         b.iter(|| digitize(&Sphere::unit(), h, None).unwrap().len())
     });
     g.bench_function("digitize_brute_force_reference", |b| {
-        b.iter(|| digitize_brute_force(&Sphere::unit(), h, None).unwrap().len())
+        b.iter(|| {
+            digitize_brute_force(&Sphere::unit(), h, None)
+                .unwrap()
+                .len()
+        })
     });
     g.finish();
 }

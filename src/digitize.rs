@@ -238,7 +238,10 @@ mod tests {
         }
         let goursat = parse_shape("goursat").unwrap();
         let a = digitize(goursat.as_ref(), 0.5, None).unwrap();
-        assert_eq!(a, digitize_brute_force(goursat.as_ref(), 0.5, None).unwrap());
+        assert_eq!(
+            a,
+            digitize_brute_force(goursat.as_ref(), 0.5, None).unwrap()
+        );
     }
 
     #[test]

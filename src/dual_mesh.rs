@@ -82,7 +82,8 @@ impl DualMesh {
                     (s, m) = (next, mn);
                 }
                 let ring_id = ring_pointels.len() as u32;
-                let allowed = |u: u32, w: u32| diagonal_allowed(surface, &shared_linel_diagonals, u, w);
+                let allowed =
+                    |u: u32, w: u32| diagonal_allowed(surface, &shared_linel_diagonals, u, w);
                 let chosen = triangulate(&ring, &positions, allowed, |t| {
                     triangles.push(t);
                     triangle_ring.push(ring_id);
@@ -248,12 +249,7 @@ fn shares_linel(surface: &DigitalSurface, u: u32, w: u32) -> bool {
 }
 
 /// A diagonal may be added unless it duplicates a dual edge or an earlier diagonal.
-fn diagonal_allowed(
-    surface: &DigitalSurface,
-    used: &HashSet<(u32, u32)>,
-    u: u32,
-    w: u32,
-) -> bool {
+fn diagonal_allowed(surface: &DigitalSurface, used: &HashSet<(u32, u32)>, u: u32, w: u32) -> bool {
     !surface.neighbors(u as usize).contains(&w) && !used.contains(&(u.min(w), u.max(w)))
 }
 

@@ -50,7 +50,9 @@ pub(crate) fn ensure_finite(name: &str, value: f64) -> Result<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(Error::InvalidArgument(format!("{name} must be finite, got {value}")))
+        Err(Error::InvalidArgument(format!(
+            "{name} must be finite, got {value}"
+        )))
     }
 }
 

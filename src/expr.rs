@@ -373,7 +373,10 @@ mod tests {
     #[test]
     fn integer_powers_of_negative_bases_are_defined() {
         assert_eq!(val("x^3", [-2.0, 0.0, 0.0]), -8.0);
-        assert_eq!(val("x^4 + y^4 + z^4", [-1.0, 2.0, -0.5]), 1.0 + 16.0 + 0.0625);
+        assert_eq!(
+            val("x^4 + y^4 + z^4", [-1.0, 2.0, -0.5]),
+            1.0 + 16.0 + 0.0625
+        );
     }
 
     #[test]

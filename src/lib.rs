@@ -19,6 +19,9 @@
 //!   `h·(p + q)/2`, its trivial normal `q − p` (outward).
 //! - Sign of Laplacians (later modules): `Δ = div ∇`, negative semi-definite, `L·1 = 0`.
 
+// Index loops over 3-vectors and small matrices read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod digitize;
 pub mod dual_mesh;
 pub mod error;

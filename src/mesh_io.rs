@@ -109,7 +109,8 @@ pub fn write_ply(
         PlyEncoding::Ascii => "format ascii 1.0\n",
     };
     header += "comment digilap dual mesh: vertices are surfel centroids\n";
-    header += &format!("element vertex {n}\nproperty double x\nproperty double y\nproperty double z\n");
+    header +=
+        &format!("element vertex {n}\nproperty double x\nproperty double y\nproperty double z\n");
     if attrs.normals.is_some() {
         header += "property float nx\nproperty float ny\nproperty float nz\n";
     }
@@ -217,7 +218,11 @@ pub fn write_obj(
 }
 
 /// Writes an OFF mesh.
-pub fn write_off(out: &mut impl Write, positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<()> {
+pub fn write_off(
+    out: &mut impl Write,
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+) -> Result<()> {
     check_triangles(positions.len(), triangles)?;
     let io = |e| Error::io("writing OFF", e);
     writeln!(out, "OFF\n{} {} 0", positions.len(), triangles.len()).map_err(io)?;
@@ -281,8 +286,14 @@ mod tests {
     #[test]
     fn ascii_formats_round_trip_positions() {
         let mut ply = Vec::new();
-        write_ply(&mut ply, &TRI, &[[0, 1, 2]], &VertexAttributes::default(), PlyEncoding::Ascii)
-            .unwrap();
+        write_ply(
+            &mut ply,
+            &TRI,
+            &[[0, 1, 2]],
+            &VertexAttributes::default(),
+            PlyEncoding::Ascii,
+        )
+        .unwrap();
         let text = String::from_utf8(ply).unwrap();
         assert!(text.ends_with("0.0 0.5 0.25\n3 0 1 2\n"));
         let mut off = Vec::new();

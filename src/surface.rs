@@ -168,9 +168,17 @@ impl DigitalSurface {
                 for j in 0..ny {
                     let row = row_at(j, k);
                     let ym = if j > 0 { row_at(j - 1, k) } else { &zero_row };
-                    let yp = if j + 1 < ny { row_at(j + 1, k) } else { &zero_row };
+                    let yp = if j + 1 < ny {
+                        row_at(j + 1, k)
+                    } else {
+                        &zero_row
+                    };
                     let zm = if k > 0 { row_at(j, k - 1) } else { &zero_row };
-                    let zp = if k + 1 < nz { row_at(j, k + 1) } else { &zero_row };
+                    let zp = if k + 1 < nz {
+                        row_at(j, k + 1)
+                    } else {
+                        &zero_row
+                    };
                     let base = (nx * j + layer * k) as u64;
                     let mut i = 0;
                     while i < nx {
@@ -337,7 +345,10 @@ impl DigitalSurface {
 
     /// All centroids, in surfel order.
     pub fn centroids(&self) -> Vec<[f64; 3]> {
-        (0..self.len()).into_par_iter().map(|i| self.centroid(i)).collect()
+        (0..self.len())
+            .into_par_iter()
+            .map(|i| self.centroid(i))
+            .collect()
     }
 
     /// Trivial outward normal `q − p` of surfel `id` (a unit axis vector).
@@ -381,7 +392,10 @@ impl DigitalSurface {
         }
         let row = l[1] + ny * l[2];
         let key = ((l[0] + nx * row) as u64) << 3 | code;
-        let (lo, hi) = (self.row_start[row] as usize, self.row_start[row + 1] as usize);
+        let (lo, hi) = (
+            self.row_start[row] as usize,
+            self.row_start[row + 1] as usize,
+        );
         self.keys[lo..hi]
             .binary_search(&key)
             .ok()
@@ -393,7 +407,13 @@ impl DigitalSurface {
         let even: Vec<usize> = (0..3).filter(|&a| k[a].rem_euclid(2) == 0).collect();
         let [axis] = even[..] else { return None };
         // p + q + 1 = k along the axis: the two voxels are k/2 − 1 and k/2.
-        let base = [0, 1, 2].map(|a| if a == axis { k[a] / 2 - 1 } else { (k[a] - 1) / 2 });
+        let base = [0, 1, 2].map(|a| {
+            if a == axis {
+                k[a] / 2 - 1
+            } else {
+                (k[a] - 1) / 2
+            }
+        });
         let mut e = [0; 3];
         e[axis] = 1;
         let upper = add(base, e);
@@ -423,7 +443,11 @@ impl DigitalSurface {
         let base = kp.map(|c| c / 2 - 1);
         let mut config = 0usize;
         for bit in 0..8 {
-            let v = [base[0] + (bit & 1), base[1] + ((bit >> 1) & 1), base[2] + ((bit >> 2) & 1)];
+            let v = [
+                base[0] + (bit & 1),
+                base[1] + ((bit >> 1) & 1),
+                base[2] + ((bit >> 2) & 1),
+            ];
             if self.volume.is_inside(v) {
                 config |= 1 << bit;
             }
@@ -559,7 +583,14 @@ mod tests {
         let normals: Vec<_> = (0..6).map(|i| s.surfel(i).normal()).collect();
         assert_eq!(
             normals,
-            vec![[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]]
+            vec![
+                [-1, 0, 0],
+                [1, 0, 0],
+                [0, -1, 0],
+                [0, 1, 0],
+                [0, 0, -1],
+                [0, 0, 1]
+            ]
         );
         assert_eq!(s.centroid(1), [1.5, 1.0, 1.0]);
         // Each surfel's neighbours are the four surfels of the other axes.
@@ -577,7 +608,16 @@ mod tests {
         assert_eq!(s.len(), 6);
         assert_eq!(s.euler_characteristic(), 2);
         let full = surface_of(
-            &[[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1], [1, 1, 1]],
+            &[
+                [0, 0, 0],
+                [1, 0, 0],
+                [0, 1, 0],
+                [1, 1, 0],
+                [0, 0, 1],
+                [1, 0, 1],
+                [0, 1, 1],
+                [1, 1, 1],
+            ],
             [2, 2, 2],
             Adjacency::Interior,
         );

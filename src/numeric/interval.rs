@@ -68,7 +68,7 @@ impl Interval {
     /// Image under a 1-Lipschitz bounded function (sin, cos) by the mean-value theorem.
     fn lipschitz_unit(self, f: impl Fn(f64) -> f64) -> Interval {
         let half = 0.5 * (self.hi - self.lo);
-        if !(half < PI) {
+        if half.is_nan() || half >= PI {
             return Interval::new(-1.0, 1.0);
         }
         let m = f(0.5 * (self.lo + self.hi));
@@ -217,7 +217,10 @@ mod tests {
         for k in 0..=200 {
             let v = -0.7 + 2.0 * f64::from(k) / 200.0;
             let y = f(v);
-            assert!(y >= fi.lo - 1e-12 && y <= fi.hi + 1e-12, "{y} not in {fi:?}");
+            assert!(
+                y >= fi.lo - 1e-12 && y <= fi.hi + 1e-12,
+                "{y} not in {fi:?}"
+            );
         }
     }
 

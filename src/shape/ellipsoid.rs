@@ -202,7 +202,11 @@ mod tests {
         assert!((c[2].abs() - 0.6).abs() < 1e-15);
         for k in 0..50 {
             let t = f64::from(k) * 0.61;
-            let x = [1.02 * t.cos() * t.sin(), 0.79 * t.sin() * t.sin(), 0.62 * t.cos()];
+            let x = [
+                1.02 * t.cos() * t.sin(),
+                0.79 * t.sin() * t.sin(),
+                0.62 * t.cos(),
+            ];
             let a = el.project(x);
             let b = project_newton(&el, x, 1.0).point;
             let d = (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);

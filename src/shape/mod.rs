@@ -111,7 +111,11 @@ pub fn parse_shape(spec: &str) -> Result<Box<dyn ImplicitShape>> {
         "sphere" => {
             let mut p = params;
             let r = p.positive("radius", 1.0)?;
-            let c = [p.finite("cx", 0.0)?, p.finite("cy", 0.0)?, p.finite("cz", 0.0)?];
+            let c = [
+                p.finite("cx", 0.0)?,
+                p.finite("cy", 0.0)?,
+                p.finite("cz", 0.0)?,
+            ];
             p.finish(name)?;
             Box::new(Sphere::new(c, r)?)
         }
@@ -134,7 +138,11 @@ pub fn parse_shape(spec: &str) -> Result<Box<dyn ImplicitShape>> {
         "cube" => {
             let mut p = params;
             let a = p.positive("a", 1.0)?;
-            let angles = [p.finite("rx", 0.0)?, p.finite("ry", 0.0)?, p.finite("rz", 0.0)?];
+            let angles = [
+                p.finite("rx", 0.0)?,
+                p.finite("ry", 0.0)?,
+                p.finite("rz", 0.0)?,
+            ];
             p.finish(name)?;
             Box::new(RotatedCube::from_degrees(a, angles)?)
         }
@@ -272,7 +280,10 @@ mod tests {
                 a[i] += eps;
                 b[i] -= eps;
                 let fd = (shape.value(a) - shape.value(b)) / (2.0 * eps);
-                assert!((fd - g[i]).abs() < 1e-6 * (1.0 + g[i].abs()), "{s} grad {i}");
+                assert!(
+                    (fd - g[i]).abs() < 1e-6 * (1.0 + g[i].abs()),
+                    "{s} grad {i}"
+                );
                 let (ga, gb) = (shape.gradient(a), shape.gradient(b));
                 for j in 0..3 {
                     let fd2 = (ga[j] - gb[j]) / (2.0 * eps);
@@ -299,7 +310,9 @@ mod tests {
         ];
         let mut state = 12345u64;
         let mut rnd = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 11) as f64) / ((1u64 << 53) as f64)
         };
         for s in shapes {
@@ -339,7 +352,10 @@ mod tests {
                         xi[2] + 0.05 * (rnd() - 0.5),
                     ];
                     let yp = shape.project(y);
-                    assert!(norm(sub(x, yp)) >= norm(d) - 1e-12, "{s}: a closer point exists");
+                    assert!(
+                        norm(sub(x, yp)) >= norm(d) - 1e-12,
+                        "{s}: a closer point exists"
+                    );
                 }
             }
         }

@@ -37,7 +37,7 @@ pub fn project_newton<S: ImplicitShape + ?Sized>(
         let f = shape.value(y);
         let g = shape.gradient(y);
         let gg = dot(g, g);
-        if !(gg > 0.0) || !f.is_finite() {
+        if gg.is_nan() || gg <= 0.0 || !f.is_finite() {
             break;
         }
         let s = f / gg;
@@ -58,7 +58,10 @@ pub fn project_newton<S: ImplicitShape + ?Sized>(
             y[2] - x[2] + lambda * g[2],
             shape.value(y) / norm(g).max(f64::MIN_POSITIVE),
         ];
-        (r, (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt())
+        (
+            r,
+            (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt(),
+        )
     };
 
     let g0 = shape.gradient(y);
@@ -122,7 +125,7 @@ pub fn project_newton<S: ImplicitShape + ?Sized>(
 fn solve4(mut m: [[f64; 5]; 4]) -> Option<[f64; 4]> {
     for col in 0..4 {
         let piv = (col..4).max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))?;
-        if !(m[piv][col].abs() > 0.0) {
+        if m[piv][col] == 0.0 || m[piv][col].is_nan() {
             return None;
         }
         m.swap(col, piv);

@@ -48,7 +48,9 @@ fn parse_header(bytes: &[u8]) -> Result<(VolHeader, usize)> {
                 }
             })?;
         let line = std::str::from_utf8(&rest[..nl])
-            .map_err(|_| Error::Parse(format!(".vol header line {} is not text", fields.len() + 1)))?
+            .map_err(|_| {
+                Error::Parse(format!(".vol header line {} is not text", fields.len() + 1))
+            })?
             .trim_end_matches('\r');
         pos += nl + 1;
         if line == "." {
@@ -62,12 +64,18 @@ fn parse_header(bytes: &[u8]) -> Result<(VolHeader, usize)> {
         })?;
         fields.push((k.trim().to_string(), v.trim().to_string()));
     }
-    let get = |key: &str| fields.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str());
+    let get = |key: &str| {
+        fields
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    };
     let int = |key: &str| -> Result<Option<i64>> {
         get(key)
             .map(|v| {
-                v.parse::<i64>()
-                    .map_err(|_| Error::Parse(format!(".vol header: {key} = '{v}' is not an integer")))
+                v.parse::<i64>().map_err(|_| {
+                    Error::Parse(format!(".vol header: {key} = '{v}' is not an integer"))
+                })
             })
             .transpose()
     };
@@ -75,7 +83,9 @@ fn parse_header(bytes: &[u8]) -> Result<(VolHeader, usize)> {
     for (a, key) in ["X", "Y", "Z"].iter().enumerate() {
         let d = int(key)?.ok_or_else(|| Error::Parse(format!(".vol header: missing {key}")))?;
         if d <= 0 {
-            return Err(Error::Parse(format!(".vol header: {key} = {d} must be ≥ 1")));
+            return Err(Error::Parse(format!(
+                ".vol header: {key} = {d} must be ≥ 1"
+            )));
         }
         dims[a] = d as u64;
     }
@@ -98,7 +108,11 @@ fn parse_header(bytes: &[u8]) -> Result<(VolHeader, usize)> {
     };
     let center = match int("Center-X")? {
         None => None,
-        Some(cx) => Some([cx, int("Center-Y")?.unwrap_or(0), int("Center-Z")?.unwrap_or(0)]),
+        Some(cx) => Some([
+            cx,
+            int("Center-Y")?.unwrap_or(0),
+            int("Center-Z")?.unwrap_or(0),
+        ]),
     };
     Ok((
         VolHeader {
@@ -115,8 +129,7 @@ impl Volume {
     pub fn read_vol(path: impl AsRef<Path>) -> Result<Volume> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
-        Volume::parse_vol(&bytes)
-            .map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+        Volume::parse_vol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
     }
 
     /// Parses `.vol` bytes. Sizes are checked against the limits and against the data actually
@@ -150,7 +163,11 @@ impl Volume {
                 if out.len() != n {
                     return Err(Error::Parse(format!(
                         "{} .vol data: {} bytes inflated for {n} voxels",
-                        if out.len() < n { "truncated" } else { "oversized" },
+                        if out.len() < n {
+                            "truncated"
+                        } else {
+                            "oversized"
+                        },
                         out.len()
                     )));
                 }

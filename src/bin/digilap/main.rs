@@ -1,0 +1,46 @@
+//! `digilap`: the command-line front end of the library.
+//!
+//! Every command accepts `--json` and then prints exactly one JSON object on stdout; otherwise it
+//! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
+
+mod input;
+mod surface_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "digilap",
+    version,
+    about = "Laplace–Beltrami operators on digital surfaces",
+    long_about = "Laplace–Beltrami operators on digital surfaces (boundaries of voxel sets).\n\
+                  Inputs are implicit shapes (--shape) digitized at grid step --h, or volumes (--vol)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Digitize or load a volume, extract its digital surface and print cell counts.
+    Surface(surface_cmd::SurfaceArgs),
+    /// Write the dual (marching-cubes) mesh of a digital surface as PLY, OBJ or OFF.
+    Export(surface_cmd::ExportArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Surface(a) => surface_cmd::surface(&a),
+        Command::Export(a) => surface_cmd::export(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

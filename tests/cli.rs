@@ -1,0 +1,133 @@
+//! The command line: JSON contract and error handling.
+
+use std::process::Command;
+
+fn digilap(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_digilap"))
+        .args(args)
+        .output()
+        .expect("run digilap")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = digilap(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        text.trim().lines().count(),
+        1,
+        "exactly one JSON object: {text}"
+    );
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn surface_json_has_the_documented_keys() {
+    let v = json(&["surface", "--shape", "sphere", "--h", "0.1", "--json"]);
+    assert_eq!(v["surfels"], 1854);
+    assert_eq!(v["euler"], 2);
+    assert_eq!(v["components"], 1);
+    assert_eq!(v["dual_vertices"], 1854);
+    for key in ["linels", "pointels", "dual_faces"] {
+        assert!(v[key].as_u64().unwrap() > 0, "{key}");
+    }
+    let t = json(&[
+        "surface",
+        "--shape",
+        "torus:R=1,r=0.4",
+        "--h",
+        "0.05",
+        "--json",
+    ]);
+    assert_eq!(t["euler"], 0);
+    let vol = format!("{}/../shared/data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
+    let b = json(&[
+        "surface",
+        "--vol",
+        &vol,
+        "--json",
+        "--adjacency",
+        "exterior",
+    ]);
+    assert_eq!(b["surfels"], 13236);
+}
+
+#[test]
+fn export_writes_each_format() {
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["ply", "obj", "off"] {
+        let path = dir.path().join(format!("sphere.{ext}"));
+        let p = path.to_str().unwrap();
+        let v = json(&[
+            "export", "--shape", "sphere", "--h", "0.2", "--out", p, "--json",
+        ]);
+        assert_eq!(
+            v["vertices"],
+            json(&["surface", "--shape", "sphere", "--h", "0.2", "--json"])["surfels"]
+        );
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.len() > 1000, "{ext}");
+    }
+    let path = dir.path().join("a.ply");
+    json(&[
+        "export",
+        "--shape",
+        "sphere",
+        "--out",
+        path.to_str().unwrap(),
+        "--ascii",
+        "--json",
+    ]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with("ply\nformat ascii 1.0\n"));
+    assert!(text.contains("property float component\n"));
+}
+
+#[test]
+fn bad_input_is_a_message_and_a_nonzero_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let garbage = dir.path().join("bad.vol");
+    std::fs::write(&garbage, b"X: 10\nY: 10\nZ: 10\nVersion: 3\n.\nnot zlib").unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["surface".into(), "--shape".into(), "blob".into()],
+        vec![
+            "surface".into(),
+            "--shape".into(),
+            "sphere".into(),
+            "--h".into(),
+            "nan".into(),
+        ],
+        vec![
+            "surface".into(),
+            "--shape".into(),
+            "sphere".into(),
+            "--h".into(),
+            "1e-7".into(),
+        ],
+        vec![
+            "surface".into(),
+            "--vol".into(),
+            garbage.display().to_string(),
+        ],
+        vec!["surface".into(), "--vol".into(), "/nonexistent.vol".into()],
+        vec![
+            "export".into(),
+            "--shape".into(),
+            "sphere".into(),
+            "--out".into(),
+            "x.stl".into(),
+        ],
+        vec!["surface".into()],
+    ];
+    for args in cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = digilap(&a);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(out.stdout.is_empty(), "{args:?} printed on stdout");
+        assert!(!out.stderr.is_empty(), "{args:?} gave no message");
+    }
+}
