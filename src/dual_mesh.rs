@@ -52,6 +52,8 @@ impl DualMesh {
         // Diagonals between surfels sharing a linel: only these can recur in another ring (at the
         // linel's other end), where they would duplicate an edge.
         let mut shared_linel_diagonals: HashSet<(u32, u32)> = HashSet::new();
+        // Surfels sharing a linel have centroids at most h apart; longer diagonals need no check.
+        let near2 = 1.01 * surface.h() * surface.h();
         for start in 0..n {
             for m0 in 0..4 {
                 if visited[start] & (1 << m0) != 0 {
@@ -70,8 +72,8 @@ impl DualMesh {
                     ring.push(s as u32);
                     // Leave through edge m (which ends at the pointel), enter the neighbour.
                     let next = surface.neighbors(s)[m] as usize;
-                    let sf = surface.surfel(next);
-                    let Some(mn) = (0..4).find(|&k| sf.corner(k) == pointel) else {
+                    let corners = surface.surfel(next).corners();
+                    let Some(mn) = (0..4).find(|&k| corners[k] == pointel) else {
                         return Err(Error::InvalidArgument(format!(
                             "neighbour {next} of surfel {s} misses pointel {pointel:?}"
                         )));
@@ -82,14 +84,15 @@ impl DualMesh {
                     (s, m) = (next, mn);
                 }
                 let ring_id = ring_pointels.len() as u32;
-                let allowed =
-                    |u: u32, w: u32| diagonal_allowed(surface, &shared_linel_diagonals, u, w);
+                let allowed = |u: u32, w: u32, len2: f64| {
+                    diagonal_allowed(surface, &shared_linel_diagonals, u, w, len2 <= near2)
+                };
                 let chosen = triangulate(&ring, &positions, allowed, |t| {
                     triangles.push(t);
                     triangle_ring.push(ring_id);
                 });
-                for (u, w) in chosen {
-                    if shares_linel(surface, u, w) {
+                for (u, w, len2) in chosen {
+                    if len2 <= near2 && shares_linel(surface, u, w) {
                         shared_linel_diagonals.insert((u.min(w), u.max(w)));
                     }
                 }
@@ -248,19 +251,27 @@ fn shares_linel(surface: &DigitalSurface, u: u32, w: u32) -> bool {
     (0..4).any(|i| (0..4).any(|j| a.edge(i) == b.edge(j)))
 }
 
-/// A diagonal may be added unless it duplicates a dual edge or an earlier diagonal.
-fn diagonal_allowed(surface: &DigitalSurface, used: &HashSet<(u32, u32)>, u: u32, w: u32) -> bool {
-    !surface.neighbors(u as usize).contains(&w) && !used.contains(&(u.min(w), u.max(w)))
+/// A diagonal may be added unless it duplicates a dual edge or an earlier diagonal (which can
+/// only join surfels whose centroids are `near`).
+fn diagonal_allowed(
+    surface: &DigitalSurface,
+    used: &HashSet<(u32, u32)>,
+    u: u32,
+    w: u32,
+    near: bool,
+) -> bool {
+    !surface.neighbors(u as usize).contains(&w) && !(near && used.contains(&(u.min(w), u.max(w))))
 }
 
 /// Ear-cutting triangulation of one ring: the ear whose new diagonal is shortest among the
-/// allowed ones (ties: lowest ring position). Returns the diagonals created.
+/// allowed ones (ties: lowest ring position). Returns the diagonals created, with their squared
+/// lengths.
 fn triangulate(
     ring: &[u32],
     pos: &[[f64; 3]],
-    allowed: impl Fn(u32, u32) -> bool,
+    allowed: impl Fn(u32, u32, f64) -> bool,
     mut emit: impl FnMut([u32; 3]),
-) -> Vec<(u32, u32)> {
+) -> Vec<(u32, u32, f64)> {
     let mut poly: Vec<u32> = ring.to_vec();
     let mut diagonals = Vec::new();
     while poly.len() > 3 {
@@ -271,7 +282,7 @@ fn triangulate(
             let (a, c) = (poly[(i + k - 1) % k], poly[(i + 1) % k]);
             let d = sub(pos[a as usize], pos[c as usize]);
             let len = dot(d, d);
-            if len < best_len && allowed(a, c) {
+            if len < best_len && allowed(a, c, len) {
                 best_len = len;
                 best = Some(i);
             }
@@ -281,7 +292,8 @@ fn triangulate(
         let best = best.unwrap_or(0);
         let (a, c) = (poly[(best + k - 1) % k], poly[(best + 1) % k]);
         emit([a, poly[best], c]);
-        diagonals.push((a, c));
+        let d = sub(pos[a as usize], pos[c as usize]);
+        diagonals.push((a, c, dot(d, d)));
         poly.remove(best);
     }
     if poly.len() == 3 {

@@ -98,6 +98,13 @@ impl Surfel {
         [0, 1, 2].map(|a| k[a] + d[m % 4][a] + d[(m + 1) % 4][a])
     }
 
+    /// Khalimsky coordinates of the four corners, in order (see [`corner`](Self::corner)).
+    pub fn corners(&self) -> [[i64; 3]; 4] {
+        let d = self.edge_directions();
+        let k = self.khalimsky();
+        [0, 1, 2, 3].map(|m| [0, 1, 2].map(|a| k[a] + d[m][a] + d[(m + 1) % 4][a]))
+    }
+
     /// Khalimsky coordinates of edge `m` (a linel).
     pub fn edge(&self, m: usize) -> [i64; 3] {
         add(self.khalimsky(), self.edge_directions()[m % 4])
