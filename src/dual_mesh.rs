@@ -260,7 +260,8 @@ fn diagonal_allowed(
     w: u32,
     near: bool,
 ) -> bool {
-    !surface.neighbors(u as usize).contains(&w) && !(near && used.contains(&(u.min(w), u.max(w))))
+    let duplicate = near && used.contains(&(u.min(w), u.max(w)));
+    !duplicate && !surface.neighbors(u as usize).contains(&w)
 }
 
 /// Ear-cutting triangulation of one ring: the ear whose new diagonal is shortest among the
