@@ -9,6 +9,8 @@
 //! ```text
 //! shape (implicit) ──digitize(h)──▶ Volume ◀── .vol / .raw / caller's mask
 //! Volume ──extract──▶ DigitalSurface (surfels, centroids, trivial normals, adjacency, pointels)
+//! DigitalSurface ──estimate──▶ NormalField (trivial | exact | integral invariant | caller's)
+//! NormalField ──▶ SurfelMeasures μ(s) = h²·|n(s)·n_trivial(s)|
 //! DigitalSurface ──▶ DualMesh (vertices = surfel centroids, faces = pointel rings)
 //! ```
 //!
@@ -26,7 +28,9 @@ pub mod digitize;
 pub mod dual_mesh;
 pub mod error;
 pub mod expr;
+pub mod measures;
 pub mod mesh_io;
+pub mod normals;
 pub mod numeric;
 pub mod shape;
 pub mod surface;
@@ -35,6 +39,8 @@ pub mod volume;
 pub use digitize::{digitize, digitize_brute_force, LatticeBox};
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};
+pub use measures::SurfelMeasures;
+pub use normals::{BallCentering, IntegralInvariant, NormalField};
 pub use shape::{parse_shape, ImplicitShape};
 pub use surface::{Adjacency, DigitalSurface};
 pub use volume::Volume;

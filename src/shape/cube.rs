@@ -126,6 +126,10 @@ impl ImplicitShape for RotatedCube {
         }
     }
 
+    fn area(&self) -> Option<f64> {
+        Some(24.0 * self.half_side * self.half_side)
+    }
+
     fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
         let r = &self.rotation;
         let mid = [0, 1, 2].map(|j| 0.5 * (lo[j] + hi[j]));

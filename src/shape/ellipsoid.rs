@@ -173,6 +173,30 @@ impl ImplicitShape for Ellipsoid {
         }
     }
 
+    /// Area by quadrature of `∫∫ |X_u × X_φ| du dφ` with `u = cos θ`: the integrand is analytic,
+    /// so 96-point Gauss–Legendre in `u` and the 192-point trapezoid rule in `φ` (periodic)
+    /// converge to rounding.
+    fn area(&self) -> Option<f64> {
+        let [a, b, c] = self.semi_axes;
+        let (nodes, weights) = gauss_legendre(96);
+        let m = 192;
+        let mut total = 0.0;
+        for (u, w) in nodes.iter().zip(&weights) {
+            let s2 = 1.0 - u * u;
+            let mut ring = 0.0;
+            for j in 0..m {
+                let phi = 2.0 * std::f64::consts::PI * (j as f64 + 0.5) / m as f64;
+                let (sp, cp) = phi.sin_cos();
+                ring += (b * b * c * c * s2 * cp * cp
+                    + a * a * c * c * s2 * sp * sp
+                    + a * a * b * b * u * u)
+                    .sqrt();
+            }
+            total += w * ring * 2.0 * std::f64::consts::PI / m as f64;
+        }
+        Some(total)
+    }
+
     fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
         let e = self.semi_axes;
         let mut acc = Interval::new(-1.0, -1.0);
@@ -183,10 +207,55 @@ impl ImplicitShape for Ellipsoid {
     }
 }
 
+/// Gauss–Legendre nodes and weights on `[−1, 1]` (Newton on the Legendre recurrence).
+fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut nodes = vec![0.0; n];
+    let mut weights = vec![0.0; n];
+    for i in 0..n {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let kf = k as f64;
+                let p2 = ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        nodes[i] = x;
+        weights[i] = 2.0 / ((1.0 - x * x) * dp * dp);
+    }
+    (nodes, weights)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::shape::project_newton;
+
+    #[test]
+    fn area_matches_closed_forms_for_spheroids() {
+        let pi = std::f64::consts::PI;
+        let sphere = Ellipsoid::new(1.3, 1.3, 1.3).unwrap();
+        assert!((sphere.area().unwrap() - 4.0 * pi * 1.69).abs() < 1e-12);
+        // Oblate spheroid a = b = 1, c = 0.6: S = 2π(1 + (1 − e²)/e · atanh e), e² = 1 − c².
+        let e = (1.0f64 - 0.36).sqrt();
+        let oblate = 2.0 * pi * (1.0 + (1.0 - e * e) / e * e.atanh());
+        let s = Ellipsoid::new(1.0, 1.0, 0.6).unwrap().area().unwrap();
+        assert!((s - oblate).abs() < 1e-12 * oblate, "{s} vs {oblate}");
+        // Prolate a = b = 0.6, c = 1: S = 2π b² (1 + c/(b e) asin e), e² = 1 − b²/c².
+        let e = (1.0f64 - 0.36).sqrt();
+        let prolate = 2.0 * pi * 0.36 * (1.0 + 1.0 / (0.6 * e) * e.asin());
+        let s = Ellipsoid::new(0.6, 0.6, 1.0).unwrap().area().unwrap();
+        assert!((s - prolate).abs() < 1e-12 * prolate, "{s} vs {prolate}");
+    }
 
     #[test]
     fn agrees_with_newton_and_handles_axes() {

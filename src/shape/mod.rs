@@ -75,6 +75,12 @@ pub trait ImplicitShape: Send + Sync {
         Interval::ENTIRE
     }
 
+    /// The exact area of the surface `f = 0`, when known in closed form or by quadrature to
+    /// ~1e-13 relative accuracy.
+    fn area(&self) -> Option<f64> {
+        None
+    }
+
     /// The outward unit normal `∇f/|∇f|` at `x` (usually a point of the surface).
     fn unit_normal(&self, x: [f64; 3]) -> [f64; 3] {
         let g = self.gradient(x);

@@ -87,6 +87,10 @@ impl ImplicitShape for Sphere {
         }
     }
 
+    fn area(&self) -> Option<f64> {
+        Some(4.0 * std::f64::consts::PI * self.radius * self.radius)
+    }
+
     fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
         let mut acc = Interval::new(-self.radius * self.radius, -self.radius * self.radius);
         for i in 0..3 {

@@ -107,6 +107,10 @@ impl ImplicitShape for Torus {
         }
     }
 
+    fn area(&self) -> Option<f64> {
+        Some(4.0 * std::f64::consts::PI * std::f64::consts::PI * self.major * self.minor)
+    }
+
     fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
         let rho = (square_range(lo[0], hi[0]) + square_range(lo[1], hi[1])).sqrt();
         (rho - Interval::constant(self.major)).powi(2) + square_range(lo[2], hi[2])

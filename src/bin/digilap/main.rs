@@ -4,6 +4,7 @@
 //! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
 
 mod input;
+mod normals_cmd;
 mod surface_cmd;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,8 @@ enum Command {
     Surface(surface_cmd::SurfaceArgs),
     /// Write the dual (marching-cubes) mesh of a digital surface as PLY, OBJ or OFF.
     Export(surface_cmd::ExportArgs),
+    /// Estimate surfel normals (trivial, exact, integral invariant) and measures μ.
+    Normals(normals_cmd::NormalsArgs),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Surface(a) => surface_cmd::surface(&a),
         Command::Export(a) => surface_cmd::export(&a),
+        Command::Normals(a) => normals_cmd::normals(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,155 @@
+//! `digilap normals`: normal estimation and surfel measures.
+
+use crate::input::InputArgs;
+use clap::{Args, ValueEnum};
+use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
+use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
+use digilap::{
+    BallCentering, DigitalSurface, DualMesh, Error, IntegralInvariant, NormalField, Result,
+    SurfelMeasures,
+};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Estimator {
+    /// q − p of each surfel
+    Trivial,
+    /// Gradient of the implicit shape at the projected centroid (needs --shape)
+    Exact,
+    /// Integral-invariant covariance estimator
+    Ii,
+}
+
+#[derive(Args, Debug)]
+pub struct NormalsArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Normal estimator
+    #[arg(long, value_enum, default_value = "ii")]
+    pub estimator: Estimator,
+    /// II ball radius factor k in r = k·h^α (Euclidean units)
+    #[arg(long, default_value_t = DEFAULT_K)]
+    pub ii_k: f64,
+    /// II radius exponent α in r = k·h^α (DGtal: 0.33; theory: 1/3)
+    #[arg(long, default_value_t = DGTAL_ALPHA)]
+    pub ii_alpha: f64,
+    /// II ball centre: inner-outer (DGtal) or centroid
+    #[arg(long, default_value = "inner-outer", value_parser = ["inner-outer", "centroid"])]
+    pub ii_center: String,
+    /// Write the dual mesh with per-vertex normals, μ ("mu") and μ/h² ("quality") as PLY
+    #[arg(long, value_name = "FILE.ply")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn normals(args: &NormalsArgs) -> Result<()> {
+    let input = args.input.load()?;
+    let h = input.volume.h();
+    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let start = Instant::now();
+    let mut ii_radius = None;
+    let field = match args.estimator {
+        Estimator::Trivial => NormalField::trivial(&surface),
+        Estimator::Exact => {
+            let shape = input.shape.as_deref().ok_or_else(|| {
+                Error::InvalidArgument("--estimator exact needs an implicit --shape".into())
+            })?;
+            NormalField::exact(&surface, shape)
+        }
+        Estimator::Ii => {
+            let ii = IntegralInvariant {
+                centering: args.ii_center.parse::<BallCentering>()?,
+                ..IntegralInvariant::new(args.ii_k, args.ii_alpha, h)?
+            };
+            ii_radius = Some(ii.radius);
+            NormalField::integral_invariant(&surface, &ii)?
+        }
+    };
+    let measures = SurfelMeasures::new(&surface, &field)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let area = measures.total_area();
+
+    let mut out = json!({
+        "n": surface.len(),
+        "area": area,
+        "seconds": seconds,
+        "estimator": format!("{:?}", args.estimator).to_lowercase(),
+        "h": h,
+    });
+    if let Some(r) = ii_radius {
+        out["ii_radius"] = json!(r);
+        out["ii_radius_voxels"] = json!(r / h);
+    }
+    if let Some(shape) = input.shape.as_deref() {
+        if let Some(exact) = shape.area() {
+            out["area_exact"] = json!(exact);
+            out["area_error"] = json!((area - exact) / exact);
+        }
+        let reference = NormalField::exact(&surface, shape);
+        let (mean, max) = field.angle_errors_deg(&reference)?;
+        out["angle_mean_deg"] = json!(mean);
+        out["angle_max_deg"] = json!(max);
+    }
+    if let Some(path) = &args.out {
+        write_normals_ply(path, &surface, &field, &measures)?;
+        out["out"] = json!(path.display().to_string());
+    }
+
+    if args.json {
+        println!("{out}");
+    } else {
+        println!("surfels         {}", surface.len());
+        println!("estimator       {:?}", args.estimator);
+        if let Some(r) = ii_radius {
+            println!("II radius       {r:.6} ({:.2} voxels)", r / h);
+        }
+        println!("area            {area:.10}");
+        if let Some(e) = out.get("area_exact") {
+            println!(
+                "exact area      {:.10} (relative error {:+.3e})",
+                e.as_f64().unwrap_or(f64::NAN),
+                out["area_error"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+        if let Some(m) = out.get("angle_mean_deg") {
+            println!(
+                "angle error     mean {:.5}°, max {:.5}° (against exact normals)",
+                m.as_f64().unwrap_or(f64::NAN),
+                out["angle_max_deg"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+        println!("time            {seconds:.3} s");
+        if let Some(path) = &args.out {
+            println!("wrote           {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// The dual mesh with the normals (also as RGB = (n + 1)/2), μ and μ/h² per vertex.
+fn write_normals_ply(
+    path: &std::path::Path,
+    surface: &DigitalSurface,
+    field: &NormalField,
+    measures: &SurfelMeasures,
+) -> Result<()> {
+    let format = MeshFormat::from_path(path)?;
+    let mesh = DualMesh::from_surface(surface)?;
+    let h2 = surface.h() * surface.h();
+    let quality: Vec<f64> = measures.values().iter().map(|m| m / h2).collect();
+    let colors: Vec<[u8; 3]> = field
+        .as_slice()
+        .iter()
+        .map(|n| n.map(|c| ((c + 1.0) * 127.5).round().clamp(0.0, 255.0) as u8))
+        .collect();
+    let attrs = VertexAttributes {
+        normals: Some(field.as_slice()),
+        colors: Some(&colors),
+        scalars: vec![("mu", measures.values()), ("quality", &quality)],
+    };
+    write_mesh(path, format, mesh.positions(), mesh.triangles(), &attrs)
+}

@@ -1,0 +1,574 @@
+//! The integral-invariant (II) covariance normal estimator (Coeurjolly, Lachaud, Levallois).
+//!
+//! For a surfel, take the voxels of the shape (the volume's inside voxels) whose centres lie in
+//! the Euclidean ball `B(c, r)`; their covariance matrix has its smallest eigenvalue along the
+//! normal, whose eigenvector — oriented like the trivial normal where the two are within 60°,
+//! else away from the balls' inside mass — is the estimate. The radius is
+//! `r = k·h^α`: the theory's α is 1/3; DGtal's `Shortcuts` use k = 3 and α = 0.33, which
+//! [`IntegralInvariant::dgtal`] reproduces. Voxel `p` belongs to the ball when `|h·p − c| ≤ r`,
+//! evaluated exactly on doubled integer coordinates.
+//!
+//! The error on digitized spheres depends erratically on `r/h` (the ball's and the shape's
+//! lattice samplings alias): at h = 0.025, k between 2.9 and 3.1 gives mean errors from 0.012° to
+//! 0.032°. Compare estimators at identical radii.
+//!
+//! **Ball centre** ([`BallCentering`]): DGtal averages the covariance matrices of the balls
+//! centred on the surfel's inner and outer voxels ([`BallCentering::InnerOuter`]);
+//! [`BallCentering::Centroid`] uses one ball centred on the surfel centroid.
+//!
+//! **Cost.** The volume's x-rows are stored as runs of inside voxels; a ball is `O((r/h)²)` x-rows,
+//! and the moments `Σ(1, x, x²)` of a run clipped to a row are closed-form, so one ball costs
+//! `O((r/h)²·runs per row)` instead of the `O((r/h)³)` of the naive sum
+//! ([`IntegralInvariant::moments_naive`], kept as the reference). All moments are exact integers
+//! (`i64`), so both paths give bit-identical covariance matrices. Surfels are processed in
+//! parallel; the run table takes a few bytes per row.
+
+use crate::error::{ensure_positive, Error, Result};
+use crate::surface::DigitalSurface;
+use crate::volume::Volume;
+use nalgebra::{Matrix3, SymmetricEigen};
+use rayon::prelude::*;
+
+/// Where the II ball of a surfel is centred.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BallCentering {
+    /// Two balls, centred on the inner and on the outer voxel, moments added (DGtal's choice).
+    #[default]
+    InnerOuter,
+    /// One ball centred on the surfel centroid.
+    Centroid,
+}
+
+impl std::str::FromStr for BallCentering {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<BallCentering> {
+        match s {
+            "inner-outer" => Ok(BallCentering::InnerOuter),
+            "centroid" => Ok(BallCentering::Centroid),
+            _ => Err(Error::Parse(format!(
+                "unknown ball centring '{s}' (inner-outer or centroid)"
+            ))),
+        }
+    }
+}
+
+/// Parameters of the II estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntegralInvariant {
+    /// Ball radius `r`, Euclidean units (same as `h`).
+    pub radius: f64,
+    /// Ball centre.
+    pub centering: BallCentering,
+}
+
+/// Zeroth, first and second moments of a voxel set relative to an integer origin (voxel units).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Moments {
+    /// Number of voxels.
+    pub count: i64,
+    /// `Σ d` with `d` the voxel offset from the origin.
+    pub first: [i64; 3],
+    /// `Σ d dᵀ`.
+    pub second: [[i64; 3]; 3],
+}
+
+impl Moments {
+    /// The same moments relative to `origin − shift` (offsets grow by `shift`).
+    fn shifted(&self, shift: [i64; 3]) -> Moments {
+        let mut m = *self;
+        for i in 0..3 {
+            m.first[i] += self.count * shift[i];
+            for j in 0..3 {
+                m.second[i][j] += self.first[i] * shift[j]
+                    + shift[i] * self.first[j]
+                    + self.count * shift[i] * shift[j];
+            }
+        }
+        m
+    }
+
+    /// Covariance matrix `Σ d dᵀ / n − mean meanᵀ` (voxel units²).
+    pub fn covariance(&self) -> [[f64; 3]; 3] {
+        let n = self.count as f64;
+        let mean = self.first.map(|v| v as f64 / n);
+        let mut c = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                c[i][j] = self.second[i][j] as f64 / n - mean[i] * mean[j];
+            }
+        }
+        c
+    }
+}
+
+/// Eigenvector of the smallest eigenvalue of a symmetric 3×3 matrix, unit length.
+pub fn smallest_eigenvector(c: [[f64; 3]; 3]) -> [f64; 3] {
+    let m = Matrix3::from_fn(|i, j| c[i][j]);
+    let eig = SymmetricEigen::new(m);
+    let k = eig.eigenvalues.imin();
+    let v = eig.eigenvectors.column(k);
+    [v[0], v[1], v[2]]
+}
+
+/// The rows along x of a ball for one parity of its doubled centre: `(dy, dz, x_lo, x_hi)` offsets
+/// from `floor(centre)`, voxel `x` in `[x_lo, x_hi]`.
+#[derive(Clone, Debug)]
+struct BallRows(Vec<[i32; 4]>);
+
+impl BallRows {
+    /// Rows of the voxels `v` with `|2v − C|² ≤ 4R²`, `C = 2·floor(C/2) + parity`.
+    fn new(radius_voxels: f64, parity: [i64; 3]) -> BallRows {
+        let four_r2 = 4.0 * radius_voxels * radius_voxels;
+        let reach = radius_voxels.ceil() as i64 + 1;
+        let mut rows = Vec::new();
+        for dz in -reach..=reach {
+            let ez = 2 * dz - parity[2];
+            for dy in -reach..=reach {
+                let ey = 2 * dy - parity[1];
+                let rest = four_r2 - (ey * ey + ez * ez) as f64;
+                if rest < 0.0 {
+                    continue;
+                }
+                // Largest t with t² ≤ rest, exactly.
+                let mut t = rest.sqrt() as i64;
+                while ((t + 1) * (t + 1)) as f64 <= rest {
+                    t += 1;
+                }
+                while t > 0 && (t * t) as f64 > rest {
+                    t -= 1;
+                }
+                // 2x − px ∈ [−t, t].
+                let lo = (parity[0] - t + 1).div_euclid(2);
+                let hi = (parity[0] + t).div_euclid(2);
+                if lo <= hi {
+                    rows.push([dy as i32, dz as i32, lo as i32, hi as i32]);
+                }
+            }
+        }
+        BallRows(rows)
+    }
+}
+
+/// `Σ_{x=a}^{b} x` and `Σ_{x=a}^{b} x²` for integers `a ≤ b + 1` (polynomial identities, exact).
+#[inline]
+fn power_sums(a: i64, b: i64) -> (i64, i64) {
+    let h1 = |n: i64| n * (n + 1) / 2;
+    let h2 = |n: i64| n * (n + 1) * (2 * n + 1) / 6;
+    (h1(b) - h1(a - 1), h2(b) - h2(a - 1))
+}
+
+/// The inside voxels of each x-row of the volume as runs `[start, end)` (local x). Smooth shapes
+/// have one or two runs per row, so this takes a few bytes per row and stays in cache.
+struct RowRuns {
+    dims: [usize; 3],
+    row_start: Vec<u32>,
+    runs: Vec<[u32; 2]>,
+}
+
+impl RowRuns {
+    fn new(volume: &Volume) -> Result<RowRuns> {
+        let [nx, ny, nz] = volume.dims();
+        let voxels = volume.data();
+        let layers: Vec<(Vec<u32>, Vec<[u32; 2]>)> = (0..nz)
+            .into_par_iter()
+            .map(|z| {
+                let mut counts = Vec::with_capacity(ny);
+                let mut runs = Vec::new();
+                for y in 0..ny {
+                    let row = &voxels[nx * (y + ny * z)..nx * (y + ny * z) + nx];
+                    let before = runs.len();
+                    let mut x = 0;
+                    while x < nx {
+                        if row[x] == 0 {
+                            x += 1;
+                            continue;
+                        }
+                        let start = x;
+                        while x < nx && row[x] != 0 {
+                            x += 1;
+                        }
+                        runs.push([start as u32, x as u32]);
+                    }
+                    counts.push((runs.len() - before) as u32);
+                }
+                (counts, runs)
+            })
+            .collect();
+        let total: usize = layers.iter().map(|l| l.1.len()).sum();
+        if total >= u32::MAX as usize {
+            return Err(Error::TooLarge(format!("{total} voxel runs")));
+        }
+        let mut row_start = Vec::with_capacity(ny * nz + 1);
+        let mut runs = Vec::with_capacity(total);
+        row_start.push(0u32);
+        for (counts, r) in layers {
+            for c in counts {
+                let last = *row_start.last().unwrap_or(&0);
+                row_start.push(last + c);
+            }
+            runs.extend_from_slice(&r);
+        }
+        Ok(RowRuns {
+            dims: [nx, ny, nz],
+            row_start,
+            runs,
+        })
+    }
+
+    /// Moments of the inside voxels of a ball with rows `rows` around local origin `o`.
+    fn ball(&self, rows: &BallRows, o: [i64; 3]) -> Moments {
+        let [_, ny, nz] = self.dims.map(|d| d as i64);
+        let (mut sx, mut sxx, mut sy, mut syy, mut sz, mut szz) = (0i64, 0, 0, 0, 0, 0);
+        let (mut sxy, mut sxz, mut syz, mut n) = (0i64, 0, 0, 0);
+        for &[dy, dz, lo, hi] in &rows.0 {
+            let (y, z) = (o[1] + i64::from(dy), o[2] + i64::from(dz));
+            if y < 0 || z < 0 || y >= ny || z >= nz {
+                continue;
+            }
+            let r = (y + ny * z) as usize;
+            let runs = &self.runs[self.row_start[r] as usize..self.row_start[r + 1] as usize];
+            let (a, b) = (o[0] + i64::from(lo), o[0] + i64::from(hi));
+            let (mut c, mut s1, mut s2) = (0i64, 0i64, 0i64);
+            for run in runs {
+                let s = a.max(i64::from(run[0]));
+                let e = b.min(i64::from(run[1]) - 1);
+                if s <= e {
+                    // Offsets from the origin keep the sums small.
+                    let (p1, p2) = power_sums(s - o[0], e - o[0]);
+                    c += e - s + 1;
+                    s1 += p1;
+                    s2 += p2;
+                }
+            }
+            if c == 0 {
+                continue;
+            }
+            let (dy, dz) = (i64::from(dy), i64::from(dz));
+            n += c;
+            sx += s1;
+            sxx += s2;
+            sy += dy * c;
+            syy += dy * dy * c;
+            sz += dz * c;
+            szz += dz * dz * c;
+            sxy += dy * s1;
+            sxz += dz * s1;
+            syz += dy * dz * c;
+        }
+        Moments {
+            count: n,
+            first: [sx, sy, sz],
+            second: [[sxx, sxy, sxz], [sxy, syy, syz], [sxz, syz, szz]],
+        }
+    }
+}
+
+/// DGtal's default radius factor `k` (`r-radius` = 3 in `Shortcuts`).
+pub const DEFAULT_K: f64 = 3.0;
+/// DGtal's default exponent `α` in `r = k·h^α` (`alpha` = 0.33 in `Shortcuts`; the theory's 1/3).
+pub const DGTAL_ALPHA: f64 = 0.33;
+
+impl IntegralInvariant {
+    /// Radius `k·h^α` (Euclidean units) with inner/outer ball centring. `k > 0`, `0 ≤ α ≤ 1`.
+    pub fn new(k: f64, alpha: f64, h: f64) -> Result<IntegralInvariant> {
+        let k = ensure_positive("II radius factor k", k)?;
+        let h = ensure_positive("grid step h", h)?;
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(Error::InvalidArgument(format!(
+                "II exponent alpha must be in [0, 1], got {alpha}"
+            )));
+        }
+        Ok(IntegralInvariant {
+            radius: k * h.powf(alpha),
+            centering: BallCentering::default(),
+        })
+    }
+
+    /// DGtal's `Shortcuts` parameters: `r = 3·h^0.33`, inner/outer balls. With these, digilap
+    /// computes the same estimator as DGtal 1.4 (see the README for the measured accuracy).
+    pub fn dgtal(h: f64) -> Result<IntegralInvariant> {
+        IntegralInvariant::new(DEFAULT_K, DGTAL_ALPHA, h)
+    }
+
+    /// Ball radius in voxel units, validated (≥ 1 voxel, ≤ 4096 voxels).
+    fn radius_voxels(&self, h: f64) -> Result<f64> {
+        let r = ensure_positive("II radius", self.radius)? / h;
+        if !(1.0..=4096.0).contains(&r) {
+            return Err(Error::InvalidArgument(format!(
+                "II radius {} is {r} voxels at h = {h}; it must be between 1 and 4096 voxels",
+                self.radius
+            )));
+        }
+        Ok(r)
+    }
+
+    /// The doubled local centres (voxel units) of the balls of surfel `id`.
+    fn centres(&self, surface: &DigitalSurface, id: usize) -> ([i64; 3], Option<[i64; 3]>) {
+        let s = surface.surfel(id);
+        let o = surface.volume().origin();
+        let p = [0, 1, 2].map(|a| s.inner[a] - o[a]);
+        let q = [0, 1, 2].map(|a| s.outer()[a] - o[a]);
+        match self.centering {
+            BallCentering::InnerOuter => (p.map(|v| 2 * v), Some(q.map(|v| 2 * v))),
+            BallCentering::Centroid => ([0, 1, 2].map(|a| p[a] + q[a]), None),
+        }
+    }
+
+    /// Moments of the balls of every surfel (the second is empty for [`BallCentering::Centroid`]),
+    /// relative to its inner voxel (fast path).
+    pub fn moments(&self, surface: &DigitalSurface) -> Result<Vec<[Moments; 2]>> {
+        let volume = surface.volume();
+        let radius = self.radius_voxels(volume.h())?;
+        let runs = RowRuns::new(volume)?;
+        let tables: Vec<BallRows> = (0..8)
+            .map(|b| BallRows::new(radius, [b & 1, (b >> 1) & 1, (b >> 2) & 1]))
+            .collect();
+        // Balls are shared: a voxel is the inner (or outer) voxel of several surfels. Distinct
+        // centres are evaluated once, in (z, y, x) order for cache locality.
+        let mut centres: Vec<[i64; 3]> = (0..surface.len())
+            .flat_map(|id| {
+                let (c1, c2) = self.centres(surface, id);
+                std::iter::once(c1).chain(c2)
+            })
+            .map(|c| [c[2], c[1], c[0]])
+            .collect();
+        centres.par_sort_unstable();
+        centres.dedup();
+        let computed: Vec<Moments> = centres
+            .par_iter()
+            .map(|zyx| {
+                let c2 = [zyx[2], zyx[1], zyx[0]];
+                let parity = c2.map(|v| v.rem_euclid(2));
+                let o = c2.map(|v| v.div_euclid(2));
+                let t = &tables[(parity[0] + 2 * parity[1] + 4 * parity[2]) as usize];
+                runs.ball(t, o)
+            })
+            .collect();
+        let ball = |c2: [i64; 3], inner: [i64; 3]| {
+            let i = centres
+                .binary_search(&[c2[2], c2[1], c2[0]])
+                .expect("every centre was evaluated");
+            let o = c2.map(|v| v.div_euclid(2));
+            computed[i].shifted([0, 1, 2].map(|a| o[a] - inner[a]))
+        };
+        Ok((0..surface.len())
+            .into_par_iter()
+            .map(|id| self.surfel_moments(surface, id, &ball))
+            .collect())
+    }
+
+    fn surfel_moments(
+        &self,
+        surface: &DigitalSurface,
+        id: usize,
+        ball: &impl Fn([i64; 3], [i64; 3]) -> Moments,
+    ) -> [Moments; 2] {
+        let o = surface.volume().origin();
+        let inner = [0, 1, 2].map(|a| surface.surfel(id).inner[a] - o[a]);
+        let (c1, c2) = self.centres(surface, id);
+        [
+            ball(c1, inner),
+            c2.map(|c| ball(c, inner)).unwrap_or_default(),
+        ]
+    }
+
+    /// The naive reference: every voxel of each ball's bounding cube is tested, `O((r/h)³)`.
+    pub fn moments_naive(&self, surface: &DigitalSurface) -> Result<Vec<[Moments; 2]>> {
+        let volume = surface.volume();
+        let radius = self.radius_voxels(volume.h())?;
+        let four_r2 = 4.0 * radius * radius;
+        let reach = radius.ceil() as i64 + 1;
+        let ball = |c2: [i64; 3], inner: [i64; 3]| {
+            let mut m = Moments::default();
+            let o = c2.map(|v| v.div_euclid(2));
+            for z in o[2] - reach..=o[2] + reach {
+                for y in o[1] - reach..=o[1] + reach {
+                    for x in o[0] - reach..=o[0] + reach {
+                        let v = [x, y, z];
+                        let e = [0, 1, 2].map(|a| 2 * v[a] - c2[a]);
+                        if ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) as f64) > four_r2 {
+                            continue;
+                        }
+                        if !volume.is_inside_local(x, y, z) {
+                            continue;
+                        }
+                        let d = [0, 1, 2].map(|a| v[a] - inner[a]);
+                        m.count += 1;
+                        for i in 0..3 {
+                            m.first[i] += d[i];
+                            for j in 0..3 {
+                                m.second[i][j] += d[i] * d[j];
+                            }
+                        }
+                    }
+                }
+            }
+            m
+        };
+        Ok((0..surface.len())
+            .into_par_iter()
+            .map(|id| self.surfel_moments(surface, id, &ball))
+            .collect())
+    }
+
+    /// II normals of every surfel, oriented like the trivial normals.
+    pub fn normals(&self, surface: &DigitalSurface) -> Result<Vec<[f64; 3]>> {
+        let moments = self.moments(surface)?;
+        Ok(moments
+            .par_iter()
+            .enumerate()
+            .map(|(id, m)| {
+                let trivial = surface.trivial_normal(id);
+                let n = smallest_eigenvector(surfel_covariance(m));
+                orient(n, trivial, inward_offset(m, trivial))
+            })
+            .collect())
+    }
+}
+
+/// Mean offset of the balls' inside voxels from the surfel centroid (voxel units): it points
+/// into the shape.
+fn inward_offset(balls: &[Moments; 2], trivial: [f64; 3]) -> [f64; 3] {
+    let mut d = [0.0; 3];
+    for m in balls.iter().filter(|m| m.count > 0) {
+        for a in 0..3 {
+            // Moments are relative to the inner voxel; the centroid is half a voxel outward.
+            d[a] += m.first[a] as f64 / m.count as f64 - 0.5 * trivial[a];
+        }
+    }
+    d
+}
+
+/// Orients the eigenvector like the trivial normal where that is unambiguous (angle < 60°);
+/// otherwise — a voxel sticking out of a smooth surface has trivial normals perpendicular to the
+/// true one — away from the inside mass of the balls, and like the trivial normal as last resort.
+fn orient(n: [f64; 3], trivial: [f64; 3], inward: [f64; 3]) -> [f64; 3] {
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let t = dot(n, trivial);
+    let flip = if t.abs() >= 0.5 {
+        t < 0.0
+    } else {
+        let i = dot(n, inward);
+        if i != 0.0 {
+            i > 0.0
+        } else {
+            t < 0.0
+        }
+    };
+    if flip {
+        n.map(|v| -v)
+    } else {
+        n
+    }
+}
+
+/// The mean of the covariance matrices of a surfel's non-empty balls (DGtal averages the inner
+/// and outer balls' covariances; the covariance of their union would add the spread between the
+/// two centres along the trivial normal and bias the estimate).
+pub fn surfel_covariance(balls: &[Moments; 2]) -> [[f64; 3]; 3] {
+    let mut c = [[0.0; 3]; 3];
+    let used: Vec<&Moments> = balls.iter().filter(|m| m.count > 0).collect();
+    for m in &used {
+        let cm = m.covariance();
+        for i in 0..3 {
+            for j in 0..3 {
+                c[i][j] += cm[i][j] / used.len() as f64;
+            }
+        }
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::digitize;
+    use crate::shape::{parse_shape, Sphere};
+    use crate::surface::Adjacency;
+
+    #[test]
+    fn ball_rows_count_lattice_points_exactly() {
+        for (r, parity) in [
+            (3.0, [0, 0, 0]),
+            (2.5, [1, 0, 0]),
+            (4.2, [0, 1, 1]),
+            (1.0, [1, 1, 1]),
+        ] {
+            let rows = BallRows::new(r, parity);
+            let count: i64 = rows.0.iter().map(|t| i64::from(t[3] - t[2] + 1)).sum();
+            let mut brute = 0;
+            let reach = 6;
+            for z in -reach..=reach {
+                for y in -reach..=reach {
+                    for x in -reach..=reach {
+                        let e = [2 * x - parity[0], 2 * y - parity[1], 2 * z - parity[2]];
+                        if ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) as f64) <= 4.0 * r * r {
+                            brute += 1;
+                        }
+                    }
+                }
+            }
+            assert_eq!(count, brute, "r = {r}, parity {parity:?}");
+        }
+        // The radius-3 ball around a lattice point has 123 lattice points.
+        let rows = BallRows::new(3.0, [0, 0, 0]);
+        assert_eq!(
+            rows.0
+                .iter()
+                .map(|t| i64::from(t[3] - t[2] + 1))
+                .sum::<i64>(),
+            123
+        );
+    }
+
+    #[test]
+    fn fast_moments_equal_the_naive_reference() {
+        for (spec, h) in [
+            ("sphere", 0.2),
+            ("torus:R=1,r=0.4", 0.1),
+            ("cube:a=0.8,rx=20,ry=5", 0.15),
+        ] {
+            let shape = parse_shape(spec).unwrap();
+            let v = digitize(shape.as_ref(), h, None).unwrap();
+            let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+            for centering in [BallCentering::InnerOuter, BallCentering::Centroid] {
+                let ii = IntegralInvariant {
+                    radius: 3.0 * h.cbrt(),
+                    centering,
+                };
+                let fast = ii.moments(&s).unwrap();
+                let naive = ii.moments_naive(&s).unwrap();
+                assert_eq!(fast, naive, "{spec} {centering:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn balls_leaving_the_volume_see_outside() {
+        // A full 6³ block touching every face: balls are clipped by the box, never read outside.
+        let v = Volume::from_mask([6, 6, 6], [0; 3], 1.0, &[1; 216]).unwrap();
+        let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+        let ii = IntegralInvariant {
+            radius: 2.5,
+            centering: BallCentering::InnerOuter,
+        };
+        assert_eq!(ii.moments(&s).unwrap(), ii.moments_naive(&s).unwrap());
+        // Normals at face centres are the face normals.
+        let n = ii.normals(&s).unwrap();
+        let id = s.find([3, 3, 5], [0, 0, 1]).unwrap() as usize;
+        assert!((n[id][2] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_degenerate_radii() {
+        let v = digitize(&Sphere::unit(), 0.1, None).unwrap();
+        let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+        for radius in [0.05, f64::NAN, -1.0, 1e6] {
+            let ii = IntegralInvariant {
+                radius,
+                centering: BallCentering::Centroid,
+            };
+            assert!(ii.moments(&s).is_err(), "{radius}");
+        }
+    }
+}
