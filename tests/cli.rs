@@ -131,3 +131,62 @@ fn bad_input_is_a_message_and_a_nonzero_exit() {
         assert!(!out.stderr.is_empty(), "{args:?} gave no message");
     }
 }
+
+#[test]
+fn normals_json_reports_area_and_angles() {
+    let v = json(&[
+        "normals",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--estimator",
+        "ii",
+        "--json",
+    ]);
+    assert_eq!(v["n"], 1854);
+    let area = v["area"].as_f64().unwrap();
+    assert!((area - 4.0 * std::f64::consts::PI).abs() < 0.2);
+    assert!((v["area_exact"].as_f64().unwrap() - 4.0 * std::f64::consts::PI).abs() < 1e-12);
+    assert!(v["area_error"].as_f64().unwrap().abs() < 0.02);
+    assert!(v["angle_mean_deg"].as_f64().unwrap() < 1.0);
+    assert!(v["angle_max_deg"].as_f64().unwrap() < 2.0);
+    assert!(v["seconds"].as_f64().unwrap() >= 0.0);
+    let t = json(&[
+        "normals",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--estimator",
+        "trivial",
+        "--json",
+    ]);
+    assert!(t["area"].as_f64().unwrap() / (4.0 * std::f64::consts::PI) > 1.4);
+    // Volumes have no exact geometry: only n, area, seconds.
+    let vol = format!("{}/../shared/data/cat10.vol", env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cat.ply");
+    let c = json(&[
+        "normals",
+        "--vol",
+        &vol,
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(c["n"], 3966);
+    assert!(c.get("angle_mean_deg").is_none());
+    let header = std::fs::read(&out).unwrap();
+    let header = String::from_utf8_lossy(&header[..600]);
+    assert!(header.contains("property float mu\n") && header.contains("property float nx\n"));
+    // Exact normals need a shape.
+    assert!(
+        !digilap(&["normals", "--vol", &vol, "--estimator", "exact"])
+            .status
+            .success()
+    );
+    assert!(!digilap(&["normals", "--shape", "sphere", "--ii-k", "nan"])
+        .status
+        .success());
+}

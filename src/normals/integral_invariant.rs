@@ -110,10 +110,14 @@ pub fn smallest_eigenvector(c: [[f64; 3]; 3]) -> [f64; 3] {
     [v[0], v[1], v[2]]
 }
 
-/// The rows along x of a ball for one parity of its doubled centre: `(dy, dz, x_lo, x_hi)` offsets
-/// from `floor(centre)`, voxel `x` in `[x_lo, x_hi]`.
+/// The rows along x of a ball for one parity of its doubled centre, grouped by plane: offsets
+/// `(dy, x_lo, x_hi)` from `floor(centre)`, voxel `x` in `[x_lo, x_hi]`.
 #[derive(Clone, Debug)]
-struct BallRows(Vec<[i32; 4]>);
+struct BallRows {
+    /// `(dz, first row, end row)` per plane.
+    planes: Vec<(i32, usize, usize)>,
+    rows: Vec<[i32; 3]>,
+}
 
 impl BallRows {
     /// Rows of the voxels `v` with `|2v − C|² ≤ 4R²`, `C = 2·floor(C/2) + parity`.
@@ -121,8 +125,10 @@ impl BallRows {
         let four_r2 = 4.0 * radius_voxels * radius_voxels;
         let reach = radius_voxels.ceil() as i64 + 1;
         let mut rows = Vec::new();
+        let mut planes = Vec::new();
         for dz in -reach..=reach {
             let ez = 2 * dz - parity[2];
+            let first = rows.len();
             for dy in -reach..=reach {
                 let ey = 2 * dy - parity[1];
                 let rest = four_r2 - (ey * ey + ez * ez) as f64;
@@ -141,11 +147,19 @@ impl BallRows {
                 let lo = (parity[0] - t + 1).div_euclid(2);
                 let hi = (parity[0] + t).div_euclid(2);
                 if lo <= hi {
-                    rows.push([dy as i32, dz as i32, lo as i32, hi as i32]);
+                    rows.push([dy as i32, lo as i32, hi as i32]);
                 }
             }
+            if rows.len() > first {
+                planes.push((dz as i32, first, rows.len()));
+            }
         }
-        BallRows(rows)
+        BallRows { planes, rows }
+    }
+
+    #[cfg(test)]
+    fn voxel_count(&self) -> i64 {
+        self.rows.iter().map(|t| i64::from(t[2] - t[1] + 1)).sum()
     }
 }
 
@@ -216,44 +230,58 @@ impl RowRuns {
     }
 
     /// Moments of the inside voxels of a ball with rows `rows` around local origin `o`.
-    fn ball(&self, rows: &BallRows, o: [i64; 3]) -> Moments {
+    fn ball(&self, ball: &BallRows, o: [i64; 3]) -> Moments {
         let [_, ny, nz] = self.dims.map(|d| d as i64);
         let (mut sx, mut sxx, mut sy, mut syy, mut sz, mut szz) = (0i64, 0, 0, 0, 0, 0);
         let (mut sxy, mut sxz, mut syz, mut n) = (0i64, 0, 0, 0);
-        for &[dy, dz, lo, hi] in &rows.0 {
-            let (y, z) = (o[1] + i64::from(dy), o[2] + i64::from(dz));
-            if y < 0 || z < 0 || y >= ny || z >= nz {
+        for &(dz, first, end) in &ball.planes {
+            let z = o[2] + i64::from(dz);
+            if z < 0 || z >= nz {
                 continue;
             }
-            let r = (y + ny * z) as usize;
-            let runs = &self.runs[self.row_start[r] as usize..self.row_start[r + 1] as usize];
-            let (a, b) = (o[0] + i64::from(lo), o[0] + i64::from(hi));
-            let (mut c, mut s1, mut s2) = (0i64, 0i64, 0i64);
-            for run in runs {
-                let s = a.max(i64::from(run[0]));
-                let e = b.min(i64::from(run[1]) - 1);
-                if s <= e {
-                    // Offsets from the origin keep the sums small.
-                    let (p1, p2) = power_sums(s - o[0], e - o[0]);
-                    c += e - s + 1;
-                    s1 += p1;
-                    s2 += p2;
+            // Per-plane partial sums; the dz factors are applied once per plane.
+            let (mut pc, mut p1, mut p2, mut py, mut pyy, mut pxy) = (0i64, 0, 0, 0, 0, 0);
+            for &[dy, lo, hi] in &ball.rows[first..end] {
+                let y = o[1] + i64::from(dy);
+                if y < 0 || y >= ny {
+                    continue;
+                }
+                let r = (y + ny * z) as usize;
+                let runs = &self.runs[self.row_start[r] as usize..self.row_start[r + 1] as usize];
+                let (a, b) = (o[0] + i64::from(lo), o[0] + i64::from(hi));
+                let (mut c, mut s1, mut s2) = (0i64, 0i64, 0i64);
+                for run in runs {
+                    let s = a.max(i64::from(run[0]));
+                    let e = b.min(i64::from(run[1]) - 1);
+                    if s <= e {
+                        // Offsets from the origin keep the sums small.
+                        let (q1, q2) = power_sums(s - o[0], e - o[0]);
+                        c += e - s + 1;
+                        s1 += q1;
+                        s2 += q2;
+                    }
+                }
+                if c != 0 {
+                    let dy = i64::from(dy);
+                    pc += c;
+                    p1 += s1;
+                    p2 += s2;
+                    py += dy * c;
+                    pyy += dy * dy * c;
+                    pxy += dy * s1;
                 }
             }
-            if c == 0 {
-                continue;
-            }
-            let (dy, dz) = (i64::from(dy), i64::from(dz));
-            n += c;
-            sx += s1;
-            sxx += s2;
-            sy += dy * c;
-            syy += dy * dy * c;
-            sz += dz * c;
-            szz += dz * dz * c;
-            sxy += dy * s1;
-            sxz += dz * s1;
-            syz += dy * dz * c;
+            let dz = i64::from(dz);
+            n += pc;
+            sx += p1;
+            sxx += p2;
+            sy += py;
+            syy += pyy;
+            sxy += pxy;
+            sz += dz * pc;
+            szz += dz * dz * pc;
+            sxz += dz * p1;
+            syz += dz * py;
         }
         Moments {
             count: n,
@@ -494,8 +522,7 @@ mod tests {
             (4.2, [0, 1, 1]),
             (1.0, [1, 1, 1]),
         ] {
-            let rows = BallRows::new(r, parity);
-            let count: i64 = rows.0.iter().map(|t| i64::from(t[3] - t[2] + 1)).sum();
+            let count = BallRows::new(r, parity).voxel_count();
             let mut brute = 0;
             let reach = 6;
             for z in -reach..=reach {
@@ -511,14 +538,7 @@ mod tests {
             assert_eq!(count, brute, "r = {r}, parity {parity:?}");
         }
         // The radius-3 ball around a lattice point has 123 lattice points.
-        let rows = BallRows::new(3.0, [0, 0, 0]);
-        assert_eq!(
-            rows.0
-                .iter()
-                .map(|t| i64::from(t[3] - t[2] + 1))
-                .sum::<i64>(),
-            123
-        );
+        assert_eq!(BallRows::new(3.0, [0, 0, 0]).voxel_count(), 123);
     }
 
     #[test]
