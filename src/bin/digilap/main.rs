@@ -3,6 +3,7 @@
 //! Every command accepts `--json` and then prints exactly one JSON object on stdout; otherwise it
 //! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
 
+mod eval_cmd;
 mod input;
 mod normals_cmd;
 mod surface_cmd;
@@ -31,6 +32,8 @@ enum Command {
     Export(surface_cmd::ExportArgs),
     /// Estimate surfel normals (trivial, exact, integral invariant) and measures μ.
     Normals(normals_cmd::NormalsArgs),
+    /// Apply a Laplace–Beltrami operator to a function and compare with the exact Laplacian.
+    Eval(eval_cmd::EvalArgs),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +42,7 @@ fn main() -> ExitCode {
         Command::Surface(a) => surface_cmd::surface(&a),
         Command::Export(a) => surface_cmd::export(&a),
         Command::Normals(a) => normals_cmd::normals(&a),
+        Command::Eval(a) => eval_cmd::eval(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

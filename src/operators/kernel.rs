@@ -1,0 +1,490 @@
+//! Gaussian-kernel Laplacians: the paper's heat operator `L_h^*` (eqs. 10–11) and Belkin et
+//! al.'s mesh Laplacian (eq. 9).
+//!
+//! Both are `(L u)_i = c Σ_j K_ij w_j (u_j − u_i)` with `K_ij = exp(−|x_i − x_j|²/4t)`,
+//! `c = 1/(4πt²)`: for `heat` the points are surfel centroids and `w = μ`; for `mesh` the points
+//! are dual-mesh vertices and `w` their barycentric areas (⅓ of the incident triangles, which is
+//! eq. 9's face sum regrouped by vertex). Hence `diag(w)·L = c (W K W − diag(…))` is symmetric,
+//! `L·1 = 0`, off-diagonals `c K_ij w_j ≥ 0` (POS), and `−diag(w)·L` is a weighted graph
+//! Laplacian, positive semi-definite.
+//!
+//! **Evaluation.** [`KernelEvaluation::Exact`] sums over all pairs (`O(N²)`, parallel): the
+//! reference. When the points lie on a lattice (surfel centroids lie on `(h/2)Z³`), the kernel
+//! factorises into per-axis tables `K = E[|dx|]·E[|dy|]·E[|dz|]` and no `exp` is evaluated in the
+//! loop. [`KernelEvaluation::Truncated`] skips pairs farther than a radius `R` chosen from the
+//! tolerance and *verified a posteriori*: the skipped terms are bounded by
+//! `B = c·e^{−R²/4t}·Σw·osc(u)` per entry, and `R` grows until `B ≤ ε·(max|Lu| − B)`, i.e. until
+//! `max |fast − exact| ≤ ε·max |exact|` is guaranteed. In the paper's regime (σ = √(2t) ≈ 0.2 on
+//! the unit sphere) `R` covers most of the surface and truncation saves little; smaller `t`
+//! (e.g. DGtal's) benefits. Sums take the differences `u_j − u_i` inside, so the O(t)
+//! cancellation between the two halves of the Laplacian costs no accuracy.
+
+use super::{check_apply, CsrMatrix, LaplaceOperator};
+use crate::dual_mesh::DualMesh;
+use crate::error::{ensure_positive, Error, Result};
+use crate::measures::SurfelMeasures;
+use crate::shape::ImplicitShape;
+use crate::surface::DigitalSurface;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// How kernel sums are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum KernelEvaluation {
+    /// All pairs, no approximation (the reference).
+    Exact,
+    /// Pairs within a tolerance-derived radius, with `max |Lu − L_exact u| ≤ ε·max |L_exact u|`
+    /// guaranteed for every applied vector.
+    Truncated {
+        /// The relative tolerance ε (finite, > 0).
+        tolerance: f64,
+    },
+}
+
+/// Point coordinates: integer lattice coordinates (points = step·coords) or general positions.
+#[derive(Clone, Debug)]
+enum Geometry {
+    Lattice { coords: [Vec<i32>; 3], step: f64 },
+    Points { coords: [Vec<f64>; 3] },
+}
+
+/// A Gaussian-kernel Laplacian (`heat`, `mesh`, `mesh-projected`).
+#[derive(Clone, Debug)]
+pub struct KernelOperator {
+    name: String,
+    t: f64,
+    c: f64,
+    weights: Vec<f64>,
+    geometry: Geometry,
+    evaluation: KernelEvaluation,
+    /// Per-axis kernel table for lattice geometry: `table[d] = exp(−(step·d)²/4t)`.
+    table: Vec<f64>,
+    /// Bounding-box diagonal of the points.
+    diameter: f64,
+}
+
+impl KernelOperator {
+    /// The paper's `L_h^*`: surfel centroids with measures μ, time `t`.
+    pub fn heat(
+        surface: &DigitalSurface,
+        measures: &SurfelMeasures,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        if measures.values().len() != surface.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} measures for {} surfels",
+                measures.values().len(),
+                surface.len()
+            )));
+        }
+        let geometry = centroid_lattice(surface);
+        KernelOperator::build("heat", geometry, measures.values().to_vec(), t, evaluation)
+    }
+
+    /// Belkin et al.'s `L_MESH` on the dual mesh (vertices = surfel centroids), barycentric
+    /// vertex areas.
+    pub fn mesh(
+        surface: &DigitalSurface,
+        mesh: &DualMesh,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        if mesh.vertex_count() != surface.len() {
+            return Err(Error::InvalidArgument("mesh and surface differ".into()));
+        }
+        let areas = barycentric_areas(mesh.positions(), mesh.triangles());
+        KernelOperator::build("mesh", centroid_lattice(surface), areas, t, evaluation)
+    }
+
+    /// `L_MESH^P`: the dual mesh with its vertices projected onto `shape` (areas of the
+    /// projected triangles).
+    pub fn mesh_projected(
+        mesh: &DualMesh,
+        shape: &dyn ImplicitShape,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        let projected: Vec<[f64; 3]> = mesh
+            .positions()
+            .par_iter()
+            .map(|&p| shape.project(p))
+            .collect();
+        let areas = barycentric_areas(&projected, mesh.triangles());
+        let coords = [0, 1, 2].map(|a| projected.iter().map(|p| p[a]).collect());
+        KernelOperator::build(
+            "mesh-projected",
+            Geometry::Points { coords },
+            areas,
+            t,
+            evaluation,
+        )
+    }
+
+    /// A kernel Laplacian on arbitrary points with weights (areas), e.g. a caller's mesh.
+    pub fn from_points(
+        points: &[[f64; 3]],
+        weights: Vec<f64>,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        if weights.len() != points.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} weights for {} points",
+                weights.len(),
+                points.len()
+            )));
+        }
+        if points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidArgument("points must be finite".into()));
+        }
+        let coords = [0, 1, 2].map(|a| points.iter().map(|p| p[a]).collect());
+        KernelOperator::build(
+            "kernel",
+            Geometry::Points { coords },
+            weights,
+            t,
+            evaluation,
+        )
+    }
+
+    fn build(
+        name: &str,
+        geometry: Geometry,
+        weights: Vec<f64>,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        let t = ensure_positive("kernel time t", t)?;
+        if let KernelEvaluation::Truncated { tolerance } = evaluation {
+            ensure_positive("kernel tolerance", tolerance)?;
+        }
+        if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+            return Err(Error::InvalidArgument(format!(
+                "weight {i} = {} must be finite and ≥ 0",
+                weights[i]
+            )));
+        }
+        let (table, diameter) = match &geometry {
+            Geometry::Lattice { coords, step } => {
+                let mut span = 0i64;
+                let mut diag2 = 0.0;
+                for c in coords {
+                    let (lo, hi) = c
+                        .iter()
+                        .fold((i32::MAX, i32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                    let s = if c.is_empty() {
+                        0
+                    } else {
+                        i64::from(hi) - i64::from(lo)
+                    };
+                    span = span.max(s);
+                    diag2 += (s as f64 * step).powi(2);
+                }
+                let table = (0..=span)
+                    .map(|d| (-(d as f64 * step).powi(2) / (4.0 * t)).exp())
+                    .collect();
+                (table, diag2.sqrt())
+            }
+            Geometry::Points { coords } => {
+                let mut diag2 = 0.0;
+                for c in coords {
+                    let (lo, hi) = c
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                            (a.min(v), b.max(v))
+                        });
+                    if lo <= hi {
+                        diag2 += (hi - lo).powi(2);
+                    }
+                }
+                (Vec::new(), diag2.sqrt())
+            }
+        };
+        Ok(KernelOperator {
+            name: name.to_string(),
+            t,
+            c: 1.0 / (4.0 * PI * t * t),
+            weights,
+            geometry,
+            evaluation,
+            table,
+            diameter,
+        })
+    }
+
+    /// The kernel time `t`.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// How sums are evaluated.
+    pub fn evaluation(&self) -> KernelEvaluation {
+        self.evaluation
+    }
+
+    /// The same operator with another evaluation strategy.
+    pub fn with_evaluation(mut self, evaluation: KernelEvaluation) -> Result<KernelOperator> {
+        if let KernelEvaluation::Truncated { tolerance } = evaluation {
+            ensure_positive("kernel tolerance", tolerance)?;
+        }
+        self.evaluation = evaluation;
+        Ok(self)
+    }
+
+    /// The same points and weights at another time `t` (used by [`super::Extrapolated`]).
+    pub fn with_time(&self, t: f64) -> Result<KernelOperator> {
+        KernelOperator::build(
+            &self.name,
+            self.geometry.clone(),
+            self.weights.clone(),
+            t,
+            self.evaluation,
+        )
+    }
+
+    fn len_points(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// `K(i, j)` for the pair.
+    #[inline]
+    fn kernel(&self, i: usize, j: usize) -> f64 {
+        match &self.geometry {
+            Geometry::Lattice { coords, .. } => {
+                let d = |a: usize| (coords[a][i] - coords[a][j]).unsigned_abs() as usize;
+                self.table[d(0)] * self.table[d(1)] * self.table[d(2)]
+            }
+            Geometry::Points { coords } => {
+                let d2: f64 = (0..3).map(|a| (coords[a][i] - coords[a][j]).powi(2)).sum();
+                (-d2 / (4.0 * self.t)).exp()
+            }
+        }
+    }
+
+    /// Squared distance of the pair (length units²).
+    #[inline]
+    fn dist2(&self, i: usize, j: usize) -> f64 {
+        match &self.geometry {
+            Geometry::Lattice { coords, step } => {
+                let d2: i64 = (0..3)
+                    .map(|a| i64::from(coords[a][i] - coords[a][j]).pow(2))
+                    .sum();
+                d2 as f64 * step * step
+            }
+            Geometry::Points { coords } => {
+                (0..3).map(|a| (coords[a][i] - coords[a][j]).powi(2)).sum()
+            }
+        }
+    }
+
+    /// `Σ_j K_ij w_j (u_j − u_i)` over all `j`, or over `j` within `radius`.
+    fn row_sum(&self, i: usize, u: &[f64], radius2: Option<f64>) -> f64 {
+        let n = self.len_points();
+        let ui = u[i];
+        let mut acc = 0.0;
+        match (&self.geometry, radius2) {
+            (Geometry::Lattice { coords, .. }, None) => {
+                let (xi, yi, zi) = (coords[0][i], coords[1][i], coords[2][i]);
+                let t = &self.table;
+                for j in 0..n {
+                    let k = t[(coords[0][j] - xi).unsigned_abs() as usize]
+                        * t[(coords[1][j] - yi).unsigned_abs() as usize]
+                        * t[(coords[2][j] - zi).unsigned_abs() as usize];
+                    acc += k * self.weights[j] * (u[j] - ui);
+                }
+            }
+            (_, None) => {
+                for j in 0..n {
+                    acc += self.kernel(i, j) * self.weights[j] * (u[j] - ui);
+                }
+            }
+            (_, Some(r2)) => {
+                for j in 0..n {
+                    if self.dist2(i, j) <= r2 {
+                        acc += self.kernel(i, j) * self.weights[j] * (u[j] - ui);
+                    }
+                }
+            }
+        }
+        acc
+    }
+
+    /// `out = L u` summing pairs within `radius` (all pairs for `None`).
+    fn apply_with_radius(&self, u: &[f64], out: &mut [f64], radius2: Option<f64>) {
+        out.par_iter_mut()
+            .enumerate()
+            .for_each(|(i, o)| *o = self.c * self.row_sum(i, u, radius2));
+    }
+}
+
+fn centroid_lattice(surface: &DigitalSurface) -> Geometry {
+    // Centroid = (h/2)·(K − 1) with K the Khalimsky coordinates.
+    let mut coords = [Vec::new(), Vec::new(), Vec::new()];
+    for id in 0..surface.len() {
+        let k = surface.surfel(id).khalimsky();
+        for a in 0..3 {
+            coords[a].push((k[a] - 1) as i32);
+        }
+    }
+    Geometry::Lattice {
+        coords,
+        step: 0.5 * surface.h(),
+    }
+}
+
+/// One third of the incident triangle areas per vertex.
+pub(crate) fn barycentric_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut areas = vec![0.0; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|v| positions[v as usize]);
+        let (u, v) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        let cr = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let area = 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+        for &v in t {
+            areas[v as usize] += area / 3.0;
+        }
+    }
+    areas
+}
+
+impl LaplaceOperator for KernelOperator {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn parameters(&self) -> String {
+        match self.evaluation {
+            KernelEvaluation::Exact => format!("t={},evaluation=exact", self.t),
+            KernelEvaluation::Truncated { tolerance } => {
+                format!("t={},evaluation=truncated,tolerance={tolerance}", self.t)
+            }
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.len_points()
+    }
+
+    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
+        check_apply(self.len(), u, out)?;
+        let tolerance = match self.evaluation {
+            KernelEvaluation::Exact => {
+                self.apply_with_radius(u, out, None);
+                return Ok(());
+            }
+            KernelEvaluation::Truncated { tolerance } => tolerance,
+        };
+        let (lo, hi) = u
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let osc = if self.is_empty() { 0.0 } else { hi - lo };
+        let total_w: f64 = self.weights.iter().sum();
+        let scale = self.c * total_w * osc;
+        // Start where the bound is ε·t·osc (|Lu| is typically O(osc)); grow by e^{-7} steps.
+        let mut exponent = (scale / (tolerance * osc.max(f64::MIN_POSITIVE) * self.t))
+            .ln()
+            .max(1.0);
+        loop {
+            let r2 = 4.0 * self.t * exponent;
+            if r2.sqrt() >= self.diameter {
+                self.apply_with_radius(u, out, None);
+                return Ok(());
+            }
+            self.apply_with_radius(u, out, Some(r2));
+            let bound = scale * (-exponent).exp();
+            let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if bound * (1.0 + tolerance) <= tolerance * max_out || bound == 0.0 {
+                return Ok(());
+            }
+            exponent += 7.0;
+        }
+    }
+
+    fn diagonal(&self) -> Vec<f64> {
+        let n = self.len();
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let s: f64 = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| self.kernel(i, j) * self.weights[j])
+                    .sum();
+                -self.c * s
+            })
+            .collect()
+    }
+
+    fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix> {
+        let drop = crate::error::ensure_finite("drop tolerance", drop_tolerance)?.max(0.0);
+        let n = self.len();
+        let kept: usize = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| j != i && self.kernel(i, j) >= drop)
+                    .count()
+                    + 1
+            })
+            .sum();
+        const MAX_NNZ: usize = 1 << 28;
+        if kept > MAX_NNZ {
+            return Err(Error::TooLarge(format!(
+                "{kept} entries at drop tolerance {drop_tolerance} (limit {MAX_NNZ}); raise the tolerance"
+            )));
+        }
+        let rows: Vec<(Vec<u32>, Vec<f64>)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut cols = Vec::new();
+                let mut vals = Vec::new();
+                let mut kept_sum = 0.0;
+                for j in 0..n {
+                    if j == i {
+                        cols.push(j as u32);
+                        vals.push(0.0);
+                        continue;
+                    }
+                    let v = self.c * self.kernel(i, j) * self.weights[j];
+                    if self.kernel(i, j) >= drop {
+                        cols.push(j as u32);
+                        vals.push(v);
+                        kept_sum += v;
+                    }
+                }
+                // The diagonal balances the kept entries: rows sum to zero.
+                let d = cols.iter().position(|&c| c as usize == i).unwrap_or(0);
+                vals[d] = -kept_sum;
+                (cols, vals)
+            })
+            .collect();
+        let mut row_ptr = Vec::with_capacity(n + 1);
+        row_ptr.push(0);
+        let mut cols = Vec::with_capacity(kept);
+        let mut vals = Vec::with_capacity(kept);
+        for (c, v) in rows {
+            cols.extend(c);
+            vals.extend(v);
+            row_ptr.push(cols.len());
+        }
+        Ok(CsrMatrix {
+            n,
+            row_ptr,
+            cols,
+            vals,
+        })
+    }
+}

@@ -1,0 +1,280 @@
+//! Discrete Laplace–Beltrami operators on digital surfaces and their dual meshes.
+//!
+//! **Sign convention (all operators):** `L` approximates `Δ = div ∇`, negative semi-definite on
+//! the continuous side: `L·1 = 0`, and for the positive-weight operators off-diagonal entries are
+//! ≥ 0 and the diagonal ≤ 0. Every operator comes with a weight vector `w` (unit weights, vertex
+//! areas or surfel measures) such that `diag(w)·L` is symmetric, i.e. `L` is self-adjoint for the
+//! inner product `⟨u, v⟩_w = Σ w_i u_i v_i`, and `−diag(w)·L` is positive semi-definite for the
+//! positive-weight operators.
+//!
+//! | operator | acts on | size | sparsity | POS |
+//! |---|---|---|---|---|
+//! | [`Combinatorial`] (`combi`, eq. 2) | surfels, surfel adjacency | N | 5 per row | yes |
+//! | [`Cotan`] (`cotan`, eq. 4) | dual-mesh vertices | N | ~7 per row | no (obtuse angles) |
+//! | [`KernelOperator`] `mesh` (eq. 9) | dual-mesh vertices, vertex areas | N | dense | yes |
+//! | [`KernelOperator`] `mesh-projected` | vertices projected on the shape | N | dense | yes |
+//! | [`KernelOperator`] `heat` (`L_h^*`, eqs. 10–11) | surfel centroids, measures μ | N | dense | yes |
+//! | [`Extrapolated`] `heat-extrapolated` (`2L_{t/2} − L_t`) | as `heat` | N | dense | no |
+
+mod combinatorial;
+mod cotan;
+mod csr;
+mod extrapolated;
+mod kernel;
+
+pub use combinatorial::Combinatorial;
+pub use cotan::{Cotan, VertexArea};
+pub use csr::CsrMatrix;
+pub use extrapolated::Extrapolated;
+pub use kernel::{KernelEvaluation, KernelOperator};
+
+use crate::error::{Error, Result};
+
+/// The common interface of every Laplace–Beltrami operator (sign: `Δ = div ∇`, `L·1 = 0`).
+pub trait LaplaceOperator: Send + Sync {
+    /// Short name (`combi`, `cotan`, `mesh`, `mesh-projected`, `heat`, `heat-extrapolated`).
+    fn name(&self) -> &str;
+
+    /// Parameters as text, e.g. `t=0.029240,evaluation=exact`.
+    fn parameters(&self) -> String;
+
+    /// Size `n` of the (square) operator.
+    fn len(&self) -> usize;
+
+    /// Whether the operator is empty.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// `out = L·u`. Both slices must have length `n` and `u` must be finite. Parallel.
+    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()>;
+
+    /// The diagonal of `L` (≤ 0 for positive-weight operators).
+    fn diagonal(&self) -> Vec<f64>;
+
+    /// The weights `w` with `diag(w)·L` symmetric (units: area, or 1 for `combi`).
+    fn weights(&self) -> &[f64];
+
+    /// `L` as a sparse matrix. Sparse operators are exact; kernel operators keep the entries
+    /// whose kernel factor `exp(−d²/4t)` is ≥ `drop_tolerance` (0 keeps all) and set the
+    /// diagonal to minus the kept off-diagonals, so that rows still sum to zero.
+    fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix>;
+}
+
+/// Checks the lengths and finiteness of an `apply` call.
+pub(crate) fn check_apply(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
+    if u.len() != n || out.len() != n {
+        return Err(Error::InvalidArgument(format!(
+            "operator of size {n} applied to a vector of length {} into one of length {}",
+            u.len(),
+            out.len()
+        )));
+    }
+    if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+        return Err(Error::InvalidArgument(format!(
+            "input value {i} is {} (not finite)",
+            u[i]
+        )));
+    }
+    Ok(())
+}
+
+/// `L·u` into a new vector.
+pub fn apply_to_vec(op: &dyn LaplaceOperator, u: &[f64]) -> Result<Vec<f64>> {
+    let mut out = vec![0.0; op.len()];
+    op.apply(u, &mut out)?;
+    Ok(out)
+}
+
+/// The kernel time `t` of the heat operators: the paper's `0.1·h^{1/3}`, DGtal's `0.1·h^{2/3}`,
+/// or an explicit value (squared length units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum KernelTime {
+    /// `t = 0.1·h^{1/3}` (paper, section 4).
+    Paper,
+    /// `t = 0.1·h^{2/3}` (DGtal's `heatLaplace` example).
+    Dgtal,
+    /// An explicit `t > 0`.
+    Value(f64),
+}
+
+impl KernelTime {
+    /// The value of `t` at grid step `h`.
+    pub fn at(self, h: f64) -> Result<f64> {
+        let t = match self {
+            KernelTime::Paper => 0.1 * h.cbrt(),
+            KernelTime::Dgtal => 0.1 * h.powf(2.0 / 3.0),
+            KernelTime::Value(t) => t,
+        };
+        crate::error::ensure_positive("kernel time t", t)
+    }
+}
+
+impl std::str::FromStr for KernelTime {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<KernelTime> {
+        match s {
+            "paper" => Ok(KernelTime::Paper),
+            "dgtal" => Ok(KernelTime::Dgtal),
+            _ => {
+                let v: f64 = s.parse().map_err(|_| {
+                    Error::Parse(format!(
+                        "kernel time '{s}': expected paper, dgtal or a number"
+                    ))
+                })?;
+                crate::error::ensure_positive("kernel time t", v)?;
+                Ok(KernelTime::Value(v))
+            }
+        }
+    }
+}
+
+/// The operators by name, for command lines and the C ABI.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OperatorKind {
+    /// [`Combinatorial`].
+    Combi,
+    /// [`Cotan`] on the dual mesh.
+    Cotan,
+    /// [`KernelOperator::mesh`].
+    Mesh,
+    /// [`KernelOperator::mesh_projected`] (needs the shape).
+    MeshProjected,
+    /// [`KernelOperator::heat`] (needs measures).
+    Heat,
+    /// [`Extrapolated`] heat operator (needs measures).
+    HeatExtrapolated,
+}
+
+impl OperatorKind {
+    /// All kinds, in the paper's order.
+    pub const ALL: [OperatorKind; 6] = [
+        OperatorKind::Combi,
+        OperatorKind::Cotan,
+        OperatorKind::Mesh,
+        OperatorKind::MeshProjected,
+        OperatorKind::Heat,
+        OperatorKind::HeatExtrapolated,
+    ];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            OperatorKind::Combi => "combi",
+            OperatorKind::Cotan => "cotan",
+            OperatorKind::Mesh => "mesh",
+            OperatorKind::MeshProjected => "mesh-projected",
+            OperatorKind::Heat => "heat",
+            OperatorKind::HeatExtrapolated => "heat-extrapolated",
+        }
+    }
+}
+
+impl std::str::FromStr for OperatorKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<OperatorKind> {
+        OperatorKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                Error::Parse(format!(
+                    "unknown operator '{s}' (combi, cotan, mesh, mesh-projected, heat, heat-extrapolated)"
+                ))
+            })
+    }
+}
+
+/// What the operators are built from; optional parts are required by some kinds only.
+pub struct OperatorInputs<'a> {
+    /// The digital surface.
+    pub surface: &'a crate::surface::DigitalSurface,
+    /// Its dual mesh (built when needed and absent).
+    pub mesh: Option<&'a crate::dual_mesh::DualMesh>,
+    /// Surfel measures μ (heat operators).
+    pub measures: Option<&'a crate::measures::SurfelMeasures>,
+    /// The implicit shape (`mesh-projected`).
+    pub shape: Option<&'a dyn crate::shape::ImplicitShape>,
+}
+
+/// Parameters of the operators.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatorOptions {
+    /// Kernel time of `mesh`, `mesh-projected`, `heat`, `heat-extrapolated`.
+    pub t: KernelTime,
+    /// Kernel sum evaluation.
+    pub evaluation: KernelEvaluation,
+    /// Vertex areas of `cotan`.
+    pub vertex_area: VertexArea,
+}
+
+impl Default for OperatorOptions {
+    fn default() -> Self {
+        OperatorOptions {
+            t: KernelTime::Paper,
+            evaluation: KernelEvaluation::Exact,
+            vertex_area: VertexArea::Barycentric,
+        }
+    }
+}
+
+/// Builds the operator `kind` (sign `Δ = div ∇`, `L·1 = 0`).
+pub fn build_operator(
+    kind: OperatorKind,
+    inputs: &OperatorInputs,
+    options: &OperatorOptions,
+) -> Result<Box<dyn LaplaceOperator>> {
+    let surface = inputs.surface;
+    let owned_mesh;
+    let needs_mesh = matches!(
+        kind,
+        OperatorKind::Cotan | OperatorKind::Mesh | OperatorKind::MeshProjected
+    );
+    let mesh = match inputs.mesh {
+        Some(m) => Some(m),
+        None if needs_mesh => {
+            owned_mesh = crate::dual_mesh::DualMesh::from_surface(surface)?;
+            Some(&owned_mesh)
+        }
+        None => None,
+    };
+    let mesh = || mesh.ok_or_else(|| Error::InvalidArgument("dual mesh missing".into()));
+    let t = options.t.at(surface.h())?;
+    let measures = || {
+        inputs.measures.ok_or_else(|| {
+            Error::InvalidArgument(format!("operator '{}' needs surfel measures", kind.name()))
+        })
+    };
+    Ok(match kind {
+        OperatorKind::Combi => Box::new(Combinatorial::new(surface)),
+        OperatorKind::Cotan => Box::new(Cotan::from_dual_mesh(mesh()?, options.vertex_area)?),
+        OperatorKind::Mesh => Box::new(KernelOperator::mesh(
+            surface,
+            mesh()?,
+            t,
+            options.evaluation,
+        )?),
+        OperatorKind::MeshProjected => {
+            let shape = inputs.shape.ok_or_else(|| {
+                Error::InvalidArgument("operator 'mesh-projected' needs an implicit shape".into())
+            })?;
+            Box::new(KernelOperator::mesh_projected(
+                mesh()?,
+                shape,
+                t,
+                options.evaluation,
+            )?)
+        }
+        OperatorKind::Heat => Box::new(KernelOperator::heat(
+            surface,
+            measures()?,
+            t,
+            options.evaluation,
+        )?),
+        OperatorKind::HeatExtrapolated => Box::new(Extrapolated::new(KernelOperator::heat(
+            surface,
+            measures()?,
+            t,
+            options.evaluation,
+        )?)?),
+    })
+}

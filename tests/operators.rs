@@ -1,0 +1,348 @@
+//! Laplace–Beltrami operators: properties, independent re-implementations, ground truth.
+
+use digilap::expr::Expr;
+use digilap::ground_truth::GroundTruth;
+use digilap::operators::{
+    apply_to_vec, build_operator, Combinatorial, Cotan, KernelEvaluation, KernelOperator,
+    KernelTime, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions, VertexArea,
+};
+use digilap::shape::{ImplicitShape, Sphere};
+use digilap::{
+    digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, IntegralInvariant, NormalField,
+    SurfelMeasures, Volume,
+};
+
+fn surface(shape: &dyn ImplicitShape, h: f64) -> DigitalSurface {
+    DigitalSurface::extract(digitize(shape, h, None).unwrap(), Adjacency::Interior).unwrap()
+}
+
+fn exact_measures(s: &DigitalSurface, shape: &dyn ImplicitShape) -> SurfelMeasures {
+    SurfelMeasures::new(s, &NormalField::exact(s, shape)).unwrap()
+}
+
+fn all_operators(
+    s: &DigitalSurface,
+    shape: &dyn ImplicitShape,
+    mu: &SurfelMeasures,
+) -> Vec<Box<dyn LaplaceOperator>> {
+    let mesh = DualMesh::from_surface(s).unwrap();
+    let inputs = OperatorInputs {
+        surface: s,
+        mesh: Some(&mesh),
+        measures: Some(mu),
+        shape: Some(shape),
+    };
+    OperatorKind::ALL
+        .iter()
+        .map(|&k| build_operator(k, &inputs, &OperatorOptions::default()).unwrap())
+        .collect()
+}
+
+/// L·1 = 0, diag(w)·L symmetric, diagonal consistent with the CSR, POS where promised.
+#[test]
+fn property_table_on_the_sphere() {
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.2);
+    let mu = exact_measures(&s, &sphere);
+    for op in all_operators(&s, &sphere, &mu) {
+        let name = op.name().to_string();
+        let n = op.len();
+        assert_eq!(n, s.len());
+        let ones = vec![1.0; n];
+        let l1 = apply_to_vec(op.as_ref(), &ones).unwrap();
+        let scale = op.diagonal().iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        assert!(
+            l1.iter().all(|v| v.abs() < 1e-12 * scale),
+            "{name}: L·1 ≠ 0"
+        );
+        let csr = op.to_csr(0.0).unwrap();
+        let w = op.weights();
+        let diag = op.diagonal();
+        let mut max_asym = 0.0f64;
+        let mut negative_offdiag = 0;
+        for i in 0..n {
+            assert!(
+                (csr.get(i, i) - diag[i]).abs() <= 1e-12 * scale,
+                "{name}: diagonal"
+            );
+            for k in csr.row_ptr[i]..csr.row_ptr[i + 1] {
+                let j = csr.cols[k] as usize;
+                if j != i && csr.vals[k] < 0.0 {
+                    negative_offdiag += 1;
+                }
+                let a = w[i] * csr.vals[k];
+                let b = w[j] * csr.get(j, i);
+                max_asym = max_asym.max((a - b).abs());
+            }
+        }
+        let wscale = w.iter().fold(0.0f64, |m, v| m.max(*v)) * scale;
+        assert!(
+            max_asym <= 1e-12 * wscale,
+            "{name}: diag(w)·L not symmetric ({max_asym})"
+        );
+        // CSR and apply agree on a non-trivial vector.
+        let u: Vec<f64> = (0..n)
+            .map(|i| s.centroid(i)[2].cos() + 0.1 * i as f64 / n as f64)
+            .collect();
+        let mut a = vec![0.0; n];
+        csr.mul_vec(&u, &mut a).unwrap();
+        let b = apply_to_vec(op.as_ref(), &u).unwrap();
+        let d = a
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(d <= 1e-11 * scale, "{name}: CSR ≠ apply ({d})");
+        match name.as_str() {
+            "combi" | "mesh" | "mesh-projected" | "heat" => {
+                assert_eq!(negative_offdiag, 0, "{name}: POS")
+            }
+            "heat-extrapolated" => assert!(negative_offdiag > 0, "{name} is not POS"),
+            _ => {}
+        }
+    }
+}
+
+/// Cotan weights recomputed independently: angles by acos, edges found by brute force.
+#[test]
+fn cotan_matches_an_independent_implementation() {
+    for spec in ["sphere", "torus:R=1,r=0.4"] {
+        let shape = parse_shape(spec).unwrap();
+        let s = surface(shape.as_ref(), 0.2);
+        let mesh = DualMesh::from_surface(&s).unwrap();
+        let cot = Cotan::from_dual_mesh(&mesh, VertexArea::Barycentric).unwrap();
+        let csr = cot.to_csr(0.0).unwrap();
+        let p = mesh.positions();
+        let mut w = std::collections::HashMap::<(u32, u32), f64>::new();
+        let mut area = vec![0.0; p.len()];
+        for t in mesh.triangles() {
+            for k in 0..3 {
+                let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                let u: Vec<f64> = (0..3)
+                    .map(|d| p[b as usize][d] - p[a as usize][d])
+                    .collect();
+                let v: Vec<f64> = (0..3)
+                    .map(|d| p[c as usize][d] - p[a as usize][d])
+                    .collect();
+                let nu = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let nv = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let angle = ((u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) / (nu * nv)).acos();
+                *w.entry((b.min(c), b.max(c))).or_default() += 0.5 / angle.tan();
+                if k == 0 {
+                    let ar = 0.5 * nu * nv * angle.sin();
+                    for &x in t {
+                        area[x as usize] += ar / 3.0;
+                    }
+                }
+            }
+        }
+        for (&(i, j), &wij) in &w {
+            let (i, j) = (i as usize, j as usize);
+            assert!(
+                (csr.get(i, j) - wij / area[i]).abs() < 1e-12 * (1.0 + csr.get(i, j).abs()),
+                "{spec}"
+            );
+            assert!(
+                (csr.get(j, i) - wij / area[j]).abs() < 1e-12 * (1.0 + csr.get(j, i).abs()),
+                "{spec}"
+            );
+        }
+        for i in 0..p.len() {
+            assert!(
+                (cot.weights()[i] - area[i]).abs() < 1e-14,
+                "{spec}: area {i}"
+            );
+        }
+        // Every off-diagonal entry corresponds to a mesh edge.
+        let offdiag: usize = (0..p.len())
+            .map(|i| {
+                (csr.row_ptr[i]..csr.row_ptr[i + 1])
+                    .filter(|&k| csr.cols[k] as usize != i)
+                    .count()
+            })
+            .sum();
+        assert_eq!(offdiag, 2 * w.len(), "{spec}");
+    }
+}
+
+/// Eq. 10 evaluated straight from the definition (exp per pair) matches the lattice-table path.
+#[test]
+fn heat_operator_matches_the_papers_formula() {
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.15);
+    let mu = exact_measures(&s, &sphere);
+    let t = 0.1 * 0.15f64.cbrt();
+    let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::Exact).unwrap();
+    let u: Vec<f64> = (0..s.len())
+        .map(|i| sphere.project(s.centroid(i))[0].exp())
+        .collect();
+    let got = apply_to_vec(&op, &u).unwrap();
+    let c: Vec<[f64; 3]> = (0..s.len()).map(|i| s.centroid(i)).collect();
+    let m = mu.values();
+    for i in (0..s.len()).step_by(7) {
+        let mut acc = 0.0;
+        for j in 0..s.len() {
+            let d2: f64 = (0..3).map(|a| (c[i][a] - c[j][a]).powi(2)).sum();
+            acc += (-d2 / (4.0 * t)).exp() * m[j] * (u[j] - u[i]);
+        }
+        let want = acc / (4.0 * std::f64::consts::PI * t * t);
+        assert!(
+            (got[i] - want).abs() < 1e-12 * (1.0 + want.abs()),
+            "{i}: {} vs {want}",
+            got[i]
+        );
+    }
+    // The mesh operator of eq. 9, face by face.
+    let mesh = DualMesh::from_surface(&s).unwrap();
+    let op = KernelOperator::mesh(&s, &mesh, t, KernelEvaluation::Exact).unwrap();
+    let got = apply_to_vec(&op, &u).unwrap();
+    let p = mesh.positions();
+    for i in (0..s.len()).step_by(11) {
+        let mut acc = 0.0;
+        for tri in mesh.triangles() {
+            let [a, b, cc] = tri.map(|v| p[v as usize]);
+            let e1: Vec<f64> = (0..3).map(|d| b[d] - a[d]).collect();
+            let e2: Vec<f64> = (0..3).map(|d| cc[d] - a[d]).collect();
+            let cr = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            let af = 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+            for &v in tri {
+                let d2: f64 = (0..3).map(|d| (p[v as usize][d] - p[i][d]).powi(2)).sum();
+                acc += af / 3.0 * (-d2 / (4.0 * t)).exp() * (u[v as usize] - u[i]);
+            }
+        }
+        let want = acc / (4.0 * std::f64::consts::PI * t * t);
+        assert!(
+            (got[i] - want).abs() < 1e-11 * (1.0 + want.abs()),
+            "mesh {i}: {} vs {want}",
+            got[i]
+        );
+    }
+}
+
+/// Truncated sums stay within the tolerance of the exact ones (sphere, torus, bunny).
+#[test]
+fn truncated_kernel_sums_meet_the_tolerance() {
+    let tol = 1e-9;
+    let check = |s: &DigitalSurface, mu: &SurfelMeasures, t: f64, u: &[f64], what: &str| {
+        let exact = KernelOperator::heat(s, mu, t, KernelEvaluation::Exact).unwrap();
+        let fast =
+            KernelOperator::heat(s, mu, t, KernelEvaluation::Truncated { tolerance: tol }).unwrap();
+        let a = apply_to_vec(&exact, u).unwrap();
+        let b = apply_to_vec(&fast, u).unwrap();
+        let max = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = a
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(err <= tol * max, "{what}: {err} > {tol}·{max}");
+    };
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.1);
+    let mu = exact_measures(&s, &sphere);
+    let u: Vec<f64> = (0..s.len()).map(|i| s.centroid(i)[2].cos()).collect();
+    for t in [
+        KernelTime::Paper,
+        KernelTime::Dgtal,
+        KernelTime::Value(0.002),
+    ] {
+        check(&s, &mu, t.at(0.1).unwrap(), &u, "sphere");
+    }
+    let torus = parse_shape("torus:R=1,r=0.4").unwrap();
+    let s = surface(torus.as_ref(), 0.08);
+    let mu = exact_measures(&s, torus.as_ref());
+    let u: Vec<f64> = (0..s.len())
+        .map(|i| s.centroid(i)[0] * s.centroid(i)[1])
+        .collect();
+    check(&s, &mu, 0.005, &u, "torus");
+    let path = format!("{}/../shared/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
+    let s = DigitalSurface::extract(Volume::read_vol(path).unwrap(), Adjacency::Interior).unwrap();
+    let mu = SurfelMeasures::new(
+        &s,
+        &NormalField::integral_invariant(&s, &IntegralInvariant::new(3.0, 0.0, 1.0).unwrap())
+            .unwrap(),
+    )
+    .unwrap();
+    let u: Vec<f64> = (0..s.len())
+        .map(|i| (0.2 * s.centroid(i)[1]).sin())
+        .collect();
+    check(&s, &mu, 3.0, &u, "bunny-32");
+}
+
+/// The heat operator converges on the sphere, and extrapolation reduces its bias.
+#[test]
+fn heat_operators_converge_on_the_sphere() {
+    let sphere = Sphere::unit();
+    let f = Expr::parse("cos(z)").unwrap();
+    let mut heat = Vec::new();
+    let mut extra = Vec::new();
+    for h in [0.1, 0.05] {
+        let s = surface(&sphere, h);
+        let mu = exact_measures(&s, &sphere);
+        let g = GroundTruth::new(&s, &sphere, &f).unwrap();
+        let t = KernelTime::Paper.at(h).unwrap();
+        let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::Exact).unwrap();
+        heat.push(g.errors(&apply_to_vec(&op, &g.values).unwrap()).unwrap().0);
+        let ex = digilap::operators::Extrapolated::new(op).unwrap();
+        extra.push(g.errors(&apply_to_vec(&ex, &g.values).unwrap()).unwrap().0);
+    }
+    assert!(heat[1] < heat[0], "{heat:?}");
+    assert!(
+        extra[1] < 0.6 * heat[1],
+        "extrapolated {extra:?} vs heat {heat:?}"
+    );
+    assert!(heat[1] < 0.08, "{heat:?}");
+}
+
+#[test]
+fn combinatorial_counts_neighbours() {
+    let s = surface(&Sphere::unit(), 0.2);
+    let op = Combinatorial::new(&s);
+    let mut e = vec![0.0; s.len()];
+    e[5] = 1.0;
+    let out = apply_to_vec(&op, &e).unwrap();
+    assert_eq!(out[5], -4.0);
+    for j in s.neighbors(5) {
+        assert_eq!(out[j as usize], 1.0);
+    }
+    assert_eq!(out.iter().filter(|v| **v != 0.0).count(), 5);
+}
+
+#[test]
+fn bad_arguments_are_errors() {
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.2);
+    let mu = exact_measures(&s, &sphere);
+    let op = KernelOperator::heat(&s, &mu, 0.05, KernelEvaluation::Exact).unwrap();
+    let mut out = vec![0.0; s.len()];
+    assert!(op.apply(&vec![0.0; s.len() - 1], &mut out).is_err());
+    let mut bad = vec![0.0; s.len()];
+    bad[3] = f64::NAN;
+    assert!(op.apply(&bad, &mut out).is_err());
+    assert!(KernelOperator::heat(&s, &mu, f64::NAN, KernelEvaluation::Exact).is_err());
+    assert!(KernelOperator::heat(&s, &mu, -1.0, KernelEvaluation::Exact).is_err());
+    assert!(KernelOperator::heat(
+        &s,
+        &mu,
+        0.05,
+        KernelEvaluation::Truncated { tolerance: 0.0 }
+    )
+    .is_err());
+    assert!("heat-x".parse::<OperatorKind>().is_err());
+    assert!("-3".parse::<KernelTime>().is_err());
+    let inputs = OperatorInputs {
+        surface: &s,
+        mesh: None,
+        measures: None,
+        shape: None,
+    };
+    assert!(build_operator(OperatorKind::Heat, &inputs, &OperatorOptions::default()).is_err());
+    assert!(build_operator(
+        OperatorKind::MeshProjected,
+        &inputs,
+        &OperatorOptions::default()
+    )
+    .is_err());
+}
