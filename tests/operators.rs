@@ -146,11 +146,8 @@ fn cotan_matches_an_independent_implementation() {
                 "{spec}"
             );
         }
-        for i in 0..p.len() {
-            assert!(
-                (cot.weights()[i] - area[i]).abs() < 1e-14,
-                "{spec}: area {i}"
-            );
+        for (i, (a, b)) in cot.weights().iter().zip(&area).enumerate() {
+            assert!((a - b).abs() < 1e-14, "{spec}: area {i}");
         }
         // Every off-diagonal entry corresponds to a mesh edge.
         let offdiag: usize = (0..p.len())
