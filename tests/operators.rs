@@ -219,22 +219,43 @@ fn heat_operator_matches_the_papers_formula() {
     }
 }
 
-/// Truncated sums stay within the tolerance of the exact ones (sphere, torus, bunny).
+/// Truncated and gridded (FFT) sums stay within the tolerance of the exact ones (sphere, torus,
+/// bunny), for the paper's t, DGtal's t and a small t.
 #[test]
 fn truncated_kernel_sums_meet_the_tolerance() {
     let tol = 1e-9;
     let check = |s: &DigitalSurface, mu: &SurfelMeasures, t: f64, u: &[f64], what: &str| {
         let exact = KernelOperator::heat(s, mu, t, KernelEvaluation::Exact).unwrap();
-        let fast =
-            KernelOperator::heat(s, mu, t, KernelEvaluation::Truncated { tolerance: tol }).unwrap();
         let a = apply_to_vec(&exact, u).unwrap();
-        let b = apply_to_vec(&fast, u).unwrap();
         let max = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let err = a
-            .iter()
-            .zip(&b)
-            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        assert!(err <= tol * max, "{what}: {err} > {tol}·{max}");
+        for evaluation in [
+            KernelEvaluation::Truncated { tolerance: tol },
+            KernelEvaluation::Gridded { tolerance: tol },
+            KernelEvaluation::Fast { tolerance: tol },
+        ] {
+            let fast = KernelOperator::heat(s, mu, t, evaluation).unwrap();
+            let b = apply_to_vec(&fast, u).unwrap();
+            let err = a
+                .iter()
+                .zip(&b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                err <= tol * max,
+                "{what} {evaluation:?}: {err} > {tol}·{max}"
+            );
+            // The diagonal is consistent with L·1 = 0 to the same accuracy.
+            let d = fast.diagonal();
+            let de = exact.diagonal();
+            let dmax = de.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let derr = d
+                .iter()
+                .zip(&de)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                derr <= 1e-8 * dmax,
+                "{what} {evaluation:?}: diagonal {derr}"
+            );
+        }
     };
     let sphere = Sphere::unit();
     let s = surface(&sphere, 0.1);
@@ -342,4 +363,51 @@ fn bad_arguments_are_errors() {
         &OperatorOptions::default()
     )
     .is_err());
+}
+
+/// The gridded sums of the projected mesh operator (points off the lattice) and of the
+/// extrapolated operator also meet the tolerance.
+#[test]
+fn gridded_mesh_projected_and_extrapolated_meet_the_tolerance() {
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.1);
+    let mesh = DualMesh::from_surface(&s).unwrap();
+    let t = KernelTime::Paper.at(0.1).unwrap();
+    let u: Vec<f64> = (0..s.len()).map(|i| s.centroid(i)[0].exp()).collect();
+    let tol = 1e-9;
+    let max_err = |a: &[f64], b: &[f64]| {
+        let max = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        err / max
+    };
+    let exact = KernelOperator::mesh_projected(&mesh, &sphere, t, KernelEvaluation::Exact).unwrap();
+    let gridded = KernelEvaluation::Gridded { tolerance: tol };
+    let fast = KernelOperator::mesh_projected(&mesh, &sphere, t, gridded).unwrap();
+    assert!(fast.parameters().contains("grid="), "{}", fast.parameters());
+    let rel = max_err(
+        &apply_to_vec(&exact, &u).unwrap(),
+        &apply_to_vec(&fast, &u).unwrap(),
+    );
+    assert!(rel <= tol, "mesh-projected: {rel}");
+    let mu = exact_measures(&s, &sphere);
+    let heat = |e| KernelOperator::heat(&s, &mu, t, e).unwrap();
+    let ex = digilap::operators::Extrapolated::new(heat(KernelEvaluation::Exact)).unwrap();
+    let fx = digilap::operators::Extrapolated::new(heat(gridded)).unwrap();
+    let rel = max_err(
+        &apply_to_vec(&ex, &u).unwrap(),
+        &apply_to_vec(&fx, &u).unwrap(),
+    );
+    // Each half meets ε relative to its own maximum; the combination stays within a few ε.
+    assert!(rel <= 4.0 * tol, "extrapolated: {rel}");
+    // Exact rows agree with the full exact product.
+    let rows = [0, 17, s.len() - 1];
+    let reference = heat(KernelEvaluation::Exact);
+    let full = apply_to_vec(&reference, &u).unwrap();
+    let some = reference.apply_rows_exact(&u, &rows).unwrap();
+    for (k, &r) in rows.iter().enumerate() {
+        assert_eq!(some[k], full[r]);
+    }
 }

@@ -11,7 +11,12 @@
 //! **Evaluation.** [`KernelEvaluation::Exact`] sums over all pairs (`O(N²)`, parallel): the
 //! reference. When the points lie on a lattice (surfel centroids lie on `(h/2)Z³`), the kernel
 //! factorises into per-axis tables `K = E[|dx|]·E[|dy|]·E[|dz|]` and no `exp` is evaluated in the
-//! loop. [`KernelEvaluation::Truncated`] skips pairs farther than a radius `R` chosen from the
+//! loop. [`KernelEvaluation::Fast`] (the default, ε = 1e-9) uses Gaussian gridding: spread with
+//! a narrow Gaussian, convolve by FFT, gather (see `gauss_transform`), in about
+//! `O(N·21³ + G log G)`; the per-pair error δ is planned from ε and the result is accepted only
+//! if the bound `8·c·δ·osc(u)·max_i Σ_j K_ij w_j ≤ ε·(max|Lu| − bound)` holds, else δ is
+//! tightened and, as a last resort, the sum is done directly.
+//! [`KernelEvaluation::Truncated`] skips pairs farther than a radius `R` chosen from the
 //! tolerance and *verified a posteriori*: the skipped terms are bounded by
 //! `B = c·e^{−R²/4t}·Σw·osc(u)` per entry, and `R` grows until `B ≤ ε·(max|Lu| − B)`, i.e. until
 //! `max |fast − exact| ≤ ε·max |exact|` is guaranteed. In the paper's regime (σ = √(2t) ≈ 0.2 on
@@ -19,6 +24,7 @@
 //! (e.g. DGtal's) benefits. Sums take the differences `u_j − u_i` inside, so the O(t)
 //! cancellation between the two halves of the Laplacian costs no accuracy.
 
+use super::gauss_transform::GridTransform;
 use super::{check_apply, CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{ensure_positive, Error, Result};
@@ -27,6 +33,7 @@ use crate::shape::ImplicitShape;
 use crate::surface::DigitalSurface;
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// How kernel sums are evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,6 +46,60 @@ pub enum KernelEvaluation {
         /// The relative tolerance ε (finite, > 0).
         tolerance: f64,
     },
+    /// Gaussian gridding with FFT (near-linear in N), with the same guarantee
+    /// `max |Lu − L_exact u| ≤ ε·max |L_exact u|`, verified a posteriori; small problems and
+    /// grids too large for memory are summed directly (exactly).
+    Fast {
+        /// The relative tolerance ε (finite, > 0).
+        tolerance: f64,
+    },
+    /// Like [`Fast`](Self::Fast) but always gridded when the grid fits, even where direct
+    /// summation would be cheaper (for tests and benchmarks of the gridding itself).
+    Gridded {
+        /// The relative tolerance ε (finite, > 0).
+        tolerance: f64,
+    },
+}
+
+impl KernelEvaluation {
+    /// The default of the library and the command line: fast, ε = 1e-9.
+    pub const DEFAULT: KernelEvaluation = KernelEvaluation::Fast { tolerance: 1e-9 };
+
+    fn check(self) -> Result<()> {
+        match self {
+            KernelEvaluation::Exact => Ok(()),
+            KernelEvaluation::Truncated { tolerance }
+            | KernelEvaluation::Fast { tolerance }
+            | KernelEvaluation::Gridded { tolerance } => {
+                ensure_positive("kernel tolerance", tolerance)?;
+                if tolerance >= 1.0 {
+                    return Err(Error::InvalidArgument(format!(
+                        "kernel tolerance must be < 1, got {tolerance}"
+                    )));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The planned grid transform of a [`KernelEvaluation::Fast`] operator and the degrees
+/// `S[w]_i = Σ_j K_ij w_j` it computes.
+struct FastState {
+    plan: GridTransform,
+    degree: Vec<f64>,
+}
+
+impl std::fmt::Debug for FastState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "FastState {{ stencil: {}, grid points: {}, δ: {:e} }}",
+            self.plan.stencil(),
+            self.plan.grid_points(),
+            self.plan.delta
+        )
+    }
 }
 
 /// Point coordinates: integer lattice coordinates (points = step·coords) or general positions.
@@ -61,6 +122,8 @@ pub struct KernelOperator {
     table: Vec<f64>,
     /// Bounding-box diagonal of the points.
     diameter: f64,
+    /// The grid transform, for [`KernelEvaluation::Fast`] when it beats direct summation.
+    fast: Option<Arc<FastState>>,
 }
 
 impl KernelOperator {
@@ -156,9 +219,7 @@ impl KernelOperator {
         evaluation: KernelEvaluation,
     ) -> Result<KernelOperator> {
         let t = ensure_positive("kernel time t", t)?;
-        if let KernelEvaluation::Truncated { tolerance } = evaluation {
-            ensure_positive("kernel tolerance", tolerance)?;
-        }
+        evaluation.check()?;
         if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
             return Err(Error::InvalidArgument(format!(
                 "weight {i} = {} must be finite and ≥ 0",
@@ -201,7 +262,7 @@ impl KernelOperator {
                 (Vec::new(), diag2.sqrt())
             }
         };
-        Ok(KernelOperator {
+        let mut op = KernelOperator {
             name: name.to_string(),
             t,
             c: 1.0 / (4.0 * PI * t * t),
@@ -210,7 +271,87 @@ impl KernelOperator {
             evaluation,
             table,
             diameter,
-        })
+            fast: None,
+        };
+        match evaluation {
+            KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
+                op.fast = op
+                    .plan_fast(Self::initial_delta(tolerance, t))?
+                    .map(Arc::new);
+            }
+            _ => {}
+        }
+        Ok(op)
+    }
+
+    /// First per-pair error target: the Laplacian is ~t times smaller than its two halves, and
+    /// the a-posteriori bound is ~8δ·osc(u)/t; ε·t/20 passes it for smooth functions.
+    fn initial_delta(tolerance: f64, t: f64) -> f64 {
+        (tolerance * t.min(1.0) / 20.0).max(1e-15)
+    }
+
+    /// The points as coordinates.
+    fn points(&self) -> Vec<[f64; 3]> {
+        (0..self.len_points())
+            .map(|i| match &self.geometry {
+                Geometry::Lattice { coords, step } => {
+                    [0, 1, 2].map(|a| f64::from(coords[a][i]) * step)
+                }
+                Geometry::Points { coords } => [0, 1, 2].map(|a| coords[a][i]),
+            })
+            .collect()
+    }
+
+    /// Plans the grid transform for per-pair error `delta`, or `None` when summing directly is
+    /// cheaper (small N) or the grid does not fit.
+    fn plan_fast(&self, delta: f64) -> Result<Option<FastState>> {
+        let n = self.len_points();
+        let points = self.points();
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &points {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        if n == 0 {
+            return Ok(None);
+        }
+        let Some(plan) = GridTransform::plan(n, lo, hi, self.t, delta)? else {
+            return Ok(None);
+        };
+        // Cost model (same units): a direct pair ≈ 2 stencil multiply-adds.
+        let stencil = plan.stencil().pow(3) as f64;
+        let grid = plan.grid_points() as f64;
+        let gridded = 2.0 * n as f64 * stencil + 40.0 * grid * grid.log2();
+        let direct = 2.0 * (n as f64) * (n as f64);
+        if gridded >= direct && matches!(self.evaluation, KernelEvaluation::Fast { .. }) {
+            return Ok(None);
+        }
+        let degree = plan.transform(&points, &[&self.weights]).remove(0);
+        Ok(Some(FastState { plan, degree }))
+    }
+
+    /// `out = L u` with a grid transform: `c(S[w(u − m)] − (u − m)·S[w])`, `m` the mid-range
+    /// of `u` (L annihilates constants, and the shift halves the error bound). Returns the
+    /// a-posteriori bound on `max |out − L_exact u|`.
+    fn apply_gridded(&self, state: &FastState, u: &[f64], out: &mut [f64]) -> f64 {
+        let (lo, hi) = u
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let mid = 0.5 * (lo + hi);
+        let v: Vec<f64> = u.iter().map(|x| x - mid).collect();
+        let q: Vec<f64> = v.iter().zip(&self.weights).map(|(a, w)| a * w).collect();
+        let s = state.plan.transform(&self.points(), &[&q]).remove(0);
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            *o = self.c * (s[i] - v[i] * state.degree[i]);
+        });
+        // Each of the two sums is within 4δ of the Gaussian mass (times |v| ≤ osc/2).
+        let max_degree = state.degree.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        8.0 * self.c * state.plan.delta * (hi - lo) * max_degree
     }
 
     /// The kernel time `t`.
@@ -224,12 +365,8 @@ impl KernelOperator {
     }
 
     /// The same operator with another evaluation strategy.
-    pub fn with_evaluation(mut self, evaluation: KernelEvaluation) -> Result<KernelOperator> {
-        if let KernelEvaluation::Truncated { tolerance } = evaluation {
-            ensure_positive("kernel tolerance", tolerance)?;
-        }
-        self.evaluation = evaluation;
-        Ok(self)
+    pub fn with_evaluation(self, evaluation: KernelEvaluation) -> Result<KernelOperator> {
+        KernelOperator::build(&self.name, self.geometry, self.weights, self.t, evaluation)
     }
 
     /// The same points and weights at another time `t` (used by [`super::Extrapolated`]).
@@ -310,6 +447,19 @@ impl KernelOperator {
         acc
     }
 
+    /// Rows `rows` of `L u` by exact all-pairs sums (the reference, `O(N)` per row), e.g. to
+    /// check a fast evaluation where the full naive product is too slow.
+    pub fn apply_rows_exact(&self, u: &[f64], rows: &[usize]) -> Result<Vec<f64>> {
+        check_apply(self.len(), u, u)?;
+        if let Some(&r) = rows.iter().find(|&&r| r >= self.len()) {
+            return Err(Error::InvalidArgument(format!("row {r} out of range")));
+        }
+        Ok(rows
+            .par_iter()
+            .map(|&i| self.c * self.row_sum(i, u, None))
+            .collect())
+    }
+
     /// `out = L u` summing pairs within `radius` (all pairs for `None`).
     fn apply_with_radius(&self, u: &[f64], out: &mut [f64], radius2: Option<f64>) {
         out.par_iter_mut()
@@ -366,6 +516,17 @@ impl LaplaceOperator for KernelOperator {
             KernelEvaluation::Truncated { tolerance } => {
                 format!("t={},evaluation=truncated,tolerance={tolerance}", self.t)
             }
+            KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
+                match &self.fast {
+                    Some(f) => format!(
+                        "t={},evaluation=fast,tolerance={tolerance},grid={},stencil={}",
+                        self.t,
+                        f.plan.grid_points(),
+                        f.plan.stencil()
+                    ),
+                    None => format!("t={},evaluation=fast(direct),tolerance={tolerance}", self.t),
+                }
+            }
         }
     }
 
@@ -377,6 +538,33 @@ impl LaplaceOperator for KernelOperator {
         check_apply(self.len(), u, out)?;
         let tolerance = match self.evaluation {
             KernelEvaluation::Exact => {
+                self.apply_with_radius(u, out, None);
+                return Ok(());
+            }
+            KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
+                let Some(state) = &self.fast else {
+                    self.apply_with_radius(u, out, None);
+                    return Ok(());
+                };
+                let accept = |bound: f64, out: &[f64]| {
+                    let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    bound * (1.0 + tolerance) <= tolerance * max_out
+                };
+                let bound = self.apply_gridded(state, u, out);
+                if accept(bound, out) {
+                    return Ok(());
+                }
+                // Rare (a near-zero Lu): tighten twice, then sum directly.
+                let mut delta = state.plan.delta;
+                for _ in 0..2 {
+                    delta = (delta * 1e-3).max(1e-15);
+                    if let Some(tight) = self.plan_fast(delta)? {
+                        let bound = self.apply_gridded(&tight, u, out);
+                        if accept(bound, out) {
+                            return Ok(());
+                        }
+                    }
+                }
                 self.apply_with_radius(u, out, None);
                 return Ok(());
             }
@@ -411,6 +599,11 @@ impl LaplaceOperator for KernelOperator {
     }
 
     fn diagonal(&self) -> Vec<f64> {
+        if let Some(f) = &self.fast {
+            return (0..self.len())
+                .map(|i| -self.c * (f.degree[i] - self.weights[i]))
+                .collect();
+        }
         let n = self.len();
         (0..n)
             .into_par_iter()

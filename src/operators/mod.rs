@@ -20,6 +20,7 @@ mod combinatorial;
 mod cotan;
 mod csr;
 mod extrapolated;
+mod gauss_transform;
 mod kernel;
 
 pub use combinatorial::Combinatorial;
@@ -211,7 +212,7 @@ impl Default for OperatorOptions {
     fn default() -> Self {
         OperatorOptions {
             t: KernelTime::Paper,
-            evaluation: KernelEvaluation::Exact,
+            evaluation: KernelEvaluation::DEFAULT,
             vertex_area: VertexArea::Barycentric,
         }
     }

@@ -46,9 +46,12 @@ pub struct EvalArgs {
     /// Function of x, y, z, e.g. cos(z), x^2, exp(x)
     #[arg(long)]
     pub function: String,
-    /// Relative tolerance of the kernel sums (default: exact all-pairs sums)
-    #[arg(long)]
-    pub tolerance: Option<f64>,
+    /// Kernel sums: fast (gridding + FFT), truncated (cut-off radius) or exact (all pairs)
+    #[arg(long, default_value = "fast", value_parser = ["fast", "truncated", "exact"])]
+    pub evaluation: String,
+    /// Relative tolerance ε of fast and truncated sums: max |L u − L_exact u| ≤ ε·max |L_exact u|
+    #[arg(long, default_value_t = 1e-9)]
+    pub tolerance: f64,
     /// Print one JSON object on stdout
     #[arg(long)]
     pub json: bool,
@@ -80,9 +83,14 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     let kind: OperatorKind = args.operator.parse()?;
     let t: KernelTime = args.t.parse()?;
     let function = Expr::parse(&args.function)?;
-    let evaluation = match args.tolerance {
-        None => KernelEvaluation::Exact,
-        Some(tolerance) => KernelEvaluation::Truncated { tolerance },
+    let evaluation = match args.evaluation.as_str() {
+        "exact" => KernelEvaluation::Exact,
+        "truncated" => KernelEvaluation::Truncated {
+            tolerance: args.tolerance,
+        },
+        _ => KernelEvaluation::Fast {
+            tolerance: args.tolerance,
+        },
     };
     let input = args.input.load()?;
     let shape = input.shape.as_deref();

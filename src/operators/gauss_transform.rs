@@ -1,0 +1,357 @@
+//! Fast Gauss transform by Gaussian gridding (Greengard–Lee style), with a stated error bound.
+//!
+//! Computes `S_i = Σ_j q_j exp(−|x_i − x_j|²/4t)` for all points at once in
+//! `O(N·(2m+1)³ + G log G)` (stencil half-width `m`, `G` grid points) instead of `O(N²)`.
+//!
+//! With `E_s(r) = exp(−|r|²/4s)` and `t = 2a + b`, the heat semigroup gives
+//! `E_t(x − y) = C⁻¹ ∫∫ E_a(x − z') E_b(z' − z) E_a(z − y) dz dz'`, `C = (4π)³ (a²b/t)^{3/2}`.
+//! The integrals become sums on a grid of spacing `H` (trapezoid rule): the sources are spread
+//! with the narrow `E_a` (separable, `(2m+1)³` stencil), convolved with `E_b` by FFT on a periodic
+//! grid large enough that wrap-around is negligible, and gathered with `E_a`.
+//!
+//! **Error.** By Poisson summation each grid sum reproduces its integral up to a relative
+//! aliasing error `2·exp(−4π²τ/H²)` per axis, `τ` the variance-time of the product Gaussian, so
+//! every pair's kernel is reproduced with relative error ≤ `δ_q = 12·exp(−4π²τ_min/H²)`.
+//! Truncating `E_a` at `ρ = m·H` and the wrap-around of `E_b` add at most `δ_t` of the total
+//! Gaussian mass. `H` and `m` are chosen from the requested `δ`: `δ_q ≤ δ/2` and `δ_t ≤ δ/2`.
+
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// Largest FFT grid accepted (points); beyond it the caller sums directly.
+const MAX_GRID_POINTS: usize = 1 << 25;
+
+/// A planned gridded Gauss transform for a fixed point set and time `t`.
+pub(crate) struct GridTransform {
+    a: f64,
+    spacing: f64,
+    origin: [f64; 3],
+    dims: [usize; 3],
+    half_width: usize,
+    /// FFT of the sampled `E_b`, times `H⁶/C` and the FFT normalisation.
+    kernel_hat: Vec<Complex<f64>>,
+    forward: [Arc<dyn Fft<f64>>; 3],
+    inverse: [Arc<dyn Fft<f64>>; 3],
+    /// The relative error bound δ the transform was planned for.
+    pub(crate) delta: f64,
+}
+
+/// Smallest `n ≥ x` of the form `2^i 3^j 5^k`.
+fn smooth_size(x: usize) -> usize {
+    let mut n = x.max(1);
+    loop {
+        let mut m = n;
+        for p in [2, 3, 5] {
+            while m % p == 0 {
+                m /= p;
+            }
+        }
+        if m == 1 {
+            return n;
+        }
+        n += 1;
+    }
+}
+
+impl GridTransform {
+    /// Plans the transform for `n` points inside the box `[lo, hi]` at time `t` with per-pair
+    /// relative error `delta`. The split `t = 2a + b` is chosen to minimise the estimated cost
+    /// `2n·(2m+1)³ + 40·G·log₂G`. `None` when the grid would exceed [`MAX_GRID_POINTS`].
+    pub(crate) fn plan(
+        n: usize,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        t: f64,
+        delta: f64,
+    ) -> Result<Option<Self>> {
+        let valid = delta > 0.0 && delta < 1.0 && t > 0.0 && t.is_finite();
+        if !valid {
+            return Err(Error::InvalidArgument(format!(
+                "Gauss transform needs t > 0 and 0 < δ < 1 (t = {t}, δ = {delta})"
+            )));
+        }
+        let log = (24.0 / delta).ln();
+        // (cost, a, spacing, half width, origin, dims)
+        type Candidate = (f64, f64, f64, usize, [f64; 3], [usize; 3]);
+        let mut best: Option<Candidate> = None;
+        for fraction in [1.0 / 64.0, 1.0 / 32.0, 1.0 / 16.0, 1.0 / 8.0, 1.0 / 4.0] {
+            let a = t * fraction;
+            let b = t - 2.0 * a;
+            // Variance-time of the product Gaussians in the two grid sums.
+            let tau = (a * b / (a + b)).min(a * (a + b) / t);
+            let spacing = (4.0 * PI * PI * tau / log).sqrt();
+            let half_width = ((4.0 * a * log).sqrt() / spacing).ceil() as usize;
+            let rho_b = (4.0 * b * (4.0 / delta).ln()).sqrt();
+            let margin = (half_width as f64 + 1.0) * spacing;
+            let origin = [0, 1, 2].map(|k| lo[k] - margin);
+            let dims = [0, 1, 2].map(|k| {
+                let extent = (hi[k] - lo[k]) + 2.0 * margin + rho_b;
+                smooth_size((extent / spacing).ceil() as usize + 1)
+            });
+            let g = dims.iter().fold(1.0f64, |p, &d| p * d as f64);
+            if g > MAX_GRID_POINTS as f64 {
+                continue;
+            }
+            let cost = 2.0 * n as f64 * ((2 * half_width + 1) as f64).powi(3) + 10.0 * g * g.log2();
+            if best.as_ref().is_none_or(|bst| cost < bst.0) {
+                best = Some((cost, a, spacing, half_width, origin, dims));
+            }
+        }
+        let Some((_, a, spacing, half_width, origin, dims)) = best else {
+            return Ok(None);
+        };
+        let b = t - 2.0 * a;
+        let total = dims[0] * dims[1] * dims[2];
+        let mut planner = FftPlanner::<f64>::new();
+        let forward = dims.map(|n| planner.plan_fft_forward(n));
+        let inverse = dims.map(|n| planner.plan_fft_inverse(n));
+        // E_b at minimum-image offsets, scaled by H⁶/C and 1/total (unnormalised inverse FFT).
+        let c = (4.0 * PI).powi(3) * (a * a * b / t).powf(1.5);
+        let scale = spacing.powi(6) / c / total as f64;
+        let axis = |k: usize| -> Vec<f64> {
+            (0..dims[k])
+                .map(|i| {
+                    let d = if i <= dims[k] / 2 {
+                        i as f64
+                    } else {
+                        i as f64 - dims[k] as f64
+                    };
+                    (-(d * spacing).powi(2) / (4.0 * b)).exp()
+                })
+                .collect()
+        };
+        let (kx, ky, kz) = (axis(0), axis(1), axis(2));
+        let mut kernel: Vec<Complex<f64>> = Vec::new();
+        kernel
+            .try_reserve_exact(total)
+            .map_err(|_| Error::OutOfMemory(total * 16))?;
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    kernel.push(Complex::new(kx[x] * ky[y] * kz[z] * scale, 0.0));
+                }
+            }
+        }
+        let mut plan = GridTransform {
+            a,
+            spacing,
+            origin,
+            dims,
+            half_width,
+            kernel_hat: Vec::new(),
+            forward,
+            inverse,
+            delta,
+        };
+        plan.fft3(&mut kernel, true);
+        plan.kernel_hat = kernel;
+        Ok(Some(plan))
+    }
+
+    /// Stencil size per axis.
+    pub(crate) fn stencil(&self) -> usize {
+        2 * self.half_width + 1
+    }
+
+    /// Number of grid points.
+    pub(crate) fn grid_points(&self) -> usize {
+        self.dims.iter().product()
+    }
+
+    /// In-place 3D FFT (x fastest), forward or inverse (unnormalised).
+    fn fft3(&self, data: &mut [Complex<f64>], forward: bool) {
+        let [nx, ny, nz] = self.dims;
+        let plans = if forward {
+            &self.forward
+        } else {
+            &self.inverse
+        };
+        data.par_chunks_mut(nx)
+            .for_each(|row| plans[0].process(row));
+        // y lines, one z plane at a time.
+        data.par_chunks_mut(nx * ny).for_each(|plane| {
+            let mut line = vec![Complex::new(0.0, 0.0); ny];
+            for x in 0..nx {
+                for y in 0..ny {
+                    line[y] = plane[x + nx * y];
+                }
+                plans[1].process(&mut line);
+                for y in 0..ny {
+                    plane[x + nx * y] = line[y];
+                }
+            }
+        });
+        // z lines: gather columns (x, y) in parallel blocks of y.
+        let layer = nx * ny;
+        let columns: Vec<Vec<Complex<f64>>> = (0..layer)
+            .into_par_iter()
+            .map(|c| {
+                let mut line: Vec<Complex<f64>> = (0..nz).map(|z| data[c + layer * z]).collect();
+                plans[2].process(&mut line);
+                line
+            })
+            .collect();
+        for (c, line) in columns.iter().enumerate() {
+            for z in 0..nz {
+                data[c + layer * z] = line[z];
+            }
+        }
+    }
+
+    /// Grid index range and weights of the stencil around coordinate `x` along `axis`.
+    #[inline]
+    fn weights(&self, x: f64, axis: usize, out: &mut [f64]) -> usize {
+        let g = (x - self.origin[axis]) / self.spacing;
+        let first = (g.round() as i64 - self.half_width as i64).max(0) as usize;
+        for (k, w) in out.iter_mut().enumerate() {
+            let d = (first + k) as f64 * self.spacing + self.origin[axis] - x;
+            *w = (-d * d / (4.0 * self.a)).exp();
+        }
+        first
+    }
+
+    /// `S_i = Σ_j q_j exp(−|x_i − x_j|²/4t)` for every point and every charge vector in `charges`.
+    pub(crate) fn transform(&self, points: &[[f64; 3]], charges: &[&[f64]]) -> Vec<Vec<f64>> {
+        let [nx, ny, _] = self.dims;
+        let total = self.grid_points();
+        let m = self.stencil();
+        let k = charges.len();
+        // Spread: one grid per worker (points split in as many chunks), then summed.
+        let workers = rayon::current_num_threads().max(1);
+        let chunk = points.len().div_ceil(workers).max(1);
+        let partial: Vec<Vec<f64>> = points
+            .par_chunks(chunk)
+            .enumerate()
+            .map(|(ci, pts)| {
+                let mut grid = vec![0.0f64; total * k];
+                let (mut wx, mut wy, mut wz) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+                for (jj, p) in pts.iter().enumerate() {
+                    let j = ci * chunk + jj;
+                    let x0 = self.weights(p[0], 0, &mut wx);
+                    let y0 = self.weights(p[1], 1, &mut wy);
+                    let z0 = self.weights(p[2], 2, &mut wz);
+                    for (c, q) in charges.iter().enumerate() {
+                        let qj = q[j];
+                        if qj == 0.0 {
+                            continue;
+                        }
+                        let g = &mut grid[c * total..(c + 1) * total];
+                        for (dz, &vz) in wz.iter().enumerate() {
+                            for (dy, &vy) in wy.iter().enumerate() {
+                                let f = qj * vz * vy;
+                                let base = x0 + nx * ((y0 + dy) + ny * (z0 + dz));
+                                for (cell, &vx) in g[base..base + m].iter_mut().zip(&wx) {
+                                    *cell += f * vx;
+                                }
+                            }
+                        }
+                    }
+                }
+                grid
+            })
+            .collect();
+        let mut spread = vec![0.0f64; total * k];
+        spread
+            .par_chunks_mut(1 << 16)
+            .enumerate()
+            .for_each(|(b, out)| {
+                let (start, len) = (b << 16, out.len());
+                for g in &partial {
+                    for (o, v) in out.iter_mut().zip(&g[start..start + len]) {
+                        *o += v;
+                    }
+                }
+            });
+        // Convolve each grid with E_b.
+        let smoothed: Vec<Vec<f64>> = (0..k)
+            .map(|c| {
+                let mut buf: Vec<Complex<f64>> = spread[c * total..(c + 1) * total]
+                    .iter()
+                    .map(|&v| Complex::new(v, 0.0))
+                    .collect();
+                self.fft3(&mut buf, true);
+                buf.par_iter_mut()
+                    .zip(&self.kernel_hat)
+                    .for_each(|(v, kh)| *v *= kh);
+                self.fft3(&mut buf, false);
+                buf.into_iter().map(|v| v.re).collect()
+            })
+            .collect();
+        // Gather.
+        let per_point: Vec<Vec<f64>> = points
+            .par_iter()
+            .map(|p| {
+                let (mut wx, mut wy, mut wz) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+                let x0 = self.weights(p[0], 0, &mut wx);
+                let y0 = self.weights(p[1], 1, &mut wy);
+                let z0 = self.weights(p[2], 2, &mut wz);
+                smoothed
+                    .iter()
+                    .map(|g| {
+                        let mut acc = 0.0;
+                        for (dz, &vz) in wz.iter().enumerate() {
+                            for (dy, &vy) in wy.iter().enumerate() {
+                                let base = x0 + nx * ((y0 + dy) + ny * (z0 + dz));
+                                let row: f64 =
+                                    g[base..base + m].iter().zip(&wx).map(|(a, b)| a * b).sum();
+                                acc += vz * vy * row;
+                            }
+                        }
+                        acc
+                    })
+                    .collect()
+            })
+            .collect();
+        (0..k)
+            .map(|c| per_point.iter().map(|v| v[c]).collect())
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gridded_sums_match_direct_sums_to_delta() {
+        let n = 500;
+        let pts: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let s = i as f64 * 0.618;
+                let th = (1.0 - 2.0 * (i as f64 + 0.5) / n as f64).acos();
+                [th.sin() * s.cos(), th.sin() * s.sin(), th.cos()]
+            })
+            .collect();
+        let q: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i as f64).sin()).collect();
+        for (t, delta) in [(0.03, 1e-12), (0.01, 1e-10), (0.1, 1e-8)] {
+            let plan = GridTransform::plan(n, [-1.0; 3], [1.0; 3], t, delta)
+                .unwrap()
+                .unwrap();
+            let s = plan.transform(&pts, &[&q]);
+            for i in 0..n {
+                let exact: f64 = (0..n)
+                    .map(|j| {
+                        let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
+                        q[j] * (-d2 / (4.0 * t)).exp()
+                    })
+                    .sum();
+                let mass: f64 = (0..n)
+                    .map(|j| {
+                        let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
+                        q[j].abs() * (-d2 / (4.0 * (t - plan.a))).exp()
+                    })
+                    .sum();
+                assert!(
+                    (s[0][i] - exact).abs() <= delta * mass * 4.0,
+                    "t = {t}: {} vs {exact} (δ·mass {})",
+                    s[0][i],
+                    delta * mass
+                );
+            }
+        }
+    }
+}
