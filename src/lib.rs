@@ -34,6 +34,7 @@ pub mod mesh_io;
 pub mod normals;
 pub mod numeric;
 pub mod operators;
+pub mod properties;
 pub mod shape;
 pub mod surface;
 pub mod volume;

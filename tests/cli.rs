@@ -190,3 +190,152 @@ fn normals_json_reports_area_and_angles() {
         .status
         .success());
 }
+
+#[test]
+fn eval_reports_errors_against_the_exact_laplacian() {
+    let v = json(&[
+        "eval",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--operator",
+        "heat",
+        "--measure",
+        "exact",
+        "--function",
+        "cos(z)",
+        "--json",
+    ]);
+    assert_eq!(v["n"], 1854);
+    for key in ["l2", "linf", "t", "seconds"] {
+        assert!(v[key].as_f64().is_some(), "{key}");
+    }
+    let l2 = v["l2"].as_f64().unwrap();
+    assert!(l2 > 0.0 && l2 < 0.15, "{l2}");
+    assert!((v["t"].as_f64().unwrap() - 0.1 * 0.1f64.cbrt()).abs() < 1e-15);
+    let c = json(&[
+        "eval",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--operator",
+        "combi",
+        "--function",
+        "x^2",
+        "--json",
+    ]);
+    assert!(c["l2"].as_f64().unwrap() > l2, "combi does not converge");
+    let d = json(&[
+        "eval",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--operator",
+        "heat",
+        "--t",
+        "dgtal",
+        "--function",
+        "exp(x)",
+        "--evaluation",
+        "exact",
+        "--json",
+    ]);
+    assert!((d["t"].as_f64().unwrap() - 0.1 * 0.1f64.powf(2.0 / 3.0)).abs() < 1e-15);
+    for bad in [
+        vec![
+            "eval",
+            "--shape",
+            "sphere",
+            "--operator",
+            "heat",
+            "--function",
+            "cos(",
+        ],
+        vec![
+            "eval",
+            "--shape",
+            "sphere",
+            "--operator",
+            "nope",
+            "--function",
+            "x",
+        ],
+        vec![
+            "eval",
+            "--shape",
+            "sphere",
+            "--operator",
+            "heat",
+            "--function",
+            "x",
+            "--t",
+            "-1",
+        ],
+        vec![
+            "eval",
+            "--shape",
+            "sphere",
+            "--operator",
+            "heat",
+            "--function",
+            "x",
+            "--tolerance",
+            "nan",
+        ],
+        vec![
+            "eval",
+            "--shape",
+            "sphere",
+            "--operator",
+            "heat",
+            "--function",
+            "log(x - 5)",
+        ],
+    ] {
+        assert!(!digilap(&bad).status.success(), "{bad:?}");
+    }
+}
+
+#[test]
+fn properties_and_matrix_commands() {
+    let v = json(&["properties", "--shape", "sphere", "--json"]);
+    let ops = v["operators"].as_array().unwrap();
+    assert_eq!(ops.len(), 6);
+    for op in ops {
+        assert!(op["row_sum"].as_f64().unwrap() < 1e-12, "{op}");
+        assert_eq!(op["psd_weighted"], true, "{op}");
+        let name = op["operator"].as_str().unwrap();
+        let local = matches!(name, "combi" | "cotan");
+        assert_eq!(op["loc"], local, "{name}");
+        let pos = matches!(name, "combi" | "mesh" | "mesh-projected" | "heat");
+        assert_eq!(op["pos"], pos, "{name}");
+        assert_eq!(op["sym"], name == "combi", "{name}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mtx = dir.path().join("l.mtx");
+    let ply = dir.path().join("l.ply");
+    let m = json(&[
+        "matrix",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.2",
+        "--operator",
+        "combi",
+        "--out",
+        mtx.to_str().unwrap(),
+        "--mesh",
+        ply.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(m["n"], 438);
+    assert_eq!(m["nnz"], 438 * 5);
+    let text = std::fs::read_to_string(&mtx).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('%'));
+    assert_eq!(lines.next().unwrap(), "438 438 2190");
+    assert_eq!(lines.next().unwrap(), "1 1 -4e0");
+    assert!(ply.exists());
+}

@@ -47,10 +47,15 @@ pub struct Input {
 impl InputArgs {
     /// Digitizes or reads the input.
     pub fn load(&self) -> Result<Input> {
+        self.load_with_h(self.h)
+    }
+
+    /// Like [`load`](Self::load) with another grid step (`None`: the defaults).
+    pub fn load_with_h(&self, h: Option<f64>) -> Result<Input> {
         let adjacency: Adjacency = self.adjacency.parse()?;
         if let Some(spec) = &self.source.shape {
             let shape = parse_shape(spec)?;
-            let h = self.h.unwrap_or(0.1);
+            let h = h.unwrap_or(0.1);
             let volume = digitize(shape.as_ref(), h, None)?;
             return Ok(Input {
                 volume,
@@ -71,7 +76,7 @@ impl InputArgs {
                 "give --shape, --vol or --raw".into(),
             ));
         };
-        volume.set_h(self.h.unwrap_or(1.0))?;
+        volume.set_h(h.unwrap_or(1.0))?;
         Ok(Input {
             volume,
             shape: None,

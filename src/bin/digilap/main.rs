@@ -6,6 +6,7 @@
 mod eval_cmd;
 mod input;
 mod normals_cmd;
+mod operator_cmds;
 mod surface_cmd;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +35,10 @@ enum Command {
     Normals(normals_cmd::NormalsArgs),
     /// Apply a Laplace–Beltrami operator to a function and compare with the exact Laplacian.
     Eval(eval_cmd::EvalArgs),
+    /// Measure the paper's Table 1 (SYM, LOC, LIN, POS, PSD, row sums) for every operator.
+    Properties(operator_cmds::PropertiesArgs),
+    /// Write an operator's matrix in Matrix Market format (and the dual mesh it indexes).
+    Matrix(operator_cmds::MatrixArgs),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +48,8 @@ fn main() -> ExitCode {
         Command::Export(a) => surface_cmd::export(&a),
         Command::Normals(a) => normals_cmd::normals(&a),
         Command::Eval(a) => eval_cmd::eval(&a),
+        Command::Properties(a) => operator_cmds::properties(&a),
+        Command::Matrix(a) => operator_cmds::matrix(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,266 @@
+//! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
+
+use crate::eval_cmd::{measures, Measure};
+use crate::input::InputArgs;
+use clap::Args;
+use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
+use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
+use digilap::operators::{
+    build_operator, KernelTime, OperatorInputs, OperatorKind, OperatorOptions,
+};
+use digilap::properties::{linear_precision, measure, neighbourhoods, Properties};
+use digilap::shape::{Aabb, ExpressionShape, ImplicitShape};
+use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, Error, Result};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct PropertiesArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Kernel time: paper, dgtal or a value
+    #[arg(long, default_value = "paper")]
+    pub t: String,
+    /// Print one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct MatrixArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Operator: combi, cotan, mesh, mesh-projected, heat, heat-extrapolated
+    #[arg(long)]
+    pub operator: String,
+    /// Surfel measures of the heat operators
+    #[arg(long, value_enum, default_value = "ii")]
+    pub measure: Measure,
+    /// Kernel time: paper, dgtal or a value
+    #[arg(long, default_value = "paper")]
+    pub t: String,
+    /// Kernel entries with exp(−d²/4t) below this are dropped (the diagonal keeps rows at 0)
+    #[arg(long, default_value_t = 0.0)]
+    pub drop_tolerance: f64,
+    /// Output Matrix Market file
+    #[arg(long, value_name = "FILE.mtx")]
+    pub out: PathBuf,
+    /// Also write the dual mesh whose vertex order the matrix uses
+    #[arg(long, value_name = "FILE.ply")]
+    pub mesh: Option<PathBuf>,
+    /// Print one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2: its tilted
+/// face is a digital plane. Returns the surface, the shape, and the surfels of the face far from
+/// the box (|coordinates| < 0.6).
+fn digital_plane() -> Result<(DigitalSurface, ExpressionShape, Vec<usize>)> {
+    let shape = ExpressionShape::parse("(x + 2*y + 3*z - 0.05) / sqrt(14)")?.with_bounds(Aabb {
+        min: [-2.0; 3],
+        max: [2.0; 3],
+    })?;
+    let volume = digitize(&shape, 0.2, None)?;
+    let surface = DigitalSurface::extract(volume, Adjacency::Interior)?;
+    let interior = (0..surface.len())
+        .filter(|&i| {
+            let c = surface.centroid(i);
+            c.iter().all(|v| v.abs() < 0.6) && shape.value(c).abs() < 0.2
+        })
+        .collect();
+    Ok((surface, shape, interior))
+}
+
+fn operator_inputs<'a>(
+    surface: &'a DigitalSurface,
+    mesh: &'a DualMesh,
+    mu: &'a digilap::SurfelMeasures,
+    shape: Option<&'a dyn ImplicitShape>,
+) -> OperatorInputs<'a> {
+    OperatorInputs {
+        surface,
+        mesh: Some(mesh),
+        measures: Some(mu),
+        shape,
+    }
+}
+
+pub fn properties(args: &PropertiesArgs) -> Result<()> {
+    let start = Instant::now();
+    let t: KernelTime = args.t.parse()?;
+    let mut input_args_h = args.input.h;
+    if args.input.source.shape.is_some() && input_args_h.is_none() {
+        input_args_h = Some(0.2);
+    }
+    let input = args.input.load_with_h(input_args_h)?;
+    let shape = input.shape.as_deref();
+    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let mesh = DualMesh::from_surface(&surface)?;
+    let kind = if shape.is_some() {
+        Measure::Exact
+    } else {
+        Measure::Ii
+    };
+    let mu = measures(kind, &surface, shape, DEFAULT_K, DGTAL_ALPHA)?;
+    let neighbours = neighbourhoods(&surface, &mesh);
+    let options = OperatorOptions {
+        t,
+        ..OperatorOptions::default()
+    };
+
+    // Linear precision on a digital plane.
+    let (plane, plane_shape, interior) = digital_plane()?;
+    let plane_mesh = DualMesh::from_surface(&plane)?;
+    let plane_mu = measures(
+        Measure::Exact,
+        &plane,
+        Some(&plane_shape),
+        DEFAULT_K,
+        DGTAL_ALPHA,
+    )?;
+    let xi: Vec<[f64; 3]> = (0..plane.len())
+        .map(|i| plane_shape.project(plane.centroid(i)))
+        .collect();
+    // Tangent directions of the plane x + 2y + 3z = c.
+    let linear: Vec<f64> = xi.iter().map(|p| 2.0 * p[0] - p[1] + 0.5).collect();
+    let quadratic: Vec<f64> = xi.iter().map(|p| (2.0 * p[0] - p[1]).powi(2)).collect();
+
+    let mut rows: Vec<Properties> = Vec::new();
+    for kind in OperatorKind::ALL {
+        if kind == OperatorKind::MeshProjected && shape.is_none() {
+            continue;
+        }
+        let op = build_operator(
+            kind,
+            &operator_inputs(&surface, &mesh, &mu, shape),
+            &options,
+        )?;
+        let mut p = measure(op.as_ref(), &neighbours)?;
+        let plane_op = build_operator(
+            kind,
+            &operator_inputs(&plane, &plane_mesh, &plane_mu, Some(&plane_shape)),
+            &options,
+        )?;
+        p.linear_precision = Some(linear_precision(
+            plane_op.as_ref(),
+            &linear,
+            &quadratic,
+            &interior,
+        )?);
+        rows.push(p);
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    if args.json {
+        let ops: Vec<_> = rows
+            .iter()
+            .map(|p| {
+                json!({
+                    "operator": p.name,
+                    "sym": p.asymmetry <= 1e-12, "asymmetry": p.asymmetry,
+                    "weighted_asymmetry": p.weighted_asymmetry,
+                    "loc": p.local, "nonzeros_per_row": p.nonzeros_per_row,
+                    "lin": p.linear_precision.map(|v| v <= 1e-9), "lin_ratio": p.linear_precision,
+                    "pos": p.min_offdiagonal >= 0.0, "min_offdiagonal": p.min_offdiagonal,
+                    "psd": p.lambda_min >= -1e-10, "lambda_min": p.lambda_min,
+                    "psd_weighted": p.lambda_min_weighted >= -1e-10,
+                    "lambda_min_weighted": p.lambda_min_weighted,
+                    "row_sum": p.row_sum,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({ "n": surface.len(), "operators": ops, "seconds": seconds })
+        );
+    } else {
+        println!(
+            "{} surfels; LIN on a digital plane x + 2y + 3z = 0.05 at h = 0.2",
+            surface.len()
+        );
+        println!(
+            "| operator | SYM (asym.) | LOC (nnz/row) | LIN (max|Lu|/max|Lq|) | POS (min off-diag) | PSD (λmin of −(L+Lᵀ)/2) | PSD w (λmin of −WL) | max |L·1| |"
+        );
+        println!("|---|---|---|---|---|---|---|---|");
+        for p in &rows {
+            let lin = p.linear_precision.unwrap_or(f64::NAN);
+            println!(
+                "| {} | {} ({:.1e}) | {} ({:.1}) | {} ({:.1e}) | {} ({:.1e}) | {} ({:.1e}) | {} ({:.1e}) | {:.1e} |",
+                p.name,
+                yes(p.asymmetry <= 1e-12),
+                p.asymmetry,
+                yes(p.local),
+                p.nonzeros_per_row,
+                yes(lin <= 1e-9),
+                lin,
+                yes(p.min_offdiagonal >= 0.0),
+                p.min_offdiagonal,
+                yes(p.lambda_min >= -1e-10),
+                p.lambda_min,
+                yes(p.lambda_min_weighted >= -1e-10),
+                p.lambda_min_weighted,
+                p.row_sum
+            );
+        }
+    }
+    Ok(())
+}
+
+pub fn matrix(args: &MatrixArgs) -> Result<()> {
+    let start = Instant::now();
+    let kind: OperatorKind = args.operator.parse()?;
+    let t: KernelTime = args.t.parse()?;
+    let input = args.input.load()?;
+    let shape = input.shape.as_deref();
+    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let mesh = DualMesh::from_surface(&surface)?;
+    let mu = measures(args.measure, &surface, shape, DEFAULT_K, DGTAL_ALPHA)?;
+    let options = OperatorOptions {
+        t,
+        ..OperatorOptions::default()
+    };
+    let op = build_operator(
+        kind,
+        &operator_inputs(&surface, &mesh, &mu, shape),
+        &options,
+    )?;
+    let csr = op.to_csr(args.drop_tolerance)?;
+    let file = std::fs::File::create(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+    let mut w = std::io::BufWriter::new(file);
+    csr.write_matrix_market(&mut w)?;
+    std::io::Write::flush(&mut w).map_err(|e| Error::io(args.out.display(), e))?;
+    if let Some(path) = &args.mesh {
+        let normals = surface.trivial_normals();
+        let attrs = VertexAttributes {
+            normals: Some(&normals),
+            colors: None,
+            scalars: vec![("weight", op.weights())],
+        };
+        write_mesh(
+            path,
+            MeshFormat::from_path(path)?,
+            mesh.positions(),
+            mesh.triangles(),
+            &attrs,
+        )?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    if args.json {
+        println!(
+            "{}",
+            json!({"n": csr.n, "nnz": csr.nnz(), "operator": kind.name(), "out": args.out.display().to_string(),
+                   "mesh": args.mesh.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
+        );
+    } else {
+        println!(
+            "wrote {} ({} × {}, {} entries) in {seconds:.3} s",
+            args.out.display(),
+            csr.n,
+            csr.n,
+            csr.nnz()
+        );
+    }
+    Ok(())
+}
