@@ -33,6 +33,22 @@ fn main() {
         s.len(),
         fast.parameters()
     );
+    // Exact rows (1 % of them) as the reference where the full naive product is too slow.
+    let rows: Vec<usize> = (0..s.len()).step_by(100).collect();
+    let exact_rows = KernelOperator::heat(&s, &mu, t, KernelEvaluation::Exact)
+        .unwrap()
+        .apply_rows_exact(&u, &rows)
+        .unwrap();
+    let max = exact_rows.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let err = rows
+        .iter()
+        .zip(&exact_rows)
+        .fold(0.0f64, |m, (&r, e)| m.max((a[r] - e).abs()));
+    println!(
+        "on {} exact rows: max |fast − exact| / max |exact| = {:.2e}",
+        rows.len(),
+        err / max
+    );
     if exact_too {
         let exact = KernelOperator::heat(&s, &mu, t, KernelEvaluation::Exact).unwrap();
         let start = Instant::now();
