@@ -411,3 +411,161 @@ fn gridded_mesh_projected_and_extrapolated_meet_the_tolerance() {
         assert_eq!(some[k], full[r]);
     }
 }
+
+/// Eq. 10 and the ground truth recomputed from scratch on several shapes and functions: the
+/// operator's fast default path against a direct evaluation of the formula with `exp`.
+#[test]
+fn heat_operator_on_several_shapes_and_functions() {
+    for (spec, h) in [
+        ("torus:R=1,r=0.4", 0.1),
+        ("ellipsoid:a=1,b=0.8,c=0.6", 0.1),
+        ("goursat", 1.0),
+    ] {
+        let shape = parse_shape(spec).unwrap();
+        let s = surface(shape.as_ref(), h);
+        let mu = exact_measures(&s, shape.as_ref());
+        let t = KernelTime::Paper.at(h).unwrap();
+        let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+        let c: Vec<[f64; 3]> = (0..s.len()).map(|i| s.centroid(i)).collect();
+        for text in ["x*y+z", "cos(z)", "exp(0.1*x)"] {
+            let f = Expr::parse(text).unwrap();
+            let xi: Vec<[f64; 3]> = c.iter().map(|&p| shape.project(p)).collect();
+            let u: Vec<f64> = xi.iter().map(|&p| f.value(p)).collect();
+            let got = apply_to_vec(&op, &u).unwrap();
+            let mut max = 0.0f64;
+            let mut err = 0.0f64;
+            for i in (0..s.len()).step_by(13) {
+                let mut acc = 0.0;
+                for j in 0..s.len() {
+                    let d2: f64 = (0..3).map(|a| (c[i][a] - c[j][a]).powi(2)).sum();
+                    acc += (-d2 / (4.0 * t)).exp() * mu.values()[j] * (u[j] - u[i]);
+                }
+                let want = acc / (4.0 * std::f64::consts::PI * t * t);
+                max = max.max(want.abs());
+                err = err.max((got[i] - want).abs());
+            }
+            assert!(err <= 1e-9 * max, "{spec} {text}: {err} vs {max}");
+            // The ground truth is defined (finite) on every surfel of each shape.
+            let g = GroundTruth::new(&s, shape.as_ref(), &f).unwrap();
+            assert!(g.laplacian.iter().all(|v| v.is_finite()), "{spec} {text}");
+        }
+    }
+}
+
+/// The cotan matrix written as Matrix Market with its OFF mesh, read back, checked against an
+/// independent cotan computed on the mesh read from the file.
+#[test]
+fn cotan_matrix_market_matches_the_exported_mesh() {
+    let s = surface(&Sphere::unit(), 0.25);
+    let mesh = DualMesh::from_surface(&s).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let off = dir.path().join("m.off");
+    digilap::mesh_io::write_mesh(
+        &off,
+        digilap::mesh_io::MeshFormat::Off,
+        mesh.positions(),
+        mesh.triangles(),
+        &Default::default(),
+    )
+    .unwrap();
+    let cot = Cotan::from_dual_mesh(&mesh, VertexArea::Barycentric).unwrap();
+    let mut mtx = Vec::new();
+    cot.to_csr(0.0)
+        .unwrap()
+        .write_matrix_market(&mut mtx)
+        .unwrap();
+    // Read both files back.
+    let text = std::fs::read_to_string(&off).unwrap();
+    let mut lines = text.lines().skip(1);
+    let counts: Vec<usize> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let p: Vec<[f64; 3]> = (0..counts[0])
+        .map(|_| {
+            let v: Vec<f64> = lines
+                .next()
+                .unwrap()
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let tris: Vec<[usize; 3]> = (0..counts[1])
+        .map(|_| {
+            let v: Vec<usize> = lines
+                .next()
+                .unwrap()
+                .split_whitespace()
+                .skip(1)
+                .map(|x| x.parse().unwrap())
+                .collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let mut entries = std::collections::HashMap::<(usize, usize), f64>::new();
+    for line in String::from_utf8(mtx)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('%'))
+        .skip(1)
+    {
+        let v: Vec<&str> = line.split_whitespace().collect();
+        entries.insert(
+            (
+                v[0].parse::<usize>().unwrap() - 1,
+                v[1].parse::<usize>().unwrap() - 1,
+            ),
+            v[2].parse().unwrap(),
+        );
+    }
+    // Independent cotan: L_ij = (cot α + cot β) / (2 A_i), A_i = ⅓ incident area.
+    let n = p.len();
+    let mut area = vec![0.0; n];
+    let mut w = std::collections::HashMap::<(usize, usize), f64>::new();
+    for t in &tris {
+        let e = |a: usize, b: usize| [p[b][0] - p[a][0], p[b][1] - p[a][1], p[b][2] - p[a][2]];
+        let (u, v) = (e(t[0], t[1]), e(t[0], t[2]));
+        let cr = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let a = 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+        for k in 0..3 {
+            area[t[k]] += a / 3.0;
+            let (o, i, j) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let (x, y) = (e(o, i), e(o, j));
+            let dot = x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+            let cot = dot / (2.0 * a);
+            *w.entry((i, j)).or_default() += cot;
+            *w.entry((j, i)).or_default() += cot;
+        }
+    }
+    let mut checked = 0;
+    for (&(i, j), &wij) in &w {
+        let want = wij / (2.0 * area[i]);
+        let got = entries[&(i, j)];
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "({i}, {j}): {got} vs {want}"
+        );
+        checked += 1;
+    }
+    for i in 0..n {
+        let row: f64 = w
+            .iter()
+            .filter(|((a, _), _)| *a == i)
+            .map(|(_, v)| v)
+            .sum::<f64>()
+            / (2.0 * area[i]);
+        assert!(
+            (entries[&(i, i)] + row).abs() <= 1e-12 * row.abs(),
+            "diagonal {i}"
+        );
+    }
+    assert_eq!(entries.len(), checked + n);
+}

@@ -8,7 +8,7 @@ use digilap::ground_truth::GroundTruth;
 use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
 use digilap::operators::{
     apply_to_vec, build_operator, KernelEvaluation, KernelTime, OperatorInputs, OperatorKind,
-    OperatorOptions,
+    OperatorOptions, VertexArea,
 };
 use digilap::{DigitalSurface, Error, IntegralInvariant, NormalField, Result, SurfelMeasures};
 use serde_json::json;
@@ -52,6 +52,9 @@ pub struct EvalArgs {
     /// Relative tolerance ε of fast and truncated sums: max |L u − L_exact u| ≤ ε·max |L_exact u|
     #[arg(long, default_value_t = 1e-9)]
     pub tolerance: f64,
+    /// Vertex areas of the cotan operator
+    #[arg(long, default_value = "barycentric", value_parser = ["barycentric", "mixed-voronoi"])]
+    pub cotan_area: String,
     /// Print one JSON object on stdout
     #[arg(long)]
     pub json: bool,
@@ -127,7 +130,11 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
     let options = OperatorOptions {
         t,
         evaluation,
-        ..OperatorOptions::default()
+        vertex_area: if args.cotan_area == "mixed-voronoi" {
+            VertexArea::MixedVoronoi
+        } else {
+            VertexArea::Barycentric
+        },
     };
     let op = build_operator(kind, &inputs, &options)?;
     let lu = apply_to_vec(op.as_ref(), &values)?;
