@@ -6,6 +6,7 @@
 mod eval_cmd;
 mod input;
 mod normals_cmd;
+mod operator_args;
 mod operator_cmds;
 mod surface_cmd;
 

@@ -1,10 +1,9 @@
 //! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
 
-use crate::eval_cmd::{measures, Measure};
 use crate::input::InputArgs;
+use crate::operator_args::{Measure, OperatorArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
 use digilap::operators::{
     build_operator, KernelTime, OperatorInputs, OperatorKind, OperatorOptions,
 };
@@ -34,12 +33,8 @@ pub struct MatrixArgs {
     /// Operator: combi, cotan, mesh, mesh-projected, heat, heat-extrapolated
     #[arg(long)]
     pub operator: String,
-    /// Surfel measures of the heat operators
-    #[arg(long, value_enum, default_value = "ii")]
-    pub measure: Measure,
-    /// Kernel time: paper, dgtal or a value
-    #[arg(long, default_value = "paper")]
-    pub t: String,
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
     /// Kernel entries with exp(−d²/4t) below this are dropped (the diagonal keeps rows at 0)
     #[arg(long, default_value_t = 0.0)]
     pub drop_tolerance: f64,
@@ -73,6 +68,17 @@ fn digital_plane() -> Result<(DigitalSurface, ExpressionShape, Vec<usize>)> {
     Ok((surface, shape, interior))
 }
 
+/// The operator flags at their defaults (II radius for measures).
+fn default_args() -> OperatorArgs {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Defaults {
+        #[command(flatten)]
+        args: OperatorArgs,
+    }
+    Defaults::parse_from(["digilap"]).args
+}
+
 fn operator_inputs<'a>(
     surface: &'a DigitalSurface,
     mesh: &'a DualMesh,
@@ -103,7 +109,7 @@ pub fn properties(args: &PropertiesArgs) -> Result<()> {
     } else {
         Measure::Ii
     };
-    let mu = measures(kind, &surface, shape, DEFAULT_K, DGTAL_ALPHA)?;
+    let mu = default_args().measures(kind, &surface, shape)?;
     let neighbours = neighbourhoods(&surface, &mesh);
     let options = OperatorOptions {
         t,
@@ -113,13 +119,7 @@ pub fn properties(args: &PropertiesArgs) -> Result<()> {
     // Linear precision on a digital plane.
     let (plane, plane_shape, interior) = digital_plane()?;
     let plane_mesh = DualMesh::from_surface(&plane)?;
-    let plane_mu = measures(
-        Measure::Exact,
-        &plane,
-        Some(&plane_shape),
-        DEFAULT_K,
-        DGTAL_ALPHA,
-    )?;
+    let plane_mu = default_args().measures(Measure::Exact, &plane, Some(&plane_shape))?;
     let xi: Vec<[f64; 3]> = (0..plane.len())
         .map(|i| plane_shape.project(plane.centroid(i)))
         .collect();
@@ -211,16 +211,14 @@ pub fn properties(args: &PropertiesArgs) -> Result<()> {
 pub fn matrix(args: &MatrixArgs) -> Result<()> {
     let start = Instant::now();
     let kind: OperatorKind = args.operator.parse()?;
-    let t: KernelTime = args.t.parse()?;
+    let options = args.operator_args.options()?;
     let input = args.input.load()?;
     let shape = input.shape.as_deref();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let mu = measures(args.measure, &surface, shape, DEFAULT_K, DGTAL_ALPHA)?;
-    let options = OperatorOptions {
-        t,
-        ..OperatorOptions::default()
-    };
+    let mu = args
+        .operator_args
+        .measures(args.operator_args.measure, &surface, shape)?;
     let op = build_operator(
         kind,
         &operator_inputs(&surface, &mesh, &mu, shape),
