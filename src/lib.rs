@@ -24,6 +24,7 @@
 // Index loops over 3-vectors and small matrices read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod convergence;
 pub mod digitize;
 pub mod dual_mesh;
 pub mod error;
@@ -34,6 +35,7 @@ pub mod mesh_io;
 pub mod normals;
 pub mod numeric;
 pub mod operators;
+pub mod plot;
 pub mod properties;
 pub mod shape;
 pub mod surface;

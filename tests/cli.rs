@@ -339,3 +339,47 @@ fn properties_and_matrix_commands() {
     assert_eq!(lines.next().unwrap(), "1 1 -4e0");
     assert!(ply.exists());
 }
+
+#[test]
+fn convergence_writes_csv_markdown_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let v = json(&[
+        "convergence",
+        "--steps",
+        "0.2,0.15",
+        "--functions",
+        "cos(z);x^2",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["records"], 2 * 7 * 2);
+    let csv = std::fs::read_to_string(out.join("convergence.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "operator,measure,function,h,n,t,l2,linf,seconds"
+    );
+    assert_eq!(lines.count(), 28);
+    assert!(std::fs::read_to_string(out.join("convergence.md"))
+        .unwrap()
+        .contains("| heat (ii) |"));
+    for f in [
+        "convergence-cos_z.png",
+        "convergence-cos_z.svg",
+        "convergence-x_2.png",
+    ] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
+    }
+    assert_eq!(v["rates"].as_array().unwrap().len(), 14);
+    assert!(!digilap(&[
+        "convergence",
+        "--steps",
+        "0.2,-1",
+        "--out",
+        out.to_str().unwrap()
+    ])
+    .status
+    .success());
+}

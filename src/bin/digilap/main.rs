@@ -3,6 +3,7 @@
 //! Every command accepts `--json` and then prints exactly one JSON object on stdout; otherwise it
 //! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
 
+mod convergence_cmd;
 mod eval_cmd;
 mod input;
 mod normals_cmd;
@@ -36,6 +37,8 @@ enum Command {
     Normals(normals_cmd::NormalsArgs),
     /// Apply a Laplace–Beltrami operator to a function and compare with the exact Laplacian.
     Eval(eval_cmd::EvalArgs),
+    /// The paper's convergence experiment (Fig. 3): CSV, markdown with rates, PNG/SVG plots.
+    Convergence(convergence_cmd::ConvergenceArgs),
     /// Measure the paper's Table 1 (SYM, LOC, LIN, POS, PSD, row sums) for every operator.
     Properties(operator_cmds::PropertiesArgs),
     /// Write an operator's matrix in Matrix Market format (and the dual mesh it indexes).
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Export(a) => surface_cmd::export(&a),
         Command::Normals(a) => normals_cmd::normals(&a),
         Command::Eval(a) => eval_cmd::eval(&a),
+        Command::Convergence(a) => convergence_cmd::convergence(&a),
         Command::Properties(a) => operator_cmds::properties(&a),
         Command::Matrix(a) => operator_cmds::matrix(&a),
     };

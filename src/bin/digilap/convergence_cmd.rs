@@ -1,0 +1,199 @@
+//! `digilap convergence`: the paper's Fig. 3, as CSV, a markdown table with fitted rates, and
+//! log-log plots (PNG and SVG).
+
+use crate::operator_args::OperatorArgs;
+use clap::Args;
+use digilap::convergence::{default_steps, fitted_rate, run, Record, Variant};
+use digilap::expr::Expr;
+use digilap::plot::{LogLogPlot, Series, PALETTE};
+use digilap::{parse_shape, Error, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct ConvergenceArgs {
+    /// Implicit shape with ground truth (default: the unit sphere)
+    #[arg(long, value_name = "SPEC", default_value = "sphere")]
+    pub shape: String,
+    /// Functions, separated by ';'
+    #[arg(long, default_value = "cos(z);x^2;exp(x)")]
+    pub functions: String,
+    /// Grid steps, separated by ','. Default: 0.2·2^(−k/2) down to 0.01
+    #[arg(long, value_delimiter = ',')]
+    pub steps: Option<Vec<f64>>,
+    /// Add h = 1/128 and 1/256 to the default steps
+    #[arg(long)]
+    pub fine: bool,
+    /// Output directory
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
+    /// Print one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn slug(text: &str) -> String {
+    let s: String = text
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    s.trim_matches('_').to_string()
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(path, bytes).map_err(|e| Error::io(path.display(), e))
+}
+
+pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
+    let start = Instant::now();
+    let shape = parse_shape(&args.shape)?;
+    let functions: Vec<Expr> = args
+        .functions
+        .split(';')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(Expr::parse)
+        .collect::<Result<_>>()?;
+    let steps = match &args.steps {
+        Some(s) => s.clone(),
+        None => default_steps(args.fine),
+    };
+    if let Some(h) = steps.iter().find(|h| !(h.is_finite() && **h > 0.0)) {
+        return Err(Error::InvalidArgument(format!("grid step {h} must be > 0")));
+    }
+    let options = args.operator_args.options()?;
+    let variants = Variant::paper_set();
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+
+    let total = (steps.len() * variants.len() * functions.len()) as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
+            .map_err(|e| Error::InvalidArgument(e.to_string()))?
+            .progress_chars("=> "),
+    );
+    let records = run(
+        shape.as_ref(),
+        &functions,
+        &variants,
+        &steps,
+        &options,
+        |done, _, msg| {
+            bar.set_position(done as u64);
+            bar.set_message(msg.to_string());
+        },
+    )?;
+    bar.finish_and_clear();
+
+    // CSV.
+    let mut csv = String::from("operator,measure,function,h,n,t,l2,linf,seconds\n");
+    for r in &records {
+        let _ = writeln!(
+            csv,
+            "{},{},\"{}\",{},{},{},{},{},{}",
+            r.variant.kind.name(),
+            r.variant.measure.name(),
+            r.function,
+            r.h,
+            r.n,
+            r.t,
+            r.l2,
+            r.linf,
+            r.seconds
+        );
+    }
+    let csv_path = args.out.join("convergence.csv");
+    write(&csv_path, csv.as_bytes())?;
+
+    // Markdown with fitted rates, and one plot per function.
+    let mut md = format!(
+        "# Convergence on `{}` ({} kernel time)\n\nErrors at the finest h = {} and least-squares rates \
+         of l2 and linf against h over all steps.\n",
+        shape.describe(),
+        args.operator_args.t,
+        steps.iter().cloned().fold(f64::INFINITY, f64::min)
+    );
+    let mut rates = Vec::new();
+    let mut plots = Vec::new();
+    for f in &functions {
+        let _ = writeln!(
+            md,
+            "\n## {}\n\n| operator | l2 | linf | rate l2 | rate linf |\n|---|---:|---:|---:|---:|",
+            f.text()
+        );
+        let mut plot = LogLogPlot {
+            title: format!("{}: l2 solid, linf dashed", f.text()),
+            x_label: "h".into(),
+            y_label: "error".into(),
+            series: Vec::new(),
+        };
+        for (vi, v) in variants.iter().enumerate() {
+            let rs: Vec<&Record> = records
+                .iter()
+                .filter(|r| r.variant == *v && r.function == f.text())
+                .collect();
+            let l2: Vec<(f64, f64)> = rs.iter().map(|r| (r.h, r.l2)).collect();
+            let linf: Vec<(f64, f64)> = rs.iter().map(|r| (r.h, r.linf)).collect();
+            let (r2, ri) = (fitted_rate(&l2), fitted_rate(&linf));
+            let finest = rs.iter().min_by(|a, b| a.h.total_cmp(&b.h));
+            if let Some(fr) = finest {
+                let _ = writeln!(
+                    md,
+                    "| {} | {:.3e} | {:.3e} | {r2:.2} | {ri:.2} |",
+                    v.label(),
+                    fr.l2,
+                    fr.linf
+                );
+            }
+            rates.push(
+                json!({"operator": v.kind.name(), "measure": v.measure.name(), "function": f.text(),
+                              "rate_l2": r2, "rate_linf": ri,
+                              "l2": finest.map(|r| r.l2), "linf": finest.map(|r| r.linf)}),
+            );
+            let color = PALETTE[vi % PALETTE.len()];
+            plot.series.push(Series {
+                label: v.label(),
+                points: l2,
+                color,
+                dashed: false,
+            });
+            plot.series.push(Series {
+                label: v.label(),
+                points: linf,
+                color,
+                dashed: true,
+            });
+        }
+        let base = args.out.join(format!("convergence-{}", slug(f.text())));
+        let (svg, png) = (base.with_extension("svg"), base.with_extension("png"));
+        write(&svg, plot.to_svg()?.as_bytes())?;
+        write(&png, &plot.to_png()?)?;
+        plots.push(png.display().to_string());
+        plots.push(svg.display().to_string());
+    }
+    let md_path = args.out.join("convergence.md");
+    write(&md_path, md.as_bytes())?;
+    let seconds = start.elapsed().as_secs_f64();
+    if args.json {
+        println!(
+            "{}",
+            json!({"records": records.len(), "csv": csv_path.display().to_string(),
+                   "markdown": md_path.display().to_string(), "plots": plots, "rates": rates,
+                   "seconds": seconds})
+        );
+    } else {
+        print!("{md}");
+        println!(
+            "\nwrote {}, {} and {} plots in {seconds:.1} s",
+            csv_path.display(),
+            md_path.display(),
+            plots.len()
+        );
+    }
+    Ok(())
+}

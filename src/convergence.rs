@@ -1,0 +1,251 @@
+//! The paper's convergence experiment (Fig. 3): operators applied to functions extended from a
+//! shape to its digital surfaces at decreasing grid steps, errors against the exact
+//! Laplace–Beltrami operator.
+
+use crate::digitize::digitize;
+use crate::dual_mesh::DualMesh;
+use crate::error::{Error, Result};
+use crate::expr::Expr;
+use crate::ground_truth::GroundTruth;
+use crate::measures::SurfelMeasures;
+use crate::normals::{IntegralInvariant, NormalField};
+use crate::operators::{
+    apply_to_vec, build_operator, OperatorInputs, OperatorKind, OperatorOptions,
+};
+use crate::shape::ImplicitShape;
+use crate::surface::{Adjacency, DigitalSurface};
+use std::time::Instant;
+
+/// Where the heat operators' surfel measures come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeasureSource {
+    /// Not used by the operator.
+    None,
+    /// Integral-invariant normals (DGtal's parameters).
+    IntegralInvariant,
+    /// Exact normals of the shape.
+    Exact,
+}
+
+impl MeasureSource {
+    /// Name used in the CSV (`-`, `ii`, `exact`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MeasureSource::None => "-",
+            MeasureSource::IntegralInvariant => "ii",
+            MeasureSource::Exact => "exact",
+        }
+    }
+}
+
+/// One curve of the experiment: an operator with its measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Variant {
+    /// The operator.
+    pub kind: OperatorKind,
+    /// Its measures (heat operators only).
+    pub measure: MeasureSource,
+}
+
+impl Variant {
+    /// The paper's Fig. 3 set plus the extrapolated heat operator: COMBI, COT, MESH, MESH^P,
+    /// heat (II μ), heat (exact μ), heat-extrapolated (II μ).
+    pub fn paper_set() -> Vec<Variant> {
+        use MeasureSource as M;
+        use OperatorKind as K;
+        vec![
+            Variant {
+                kind: K::Combi,
+                measure: M::None,
+            },
+            Variant {
+                kind: K::Cotan,
+                measure: M::None,
+            },
+            Variant {
+                kind: K::Mesh,
+                measure: M::None,
+            },
+            Variant {
+                kind: K::MeshProjected,
+                measure: M::None,
+            },
+            Variant {
+                kind: K::Heat,
+                measure: M::IntegralInvariant,
+            },
+            Variant {
+                kind: K::Heat,
+                measure: M::Exact,
+            },
+            Variant {
+                kind: K::HeatExtrapolated,
+                measure: M::IntegralInvariant,
+            },
+        ]
+    }
+
+    /// Label for legends: `heat (ii)`, `cotan`, ….
+    pub fn label(&self) -> String {
+        match self.measure {
+            MeasureSource::None => self.kind.name().to_string(),
+            m => format!("{} ({})", self.kind.name(), m.name()),
+        }
+    }
+}
+
+/// One measurement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// The operator and measures.
+    pub variant: Variant,
+    /// The function's text.
+    pub function: String,
+    /// Grid step.
+    pub h: f64,
+    /// Surfels.
+    pub n: usize,
+    /// Kernel time used by the kernel operators (reported for all).
+    pub t: f64,
+    /// RMS error over surfels.
+    pub l2: f64,
+    /// Maximum error over surfels.
+    pub linf: f64,
+    /// Operator construction (measures included) plus one application, seconds.
+    pub seconds: f64,
+}
+
+/// The grid steps of the default run: `0.2·2^{−k/2}` down to about 0.01.
+pub fn default_steps(fine: bool) -> Vec<f64> {
+    let mut steps: Vec<f64> = (0..=8).map(|k| 0.2 * 0.5f64.powf(k as f64 / 2.0)).collect();
+    steps.push(0.01);
+    if fine {
+        steps.push(1.0 / 128.0);
+        steps.push(1.0 / 256.0);
+    }
+    steps
+}
+
+/// Runs the experiment; `progress(done, total, message)` is called after each measurement.
+pub fn run(
+    shape: &dyn ImplicitShape,
+    functions: &[Expr],
+    variants: &[Variant],
+    steps: &[f64],
+    options: &OperatorOptions,
+    mut progress: impl FnMut(usize, usize, &str),
+) -> Result<Vec<Record>> {
+    if functions.is_empty() || variants.is_empty() || steps.is_empty() {
+        return Err(Error::InvalidArgument("nothing to run".into()));
+    }
+    let total = steps.len() * variants.len() * functions.len();
+    let mut done = 0;
+    let mut records = Vec::with_capacity(total);
+    for &h in steps {
+        let volume = digitize(shape, h, None)?;
+        let surface = DigitalSurface::extract(volume, Adjacency::Interior)?;
+        let mesh = DualMesh::from_surface(&surface)?;
+        let truths: Vec<GroundTruth> = functions
+            .iter()
+            .map(|f| GroundTruth::new(&surface, shape, f))
+            .collect::<Result<_>>()?;
+        let t = options.t.at(h)?;
+        for variant in variants {
+            let start = Instant::now();
+            let measures = match variant.measure {
+                MeasureSource::None => None,
+                MeasureSource::Exact => Some(SurfelMeasures::new(
+                    &surface,
+                    &NormalField::exact(&surface, shape),
+                )?),
+                MeasureSource::IntegralInvariant => Some(SurfelMeasures::new(
+                    &surface,
+                    &NormalField::integral_invariant(&surface, &IntegralInvariant::dgtal(h)?)?,
+                )?),
+            };
+            let inputs = OperatorInputs {
+                surface: &surface,
+                mesh: Some(&mesh),
+                measures: measures.as_ref(),
+                shape: Some(shape),
+            };
+            let op = build_operator(variant.kind, &inputs, options)?;
+            let setup = start.elapsed().as_secs_f64();
+            for (f, truth) in functions.iter().zip(&truths) {
+                let start = Instant::now();
+                let lu = apply_to_vec(op.as_ref(), &truth.values)?;
+                let (l2, linf) = truth.errors(&lu)?;
+                records.push(Record {
+                    variant: *variant,
+                    function: f.text().to_string(),
+                    h,
+                    n: surface.len(),
+                    t,
+                    l2,
+                    linf,
+                    seconds: setup + start.elapsed().as_secs_f64(),
+                });
+                done += 1;
+                progress(
+                    done,
+                    total,
+                    &format!("h = {h:.4}, {}, {}", variant.label(), f.text()),
+                );
+            }
+        }
+    }
+    Ok(records)
+}
+
+/// Least-squares slope of `log e` against `log h` (the convergence order; NaN with < 2 points).
+pub fn fitted_rate(points: &[(f64, f64)]) -> f64 {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(h, e)| *h > 0.0 && *e > 0.0)
+        .map(|(h, e)| (h.ln(), e.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return f64::NAN;
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::Sphere;
+
+    #[test]
+    fn rates_of_exact_powers() {
+        let pts: Vec<(f64, f64)> = [0.2, 0.1, 0.05].iter().map(|&h| (h, 3.0 * h * h)).collect();
+        assert!((fitted_rate(&pts) - 2.0).abs() < 1e-12);
+        assert!(fitted_rate(&pts[..1]).is_nan());
+    }
+
+    #[test]
+    fn small_run_produces_every_record() {
+        let f = vec![Expr::parse("cos(z)").unwrap(), Expr::parse("x^2").unwrap()];
+        let variants = Variant::paper_set();
+        let mut calls = 0;
+        let r = run(
+            &Sphere::unit(),
+            &f,
+            &variants,
+            &[0.2, 0.15],
+            &OperatorOptions::default(),
+            |d, t, _| {
+                calls += 1;
+                assert!(d <= t);
+            },
+        )
+        .unwrap();
+        assert_eq!(r.len(), 2 * variants.len() * 2);
+        assert_eq!(calls, r.len());
+        assert!(r.iter().all(|x| x.l2 > 0.0 && x.linf >= x.l2 && x.n > 0));
+    }
+}
