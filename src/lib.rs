@@ -37,6 +37,7 @@ pub mod numeric;
 pub mod operators;
 pub mod plot;
 pub mod properties;
+pub mod render;
 pub mod shape;
 pub mod surface;
 pub mod volume;

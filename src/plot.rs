@@ -363,20 +363,25 @@ impl Canvas {
     }
 
     fn encode(&self) -> Result<Vec<u8>> {
-        let mut out = Vec::new();
-        {
-            let mut enc = png::Encoder::new(&mut out, self.w as u32, self.h as u32);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut writer = enc
-                .write_header()
-                .map_err(|e| Error::InvalidArgument(format!("PNG encoding: {e}")))?;
-            writer
-                .write_image_data(&self.px)
-                .map_err(|e| Error::InvalidArgument(format!("PNG encoding: {e}")))?;
-        }
-        Ok(out)
+        encode_png(self.w, self.h, &self.px)
     }
+}
+
+/// Encodes 8-bit RGB pixels (row-major, top to bottom) as PNG.
+pub(crate) fn encode_png(width: usize, height: usize, rgb: &[u8]) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width as u32, height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| Error::InvalidArgument(format!("PNG encoding: {e}")))?;
+        writer
+            .write_image_data(rgb)
+            .map_err(|e| Error::InvalidArgument(format!("PNG encoding: {e}")))?;
+    }
+    Ok(out)
 }
 
 /// 5×7 glyphs (rows top to bottom, bit 4 = leftmost column). Upper case is drawn as lower case;

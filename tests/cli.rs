@@ -383,3 +383,41 @@ fn convergence_writes_csv_markdown_and_plots() {
     .status
     .success());
 }
+
+#[test]
+fn render_writes_a_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.png");
+    let v = json(&[
+        "render",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.2",
+        "--scalar",
+        "z",
+        "--iso-lines",
+        "5",
+        "--size",
+        "128",
+        "--azimuth",
+        "-30",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["vertices"], 438);
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(!digilap(&[
+        "render",
+        "--shape",
+        "sphere",
+        "--size",
+        "0",
+        "--out",
+        out.to_str().unwrap()
+    ])
+    .status
+    .success());
+}

@@ -9,6 +9,7 @@ mod input;
 mod normals_cmd;
 mod operator_args;
 mod operator_cmds;
+mod render_cmd;
 mod surface_cmd;
 
 use clap::{Parser, Subcommand};
@@ -39,6 +40,8 @@ enum Command {
     Eval(eval_cmd::EvalArgs),
     /// The paper's convergence experiment (Fig. 3): CSV, markdown with rates, PNG/SVG plots.
     Convergence(convergence_cmd::ConvergenceArgs),
+    /// Render the dual mesh to PNG (offscreen), optionally coloured by a function.
+    Render(render_cmd::RenderArgs),
     /// Measure the paper's Table 1 (SYM, LOC, LIN, POS, PSD, row sums) for every operator.
     Properties(operator_cmds::PropertiesArgs),
     /// Write an operator's matrix in Matrix Market format (and the dual mesh it indexes).
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         Command::Normals(a) => normals_cmd::normals(&a),
         Command::Eval(a) => eval_cmd::eval(&a),
         Command::Convergence(a) => convergence_cmd::convergence(&a),
+        Command::Render(a) => render_cmd::render(&a),
         Command::Properties(a) => operator_cmds::properties(&a),
         Command::Matrix(a) => operator_cmds::matrix(&a),
     };
