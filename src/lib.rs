@@ -25,6 +25,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod convergence;
+pub mod diffusion;
 pub mod digitize;
 pub mod dual_mesh;
 pub mod error;

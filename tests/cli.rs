@@ -421,3 +421,58 @@ fn render_writes_a_png() {
     .status
     .success());
 }
+
+#[test]
+fn diffusion_reports_isotropy_and_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&[
+        "diffusion",
+        "--h",
+        "0.1",
+        "--tau",
+        "0.02",
+        "--ring",
+        "0.2,0.4",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
+    let iso = &v["isotropy"];
+    let (combi, heat, kernel) = (
+        iso["combi"].as_f64().unwrap(),
+        iso["heat"].as_f64().unwrap(),
+        iso["heat-kernel"].as_f64().unwrap(),
+    );
+    // The heat operator diffuses isotropically on the rotated face; COMBI does not.
+    assert!(kernel < 1e-9, "{kernel}");
+    assert!(heat < 0.5 * combi, "heat {heat} vs combi {combi}");
+    assert!(v["cg_iterations"]["heat"][0].as_u64().unwrap() < 100);
+    for r in v["renders"].as_array().unwrap() {
+        assert!(std::fs::metadata(r.as_str().unwrap()).unwrap().len() > 1000);
+    }
+}
+
+#[test]
+fn raw_volumes_with_dims() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("v.raw");
+    // A 2×2×2 block of inside voxels: 24 surfels.
+    std::fs::write(&raw, [7u8; 8]).unwrap();
+    let v = json(&[
+        "surface",
+        "--raw",
+        raw.to_str().unwrap(),
+        "--dims",
+        "2,2,2",
+        "--json",
+    ]);
+    assert_eq!(v["surfels"], 24);
+    assert_eq!(v["euler"], 2);
+    let r = raw.to_str().unwrap();
+    assert!(!digilap(&["surface", "--raw", r, "--dims", "2,2"])
+        .status
+        .success());
+    assert!(!digilap(&["surface", "--raw", r, "--dims", "3,2,2"])
+        .status
+        .success());
+}

@@ -22,12 +22,14 @@ mod csr;
 mod extrapolated;
 mod gauss_transform;
 mod kernel;
+mod scaled;
 
 pub use combinatorial::Combinatorial;
 pub use cotan::{Cotan, VertexArea};
 pub use csr::CsrMatrix;
 pub use extrapolated::Extrapolated;
 pub use kernel::{KernelEvaluation, KernelOperator};
+pub use scaled::Scaled;
 
 use crate::error::{Error, Result};
 

@@ -30,7 +30,7 @@ pub struct InputArgs {
     #[arg(long, value_name = "H")]
     pub h: Option<f64>,
     /// Dimensions of a --raw volume
-    #[arg(long, value_name = "NX,NY,NZ", value_delimiter = ',', num_args = 3)]
+    #[arg(long, value_name = "NX,NY,NZ", value_delimiter = ',')]
     pub dims: Option<Vec<usize>>,
     /// Surfel adjacency where two inside voxels share only an edge
     #[arg(long, default_value = "interior", value_parser = ["interior", "exterior"])]
@@ -69,6 +69,7 @@ impl InputArgs {
             let d = self
                 .dims
                 .as_deref()
+                .filter(|d| d.len() == 3)
                 .ok_or_else(|| Error::InvalidArgument("--raw needs --dims NX,NY,NZ".into()))?;
             Volume::read_raw(path, [d[0], d[1], d[2]], [0; 3], 1.0)?
         } else {

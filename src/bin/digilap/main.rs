@@ -4,6 +4,7 @@
 //! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
 
 mod convergence_cmd;
+mod diffusion_cmd;
 mod eval_cmd;
 mod input;
 mod normals_cmd;
@@ -40,6 +41,8 @@ enum Command {
     Eval(eval_cmd::EvalArgs),
     /// The paper's convergence experiment (Fig. 3): CSV, markdown with rates, PNG/SVG plots.
     Convergence(convergence_cmd::ConvergenceArgs),
+    /// Heat diffusion of a Dirac (Fig. 6): COMBI, heat operator, heat kernel; renders, isotropy.
+    Diffusion(diffusion_cmd::DiffusionArgs),
     /// Render the dual mesh to PNG (offscreen), optionally coloured by a function.
     Render(render_cmd::RenderArgs),
     /// Measure the paper's Table 1 (SYM, LOC, LIN, POS, PSD, row sums) for every operator.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval_cmd::eval(&a),
         Command::Convergence(a) => convergence_cmd::convergence(&a),
         Command::Render(a) => render_cmd::render(&a),
+        Command::Diffusion(a) => diffusion_cmd::diffusion(&a),
         Command::Properties(a) => operator_cmds::properties(&a),
         Command::Matrix(a) => operator_cmds::matrix(&a),
     };
