@@ -83,6 +83,115 @@ impl KernelEvaluation {
     }
 }
 
+/// Points sorted into cubic cells of side ≥ a truncation radius, with the worst far-field
+/// weight `max_C Σ_{far C'} w(C')·exp(−d_min(C, C')²/4t)` used by the truncation bound.
+#[derive(Debug)]
+struct CellCache {
+    radius: f64,
+    dims: [usize; 3],
+    reach: i64,
+    /// Point ids sorted by cell.
+    order: Vec<u32>,
+    /// `start[c]..start[c + 1]` are the points of cell `c` in `order`.
+    start: Vec<u32>,
+    cell_of: Vec<[i64; 3]>,
+    worst_tail: f64,
+}
+
+impl CellCache {
+    fn new(points: &[[f64; 3]], weights: &[f64], radius: f64, t: f64) -> CellCache {
+        let n = points.len();
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in points {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        // Bound the cell array by ~8 cells per point: larger cells stay correct, just slower.
+        let volume_cells = (0..3)
+            .map(|a| (hi[a] - lo[a]) / radius + 1.0)
+            .product::<f64>();
+        let cell = if volume_cells > 8.0 * n as f64 + 1e6 {
+            radius * (volume_cells / (8.0 * n as f64 + 1e6)).cbrt()
+        } else {
+            radius
+        };
+        let dims = [0, 1, 2].map(|a| ((hi[a] - lo[a]) / cell).floor() as usize + 1);
+        let cell_of: Vec<[i64; 3]> = points
+            .iter()
+            .map(|p| {
+                [0, 1, 2].map(|a| (((p[a] - lo[a]) / cell).floor() as i64).min(dims[a] as i64 - 1))
+            })
+            .collect();
+        let index =
+            |c: [i64; 3]| c[0] as usize + dims[0] * (c[1] as usize + dims[1] * c[2] as usize);
+        let mut keyed: Vec<(usize, u32)> = (0..n).map(|i| (index(cell_of[i]), i as u32)).collect();
+        keyed.par_sort_unstable();
+        let ncells = dims[0] * dims[1] * dims[2];
+        let mut start = vec![0u32; ncells + 1];
+        for &(c, _) in &keyed {
+            start[c + 1] += 1;
+        }
+        for c in 0..ncells {
+            start[c + 1] += start[c];
+        }
+        let order: Vec<u32> = keyed.iter().map(|&(_, j)| j).collect();
+        let reach = (radius / cell).ceil() as i64;
+        // Far-field weight: per-axis factors E[k] = exp(−(cell·max(0, k − 1))²/4t).
+        let mut occupied: Vec<([i64; 3], f64)> = Vec::new();
+        for c in 0..ncells {
+            let (a, b) = (start[c] as usize, start[c + 1] as usize);
+            if a < b {
+                let w: f64 = order[a..b].iter().map(|&j| weights[j as usize]).sum();
+                let ci = [
+                    c % dims[0],
+                    (c / dims[0]) % dims[1],
+                    c / (dims[0] * dims[1]),
+                ];
+                occupied.push((ci.map(|v| v as i64), w));
+            }
+        }
+        let span = dims.iter().copied().max().unwrap_or(1);
+        let e: Vec<f64> = (0..=span)
+            .map(|k| (-(cell * (k.max(1) - 1) as f64).powi(2) / (4.0 * t)).exp())
+            .collect();
+        let worst_tail = if occupied.len() > 20000 {
+            // Too many cells to pair up: the crude bound with all the weight at distance R.
+            weights.iter().sum::<f64>() * (-radius * radius / (4.0 * t)).exp()
+        } else {
+            occupied
+                .par_iter()
+                .map(|(ci, _)| {
+                    occupied
+                        .iter()
+                        .filter(|(cj, _)| (0..3).any(|a| (ci[a] - cj[a]).abs() > reach))
+                        .map(|(cj, w)| {
+                            let f = |a: usize| e[(ci[a] - cj[a]).unsigned_abs() as usize];
+                            w * f(0) * f(1) * f(2)
+                        })
+                        .sum::<f64>()
+                })
+                .fold(|| 0.0f64, f64::max)
+                .reduce(|| 0.0, f64::max)
+        };
+        CellCache {
+            radius,
+            dims,
+            reach,
+            order,
+            start,
+            cell_of,
+            worst_tail,
+        }
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+    }
+}
+
 /// The planned grid transform of a [`KernelEvaluation::Fast`] operator and the degrees
 /// `S[w]_i = Σ_j K_ij w_j` it computes.
 struct FastState {
@@ -124,6 +233,8 @@ pub struct KernelOperator {
     diameter: f64,
     /// The grid transform, for [`KernelEvaluation::Fast`] when it beats direct summation.
     fast: Option<Arc<FastState>>,
+    /// Cell index of the truncated sums (shared by clones; the points never change).
+    cells: Arc<std::sync::Mutex<Option<Arc<CellCache>>>>,
 }
 
 impl KernelOperator {
@@ -272,6 +383,7 @@ impl KernelOperator {
             table,
             diameter,
             fast: None,
+            cells: Arc::default(),
         };
         match evaluation {
             KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
@@ -321,16 +433,38 @@ impl KernelOperator {
         let Some(plan) = GridTransform::plan(n, lo, hi, self.t, delta)? else {
             return Ok(None);
         };
-        // Cost model (same units): a direct pair ≈ 2 stencil multiply-adds.
+        // Cost model (same units): a direct pair ≈ 2 stencil multiply-adds, a truncated
+        // candidate pair ≈ 4 (distance test, cell traversal).
         let stencil = plan.stencil().pow(3) as f64;
         let grid = plan.grid_points() as f64;
         let gridded = 2.0 * n as f64 * stencil + 40.0 * grid * grid.log2();
         let direct = 2.0 * (n as f64) * (n as f64);
-        if gridded >= direct && matches!(self.evaluation, KernelEvaluation::Fast { .. }) {
+        let truncated = 4.0 * n as f64 * self.estimated_neighbours(delta);
+        if matches!(self.evaluation, KernelEvaluation::Fast { .. })
+            && gridded >= direct.min(truncated)
+        {
             return Ok(None);
         }
         let degree = plan.transform(&points, &[&self.weights]).remove(0);
         Ok(Some(FastState { plan, degree }))
+    }
+
+    /// Average number of points within the initial truncation radius for per-pair error
+    /// `delta` (sampled on up to 64 points).
+    fn estimated_neighbours(&self, delta: f64) -> f64 {
+        let n = self.len_points();
+        let total_w: f64 = self.weights.iter().sum();
+        // The truncation radius of `apply_truncated` for ε ≈ 20δ/t (its first try).
+        let tolerance = 20.0 * delta / self.t.min(1.0);
+        let exponent = (self.c * total_w / (tolerance * self.t)).ln().max(1.0);
+        let r2 = 4.0 * self.t * exponent;
+        let step = (n / 64).max(1);
+        let samples: Vec<usize> = (0..n).step_by(step).collect();
+        let count: usize = samples
+            .par_iter()
+            .map(|&i| (0..n).filter(|&j| self.dist2(i, j) <= r2).count())
+            .sum();
+        count as f64 / samples.len().max(1) as f64
     }
 
     /// `out = L u` with a grid transform: `c(S[w(u − m)] − (u − m)·S[w])`, `m` the mid-range
@@ -460,6 +594,84 @@ impl KernelOperator {
             .collect())
     }
 
+    /// Truncated sums with the radius grown until the a-posteriori bound meets `tolerance`.
+    fn apply_truncated(&self, u: &[f64], out: &mut [f64], tolerance: f64) {
+        let total_w: f64 = self.weights.iter().sum();
+        // First radius: where the crude bound c·Σw·e^{−R²/4t} is ε·t; then grow by e^{−7}.
+        let mut exponent = (self.c * total_w / (tolerance * self.t)).ln().max(1.0);
+        loop {
+            let r2 = 4.0 * self.t * exponent;
+            if r2.sqrt() >= self.diameter {
+                self.apply_with_radius(u, out, None);
+                return;
+            }
+            let bound = self.apply_cells(u, out, r2.sqrt());
+            let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if bound * (1.0 + tolerance) <= tolerance * max_out || bound == 0.0 {
+                return;
+            }
+            exponent += 7.0;
+        }
+    }
+
+    /// The cell index for `radius`, built once and cached (the operator's points never change).
+    fn cells(&self, radius: f64) -> Arc<CellCache> {
+        let mut guard = self.cells.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(c) = guard.as_ref().filter(|c| c.radius == radius) {
+            return c.clone();
+        }
+        let built = Arc::new(CellCache::new(
+            &self.points(),
+            &self.weights,
+            radius,
+            self.t,
+        ));
+        *guard = Some(built.clone());
+        built
+    }
+
+    /// `out = L u` over the pairs in neighbouring cells of side ≥ `radius` (every pair closer
+    /// than `radius` is included). Returns a bound on `max |out − L_exact u|`: per target cell,
+    /// `c·osc(u)·Σ_{far cells} w(cell)·exp(−d_min²/4t)` with `d_min` the cell-to-cell distance.
+    fn apply_cells(&self, u: &[f64], out: &mut [f64], radius: f64) -> f64 {
+        let cc = self.cells(radius);
+        let (dims, reach) = (cc.dims, cc.reach);
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            let c = cc.cell_of[i];
+            let mut acc = 0.0;
+            for dz in -reach..=reach {
+                let z = c[2] + dz;
+                if z < 0 || z >= dims[2] as i64 {
+                    continue;
+                }
+                for dy in -reach..=reach {
+                    let y = c[1] + dy;
+                    if y < 0 || y >= dims[1] as i64 {
+                        continue;
+                    }
+                    let x0 = (c[0] - reach).max(0) as usize;
+                    let x1 = ((c[0] + reach) as usize).min(dims[0] - 1);
+                    let (a, b) = (
+                        cc.index([x0, y as usize, z as usize]),
+                        cc.index([x1, y as usize, z as usize]),
+                    );
+                    // Cells x0..=x1 of this row are contiguous in the sorted order.
+                    for &j in &cc.order[cc.start[a] as usize..cc.start[b + 1] as usize] {
+                        let j = j as usize;
+                        acc += self.kernel(i, j) * self.weights[j] * (u[j] - u[i]);
+                    }
+                }
+            }
+            *o = self.c * acc;
+        });
+        let (ulo, uhi) = u
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        self.c * (uhi - ulo) * cc.worst_tail
+    }
+
     /// `out = L u` summing pairs within `radius` (all pairs for `None`).
     fn apply_with_radius(&self, u: &[f64], out: &mut [f64], radius2: Option<f64>) {
         out.par_iter_mut()
@@ -543,7 +755,9 @@ impl LaplaceOperator for KernelOperator {
             }
             KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
                 let Some(state) = &self.fast else {
-                    self.apply_with_radius(u, out, None);
+                    // No grid (small N, or a grid too large for memory): tolerance-derived
+                    // truncation with cells, which is all pairs when the radius covers the set.
+                    self.apply_truncated(u, out, tolerance);
                     return Ok(());
                 };
                 let accept = |bound: f64, out: &[f64]| {
@@ -570,32 +784,8 @@ impl LaplaceOperator for KernelOperator {
             }
             KernelEvaluation::Truncated { tolerance } => tolerance,
         };
-        let (lo, hi) = u
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
-        let osc = if self.is_empty() { 0.0 } else { hi - lo };
-        let total_w: f64 = self.weights.iter().sum();
-        let scale = self.c * total_w * osc;
-        // Start where the bound is ε·t·osc (|Lu| is typically O(osc)); grow by e^{-7} steps.
-        let mut exponent = (scale / (tolerance * osc.max(f64::MIN_POSITIVE) * self.t))
-            .ln()
-            .max(1.0);
-        loop {
-            let r2 = 4.0 * self.t * exponent;
-            if r2.sqrt() >= self.diameter {
-                self.apply_with_radius(u, out, None);
-                return Ok(());
-            }
-            self.apply_with_radius(u, out, Some(r2));
-            let bound = scale * (-exponent).exp();
-            let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if bound * (1.0 + tolerance) <= tolerance * max_out || bound == 0.0 {
-                return Ok(());
-            }
-            exponent += 7.0;
-        }
+        self.apply_truncated(u, out, tolerance);
+        Ok(())
     }
 
     fn diagonal(&self) -> Vec<f64> {
@@ -603,6 +793,49 @@ impl LaplaceOperator for KernelOperator {
             return (0..self.len())
                 .map(|i| -self.c * (f.degree[i] - self.weights[i]))
                 .collect();
+        }
+        if let KernelEvaluation::Truncated { tolerance } | KernelEvaluation::Fast { tolerance } =
+            self.evaluation
+        {
+            // Degrees over the cells of the first truncation radius (within ε of the exact ones).
+            let total_w: f64 = self.weights.iter().sum();
+            let exponent = (self.c * total_w / (tolerance * self.t)).ln().max(1.0);
+            let radius = (4.0 * self.t * exponent).sqrt();
+            if radius < self.diameter {
+                let cc = self.cells(radius);
+                let (dims, reach) = (cc.dims, cc.reach);
+                return (0..self.len())
+                    .into_par_iter()
+                    .map(|i| {
+                        let c = cc.cell_of[i];
+                        let mut acc = 0.0;
+                        for dz in -reach..=reach {
+                            let z = c[2] + dz;
+                            if z < 0 || z >= dims[2] as i64 {
+                                continue;
+                            }
+                            for dy in -reach..=reach {
+                                let y = c[1] + dy;
+                                if y < 0 || y >= dims[1] as i64 {
+                                    continue;
+                                }
+                                let x0 = (c[0] - reach).max(0) as usize;
+                                let x1 = ((c[0] + reach) as usize).min(dims[0] - 1);
+                                let a = cc.index([x0, y as usize, z as usize]);
+                                let b = cc.index([x1, y as usize, z as usize]);
+                                for &j in &cc.order[cc.start[a] as usize..cc.start[b + 1] as usize]
+                                {
+                                    let j = j as usize;
+                                    if j != i {
+                                        acc += self.kernel(i, j) * self.weights[j];
+                                    }
+                                }
+                            }
+                        }
+                        -self.c * acc
+                    })
+                    .collect();
+            }
         }
         let n = self.len();
         (0..n)
