@@ -101,14 +101,7 @@ struct CellCache {
 impl CellCache {
     fn new(points: &[[f64; 3]], weights: &[f64], radius: f64, t: f64) -> CellCache {
         let n = points.len();
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in points {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = bounding_box(points);
         // Bound the cell array by ~8 cells per point: larger cells stay correct, just slower.
         let volume_cells = (0..3)
             .map(|a| (hi[a] - lo[a]) / radius + 1.0)
@@ -190,6 +183,36 @@ impl CellCache {
     fn index(&self, c: [usize; 3]) -> usize {
         c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
     }
+
+    /// Calls `f(j)` for every point `j` in the cells neighbouring point `i`'s (within `reach`).
+    fn for_each_neighbour(&self, i: usize, mut f: impl FnMut(usize)) {
+        let (c, dims, reach) = (self.cell_of[i], self.dims, self.reach);
+        for z in (c[2] - reach).max(0)..=(c[2] + reach).min(dims[2] as i64 - 1) {
+            for y in (c[1] - reach).max(0)..=(c[1] + reach).min(dims[1] as i64 - 1) {
+                let x0 = (c[0] - reach).max(0) as usize;
+                let x1 = ((c[0] + reach) as usize).min(dims[0] - 1);
+                let a = self.index([x0, y as usize, z as usize]);
+                let b = self.index([x1, y as usize, z as usize]);
+                // Cells x0..=x1 of this row are contiguous in the sorted order.
+                for &j in &self.order[self.start[a] as usize..self.start[b + 1] as usize] {
+                    f(j as usize);
+                }
+            }
+        }
+    }
+}
+
+/// Componentwise bounding box of `points`.
+fn bounding_box(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    (lo, hi)
 }
 
 /// The planned grid transform of a [`KernelEvaluation::Fast`] operator and the degrees
@@ -419,14 +442,7 @@ impl KernelOperator {
     fn plan_fast(&self, delta: f64) -> Result<Option<FastState>> {
         let n = self.len_points();
         let points = self.points();
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in &points {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = bounding_box(&points);
         if n == 0 {
             return Ok(None);
         }
@@ -635,33 +651,11 @@ impl KernelOperator {
     /// `c·osc(u)·Σ_{far cells} w(cell)·exp(−d_min²/4t)` with `d_min` the cell-to-cell distance.
     fn apply_cells(&self, u: &[f64], out: &mut [f64], radius: f64) -> f64 {
         let cc = self.cells(radius);
-        let (dims, reach) = (cc.dims, cc.reach);
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
-            let c = cc.cell_of[i];
             let mut acc = 0.0;
-            for dz in -reach..=reach {
-                let z = c[2] + dz;
-                if z < 0 || z >= dims[2] as i64 {
-                    continue;
-                }
-                for dy in -reach..=reach {
-                    let y = c[1] + dy;
-                    if y < 0 || y >= dims[1] as i64 {
-                        continue;
-                    }
-                    let x0 = (c[0] - reach).max(0) as usize;
-                    let x1 = ((c[0] + reach) as usize).min(dims[0] - 1);
-                    let (a, b) = (
-                        cc.index([x0, y as usize, z as usize]),
-                        cc.index([x1, y as usize, z as usize]),
-                    );
-                    // Cells x0..=x1 of this row are contiguous in the sorted order.
-                    for &j in &cc.order[cc.start[a] as usize..cc.start[b + 1] as usize] {
-                        let j = j as usize;
-                        acc += self.kernel(i, j) * self.weights[j] * (u[j] - u[i]);
-                    }
-                }
-            }
+            cc.for_each_neighbour(i, |j| {
+                acc += self.kernel(i, j) * self.weights[j] * (u[j] - u[i])
+            });
             *o = self.c * acc;
         });
         let (ulo, uhi) = u
@@ -803,35 +797,15 @@ impl LaplaceOperator for KernelOperator {
             let radius = (4.0 * self.t * exponent).sqrt();
             if radius < self.diameter {
                 let cc = self.cells(radius);
-                let (dims, reach) = (cc.dims, cc.reach);
                 return (0..self.len())
                     .into_par_iter()
                     .map(|i| {
-                        let c = cc.cell_of[i];
                         let mut acc = 0.0;
-                        for dz in -reach..=reach {
-                            let z = c[2] + dz;
-                            if z < 0 || z >= dims[2] as i64 {
-                                continue;
+                        cc.for_each_neighbour(i, |j| {
+                            if j != i {
+                                acc += self.kernel(i, j) * self.weights[j];
                             }
-                            for dy in -reach..=reach {
-                                let y = c[1] + dy;
-                                if y < 0 || y >= dims[1] as i64 {
-                                    continue;
-                                }
-                                let x0 = (c[0] - reach).max(0) as usize;
-                                let x1 = ((c[0] + reach) as usize).min(dims[0] - 1);
-                                let a = cc.index([x0, y as usize, z as usize]);
-                                let b = cc.index([x1, y as usize, z as usize]);
-                                for &j in &cc.order[cc.start[a] as usize..cc.start[b + 1] as usize]
-                                {
-                                    let j = j as usize;
-                                    if j != i {
-                                        acc += self.kernel(i, j) * self.weights[j];
-                                    }
-                                }
-                            }
-                        }
+                        });
                         -self.c * acc
                     })
                     .collect();
