@@ -20,6 +20,7 @@
 //! [`Adjacency::Exterior`]: crate::surface::Adjacency::Exterior
 
 use crate::error::{Error, Result};
+use crate::numeric::vec3::{cross, dot, norm, sub};
 use crate::surface::DigitalSurface;
 use std::collections::HashSet;
 
@@ -301,26 +302,6 @@ fn triangulate(
         emit([poly[0], poly[1], poly[2]]);
     }
     diagonals
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 #[cfg(test)]

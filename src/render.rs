@@ -2,6 +2,7 @@
 //! per-vertex scalars through a colormap, and optional iso-lines. No display or GPU needed.
 
 use crate::error::{Error, Result};
+use crate::numeric::vec3::{bounding_box, cross, sub, value_range};
 
 /// Colormaps for per-vertex scalars.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,15 +133,7 @@ pub fn render_mesh(
     let mut normals = vec![[0.0; 3]; n];
     for t in triangles {
         let [a, b, c] = t.map(|i| q[i as usize]);
-        let (u, v) = (
-            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-        );
-        let cr = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let cr = cross(sub(b, a), sub(c, a));
         for &i in t {
             for k in 0..3 {
                 normals[i as usize][k] += cr[k];
@@ -148,13 +141,7 @@ pub fn render_mesh(
         }
     }
     let normals: Vec<[f64; 3]> = normals.into_iter().map(normalize).collect();
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in &q {
-        for k in 0..2 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
+    let (lo, hi) = bounding_box(&q);
     let (w, h) = (view.width as f64, view.height as f64);
     let scale = 0.92 * (w / (hi[0] - lo[0]).max(1e-300)).min(h / (hi[1] - lo[1]).max(1e-300));
     let cx = 0.5 * (lo[0] + hi[0]);
@@ -166,11 +153,7 @@ pub fn render_mesh(
     let (vmin, vmax) = match (values, range) {
         (_, Some(r)) => r,
         (Some(v), None) => {
-            let (a, b) = v
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
+            let (a, b) = value_range(v);
             if colormap == Colormap::BlueWhiteRed {
                 let m = a.abs().max(b.abs());
                 (-m, m)

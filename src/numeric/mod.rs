@@ -3,6 +3,7 @@
 
 mod interval;
 mod jet;
+pub mod vec3;
 
 pub use interval::Interval;
 pub use jet::Jet;

@@ -3,6 +3,7 @@
 use super::{check_apply, CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
+use crate::numeric::vec3::{cross, dot, norm, sub};
 use rayon::prelude::*;
 
 /// The area `A_w` attached to each vertex.
@@ -28,21 +29,6 @@ pub struct Cotan {
     stiffness: CsrMatrix,
     areas: Vec<f64>,
     area_kind: VertexArea,
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross_norm(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let c = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
-    dot(c, c).sqrt()
 }
 
 impl Cotan {
@@ -73,7 +59,7 @@ impl Cotan {
                 for k in 0..3 {
                     let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
                     let (u, v) = (sub(b, a), sub(c, a));
-                    let cr = cross_norm(u, v);
+                    let cr = norm(cross(u, v));
                     cots[k] = dot(u, v) / cr;
                     twice_area = cr;
                 }

@@ -29,6 +29,7 @@ use super::{check_apply, CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{ensure_positive, Error, Result};
 use crate::measures::SurfelMeasures;
+use crate::numeric::vec3::{bounding_box, cross, norm, sub, value_range};
 use crate::shape::ImplicitShape;
 use crate::surface::DigitalSurface;
 use rayon::prelude::*;
@@ -202,24 +203,13 @@ impl CellCache {
     }
 }
 
-/// Componentwise bounding box of `points`.
-fn bounding_box(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
-    (lo, hi)
-}
-
 /// The planned grid transform of a [`KernelEvaluation::Fast`] operator and the degrees
 /// `S[w]_i = Σ_j K_ij w_j` it computes.
 struct FastState {
     plan: GridTransform,
     degree: Vec<f64>,
+    /// The points as coordinates (spread and gathered at every application).
+    points: Vec<[f64; 3]>,
 }
 
 impl std::fmt::Debug for FastState {
@@ -384,11 +374,7 @@ impl KernelOperator {
             Geometry::Points { coords } => {
                 let mut diag2 = 0.0;
                 for c in coords {
-                    let (lo, hi) = c
-                        .iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                            (a.min(v), b.max(v))
-                        });
+                    let (lo, hi) = value_range(c);
                     if lo <= hi {
                         diag2 += (hi - lo).powi(2);
                     }
@@ -462,7 +448,11 @@ impl KernelOperator {
             return Ok(None);
         }
         let degree = plan.transform(&points, &[&self.weights]).remove(0);
-        Ok(Some(FastState { plan, degree }))
+        Ok(Some(FastState {
+            plan,
+            degree,
+            points,
+        }))
     }
 
     /// Average number of points within the initial truncation radius for per-pair error
@@ -487,15 +477,11 @@ impl KernelOperator {
     /// of `u` (L annihilates constants, and the shift halves the error bound). Returns the
     /// a-posteriori bound on `max |out − L_exact u|`.
     fn apply_gridded(&self, state: &FastState, u: &[f64], out: &mut [f64]) -> f64 {
-        let (lo, hi) = u
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (lo, hi) = value_range(u);
         let mid = 0.5 * (lo + hi);
         let v: Vec<f64> = u.iter().map(|x| x - mid).collect();
         let q: Vec<f64> = v.iter().zip(&self.weights).map(|(a, w)| a * w).collect();
-        let s = state.plan.transform(&self.points(), &[&q]).remove(0);
+        let s = state.plan.transform(&state.points, &[&q]).remove(0);
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
             *o = self.c * (s[i] - v[i] * state.degree[i]);
         });
@@ -565,33 +551,23 @@ impl KernelOperator {
         }
     }
 
-    /// `Σ_j K_ij w_j (u_j − u_i)` over all `j`, or over `j` within `radius`.
-    fn row_sum(&self, i: usize, u: &[f64], radius2: Option<f64>) -> f64 {
+    /// `Σ_j K_ij w_j (u_j − u_i)` over all `j` (lattice tables when the points are on a lattice).
+    fn row_sum(&self, i: usize, u: &[f64]) -> f64 {
         let n = self.len_points();
         let ui = u[i];
         let mut acc = 0.0;
-        match (&self.geometry, radius2) {
-            (Geometry::Lattice { coords, .. }, None) => {
-                let (xi, yi, zi) = (coords[0][i], coords[1][i], coords[2][i]);
-                let t = &self.table;
-                for j in 0..n {
-                    let k = t[(coords[0][j] - xi).unsigned_abs() as usize]
-                        * t[(coords[1][j] - yi).unsigned_abs() as usize]
-                        * t[(coords[2][j] - zi).unsigned_abs() as usize];
-                    acc += k * self.weights[j] * (u[j] - ui);
-                }
+        if let Geometry::Lattice { coords, .. } = &self.geometry {
+            let (xi, yi, zi) = (coords[0][i], coords[1][i], coords[2][i]);
+            let t = &self.table;
+            for j in 0..n {
+                let k = t[(coords[0][j] - xi).unsigned_abs() as usize]
+                    * t[(coords[1][j] - yi).unsigned_abs() as usize]
+                    * t[(coords[2][j] - zi).unsigned_abs() as usize];
+                acc += k * self.weights[j] * (u[j] - ui);
             }
-            (_, None) => {
-                for j in 0..n {
-                    acc += self.kernel(i, j) * self.weights[j] * (u[j] - ui);
-                }
-            }
-            (_, Some(r2)) => {
-                for j in 0..n {
-                    if self.dist2(i, j) <= r2 {
-                        acc += self.kernel(i, j) * self.weights[j] * (u[j] - ui);
-                    }
-                }
+        } else {
+            for j in 0..n {
+                acc += self.kernel(i, j) * self.weights[j] * (u[j] - ui);
             }
         }
         acc
@@ -606,7 +582,7 @@ impl KernelOperator {
         }
         Ok(rows
             .par_iter()
-            .map(|&i| self.c * self.row_sum(i, u, None))
+            .map(|&i| self.c * self.row_sum(i, u))
             .collect())
     }
 
@@ -618,7 +594,7 @@ impl KernelOperator {
         loop {
             let r2 = 4.0 * self.t * exponent;
             if r2.sqrt() >= self.diameter {
-                self.apply_with_radius(u, out, None);
+                self.apply_all_pairs(u, out);
                 return;
             }
             let bound = self.apply_cells(u, out, r2.sqrt());
@@ -658,19 +634,15 @@ impl KernelOperator {
             });
             *o = self.c * acc;
         });
-        let (ulo, uhi) = u
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        let (ulo, uhi) = value_range(u);
         self.c * (uhi - ulo) * cc.worst_tail
     }
 
-    /// `out = L u` summing pairs within `radius` (all pairs for `None`).
-    fn apply_with_radius(&self, u: &[f64], out: &mut [f64], radius2: Option<f64>) {
+    /// `out = L u` by exact all-pairs sums (parallel over rows).
+    fn apply_all_pairs(&self, u: &[f64], out: &mut [f64]) {
         out.par_iter_mut()
             .enumerate()
-            .for_each(|(i, o)| *o = self.c * self.row_sum(i, u, radius2));
+            .for_each(|(i, o)| *o = self.c * self.row_sum(i, u));
     }
 }
 
@@ -694,16 +666,7 @@ pub(crate) fn barycentric_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) 
     let mut areas = vec![0.0; positions.len()];
     for t in triangles {
         let [a, b, c] = t.map(|v| positions[v as usize]);
-        let (u, v) = (
-            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
-            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
-        );
-        let cr = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        let area = 0.5 * (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+        let area = 0.5 * norm(cross(sub(b, a), sub(c, a)));
         for &v in t {
             areas[v as usize] += area / 3.0;
         }
@@ -744,7 +707,7 @@ impl LaplaceOperator for KernelOperator {
         check_apply(self.len(), u, out)?;
         let tolerance = match self.evaluation {
             KernelEvaluation::Exact => {
-                self.apply_with_radius(u, out, None);
+                self.apply_all_pairs(u, out);
                 return Ok(());
             }
             KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
@@ -773,7 +736,7 @@ impl LaplaceOperator for KernelOperator {
                         }
                     }
                 }
-                self.apply_with_radius(u, out, None);
+                self.apply_all_pairs(u, out);
                 return Ok(());
             }
             KernelEvaluation::Truncated { tolerance } => tolerance,

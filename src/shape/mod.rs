@@ -214,17 +214,7 @@ impl Params {
     }
 }
 
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
+pub(crate) use crate::numeric::vec3::{dot, norm, sub};
 
 /// Range of `t²` for `t ∈ [lo, hi]`.
 pub(crate) fn square_range(lo: f64, hi: f64) -> Interval {
