@@ -67,6 +67,15 @@ pub(crate) fn ensure_positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
+/// A zeroed f64 buffer, or [`Error::OutOfMemory`] instead of an allocation abort.
+pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| Error::OutOfMemory(len.saturating_mul(8)))?;
+    v.resize(len, 0.0);
+    Ok(v)
+}
+
 /// Allocates a zero-filled byte vector, reporting failure instead of aborting.
 pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
     let mut v = Vec::new();

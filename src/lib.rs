@@ -40,6 +40,7 @@ pub mod plot;
 pub mod properties;
 pub mod render;
 pub mod shape;
+pub mod spectral;
 pub mod surface;
 pub mod volume;
 

@@ -81,6 +81,53 @@ fn normalize(v: [f64; 3]) -> [f64; 3] {
     }
 }
 
+/// An 8-bit RGB image, rows top to bottom.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RgbImage {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// `3·width·height` bytes, RGB interleaved.
+    pub pixels: Vec<u8>,
+}
+
+impl RgbImage {
+    /// PNG encoding.
+    pub fn to_png(&self) -> Result<Vec<u8>> {
+        crate::plot::encode_png(self.width, self.height, &self.pixels)
+    }
+}
+
+/// Tiles equally sized `images` row by row, `columns` per row, on a white background.
+pub fn mosaic(images: &[RgbImage], columns: usize) -> Result<RgbImage> {
+    let first = images
+        .first()
+        .ok_or_else(|| Error::InvalidArgument("no image to tile".into()))?;
+    let (w, h) = (first.width, first.height);
+    if columns == 0 || images.iter().any(|i| i.width != w || i.height != h) {
+        return Err(Error::InvalidArgument(
+            "mosaic needs ≥ 1 column and images of one size".into(),
+        ));
+    }
+    let rows = images.len().div_ceil(columns);
+    let (width, height) = (w * columns.min(images.len()), h * rows);
+    let mut pixels = vec![255u8; 3 * width * height];
+    for (index, image) in images.iter().enumerate() {
+        let (ox, oy) = ((index % columns) * w, (index / columns) * h);
+        for y in 0..h {
+            let src = &image.pixels[3 * w * y..3 * w * (y + 1)];
+            let start = 3 * ((oy + y) * width + ox);
+            pixels[start..start + 3 * w].copy_from_slice(src);
+        }
+    }
+    Ok(RgbImage {
+        width,
+        height,
+        pixels,
+    })
+}
+
 /// Renders `triangles` over `positions` (orthographic, fitted to the image). `values` (one per
 /// vertex) are mapped through `colormap` over `range` (default: min..max, or symmetric about 0
 /// for [`Colormap::BlueWhiteRed`]). Returns PNG bytes.
@@ -92,6 +139,18 @@ pub fn render_mesh(
     range: Option<(f64, f64)>,
     view: &View,
 ) -> Result<Vec<u8>> {
+    render_mesh_rgb(positions, triangles, values, colormap, range, view)?.to_png()
+}
+
+/// [`render_mesh`] without the PNG encoding (e.g. to tile images with [`mosaic`]).
+pub fn render_mesh_rgb(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    values: Option<&[f64]>,
+    colormap: Colormap,
+    range: Option<(f64, f64)>,
+    view: &View,
+) -> Result<RgbImage> {
     let n = positions.len();
     if view.width == 0 || view.height == 0 || view.width > 8192 || view.height > 8192 {
         return Err(Error::InvalidArgument(format!(
@@ -245,7 +304,11 @@ pub fn render_mesh(
         .iter()
         .flat_map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8))
         .collect();
-    crate::plot::encode_png(wi, hi_, &bytes)
+    Ok(RgbImage {
+        width: wi,
+        height: hi_,
+        pixels: bytes,
+    })
 }
 
 #[cfg(test)]

@@ -476,3 +476,81 @@ fn raw_volumes_with_dims() {
         .status
         .success());
 }
+
+#[test]
+fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let v = json(&[
+        "spectral",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.2",
+        "--measure",
+        "exact",
+        "--t",
+        "0.05",
+        "--operator",
+        "heat,combi",
+        "--k",
+        "12",
+        "--reconstruct",
+        "1,4,12",
+        "--modes",
+        "4",
+        "--size",
+        "64",
+        "--out",
+        out,
+        "--json",
+    ]);
+    let values = v["eigenvalues"].as_array().unwrap();
+    assert_eq!(values.len(), 12);
+    assert!(values[0].as_f64().unwrap().abs() < 1e-9);
+    // The l = 1 triple of the unit sphere (the heat operator's bias makes it a bit off 2).
+    let l1 = values[1].as_f64().unwrap();
+    assert!((l1 - 2.0).abs() < 0.3, "{l1}");
+    assert!(v["residual_max"].as_f64().unwrap() < 1e-7);
+    assert!(v["seconds"].as_f64().unwrap() > 0.0);
+    let ops = v["operators"].as_array().unwrap();
+    assert_eq!(ops[1]["method"], "krylov-shift-invert");
+    // Reconstruction errors decrease with k; k = 4 holds the sphere's l ≤ 1 modes.
+    let rec = ops[0]["reconstruction"].as_array().unwrap();
+    let rms: Vec<f64> = rec.iter().map(|r| r["rms"].as_f64().unwrap()).collect();
+    assert!(
+        rms[0] > rms[1] && rms[1] > rms[2] && rms[1] < 0.05,
+        "{rms:?}"
+    );
+    for f in v["files"].as_array().unwrap() {
+        assert!(
+            std::fs::metadata(f.as_str().unwrap()).unwrap().len() > 100,
+            "{f}"
+        );
+    }
+    assert!(dir.path().join("modes-heat.png").exists());
+    assert!(dir.path().join("reconstruction-errors.csv").exists());
+    // Dense, all pairs, and a bad request.
+    let all = json(&[
+        "spectral",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.3",
+        "--measure",
+        "exact",
+        "--all",
+        "--out",
+        out,
+        "--json",
+    ]);
+    assert_eq!(
+        all["eigenvalues"].as_array().unwrap().len() as u64,
+        all["n"].as_u64().unwrap()
+    );
+    let bad = digilap(&[
+        "spectral", "--shape", "sphere", "--h", "0.3", "--k", "100000",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--k"));
+}

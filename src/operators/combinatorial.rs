@@ -56,6 +56,10 @@ impl LaplaceOperator for Combinatorial {
         &self.weights
     }
 
+    fn is_sparse(&self) -> bool {
+        true
+    }
+
     fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
         let mut t = Vec::with_capacity(5 * self.len());
         for (i, nb) in self.neighbors.iter().enumerate() {

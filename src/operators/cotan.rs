@@ -174,6 +174,10 @@ impl LaplaceOperator for Cotan {
         &self.areas
     }
 
+    fn is_sparse(&self) -> bool {
+        true
+    }
+
     fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
         let s = &self.stiffness;
         let diag = self.diagonal();

@@ -25,6 +25,7 @@
 //! cancellation between the two halves of the Laplacian costs no accuracy.
 
 use super::gauss_transform::GridTransform;
+use super::lattice_transform::{LatticeTransform, FACTOR_CUT};
 use super::{check_apply, CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{ensure_positive, Error, Result};
@@ -203,24 +204,63 @@ impl CellCache {
     }
 }
 
-/// The planned grid transform of a [`KernelEvaluation::Fast`] operator and the degrees
-/// `S[w]_i = Σ_j K_ij w_j` it computes.
+/// The fast transform of a [`KernelEvaluation::Fast`] operator.
+enum FastTransform {
+    /// Gaussian gridding with FFT (approximate, per-pair error δ).
+    Grid(GridTransform),
+    /// Separable passes over the occupied lattice (exact up to rounding).
+    Lattice(LatticeTransform),
+}
+
+/// The planned fast transform and the degrees `S[w]_i = Σ_j K_ij w_j` it computes.
 struct FastState {
-    plan: GridTransform,
+    transform: FastTransform,
     degree: Vec<f64>,
-    /// The points as coordinates (spread and gathered at every application).
+    /// The points as coordinates (spread and gathered at every grid application).
     points: Vec<[f64; 3]>,
+}
+
+impl FastState {
+    /// `s_i = Σ_j K_ij q_j`.
+    fn sums(&self, q: &[f64]) -> Vec<f64> {
+        match &self.transform {
+            FastTransform::Grid(plan) => plan.transform(&self.points, &[q]).remove(0),
+            FastTransform::Lattice(lattice) => lattice.transform(q),
+        }
+    }
+
+    /// Bound on `max |S[q] − S_exact[q]|` for `|q_j| ≤ w_j·osc/2`, over `c·(S[wv] − v·S[w])`
+    /// with both sums: `2·(per-sum bound)`, times `c`.
+    fn bound(&self, c: f64, osc: f64, total_weight: f64) -> f64 {
+        let max_degree = self.degree.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        match &self.transform {
+            // Each of the two sums is within 4δ of the Gaussian mass (times |v| ≤ osc/2).
+            FastTransform::Grid(plan) => 8.0 * c * plan.delta * osc * max_degree,
+            // Dropped factors (< FACTOR_CUT on some axis) and recursive-summation rounding.
+            FastTransform::Lattice(lattice) => {
+                let gamma = 2.0 * lattice.summation_length() as f64 * f64::EPSILON;
+                c * osc * (3.0 * FACTOR_CUT * total_weight + gamma * max_degree)
+            }
+        }
+    }
+
+    fn describe(&self) -> String {
+        match &self.transform {
+            FastTransform::Grid(plan) => format!(
+                "fast,grid={},stencil={}",
+                plan.grid_points(),
+                plan.stencil()
+            ),
+            FastTransform::Lattice(lattice) => {
+                format!("fast,separable-lattice,reach={}", lattice.reach())
+            }
+        }
+    }
 }
 
 impl std::fmt::Debug for FastState {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "FastState {{ stencil: {}, grid points: {}, δ: {:e} }}",
-            self.plan.stencil(),
-            self.plan.grid_points(),
-            self.plan.delta
-        )
+        write!(f, "FastState {{ {} }}", self.describe())
     }
 }
 
@@ -423,8 +463,10 @@ impl KernelOperator {
             .collect()
     }
 
-    /// Plans the grid transform for per-pair error `delta`, or `None` when summing directly is
-    /// cheaper (small N) or the grid does not fit.
+    /// Plans the fast transform for per-pair error `delta`: the cheapest of the gridded FFT,
+    /// the separable lattice passes (lattice points only), and — `None` — direct or truncated
+    /// summation (small N, narrow kernels on scattered points, or grids that do not fit).
+    /// [`KernelEvaluation::Gridded`] always takes the grid when it fits.
     fn plan_fast(&self, delta: f64) -> Result<Option<FastState>> {
         let n = self.len_points();
         let points = self.points();
@@ -432,27 +474,48 @@ impl KernelOperator {
         if n == 0 {
             return Ok(None);
         }
-        let Some(plan) = GridTransform::plan(n, lo, hi, self.t, delta)? else {
+        let gridded_only = matches!(self.evaluation, KernelEvaluation::Gridded { .. });
+        let grid = GridTransform::plan(n, lo, hi, self.t, delta)?;
+        // Cost model (same units): a direct pair ≈ 2 stencil multiply-adds, a truncated
+        // candidate pair ≈ 4 (distance test, cell traversal), a lattice pass step ≈ 1.
+        let gridded = grid.as_ref().map_or(f64::INFINITY, |plan| {
+            let stencil = plan.stencil().pow(3) as f64;
+            let cells = plan.grid_points() as f64;
+            2.0 * n as f64 * stencil + 40.0 * cells * cells.log2()
+        });
+        let lattice = match (&self.geometry, gridded_only) {
+            (Geometry::Lattice { coords, .. }, false) => {
+                LatticeTransform::plan(coords, &self.table)
+            }
+            _ => None,
+        };
+        let separable = lattice
+            .as_ref()
+            .map_or(f64::INFINITY, |l| l.multiply_adds());
+        let transform = if gridded_only {
+            grid.map(FastTransform::Grid)
+        } else {
+            let direct = 2.0 * (n as f64) * (n as f64);
+            let truncated = 4.0 * n as f64 * self.estimated_neighbours(delta);
+            let summed = direct.min(truncated);
+            if separable <= gridded && separable < summed {
+                lattice.map(FastTransform::Lattice)
+            } else if gridded < summed {
+                grid.map(FastTransform::Grid)
+            } else {
+                None
+            }
+        };
+        let Some(transform) = transform else {
             return Ok(None);
         };
-        // Cost model (same units): a direct pair ≈ 2 stencil multiply-adds, a truncated
-        // candidate pair ≈ 4 (distance test, cell traversal).
-        let stencil = plan.stencil().pow(3) as f64;
-        let grid = plan.grid_points() as f64;
-        let gridded = 2.0 * n as f64 * stencil + 40.0 * grid * grid.log2();
-        let direct = 2.0 * (n as f64) * (n as f64);
-        let truncated = 4.0 * n as f64 * self.estimated_neighbours(delta);
-        if matches!(self.evaluation, KernelEvaluation::Fast { .. })
-            && gridded >= direct.min(truncated)
-        {
-            return Ok(None);
-        }
-        let degree = plan.transform(&points, &[&self.weights]).remove(0);
-        Ok(Some(FastState {
-            plan,
-            degree,
+        let mut state = FastState {
+            transform,
+            degree: Vec::new(),
             points,
-        }))
+        };
+        state.degree = state.sums(&self.weights);
+        Ok(Some(state))
     }
 
     /// Average number of points within the initial truncation radius for per-pair error
@@ -473,21 +536,19 @@ impl KernelOperator {
         count as f64 / samples.len().max(1) as f64
     }
 
-    /// `out = L u` with a grid transform: `c(S[w(u − m)] − (u − m)·S[w])`, `m` the mid-range
+    /// `out = L u` with the fast transform: `c(S[w(u − m)] − (u − m)·S[w])`, `m` the mid-range
     /// of `u` (L annihilates constants, and the shift halves the error bound). Returns the
     /// a-posteriori bound on `max |out − L_exact u|`.
-    fn apply_gridded(&self, state: &FastState, u: &[f64], out: &mut [f64]) -> f64 {
+    fn apply_fast(&self, state: &FastState, u: &[f64], out: &mut [f64]) -> f64 {
         let (lo, hi) = value_range(u);
         let mid = 0.5 * (lo + hi);
         let v: Vec<f64> = u.iter().map(|x| x - mid).collect();
         let q: Vec<f64> = v.iter().zip(&self.weights).map(|(a, w)| a * w).collect();
-        let s = state.plan.transform(&state.points, &[&q]).remove(0);
+        let s = state.sums(&q);
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
             *o = self.c * (s[i] - v[i] * state.degree[i]);
         });
-        // Each of the two sums is within 4δ of the Gaussian mass (times |v| ≤ osc/2).
-        let max_degree = state.degree.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        8.0 * self.c * state.plan.delta * (hi - lo) * max_degree
+        state.bound(self.c, hi - lo, self.weights.iter().sum())
     }
 
     /// The kernel time `t`.
@@ -688,10 +749,9 @@ impl LaplaceOperator for KernelOperator {
             KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
                 match &self.fast {
                     Some(f) => format!(
-                        "t={},evaluation=fast,tolerance={tolerance},grid={},stencil={}",
+                        "t={},evaluation={},tolerance={tolerance}",
                         self.t,
-                        f.plan.grid_points(),
-                        f.plan.stencil()
+                        f.describe()
                     ),
                     None => format!("t={},evaluation=fast(direct),tolerance={tolerance}", self.t),
                 }
@@ -721,18 +781,20 @@ impl LaplaceOperator for KernelOperator {
                     let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     bound * (1.0 + tolerance) <= tolerance * max_out
                 };
-                let bound = self.apply_gridded(state, u, out);
+                let bound = self.apply_fast(state, u, out);
                 if accept(bound, out) {
                     return Ok(());
                 }
-                // Rare (a near-zero Lu): tighten twice, then sum directly.
-                let mut delta = state.plan.delta;
-                for _ in 0..2 {
-                    delta = (delta * 1e-3).max(1e-15);
-                    if let Some(tight) = self.plan_fast(delta)? {
-                        let bound = self.apply_gridded(&tight, u, out);
-                        if accept(bound, out) {
-                            return Ok(());
+                // Rare (a near-zero Lu): tighten a grid twice, then sum directly.
+                if let FastTransform::Grid(plan) = &state.transform {
+                    let mut delta = plan.delta;
+                    for _ in 0..2 {
+                        delta = (delta * 1e-3).max(1e-15);
+                        if let Some(tight) = self.plan_fast(delta)? {
+                            let bound = self.apply_fast(&tight, u, out);
+                            if accept(bound, out) {
+                                return Ok(());
+                            }
                         }
                     }
                 }

@@ -22,6 +22,7 @@ mod csr;
 mod extrapolated;
 mod gauss_transform;
 mod kernel;
+mod lattice_transform;
 mod scaled;
 
 pub use combinatorial::Combinatorial;
@@ -62,6 +63,11 @@ pub trait LaplaceOperator: Send + Sync {
     /// whose kernel factor `exp(−d²/4t)` is ≥ `drop_tolerance` (0 keeps all) and set the
     /// diagonal to minus the kept off-diagonals, so that rows still sum to zero.
     fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix>;
+
+    /// Whether the matrix has `O(n)` entries (`combi`, `cotan`): sparse factorisations pay off.
+    fn is_sparse(&self) -> bool {
+        false
+    }
 }
 
 /// Checks the lengths and finiteness of an `apply` call.

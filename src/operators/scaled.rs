@@ -49,6 +49,10 @@ impl<O: LaplaceOperator> LaplaceOperator for Scaled<O> {
     fn weights(&self) -> &[f64] {
         self.inner.weights()
     }
+    fn is_sparse(&self) -> bool {
+        self.inner.is_sparse()
+    }
+
     fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix> {
         let mut m = self.inner.to_csr(drop_tolerance)?;
         m.vals.iter_mut().for_each(|v| *v *= self.factor);

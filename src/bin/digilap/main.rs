@@ -11,6 +11,7 @@ mod normals_cmd;
 mod operator_args;
 mod operator_cmds;
 mod render_cmd;
+mod spectral_cmd;
 mod surface_cmd;
 
 use clap::{Parser, Subcommand};
@@ -43,6 +44,8 @@ enum Command {
     Convergence(convergence_cmd::ConvergenceArgs),
     /// Heat diffusion of a Dirac (Fig. 6): COMBI, heat operator, heat kernel; renders, isotropy.
     Diffusion(diffusion_cmd::DiffusionArgs),
+    /// Eigenpairs of (−M·L)x = λMx (Figs. 4, 5): reconstructions, eigenfunction renders.
+    Spectral(spectral_cmd::SpectralArgs),
     /// Render the dual mesh to PNG (offscreen), optionally coloured by a function.
     Render(render_cmd::RenderArgs),
     /// Measure the paper's Table 1 (SYM, LOC, LIN, POS, PSD, row sums) for every operator.
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval_cmd::eval(&a),
         Command::Convergence(a) => convergence_cmd::convergence(&a),
         Command::Render(a) => render_cmd::render(&a),
+        Command::Spectral(a) => spectral_cmd::spectral(&a),
         Command::Diffusion(a) => diffusion_cmd::diffusion(&a),
         Command::Properties(a) => operator_cmds::properties(&a),
         Command::Matrix(a) => operator_cmds::matrix(&a),

@@ -40,6 +40,10 @@ pub struct OperatorArgs {
     /// II radius exponent α for --measure ii
     #[arg(long, default_value_t = DGTAL_ALPHA)]
     pub ii_alpha: f64,
+    /// II ball radius in length units (overrides --ii-k and --ii-alpha), e.g. 6 on a volume
+    /// read with h = 1
+    #[arg(long, value_name = "R")]
+    pub ii_radius: Option<f64>,
     /// Kernel time: paper (0.1·h^{1/3}), dgtal (0.1·h^{2/3}) or a value
     #[arg(long, default_value = "paper")]
     pub t: String,
@@ -97,10 +101,13 @@ impl OperatorArgs {
                     Error::InvalidArgument("--measure exact needs --shape".into())
                 })?,
             ),
-            Measure::Ii => NormalField::integral_invariant(
-                surface,
-                &IntegralInvariant::new(self.ii_k, self.ii_alpha, surface.h())?,
-            )?,
+            Measure::Ii => {
+                let mut ii = IntegralInvariant::new(self.ii_k, self.ii_alpha, surface.h())?;
+                if let Some(r) = self.ii_radius {
+                    ii.radius = r;
+                }
+                NormalField::integral_invariant(surface, &ii)?
+            }
         };
         SurfelMeasures::new(surface, &normals)
     }

@@ -1,0 +1,353 @@
+//! `digilap spectral` (the paper's Figs. 4 and 5): eigenpairs of `(−M·L) x = λ M x`,
+//! reconstructions of the surface from the first k eigenvectors, eigenfunction renders.
+
+use crate::input::InputArgs;
+use crate::operator_args::OperatorArgs;
+use clap::Args;
+use digilap::operators::{build_operator, LaplaceOperator, OperatorInputs, OperatorKind};
+use digilap::plot::{LogLogPlot, Series, PALETTE};
+use digilap::render::{mosaic, render_mesh_rgb, Colormap, View};
+use digilap::spectral::{
+    dense_eigenpairs, smallest_eigenpairs, EigenOptions, Eigenpairs, SpectralTransform,
+};
+use digilap::{DigitalSurface, DualMesh, Error, Result};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct SpectralArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
+    /// Operators, comma-separated (combi, cotan, mesh, mesh-projected, heat, heat-extrapolated)
+    #[arg(long, value_delimiter = ',', default_value = "heat")]
+    pub operator: Vec<String>,
+    /// Number of eigenpairs (smallest eigenvalues)
+    #[arg(long, default_value_t = 100)]
+    pub k: usize,
+    /// All eigenpairs, by dense diagonalisation (implies --method dense)
+    #[arg(long)]
+    pub all: bool,
+    /// krylov (thick-restart block Krylov, the first k) or dense (all pairs, keeps k)
+    #[arg(long, default_value = "krylov", value_parser = ["krylov", "dense"])]
+    pub method: String,
+    /// Block size of the Krylov method (default: clamp(k/8, 4, 32))
+    #[arg(long)]
+    pub block: Option<usize>,
+    /// Convergence tolerance of the Krylov method (relative residual)
+    #[arg(long, default_value_t = 1e-10)]
+    pub eig_tolerance: f64,
+    /// Spectral transformation: auto (shift-invert for sparse operators), none, shift-invert
+    #[arg(long, default_value = "auto", value_parser = ["auto", "none", "shift-invert"])]
+    pub transform: String,
+    /// Reconstruct the surfel positions from the first k eigenvectors, for each k listed
+    #[arg(long, value_delimiter = ',', value_name = "K1,K2,...")]
+    pub reconstruct: Vec<usize>,
+    /// Render the first N eigenfunctions (blue–white–red mosaic)
+    #[arg(long, default_value_t = 0)]
+    pub modes: usize,
+    /// Rotation about the vertical axis of the renders, degrees
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub azimuth: f64,
+    /// Elevation of the renders, degrees
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    pub elevation: f64,
+    /// Pixel size of each render
+    #[arg(long, default_value_t = 256)]
+    pub size: usize,
+    /// Output directory (CSV, plots, renders)
+    #[arg(long, default_value = "results/spectral")]
+    pub out: PathBuf,
+    /// Print one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(path, bytes).map_err(|e| Error::io(path.display(), e))
+}
+
+/// M-weighted RMS and max distance between positions and their reconstruction.
+fn reconstruction_error(pairs: &Eigenpairs, positions: &[[f64; 3]], k: usize) -> Result<Recon> {
+    let coords: Vec<Vec<f64>> = (0..3)
+        .map(|a| positions.iter().map(|p| p[a]).collect())
+        .collect();
+    let rec: Vec<Vec<f64>> = coords
+        .iter()
+        .map(|c| pairs.reconstruct(c, k))
+        .collect::<Result<_>>()?;
+    let w = pairs.weights();
+    let mut sum = 0.0;
+    let mut max = 0.0f64;
+    let mut points = Vec::with_capacity(positions.len());
+    for i in 0..positions.len() {
+        let d2: f64 = (0..3).map(|a| (coords[a][i] - rec[a][i]).powi(2)).sum();
+        sum += w[i] * d2;
+        max = max.max(d2.sqrt());
+        points.push([rec[0][i], rec[1][i], rec[2][i]]);
+    }
+    let total: f64 = w.iter().sum();
+    Ok(Recon {
+        k,
+        rms: (sum / total).sqrt(),
+        max,
+        points,
+    })
+}
+
+struct Recon {
+    k: usize,
+    rms: f64,
+    max: f64,
+    points: Vec<[f64; 3]>,
+}
+
+pub fn spectral(args: &SpectralArgs) -> Result<()> {
+    let start = Instant::now();
+    if !(args.azimuth.is_finite() && args.elevation.is_finite()) {
+        return Err(Error::InvalidArgument(
+            "camera angles must be finite".into(),
+        ));
+    }
+    let input = args.input.load()?;
+    let shape = input.shape;
+    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let n = surface.len();
+    let dense = args.all || args.method == "dense";
+    let k = if args.all { n } else { args.k };
+    if k == 0 || k > n {
+        return Err(Error::InvalidArgument(format!(
+            "--k {k} must be within 1..{n} (the number of surfels)"
+        )));
+    }
+    if let Some(&bad) = args.reconstruct.iter().find(|&&r| r == 0 || r > k) {
+        return Err(Error::InvalidArgument(format!(
+            "--reconstruct {bad}: each k must be within 1..{k} (the computed pairs)"
+        )));
+    }
+    if args.modes > k {
+        return Err(Error::InvalidArgument(format!(
+            "--modes {} exceeds the {k} computed pairs",
+            args.modes
+        )));
+    }
+    let kinds: Vec<OperatorKind> = args
+        .operator
+        .iter()
+        .map(|s| s.parse())
+        .collect::<Result<_>>()?;
+    let mesh = DualMesh::from_surface(&surface)?;
+    let needs_mu = kinds
+        .iter()
+        .any(|k| matches!(k, OperatorKind::Heat | OperatorKind::HeatExtrapolated));
+    let mu = if needs_mu {
+        eprintln!(
+            "estimating normals and measures ({:?})",
+            args.operator_args.measure
+        );
+        Some(
+            args.operator_args
+                .measures(args.operator_args.measure, &surface, shape.as_deref())?,
+        )
+    } else {
+        None
+    };
+    let inputs = OperatorInputs {
+        surface: &surface,
+        mesh: Some(&mesh),
+        measures: mu.as_ref(),
+        shape: shape.as_deref(),
+    };
+    let options = EigenOptions {
+        block: args.block,
+        tolerance: args.eig_tolerance,
+        transform: match args.transform.as_str() {
+            "none" => SpectralTransform::None,
+            "shift-invert" => SpectralTransform::ShiftInvert { shift: None },
+            _ => SpectralTransform::Auto,
+        },
+        ..EigenOptions::default()
+    };
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+    let view = View {
+        width: args.size,
+        height: args.size,
+        azimuth_deg: args.azimuth,
+        elevation_deg: args.elevation,
+        iso_lines: 0,
+    };
+    let centroids = surface.centroids();
+    let mut files = Vec::new();
+    let mut reports = Vec::new();
+    let mut errors_csv = String::from("operator,k,rms,max\n");
+    let mut plot = LogLogPlot {
+        title: "Reconstruction error of the surfel positions".into(),
+        x_label: "k (eigenvectors)".into(),
+        y_label: "error (length units)".into(),
+        series: Vec::new(),
+    };
+    let mut residual_max = 0.0f64;
+    for (index, &kind) in kinds.iter().enumerate() {
+        let op_start = Instant::now();
+        let op: Box<dyn LaplaceOperator> =
+            build_operator(kind, &inputs, &args.operator_args.options()?)?;
+        eprintln!(
+            "{}: {} eigenpairs of a size-{n} operator ({})",
+            kind.name(),
+            k,
+            if dense { "dense" } else { "krylov" }
+        );
+        let pairs = if dense {
+            dense_eigenpairs(op.as_ref(), Some(k), 0.0, k.min(512))?
+        } else {
+            smallest_eigenpairs(op.as_ref(), k, &options)?
+        };
+        let seconds = op_start.elapsed().as_secs_f64();
+        residual_max = residual_max.max(pairs.residual_max());
+        let mut eig_csv = String::from("index,lambda,residual\n");
+        for (i, l) in pairs.values().iter().enumerate() {
+            let r = pairs.residuals().get(i).copied().unwrap_or(f64::NAN);
+            let _ = writeln!(eig_csv, "{i},{l:.17e},{r:.3e}");
+        }
+        let path = args.out.join(format!("eigenvalues-{}.csv", kind.name()));
+        write(&path, eig_csv.as_bytes())?;
+        files.push(path.display().to_string());
+
+        let mut recon_json = Vec::new();
+        let mut images = Vec::new();
+        let mut rms_points = Vec::new();
+        let mut max_points = Vec::new();
+        for &kr in &args.reconstruct {
+            let rec = reconstruction_error(&pairs, &centroids, kr)?;
+            let _ = writeln!(
+                errors_csv,
+                "{},{},{:.6e},{:.6e}",
+                kind.name(),
+                rec.k,
+                rec.rms,
+                rec.max
+            );
+            rms_points.push((kr as f64, rec.rms));
+            max_points.push((kr as f64, rec.max));
+            let image = render_mesh_rgb(
+                &rec.points,
+                mesh.triangles(),
+                None,
+                Colormap::Grey,
+                None,
+                &view,
+            )?;
+            let path = args
+                .out
+                .join(format!("reconstruction-{}-k{kr}.png", kind.name()));
+            write(&path, &image.to_png()?)?;
+            files.push(path.display().to_string());
+            images.push(image);
+            recon_json.push(json!({"k": kr, "rms": rec.rms, "max": rec.max}));
+        }
+        if !images.is_empty() {
+            let path = args
+                .out
+                .join(format!("reconstructions-{}.png", kind.name()));
+            write(&path, &mosaic(&images, images.len().min(6))?.to_png()?)?;
+            files.push(path.display().to_string());
+            let color = PALETTE[index % PALETTE.len()];
+            plot.series.push(Series {
+                label: format!("{} rms", kind.name()),
+                points: rms_points,
+                color,
+                dashed: false,
+            });
+            plot.series.push(Series {
+                label: format!("{} max", kind.name()),
+                points: max_points,
+                color,
+                dashed: true,
+            });
+        }
+        if args.modes > 0 {
+            let modes: Vec<_> = (0..args.modes)
+                .map(|i| {
+                    render_mesh_rgb(
+                        mesh.positions(),
+                        mesh.triangles(),
+                        Some(pairs.vector(i)),
+                        Colormap::BlueWhiteRed,
+                        None,
+                        &view,
+                    )
+                })
+                .collect::<Result<_>>()?;
+            let path = args.out.join(format!("modes-{}.png", kind.name()));
+            write(&path, &mosaic(&modes, 5)?.to_png()?)?;
+            files.push(path.display().to_string());
+        }
+        reports.push(json!({
+            "operator": kind.name(),
+            "parameters": op.parameters(),
+            "method": pairs.method(),
+            "eigenvalues": pairs.values(),
+            "residual_max": pairs.residual_max(),
+            "residuals_checked": pairs.residuals().len(),
+            "applications": pairs.applications(),
+            "seconds": seconds,
+            "reconstruction": recon_json,
+        }));
+    }
+    if !args.reconstruct.is_empty() {
+        let path = args.out.join("reconstruction-errors.csv");
+        write(&path, errors_csv.as_bytes())?;
+        files.push(path.display().to_string());
+        let png = args.out.join("reconstruction-errors.png");
+        write(&png, &plot.to_png()?)?;
+        let svg = args.out.join("reconstruction-errors.svg");
+        write(&svg, plot.to_svg()?.as_bytes())?;
+        files.push(png.display().to_string());
+        files.push(svg.display().to_string());
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let first = &reports[0];
+    if args.json {
+        println!(
+            "{}",
+            json!({"n": n, "k": k, "eigenvalues": first["eigenvalues"], "residual_max": residual_max,
+                   "seconds": seconds, "operators": reports, "files": files})
+        );
+    } else {
+        println!("{n} surfels, {k} eigenpairs of (−M·L) x = λ M x (M-orthonormal vectors)");
+        for r in &reports {
+            let values: Vec<String> = r["eigenvalues"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .take(8)
+                        .map(|v| format!("{:.6}", v.as_f64().unwrap_or(f64::NAN)))
+                        .collect()
+                })
+                .unwrap_or_default();
+            println!(
+                "{:18} {:20} λ = {} …  residual max {:.2e}  {} applications  {:.2} s",
+                r["operator"].as_str().unwrap_or(""),
+                r["method"].as_str().unwrap_or(""),
+                values.join(", "),
+                r["residual_max"].as_f64().unwrap_or(f64::NAN),
+                r["applications"],
+                r["seconds"].as_f64().unwrap_or(f64::NAN)
+            );
+            for rec in r["reconstruction"].as_array().into_iter().flatten() {
+                println!(
+                    "    k = {:4}  rms {:.4}  max {:.4}",
+                    rec["k"],
+                    rec["rms"].as_f64().unwrap_or(f64::NAN),
+                    rec["max"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+        }
+        println!("files: {}", files.join(", "));
+        println!("time {seconds:.2} s");
+    }
+    Ok(())
+}
