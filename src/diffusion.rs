@@ -57,8 +57,33 @@ pub fn implicit_step(
         Ok(())
     };
     let b: Vec<f64> = (0..n).map(|i| w[i] * g0[i]).collect();
+    conjugate_gradient(
+        &mut apply,
+        &b,
+        &precond,
+        g0.to_vec(),
+        tolerance,
+        max_iterations,
+    )
+}
+
+/// A linear map applied in place: `out = A·x`.
+pub(crate) type LinearMap<'a> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'a;
+
+/// Preconditioned conjugate gradient for a symmetric positive (semi-)definite `apply`, from
+/// `x`, to relative residual `‖b − Ax‖₂ ≤ tolerance·‖b‖₂`; `precond` is the inverse diagonal.
+/// A singular PSD system converges when `b` is in the range of `A` (e.g. Poisson problems
+/// whose right-hand side sums to zero). Errors on breakdown or non-convergence.
+pub(crate) fn conjugate_gradient(
+    apply: &mut LinearMap,
+    b: &[f64],
+    precond: &[f64],
+    mut x: Vec<f64>,
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<(Vec<f64>, CgReport)> {
+    let n = b.len();
     let bnorm = b.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let mut x = g0.to_vec();
     if bnorm == 0.0 {
         return Ok((
             vec![0.0; n],

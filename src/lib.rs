@@ -30,6 +30,7 @@ pub mod digitize;
 pub mod dual_mesh;
 pub mod error;
 pub mod expr;
+pub mod geodesic;
 pub mod ground_truth;
 pub mod measures;
 pub mod mesh_io;

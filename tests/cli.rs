@@ -554,3 +554,37 @@ fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--k"));
 }
+
+#[test]
+fn geodesic_error_table_on_the_sphere() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&[
+        "geodesic",
+        "--shape",
+        "sphere",
+        "--h-list",
+        "0.2,0.1",
+        "--measure",
+        "exact",
+        "--t",
+        "dgtal",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    let rel: Vec<f64> = runs
+        .iter()
+        .map(|r| r["relative_error"].as_f64().unwrap())
+        .collect();
+    // Measured 2.4 % at h = 0.1 (DGtal's t); the error falls with h.
+    assert!(rel[1] < 0.035 && rel[1] < rel[0], "{rel:?}");
+    // The antipode is at distance π.
+    let far = runs[1]["max_distance"].as_f64().unwrap();
+    assert!((far - std::f64::consts::PI).abs() < 0.3, "{far}");
+    assert!(dir.path().join("geodesic.png").exists());
+    assert!(dir.path().join("geodesic-errors.md").exists());
+    let bad = digilap(&["geodesic", "--shape", "sphere", "--source", "1,2"]);
+    assert!(!bad.status.success());
+}

@@ -451,8 +451,8 @@ impl KernelOperator {
         (tolerance * t.min(1.0) / 20.0).max(1e-15)
     }
 
-    /// The points as coordinates.
-    fn points(&self) -> Vec<[f64; 3]> {
+    /// The points (surfel centroids or mesh vertices), length units.
+    pub fn points(&self) -> Vec<[f64; 3]> {
         (0..self.len_points())
             .map(|i| match &self.geometry {
                 Geometry::Lattice { coords, step } => {
@@ -549,6 +549,42 @@ impl KernelOperator {
             *o = self.c * (s[i] - v[i] * state.degree[i]);
         });
         state.bound(self.c, hi - lo, self.weights.iter().sum())
+    }
+
+    /// Unnormalised Gaussian sums `s_i = Σ_j K_ij q_j`, `K_ij = exp(−|x_i − x_j|²/4t)` (the
+    /// building block of kernel gradients and divergences). Uses the operator's fast transform
+    /// when it has one (the separable lattice passes are exact to rounding; the grid is within
+    /// `4δ·max|q|` per pair mass), else direct sums over the cells of the tolerance-derived
+    /// radius (all pairs for [`KernelEvaluation::Exact`]). `O(N)`–`O(N²)` by evaluation.
+    pub fn gaussian_sums(&self, q: &[f64]) -> Result<Vec<f64>> {
+        check_apply(self.len(), q, q)?;
+        if let Some(state) = &self.fast {
+            return Ok(state.sums(q));
+        }
+        let n = self.len();
+        let radius = match self.evaluation {
+            KernelEvaluation::Exact => f64::INFINITY,
+            KernelEvaluation::Truncated { tolerance }
+            | KernelEvaluation::Fast { tolerance }
+            | KernelEvaluation::Gridded { tolerance } => {
+                (4.0 * self.t * (1.0 / (tolerance * 1e-3)).ln()).sqrt()
+            }
+        };
+        if radius >= self.diameter {
+            return Ok((0..n)
+                .into_par_iter()
+                .map(|i| (0..n).map(|j| self.kernel(i, j) * q[j]).sum())
+                .collect());
+        }
+        let cc = self.cells(radius);
+        Ok((0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut acc = 0.0;
+                cc.for_each_neighbour(i, |j| acc += self.kernel(i, j) * q[j]);
+                acc
+            })
+            .collect())
     }
 
     /// The kernel time `t`.

@@ -6,6 +6,7 @@
 mod convergence_cmd;
 mod diffusion_cmd;
 mod eval_cmd;
+mod geodesic_cmd;
 mod input;
 mod normals_cmd;
 mod operator_args;
@@ -46,6 +47,8 @@ enum Command {
     Diffusion(diffusion_cmd::DiffusionArgs),
     /// Eigenpairs of (−M·L)x = λMx (Figs. 4, 5): reconstructions, eigenfunction renders.
     Spectral(spectral_cmd::SpectralArgs),
+    /// Geodesic distance by the heat method; error table against great circles on spheres.
+    Geodesic(geodesic_cmd::GeodesicArgs),
     /// Render the dual mesh to PNG (offscreen), optionally coloured by a function.
     Render(render_cmd::RenderArgs),
     /// Measure the paper's Table 1 (SYM, LOC, LIN, POS, PSD, row sums) for every operator.
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Command::Convergence(a) => convergence_cmd::convergence(&a),
         Command::Render(a) => render_cmd::render(&a),
         Command::Spectral(a) => spectral_cmd::spectral(&a),
+        Command::Geodesic(a) => geodesic_cmd::geodesic(&a),
         Command::Diffusion(a) => diffusion_cmd::diffusion(&a),
         Command::Properties(a) => operator_cmds::properties(&a),
         Command::Matrix(a) => operator_cmds::matrix(&a),

@@ -1,0 +1,241 @@
+//! `digilap geodesic`: geodesic distance by the heat method with the heat operator; on spheres,
+//! the error table against the great-circle distance.
+
+use crate::input::InputArgs;
+use crate::operator_args::{Measure, OperatorArgs};
+use clap::Args;
+use digilap::geodesic::{distance_errors, heat_method, GeodesicOptions};
+use digilap::operators::KernelOperator;
+use digilap::render::{render_mesh, Colormap, View};
+use digilap::shape::ImplicitShape;
+use digilap::{DigitalSurface, DualMesh, Error, NormalField, Result, SurfelMeasures};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct GeodesicArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
+    /// Grid steps of an error table (implicit shapes only; overrides --h)
+    #[arg(long, value_delimiter = ',', value_name = "H1,H2,...")]
+    pub h_list: Vec<f64>,
+    /// Source point; the nearest surfel is the source (default: the surfel of largest z)
+    #[arg(
+        long = "source",
+        id = "source_point",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        value_name = "X,Y,Z"
+    )]
+    pub source_point: Option<Vec<f64>>,
+    /// Heat-flow time τ (default: the kernel time t)
+    #[arg(long)]
+    pub tau: Option<f64>,
+    /// Output directory (CSV of distances, render of the finest run)
+    #[arg(long, default_value = "results/geodesic")]
+    pub out: PathBuf,
+    /// Print one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Centre and radius of a `sphere:` shape (the ground truth is the great-circle distance).
+fn sphere_of(shape: &dyn ImplicitShape) -> Option<([f64; 3], f64)> {
+    let text = shape.describe();
+    let rest = text.strip_prefix("sphere:")?;
+    let mut radius = None;
+    let mut center = [0.0; 3];
+    for kv in rest.split(',') {
+        let (k, v) = kv.split_once('=')?;
+        let v: f64 = v.parse().ok()?;
+        match k {
+            "radius" => radius = Some(v),
+            "cx" => center[0] = v,
+            "cy" => center[1] = v,
+            "cz" => center[2] = v,
+            _ => return None,
+        }
+    }
+    Some((center, radius?))
+}
+
+pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
+    let start = Instant::now();
+    if args.source_point.as_ref().is_some_and(|s| s.len() != 3) {
+        return Err(Error::InvalidArgument("--source takes X,Y,Z".into()));
+    }
+    let steps: Vec<Option<f64>> = if args.h_list.is_empty() {
+        vec![args.input.h]
+    } else {
+        if args.input.source.shape.is_none() {
+            return Err(Error::InvalidArgument(
+                "--h-list needs an implicit --shape".into(),
+            ));
+        }
+        args.h_list.iter().map(|&h| Some(h)).collect()
+    };
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+    let mut rows = Vec::new();
+    let mut table = String::from("| h | n | t | τ | mean error | max error | relative |\n");
+    table.push_str("|---|---|---|---|---|---|---|\n");
+    let mut files = Vec::new();
+    let last = steps.len() - 1;
+    for (index, &h) in steps.iter().enumerate() {
+        let run_start = Instant::now();
+        let input = args.input.load_with_h(h)?;
+        let shape = input.shape;
+        let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+        let h = surface.h();
+        let n = surface.len();
+        let centroids = surface.centroids();
+        let normals = match args.operator_args.measure {
+            Measure::Exact => NormalField::exact(
+                &surface,
+                shape.as_deref().ok_or_else(|| {
+                    Error::InvalidArgument("--measure exact needs --shape".into())
+                })?,
+            ),
+            Measure::Trivial => NormalField::trivial(&surface),
+            Measure::Ii => {
+                let mut ii = digilap::IntegralInvariant::new(
+                    args.operator_args.ii_k,
+                    args.operator_args.ii_alpha,
+                    h,
+                )?;
+                if let Some(r) = args.operator_args.ii_radius {
+                    ii.radius = r;
+                }
+                NormalField::integral_invariant(&surface, &ii)?
+            }
+        };
+        let mu = SurfelMeasures::new(&surface, &normals)?;
+        let t = args.operator_args.kernel_time()?.at(h)?;
+        let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options()?.evaluation)?;
+        let target = match &args.source_point {
+            Some(s) => [s[0], s[1], s[2]],
+            None => {
+                let top = (0..n)
+                    .max_by(|&a, &b| centroids[a][2].total_cmp(&centroids[b][2]))
+                    .ok_or_else(|| Error::InvalidArgument("empty surface".into()))?;
+                centroids[top]
+            }
+        };
+        let d2 = |p: [f64; 3]| (0..3).map(|a| (p[a] - target[a]).powi(2)).sum::<f64>();
+        let source = (0..n)
+            .min_by(|&a, &b| d2(centroids[a]).total_cmp(&d2(centroids[b])))
+            .ok_or_else(|| Error::InvalidArgument("empty surface".into()))?;
+        let options = GeodesicOptions {
+            tau: args.tau,
+            ..GeodesicOptions::default()
+        };
+        let result = heat_method(&op, normals.as_slice(), &[source], &options)?;
+        let seconds = run_start.elapsed().as_secs_f64();
+        let errors = match shape.as_deref().and_then(sphere_of) {
+            Some((center, radius)) => {
+                let unit = |p: [f64; 3]| {
+                    let v = [0, 1, 2].map(|a| p[a] - center[a]);
+                    let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    v.map(|c| c / l)
+                };
+                let s0 = unit(centroids[source]);
+                let exact: Vec<f64> = centroids
+                    .iter()
+                    .map(|&p| {
+                        let q = unit(p);
+                        radius
+                            * (q[0] * s0[0] + q[1] * s0[1] + q[2] * s0[2])
+                                .clamp(-1.0, 1.0)
+                                .acos()
+                    })
+                    .collect();
+                Some(distance_errors(&result.distance, &exact)?)
+            }
+            None => None,
+        };
+        if let Some((mean, max, rel)) = errors {
+            let _ = writeln!(
+                table,
+                "| {h:.4} | {n} | {t:.4} | {:.4} | {mean:.4} | {max:.4} | {:.2} % |",
+                result.tau,
+                100.0 * rel
+            );
+        }
+        if index == last {
+            let mut csv = String::from("surfel,x,y,z,distance\n");
+            for (i, c) in centroids.iter().enumerate() {
+                let _ = writeln!(
+                    csv,
+                    "{i},{},{},{},{:.9e}",
+                    c[0], c[1], c[2], result.distance[i]
+                );
+            }
+            let path = args.out.join("geodesic.csv");
+            std::fs::write(&path, csv).map_err(|e| Error::io(path.display(), e))?;
+            files.push(path.display().to_string());
+            let mesh = DualMesh::from_surface(&surface)?;
+            let png = render_mesh(
+                mesh.positions(),
+                mesh.triangles(),
+                Some(&result.distance),
+                Colormap::Viridis,
+                None,
+                &View {
+                    iso_lines: 20,
+                    azimuth_deg: 30.0,
+                    elevation_deg: 35.0,
+                    ..View::default()
+                },
+            )?;
+            let path = args.out.join("geodesic.png");
+            std::fs::write(&path, png).map_err(|e| Error::io(path.display(), e))?;
+            files.push(path.display().to_string());
+        }
+        let max_distance = result.distance.iter().fold(0.0f64, |m, v| m.max(*v));
+        rows.push(json!({
+            "h": h, "n": n, "t": t, "tau": result.tau, "source": source,
+            "max_distance": max_distance,
+            "mean_error": errors.map(|e| e.0), "max_error": errors.map(|e| e.1),
+            "relative_error": errors.map(|e| e.2),
+            "heat_iterations": result.heat.iterations,
+            "poisson_iterations": result.poisson.iterations,
+            "seconds": seconds,
+        }));
+    }
+    let has_truth = rows.iter().any(|r| !r["mean_error"].is_null());
+    if has_truth {
+        let path = args.out.join("geodesic-errors.md");
+        std::fs::write(&path, &table).map_err(|e| Error::io(path.display(), e))?;
+        files.push(path.display().to_string());
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    if args.json {
+        println!(
+            "{}",
+            json!({"runs": rows, "files": files, "seconds": seconds})
+        );
+    } else {
+        for r in &rows {
+            println!(
+                "h = {:.4}: {} surfels, t = {:.4}, τ = {:.4}, CG {}+{} iterations, {:.2} s, max distance {:.4}",
+                r["h"].as_f64().unwrap_or(f64::NAN),
+                r["n"],
+                r["t"].as_f64().unwrap_or(f64::NAN),
+                r["tau"].as_f64().unwrap_or(f64::NAN),
+                r["heat_iterations"],
+                r["poisson_iterations"],
+                r["seconds"].as_f64().unwrap_or(f64::NAN),
+                r["max_distance"].as_f64().unwrap_or(f64::NAN),
+            );
+        }
+        if has_truth {
+            println!("\nerror against the great-circle distance:\n{table}");
+        }
+        println!("files: {}", files.join(", "));
+        println!("time {seconds:.2} s");
+    }
+    Ok(())
+}
