@@ -183,6 +183,55 @@ impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
     }
 }
 
+/// Gauss digitization of a caller's implicit function `f` (inside where `f(h·p) ≤ 0`) over the
+/// lattice points covering `bounds` (padded by 2 voxels). `f` is called once per voxel, in
+/// storage order, from the calling thread only (for callbacks that are not thread-safe); an
+/// `Err` from `f` or a NaN value stops the digitization with an error (±∞ are fine).
+/// `O(voxels)` calls.
+pub fn digitize_function(
+    f: &mut dyn FnMut([f64; 3]) -> Result<f64>,
+    bounds: Aabb,
+    h: f64,
+) -> Result<Volume> {
+    let h = ensure_positive("grid step h", h)?;
+    for a in 0..3 {
+        if !(bounds.min[a].is_finite()
+            && bounds.max[a].is_finite()
+            && bounds.min[a] <= bounds.max[a])
+        {
+            return Err(Error::InvalidArgument(format!(
+                "bounds must be finite with min ≤ max, got {:?}..{:?}",
+                bounds.min, bounds.max
+            )));
+        }
+    }
+    let domain = LatticeBox::covering(bounds, h, 2)?;
+    let mut vol = Volume::new(domain.dims()?, domain.min, h)?;
+    let [nx, ny, nz] = vol.dims();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = [
+                    domain.min[0] + i as i64,
+                    domain.min[1] + j as i64,
+                    domain.min[2] + k as i64,
+                ];
+                let v = f(lattice_point(h, p))?;
+                if v.is_nan() {
+                    return Err(Error::InvalidArgument(format!(
+                        "the implicit function is NaN at {:?}",
+                        lattice_point(h, p)
+                    )));
+                }
+                if v <= 0.0 {
+                    vol.set_local(i, j, k, true)?;
+                }
+            }
+        }
+    }
+    Ok(vol)
+}
+
 /// The reference rule, evaluating `f` at every voxel of the box (parallel over z layers).
 pub fn digitize_brute_force<S: ImplicitShape + ?Sized>(
     shape: &S,

@@ -30,6 +30,7 @@ pub mod digitize;
 pub mod dual_mesh;
 pub mod error;
 pub mod expr;
+pub mod ffi;
 pub mod geodesic;
 pub mod ground_truth;
 pub mod measures;
@@ -45,7 +46,7 @@ pub mod spectral;
 pub mod surface;
 pub mod volume;
 
-pub use digitize::{digitize, digitize_brute_force, LatticeBox};
+pub use digitize::{digitize, digitize_brute_force, digitize_function, LatticeBox};
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};
 pub use measures::SurfelMeasures;

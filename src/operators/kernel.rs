@@ -476,8 +476,10 @@ impl KernelOperator {
         }
         let gridded_only = matches!(self.evaluation, KernelEvaluation::Gridded { .. });
         let grid = GridTransform::plan(n, lo, hi, self.t, delta)?;
-        // Cost model (same units): a direct pair ≈ 2 stencil multiply-adds, a truncated
-        // candidate pair ≈ 4 (distance test, cell traversal), a lattice pass step ≈ 1.
+        // Cost model in units of one grid-stencil multiply-add: a direct pair ≈ 2, a truncated
+        // candidate pair ≈ 4 (distance test, cell traversal). Measured on the unit sphere
+        // (h = 0.025 … 0.01, 2 cores): a lattice pass step (gathers through the table) costs
+        // about 6 such units against the grid, and about the same as a direct pair.
         let gridded = grid.as_ref().map_or(f64::INFINITY, |plan| {
             let stencil = plan.stencil().pow(3) as f64;
             let cells = plan.grid_points() as f64;
@@ -498,7 +500,7 @@ impl KernelOperator {
             let direct = 2.0 * (n as f64) * (n as f64);
             let truncated = 4.0 * n as f64 * self.estimated_neighbours(delta);
             let summed = direct.min(truncated);
-            if separable <= gridded && separable < summed {
+            if 6.0 * separable <= gridded && 1.2 * separable < summed {
                 lattice.map(FastTransform::Lattice)
             } else if gridded < summed {
                 grid.map(FastTransform::Grid)

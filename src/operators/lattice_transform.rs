@@ -50,8 +50,33 @@ pub(crate) struct LatticeTransform {
 
 impl LatticeTransform {
     /// Plans the transform for lattice `coords` (per axis), `table` the full per-axis kernel
-    /// table. `None` when an intermediate array would exceed the memory cap.
+    /// table, with the cheapest of the six axis orders (the kernel is the same on every axis,
+    /// so any order gives the same sums). `None` when an intermediate array would exceed the
+    /// memory cap.
     pub(crate) fn plan(coords: &[Vec<i32>; 3], table: &[f64]) -> Option<LatticeTransform> {
+        const ORDERS: [[usize; 3]; 6] = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        ORDERS
+            .iter()
+            .filter_map(|o| {
+                let permuted = [
+                    coords[o[0]].clone(),
+                    coords[o[1]].clone(),
+                    coords[o[2]].clone(),
+                ];
+                Self::plan_ordered(&permuted, table)
+            })
+            .min_by(|a, b| a.multiply_adds.total_cmp(&b.multiply_adds))
+    }
+
+    /// [`plan`](Self::plan) for one axis order: passes along axis 2, then 1, then 0.
+    fn plan_ordered(coords: &[Vec<i32>; 3], table: &[f64]) -> Option<LatticeTransform> {
         let n = coords[0].len();
         let reach = table.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64;
         let table: Vec<f64> = table[..=reach as usize].to_vec();

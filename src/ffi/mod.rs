@@ -1,0 +1,258 @@
+//! The C ABI: thin glue over the Rust API (no geometry here). DESIGN.md §5.
+//!
+//! * Opaque handles, created through out-parameters by `digilap_*_new` / `_from_*` /
+//!   `_extract` / `_compute`, released by `digilap_*_free` (NULL allowed).
+//! * Every function returns a [`digilap_status`]; the message of the last failure on the calling
+//!   thread is `digilap_last_error()`. Every export runs inside [`guard`], which catches panics:
+//!   none crosses the boundary ([`digilap_status::DIGILAP_PANIC`]).
+//! * Arrays cross as pointer + length. Copies into caller buffers check the length exactly
+//!   (`DIGILAP_BUFFER_TOO_SMALL` with the required length in the message); sizes are queried
+//!   first. NULL pointers and NaN/∞ parameters are rejected with a status.
+//! * **Thread safety.** Every handle is immutable after creation: const handles may be shared
+//!   and used from several threads at once (operators parallelise internally with rayon).
+//!   Freeing a handle while another thread uses it is undefined, as in any C API.
+
+#![allow(non_camel_case_types)]
+
+mod handles;
+
+pub use handles::*;
+
+use crate::error::Error;
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// Status codes. Values are fixed and never renumbered.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum digilap_status {
+    /// Success.
+    DIGILAP_OK = 0,
+    /// A parameter is out of its documented domain (NaN, ∞, negative step, wrong kind, …).
+    DIGILAP_INVALID_ARGUMENT = 1,
+    /// A required pointer is NULL.
+    DIGILAP_NULL_POINTER = 2,
+    /// A caller buffer has the wrong length (the message gives the required one).
+    DIGILAP_BUFFER_TOO_SMALL = 3,
+    /// Malformed text or file contents.
+    DIGILAP_PARSE_ERROR = 4,
+    /// An operating-system I/O error.
+    DIGILAP_IO_ERROR = 5,
+    /// A size beyond the library's limits.
+    DIGILAP_TOO_LARGE = 6,
+    /// Memory could not be reserved.
+    DIGILAP_OUT_OF_MEMORY = 7,
+    /// A caller's callback reported a failure.
+    DIGILAP_CALLBACK_FAILED = 8,
+    /// An internal error (a caught panic): a bug, please report it.
+    DIGILAP_PANIC = 99,
+}
+
+/// An error at the boundary: a status and its message.
+pub(crate) struct FfiError {
+    status: digilap_status,
+    message: String,
+}
+
+impl From<Error> for FfiError {
+    fn from(e: Error) -> Self {
+        let status = match &e {
+            Error::InvalidArgument(_) => digilap_status::DIGILAP_INVALID_ARGUMENT,
+            Error::Parse(_) => digilap_status::DIGILAP_PARSE_ERROR,
+            Error::TooLarge(_) => digilap_status::DIGILAP_TOO_LARGE,
+            Error::OutOfMemory(_) => digilap_status::DIGILAP_OUT_OF_MEMORY,
+            Error::Io { .. } => digilap_status::DIGILAP_IO_ERROR,
+        };
+        FfiError {
+            status,
+            message: e.to_string(),
+        }
+    }
+}
+
+impl FfiError {
+    pub(crate) fn new(status: digilap_status, message: impl Into<String>) -> FfiError {
+        FfiError {
+            status,
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn invalid(message: impl Into<String>) -> FfiError {
+        FfiError::new(digilap_status::DIGILAP_INVALID_ARGUMENT, message)
+    }
+}
+
+pub(crate) type FfiResult<T> = std::result::Result<T, FfiError>;
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(message: &str) {
+    let clean: Vec<u8> = message.bytes().filter(|&b| b != 0).collect();
+    let text = CString::new(clean).unwrap_or_default();
+    LAST_ERROR.with(|e| *e.borrow_mut() = text);
+}
+
+/// Runs `body`, converting errors and panics into a status and the thread's last message.
+pub(crate) fn guard(body: impl FnOnce() -> FfiResult<()>) -> digilap_status {
+    match catch_unwind(AssertUnwindSafe(body)) {
+        Ok(Ok(())) => {
+            set_last_error("");
+            digilap_status::DIGILAP_OK
+        }
+        Ok(Err(e)) => {
+            set_last_error(&e.message);
+            e.status
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            set_last_error(&format!("internal error (panic): {what}"));
+            digilap_status::DIGILAP_PANIC
+        }
+    }
+}
+
+/// The message of the last failed call on this thread ("" after a success). The pointer stays
+/// valid until the next digilap call on the same thread. Never NULL.
+#[no_mangle]
+pub extern "C" fn digilap_last_error() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// The library version, e.g. `"0.1.0"` (static storage, never NULL).
+#[no_mangle]
+pub extern "C" fn digilap_version() -> *const c_char {
+    static VERSION: &CStr =
+        match CStr::from_bytes_with_nul(concat!(env!("CARGO_PKG_VERSION"), "\0").as_bytes()) {
+            Ok(v) => v,
+            Err(_) => c"unknown",
+        };
+    VERSION.as_ptr()
+}
+
+/// A `&T` from a handle pointer, or `DIGILAP_NULL_POINTER`.
+pub(crate) fn handle<'a, T>(ptr: *const T, name: &str) -> FfiResult<&'a T> {
+    // SAFETY: the caller passes a pointer obtained from this library (or NULL, checked here).
+    unsafe { ptr.as_ref() }.ok_or_else(|| {
+        FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        )
+    })
+}
+
+/// An optional handle (NULL → `None`).
+pub(crate) fn optional_handle<'a, T>(ptr: *const T) -> Option<&'a T> {
+    // SAFETY: the caller passes a pointer obtained from this library, or NULL.
+    unsafe { ptr.as_ref() }
+}
+
+/// An input slice `ptr[0..len]`, or `DIGILAP_NULL_POINTER` (NULL is allowed when `len == 0`).
+pub(crate) fn input_slice<'a, T>(ptr: *const T, len: usize, name: &str) -> FfiResult<&'a [T]> {
+    if len == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        ));
+    }
+    if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
+        return Err(FfiError::invalid(format!("{name}: length {len} is absurd")));
+    }
+    // SAFETY: non-NULL, and the caller promises `len` readable elements.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, len) })
+}
+
+/// An output slice that must have exactly `expected` elements.
+pub(crate) fn output_slice<'a, T>(
+    ptr: *mut T,
+    len: usize,
+    expected: usize,
+    name: &str,
+) -> FfiResult<&'a mut [T]> {
+    if len != expected {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_BUFFER_TOO_SMALL,
+            format!("{name} has length {len}, {expected} required"),
+        ));
+    }
+    if expected == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        ));
+    }
+    // SAFETY: non-NULL, and the caller promises `len` writable elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, len) })
+}
+
+/// Writes `value` through an out-pointer, or `DIGILAP_NULL_POINTER`.
+pub(crate) fn write_out<T>(ptr: *mut T, value: T, name: &str) -> FfiResult<()> {
+    if ptr.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        ));
+    }
+    // SAFETY: non-NULL out-pointer from the caller.
+    unsafe { ptr.write(value) };
+    Ok(())
+}
+
+/// A UTF-8 string from a C string.
+pub(crate) fn input_str<'a>(ptr: *const c_char, name: &str) -> FfiResult<&'a str> {
+    if ptr.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        ));
+    }
+    // SAFETY: the caller passes a NUL-terminated string.
+    unsafe { CStr::from_ptr(ptr) }
+        .to_str()
+        .map_err(|_| FfiError::invalid(format!("{name} is not UTF-8")))
+}
+
+/// A finite parameter.
+pub(crate) fn finite(value: f64, name: &str) -> FfiResult<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(FfiError::invalid(format!(
+            "{name} must be finite, got {value}"
+        )))
+    }
+}
+
+/// Boxes a handle into an out-pointer (after checking it is not NULL).
+pub(crate) fn emit<T>(out: *mut *mut T, value: T, name: &str) -> FfiResult<()> {
+    if out.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        ));
+    }
+    // SAFETY: non-NULL out-pointer from the caller.
+    unsafe { out.write(Box::into_raw(Box::new(value))) };
+    Ok(())
+}
+
+/// Frees a handle created by [`emit`] (NULL allowed).
+pub(crate) fn release<T>(ptr: *mut T) {
+    if !ptr.is_null() {
+        // SAFETY: created by `Box::into_raw` in `emit`, freed once by contract.
+        drop(unsafe { Box::from_raw(ptr) });
+    }
+}

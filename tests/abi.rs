@@ -1,0 +1,148 @@
+//! The C ABI contract: the committed header is what cbindgen generates from `src/ffi/`, its
+//! version macros match Cargo.toml, the shared library exports exactly the header's functions,
+//! and a C program calling every function with NULL, wrong lengths and NaN gets statuses back.
+//!
+//! Regenerate the header with `DIGILAP_BLESS=1 cargo test --test abi`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn generate_header() -> String {
+    let mut config = cbindgen::Config::from_file(root().join("cbindgen.toml")).unwrap();
+    config.after_includes = Some(format!(
+        "\n#define DIGILAP_VERSION_MAJOR {}\n#define DIGILAP_VERSION_MINOR {}\n#define DIGILAP_VERSION_PATCH {}\n#define DIGILAP_VERSION_STRING \"{}\"\n",
+        env!("CARGO_PKG_VERSION_MAJOR"),
+        env!("CARGO_PKG_VERSION_MINOR"),
+        env!("CARGO_PKG_VERSION_PATCH"),
+        env!("CARGO_PKG_VERSION"),
+    ));
+    let mut out = Vec::new();
+    cbindgen::Builder::new()
+        .with_crate(root())
+        .with_config(config)
+        .generate()
+        .expect("cbindgen")
+        .write(&mut out);
+    String::from_utf8(out).unwrap()
+}
+
+#[test]
+fn header_is_fresh_and_versioned() {
+    let generated = generate_header();
+    let path = root().join("include/digilap.h");
+    if std::env::var_os("DIGILAP_BLESS").is_some() {
+        std::fs::write(&path, &generated).unwrap();
+    }
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        committed == generated,
+        "include/digilap.h is stale: run DIGILAP_BLESS=1 cargo test --test abi"
+    );
+    for (macro_name, value) in [
+        ("DIGILAP_VERSION_MAJOR", env!("CARGO_PKG_VERSION_MAJOR")),
+        ("DIGILAP_VERSION_MINOR", env!("CARGO_PKG_VERSION_MINOR")),
+        ("DIGILAP_VERSION_PATCH", env!("CARGO_PKG_VERSION_PATCH")),
+    ] {
+        assert!(
+            committed.contains(&format!("#define {macro_name} {value}\n")),
+            "{macro_name} must be {value}"
+        );
+    }
+}
+
+/// Function names declared in the header.
+fn header_functions() -> Vec<String> {
+    let text = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
+    let mut names: Vec<String> = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//") && !l.contains("typedef"))
+        .filter_map(|l| {
+            let open = l.find('(')?;
+            let name = l[..open]
+                .rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .next()?;
+            name.starts_with("digilap_").then(|| name.to_string())
+        })
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+/// The cdylib `cargo test` builds next to this test executable.
+fn shared_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap();
+    for candidate in [dir.join("libdigilap.so"), dir.join("../libdigilap.so")] {
+        if candidate.exists() {
+            return candidate;
+        }
+    }
+    panic!("libdigilap.so not found next to {}", exe.display());
+}
+
+#[test]
+fn exported_symbols_match_the_header() {
+    let lib = shared_library();
+    let out = Command::new("nm")
+        .args(["-D", "--defined-only"])
+        .arg(&lib)
+        .output()
+        .expect("nm (binutils) must be installed");
+    assert!(out.status.success());
+    let mut exported: Vec<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| {
+            let mut parts = l.split_whitespace();
+            let (_, kind, name) = (parts.next()?, parts.next()?, parts.next()?);
+            (kind == "T" && name.starts_with("digilap_")).then(|| name.to_string())
+        })
+        .collect();
+    exported.sort();
+    let declared = header_functions();
+    assert!(declared.len() >= 30, "{declared:?}");
+    assert_eq!(exported, declared, "exports of {} vs header", lib.display());
+}
+
+fn compile_and_run(source: &Path, dir: &Path) -> std::process::Output {
+    let lib = shared_library();
+    let libdir = lib.parent().unwrap();
+    let exe = dir.join("abi_test");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let status = Command::new(&cc)
+        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-O1"])
+        .arg("-I")
+        .arg(root().join("include"))
+        .arg(source)
+        .arg("-o")
+        .arg(&exe)
+        .arg("-L")
+        .arg(libdir)
+        .arg("-ldigilap")
+        .arg("-lm")
+        .status()
+        .expect("a C compiler (cc) must be installed");
+    assert!(status.success(), "C compilation failed");
+    Command::new(&exe)
+        .env("LD_LIBRARY_PATH", libdir)
+        .env("DIGILAP_DATA", root().join("../shared/data"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn c_program_gets_statuses_for_bad_calls_and_runs_the_pipeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = compile_and_run(&root().join("tests/c/abi_test.c"), dir.path());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("all checks passed"), "{stdout}");
+}

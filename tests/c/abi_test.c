@@ -1,0 +1,287 @@
+/* The C ABI from C: every function with NULL, wrong lengths and NaN gets a status (no crash),
+ * then the whole pipeline runs on the unit sphere. Written from include/digilap.h only. */
+#include "digilap.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const double PI = 3.14159265358979323846;
+static int failures = 0;
+
+#define CHECK(cond)                                                                   \
+    do {                                                                              \
+        if (!(cond)) {                                                                \
+            fprintf(stderr, "%s:%d: check failed: %s (last error: %s)\n", __FILE__,   \
+                    __LINE__, #cond, digilap_last_error());                           \
+            failures++;                                                               \
+        }                                                                             \
+    } while (0)
+
+#define EXPECT(call, status) CHECK((call) == (status))
+
+static int sphere_fn(void *user, const double *p, double *value) {
+    int *calls = (int *)user;
+    (*calls)++;
+    *value = p[0] * p[0] + p[1] * p[1] + p[2] * p[2] - 1.0;
+    return 0;
+}
+
+static int failing_fn(void *user, const double *p, double *value) {
+    (void)user;
+    (void)p;
+    *value = 0.0;
+    return 7;
+}
+
+int main(void) {
+    const double nan = NAN;
+    CHECK(strcmp(digilap_version(), DIGILAP_VERSION_STRING) == 0);
+    CHECK(digilap_last_error() != NULL);
+
+    /* ---- NULLs, wrong lengths, NaN: statuses, never a crash ---- */
+    digilap_shape *shape = NULL;
+    EXPECT(digilap_shape_from_spec(NULL, &shape), DIGILAP_NULL_POINTER);
+    CHECK(strlen(digilap_last_error()) > 0);
+    EXPECT(digilap_shape_from_spec("sphere", NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_shape_from_spec("blob:x=1", &shape), DIGILAP_PARSE_ERROR);
+    EXPECT(digilap_shape_from_spec("sphere:radius=-1", &shape), DIGILAP_INVALID_ARGUMENT);
+    digilap_volume *volume = NULL;
+    EXPECT(digilap_volume_from_shape(NULL, 0.1, &volume), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_read_vol(NULL, &volume), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_read_vol("/nonexistent.vol", &volume), DIGILAP_IO_ERROR);
+    double lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
+    EXPECT(digilap_volume_from_function(NULL, NULL, lo, hi, 0.1, &volume), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_from_function(sphere_fn, NULL, NULL, hi, 0.1, &volume),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_from_function(failing_fn, NULL, lo, hi, 0.5, &volume),
+           DIGILAP_CALLBACK_FAILED);
+    int calls = 0;
+    EXPECT(digilap_volume_from_function(sphere_fn, &calls, lo, hi, nan, &volume),
+           DIGILAP_INVALID_ARGUMENT);
+    unsigned char mask[8] = {0, 0, 0, 0, 0, 0, 0, 1};
+    EXPECT(digilap_volume_from_mask(mask, 7, 2, 2, 2, 1.0, &volume), DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_volume_from_mask(NULL, 8, 2, 2, 2, 1.0, &volume), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_from_mask(mask, 8, 2, 2, 2, -1.0, &volume), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_volume_from_mask(mask, 8, (size_t)1 << 40, (size_t)1 << 40, 2, 1.0, &volume),
+           DIGILAP_TOO_LARGE);
+    size_t dims[3], inside = 0, n = 0;
+    EXPECT(digilap_volume_info(NULL, dims, &inside), DIGILAP_NULL_POINTER);
+    digilap_surface *surface = NULL;
+    EXPECT(digilap_surface_extract(NULL, DIGILAP_ADJACENCY_INTERIOR, &surface),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_size(NULL, &n), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_centroids(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_trivial_normals(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_adjacency(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    digilap_mesh *mesh = NULL;
+    EXPECT(digilap_mesh_from_surface(NULL, &mesh), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_mesh_size(NULL, &n, &n), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_mesh_vertices(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_mesh_triangles(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    digilap_normals *normals = NULL;
+    EXPECT(digilap_normals_estimate(NULL, DIGILAP_NORMALS_TRIVIAL, 0, NULL, &normals),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_normals_from_array(NULL, NULL, 0, &normals), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_normals_copy(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    digilap_measures *measures = NULL;
+    EXPECT(digilap_measures_new(NULL, NULL, &measures), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_measures_copy(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    digilap_operator_params params;
+    EXPECT(digilap_operator_params_default(NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_params_default(&params), DIGILAP_OK);
+    digilap_operator *op = NULL;
+    EXPECT(digilap_operator_new(NULL, NULL, NULL, NULL, &params, &op), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_size(NULL, &n), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_weights(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_apply(NULL, NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_csr(NULL, 0, &n, NULL, NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_diffusion_step(NULL, NULL, 0, 0.1, 1e-10, 10, NULL, 0, NULL),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_geodesic_distance(NULL, NULL, NULL, 0, 0, NULL, 0), DIGILAP_NULL_POINTER);
+    digilap_eigenpairs *pairs = NULL;
+    EXPECT(digilap_eigenpairs_compute(NULL, 3, 0, 1e-10, &pairs), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_eigenpairs_info(NULL, &n, &n, NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_eigenpairs_values(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_eigenpairs_vector(NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
+    /* Freeing NULL is allowed. */
+    digilap_shape_free(NULL);
+    digilap_volume_free(NULL);
+    digilap_surface_free(NULL);
+    digilap_mesh_free(NULL);
+    digilap_normals_free(NULL);
+    digilap_measures_free(NULL);
+    digilap_operator_free(NULL);
+    digilap_eigenpairs_free(NULL);
+
+    /* ---- the pipeline on the unit sphere ---- */
+    EXPECT(digilap_shape_from_spec("sphere", &shape), DIGILAP_OK);
+    EXPECT(digilap_volume_from_shape(shape, nan, &volume), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_volume_from_shape(shape, 0.2, &volume), DIGILAP_OK);
+    EXPECT(digilap_volume_info(volume, dims, &inside), DIGILAP_OK);
+    /* The callback digitization gives the same voxels. */
+    digilap_volume *by_callback = NULL;
+    calls = 0;
+    EXPECT(digilap_volume_from_function(sphere_fn, &calls, lo, hi, 0.2, &by_callback),
+           DIGILAP_OK);
+    size_t dims2[3], inside2 = 0;
+    EXPECT(digilap_volume_info(by_callback, dims2, &inside2), DIGILAP_OK);
+    CHECK(inside2 == inside && calls == (int)(dims2[0] * dims2[1] * dims2[2]));
+    digilap_volume_free(by_callback);
+
+    EXPECT(digilap_surface_extract(volume, DIGILAP_ADJACENCY_INTERIOR, &surface), DIGILAP_OK);
+    EXPECT(digilap_surface_size(surface, &n), DIGILAP_OK);
+    CHECK(n == 438); /* the README's count at h = 0.2 */
+    double *xyz = calloc(3 * n, sizeof(double));
+    double *mu = calloc(n, sizeof(double));
+    double *u = calloc(n, sizeof(double));
+    double *lu = calloc(n, sizeof(double));
+    uint32_t *adjacency = calloc(4 * n, sizeof(uint32_t));
+    EXPECT(digilap_surface_centroids(surface, xyz, 3 * n - 1), DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_surface_centroids(surface, NULL, 3 * n), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_centroids(surface, xyz, 3 * n), DIGILAP_OK);
+    EXPECT(digilap_surface_adjacency(surface, adjacency, 4 * n), DIGILAP_OK);
+    for (size_t i = 0; i < 4 * n; i++) CHECK(adjacency[i] < n);
+
+    EXPECT(digilap_mesh_from_surface(surface, &mesh), DIGILAP_OK);
+    size_t vertices = 0, triangles = 0;
+    EXPECT(digilap_mesh_size(mesh, &vertices, &triangles), DIGILAP_OK);
+    CHECK(vertices == n && triangles == 872);
+    uint32_t *tri = calloc(3 * triangles, sizeof(uint32_t));
+    EXPECT(digilap_mesh_triangles(mesh, tri, 3 * triangles), DIGILAP_OK);
+    free(tri);
+
+    EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0, NULL, &normals),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_II, nan, NULL, &normals),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0, shape, &normals),
+           DIGILAP_OK);
+    EXPECT(digilap_measures_new(surface, normals, &measures), DIGILAP_OK);
+    EXPECT(digilap_measures_copy(measures, mu, n), DIGILAP_OK);
+    double area = 0;
+    for (size_t i = 0; i < n; i++) area += mu[i];
+    CHECK(fabs(area - 4 * PI) < 0.1 * 4 * PI);
+
+    /* Heat operator: L z ≈ −2 z on the unit sphere. */
+    params.tolerance = nan;
+    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_operator_params_default(&params), DIGILAP_OK);
+    params.kind = DIGILAP_OP_HEAT;
+    EXPECT(digilap_operator_new(surface, mesh, NULL, shape, &params, &op),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op), DIGILAP_OK);
+    for (size_t i = 0; i < n; i++) u[i] = xyz[3 * i + 2];
+    EXPECT(digilap_operator_apply(op, u, n - 1, lu, n), DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_operator_apply(op, u, n, lu, n + 1), DIGILAP_BUFFER_TOO_SMALL);
+    u[0] = nan;
+    EXPECT(digilap_operator_apply(op, u, n, lu, n), DIGILAP_INVALID_ARGUMENT);
+    u[0] = xyz[2];
+    EXPECT(digilap_operator_apply(op, u, n, lu, n), DIGILAP_OK);
+    double err = 0, ref = 0;
+    for (size_t i = 0; i < n; i++) {
+        err += (lu[i] + 2 * u[i]) * (lu[i] + 2 * u[i]);
+        ref += 4 * u[i] * u[i];
+    }
+    printf("heat operator, L z + 2 z: relative l2 %.4f\n", sqrt(err / ref));
+    CHECK(sqrt(err / ref) < 0.25); /* 0.20 measured: the O(t) bias at h = 0.2 */
+
+    size_t nnz = 0;
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, NULL, NULL, NULL, 0), DIGILAP_OK);
+    CHECK(nnz > n);
+    size_t *row_ptr = calloc(n + 1, sizeof(size_t));
+    uint32_t *cols = calloc(nnz, sizeof(uint32_t));
+    double *vals = calloc(nnz, sizeof(double));
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, cols, vals, nnz - 1),
+           DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, cols, vals, nnz), DIGILAP_OK);
+    CHECK(row_ptr[n] == nnz);
+    free(row_ptr);
+    free(cols);
+    free(vals);
+
+    /* Eigenpairs: λ0 = 0, then the l = 1 triple. */
+    EXPECT(digilap_eigenpairs_compute(op, n + 1, 0, 1e-10, &pairs), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_eigenpairs_compute(op, 4, 0, nan, &pairs), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_eigenpairs_compute(op, 4, 0, 1e-10, &pairs), DIGILAP_OK);
+    size_t k = 0, dim = 0;
+    double residual = 1;
+    EXPECT(digilap_eigenpairs_info(pairs, &k, &dim, &residual), DIGILAP_OK);
+    CHECK(k == 4 && dim == n && residual < 1e-7);
+    double values[4];
+    EXPECT(digilap_eigenpairs_values(pairs, values, 4), DIGILAP_OK);
+    CHECK(fabs(values[0]) < 1e-9 && fabs(values[1] - 2.0) < 0.4 && fabs(values[3] - values[1]) < 1e-6);
+    EXPECT(digilap_eigenpairs_vector(pairs, 4, u, n), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_eigenpairs_vector(pairs, 1, u, n), DIGILAP_OK);
+    digilap_eigenpairs_free(pairs);
+
+    /* One implicit diffusion step conserves the μ-mass. */
+    memset(u, 0, n * sizeof(double));
+    u[0] = 1.0 / mu[0];
+    size_t iterations = 0;
+    EXPECT(digilap_diffusion_step(op, u, n, nan, 1e-10, 500, lu, n, &iterations),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_diffusion_step(op, u, n, 0.01, 1e-10, 500, lu, n, &iterations), DIGILAP_OK);
+    double mass = 0;
+    for (size_t i = 0; i < n; i++) mass += mu[i] * lu[i];
+    CHECK(fabs(mass - 1.0) < 1e-8 && iterations > 0);
+
+    /* Geodesic distance from the surfel of largest z: the antipode is about π away. */
+    uint32_t top = 0;
+    for (uint32_t i = 0; i < n; i++)
+        if (xyz[3 * i + 2] > xyz[3 * top + 2]) top = i;
+    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n - 1),
+           DIGILAP_BUFFER_TOO_SMALL);
+    uint32_t bad = (uint32_t)n;
+    EXPECT(digilap_geodesic_distance(op, normals, &bad, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n), DIGILAP_OK);
+    double far = 0;
+    for (size_t i = 0; i < n; i++) far = lu[i] > far ? lu[i] : far;
+    CHECK(fabs(far - PI) < 0.5);
+    digilap_operator_free(op);
+
+    /* COMBI has no measures; the heat method refuses it. */
+    params.kind = DIGILAP_OP_COMBI;
+    EXPECT(digilap_operator_new(surface, NULL, NULL, NULL, &params, &op), DIGILAP_OK);
+    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_operator_weights(op, mu, n), DIGILAP_OK);
+    CHECK(mu[0] == 1.0);
+    digilap_operator_free(op);
+
+    /* A .vol file, when the data are there. */
+    const char *data = getenv("DIGILAP_DATA");
+    if (data) {
+        char path[4096];
+        snprintf(path, sizeof path, "%s/bunny-32.vol", data);
+        digilap_volume *bunny = NULL;
+        if (digilap_volume_read_vol(path, &bunny) == DIGILAP_OK) {
+            digilap_surface *s = NULL;
+            EXPECT(digilap_surface_extract(bunny, DIGILAP_ADJACENCY_INTERIOR, &s), DIGILAP_OK);
+            size_t count = 0;
+            EXPECT(digilap_surface_size(s, &count), DIGILAP_OK);
+            CHECK(count > 1000);
+            digilap_surface_free(s);
+            digilap_volume_free(bunny);
+        }
+    }
+
+    free(xyz);
+    free(mu);
+    free(u);
+    free(lu);
+    free(adjacency);
+    digilap_measures_free(measures);
+    digilap_normals_free(normals);
+    digilap_mesh_free(mesh);
+    digilap_surface_free(surface);
+    digilap_volume_free(volume);
+    digilap_shape_free(shape);
+    if (failures) {
+        printf("%d checks failed\n", failures);
+        return 1;
+    }
+    printf("all checks passed\n");
+    return 0;
+}
