@@ -86,6 +86,22 @@ fn shared_library() -> PathBuf {
 }
 
 #[test]
+fn the_shared_library_has_an_soname() {
+    let out = Command::new("readelf")
+        .arg("-d")
+        .arg(shared_library())
+        .output()
+        .expect("readelf (binutils) must be installed");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let soname = format!("[libdigilap.so.{}]", env!("CARGO_PKG_VERSION_MAJOR"));
+    assert!(
+        text.lines()
+            .any(|l| l.contains("SONAME") && l.contains(&soname)),
+        "{text}"
+    );
+}
+
+#[test]
 fn exported_symbols_match_the_header() {
     let lib = shared_library();
     let out = Command::new("nm")
@@ -127,11 +143,27 @@ fn compile_and_run(source: &Path, dir: &Path) -> std::process::Output {
         .status()
         .expect("a C compiler (cc) must be installed");
     assert!(status.success(), "C compilation failed");
+    // The library's SONAME is libdigilap.so.<major> (build.rs): give the loader that name.
+    let soname = format!("libdigilap.so.{}", env!("CARGO_PKG_VERSION_MAJOR"));
+    std::os::unix::fs::symlink(&lib, dir.join(&soname)).unwrap();
     Command::new(&exe)
-        .env("LD_LIBRARY_PATH", libdir)
+        .env("LD_LIBRARY_PATH", dir)
         .env("DIGILAP_DATA", root().join("../shared/data"))
         .output()
         .unwrap()
+}
+
+#[test]
+fn the_c_program_calls_every_function() {
+    let program = std::fs::read_to_string(root().join("tests/c/abi_test.c")).unwrap();
+    let missing: Vec<String> = header_functions()
+        .into_iter()
+        .filter(|f| !program.contains(&format!("{f}(")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "not exercised by tests/c/abi_test.c: {missing:?}"
+    );
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! The exported handles and functions, one group per pipeline stage.
 
 use super::{
-    digilap_status, emit, finite, guard, handle, input_slice, input_str, optional_handle,
-    output_slice, release, write_out, FfiError,
+    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, input_str,
+    optional_handle, output_slice, release, write_out, FfiError,
 };
 use crate::diffusion::implicit_step;
 use crate::geodesic::{heat_method, GeodesicOptions};
@@ -341,11 +341,7 @@ pub extern "C" fn digilap_surface_centroids(
 ) -> digilap_status {
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
-        let out = output_slice(xyz, len, 3 * s.len(), "xyz")?;
-        for (o, c) in out.chunks_exact_mut(3).zip(s.centroids()) {
-            o.copy_from_slice(&c);
-        }
-        Ok(())
+        copy_rows(xyz, len, &s.centroids(), "xyz")
     })
 }
 
@@ -358,11 +354,7 @@ pub extern "C" fn digilap_surface_trivial_normals(
 ) -> digilap_status {
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
-        let out = output_slice(xyz, len, 3 * s.len(), "xyz")?;
-        for (o, c) in out.chunks_exact_mut(3).zip(s.trivial_normals()) {
-            o.copy_from_slice(&c);
-        }
-        Ok(())
+        copy_rows(xyz, len, &s.trivial_normals(), "xyz")
     })
 }
 
@@ -375,11 +367,8 @@ pub extern "C" fn digilap_surface_adjacency(
 ) -> digilap_status {
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
-        let out = output_slice(ids, len, 4 * s.len(), "ids")?;
-        for (i, o) in out.chunks_exact_mut(4).enumerate() {
-            o.copy_from_slice(&s.neighbors(i));
-        }
-        Ok(())
+        let rows: Vec<[u32; 4]> = (0..s.len()).map(|i| s.neighbors(i)).collect();
+        copy_rows(ids, len, &rows, "ids")
     })
 }
 
@@ -425,14 +414,7 @@ pub extern "C" fn digilap_mesh_vertices(
     xyz: *mut f64,
     len: usize,
 ) -> digilap_status {
-    guard(|| {
-        let m = &handle(mesh, "mesh")?.inner;
-        let out = output_slice(xyz, len, 3 * m.vertex_count(), "xyz")?;
-        for (o, p) in out.chunks_exact_mut(3).zip(m.positions()) {
-            o.copy_from_slice(p);
-        }
-        Ok(())
-    })
+    guard(|| copy_rows(xyz, len, handle(mesh, "mesh")?.inner.positions(), "xyz"))
 }
 
 /// Triangles (vertex ids, counter-clockwise from outside) into `ids[3·triangles]`.
@@ -442,14 +424,7 @@ pub extern "C" fn digilap_mesh_triangles(
     ids: *mut u32,
     len: usize,
 ) -> digilap_status {
-    guard(|| {
-        let m = &handle(mesh, "mesh")?.inner;
-        let out = output_slice(ids, len, 3 * m.triangles().len(), "ids")?;
-        for (o, t) in out.chunks_exact_mut(3).zip(m.triangles()) {
-            o.copy_from_slice(t);
-        }
-        Ok(())
-    })
+    guard(|| copy_rows(ids, len, handle(mesh, "mesh")?.inner.triangles(), "ids"))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -521,12 +496,12 @@ pub extern "C" fn digilap_normals_copy(
     len: usize,
 ) -> digilap_status {
     guard(|| {
-        let n = &handle(normals, "normals")?.inner;
-        let out = output_slice(xyz, len, 3 * n.len(), "xyz")?;
-        for (o, v) in out.chunks_exact_mut(3).zip(n.as_slice()) {
-            o.copy_from_slice(v);
-        }
-        Ok(())
+        copy_rows(
+            xyz,
+            len,
+            handle(normals, "normals")?.inner.as_slice(),
+            "xyz",
+        )
     })
 }
 

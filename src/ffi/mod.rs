@@ -198,6 +198,20 @@ pub(crate) fn output_slice<'a, T>(
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, len) })
 }
 
+/// Copies `rows` (K values each) into the caller buffer `ptr[0..len]`, `len = K·rows.len()`.
+pub(crate) fn copy_rows<T: Copy, const K: usize>(
+    ptr: *mut T,
+    len: usize,
+    rows: &[[T; K]],
+    name: &str,
+) -> FfiResult<()> {
+    let out = output_slice(ptr, len, K * rows.len(), name)?;
+    for (o, row) in out.chunks_exact_mut(K).zip(rows) {
+        o.copy_from_slice(row);
+    }
+    Ok(())
+}
+
 /// Writes `value` through an out-pointer, or `DIGILAP_NULL_POINTER`.
 pub(crate) fn write_out<T>(ptr: *mut T, value: T, name: &str) -> FfiResult<()> {
     if ptr.is_null() {

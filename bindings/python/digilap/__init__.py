@@ -1,0 +1,388 @@
+"""digilap for Python: a ctypes binding over the C ABI (include/digilap.h), numpy in and out.
+
+The shared library is found through ``DIGILAP_LIBRARY`` (a path), else next to this package,
+else in ``target/release`` of the source tree, else by the system loader (``libdigilap.so.0``).
+Every failing call raises :class:`DigilapError` with the C status and the library's message.
+Conventions are the library's: Laplacians ``Δ = div ∇`` (``L·1 = 0``), eigenvalues of ``−L``
+increasing, eigenvectors M-orthonormal (``xᵀ diag(w) x = 1``).
+"""
+
+import ctypes as _c
+import os as _os
+from pathlib import Path as _Path
+
+import numpy as _np
+
+__all__ = [
+    "DigilapError", "version", "Shape", "Volume", "Surface", "Mesh", "Normals", "Measures",
+    "Operator", "eigenpairs",
+]
+
+_STATUS = {
+    0: "OK", 1: "INVALID_ARGUMENT", 2: "NULL_POINTER", 3: "BUFFER_TOO_SMALL", 4: "PARSE_ERROR",
+    5: "IO_ERROR", 6: "TOO_LARGE", 7: "OUT_OF_MEMORY", 8: "CALLBACK_FAILED", 99: "PANIC",
+}
+
+
+class DigilapError(Exception):
+    """A failed C call: ``status`` (int), ``name`` (e.g. ``"INVALID_ARGUMENT"``), message."""
+
+    def __init__(self, status, message):
+        self.status = status
+        self.name = _STATUS.get(status, str(status))
+        super().__init__(f"{self.name}: {message}")
+
+
+def _find_library():
+    env = _os.environ.get("DIGILAP_LIBRARY")
+    candidates = [env] if env else []
+    here = _Path(__file__).resolve().parent
+    candidates += [here / "libdigilap.so", here.parents[2] / "target" / "release" / "libdigilap.so"]
+    for c in candidates:
+        if c and _Path(c).exists():
+            return str(c)
+    return "libdigilap.so.0"
+
+
+_lib = _c.CDLL(_find_library())
+_P = _c.c_void_p
+_D = _c.POINTER(_c.c_double)
+_U32 = _c.POINTER(_c.c_uint32)
+_SZ = _c.POINTER(_c.c_size_t)
+
+
+class _OperatorParams(_c.Structure):
+    _fields_ = [("kind", _c.c_int), ("time", _c.c_int), ("time_value", _c.c_double),
+                ("evaluation", _c.c_int), ("tolerance", _c.c_double),
+                ("mixed_voronoi", _c.c_int)]
+
+
+def _sig(name, *args):
+    f = getattr(_lib, name)
+    f.argtypes = list(args)
+    f.restype = _c.c_int
+    return f
+
+
+_lib.digilap_last_error.restype = _c.c_char_p
+_lib.digilap_version.restype = _c.c_char_p
+_F = {
+    "shape_from_spec": _sig("digilap_shape_from_spec", _c.c_char_p, _c.POINTER(_P)),
+    "volume_from_shape": _sig("digilap_volume_from_shape", _P, _c.c_double, _c.POINTER(_P)),
+    "volume_from_mask": _sig("digilap_volume_from_mask", _c.POINTER(_c.c_uint8), _c.c_size_t,
+                             _c.c_size_t, _c.c_size_t, _c.c_size_t, _c.c_double, _c.POINTER(_P)),
+    "volume_read_vol": _sig("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
+    "volume_info": _sig("digilap_volume_info", _P, _SZ, _SZ),
+    "surface_extract": _sig("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
+    "surface_size": _sig("digilap_surface_size", _P, _SZ),
+    "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
+    "surface_trivial_normals": _sig("digilap_surface_trivial_normals", _P, _D, _c.c_size_t),
+    "surface_adjacency": _sig("digilap_surface_adjacency", _P, _U32, _c.c_size_t),
+    "mesh_from_surface": _sig("digilap_mesh_from_surface", _P, _c.POINTER(_P)),
+    "mesh_size": _sig("digilap_mesh_size", _P, _SZ, _SZ),
+    "mesh_vertices": _sig("digilap_mesh_vertices", _P, _D, _c.c_size_t),
+    "mesh_triangles": _sig("digilap_mesh_triangles", _P, _U32, _c.c_size_t),
+    "normals_estimate": _sig("digilap_normals_estimate", _P, _c.c_int, _c.c_double, _P,
+                             _c.POINTER(_P)),
+    "normals_from_array": _sig("digilap_normals_from_array", _P, _D, _c.c_size_t,
+                               _c.POINTER(_P)),
+    "normals_copy": _sig("digilap_normals_copy", _P, _D, _c.c_size_t),
+    "measures_new": _sig("digilap_measures_new", _P, _P, _c.POINTER(_P)),
+    "measures_copy": _sig("digilap_measures_copy", _P, _D, _c.c_size_t),
+    "operator_params_default": _sig("digilap_operator_params_default",
+                                    _c.POINTER(_OperatorParams)),
+    "operator_new": _sig("digilap_operator_new", _P, _P, _P, _P, _c.POINTER(_OperatorParams),
+                         _c.POINTER(_P)),
+    "operator_size": _sig("digilap_operator_size", _P, _SZ),
+    "operator_weights": _sig("digilap_operator_weights", _P, _D, _c.c_size_t),
+    "operator_apply": _sig("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
+    "operator_csr": _sig("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _U32, _D,
+                         _c.c_size_t),
+    "diffusion_step": _sig("digilap_diffusion_step", _P, _D, _c.c_size_t, _c.c_double,
+                           _c.c_double, _c.c_size_t, _D, _c.c_size_t, _SZ),
+    "geodesic_distance": _sig("digilap_geodesic_distance", _P, _P, _U32, _c.c_size_t,
+                              _c.c_double, _D, _c.c_size_t),
+    "eigenpairs_compute": _sig("digilap_eigenpairs_compute", _P, _c.c_size_t, _c.c_int,
+                               _c.c_double, _c.POINTER(_P)),
+    "eigenpairs_info": _sig("digilap_eigenpairs_info", _P, _SZ, _SZ, _D),
+    "eigenpairs_values": _sig("digilap_eigenpairs_values", _P, _D, _c.c_size_t),
+    "eigenpairs_vector": _sig("digilap_eigenpairs_vector", _P, _c.c_size_t, _D, _c.c_size_t),
+}
+_FREE = {}
+for _name in ["shape", "volume", "surface", "mesh", "normals", "measures", "operator",
+              "eigenpairs"]:
+    _f = getattr(_lib, f"digilap_{_name}_free")
+    _f.argtypes = [_P]
+    _f.restype = None
+    _FREE[_name] = _f
+
+
+def _check(status):
+    if status != 0:
+        raise DigilapError(status, _lib.digilap_last_error().decode("utf-8", "replace"))
+
+
+def _dptr(a):
+    return a.ctypes.data_as(_D)
+
+
+def _vector(values, n=None, name="array"):
+    a = _np.ascontiguousarray(values, dtype=_np.float64).ravel()
+    if n is not None and a.size != n:
+        raise DigilapError(3, f"{name} has {a.size} values, {n} required")
+    return a
+
+
+def version():
+    """The library version string."""
+    return _lib.digilap_version().decode()
+
+
+class _Handle:
+    _kind = ""
+
+    def __init__(self, ptr):
+        self._ptr = ptr
+
+    def __del__(self):
+        ptr, self._ptr = getattr(self, "_ptr", None), None
+        if ptr:
+            _FREE[self._kind](ptr)
+
+    @property
+    def handle(self):
+        return self._ptr
+
+
+def _new(fn, *args):
+    out = _P()
+    _check(fn(*args, _c.byref(out)))
+    return out
+
+
+class Shape(_Handle):
+    """A built-in implicit shape: ``Shape("sphere")``, ``Shape("torus:R=1,r=0.4")``, …"""
+
+    _kind = "shape"
+
+    def __init__(self, spec):
+        super().__init__(_new(_F["shape_from_spec"], spec.encode()))
+
+
+class Volume(_Handle):
+    """A binary volume with its grid step."""
+
+    _kind = "volume"
+
+    @classmethod
+    def from_shape(cls, shape, h):
+        """Gauss digitization of ``shape`` at grid step ``h``."""
+        v = cls(_new(_F["volume_from_shape"], shape.handle, float(h)))
+        v._keep = shape
+        return v
+
+    @classmethod
+    def from_mask(cls, mask, h=1.0):
+        """A volume from a 3-D array indexed ``mask[x, y, z]`` (non-zero = inside)."""
+        m = _np.asarray(mask)
+        if m.ndim != 3:
+            raise DigilapError(1, "mask must be 3-dimensional, indexed [x, y, z]")
+        nx, ny, nz = m.shape
+        flat = _np.ascontiguousarray((m != 0).astype(_np.uint8).transpose(2, 1, 0)).ravel()
+        ptr = flat.ctypes.data_as(_c.POINTER(_c.c_uint8))
+        return cls(_new(_F["volume_from_mask"], ptr, flat.size, nx, ny, nz, float(h)))
+
+    @classmethod
+    def read_vol(cls, path):
+        """Reads a DGtal ``.vol`` file (grid step 1)."""
+        return cls(_new(_F["volume_read_vol"], str(path).encode()))
+
+    def info(self):
+        """``(dims, inside_count)``."""
+        dims = (_c.c_size_t * 3)()
+        inside = _c.c_size_t()
+        _check(_F["volume_info"](self.handle, dims, _c.byref(inside)))
+        return tuple(dims), inside.value
+
+
+class Surface(_Handle):
+    """The digital surface (boundary surfels) of a volume."""
+
+    _kind = "surface"
+
+    def __init__(self, volume, adjacency="interior"):
+        code = {"interior": 0, "exterior": 1}[adjacency]
+        super().__init__(_new(_F["surface_extract"], volume.handle, code))
+        n = _c.c_size_t()
+        _check(_F["surface_size"](self.handle, _c.byref(n)))
+        self.size = n.value
+
+    def _copy3(self, fn, cols=3, dtype=_np.float64, ptr_type=_D):
+        out = _np.empty((self.size, cols), dtype=dtype)
+        _check(fn(self.handle, out.ctypes.data_as(ptr_type), out.size))
+        return out
+
+    def centroids(self):
+        """Surfel centroids, shape ``(n, 3)``."""
+        return self._copy3(_F["surface_centroids"])
+
+    def trivial_normals(self):
+        """Axis normals, shape ``(n, 3)``."""
+        return self._copy3(_F["surface_trivial_normals"])
+
+    def adjacency(self):
+        """The 4 neighbours of each surfel (counter-clockwise), shape ``(n, 4)``."""
+        return self._copy3(_F["surface_adjacency"], 4, _np.uint32, _U32)
+
+
+class Mesh(_Handle):
+    """The dual mesh (vertex i = centroid of surfel i)."""
+
+    _kind = "mesh"
+
+    def __init__(self, surface):
+        super().__init__(_new(_F["mesh_from_surface"], surface.handle))
+        v, t = _c.c_size_t(), _c.c_size_t()
+        _check(_F["mesh_size"](self.handle, _c.byref(v), _c.byref(t)))
+        self.vertex_count, self.triangle_count = v.value, t.value
+
+    def vertices(self):
+        out = _np.empty((self.vertex_count, 3))
+        _check(_F["mesh_vertices"](self.handle, _dptr(out), out.size))
+        return out
+
+    def triangles(self):
+        out = _np.empty((self.triangle_count, 3), dtype=_np.uint32)
+        _check(_F["mesh_triangles"](self.handle, out.ctypes.data_as(_U32), out.size))
+        return out
+
+
+class Normals(_Handle):
+    """A unit normal per surfel."""
+
+    _kind = "normals"
+
+    @classmethod
+    def estimate(cls, surface, estimator="ii", radius=0.0, shape=None):
+        """``estimator``: ``"trivial"``, ``"exact"`` (needs ``shape``) or ``"ii"``
+        (``radius`` in length units; ≤ 0: DGtal's default)."""
+        code = {"trivial": 0, "exact": 1, "ii": 2}[estimator]
+        n = cls(_new(_F["normals_estimate"], surface.handle, code, float(radius),
+                     shape.handle if shape else None))
+        n.size = surface.size
+        return n
+
+    @classmethod
+    def from_array(cls, surface, normals):
+        a = _vector(normals, 3 * surface.size, "normals")
+        n = cls(_new(_F["normals_from_array"], surface.handle, _dptr(a), a.size))
+        n.size = surface.size
+        return n
+
+    def values(self):
+        out = _np.empty((self.size, 3))
+        _check(_F["normals_copy"](self.handle, _dptr(out), out.size))
+        return out
+
+
+class Measures(_Handle):
+    """Surfel measures ``μ = h²·|n·n_trivial|``."""
+
+    _kind = "measures"
+
+    def __init__(self, surface, normals):
+        super().__init__(_new(_F["measures_new"], surface.handle, normals.handle))
+        self.size = surface.size
+
+    def values(self):
+        out = _np.empty(self.size)
+        _check(_F["measures_copy"](self.handle, _dptr(out), out.size))
+        return out
+
+
+_KINDS = {"combi": 0, "cotan": 1, "mesh": 2, "mesh-projected": 3, "heat": 4,
+          "heat-extrapolated": 5}
+
+
+class Operator(_Handle):
+    """A Laplace–Beltrami operator: ``kind`` in combi, cotan, mesh, mesh-projected, heat,
+    heat-extrapolated; ``t`` = ``"paper"``, ``"dgtal"`` or a value (length²)."""
+
+    _kind = "operator"
+
+    def __init__(self, surface, kind="heat", t="paper", evaluation="fast", tolerance=1e-9,
+                 mesh=None, measures=None, shape=None, mixed_voronoi=False):
+        p = _OperatorParams()
+        _check(_F["operator_params_default"](_c.byref(p)))
+        p.kind = _KINDS[kind]
+        if isinstance(t, str):
+            p.time = {"paper": 0, "dgtal": 1}[t]
+        else:
+            p.time, p.time_value = 2, float(t)
+        p.evaluation = {"fast": 0, "truncated": 1, "exact": 2}[evaluation]
+        p.tolerance = float(tolerance)
+        p.mixed_voronoi = int(bool(mixed_voronoi))
+        h = lambda x: x.handle if x is not None else None  # noqa: E731
+        super().__init__(_new(_F["operator_new"], surface.handle, h(mesh), h(measures),
+                              h(shape), _c.byref(p)))
+        n = _c.c_size_t()
+        _check(_F["operator_size"](self.handle, _c.byref(n)))
+        self.size = n.value
+
+    def weights(self):
+        out = _np.empty(self.size)
+        _check(_F["operator_weights"](self.handle, _dptr(out), out.size))
+        return out
+
+    def apply(self, u):
+        """``L·u``."""
+        a = _vector(u, self.size, "u")
+        out = _np.empty(self.size)
+        _check(_F["operator_apply"](self.handle, _dptr(a), a.size, _dptr(out), out.size))
+        return out
+
+    def csr(self, drop_tolerance=0.0):
+        """``(row_ptr, cols, vals)``; ``scipy.sparse.csr_matrix((vals, cols, row_ptr))``."""
+        nnz = _c.c_size_t()
+        _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz), None, None, None,
+                                  0))
+        row_ptr = _np.empty(self.size + 1, dtype=_np.uintp)
+        cols = _np.empty(nnz.value, dtype=_np.uint32)
+        vals = _np.empty(nnz.value)
+        _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz),
+                                  row_ptr.ctypes.data_as(_SZ), cols.ctypes.data_as(_U32),
+                                  _dptr(vals), nnz.value))
+        return row_ptr, cols, vals
+
+    def diffusion_step(self, g0, tau, tolerance=1e-10, max_iterations=10000):
+        """One implicit step ``(I − τL) g = g0``: ``(g, cg_iterations)``."""
+        a = _vector(g0, self.size, "g0")
+        out = _np.empty(self.size)
+        its = _c.c_size_t()
+        _check(_F["diffusion_step"](self.handle, _dptr(a), a.size, float(tau), float(tolerance),
+                                    max_iterations, _dptr(out), out.size, _c.byref(its)))
+        return out, its.value
+
+    def geodesic(self, normals, sources, tau=0.0):
+        """Heat-method distance from surfel ids ``sources`` (heat operators)."""
+        s = _np.ascontiguousarray(sources, dtype=_np.uint32).ravel()
+        out = _np.empty(self.size)
+        _check(_F["geodesic_distance"](self.handle, normals.handle, s.ctypes.data_as(_U32),
+                                       s.size, float(tau), _dptr(out), out.size))
+        return out
+
+
+def eigenpairs(op, k, dense=False, tolerance=1e-10):
+    """First ``k`` pairs of ``(−M·L)x = λMx``: ``(values (k,), vectors (n, k), residual_max)``."""
+    pairs = _new(_F["eigenpairs_compute"], op.handle, int(k), int(bool(dense)), float(tolerance))
+    try:
+        kk, n, res = _c.c_size_t(), _c.c_size_t(), _c.c_double()
+        _check(_F["eigenpairs_info"](pairs, _c.byref(kk), _c.byref(n), _c.byref(res)))
+        values = _np.empty(kk.value)
+        _check(_F["eigenpairs_values"](pairs, _dptr(values), values.size))
+        vectors = _np.empty((kk.value, n.value))
+        for i in range(kk.value):
+            _check(_F["eigenpairs_vector"](pairs, i, _dptr(vectors[i]), n.value))
+        return values, vectors.T.copy(), res.value
+    finally:
+        _FREE["eigenpairs"](pairs)

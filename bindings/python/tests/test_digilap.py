@@ -1,0 +1,101 @@
+"""pytest for the Python binding: values, properties and errors through the C ABI."""
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import digilap
+
+DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    shape = digilap.Shape("sphere")
+    surface = digilap.Surface(digilap.Volume.from_shape(shape, 0.1))
+    normals = digilap.Normals.estimate(surface, "exact", shape=shape)
+    return shape, surface, normals, digilap.Measures(surface, normals)
+
+
+def test_version_and_counts(sphere):
+    _, surface, _, measures = sphere
+    assert digilap.version().count(".") == 2
+    assert surface.size == 1854  # the README's count at h = 0.1
+    assert surface.centroids().shape == (1854, 3)
+    assert surface.adjacency().max() < 1854
+    area = measures.values().sum()
+    assert abs(area - 4 * np.pi) < 0.02 * 4 * np.pi
+
+
+def test_heat_operator_on_the_sphere(sphere):
+    shape, surface, _, measures = sphere
+    heat = digilap.Operator(surface, "heat", measures=measures, shape=shape)
+    x = surface.centroids()
+    z = x[:, 2] / np.linalg.norm(x, axis=1)
+    lz = heat.apply(z)
+    assert np.linalg.norm(lz + 2 * z) / np.linalg.norm(2 * z) < 0.15  # Δz = −2z
+    assert np.abs(heat.apply(np.ones(surface.size))).max() < 1e-9  # L·1 = 0
+    # M·L is symmetric: the CSR with the weights.
+    row_ptr, cols, vals = heat.csr(1e-12)
+    w = heat.weights()
+    dense = np.zeros((surface.size, surface.size))
+    for i in range(surface.size):
+        dense[i, cols[row_ptr[i]:row_ptr[i + 1]]] = vals[row_ptr[i]:row_ptr[i + 1]]
+    ml = w[:, None] * dense
+    assert np.abs(ml - ml.T).max() < 1e-12 * np.abs(ml).max()
+
+
+def test_eigenpairs_are_m_orthonormal(sphere):
+    shape, surface, _, measures = sphere
+    heat = digilap.Operator(surface, "heat", t=0.05, measures=measures, shape=shape)
+    values, vectors, residual = digilap.eigenpairs(heat, 4)
+    assert abs(values[0]) < 1e-9 and residual < 1e-7
+    assert abs(values[3] - values[1]) < 1e-8 * values[1]  # the l = 1 triple
+    gram = vectors.T @ (heat.weights()[:, None] * vectors)
+    assert np.abs(gram - np.eye(4)).max() < 1e-9
+
+
+def test_diffusion_and_geodesic(sphere):
+    shape, surface, normals, measures = sphere
+    heat = digilap.Operator(surface, "heat", measures=measures, shape=shape)
+    mu = measures.values()
+    g0 = np.zeros(surface.size)
+    g0[0] = 1 / mu[0]
+    g, its = heat.diffusion_step(g0, 0.01)
+    assert abs(g @ mu - 1) < 1e-9 and its > 0 and (g > 0).all()
+    top = int(np.argmax(surface.centroids()[:, 2]))
+    d = heat.geodesic(normals, [top])
+    assert abs(d.max() - np.pi) < 0.4
+
+
+def test_masks_and_files():
+    mask = np.zeros((3, 4, 5), dtype=bool)
+    mask[1, 2, 3] = True
+    volume = digilap.Volume.from_mask(mask)
+    dims, inside = volume.info()
+    assert dims == (3, 4, 5) and inside == 1
+    assert digilap.Surface(volume).size == 6
+    if (DATA / "bunny-64.vol").exists():
+        assert digilap.Surface(digilap.Volume.read_vol(DATA / "bunny-64.vol")).size == 13236
+
+
+def test_errors_carry_the_status():
+    with pytest.raises(digilap.DigilapError) as e:
+        digilap.Shape("no-such-shape")
+    assert e.value.name == "PARSE_ERROR"
+    shape = digilap.Shape("sphere")
+    with pytest.raises(digilap.DigilapError) as e:
+        digilap.Volume.from_shape(shape, float("nan"))
+    assert e.value.name == "INVALID_ARGUMENT"
+    surface = digilap.Surface(digilap.Volume.from_shape(shape, 0.3))
+    combi = digilap.Operator(surface, "combi")
+    with pytest.raises(digilap.DigilapError) as e:
+        combi.apply(np.zeros(surface.size + 1))
+    assert e.value.name == "BUFFER_TOO_SMALL"
+    with pytest.raises(digilap.DigilapError):
+        digilap.Operator(surface, "heat")  # needs measures
+    with pytest.raises(digilap.DigilapError) as e:
+        digilap.Volume.read_vol("/nonexistent.vol")
+    assert e.value.name == "IO_ERROR"

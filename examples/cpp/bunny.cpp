@@ -1,0 +1,41 @@
+// A bunny pipeline with the C++ wrapper: .vol → surface → II normals → heat operator (t = 3)
+// → diffusion, geodesic distance, eigenvalues; and the error a bad call throws.
+#include "digilap.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <numeric>
+
+int main(int argc, char **argv) try {
+    const char *path = argc > 1 ? argv[1] : "../shared/data/bunny-64.vol";
+    digilap::Surface surface(digilap::Volume::read_vol(path));
+    auto normals = digilap::Normals::estimate(surface, DIGILAP_NORMALS_II, 6.0);
+    digilap::Measures measures(surface, normals);
+    digilap::OperatorParams params(DIGILAP_OP_HEAT);
+    params.time = DIGILAP_TIME_VALUE;
+    params.time_value = 3.0;
+    digilap::Operator heat(surface, params, nullptr, &measures);
+    const std::size_t n = surface.size();
+    auto mu = measures.values(n);
+    std::vector<double> g0(n, 0.0);
+    g0[0] = 1.0 / mu[0];
+    std::size_t iterations = 0;
+    auto g = heat.diffusion_step(g0, 30.0, 1e-10, 1000, &iterations);
+    double mass = std::inner_product(g.begin(), g.end(), mu.begin(), 0.0);
+    auto d = heat.geodesic(normals, std::vector<std::uint32_t>{0});
+    double far = *std::max_element(d.begin(), d.end());
+    digilap::Eigenpairs pairs(heat, 10);
+    std::printf("%s: %zu surfels, %zu CG iterations, mass %.12f, farthest %.2f voxels, "
+                "λ1 = %.5f, residual %.1e\n",
+                path, n, iterations, mass, far, pairs.values()[1], pairs.residual_max());
+    try {
+        heat.apply(std::vector<double>(n + 1, 0.0));
+        return 1;  // a wrong length must throw
+    } catch (const digilap::Error &e) {
+        if (e.status() != DIGILAP_BUFFER_TOO_SMALL) return 1;
+    }
+    return (mass > 0.999999 && mass < 1.000001 && far > 10) ? 0 : 1;
+} catch (const digilap::Error &e) {
+    std::fprintf(stderr, "digilap error %d: %s\n", static_cast<int>(e.status()), e.what());
+    return 1;
+}

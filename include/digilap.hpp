@@ -1,0 +1,376 @@
+// digilap — header-only C++17 RAII wrapper over the C ABI (digilap.h).
+//
+// * Owning handle types (move-only, freed by their destructor).
+// * Failures throw digilap::Error, carrying the digilap_status and the library's message.
+// * Arrays come back as std::vector; inputs are taken as digilap::View<T> (pointer + size,
+//   implicitly built from std::vector) — the C ABI checks every length.
+// * Thread safety: handles are immutable after construction; const member functions may be
+//   called from several threads at once (as in the C ABI).
+#ifndef DIGILAP_HPP
+#define DIGILAP_HPP
+
+#include "digilap.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace digilap {
+
+/// A failed call: the C status and the message of digilap_last_error().
+class Error : public std::runtime_error {
+public:
+    Error(digilap_status status, const std::string &message)
+        : std::runtime_error(message), status_(status) {}
+    /// The C status code.
+    digilap_status status() const noexcept { return status_; }
+
+private:
+    digilap_status status_;
+};
+
+namespace detail {
+inline void check(digilap_status status) {
+    if (status != DIGILAP_OK) {
+        throw Error(status, digilap_last_error());
+    }
+}
+
+template <class T, void (*Free)(T *)> struct Deleter {
+    void operator()(T *p) const noexcept { Free(p); }
+};
+
+template <class T, void (*Free)(T *)> using Owned = std::unique_ptr<T, Deleter<T, Free>>;
+}  // namespace detail
+
+/// A read-only view of contiguous elements (a minimal std::span for C++17).
+template <class T> struct View {
+    const T *data = nullptr;
+    std::size_t size = 0;
+    View() = default;
+    View(const T *d, std::size_t n) : data(d), size(n) {}
+    View(const std::vector<T> &v) : data(v.data()), size(v.size()) {}  // NOLINT: implicit
+};
+
+/// The library version string ("major.minor.patch").
+inline std::string version() { return digilap_version(); }
+
+/// A built-in implicit shape from a spec ("sphere", "torus:R=1,r=0.4", "poly:EXPR", …).
+class Shape {
+public:
+    explicit Shape(const std::string &spec) {
+        digilap_shape *p = nullptr;
+        detail::check(digilap_shape_from_spec(spec.c_str(), &p));
+        handle_.reset(p);
+    }
+    const digilap_shape *get() const noexcept { return handle_.get(); }
+
+private:
+    detail::Owned<digilap_shape, digilap_shape_free> handle_;
+};
+
+/// A binary volume with its grid step.
+class Volume {
+public:
+    /// Gauss digitization of a shape at grid step h.
+    static Volume from_shape(const Shape &shape, double h) {
+        digilap_volume *p = nullptr;
+        detail::check(digilap_volume_from_shape(shape.get(), h, &p));
+        return Volume(p);
+    }
+    /// Gauss digitization of f (inside where f ≤ 0) over [lo, hi] (padded by 2 voxels). f is
+    /// called from this thread only; an exception thrown by f aborts with
+    /// DIGILAP_CALLBACK_FAILED.
+    static Volume from_function(const std::function<double(double, double, double)> &f,
+                                std::array<double, 3> lo, std::array<double, 3> hi, double h) {
+        digilap_volume *p = nullptr;
+        auto *user = const_cast<std::function<double(double, double, double)> *>(&f);
+        detail::check(digilap_volume_from_function(&trampoline, user, lo.data(), hi.data(), h, &p));
+        return Volume(p);
+    }
+    /// A volume from nx·ny·nz bytes (x fastest; non-zero = inside).
+    static Volume from_mask(View<std::uint8_t> mask, std::size_t nx, std::size_t ny,
+                            std::size_t nz, double h) {
+        digilap_volume *p = nullptr;
+        detail::check(digilap_volume_from_mask(mask.data, mask.size, nx, ny, nz, h, &p));
+        return Volume(p);
+    }
+    /// Reads a DGtal .vol file (grid step 1).
+    static Volume read_vol(const std::string &path) {
+        digilap_volume *p = nullptr;
+        detail::check(digilap_volume_read_vol(path.c_str(), &p));
+        return Volume(p);
+    }
+    /// Dimensions of the voxel box.
+    std::array<std::size_t, 3> dims() const {
+        std::array<std::size_t, 3> d{};
+        std::size_t inside = 0;
+        detail::check(digilap_volume_info(get(), d.data(), &inside));
+        return d;
+    }
+    /// Number of inside voxels.
+    std::size_t inside_count() const {
+        std::array<std::size_t, 3> d{};
+        std::size_t inside = 0;
+        detail::check(digilap_volume_info(get(), d.data(), &inside));
+        return inside;
+    }
+    const digilap_volume *get() const noexcept { return handle_.get(); }
+
+private:
+    explicit Volume(digilap_volume *p) : handle_(p) {}
+    static int trampoline(void *user, const double *point, double *value) {
+        try {
+            auto &f = *static_cast<std::function<double(double, double, double)> *>(user);
+            *value = f(point[0], point[1], point[2]);
+            return 0;
+        } catch (...) {
+            return 1;
+        }
+    }
+    detail::Owned<digilap_volume, digilap_volume_free> handle_;
+};
+
+/// A digital surface: the boundary surfels of a volume, in a documented order.
+class Surface {
+public:
+    explicit Surface(const Volume &volume,
+                     digilap_adjacency adjacency = DIGILAP_ADJACENCY_INTERIOR) {
+        digilap_surface *p = nullptr;
+        detail::check(digilap_surface_extract(volume.get(), adjacency, &p));
+        handle_.reset(p);
+    }
+    /// Number of surfels n.
+    std::size_t size() const {
+        std::size_t n = 0;
+        detail::check(digilap_surface_size(get(), &n));
+        return n;
+    }
+    /// Surfel centroids, 3n values (x, y, z per surfel).
+    std::vector<double> centroids() const {
+        std::vector<double> v(3 * size());
+        detail::check(digilap_surface_centroids(get(), v.data(), v.size()));
+        return v;
+    }
+    /// Trivial (axis) normals, 3n values.
+    std::vector<double> trivial_normals() const {
+        std::vector<double> v(3 * size());
+        detail::check(digilap_surface_trivial_normals(get(), v.data(), v.size()));
+        return v;
+    }
+    /// The 4 neighbours of each surfel, 4n ids.
+    std::vector<std::uint32_t> adjacency() const {
+        std::vector<std::uint32_t> v(4 * size());
+        detail::check(digilap_surface_adjacency(get(), v.data(), v.size()));
+        return v;
+    }
+    const digilap_surface *get() const noexcept { return handle_.get(); }
+
+private:
+    detail::Owned<digilap_surface, digilap_surface_free> handle_;
+};
+
+/// The dual (marching-cubes) mesh; vertex i is the centroid of surfel i.
+class Mesh {
+public:
+    explicit Mesh(const Surface &surface) {
+        digilap_mesh *p = nullptr;
+        detail::check(digilap_mesh_from_surface(surface.get(), &p));
+        handle_.reset(p);
+    }
+    std::size_t vertex_count() const { return sizes().first; }
+    std::size_t triangle_count() const { return sizes().second; }
+    /// Vertex positions, 3·vertex_count values.
+    std::vector<double> vertices() const {
+        std::vector<double> v(3 * vertex_count());
+        detail::check(digilap_mesh_vertices(get(), v.data(), v.size()));
+        return v;
+    }
+    /// Triangles, 3·triangle_count vertex ids (counter-clockwise from outside).
+    std::vector<std::uint32_t> triangles() const {
+        std::vector<std::uint32_t> v(3 * triangle_count());
+        detail::check(digilap_mesh_triangles(get(), v.data(), v.size()));
+        return v;
+    }
+    const digilap_mesh *get() const noexcept { return handle_.get(); }
+
+private:
+    std::pair<std::size_t, std::size_t> sizes() const {
+        std::size_t v = 0, t = 0;
+        detail::check(digilap_mesh_size(get(), &v, &t));
+        return {v, t};
+    }
+    detail::Owned<digilap_mesh, digilap_mesh_free> handle_;
+};
+
+/// A unit normal per surfel.
+class Normals {
+public:
+    /// Estimates normals; `shape` is required for DIGILAP_NORMALS_EXACT, `radius` is the II
+    /// ball radius (≤ 0: DGtal's default).
+    static Normals estimate(const Surface &surface, digilap_estimator estimator,
+                            double radius = 0.0, const Shape *shape = nullptr) {
+        digilap_normals *p = nullptr;
+        detail::check(digilap_normals_estimate(surface.get(), estimator, radius,
+                                               shape ? shape->get() : nullptr, &p));
+        return Normals(p);
+    }
+    /// Caller-supplied normals, 3n values.
+    static Normals from_array(const Surface &surface, View<double> xyz) {
+        digilap_normals *p = nullptr;
+        detail::check(digilap_normals_from_array(surface.get(), xyz.data, xyz.size, &p));
+        return Normals(p);
+    }
+    /// The normals, 3n values.
+    std::vector<double> values(std::size_t n) const {
+        std::vector<double> v(3 * n);
+        detail::check(digilap_normals_copy(get(), v.data(), v.size()));
+        return v;
+    }
+    const digilap_normals *get() const noexcept { return handle_.get(); }
+
+private:
+    explicit Normals(digilap_normals *p) : handle_(p) {}
+    detail::Owned<digilap_normals, digilap_normals_free> handle_;
+};
+
+/// Surfel measures μ = h²·|n·n_trivial|.
+class Measures {
+public:
+    Measures(const Surface &surface, const Normals &normals) {
+        digilap_measures *p = nullptr;
+        detail::check(digilap_measures_new(surface.get(), normals.get(), &p));
+        handle_.reset(p);
+    }
+    /// μ per surfel (area units).
+    std::vector<double> values(std::size_t n) const {
+        std::vector<double> v(n);
+        detail::check(digilap_measures_copy(get(), v.data(), v.size()));
+        return v;
+    }
+    const digilap_measures *get() const noexcept { return handle_.get(); }
+
+private:
+    detail::Owned<digilap_measures, digilap_measures_free> handle_;
+};
+
+/// Operator parameters, initialised to the library defaults (heat, paper t, fast, ε = 1e-9).
+struct OperatorParams : digilap_operator_params {
+    OperatorParams() : digilap_operator_params() {
+        detail::check(digilap_operator_params_default(this));
+    }
+    explicit OperatorParams(digilap_operator_kind k) : OperatorParams() { kind = k; }
+};
+
+/// A sparse matrix in CSR form.
+struct Csr {
+    std::vector<std::size_t> row_ptr;
+    std::vector<std::uint32_t> cols;
+    std::vector<double> vals;
+};
+
+/// A Laplace–Beltrami operator (sign Δ = div ∇, L·1 = 0).
+class Operator {
+public:
+    Operator(const Surface &surface, const OperatorParams &params, const Mesh *mesh = nullptr,
+             const Measures *measures = nullptr, const Shape *shape = nullptr) {
+        digilap_operator *p = nullptr;
+        detail::check(digilap_operator_new(surface.get(), mesh ? mesh->get() : nullptr,
+                                           measures ? measures->get() : nullptr,
+                                           shape ? shape->get() : nullptr, &params, &p));
+        handle_.reset(p);
+    }
+    /// Size n.
+    std::size_t size() const {
+        std::size_t n = 0;
+        detail::check(digilap_operator_size(get(), &n));
+        return n;
+    }
+    /// The weights w (M = diag(w)).
+    std::vector<double> weights() const {
+        std::vector<double> w(size());
+        detail::check(digilap_operator_weights(get(), w.data(), w.size()));
+        return w;
+    }
+    /// L·u.
+    std::vector<double> apply(View<double> u) const {
+        std::vector<double> out(size());
+        detail::check(digilap_operator_apply(get(), u.data, u.size, out.data(), out.size()));
+        return out;
+    }
+    /// The matrix (kernel operators: entries with kernel factor ≥ drop_tolerance).
+    Csr csr(double drop_tolerance = 0.0) const {
+        std::size_t nnz = 0;
+        detail::check(
+            digilap_operator_csr(get(), drop_tolerance, &nnz, nullptr, nullptr, nullptr, 0));
+        Csr m;
+        m.row_ptr.resize(size() + 1);
+        m.cols.resize(nnz);
+        m.vals.resize(nnz);
+        detail::check(digilap_operator_csr(get(), drop_tolerance, &nnz, m.row_ptr.data(),
+                                           m.cols.data(), m.vals.data(), nnz));
+        return m;
+    }
+    /// One implicit step (I − τL) g = g0 by CG.
+    std::vector<double> diffusion_step(View<double> g0, double tau, double tolerance = 1e-10,
+                                       std::size_t max_iterations = 10000,
+                                       std::size_t *iterations = nullptr) const {
+        std::vector<double> g(size());
+        detail::check(digilap_diffusion_step(get(), g0.data, g0.size, tau, tolerance,
+                                             max_iterations, g.data(), g.size(), iterations));
+        return g;
+    }
+    /// Heat-method geodesic distance from surfel ids (heat operators only; tau ≤ 0: t).
+    std::vector<double> geodesic(const Normals &normals, View<std::uint32_t> sources,
+                                 double tau = 0.0) const {
+        std::vector<double> d(size());
+        detail::check(digilap_geodesic_distance(get(), normals.get(), sources.data,
+                                                sources.size, tau, d.data(), d.size()));
+        return d;
+    }
+    const digilap_operator *get() const noexcept { return handle_.get(); }
+
+private:
+    detail::Owned<digilap_operator, digilap_operator_free> handle_;
+};
+
+/// Eigenpairs of (−M·L) x = λ M x: increasing λ ≥ 0, M-orthonormal vectors.
+class Eigenpairs {
+public:
+    Eigenpairs(const Operator &op, std::size_t k, bool dense = false, double tolerance = 1e-10) {
+        digilap_eigenpairs *p = nullptr;
+        detail::check(digilap_eigenpairs_compute(op.get(), k, dense ? 1 : 0, tolerance, &p));
+        handle_.reset(p);
+        detail::check(digilap_eigenpairs_info(handle_.get(), &k_, &n_, &residual_max_));
+    }
+    std::size_t size() const noexcept { return k_; }
+    std::size_t dimension() const noexcept { return n_; }
+    /// max ‖L x + λ x‖_M.
+    double residual_max() const noexcept { return residual_max_; }
+    std::vector<double> values() const {
+        std::vector<double> v(k_);
+        detail::check(digilap_eigenpairs_values(handle_.get(), v.data(), v.size()));
+        return v;
+    }
+    std::vector<double> vector(std::size_t i) const {
+        std::vector<double> v(n_);
+        detail::check(digilap_eigenpairs_vector(handle_.get(), i, v.data(), v.size()));
+        return v;
+    }
+
+private:
+    detail::Owned<digilap_eigenpairs, digilap_eigenpairs_free> handle_;
+    std::size_t k_ = 0, n_ = 0;
+    double residual_max_ = 0.0;
+};
+
+}  // namespace digilap
+
+#endif  // DIGILAP_HPP

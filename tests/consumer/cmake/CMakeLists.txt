@@ -1,0 +1,12 @@
+# A consumer of the installed package: find_package(digilap CONFIG REQUIRED).
+cmake_minimum_required(VERSION 3.16)
+project(digilap_consumer LANGUAGES C CXX)
+find_package(digilap 0.1 CONFIG REQUIRED)
+add_executable(consumer_c ../main.c)
+target_link_libraries(consumer_c PRIVATE digilap::digilap)
+add_executable(consumer_cpp ../main.cpp)
+set_target_properties(consumer_cpp PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+target_link_libraries(consumer_cpp PRIVATE digilap::digilap)
+add_executable(consumer_cpp_static ../main.cpp)
+set_target_properties(consumer_cpp_static PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+target_link_libraries(consumer_cpp_static PRIVATE digilap::digilap_static)
