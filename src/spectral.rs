@@ -344,7 +344,7 @@ fn finish(
 ///
 /// Cost per iteration: `block` applications (or sparse solves) plus `O(n·m·block)` for the
 /// orthogonalisation and a dense `m × m` eigenproblem, with the basis size
-/// `m ≤ max(2(k + block), k + 5·block)`. Memory `2·8·n·m` bytes.
+/// `m ≤ max(2(k + block), min(4(k + block), 600), k + 5·block)`. Memory `2·8·n·m` bytes.
 /// Errors when the weights are not positive, `k > n`, or it does not converge within
 /// `max_applications`.
 pub fn smallest_eigenpairs(
@@ -558,7 +558,13 @@ fn largest_eigenpairs(
     let mut rng = SplitMix(options.seed);
     // Tracked pairs: the wanted ones and a guard block, whose convergence speeds up theirs.
     let tracked = (k + block).min(n);
-    let max_basis = (2 * (k + block)).max(k + 5 * block).min(n);
+    // A larger basis means fewer restarts and applications (bunny-64, k = 100: 1372
+    // applications with 2(k + block), 1096 with 4(k + block)); the Rayleigh–Ritz step grows
+    // like m³, so the extra room stops at 600 vectors.
+    let max_basis = (2 * (k + block))
+        .max((4 * (k + block)).min(600))
+        .max(k + 5 * block)
+        .min(n);
     let mut v: Vec<f64> = Vec::with_capacity(n * max_basis);
     let mut w: Vec<f64> = Vec::with_capacity(n * max_basis);
     let mut h = Mat::<f64>::zeros(0, 0);
