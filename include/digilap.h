@@ -127,14 +127,14 @@ typedef int (*digilap_implicit_fn)(void *user, const double *point, double *valu
 
 // Operator parameters; `digilap_operator_params_default` fills the defaults.
 typedef struct {
-  // Which operator.
-  digilap_operator_kind kind;
-  // Kernel time preset.
-  digilap_time time;
+  // Which operator (a `digilap_operator_kind` value).
+  int kind;
+  // Kernel time preset (a `digilap_time` value).
+  int time;
   // `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
   double time_value;
-  // Kernel-sum evaluation.
-  digilap_evaluation evaluation;
+  // Kernel-sum evaluation (a `digilap_evaluation` value).
+  int evaluation;
   // Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
   double tolerance;
   // Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
@@ -193,7 +193,7 @@ digilap_status digilap_volume_info(const digilap_volume *volume, size_t *dims, s
 
 // Extracts the digital surface (boundary surfels) of a volume.
 digilap_status digilap_surface_extract(const digilap_volume *volume,
-                                       digilap_adjacency adjacency,
+                                       int adjacency,
                                        digilap_surface **out);
 
 // Frees a surface (NULL allowed).
@@ -231,7 +231,7 @@ digilap_status digilap_mesh_triangles(const digilap_mesh *mesh, uint32_t *ids, s
 // Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
 // `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).
 digilap_status digilap_normals_estimate(const digilap_surface *surface,
-                                        digilap_estimator estimator,
+                                        int estimator,
                                         double radius,
                                         const digilap_shape *shape,
                                         digilap_normals **out);

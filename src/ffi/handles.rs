@@ -129,18 +129,24 @@ pub enum digilap_evaluation {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct digilap_operator_params {
-    /// Which operator.
-    pub kind: digilap_operator_kind,
-    /// Kernel time preset.
-    pub time: digilap_time,
+    /// Which operator (a `digilap_operator_kind` value).
+    pub kind: c_int,
+    /// Kernel time preset (a `digilap_time` value).
+    pub time: c_int,
     /// `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
     pub time_value: f64,
-    /// Kernel-sum evaluation.
-    pub evaluation: digilap_evaluation,
+    /// Kernel-sum evaluation (a `digilap_evaluation` value).
+    pub evaluation: c_int,
     /// Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
     pub tolerance: f64,
     /// Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
     pub mixed_voronoi: c_int,
+}
+
+/// Enumerations cross the boundary as `int` (a C caller may pass any value; a Rust enum with
+/// an undefined discriminant would be undefined behaviour): unknown values are an error.
+fn unknown(what: &str, value: c_int) -> FfiError {
+    FfiError::invalid(format!("unknown {what} value {value}"))
 }
 
 /// A caller's implicit function: writes `f(point)` (inside where ≤ 0) to `*value` and returns
@@ -303,14 +309,15 @@ pub extern "C" fn digilap_volume_info(
 #[no_mangle]
 pub extern "C" fn digilap_surface_extract(
     volume: *const digilap_volume,
-    adjacency: digilap_adjacency,
+    adjacency: c_int,
     out: *mut *mut digilap_surface,
 ) -> digilap_status {
     guard(|| {
         let v = &handle(volume, "volume")?.inner;
         let adjacency = match adjacency {
-            digilap_adjacency::DIGILAP_ADJACENCY_INTERIOR => Adjacency::Interior,
-            digilap_adjacency::DIGILAP_ADJACENCY_EXTERIOR => Adjacency::Exterior,
+            x if x == digilap_adjacency::DIGILAP_ADJACENCY_INTERIOR as c_int => Adjacency::Interior,
+            x if x == digilap_adjacency::DIGILAP_ADJACENCY_EXTERIOR as c_int => Adjacency::Exterior,
+            x => return Err(unknown("adjacency", x)),
         };
         let inner = DigitalSurface::extract(v.clone(), adjacency)?;
         emit(out, digilap_surface { inner }, "out")
@@ -435,25 +442,27 @@ pub extern "C" fn digilap_mesh_triangles(
 #[no_mangle]
 pub extern "C" fn digilap_normals_estimate(
     surface: *const digilap_surface,
-    estimator: digilap_estimator,
+    estimator: c_int,
     radius: f64,
     shape: *const digilap_shape,
     out: *mut *mut digilap_normals,
 ) -> digilap_status {
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
+        use digilap_estimator as E;
         let inner = match estimator {
-            digilap_estimator::DIGILAP_NORMALS_TRIVIAL => NormalField::trivial(s),
-            digilap_estimator::DIGILAP_NORMALS_EXACT => {
+            x if x == E::DIGILAP_NORMALS_TRIVIAL as c_int => NormalField::trivial(s),
+            x if x == E::DIGILAP_NORMALS_EXACT as c_int => {
                 NormalField::exact(s, handle(shape, "shape")?.inner.as_ref())
             }
-            digilap_estimator::DIGILAP_NORMALS_II => {
+            x if x == E::DIGILAP_NORMALS_II as c_int => {
                 let mut ii = IntegralInvariant::dgtal(s.h())?;
                 if finite(radius, "radius")? > 0.0 {
                     ii.radius = radius;
                 }
                 NormalField::integral_invariant(s, &ii)?
             }
+            x => return Err(unknown("estimator", x)),
         };
         emit(out, digilap_normals { inner }, "out")
     })
@@ -551,10 +560,10 @@ pub extern "C" fn digilap_operator_params_default(
         write_out(
             params,
             digilap_operator_params {
-                kind: digilap_operator_kind::DIGILAP_OP_HEAT,
-                time: digilap_time::DIGILAP_TIME_PAPER,
+                kind: digilap_operator_kind::DIGILAP_OP_HEAT as c_int,
+                time: digilap_time::DIGILAP_TIME_PAPER as c_int,
                 time_value: 0.0,
-                evaluation: digilap_evaluation::DIGILAP_EVAL_FAST,
+                evaluation: digilap_evaluation::DIGILAP_EVAL_FAST as c_int,
                 tolerance: 1e-9,
                 mixed_voronoi: 0,
             },
@@ -578,17 +587,23 @@ pub extern "C" fn digilap_operator_new(
         let s = &handle(surface, "surface")?.inner;
         let p = *handle(params, "params")?;
         let tolerance = finite(p.tolerance, "tolerance")?;
+        use digilap_evaluation as V;
+        use digilap_time as T;
         let t = match p.time {
-            digilap_time::DIGILAP_TIME_PAPER => KernelTime::Paper,
-            digilap_time::DIGILAP_TIME_DGTAL => KernelTime::Dgtal,
-            digilap_time::DIGILAP_TIME_VALUE => {
+            x if x == T::DIGILAP_TIME_PAPER as c_int => KernelTime::Paper,
+            x if x == T::DIGILAP_TIME_DGTAL as c_int => KernelTime::Dgtal,
+            x if x == T::DIGILAP_TIME_VALUE as c_int => {
                 KernelTime::Value(finite(p.time_value, "time_value")?)
             }
+            x => return Err(unknown("time", x)),
         };
         let evaluation = match p.evaluation {
-            digilap_evaluation::DIGILAP_EVAL_FAST => KernelEvaluation::Fast { tolerance },
-            digilap_evaluation::DIGILAP_EVAL_TRUNCATED => KernelEvaluation::Truncated { tolerance },
-            digilap_evaluation::DIGILAP_EVAL_EXACT => KernelEvaluation::Exact,
+            x if x == V::DIGILAP_EVAL_FAST as c_int => KernelEvaluation::Fast { tolerance },
+            x if x == V::DIGILAP_EVAL_TRUNCATED as c_int => {
+                KernelEvaluation::Truncated { tolerance }
+            }
+            x if x == V::DIGILAP_EVAL_EXACT as c_int => KernelEvaluation::Exact,
+            x => return Err(unknown("evaluation", x)),
         };
         let options = OperatorOptions {
             t,
@@ -599,13 +614,15 @@ pub extern "C" fn digilap_operator_new(
                 VertexArea::Barycentric
             },
         };
+        use digilap_operator_kind as K;
         let kind = match p.kind {
-            digilap_operator_kind::DIGILAP_OP_COMBI => OperatorKind::Combi,
-            digilap_operator_kind::DIGILAP_OP_COTAN => OperatorKind::Cotan,
-            digilap_operator_kind::DIGILAP_OP_MESH => OperatorKind::Mesh,
-            digilap_operator_kind::DIGILAP_OP_MESH_PROJECTED => OperatorKind::MeshProjected,
-            digilap_operator_kind::DIGILAP_OP_HEAT => OperatorKind::Heat,
-            digilap_operator_kind::DIGILAP_OP_HEAT_EXTRAPOLATED => OperatorKind::HeatExtrapolated,
+            x if x == K::DIGILAP_OP_COMBI as c_int => OperatorKind::Combi,
+            x if x == K::DIGILAP_OP_COTAN as c_int => OperatorKind::Cotan,
+            x if x == K::DIGILAP_OP_MESH as c_int => OperatorKind::Mesh,
+            x if x == K::DIGILAP_OP_MESH_PROJECTED as c_int => OperatorKind::MeshProjected,
+            x if x == K::DIGILAP_OP_HEAT as c_int => OperatorKind::Heat,
+            x if x == K::DIGILAP_OP_HEAT_EXTRAPOLATED as c_int => OperatorKind::HeatExtrapolated,
+            x => return Err(unknown("operator kind", x)),
         };
         let mesh = optional_handle(mesh).map(|m| &m.inner);
         let measures = optional_handle(measures).map(|m| &m.inner);

@@ -130,6 +130,8 @@ int main(void) {
     CHECK(inside2 == inside && calls == (int)(dims2[0] * dims2[1] * dims2[2]));
     digilap_volume_free(by_callback);
 
+    /* Enumerations are ints: unknown values are rejected, not undefined behaviour. */
+    EXPECT(digilap_surface_extract(volume, 42, &surface), DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_surface_extract(volume, DIGILAP_ADJACENCY_INTERIOR, &surface), DIGILAP_OK);
     EXPECT(digilap_surface_size(surface, &n), DIGILAP_OK);
     CHECK(n == 438); /* the README's count at h = 0.2 */
@@ -154,6 +156,7 @@ int main(void) {
 
     EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0, NULL, &normals),
            DIGILAP_NULL_POINTER);
+    EXPECT(digilap_normals_estimate(surface, -1, 0, NULL, &normals), DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_II, nan, NULL, &normals),
            DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0, shape, &normals),
@@ -169,7 +172,18 @@ int main(void) {
     EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_operator_params_default(&params), DIGILAP_OK);
+    params.kind = 17;
+    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+           DIGILAP_INVALID_ARGUMENT);
     params.kind = DIGILAP_OP_HEAT;
+    params.time = 9;
+    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+           DIGILAP_INVALID_ARGUMENT);
+    params.time = DIGILAP_TIME_PAPER;
+    params.evaluation = -3;
+    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+           DIGILAP_INVALID_ARGUMENT);
+    params.evaluation = DIGILAP_EVAL_FAST;
     EXPECT(digilap_operator_new(surface, mesh, NULL, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op), DIGILAP_OK);
