@@ -520,17 +520,7 @@ fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
             attempts += 1;
             let col = &mut z[c * n..(c + 1) * n];
             col.iter_mut().for_each(|x| *x = rng.next_f64());
-            if m > 0 {
-                let vm = MatRef::from_column_major_slice(v, n, m);
-                for _ in 0..2 {
-                    let zm = MatRef::from_column_major_slice(col, n, 1);
-                    let coef: Mat<f64> = vm.transpose() * zm;
-                    let correction: Mat<f64> = vm * &coef;
-                    for r in 0..n {
-                        col[r] -= correction[(r, 0)];
-                    }
-                }
-            }
+            project_out_basis(col);
             if attempts >= 8 {
                 let nrm = norm2(col);
                 col.iter_mut().for_each(|x| *x /= nrm);

@@ -2,13 +2,13 @@
 //! the error table against the great-circle distance.
 
 use crate::input::InputArgs;
-use crate::operator_args::{Measure, OperatorArgs};
+use crate::operator_args::OperatorArgs;
 use clap::Args;
 use digilap::geodesic::{distance_errors, heat_method, GeodesicOptions};
 use digilap::operators::KernelOperator;
 use digilap::render::{render_mesh, Colormap, View};
 use digilap::shape::ImplicitShape;
-use digilap::{DigitalSurface, DualMesh, Error, NormalField, Result, SurfelMeasures};
+use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -92,26 +92,9 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
         let h = surface.h();
         let n = surface.len();
         let centroids = surface.centroids();
-        let normals = match args.operator_args.measure {
-            Measure::Exact => NormalField::exact(
-                &surface,
-                shape.as_deref().ok_or_else(|| {
-                    Error::InvalidArgument("--measure exact needs --shape".into())
-                })?,
-            ),
-            Measure::Trivial => NormalField::trivial(&surface),
-            Measure::Ii => {
-                let mut ii = digilap::IntegralInvariant::new(
-                    args.operator_args.ii_k,
-                    args.operator_args.ii_alpha,
-                    h,
-                )?;
-                if let Some(r) = args.operator_args.ii_radius {
-                    ii.radius = r;
-                }
-                NormalField::integral_invariant(&surface, &ii)?
-            }
-        };
+        let normals =
+            args.operator_args
+                .normals(args.operator_args.measure, &surface, shape.as_deref())?;
         let mu = SurfelMeasures::new(&surface, &normals)?;
         let t = args.operator_args.kernel_time()?.at(h)?;
         let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options()?.evaluation)?;

@@ -86,14 +86,14 @@ impl OperatorArgs {
         })
     }
 
-    /// Surfel measures of kind `kind` with these flags' II radius.
-    pub fn measures(
+    /// Surfel normals of kind `kind` with these flags' II radius (`exact` needs the shape).
+    pub fn normals(
         &self,
         kind: Measure,
         surface: &DigitalSurface,
         shape: Option<&dyn ImplicitShape>,
-    ) -> Result<SurfelMeasures> {
-        let normals = match kind {
+    ) -> Result<NormalField> {
+        Ok(match kind {
             Measure::Trivial => NormalField::trivial(surface),
             Measure::Exact => NormalField::exact(
                 surface,
@@ -108,7 +108,16 @@ impl OperatorArgs {
                 }
                 NormalField::integral_invariant(surface, &ii)?
             }
-        };
-        SurfelMeasures::new(surface, &normals)
+        })
+    }
+
+    /// Surfel measures of kind `kind` with these flags' II radius.
+    pub fn measures(
+        &self,
+        kind: Measure,
+        surface: &DigitalSurface,
+        shape: Option<&dyn ImplicitShape>,
+    ) -> Result<SurfelMeasures> {
+        SurfelMeasures::new(surface, &self.normals(kind, surface, shape)?)
     }
 }
