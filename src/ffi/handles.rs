@@ -633,12 +633,14 @@ pub extern "C" fn digilap_operator_new(
             measures,
             shape,
         };
-        let inner = build_operator(kind, &inputs, &options)?;
-        let kernel = match (kind, measures) {
+        // The heat operator is built once and kept as such for the heat method (clones share
+        // its planned fast transform); the other kinds go through the generic builder.
+        let (inner, kernel): (Box<dyn LaplaceOperator>, _) = match (kind, measures) {
             (OperatorKind::Heat, Some(mu)) => {
-                Some(KernelOperator::heat(s, mu, t.at(s.h())?, evaluation)?)
+                let heat = KernelOperator::heat(s, mu, t.at(s.h())?, evaluation)?;
+                (Box::new(heat.clone()), Some(heat))
             }
-            _ => None,
+            _ => (build_operator(kind, &inputs, &options)?, None),
         };
         emit(out, digilap_operator { inner, kernel }, "out")
     })
