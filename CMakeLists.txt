@@ -16,6 +16,7 @@ include(CTest)
 
 option(DIGILAP_CARGO_OFFLINE "Build with cargo --offline (no network)" ON)
 option(DIGILAP_BUILD_EXAMPLES "Build and test the C and C++ examples" ON)
+option(DIGILAP_BUILD_VALIDATION "Build the CGAL/OpenMesh validation tests (development)" OFF)
 find_program(CARGO_EXECUTABLE cargo REQUIRED)
 find_package(Threads REQUIRED)
 
@@ -71,6 +72,10 @@ if(DIGILAP_BUILD_EXAMPLES AND BUILD_TESTING)
     set_target_properties(example_cpp_${_example} PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
     add_test(NAME example_cpp_${_example} COMMAND example_cpp_${_example} "${_data}/bunny-32.vol")
   endforeach()
+endif()
+
+if(DIGILAP_BUILD_VALIDATION AND BUILD_TESTING)
+  add_subdirectory(validation)
 endif()
 
 # Install: the shared library as libdigilap.so.X.Y.Z with the SONAME and development links.
