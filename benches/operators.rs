@@ -57,9 +57,16 @@ fn cotan_assembly(c: &mut Criterion) {
     let mesh = DualMesh::from_surface(&s).unwrap();
     let mut g = c.benchmark_group(format!("cotan_assembly_n{}", mesh.vertex_count()));
     g.sample_size(10).measurement_time(Duration::from_secs(15));
-    g.bench_function("csr", |b| {
+    g.bench_function("rows", |b| {
         b.iter(|| {
             Cotan::from_dual_mesh(&mesh, VertexArea::Barycentric)
+                .unwrap()
+                .len()
+        })
+    });
+    g.bench_function("triplets_reference", |b| {
+        b.iter(|| {
+            Cotan::new_reference(mesh.positions(), mesh.triangles(), VertexArea::Barycentric)
                 .unwrap()
                 .len()
         })

@@ -102,6 +102,65 @@ fn property_table_on_the_sphere() {
     }
 }
 
+/// The row-gathering cotan assembly reproduces the triplet-sort reference bit for bit (both sum
+/// each vertex's corners in triangle order; an edge's two halves commute), on meshes with and
+/// without obtuse triangles, for both area kinds.
+#[test]
+fn fast_cotan_assembly_equals_the_reference_exactly() {
+    let bunny = format!("{}/../shared/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
+    let surfaces = [
+        surface(&Sphere::unit(), 0.07),
+        DigitalSurface::extract(Volume::read_vol(bunny).unwrap(), Adjacency::Interior).unwrap(),
+    ];
+    type Soup = (Vec<[f64; 3]>, Vec<[u32; 3]>);
+    let mut meshes: Vec<Soup> = surfaces
+        .iter()
+        .map(|s| {
+            let m = DualMesh::from_surface(s).unwrap();
+            (m.positions().to_vec(), m.triangles().to_vec())
+        })
+        .collect();
+    // An open mesh (a spherical cap: border vertices have one more neighbour than triangles),
+    // which takes the general path.
+    let (p, t) = &meshes[0];
+    let cap: Vec<[u32; 3]> = t
+        .iter()
+        .filter(|t| t.iter().all(|&v| p[v as usize][2] > 0.3))
+        .copied()
+        .collect();
+    let mut index = vec![u32::MAX; p.len()];
+    let mut cap_positions = Vec::new();
+    for &v in cap.iter().flatten() {
+        if index[v as usize] == u32::MAX {
+            index[v as usize] = cap_positions.len() as u32;
+            cap_positions.push(p[v as usize]);
+        }
+    }
+    let cap = cap.iter().map(|t| t.map(|v| index[v as usize])).collect();
+    meshes.push((cap_positions, cap));
+    for (m, (positions, triangles)) in meshes.iter().enumerate() {
+        for area in [VertexArea::Barycentric, VertexArea::MixedVoronoi] {
+            let fast = Cotan::new(positions, triangles, area).unwrap();
+            // Closed meshes have exactly 3F entries (the in-place path); the cap has more.
+            let closed = m < surfaces.len();
+            assert_eq!(fast.stiffness().nnz() == 3 * triangles.len(), closed);
+            let reference = Cotan::new_reference(positions, triangles, area).unwrap();
+            assert_eq!(fast.stiffness(), reference.stiffness());
+            assert_eq!(fast.weights(), reference.weights());
+        }
+    }
+    // A soup with a vertex in no triangle, and one with a repeated vertex, are errors.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [5.0, 5.0, 5.0],
+    ];
+    assert!(Cotan::new(&p, &[[0, 1, 2]], VertexArea::Barycentric).is_err());
+    assert!(Cotan::new(&p[..3], &[[0, 1, 1]], VertexArea::Barycentric).is_err());
+    assert!(Cotan::new(&p[..3], &[[0, 1, 3]], VertexArea::Barycentric).is_err());
+}
+
 /// Cotan weights recomputed independently: angles by acos, edges found by brute force.
 #[test]
 fn cotan_matches_an_independent_implementation() {

@@ -29,7 +29,12 @@ struct Comparison {
 // digilap's L (CSR from the C ABI) against a reference stiffness W and areas A:
 // L_ij = W_ij / A_i, L_ii = −Σ_j W_ij / A_i.
 Comparison compare(const digilap::Csr &l, const std::vector<double> &weights,
-                   const digilap_validation::CotanMatrix &ref) {
+                   const digilap_validation::CotanMatrix &matrix) {
+    struct {
+        std::vector<std::size_t> row_ptr;
+        std::vector<std::uint32_t> cols;
+        std::vector<double> vals, areas;
+    } ref{matrix.row_ptr(), matrix.cols(), matrix.vals(), matrix.areas()};
     Comparison c;
     const std::size_t n = weights.size();
     for (std::size_t i = 0; i < n; ++i) {

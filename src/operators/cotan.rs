@@ -39,80 +39,31 @@ impl Cotan {
 
     /// The cotan Laplacian of any triangle mesh; degenerate (zero-area) triangles and isolated
     /// vertices are errors.
+    ///
+    /// Assembly is `O(F)`: per-triangle cotangents and corner areas in parallel (beside a
+    /// counting sort of the corners by vertex), then each row gathered from its incident
+    /// triangles (in triangle order, so the sums are deterministic) and merged, in parallel
+    /// blocks of rows. The result equals [`Cotan::new_reference`]'s bit for bit.
     pub fn new(positions: &[[f64; 3]], triangles: &[[u32; 3]], area: VertexArea) -> Result<Cotan> {
-        let n = positions.len();
-        if let Some(t) = triangles
-            .iter()
-            .find(|t| t.iter().any(|&v| v as usize >= n))
-        {
-            return Err(Error::InvalidArgument(format!(
-                "triangle {t:?} out of range for {n} vertices"
-            )));
-        }
-        // Per triangle: cotangents at its three corners and its area.
-        let per_tri: Vec<([f64; 3], f64)> = triangles
-            .par_iter()
-            .map(|t| {
-                let p = t.map(|v| positions[v as usize]);
-                let mut cots = [0.0; 3];
-                let mut twice_area = 0.0;
-                for k in 0..3 {
-                    let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
-                    let (u, v) = (sub(b, a), sub(c, a));
-                    let cr = norm(cross(u, v));
-                    cots[k] = dot(u, v) / cr;
-                    twice_area = cr;
-                }
-                (cots, 0.5 * twice_area)
-            })
-            .collect();
-        if let Some(i) = per_tri
-            .iter()
-            .position(|(c, a)| a.is_nan() || *a <= 0.0 || c.iter().any(|v| !v.is_finite()))
-        {
-            return Err(Error::InvalidArgument(format!(
-                "triangle {i} {:?} is degenerate",
-                triangles[i]
-            )));
-        }
-        let mut trip = Vec::with_capacity(6 * triangles.len());
-        for (t, (cots, _)) in triangles.iter().zip(&per_tri) {
-            for k in 0..3 {
-                // The angle at corner k opposes edge (k+1, k+2).
-                let (i, j) = (t[(k + 1) % 3], t[(k + 2) % 3]);
-                let w = 0.5 * cots[k];
-                trip.push((i, j, w));
-                trip.push((j, i, w));
-            }
-        }
-        let stiffness = CsrMatrix::from_triplets(n, trip)?;
-        let mut areas = vec![0.0; n];
-        for (t, (cots, a)) in triangles.iter().zip(&per_tri) {
-            match area {
-                VertexArea::Barycentric => {
-                    for &v in t {
-                        areas[v as usize] += a / 3.0;
-                    }
-                }
-                VertexArea::MixedVoronoi => {
-                    let obtuse = (0..3).find(|&k| cots[k] < 0.0);
-                    for k in 0..3 {
-                        let contribution = match obtuse {
-                            Some(o) if o == k => a / 2.0,
-                            Some(_) => a / 4.0,
-                            None => {
-                                let p = t.map(|v| positions[v as usize]);
-                                let (b, c) = ((k + 1) % 3, (k + 2) % 3);
-                                let (eb, ec) = (sub(p[b], p[k]), sub(p[c], p[k]));
-                                // Edge k→b opposes corner c, edge k→c opposes corner b.
-                                (dot(eb, eb) * cots[c] + dot(ec, ec) * cots[b]) / 8.0
-                            }
-                        };
-                        areas[t[k] as usize] += contribution;
-                    }
-                }
-            }
-        }
+        let (stiffness, areas) = assemble_by_rows(positions, triangles, area)?;
+        Cotan::finish(stiffness, areas, area)
+    }
+
+    /// The same operator assembled the straightforward way: triplets, a global sort, duplicates
+    /// summed (`O(F log F)`). Kept as the reference the fast assembly is tested and benchmarked
+    /// against.
+    pub fn new_reference(
+        positions: &[[f64; 3]],
+        triangles: &[[u32; 3]],
+        area: VertexArea,
+    ) -> Result<Cotan> {
+        check_indices(positions.len(), triangles)?;
+        let geometry = triangle_geometry(positions, triangles, area)?;
+        let (stiffness, areas) = assemble_by_triplets(positions.len(), triangles, &geometry)?;
+        Cotan::finish(stiffness, areas, area)
+    }
+
+    fn finish(stiffness: CsrMatrix, areas: Vec<f64>, area_kind: VertexArea) -> Result<Cotan> {
         if let Some(i) = areas.iter().position(|&a| a.is_nan() || a <= 0.0) {
             return Err(Error::InvalidArgument(format!(
                 "vertex {i} has no incident triangle (area {})",
@@ -122,7 +73,7 @@ impl Cotan {
         Ok(Cotan {
             stiffness,
             areas,
-            area_kind: area,
+            area_kind,
         })
     }
 
@@ -130,6 +81,329 @@ impl Cotan {
     pub fn stiffness(&self) -> &CsrMatrix {
         &self.stiffness
     }
+}
+
+/// Per triangle: the cotangent at each corner and each corner's share of the vertex area, with
+/// the vertex ids, so that a row's gather reads one 64-byte line per incident triangle.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct TriangleGeometry {
+    cots: [f64; 3],
+    corner_areas: [f64; 3],
+    vertices: [u32; 3],
+}
+
+impl TriangleGeometry {
+    // Written out corner by corner: `array::map` closures were not inlined here and cost ~5×.
+    #[inline]
+    fn of(p: [[f64; 3]; 3], area: VertexArea) -> TriangleGeometry {
+        let (e01, e02, e12) = (sub(p[1], p[0]), sub(p[2], p[0]), sub(p[2], p[1]));
+        // One cross product gives twice the area; cot at a corner = (u·v)/|u×v| for the two
+        // edges leaving it, and |u×v| is the same at every corner.
+        let twice_area = norm(cross(e01, e02));
+        let inverse = 1.0 / twice_area;
+        let cots = [
+            dot(e01, e02) * inverse,
+            -dot(e01, e12) * inverse,
+            dot(e02, e12) * inverse,
+        ];
+        let a = 0.5 * twice_area;
+        let corner_areas = match area {
+            VertexArea::Barycentric => {
+                let third = a / 3.0;
+                [third, third, third]
+            }
+            VertexArea::MixedVoronoi => {
+                if cots[0] < 0.0 || cots[1] < 0.0 || cots[2] < 0.0 {
+                    let share = |k: usize| if cots[k] < 0.0 { a / 2.0 } else { a / 4.0 };
+                    [share(0), share(1), share(2)]
+                } else {
+                    // Meyer et al.: (|e|² · cot of the corner opposite e) / 8 for both edges.
+                    let (l01, l02, l12) = (dot(e01, e01), dot(e02, e02), dot(e12, e12));
+                    [
+                        (l01 * cots[2] + l02 * cots[1]) / 8.0,
+                        (l01 * cots[2] + l12 * cots[0]) / 8.0,
+                        (l02 * cots[1] + l12 * cots[0]) / 8.0,
+                    ]
+                }
+            }
+        };
+        TriangleGeometry {
+            cots,
+            corner_areas,
+            vertices: [0; 3],
+        }
+    }
+
+    /// Repeated or collinear vertices make a zero cross product, hence non-finite cotangents.
+    fn is_valid(&self) -> bool {
+        self.corner_areas.iter().sum::<f64>() > 0.0 && self.cots.iter().all(|v| v.is_finite())
+    }
+}
+
+fn degenerate(i: usize, triangles: &[[u32; 3]]) -> Error {
+    Error::InvalidArgument(format!("triangle {i} {:?} is degenerate", triangles[i]))
+}
+
+fn check_indices(n: usize, triangles: &[[u32; 3]]) -> Result<()> {
+    if n > u32::MAX as usize {
+        return Err(Error::TooLarge(format!("{n} vertices exceed u32 indices")));
+    }
+    if let Some(t) = triangles
+        .par_iter()
+        .find_any(|t| t.iter().any(|&v| v as usize >= n))
+    {
+        return Err(Error::InvalidArgument(format!(
+            "triangle {t:?} out of range for {n} vertices"
+        )));
+    }
+    Ok(())
+}
+
+/// Per-triangle geometry (indices must have been checked); degenerate triangles are errors.
+fn triangle_geometry(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    area: VertexArea,
+) -> Result<Vec<TriangleGeometry>> {
+    let geometry: Vec<TriangleGeometry> = triangles
+        .par_iter()
+        .map(|t| {
+            let p = [
+                positions[t[0] as usize],
+                positions[t[1] as usize],
+                positions[t[2] as usize],
+            ];
+            TriangleGeometry {
+                vertices: *t,
+                ..TriangleGeometry::of(p, area)
+            }
+        })
+        .collect();
+    // Repeated vertices make a zero cross product, hence non-finite cotangents.
+    if let Some(i) = geometry.par_iter().position_any(|g| !g.is_valid()) {
+        return Err(degenerate(i, triangles));
+    }
+    Ok(geometry)
+}
+
+/// The reference assembly: triplets, global sort, duplicates summed.
+fn assemble_by_triplets(
+    n: usize,
+    triangles: &[[u32; 3]],
+    geometry: &[TriangleGeometry],
+) -> Result<(CsrMatrix, Vec<f64>)> {
+    let mut trip = Vec::with_capacity(6 * triangles.len());
+    let mut areas = vec![0.0; n];
+    for (t, g) in triangles.iter().zip(geometry) {
+        for k in 0..3 {
+            // The angle at corner k opposes edge (k+1, k+2).
+            let (i, j) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+            let w = 0.5 * g.cots[k];
+            trip.push((i, j, w));
+            trip.push((j, i, w));
+            areas[t[k] as usize] += g.corner_areas[k];
+        }
+    }
+    Ok((CsrMatrix::from_triplets(n, trip)?, areas))
+}
+
+/// Rows per parallel block of the row assembly.
+const ROW_BLOCK: usize = 2048;
+
+/// Rows up to this many distinct neighbours merge by linear search; longer ones (fans around
+/// pathological vertices) by sorting.
+const LINEAR_MERGE: usize = 32;
+
+/// Row `i` of the stiffness from its incident corners (in triangle order): the `(column, ½cot)`
+/// pairs with equal columns summed in triangle order, sorted by column, into `row`; returns the
+/// vertex area.
+#[inline]
+fn gather_row(corners: &[u32], geometry: &[TriangleGeometry], row: &mut Vec<(u32, f64)>) -> f64 {
+    row.clear();
+    let mut area = 0.0;
+    let add = |row: &mut Vec<(u32, f64)>, j: u32, w: f64| {
+        if row.len() <= LINEAR_MERGE {
+            if let Some(e) = row.iter_mut().find(|e| e.0 == j) {
+                e.1 += w;
+                return;
+            }
+        }
+        row.push((j, w));
+    };
+    for &c in corners {
+        let (f, k) = (c as usize / 3, c as usize % 3);
+        let g = &geometry[f];
+        let t = &g.vertices;
+        let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
+        // Edge (k, k1) opposes corner k2; edge (k, k2) opposes corner k1.
+        add(row, t[k1], 0.5 * g.cots[k2]);
+        add(row, t[k2], 0.5 * g.cots[k1]);
+        area += g.corner_areas[k];
+    }
+    if row.len() <= LINEAR_MERGE {
+        for a in 1..row.len() {
+            let mut b = a;
+            while b > 0 && row[b - 1].0 > row[b].0 {
+                row.swap(b - 1, b);
+                b -= 1;
+            }
+        }
+        return area;
+    }
+    // A long row may hold repeated columns past the linear-merge prefix: sort stably (keeps
+    // triangle order within a column) and merge.
+    row.sort_by_key(|e| e.0);
+    let mut merged = 0;
+    for r in 0..row.len() {
+        if merged > 0 && row[merged - 1].0 == row[r].0 {
+            row[merged - 1].1 += row[r].1;
+        } else {
+            row[merged] = row[r];
+            merged += 1;
+        }
+    }
+    row.truncate(merged);
+    area
+}
+
+/// Vertex → incident corners (`triangle id · 3 + corner`), in triangle order, by a counting
+/// sort: `(row pointers, corners)`. `O(n + F)`; indices must have been checked.
+fn corners_by_vertex(n: usize, triangles: &[[u32; 3]]) -> (Vec<usize>, Vec<u32>) {
+    let mut corner_ptr = vec![0usize; n + 1];
+    for t in triangles {
+        for &v in t {
+            corner_ptr[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        corner_ptr[i + 1] += corner_ptr[i];
+    }
+    let mut corners = vec![0u32; 3 * triangles.len()];
+    // corner_ptr[i] serves as row i's cursor, then is shifted back.
+    for (f, t) in triangles.iter().enumerate() {
+        for (k, &v) in t.iter().enumerate() {
+            let c = &mut corner_ptr[v as usize];
+            corners[*c] = (3 * f + k) as u32;
+            *c += 1;
+        }
+    }
+    for i in (1..=n).rev() {
+        corner_ptr[i] = corner_ptr[i - 1];
+    }
+    corner_ptr[0] = 0;
+    (corner_ptr, corners)
+}
+
+/// The fast assembly: corners counting-sorted by vertex, rows gathered and merged in parallel.
+///
+/// On a closed manifold every vertex has as many neighbours as incident triangles, so the
+/// final CSR layout is the corner layout and each block writes its rows in place; any other
+/// mesh (borders, non-manifold spots) takes the general path, which concatenates block outputs.
+fn assemble_by_rows(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    area: VertexArea,
+) -> Result<(CsrMatrix, Vec<f64>)> {
+    let n = positions.len();
+    check_indices(n, triangles)?;
+    // The counting sort is sequential and independent of the geometry: run them side by side.
+    let (geometry, (corner_ptr, corners)) = rayon::join(
+        || triangle_geometry(positions, triangles, area),
+        || corners_by_vertex(n, triangles),
+    );
+    let geometry = geometry?;
+    let geometry = geometry.as_slice();
+    let nnz = corners.len();
+    let mut cols = vec![0u32; nnz];
+    let mut vals = vec![0.0f64; nnz];
+    let mut areas = vec![0.0f64; n];
+    // Split the outputs into one disjoint piece per block of rows.
+    let mut pieces = Vec::with_capacity(n.div_ceil(ROW_BLOCK));
+    {
+        let (mut c_rest, mut v_rest, mut a_rest) = (
+            cols.as_mut_slice(),
+            vals.as_mut_slice(),
+            areas.as_mut_slice(),
+        );
+        for start in (0..n).step_by(ROW_BLOCK) {
+            let end = (start + ROW_BLOCK).min(n);
+            let len = corner_ptr[end] - corner_ptr[start];
+            let (c, cr) = std::mem::take(&mut c_rest).split_at_mut(len);
+            let (v, vr) = std::mem::take(&mut v_rest).split_at_mut(len);
+            let (a, ar) = std::mem::take(&mut a_rest).split_at_mut(end - start);
+            (c_rest, v_rest, a_rest) = (cr, vr, ar);
+            pieces.push((start..end, c, v, a));
+        }
+    }
+    let closed_manifold = pieces.into_par_iter().all(|(rows, c, v, a)| {
+        let base = corner_ptr[rows.start];
+        let mut row = Vec::with_capacity(32);
+        for (local, i) in rows.enumerate() {
+            let (lo, hi) = (corner_ptr[i], corner_ptr[i + 1]);
+            a[local] = gather_row(&corners[lo..hi], geometry, &mut row);
+            if row.len() != hi - lo {
+                return false;
+            }
+            for (k, &(j, w)) in row.iter().enumerate() {
+                c[lo - base + k] = j;
+                v[lo - base + k] = w;
+            }
+        }
+        true
+    });
+    if closed_manifold {
+        let stiffness = CsrMatrix {
+            n,
+            row_ptr: corner_ptr,
+            cols,
+            vals,
+        };
+        return Ok((stiffness, areas));
+    }
+    // General path: rows of any length, block outputs concatenated (areas again too: the first
+    // pass stops early).
+    type Block = (Vec<u32>, Vec<f64>, Vec<usize>, Vec<f64>);
+    let blocks: Vec<Block> = (0..n.div_ceil(ROW_BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let rows = b * ROW_BLOCK..((b + 1) * ROW_BLOCK).min(n);
+            let (mut c, mut v) = (Vec::new(), Vec::new());
+            let (mut counts, mut a) = (
+                Vec::with_capacity(rows.len()),
+                Vec::with_capacity(rows.len()),
+            );
+            let mut row = Vec::with_capacity(32);
+            for i in rows {
+                let (lo, hi) = (corner_ptr[i], corner_ptr[i + 1]);
+                a.push(gather_row(&corners[lo..hi], geometry, &mut row));
+                counts.push(row.len());
+                c.extend(row.iter().map(|e| e.0));
+                v.extend(row.iter().map(|e| e.1));
+            }
+            (c, v, counts, a)
+        })
+        .collect();
+    let mut row_ptr = Vec::with_capacity(n + 1);
+    row_ptr.push(0usize);
+    cols.clear();
+    vals.clear();
+    areas.clear();
+    for (c, v, counts, a) in blocks {
+        cols.extend_from_slice(&c);
+        vals.extend_from_slice(&v);
+        areas.extend_from_slice(&a);
+        for k in counts {
+            row_ptr.push(row_ptr[row_ptr.len() - 1] + k);
+        }
+    }
+    let stiffness = CsrMatrix {
+        n,
+        row_ptr,
+        cols,
+        vals,
+    };
+    Ok((stiffness, areas))
 }
 
 impl LaplaceOperator for Cotan {

@@ -24,19 +24,46 @@ using SurfaceMesh = CGAL::Surface_mesh<Point>;
 using Triplet = Eigen::Triplet<double, int>;
 using RowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
 
-// The Eigen matrix (duplicates summed, rows sorted) as CotanMatrix.
-CotanMatrix to_cotan_matrix(std::size_t n, std::vector<Triplet> &triplets,
-                            std::vector<double> areas) {
-    RowMatrix w(static_cast<int>(n), static_cast<int>(n));
-    w.setFromTriplets(triplets.begin(), triplets.end());
-    w.makeCompressed();
-    CotanMatrix m;
-    m.row_ptr.assign(w.outerIndexPtr(), w.outerIndexPtr() + n + 1);
-    m.cols.assign(w.innerIndexPtr(), w.innerIndexPtr() + w.nonZeros());
-    m.vals.assign(w.valuePtr(), w.valuePtr() + w.nonZeros());
-    m.areas = std::move(areas);
-    return m;
+}  // namespace
+
+struct CotanMatrix::Impl {
+    RowMatrix stiffness;
+    std::vector<double> areas;
+};
+
+CotanMatrix::CotanMatrix() : impl_(new Impl) {}
+CotanMatrix::~CotanMatrix() = default;
+CotanMatrix::CotanMatrix(CotanMatrix &&) noexcept = default;
+CotanMatrix &CotanMatrix::operator=(CotanMatrix &&) noexcept = default;
+std::size_t CotanMatrix::size() const { return impl_->areas.size(); }
+std::size_t CotanMatrix::nnz() const { return impl_->stiffness.nonZeros(); }
+std::vector<std::size_t> CotanMatrix::row_ptr() const {
+    const int *p = impl_->stiffness.outerIndexPtr();
+    return std::vector<std::size_t>(p, p + size() + 1);
 }
+std::vector<std::uint32_t> CotanMatrix::cols() const {
+    const int *p = impl_->stiffness.innerIndexPtr();
+    return std::vector<std::uint32_t>(p, p + nnz());
+}
+std::vector<double> CotanMatrix::vals() const {
+    const double *p = impl_->stiffness.valuePtr();
+    return std::vector<double>(p, p + nnz());
+}
+const std::vector<double> &CotanMatrix::areas() const { return impl_->areas; }
+
+// Eigen's setFromTriplets (duplicates summed, rows sorted), kept as the product.
+struct CotanMatrixBuilder {
+    static CotanMatrix build(std::size_t n, const std::vector<Triplet> &triplets,
+                             std::vector<double> areas) {
+        CotanMatrix m;
+        m.impl_->stiffness.resize(static_cast<int>(n), static_cast<int>(n));
+        m.impl_->stiffness.setFromTriplets(triplets.begin(), triplets.end());
+        m.impl_->areas = std::move(areas);
+        return m;
+    }
+};
+
+namespace {
 
 void check_indices(std::size_t vertices, const std::uint32_t *triangles, std::size_t count) {
     for (std::size_t k = 0; k < 3 * count; ++k) {
@@ -134,7 +161,7 @@ CotanMatrix CgalMesh::cotan(bool mixed_voronoi) const {
             }
         }
     }
-    return to_cotan_matrix(n, triplets, std::move(areas));
+    return CotanMatrixBuilder::build(n, triplets, std::move(areas));
 }
 
 std::vector<double> CgalMesh::heat_geodesic(std::uint32_t source, bool intrinsic_delaunay) const {
@@ -259,7 +286,7 @@ CotanMatrix OpenMeshMesh::cotan(bool mixed_voronoi) const {
             areas[v] += (e_out.sqrnorm() * cot_prev + e_in.sqrnorm() * cot_next) / 8.0;
         }
     }
-    return to_cotan_matrix(n, triplets, std::move(areas));
+    return CotanMatrixBuilder::build(n, triplets, std::move(areas));
 }
 
 }  // namespace digilap_validation

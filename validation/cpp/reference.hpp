@@ -14,13 +14,28 @@
 
 namespace digilap_validation {
 
+struct CotanMatrixBuilder;
+
 /// A cotan Laplacian as assembled by a reference library: the symmetric off-diagonal
-/// stiffness in CSR form (rows sorted, one entry per directed edge) and the vertex areas.
-struct CotanMatrix {
-    std::vector<std::size_t> row_ptr;
-    std::vector<std::uint32_t> cols;
-    std::vector<double> vals;
-    std::vector<double> areas;
+/// stiffness as an Eigen row-major sparse matrix (rows sorted, one entry per directed edge; the
+/// natural product of a CGAL or OpenMesh pipeline) and the vertex areas. CSR copies on request.
+class CotanMatrix {
+public:
+    CotanMatrix();
+    ~CotanMatrix();
+    CotanMatrix(CotanMatrix &&) noexcept;
+    CotanMatrix &operator=(CotanMatrix &&) noexcept;
+    std::size_t size() const;
+    std::size_t nnz() const;
+    std::vector<std::size_t> row_ptr() const;
+    std::vector<std::uint32_t> cols() const;
+    std::vector<double> vals() const;
+    const std::vector<double> &areas() const;
+
+private:
+    friend struct CotanMatrixBuilder;
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
 };
 
 /// A CGAL `Surface_mesh<Simple_cartesian<double>::Point_3>` built from an indexed triangle soup.
