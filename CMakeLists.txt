@@ -17,10 +17,14 @@ include(CTest)
 option(DIGILAP_CARGO_OFFLINE "Build with cargo --offline (no network)" ON)
 option(DIGILAP_BUILD_EXAMPLES "Build and test the C and C++ examples" ON)
 option(DIGILAP_BUILD_VALIDATION "Build the CGAL/OpenMesh validation tests (development)" OFF)
+option(DIGILAP_BUILD_TESTS "Build and test the C ABI test program (tests/c)" ON)
+# Several build trees (e.g. the sanitizer builds) can share one cargo output directory.
+set(DIGILAP_CARGO_TARGET_DIR "${CMAKE_CURRENT_BINARY_DIR}/cargo" CACHE PATH
+    "Cargo's target directory for the Rust library")
 find_program(CARGO_EXECUTABLE cargo REQUIRED)
 find_package(Threads REQUIRED)
 
-set(_cargo_dir "${CMAKE_CURRENT_BINARY_DIR}/cargo")
+set(_cargo_dir "${DIGILAP_CARGO_TARGET_DIR}")
 set(_cargo_out "${_cargo_dir}/release")
 set(_cargo_flags build --release --lib --no-default-features --locked)
 if(DIGILAP_CARGO_OFFLINE)
@@ -72,6 +76,17 @@ if(DIGILAP_BUILD_EXAMPLES AND BUILD_TESTING)
     set_target_properties(example_cpp_${_example} PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
     add_test(NAME example_cpp_${_example} COMMAND example_cpp_${_example} "${_data}/bunny-32.vol")
   endforeach()
+endif()
+
+if(DIGILAP_BUILD_TESTS AND BUILD_TESTING)
+  # Every C ABI function with NULL, wrong lengths, NaN and bad enum values, then the pipeline.
+  add_executable(abi_test tests/c/abi_test.c)
+  target_link_libraries(abi_test PRIVATE digilap::digilap m)
+  set_target_properties(abi_test PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON)
+  target_compile_options(abi_test PRIVATE -Wall -Wextra -Werror)
+  add_test(NAME abi_test COMMAND abi_test)
+  set_tests_properties(abi_test PROPERTIES
+    ENVIRONMENT "DIGILAP_DATA=${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
 endif()
 
 if(DIGILAP_BUILD_VALIDATION AND BUILD_TESTING)

@@ -287,13 +287,15 @@ digilap_status digilap_operator_apply(const digilap_operator *op,
                                       double *out,
                                       size_t out_len);
 
-// The operator as CSR (`row_ptr[n+1]`, `cols[nnz]`, `vals[nnz]`). Call with NULL arrays and
-// capacity 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
-// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when `capacity < nnz`.
+// The operator as CSR (`row_ptr[row_ptr_len = n+1]`, `cols[nnz]`, `vals[nnz]`). Call with NULL
+// arrays and lengths 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
+// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
+// `row_ptr_len != n + 1` or `capacity < nnz`.
 digilap_status digilap_operator_csr(const digilap_operator *op,
                                     double drop_tolerance,
                                     size_t *nnz,
                                     size_t *row_ptr,
+                                    size_t row_ptr_len,
                                     uint32_t *cols,
                                     double *vals,
                                     size_t capacity);

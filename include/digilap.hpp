@@ -309,12 +309,12 @@ public:
     Csr csr(double drop_tolerance = 0.0) const {
         std::size_t nnz = 0;
         detail::check(
-            digilap_operator_csr(get(), drop_tolerance, &nnz, nullptr, nullptr, nullptr, 0));
+            digilap_operator_csr(get(), drop_tolerance, &nnz, nullptr, 0, nullptr, nullptr, 0));
         Csr m;
         m.row_ptr.resize(size() + 1);
         m.cols.resize(nnz);
         m.vals.resize(nnz);
-        detail::check(digilap_operator_csr(get(), drop_tolerance, &nnz, m.row_ptr.data(),
+        detail::check(digilap_operator_csr(get(), drop_tolerance, &nnz, m.row_ptr.data(), m.row_ptr.size(),
                                            m.cols.data(), m.vals.data(), nnz));
         return m;
     }

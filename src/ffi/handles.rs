@@ -700,15 +700,17 @@ pub extern "C" fn digilap_operator_apply(
     })
 }
 
-/// The operator as CSR (`row_ptr[n+1]`, `cols[nnz]`, `vals[nnz]`). Call with NULL arrays and
-/// capacity 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
-/// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when `capacity < nnz`.
+/// The operator as CSR (`row_ptr[row_ptr_len = n+1]`, `cols[nnz]`, `vals[nnz]`). Call with NULL
+/// arrays and lengths 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
+/// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
+/// `row_ptr_len != n + 1` or `capacity < nnz`.
 #[no_mangle]
 pub extern "C" fn digilap_operator_csr(
     op: *const digilap_operator,
     drop_tolerance: f64,
     nnz: *mut usize,
     row_ptr: *mut usize,
+    row_ptr_len: usize,
     cols: *mut u32,
     vals: *mut f64,
     capacity: usize,
@@ -717,8 +719,19 @@ pub extern "C" fn digilap_operator_csr(
         let o = &handle(op, "op")?.inner;
         let csr = o.to_csr(finite(drop_tolerance, "drop_tolerance")?)?;
         write_out(nnz, csr.nnz(), "nnz")?;
-        if row_ptr.is_null() && cols.is_null() && vals.is_null() && capacity == 0 {
+        if row_ptr.is_null()
+            && cols.is_null()
+            && vals.is_null()
+            && row_ptr_len == 0
+            && capacity == 0
+        {
             return Ok(());
+        }
+        if row_ptr_len != csr.n + 1 {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_BUFFER_TOO_SMALL,
+                format!("row_ptr has length {row_ptr_len}, {} required", csr.n + 1),
+            ));
         }
         if capacity < csr.nnz() {
             return Err(FfiError::new(
@@ -726,7 +739,7 @@ pub extern "C" fn digilap_operator_csr(
                 format!("capacity {capacity} < nnz {}", csr.nnz()),
             ));
         }
-        output_slice(row_ptr, csr.n + 1, csr.n + 1, "row_ptr")?.copy_from_slice(&csr.row_ptr);
+        output_slice(row_ptr, row_ptr_len, csr.n + 1, "row_ptr")?.copy_from_slice(&csr.row_ptr);
         output_slice(cols, csr.nnz(), csr.nnz(), "cols")?.copy_from_slice(&csr.cols);
         output_slice(vals, csr.nnz(), csr.nnz(), "vals")?.copy_from_slice(&csr.vals);
         Ok(())

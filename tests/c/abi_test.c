@@ -96,7 +96,7 @@ int main(void) {
     EXPECT(digilap_operator_size(NULL, &n), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_weights(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_apply(NULL, NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_operator_csr(NULL, 0, &n, NULL, NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_csr(NULL, 0, &n, NULL, 0, NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_diffusion_step(NULL, NULL, 0, 0.1, 1e-10, 10, NULL, 0, NULL),
            DIGILAP_NULL_POINTER);
     EXPECT(digilap_geodesic_distance(NULL, NULL, NULL, 0, 0, NULL, 0), DIGILAP_NULL_POINTER);
@@ -203,14 +203,16 @@ int main(void) {
     CHECK(sqrt(err / ref) < 0.25); /* 0.20 measured: the O(t) bias at h = 0.2 */
 
     size_t nnz = 0;
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, NULL, NULL, NULL, 0), DIGILAP_OK);
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, NULL, 0, NULL, NULL, 0), DIGILAP_OK);
     CHECK(nnz > n);
     size_t *row_ptr = calloc(n + 1, sizeof(size_t));
     uint32_t *cols = calloc(nnz, sizeof(uint32_t));
     double *vals = calloc(nnz, sizeof(double));
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, cols, vals, nnz - 1),
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, n + 1, cols, vals, nnz - 1),
            DIGILAP_BUFFER_TOO_SMALL);
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, cols, vals, nnz), DIGILAP_OK);
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, n, cols, vals, nnz),
+           DIGILAP_BUFFER_TOO_SMALL); /* row_ptr one short (found by fuzzing) */
+    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, n + 1, cols, vals, nnz), DIGILAP_OK);
     CHECK(row_ptr[n] == nnz);
     free(row_ptr);
     free(cols);

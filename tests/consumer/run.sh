@@ -9,7 +9,10 @@ prefix="$work/prefix"
 version="$(sed -n 's/^version = "\(.*\)"$/\1/p' "$root/Cargo.toml" | head -n 1)"
 major="${version%%.*}"
 cargo fetch --locked --manifest-path "$root/Cargo.toml" >/dev/null
-cmake -S "$root" -B "$work/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+# DIGILAP_BUILD_VALIDATION=ON adds the CGAL/OpenMesh validation tests to CTest (needs
+# libcgal-dev, libeigen3-dev, libopenmesh-dev).
+cmake -S "$root" -B "$work/build" -DCMAKE_BUILD_TYPE=Release \
+    -DDIGILAP_BUILD_VALIDATION="${DIGILAP_BUILD_VALIDATION:-OFF}" >/dev/null
 cmake --build "$work/build" -j 2
 ctest --test-dir "$work/build" --output-on-failure
 cmake --install "$work/build" --prefix "$prefix" >/dev/null

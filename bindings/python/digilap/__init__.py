@@ -96,8 +96,8 @@ _F = {
     "operator_size": _sig("digilap_operator_size", _P, _SZ),
     "operator_weights": _sig("digilap_operator_weights", _P, _D, _c.c_size_t),
     "operator_apply": _sig("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
-    "operator_csr": _sig("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _U32, _D,
-                         _c.c_size_t),
+    "operator_csr": _sig("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _c.c_size_t, _U32,
+                         _D, _c.c_size_t),
     "diffusion_step": _sig("digilap_diffusion_step", _P, _D, _c.c_size_t, _c.c_double,
                            _c.c_double, _c.c_size_t, _D, _c.c_size_t, _SZ),
     "geodesic_distance": _sig("digilap_geodesic_distance", _P, _P, _U32, _c.c_size_t,
@@ -344,14 +344,14 @@ class Operator(_Handle):
     def csr(self, drop_tolerance=0.0):
         """``(row_ptr, cols, vals)``; ``scipy.sparse.csr_matrix((vals, cols, row_ptr))``."""
         nnz = _c.c_size_t()
-        _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz), None, None, None,
-                                  0))
+        _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz), None, 0, None,
+                                  None, 0))
         row_ptr = _np.empty(self.size + 1, dtype=_np.uintp)
         cols = _np.empty(nnz.value, dtype=_np.uint32)
         vals = _np.empty(nnz.value)
         _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz),
-                                  row_ptr.ctypes.data_as(_SZ), cols.ctypes.data_as(_U32),
-                                  _dptr(vals), nnz.value))
+                                  row_ptr.ctypes.data_as(_SZ), row_ptr.size,
+                                  cols.ctypes.data_as(_U32), _dptr(vals), nnz.value))
         return row_ptr, cols, vals
 
     def diffusion_step(self, g0, tau, tolerance=1e-10, max_iterations=10000):

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Bounded fuzzing: each target for FUZZ_SECONDS (default 60) from the committed corpus, with
+# AddressSanitizer, a 2 GB RSS limit and a 2 GB single-allocation limit (no unbounded
+# allocation; faer's gemm reserves a fixed 2 × L3 per thread, 960 MiB on this machine, so a
+# tighter malloc limit trips on a bounded, input-independent reservation). New corpus entries land in a scratch copy; a crash fails the run and leaves its
+# reproducer in fuzz/artifacts/<target>/ (commit it under fuzz/regressions/<target>/).
+# Needs cargo-fuzz (`cargo install cargo-fuzz`); stable Rust is enough with RUSTC_BOOTSTRAP=1
+# (cargo-fuzz passes -Z sanitizer flags).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+seconds="${FUZZ_SECONDS:-60}"
+export RUSTC_BOOTSTRAP=1
+cd "$here"
+scratch="$(mktemp -d)"
+for target in vol_reader shape_spec c_abi; do
+    cargo fuzz build -O "$target"
+done
+# The three targets side by side (libFuzzer is single-threaded; 2 cores share 3 runs).
+pids=()
+for target in vol_reader shape_spec c_abi; do
+    mkdir -p "$scratch/$target"
+    cp -r "corpus/$target/." "$scratch/$target/" 2>/dev/null || true
+    cargo fuzz run -O "$target" "$scratch/$target" -- \
+        -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
+        -max_len=4096 -print_final_stats=1 >"$scratch/$target.log" 2>&1 &
+    pids+=($!)
+done
+failed=0
+for i in 0 1 2; do
+    target=$(echo vol_reader shape_spec c_abi | cut -d' ' -f$((i + 1)))
+    if wait "${pids[$i]}"; then
+        grep -E "^Done|stat::number_of_executed_units" "$scratch/$target.log" | sed "s/^/$target: /"
+    else
+        echo "fuzz target $target failed:" >&2
+        tail -40 "$scratch/$target.log" >&2
+        failed=1
+    fi
+done
+[ "$failed" = 0 ] || exit 1
+echo "fuzzing: no crash in ${seconds}s per target"

@@ -1,0 +1,414 @@
+//! The fuzz targets' bodies, shared by the cargo-fuzz binaries (`fuzz/fuzz_targets/`) and by the
+//! regression test that replays the committed corpus and crash reproducers under `cargo test`
+//! (`tests/fuzz_regressions.rs`). Each body must return normally for every input: an error is
+//! fine, a panic, abort, hang or unbounded allocation is a bug.
+#![allow(dead_code)]
+
+use digilap::ffi::*;
+use digilap::{Adjacency, DigitalSurface, Volume};
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+/// Largest surface (surfels) on which the bodies run the expensive operations.
+const SMALL_SURFACE: usize = 2_000;
+
+/// `.vol` bytes: parse; a valid small volume is re-encoded in both versions and must read back
+/// equal, and its surface is extracted.
+pub fn vol_reader(data: &[u8]) {
+    let Ok(volume) = Volume::parse_vol(data) else {
+        return;
+    };
+    let d = volume.dims();
+    if d[0] * d[1] * d[2] > 1 << 18 {
+        return;
+    }
+    for version in [
+        digilap::volume::VolVersion::Raw2,
+        digilap::volume::VolVersion::Zlib3,
+    ] {
+        let bytes = volume
+            .to_vol_bytes(version)
+            .expect("encoding a parsed volume");
+        let again = Volume::parse_vol(&bytes).expect("reading back an encoded volume");
+        assert_eq!(again.dims(), volume.dims());
+        assert_eq!(again.data(), volume.data());
+        assert_eq!(again.origin(), volume.origin());
+    }
+    let _ = DigitalSurface::extract(volume, Adjacency::Interior);
+}
+
+/// Text: as a shape spec (evaluated, and digitized when the grid is small) and as an
+/// expression (evaluated at a few points).
+pub fn shape_spec(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(expr) = digilap::expr::Expr::parse(text) {
+        for p in [
+            [0.0, 0.0, 0.0],
+            [1.0, -2.0, 0.5],
+            [f64::NAN, 1e308, -1e-308],
+        ] {
+            let _ = expr.value(p);
+        }
+    }
+    let Ok(shape) = digilap::parse_shape(text) else {
+        return;
+    };
+    for p in [[0.0, 0.0, 0.0], [0.3, -0.2, 0.9], [1e300, 0.0, 0.0]] {
+        let _ = (shape.value(p), shape.gradient(p), shape.project(p));
+    }
+    let b = shape.bounds();
+    for h in [0.5, 0.2] {
+        let cells: f64 = (0..3).map(|a| (b.max[a] - b.min[a]) / h + 5.0).product();
+        if cells.is_finite() && cells < 2e5 {
+            if let Ok(v) = digilap::digitize(shape.as_ref(), h, None) {
+                let _ = DigitalSurface::extract(v, Adjacency::Interior);
+            }
+        }
+    }
+}
+
+/// Reads fuzz bytes as typed values (zeros once exhausted).
+struct Bytes<'a>(&'a [u8]);
+
+impl Bytes<'_> {
+    fn u8(&mut self) -> u8 {
+        let (&b, rest) = self.0.split_first().unwrap_or((&0, &[]));
+        self.0 = rest;
+        b
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    }
+    /// Mostly interesting doubles: NaN, ±∞, 0, negatives, tiny, huge, ordinary.
+    fn f64(&mut self) -> f64 {
+        match self.u8() % 12 {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => f64::NEG_INFINITY,
+            3 => 0.0,
+            4 => -1.0,
+            5 => 1e-300,
+            6 => 1e300,
+            7 => f64::from_bits(u64::from(self.u32()) << 32 | u64::from(self.u32())),
+            k => f64::from(k) * 0.25 * f64::from(self.u8()) / 255.0,
+        }
+    }
+    fn int(&mut self) -> i32 {
+        i32::from(self.u8() as i8) % 9
+    }
+    /// A buffer length around `need`: 0, exact, one short, one long, or arbitrary (small).
+    fn len(&mut self, need: usize) -> usize {
+        match self.u8() % 5 {
+            0 => 0,
+            1 | 2 => need,
+            3 => need.saturating_sub(1),
+            _ => need + 1,
+        }
+    }
+}
+
+/// Calls `f` with a pointer to a buffer of `len` elements (NULL when `len` is 0 and `null_ok`).
+fn with_buffer<T: Clone + Default, R>(
+    len: usize,
+    null_ok: bool,
+    f: impl FnOnce(*mut T, usize) -> R,
+) -> R {
+    let mut v = vec![T::default(); len];
+    let p = if len == 0 && null_ok {
+        null_mut()
+    } else {
+        v.as_mut_ptr()
+    };
+    f(p, len)
+}
+
+/// C ABI entry points with fuzzed arguments: NULL or valid handles, honest buffer lengths that
+/// may be wrong for the call, NaN/∞ parameters and out-of-range enum values. Every call must
+/// return a status (none may crash), and a failed call must leave a message.
+pub fn c_abi(data: &[u8]) {
+    let mut b = Bytes(data);
+    let check = |status: digilap_status| {
+        if status != digilap_status::DIGILAP_OK {
+            // SAFETY: digilap_last_error never returns NULL and stays valid until the next call.
+            let message = unsafe { std::ffi::CStr::from_ptr(digilap_last_error()) };
+            assert!(
+                !message.to_bytes().is_empty(),
+                "{status:?} without a message"
+            );
+        }
+        status
+    };
+    // A volume: from a mask (small dims) or from a shape spec taken from the input.
+    let mut shape: *mut digilap_shape = null_mut();
+    let mut volume: *mut digilap_volume = null_mut();
+    if b.u8() % 2 == 0 {
+        let dims = [b.u8() % 10, b.u8() % 10, b.u8() % 10].map(usize::from);
+        let n = dims[0] * dims[1] * dims[2];
+        let mask: Vec<u8> = (0..n).map(|_| b.u8() % 3).collect();
+        let len = b.len(n);
+        let h = b.f64();
+        let ptr = if len == 0 { null() } else { mask.as_ptr() };
+        check(digilap_volume_from_mask(
+            ptr,
+            len.min(n),
+            dims[0],
+            dims[1],
+            dims[2],
+            h,
+            &mut volume,
+        ));
+    } else {
+        let spec_len = usize::from(b.u8() % 24);
+        let spec: Vec<u8> = (0..spec_len).map(|_| b.u8().max(1)).collect();
+        let spec = CString::new(spec).expect("no NUL bytes");
+        if check(digilap_shape_from_spec(spec.as_ptr(), &mut shape)) == digilap_status::DIGILAP_OK {
+            let h = [0.5, 0.3, f64::NAN, -0.1, 0.0][usize::from(b.u8() % 5)];
+            // Keep the grid small: bounds checked through the Rust API first.
+            let parsed = digilap::parse_shape(spec.to_str().unwrap_or("")).ok();
+            let small = parsed.is_some_and(|s| {
+                let bb = s.bounds();
+                let cells: f64 = (0..3)
+                    .map(|a| (bb.max[a] - bb.min[a]) / h.abs().max(0.1) + 5.0)
+                    .product();
+                cells.is_finite() && cells < 1e5
+            });
+            // Invalid steps (NaN, ≤ 0) must be refused whatever the shape.
+            if small || h.is_nan() || h <= 0.0 {
+                check(digilap_volume_from_shape(shape, h, &mut volume));
+            }
+        }
+    }
+    let mut surface: *mut digilap_surface = null_mut();
+    check(digilap_surface_extract(volume, b.int(), &mut surface));
+    let mut n = 0usize;
+    check(digilap_surface_size(
+        surface,
+        if b.u8() % 8 == 0 { null_mut() } else { &mut n },
+    ));
+    let mut mesh: *mut digilap_mesh = null_mut();
+    let mut normals: *mut digilap_normals = null_mut();
+    let mut measures: *mut digilap_measures = null_mut();
+    let mut op: *mut digilap_operator = null_mut();
+    let mut pairs: *mut digilap_eigenpairs = null_mut();
+    let small = n <= SMALL_SURFACE;
+    for _ in 0..usize::from(b.u8() % 16) {
+        match b.u8() % 16 {
+            0 => with_buffer::<f64, _>(b.len(3 * n), true, |p, l| {
+                check(digilap_surface_centroids(surface, p, l));
+            }),
+            1 => with_buffer::<f64, _>(b.len(3 * n), true, |p, l| {
+                check(digilap_surface_trivial_normals(surface, p, l));
+            }),
+            2 => with_buffer::<u32, _>(b.len(4 * n), true, |p, l| {
+                check(digilap_surface_adjacency(surface, p, l));
+            }),
+            3 => {
+                digilap_mesh_free(mesh);
+                mesh = null_mut();
+                check(digilap_mesh_from_surface(surface, &mut mesh));
+                let (mut v, mut t) = (0, 0);
+                check(digilap_mesh_size(mesh, &mut v, &mut t));
+                with_buffer::<u32, _>(b.len(3 * t), true, |p, l| {
+                    check(digilap_mesh_triangles(mesh, p, l));
+                });
+                with_buffer::<f64, _>(b.len(3 * v), true, |p, l| {
+                    check(digilap_mesh_vertices(mesh, p, l));
+                });
+            }
+            4 if small => {
+                digilap_normals_free(normals);
+                normals = null_mut();
+                let (estimator, radius) = (b.int(), b.f64());
+                let radius = if radius > 8.0 { 8.0 } else { radius };
+                let s = if b.u8() % 2 == 0 { shape } else { null_mut() };
+                check(digilap_normals_estimate(
+                    surface,
+                    estimator,
+                    radius,
+                    s,
+                    &mut normals,
+                ));
+            }
+            5 => {
+                let len = b.len(3 * n);
+                let values: Vec<f64> = (0..len).map(|_| b.f64()).collect();
+                let mut other: *mut digilap_normals = null_mut();
+                let p = if len == 0 { null() } else { values.as_ptr() };
+                check(digilap_normals_from_array(surface, p, len, &mut other));
+                digilap_normals_free(other);
+            }
+            6 => {
+                digilap_measures_free(measures);
+                measures = null_mut();
+                check(digilap_measures_new(surface, normals, &mut measures));
+                with_buffer::<f64, _>(b.len(n), true, |p, l| {
+                    check(digilap_measures_copy(measures, p, l));
+                });
+            }
+            7 if small => {
+                digilap_operator_free(op);
+                op = null_mut();
+                let mut params = digilap_operator_params {
+                    kind: 0,
+                    time: 0,
+                    time_value: 0.0,
+                    evaluation: 0,
+                    tolerance: 0.0,
+                    mixed_voronoi: 0,
+                };
+                check(digilap_operator_params_default(&mut params));
+                if b.u8() % 2 == 0 {
+                    params.kind = b.int();
+                    params.time = b.int();
+                    params.time_value = b.f64();
+                    params.evaluation = b.int();
+                    params.tolerance = b.f64();
+                    params.mixed_voronoi = b.int();
+                }
+                if params.time_value > 4.0 {
+                    params.time_value = 4.0; // keep kernel supports (and fuzz runs) short
+                }
+                let s = if b.u8() % 2 == 0 { shape } else { null_mut() };
+                let m = if b.u8() % 2 == 0 { mesh } else { null_mut() };
+                check(digilap_operator_new(
+                    surface, m, measures, s, &params, &mut op,
+                ));
+            }
+            8 => {
+                let mut size = 0;
+                check(digilap_operator_size(op, &mut size));
+                with_buffer::<f64, _>(b.len(size), true, |p, l| {
+                    check(digilap_operator_weights(op, p, l));
+                });
+                let u: Vec<f64> = (0..b.len(size)).map(|_| b.f64()).collect();
+                with_buffer::<f64, _>(b.len(size), true, |p, l| {
+                    check(digilap_operator_apply(op, u.as_ptr(), u.len(), p, l));
+                });
+            }
+            9 => {
+                let mut nnz = 0;
+                let drop = b.f64();
+                check(digilap_operator_csr(
+                    op,
+                    drop,
+                    &mut nnz,
+                    null_mut(),
+                    0,
+                    null_mut(),
+                    null_mut(),
+                    0,
+                ));
+                if nnz < 1 << 20 {
+                    let mut size = 0;
+                    check(digilap_operator_size(op, &mut size));
+                    let capacity = b.len(nnz);
+                    let mut row_ptr = vec![0usize; b.len(size + 1)];
+                    let mut cols = vec![0u32; capacity];
+                    let mut vals = vec![0f64; capacity];
+                    check(digilap_operator_csr(
+                        op,
+                        drop,
+                        &mut nnz,
+                        row_ptr.as_mut_ptr(),
+                        row_ptr.len(),
+                        cols.as_mut_ptr(),
+                        vals.as_mut_ptr(),
+                        capacity,
+                    ));
+                }
+            }
+            10 if small => {
+                let mut size = 0;
+                check(digilap_operator_size(op, &mut size));
+                let g0: Vec<f64> = (0..b.len(size)).map(|_| b.f64()).collect();
+                let (tau, tolerance, iterations) = (b.f64(), b.f64(), usize::from(b.u8() % 40));
+                let mut done = 0;
+                with_buffer::<f64, _>(b.len(size), true, |p, l| {
+                    check(digilap_diffusion_step(
+                        op,
+                        g0.as_ptr(),
+                        g0.len(),
+                        tau,
+                        tolerance,
+                        iterations,
+                        p,
+                        l,
+                        &mut done,
+                    ));
+                });
+            }
+            11 if small => {
+                let sources: Vec<u32> = (0..usize::from(b.u8() % 3))
+                    .map(|_| b.u32() % (n as u32 + 2))
+                    .collect();
+                let tau = if b.u8() % 2 == 0 { 0.0 } else { b.f64() };
+                with_buffer::<f64, _>(b.len(n), true, |p, l| {
+                    let src = if sources.is_empty() {
+                        null()
+                    } else {
+                        sources.as_ptr()
+                    };
+                    check(digilap_geodesic_distance(
+                        op,
+                        normals,
+                        src,
+                        sources.len(),
+                        tau,
+                        p,
+                        l,
+                    ));
+                });
+            }
+            12 if n <= 300 => {
+                digilap_eigenpairs_free(pairs);
+                pairs = null_mut();
+                let k = usize::from(b.u8() % 6);
+                check(digilap_eigenpairs_compute(
+                    op,
+                    k,
+                    b.int(),
+                    b.f64(),
+                    &mut pairs,
+                ));
+                let (mut k, mut dim, mut residual) = (0, 0, 0.0);
+                check(digilap_eigenpairs_info(
+                    pairs,
+                    &mut k,
+                    &mut dim,
+                    &mut residual,
+                ));
+                with_buffer::<f64, _>(b.len(k), true, |p, l| {
+                    check(digilap_eigenpairs_values(pairs, p, l));
+                });
+                let index = usize::from(b.u8() % 8);
+                with_buffer::<f64, _>(b.len(dim), true, |p, l| {
+                    check(digilap_eigenpairs_vector(pairs, index, p, l));
+                });
+            }
+            13 => {
+                let mut dims = [0usize; 3];
+                let mut inside = 0;
+                check(digilap_volume_info(
+                    volume,
+                    if b.u8() % 4 == 0 {
+                        null_mut()
+                    } else {
+                        dims.as_mut_ptr()
+                    },
+                    &mut inside,
+                ));
+            }
+            _ => {}
+        }
+    }
+    digilap_eigenpairs_free(pairs);
+    digilap_operator_free(op);
+    digilap_measures_free(measures);
+    digilap_normals_free(normals);
+    digilap_mesh_free(mesh);
+    digilap_surface_free(surface);
+    digilap_volume_free(volume);
+    digilap_shape_free(shape);
+}
