@@ -39,8 +39,12 @@ if [ -z "$b" ]; then
 fi
 vg=(valgrind --quiet --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite
     --show-leak-kinds=definite)
+# The bunny examples (about 50 s each under valgrind) run under ASan above; set
+# DIGILAP_MEMCHECK_ALL=1 to run them here too.
 DIGILAP_DATA="$data" "${vg[@]}" "$b/abi_test" >/dev/null
-for example in sphere_convergence bunny; do
+examples=(sphere_convergence)
+[ "${DIGILAP_MEMCHECK_ALL:-0}" = 1 ] && examples+=(bunny)
+for example in "${examples[@]}"; do
     "${vg[@]}" "$b/example_c_$example" "$data/bunny-32.vol" >/dev/null
     "${vg[@]}" "$b/example_cpp_$example" "$data/bunny-32.vol" >/dev/null
 done
