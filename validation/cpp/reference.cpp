@@ -197,6 +197,13 @@ struct DoubleTraits : public OpenMesh::DefaultTraits {
     typedef OpenMesh::Vec3d Normal;
 };
 using TriMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
+
+// cot of the angle at the centre of the sector of `in` (the vertex `in` points to).
+double sector_cot(const TriMesh &m, TriMesh::HalfedgeHandle in) {
+    TriMesh::Normal v0, v1;
+    m.calc_sector_vectors(in, v0, v1);
+    return OpenMesh::dot(v0, v1) / OpenMesh::cross(v0, v1).norm();
+}
 }  // namespace
 
 struct OpenMeshMesh::Impl {
@@ -238,10 +245,7 @@ CotanMatrix OpenMeshMesh::cotan(bool mixed_voronoi) const {
         }
         // The corner opposite h is the centre of the sector of next(h): the angle between
         // next(next(h)) and opposite(next(h)).
-        const auto in = m.next_halfedge_handle(h);
-        TriMesh::Normal v0, v1;
-        m.calc_sector_vectors(in, v0, v1);
-        const double cot = OpenMesh::dot(v0, v1) / OpenMesh::cross(v0, v1).norm();
+        const double cot = sector_cot(m, m.next_halfedge_handle(h));
         const int i = m.from_vertex_handle(h).idx(), j = m.to_vertex_handle(h).idx();
         // Each halfedge adds its face's ½ cot to both directions of its edge.
         triplets.emplace_back(i, j, 0.5 * cot);
@@ -261,11 +265,7 @@ CotanMatrix OpenMeshMesh::cotan(bool mixed_voronoi) const {
         TriMesh::HalfedgeHandle corners[3] = {h0, m.next_halfedge_handle(h0),
                                               m.prev_halfedge_handle(h0)};
         double cots[3];
-        for (int k = 0; k < 3; ++k) {
-            TriMesh::Normal v0, v1;
-            m.calc_sector_vectors(corners[k], v0, v1);
-            cots[k] = OpenMesh::dot(v0, v1) / OpenMesh::cross(v0, v1).norm();
-        }
+        for (int k = 0; k < 3; ++k) cots[k] = sector_cot(m, corners[k]);
         int obtuse = -1;
         for (int k = 0; k < 3; ++k) {
             if (cots[k] < 0.0) obtuse = k;
