@@ -32,18 +32,19 @@ if(DIGILAP_CARGO_OFFLINE)
 endif()
 set(_shared "${_cargo_out}/libdigilap.so")
 set(_static "${_cargo_out}/libdigilap.a")
-add_custom_command(
-  OUTPUT "${_shared}" "${_static}"
+# A target, not an output rule: cargo runs on every build (it is incremental itself), so a
+# reused build tree never links a stale library after the Rust sources change.
+add_custom_target(digilap_cargo ALL
   COMMAND ${CMAKE_COMMAND} -E env "CARGO_TARGET_DIR=${_cargo_dir}"
           "${CARGO_EXECUTABLE}" ${_cargo_flags}
   # The SONAME's name, so that build-tree executables find the library through their RPATH.
   COMMAND ${CMAKE_COMMAND} -E create_symlink libdigilap.so
           "${_cargo_out}/libdigilap.so.${PROJECT_VERSION_MAJOR}"
+  BYPRODUCTS "${_shared}" "${_static}"
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
   COMMENT "cargo build --release --lib (digilap)"
   USES_TERMINAL
   VERBATIM)
-add_custom_target(digilap_cargo ALL DEPENDS "${_shared}" "${_static}")
 
 # Native libraries the Rust standard library needs when linked statically.
 set(_digilap_static_deps Threads::Threads ${CMAKE_DL_LIBS} m)
