@@ -277,6 +277,10 @@ void digilap_operator_free(digilap_operator *op);
 // Size `n` of the operator.
 digilap_status digilap_operator_size(const digilap_operator *op, size_t *n);
 
+// The kernel time `t` (length²) of a heat or heat-extrapolated operator (the extrapolated
+// one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
+digilap_status digilap_operator_time(const digilap_operator *op, double *t);
+
 // The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.
 digilap_status digilap_operator_weights(const digilap_operator *op, double *w, size_t len);
 

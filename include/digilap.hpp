@@ -293,6 +293,13 @@ public:
         detail::check(digilap_operator_size(get(), &n));
         return n;
     }
+    /// The kernel time t (length²) of a heat or heat-extrapolated operator (throws for the
+    /// other kinds).
+    double time() const {
+        double t = 0.0;
+        detail::check(digilap_operator_time(get(), &t));
+        return t;
+    }
     /// The weights w (M = diag(w)).
     std::vector<double> weights() const {
         std::vector<double> w(size());

@@ -282,6 +282,11 @@ pub fn c_abi(data: &[u8]) {
                 with_buffer::<f64, _>(b.len(size), true, |p, l| {
                     check(digilap_operator_weights(op, p, l));
                 });
+                let mut t = 0.0;
+                check(digilap_operator_time(
+                    op,
+                    if b.u8() % 4 == 0 { null_mut() } else { &mut t },
+                ));
                 let u: Vec<f64> = (0..b.len(size)).map(|_| b.f64()).collect();
                 with_buffer::<f64, _>(b.len(size), true, |p, l| {
                     check(digilap_operator_apply(op, u.as_ptr(), u.len(), p, l));

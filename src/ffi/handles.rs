@@ -54,6 +54,8 @@ pub struct digilap_operator {
     inner: Box<dyn LaplaceOperator>,
     /// The heat operator itself, for the heat method.
     kernel: Option<KernelOperator>,
+    /// The kernel time `t` (length²) of the heat kinds.
+    time: Option<f64>,
 }
 
 /// Eigenpairs of `(−M·L)x = λMx`. Immutable; shareable across threads.
@@ -642,7 +644,19 @@ pub extern "C" fn digilap_operator_new(
             }
             _ => (build_operator(kind, &inputs, &options)?, None),
         };
-        emit(out, digilap_operator { inner, kernel }, "out")
+        let time = match kind {
+            OperatorKind::Heat | OperatorKind::HeatExtrapolated => Some(t.at(s.h())?),
+            _ => None,
+        };
+        emit(
+            out,
+            digilap_operator {
+                inner,
+                kernel,
+                time,
+            },
+            "out",
+        )
     })
 }
 
@@ -659,6 +673,21 @@ pub extern "C" fn digilap_operator_size(
     n: *mut usize,
 ) -> digilap_status {
     guard(|| write_out(n, handle(op, "op")?.inner.len(), "n"))
+}
+
+/// The kernel time `t` (length²) of a heat or heat-extrapolated operator (the extrapolated
+/// one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
+#[no_mangle]
+pub extern "C" fn digilap_operator_time(
+    op: *const digilap_operator,
+    t: *mut f64,
+) -> digilap_status {
+    guard(|| {
+        let time = handle(op, "op")?
+            .time
+            .ok_or_else(|| FfiError::invalid("only heat operators have a kernel time"))?;
+        write_out(t, time, "t")
+    })
 }
 
 /// The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.

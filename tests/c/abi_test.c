@@ -95,6 +95,7 @@ int main(void) {
     EXPECT(digilap_operator_new(NULL, NULL, NULL, NULL, &params, &op), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_size(NULL, &n), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_weights(NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_time(NULL, NULL), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_apply(NULL, NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_csr(NULL, 0, &n, NULL, 0, NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_diffusion_step(NULL, NULL, 0, 0.1, 1e-10, 10, NULL, 0, NULL),
@@ -187,6 +188,10 @@ int main(void) {
     EXPECT(digilap_operator_new(surface, mesh, NULL, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op), DIGILAP_OK);
+    double t = 0;
+    EXPECT(digilap_operator_time(op, NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_time(op, &t), DIGILAP_OK);
+    CHECK(fabs(t - 0.1 * cbrt(0.2)) < 1e-15); /* the paper's t = 0.1·h^(1/3) */
     for (size_t i = 0; i < n; i++) u[i] = xyz[3 * i + 2];
     EXPECT(digilap_operator_apply(op, u, n - 1, lu, n), DIGILAP_BUFFER_TOO_SMALL);
     EXPECT(digilap_operator_apply(op, u, n, lu, n + 1), DIGILAP_BUFFER_TOO_SMALL);
@@ -264,6 +269,7 @@ int main(void) {
     EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_operator_weights(op, mu, n), DIGILAP_OK);
     CHECK(mu[0] == 1.0);
+    EXPECT(digilap_operator_time(op, &t), DIGILAP_INVALID_ARGUMENT);
     digilap_operator_free(op);
 
     /* A .vol file, when the data are there. */

@@ -95,6 +95,7 @@ _F = {
                          _c.POINTER(_P)),
     "operator_size": _sig("digilap_operator_size", _P, _SZ),
     "operator_weights": _sig("digilap_operator_weights", _P, _D, _c.c_size_t),
+    "operator_time": _sig("digilap_operator_time", _P, _D),
     "operator_apply": _sig("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
     "operator_csr": _sig("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _c.c_size_t, _U32,
                          _D, _c.c_size_t),
@@ -328,6 +329,13 @@ class Operator(_Handle):
         n = _c.c_size_t()
         _check(_F["operator_size"](self.handle, _c.byref(n)))
         self.size = n.value
+
+    @property
+    def time(self):
+        """The kernel time ``t`` (length²) of a heat or heat-extrapolated operator."""
+        t = _c.c_double()
+        _check(_F["operator_time"](self.handle, _c.byref(t)))
+        return t.value
 
     def weights(self):
         out = _np.empty(self.size)

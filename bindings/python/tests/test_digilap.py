@@ -37,6 +37,9 @@ def test_heat_operator_on_the_sphere(sphere):
     lz = heat.apply(z)
     assert np.linalg.norm(lz + 2 * z) / np.linalg.norm(2 * z) < 0.15  # Δz = −2z
     assert np.abs(heat.apply(np.ones(surface.size))).max() < 1e-9  # L·1 = 0
+    assert abs(heat.time - 0.1 * 0.1 ** (1 / 3)) < 1e-15  # the paper's t = 0.1·h^(1/3)
+    with pytest.raises(digilap.DigilapError):
+        digilap.Operator(surface, "combi").time
     # M·L is symmetric: the CSR with the weights.
     row_ptr, cols, vals = heat.csr(1e-12)
     w = heat.weights()
@@ -51,6 +54,7 @@ def test_eigenpairs_are_m_orthonormal(sphere):
     shape, surface, _, measures = sphere
     heat = digilap.Operator(surface, "heat", t=0.05, measures=measures, shape=shape)
     values, vectors, residual = digilap.eigenpairs(heat, 4)
+    assert heat.time == 0.05
     assert abs(values[0]) < 1e-9 and residual < 1e-7
     assert abs(values[3] - values[1]) < 1e-8 * values[1]  # the l = 1 triple
     gram = vectors.T @ (heat.weights()[:, None] * vectors)

@@ -1,0 +1,350 @@
+// vtkDigilapSurfaceFilter: VTK glue over digilap's C ABI (through digilap.hpp). The geometry
+// is digilap's; this file only maps image indices to physical coordinates and back.
+#include "vtkDigilapSurfaceFilter.h"
+
+#include <digilap.hpp>
+
+#include <vtkCellArray.h>
+#include <vtkDataArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkFieldData.h>
+#include <vtkIdTypeArray.h>
+#include <vtkImageData.h>
+#include <vtkInformation.h>
+#include <vtkInformationVector.h>
+#include <vtkMatrix3x3.h>
+#include <vtkObjectFactory.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+vtkStandardNewMacro(vtkDigilapSurfaceFilter);
+
+vtkDigilapSurfaceFilter::vtkDigilapSurfaceFilter()
+    : UpperThreshold(std::numeric_limits<double>::infinity()) {
+    this->SetNumberOfInputPorts(1);
+    this->SetNumberOfOutputPorts(1);
+    this->SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS,
+                                 vtkDataSetAttributes::SCALARS);
+}
+
+int vtkDigilapSurfaceFilter::FillInputPortInformation(int, vtkInformation *info) {
+    info->Set(vtkAlgorithm::INPUT_REQUIRED_DATA_TYPE(), "vtkImageData");
+    return 1;
+}
+
+namespace {
+
+/// A failure of the filter's own checks (digilap's failures are digilap::Error).
+struct FilterError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// Index-to-physical map of an image: x = origin + D·(h·(index)), D orthonormal.
+struct Frame {
+    double h = 0.0;
+    std::array<double, 3> origin{};
+    std::array<std::array<double, 3>, 3> direction{};  // row-major D
+    std::array<int, 3> extent_min{};
+    bool reflects = false;
+
+    /// Physical point of a digilap lattice point c (length units, mask index · h).
+    std::array<double, 3> point(const double *c) const {
+        std::array<double, 3> local{};
+        for (int a = 0; a < 3; ++a) local[a] = c[a] + h * extent_min[a];
+        return rotate(local.data(), origin);
+    }
+    /// D·v (+ offset).
+    std::array<double, 3> rotate(const double *v, std::array<double, 3> offset = {}) const {
+        for (int r = 0; r < 3; ++r)
+            for (int a = 0; a < 3; ++a) offset[r] += direction[r][a] * v[a];
+        return offset;
+    }
+};
+
+Frame image_frame(vtkImageData *image) {
+    Frame f;
+    const double *spacing = image->GetSpacing();
+    f.h = spacing[0];
+    if (!(f.h > 0.0) || !std::isfinite(f.h) ||
+        std::abs(spacing[1] - f.h) > 1e-9 * f.h || std::abs(spacing[2] - f.h) > 1e-9 * f.h) {
+        throw FilterError("digilap needs an isotropic positive spacing (one grid step h); got (" +
+                          std::to_string(spacing[0]) + ", " + std::to_string(spacing[1]) + ", " +
+                          std::to_string(spacing[2]) + "): resample the image first");
+    }
+    const double *origin = image->GetOrigin();
+    const int *extent = image->GetExtent();
+    vtkMatrix3x3 *d = image->GetDirectionMatrix();
+    for (int r = 0; r < 3; ++r) {
+        f.origin[r] = origin[r];
+        f.extent_min[r] = extent[2 * r];
+        for (int a = 0; a < 3; ++a) f.direction[r][a] = d->GetElement(r, a);
+    }
+    for (int r = 0; r < 3; ++r)
+        for (int s = 0; s < 3; ++s) {
+            double dot = 0.0;
+            for (int a = 0; a < 3; ++a) dot += f.direction[a][r] * f.direction[a][s];
+            if (std::abs(dot - (r == s ? 1.0 : 0.0)) > 1e-9) {
+                throw FilterError("the image's direction matrix is not orthonormal");
+            }
+        }
+    f.reflects = d->Determinant() < 0.0;
+    return f;
+}
+
+std::vector<std::uint8_t> inside_mask(vtkDataArray *values, double lower, double upper) {
+    const vtkIdType count = values->GetNumberOfTuples();
+    std::vector<std::uint8_t> mask(static_cast<std::size_t>(count));
+    for (vtkIdType i = 0; i < count; ++i) {
+        const double v = values->GetComponent(i, 0);
+        mask[static_cast<std::size_t>(i)] = (v >= lower && v <= upper) ? 1 : 0;
+    }
+    return mask;
+}
+
+vtkSmartPointer<vtkDoubleArray> point_array(const char *name, int components,
+                                            const std::vector<double> &values) {
+    auto array = vtkSmartPointer<vtkDoubleArray>::New();
+    array->SetName(name);
+    array->SetNumberOfComponents(components);
+    array->SetNumberOfTuples(static_cast<vtkIdType>(values.size() / components));
+    std::copy(values.begin(), values.end(), array->GetPointer(0));
+    return array;
+}
+
+bool is_heat(int kind) {
+    return kind == DIGILAP_OP_HEAT || kind == DIGILAP_OP_HEAT_EXTRAPOLATED;
+}
+
+}  // namespace
+
+int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector **inputVector,
+                                         vtkInformationVector *outputVector) {
+    vtkImageData *image = vtkImageData::GetData(inputVector[0], 0);
+    vtkPolyData *output = vtkPolyData::GetData(outputVector, 0);
+    if (!image || !output) {
+        vtkErrorMacro("vtkDigilapSurfaceFilter needs a vtkImageData input");
+        return 0;
+    }
+    try {
+        const Frame frame = image_frame(image);
+        int dims[3];
+        image->GetDimensions(dims);
+        vtkDataArray *values = this->GetInputArrayToProcess(0, inputVector);
+        if (!values || values->GetNumberOfTuples() != image->GetNumberOfPoints()) {
+            throw FilterError("no point-data array to threshold (set the input's scalars or "
+                              "SetInputArrayToProcess to a point array)");
+        }
+        if (std::isnan(this->LowerThreshold) || std::isnan(this->UpperThreshold)) {
+            throw FilterError("the thresholds must not be NaN");
+        }
+        const std::vector<std::uint8_t> mask =
+            inside_mask(values, this->LowerThreshold, this->UpperThreshold);
+        const std::size_t nx = static_cast<std::size_t>(dims[0]);
+        const std::size_t ny = static_cast<std::size_t>(dims[1]);
+        const std::size_t nz = static_cast<std::size_t>(dims[2]);
+        this->UpdateProgress(0.05);
+
+        const auto volume = digilap::Volume::from_mask(mask, nx, ny, nz, frame.h);
+        const digilap::Surface surface(volume, this->Adjacency == 0 ? DIGILAP_ADJACENCY_INTERIOR
+                                                                    : DIGILAP_ADJACENCY_EXTERIOR);
+        const std::size_t n = surface.size();
+        if (n == 0) {
+            throw FilterError("no voxel of the image is inside [" +
+                              std::to_string(this->LowerThreshold) + ", " +
+                              std::to_string(this->UpperThreshold) + "]");
+        }
+        const digilap::Mesh mesh(surface);
+        this->UpdateProgress(0.2);
+        if (this->NormalEstimator != TRIVIAL && this->NormalEstimator != INTEGRAL_INVARIANT) {
+            throw FilterError("NormalEstimator must be TRIVIAL or INTEGRAL_INVARIANT");
+        }
+        const auto normals = digilap::Normals::estimate(
+            surface, static_cast<digilap_estimator>(this->NormalEstimator),
+            this->IntegralInvariantRadius);
+        const digilap::Measures measures(surface, normals);
+        this->UpdateProgress(0.5);
+
+        // Geometry: physical points and normals, triangles (orientation kept under a
+        // reflecting direction matrix).
+        const std::vector<double> lattice = mesh.vertices();
+        auto points = vtkSmartPointer<vtkPoints>::New();
+        points->SetDataTypeToDouble();
+        points->SetNumberOfPoints(static_cast<vtkIdType>(n));
+        std::vector<double> physical(3 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto p = frame.point(&lattice[3 * i]);
+            std::copy(p.begin(), p.end(), &physical[3 * i]);
+            points->SetPoint(static_cast<vtkIdType>(i), p.data());
+        }
+        const std::vector<std::uint32_t> triangles = mesh.triangles();
+        auto polys = vtkSmartPointer<vtkCellArray>::New();
+        auto offsets = vtkSmartPointer<vtkIdTypeArray>::New();
+        auto connectivity = vtkSmartPointer<vtkIdTypeArray>::New();
+        const vtkIdType cells = static_cast<vtkIdType>(triangles.size() / 3);
+        offsets->SetNumberOfValues(cells + 1);
+        connectivity->SetNumberOfValues(static_cast<vtkIdType>(triangles.size()));
+        for (vtkIdType c = 0; c < cells; ++c) {
+            offsets->SetValue(c, 3 * c);
+            const std::uint32_t *t = &triangles[static_cast<std::size_t>(3 * c)];
+            connectivity->SetValue(3 * c, t[0]);
+            connectivity->SetValue(3 * c + 1, frame.reflects ? t[2] : t[1]);
+            connectivity->SetValue(3 * c + 2, frame.reflects ? t[1] : t[2]);
+        }
+        offsets->SetValue(cells, 3 * cells);
+        polys->SetData(offsets, connectivity);
+
+        std::vector<double> normal_values = normals.values(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const auto r = frame.rotate(&normal_values[3 * i]);
+            std::copy(r.begin(), r.end(), &normal_values[3 * i]);
+        }
+
+        auto result = vtkSmartPointer<vtkPolyData>::New();
+        result->SetPoints(points);
+        result->SetPolys(polys);
+        vtkPointData *pd = result->GetPointData();
+        pd->SetNormals(point_array("Normals", 3, normal_values));
+        pd->AddArray(point_array("Mu", 1, measures.values(n)));
+
+        // Operators, built only when an output needs them.
+        const bool laplacian = this->LaplacianInput != NONE;
+        const bool source = this->ComputeHeatDiffusion || this->ComputeGeodesicDistance;
+        if (source && (this->SourcePointId < 0 ||
+                       static_cast<std::size_t>(this->SourcePointId) >= n)) {
+            throw FilterError("SourcePointId " + std::to_string(this->SourcePointId) +
+                              " is not a point of the output (0 ≤ id < " + std::to_string(n) +
+                              ")");
+        }
+        if (this->Operator == DIGILAP_OP_MESH_PROJECTED) {
+            throw FilterError("MESH_PROJECTED needs an exact shape, which an image does not have");
+        }
+        auto params_for = [this](int kind) {
+            digilap::OperatorParams params(static_cast<digilap_operator_kind>(kind));
+            if (this->KernelTime > 0.0) {
+                params.time = DIGILAP_TIME_VALUE;
+                params.time_value = this->KernelTime;
+            } else if (std::isnan(this->KernelTime)) {
+                throw FilterError("KernelTime must not be NaN");
+            }
+            params.tolerance = this->KernelTolerance;
+            return params;
+        };
+        std::optional<digilap::Operator> op;
+        if (laplacian || this->ComputeHeatDiffusion) {
+            op.emplace(surface, params_for(this->Operator), &mesh, &measures);
+        }
+        this->UpdateProgress(0.6);
+        if (laplacian) {
+            std::vector<double> u(n);
+            if (this->LaplacianInput == COORDINATE) {
+                for (std::size_t i = 0; i < n; ++i)
+                    u[i] = physical[3 * i + static_cast<std::size_t>(this->LaplacianCoordinate)];
+            } else {
+                vtkDataArray *field =
+                    image->GetPointData()->GetArray(this->LaplacianArrayName.c_str());
+                if (!field) {
+                    throw FilterError("the input has no point-data array named '" +
+                                      this->LaplacianArrayName + "'");
+                }
+                // Surfel = (inside voxel p, outside voxel q = p + n_trivial): the mean of the
+                // two voxel values (q outside the image: p's value).
+                const std::vector<double> axis = surface.trivial_normals();
+                const long extent[3] = {static_cast<long>(nx), static_cast<long>(ny),
+                                        static_cast<long>(nz)};
+                auto voxel_id = [&](const long *v) -> vtkIdType {
+                    for (int a = 0; a < 3; ++a)
+                        if (v[a] < 0 || v[a] >= extent[a]) return -1;
+                    return static_cast<vtkIdType>(v[0] + extent[0] * (v[1] + extent[1] * v[2]));
+                };
+                for (std::size_t i = 0; i < n; ++i) {
+                    long p[3], q[3];
+                    for (int a = 0; a < 3; ++a) {
+                        const double k = axis[3 * i + a];
+                        p[a] = std::lround(lattice[3 * i + a] / frame.h - 0.5 * k);
+                        q[a] = p[a] + std::lround(k);
+                    }
+                    const vtkIdType ip = voxel_id(p), iq = voxel_id(q);
+                    const double vp = field->GetComponent(ip, 0);
+                    u[i] = iq < 0 ? vp : 0.5 * (vp + field->GetComponent(iq, 0));
+                }
+            }
+            pd->AddArray(point_array("Laplacian", 1, op->apply(u)));
+        }
+        this->UpdateProgress(0.7);
+        if (this->ComputeHeatDiffusion) {
+            double tau = this->DiffusionTime;
+            if (std::isnan(tau)) throw FilterError("DiffusionTime must not be NaN");
+            if (tau <= 0.0) {
+                if (!is_heat(this->Operator)) {
+                    throw FilterError("DiffusionTime ≤ 0 means the kernel time t, which only "
+                                      "the heat operators have: set DiffusionTime > 0");
+                }
+                tau = op->time();
+            }
+            const std::vector<double> w = op->weights();
+            std::vector<double> g0(n, 0.0);
+            const auto s = static_cast<std::size_t>(this->SourcePointId);
+            g0[s] = 1.0 / w[s];
+            pd->AddArray(point_array("HeatDiffusion", 1, op->diffusion_step(g0, tau)));
+        }
+        this->UpdateProgress(0.8);
+        std::optional<digilap::Operator> heat;
+        if (this->ComputeGeodesicDistance) {
+            const digilap::Operator *kernel = nullptr;
+            if (op && this->Operator == DIGILAP_OP_HEAT) {
+                kernel = &*op;
+            } else {
+                heat.emplace(surface, params_for(DIGILAP_OP_HEAT), &mesh, &measures);
+                kernel = &*heat;
+            }
+            const std::vector<std::uint32_t> sources{
+                static_cast<std::uint32_t>(this->SourcePointId)};
+            pd->AddArray(point_array("GeodesicDistance", 1, kernel->geodesic(normals, sources)));
+        }
+        const digilap::Operator *timed =
+            heat ? &*heat : (op && is_heat(this->Operator) ? &*op : nullptr);
+        if (timed) {
+            auto t = vtkSmartPointer<vtkDoubleArray>::New();
+            t->SetName("KernelTime");
+            t->InsertNextValue(timed->time());
+            result->GetFieldData()->AddArray(t);
+        }
+        output->ShallowCopy(result);
+        this->UpdateProgress(1.0);
+        return 1;
+    } catch (const digilap::Error &e) {
+        vtkErrorMacro("digilap: " << e.what() << " (status " << e.status() << ")");
+    } catch (const FilterError &e) {
+        vtkErrorMacro(<< e.what());
+    } catch (const std::bad_alloc &) {
+        vtkErrorMacro("out of memory");
+    }
+    output->Initialize();
+    return 0;
+}
+
+void vtkDigilapSurfaceFilter::PrintSelf(ostream &os, vtkIndent indent) {
+    this->Superclass::PrintSelf(os, indent);
+    os << indent << "Threshold: [" << this->LowerThreshold << ", " << this->UpperThreshold
+       << "]\n"
+       << indent << "Adjacency: " << (this->Adjacency == 0 ? "interior" : "exterior") << "\n"
+       << indent << "NormalEstimator: " << this->NormalEstimator
+       << " (radius " << this->IntegralInvariantRadius << ")\n"
+       << indent << "Operator: " << this->Operator << " (t " << this->KernelTime << ", ε "
+       << this->KernelTolerance << ")\n"
+       << indent << "LaplacianInput: " << this->LaplacianInput << " (coordinate "
+       << this->LaplacianCoordinate << ", array '" << this->LaplacianArrayName << "')\n"
+       << indent << "SourcePointId: " << this->SourcePointId << " (diffusion "
+       << this->ComputeHeatDiffusion << ", τ " << this->DiffusionTime << "; geodesic "
+       << this->ComputeGeodesicDistance << ")\n";
+}
