@@ -4,24 +4,32 @@
 # allocation; faer's gemm reserves a fixed 2 × L3 per thread, 960 MiB on this machine, so a
 # tighter malloc limit trips on a bounded, input-independent reservation). New corpus entries land in a scratch copy; a crash fails the run and leaves its
 # reproducer in fuzz/artifacts/<target>/ (commit it under fuzz/regressions/<target>/).
-# Needs cargo-fuzz (`cargo install cargo-fuzz`); stable Rust is enough with RUSTC_BOOTSTRAP=1
-# (cargo-fuzz passes -Z sanitizer flags).
+# Builds with plain cargo and the instrumentation flags cargo-fuzz passes (SanitizerCoverage as
+# libFuzzer expects it, AddressSanitizer, --cfg fuzzing), so CI needs no `cargo install`; the
+# layout stays cargo-fuzz's, so `cargo fuzz run <target>` works too. Stable Rust is enough with
+# RUSTC_BOOTSTRAP=1 (-Z sanitizer).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 seconds="${FUZZ_SECONDS:-60}"
 export RUSTC_BOOTSTRAP=1
 cd "$here"
 scratch="$(mktemp -d)"
-for target in vol_reader shape_spec c_abi; do
-    cargo fuzz build -O "$target"
-done
+host="$(rustc -vV | sed -n 's/^host: //p')"
+# --target keeps build scripts and proc-macros uninstrumented.
+RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
+-Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
+-Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Zsanitizer=address \
+-Cforce-frame-pointers" \
+    cargo build --locked --release --target "$host" --bins
+bin="$here/target/$host/release"
 # The three targets side by side (libFuzzer is single-threaded; 2 cores share 3 runs).
 pids=()
+for target in vol_reader shape_spec c_abi; do mkdir -p "artifacts/$target"; done
 for target in vol_reader shape_spec c_abi; do
     mkdir -p "$scratch/$target"
     cp -r "corpus/$target/." "$scratch/$target/" 2>/dev/null || true
-    cargo fuzz run -O "$target" "$scratch/$target" -- \
-        -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
+    "$bin/$target" "$scratch/$target" \
+        -artifact_prefix="$here/artifacts/$target/" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
         -max_len=4096 -print_final_stats=1 >"$scratch/$target.log" 2>&1 &
     pids+=($!)
 done

@@ -128,6 +128,53 @@ pub fn mosaic(images: &[RgbImage], columns: usize) -> Result<RgbImage> {
     })
 }
 
+/// The value range a colormap spans: `range` if given, else min..max of `values` (symmetric
+/// about 0 for [`Colormap::BlueWhiteRed`]), else 0..1. Non-finite values are ignored.
+pub fn color_range(
+    values: Option<&[f64]>,
+    colormap: Colormap,
+    range: Option<(f64, f64)>,
+) -> (f64, f64) {
+    match (values, range) {
+        (_, Some(r)) => r,
+        (Some(v), None) => {
+            let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+            let (a, b) = if finite.is_empty() {
+                (0.0, 1.0)
+            } else {
+                value_range(&finite)
+            };
+            if colormap == Colormap::BlueWhiteRed {
+                let m = a.abs().max(b.abs());
+                (-m, m)
+            } else {
+                (a, b)
+            }
+        }
+        (None, None) => (0.0, 1.0),
+    }
+}
+
+/// Per-vertex 8-bit RGB colours of `values` through `colormap` over `range` (default as in
+/// [`color_range`]); values outside the range are clamped, non-finite ones get the low end.
+/// `O(n)`.
+pub fn vertex_colors(
+    values: &[f64],
+    colormap: Colormap,
+    range: Option<(f64, f64)>,
+) -> Vec<[u8; 3]> {
+    let (lo, hi) = color_range(Some(values), colormap, range);
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    values
+        .iter()
+        .map(|&v| {
+            colormap
+                .color((v - lo) / span)
+                .map(|c| (c * 255.0).round() as u8)
+        })
+        .collect()
+}
+
 /// Renders `triangles` over `positions` (orthographic, fitted to the image). `values` (one per
 /// vertex) are mapped through `colormap` over `range` (default: min..max, or symmetric about 0
 /// for [`Colormap::BlueWhiteRed`]). Returns PNG bytes.
@@ -209,19 +256,7 @@ pub fn render_mesh_rgb(
         .iter()
         .map(|p| (w / 2.0 + (p[0] - cx) * scale, h / 2.0 - (p[1] - cy) * scale))
         .collect();
-    let (vmin, vmax) = match (values, range) {
-        (_, Some(r)) => r,
-        (Some(v), None) => {
-            let (a, b) = value_range(v);
-            if colormap == Colormap::BlueWhiteRed {
-                let m = a.abs().max(b.abs());
-                (-m, m)
-            } else {
-                (a, b)
-            }
-        }
-        (None, None) => (0.0, 1.0),
-    };
+    let (vmin, vmax) = color_range(values, colormap, range);
     let span = if vmax > vmin { vmax - vmin } else { 1.0 };
     let light = normalize([0.35, 0.5, 1.0]);
     let (wi, hi_) = (view.width, view.height);

@@ -87,6 +87,171 @@ fn export_writes_each_format() {
     assert!(text.contains("property float component\n"));
 }
 
+/// An ASCII PLY's vertex properties (names) and rows.
+fn read_ascii_ply(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let (header, body) = text.split_once("end_header\n").unwrap();
+    let mut names = Vec::new();
+    let mut count = 0;
+    let mut in_vertex = false;
+    for line in header.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            ["element", "vertex", n] => {
+                in_vertex = true;
+                count = n.parse().unwrap();
+            }
+            ["element", ..] => in_vertex = false,
+            ["property", _, name] if in_vertex => names.push(name.to_string()),
+            _ => {}
+        }
+    }
+    let rows = body
+        .lines()
+        .take(count)
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect();
+    (names, rows)
+}
+
+#[test]
+fn export_writes_meshlab_quality_colours_and_normals() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("g.ply");
+    let p = path.to_str().unwrap();
+    let v = json(&[
+        "export",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--out",
+        p,
+        "--ascii",
+        "--normals",
+        "exact",
+        "--measure",
+        "exact",
+        "--scalar",
+        "laplacian:z",
+        "--scalar",
+        "geodesic",
+        "--scalar",
+        "mu",
+        "--quality",
+        "laplacian",
+        "--colormap",
+        "blue-white-red",
+        "--json",
+    ]);
+    assert_eq!(v["vertices"], 1854);
+    assert_eq!(v["quality"], "laplacian");
+    assert_eq!(v["colormap"], "blue-white-red");
+    let (names, rows) = read_ascii_ply(&path);
+    let col = |n: &str| {
+        names
+            .iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    for n in [
+        "nx",
+        "ny",
+        "nz",
+        "red",
+        "green",
+        "blue",
+        "laplacian",
+        "geodesic",
+        "mu",
+    ] {
+        col(n);
+    }
+    assert_eq!(rows.len(), 1854);
+    let (x, nx, red, blue) = (col("x"), col("nx"), col("red"), col("blue"));
+    let (q, lap, geo, mu) = (col("quality"), col("laplacian"), col("geodesic"), col("mu"));
+    let mut area = 0.0;
+    let mut err2 = 0.0;
+    let mut ref2 = 0.0;
+    for r in &rows {
+        // Exact normals are the radial direction (float precision in the file).
+        let p = [r[x], r[x + 1], r[x + 2]];
+        let len = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        let dot: f64 = (0..3).map(|a| r[nx + a] * p[a] / len).sum();
+        assert!(dot > 0.999, "normal {dot}");
+        assert_eq!(r[q], r[lap]);
+        // Δz = −2z on the unit sphere; blue-white-red is symmetric about 0: L z < 0 (bottom
+        // half… top half) is blue, > 0 red.
+        err2 += (r[lap] + 2.0 * p[2] / len).powi(2);
+        ref2 += (2.0 * p[2] / len).powi(2);
+        if r[lap] < -1.0 {
+            assert!(r[blue] > r[red], "{r:?}");
+        } else if r[lap] > 1.0 {
+            assert!(r[red] > r[blue], "{r:?}");
+        }
+        assert!(r[geo] >= 0.0 && r[geo] < 3.6);
+        area += r[mu];
+    }
+    assert!((err2 / ref2).sqrt() < 0.25, "{}", (err2 / ref2).sqrt());
+    assert!((area - 4.0 * std::f64::consts::PI).abs() < 0.02 * 4.0 * std::f64::consts::PI);
+    // The source (default: the surfel of largest z) is the closest point of the geodesic field.
+    let top = rows
+        .iter()
+        .max_by(|a, b| a[x + 2].total_cmp(&b[x + 2]))
+        .unwrap();
+    let nearest = rows
+        .iter()
+        .min_by(|a, b| a[geo].total_cmp(&b[geo]))
+        .unwrap();
+    assert_eq!(top[x + 2], nearest[x + 2]);
+
+    // Heat diffusion conserves μ-mass; colours span the requested range.
+    let v = json(&[
+        "export",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--out",
+        p,
+        "--ascii",
+        "--measure",
+        "exact",
+        "--scalar",
+        "heat",
+        "--scalar",
+        "mu",
+        "--tau",
+        "0.05",
+        "--range",
+        "0,10",
+        "--json",
+    ]);
+    assert_eq!(v["quality"], "heat");
+    assert_eq!(v["color_range"], serde_json::json!([0.0, 10.0]));
+    let (names, rows) = read_ascii_ply(&path);
+    let heat = names.iter().position(|n| n == "heat").unwrap();
+    let mu = names.iter().position(|n| n == "mu").unwrap();
+    let mass: f64 = rows.iter().map(|r| r[heat] * r[mu]).sum();
+    assert!((mass - 1.0).abs() < 1e-6, "{mass}");
+
+    // Bad specs are errors.
+    for bad in [
+        vec!["--scalar", "nope"],
+        vec!["--scalar", "mu", "--scalar", "mu"],
+        vec!["--scalar", "mu", "--quality", "heat"],
+        vec!["--scalar", "mu", "--range", "1,0"],
+        vec!["--scalar", "laplacian"],
+        vec!["--scalar", "geodesic", "--source", "1,2"],
+    ] {
+        let mut args = vec!["export", "--shape", "sphere", "--h", "0.2", "--out", p];
+        args.extend(bad.iter());
+        let out = digilap(&args);
+        assert!(!out.status.success(), "{bad:?}");
+        assert!(!out.stderr.is_empty());
+    }
+}
+
 #[test]
 fn bad_input_is_a_message_and_a_nonzero_exit() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,9 +1,18 @@
 //! `digilap surface` and `digilap export`.
 
 use crate::input::InputArgs;
-use clap::Args;
+use crate::operator_args::{Measure, OperatorArgs};
+use clap::{Args, ValueEnum};
+use digilap::diffusion::implicit_step;
+use digilap::expr::Expr;
+use digilap::geodesic::{heat_method, GeodesicOptions};
 use digilap::mesh_io::{write_mesh, MeshFormat, PlyEncoding, VertexAttributes};
-use digilap::{DigitalSurface, DualMesh, Result};
+use digilap::operators::{
+    apply_to_vec, build_operator, KernelOperator, OperatorInputs, OperatorKind,
+};
+use digilap::render::{color_range, vertex_colors, Colormap};
+use digilap::shape::ImplicitShape;
+use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -27,9 +36,63 @@ pub struct ExportArgs {
     /// Write PLY as ASCII
     #[arg(long)]
     pub ascii: bool,
+    /// Per-vertex normals written to the file
+    #[arg(long, value_enum, default_value = "trivial")]
+    pub normals: Measure,
+    /// A per-vertex scalar (repeatable), written as a float property of its name: mu,
+    /// component, f:EXPR (a function of x, y, z), laplacian:EXPR (L·f, --operator),
+    /// geodesic (heat-method distance from --source), heat (one implicit step (I − τL)g = δ
+    /// from --source, --operator)
+    #[arg(long = "scalar", value_name = "SPEC")]
+    pub scalars: Vec<String>,
+    /// The scalar that becomes MeshLab's per-vertex quality and the colours (default: the
+    /// first --scalar)
+    #[arg(long, value_name = "NAME")]
+    pub quality: Option<String>,
+    /// Colormap of the per-vertex colours (none: no colours)
+    #[arg(long, value_enum, default_value = "viridis")]
+    pub colormap: ExportColormap,
+    /// Value range of the colormap (default: min..max; symmetric about 0 for blue-white-red)
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        value_name = "LO,HI"
+    )]
+    pub range: Option<Vec<f64>>,
+    /// Operator of laplacian: and heat: combi, cotan, mesh, mesh-projected, heat,
+    /// heat-extrapolated
+    #[arg(long, default_value = "heat")]
+    pub operator: String,
+    /// Source point of geodesic and heat; the nearest surfel is the source (default: the
+    /// surfel of largest z)
+    #[arg(
+        long = "source",
+        id = "source_point",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        value_name = "X,Y,Z"
+    )]
+    pub source_point: Option<Vec<f64>>,
+    /// Time τ of heat and of the geodesic's heat step (default: the kernel time t)
+    #[arg(long)]
+    pub tau: Option<f64>,
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
     /// Print one JSON object on stdout
     #[arg(long)]
     pub json: bool,
+}
+
+/// Colormaps of `digilap export`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExportColormap {
+    /// dark blue → green → yellow
+    Viridis,
+    /// blue → white → red, centred on 0 (signed values: Laplacians, eigenfunctions)
+    BlueWhiteRed,
+    /// no colour property
+    None,
 }
 
 pub fn surface(args: &SurfaceArgs) -> Result<()> {
@@ -90,6 +153,145 @@ pub fn surface(args: &SurfaceArgs) -> Result<()> {
     Ok(())
 }
 
+/// One per-vertex scalar of `digilap export`, by spec.
+enum ScalarSpec {
+    Mu,
+    Component,
+    Function(Expr),
+    Laplacian(Expr),
+    Geodesic,
+    Heat,
+}
+
+impl ScalarSpec {
+    fn parse(spec: &str) -> Result<ScalarSpec> {
+        let (head, rest) = match spec.split_once(':') {
+            Some((h, r)) => (h, Some(r)),
+            None => (spec, None),
+        };
+        let expr = |what: &str| -> Result<Expr> {
+            Expr::parse(rest.ok_or_else(|| {
+                Error::InvalidArgument(format!("--scalar {what}:EXPR needs a function"))
+            })?)
+        };
+        Ok(match (head, rest) {
+            ("mu", None) => ScalarSpec::Mu,
+            ("component", None) => ScalarSpec::Component,
+            ("f", _) => ScalarSpec::Function(expr("f")?),
+            ("laplacian", _) => ScalarSpec::Laplacian(expr("laplacian")?),
+            ("geodesic", None) => ScalarSpec::Geodesic,
+            ("heat", None) => ScalarSpec::Heat,
+            _ => {
+                return Err(Error::InvalidArgument(format!(
+                    "unknown --scalar '{spec}' (mu, component, f:EXPR, laplacian:EXPR, \
+                     geodesic, heat)"
+                )))
+            }
+        })
+    }
+
+    /// The PLY property name.
+    fn name(&self) -> &'static str {
+        match self {
+            ScalarSpec::Mu => "mu",
+            ScalarSpec::Component => "component",
+            ScalarSpec::Function(_) => "f",
+            ScalarSpec::Laplacian(_) => "laplacian",
+            ScalarSpec::Geodesic => "geodesic",
+            ScalarSpec::Heat => "heat",
+        }
+    }
+}
+
+/// What the scalars are computed from.
+struct ScalarContext<'a> {
+    args: &'a ExportArgs,
+    surface: &'a DigitalSurface,
+    mesh: &'a DualMesh,
+    shape: Option<&'a dyn ImplicitShape>,
+    normals: &'a [[f64; 3]],
+}
+
+impl ScalarContext<'_> {
+    fn measures(&self) -> Result<SurfelMeasures> {
+        let a = &self.args.operator_args;
+        a.measures(a.measure, self.surface, self.shape)
+    }
+
+    fn source(&self) -> Result<usize> {
+        let centroids = self.surface.centroids();
+        let empty = || Error::InvalidArgument("empty surface".into());
+        let target = match &self.args.source_point {
+            Some(s) if s.len() == 3 => [s[0], s[1], s[2]],
+            Some(_) => return Err(Error::InvalidArgument("--source takes X,Y,Z".into())),
+            None => {
+                let top = (0..centroids.len())
+                    .max_by(|&a, &b| centroids[a][2].total_cmp(&centroids[b][2]))
+                    .ok_or_else(empty)?;
+                centroids[top]
+            }
+        };
+        let d2 = |p: [f64; 3]| (0..3).map(|a| (p[a] - target[a]).powi(2)).sum::<f64>();
+        (0..centroids.len())
+            .min_by(|&a, &b| d2(centroids[a]).total_cmp(&d2(centroids[b])))
+            .ok_or_else(empty)
+    }
+
+    fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
+        let kind: OperatorKind = self.args.operator.parse()?;
+        let inputs = OperatorInputs {
+            surface: self.surface,
+            mesh: Some(self.mesh),
+            measures: Some(mu),
+            shape: self.shape,
+        };
+        build_operator(kind, &inputs, &self.args.operator_args.options()?)
+    }
+
+    fn values(&self, spec: &ScalarSpec) -> Result<Vec<f64>> {
+        let surface = self.surface;
+        Ok(match spec {
+            ScalarSpec::Mu => self.measures()?.values().to_vec(),
+            ScalarSpec::Component => {
+                let (_, labels) = surface.components();
+                labels.iter().map(|&l| f64::from(l)).collect()
+            }
+            ScalarSpec::Function(f) => (0..surface.len())
+                .map(|i| f.value(surface.centroid(i)))
+                .collect(),
+            ScalarSpec::Laplacian(f) => {
+                let u: Vec<f64> = (0..surface.len())
+                    .map(|i| f.value(surface.centroid(i)))
+                    .collect();
+                apply_to_vec(self.operator(&self.measures()?)?.as_ref(), &u)?
+            }
+            ScalarSpec::Geodesic => {
+                let mu = self.measures()?;
+                let t = self.args.operator_args.kernel_time()?.at(surface.h())?;
+                let evaluation = self.args.operator_args.options()?.evaluation;
+                let op = KernelOperator::heat(surface, &mu, t, evaluation)?;
+                let options = GeodesicOptions {
+                    tau: self.args.tau,
+                    ..GeodesicOptions::default()
+                };
+                heat_method(&op, self.normals, &[self.source()?], &options)?.distance
+            }
+            ScalarSpec::Heat => {
+                let mu = self.measures()?;
+                let op = self.operator(&mu)?;
+                let tau = match self.args.tau {
+                    Some(tau) => tau,
+                    None => self.args.operator_args.kernel_time()?.at(surface.h())?,
+                };
+                let source = self.source()?;
+                let mut g0 = vec![0.0; surface.len()];
+                g0[source] = 1.0 / op.weights()[source];
+                implicit_step(op.as_ref(), &g0, tau, 1e-10, 10_000)?.0
+            }
+        })
+    }
+}
+
 pub fn export(args: &ExportArgs) -> Result<()> {
     let start = Instant::now();
     let mut format = MeshFormat::from_path(&args.out)?;
@@ -98,16 +300,76 @@ pub fn export(args: &ExportArgs) -> Result<()> {
             format = MeshFormat::Ply(PlyEncoding::Ascii);
         }
     }
+    let specs: Vec<ScalarSpec> = args
+        .scalars
+        .iter()
+        .map(|s| ScalarSpec::parse(s))
+        .collect::<Result<_>>()?;
+    for (i, s) in specs.iter().enumerate() {
+        if specs[..i].iter().any(|o| o.name() == s.name()) {
+            return Err(Error::InvalidArgument(format!(
+                "--scalar {} given twice",
+                s.name()
+            )));
+        }
+    }
+    let quality_name = match (&args.quality, specs.first()) {
+        (Some(q), _) if specs.iter().any(|s| s.name() == q) => Some(q.as_str()),
+        (Some(q), _) => {
+            return Err(Error::InvalidArgument(format!(
+                "--quality {q} is not one of the --scalar names"
+            )))
+        }
+        (None, first) => first.map(|s| s.name()),
+    };
+    let range = match args.range.as_deref() {
+        None => None,
+        Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && lo < hi => Some((lo, hi)),
+        Some(_) => {
+            return Err(Error::InvalidArgument(
+                "--range takes LO,HI, finite with LO < HI".into(),
+            ))
+        }
+    };
     let input = args.input.load()?;
+    let shape = input.shape.as_deref();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let normals = surface.trivial_normals();
-    let (_, labels) = surface.components();
-    let component: Vec<f64> = labels.iter().map(|&l| f64::from(l)).collect();
+    let normal_field = args.operator_args.normals(args.normals, &surface, shape)?;
+    let normals = normal_field.as_slice();
+    let context = ScalarContext {
+        args,
+        surface: &surface,
+        mesh: &mesh,
+        shape,
+        normals,
+    };
+    let mut scalars: Vec<(&str, Vec<f64>)> = Vec::new();
+    if specs.is_empty() {
+        // The default file: trivial data MeshLab can select by (connected component).
+        scalars.push(("component", context.values(&ScalarSpec::Component)?));
+    }
+    for spec in &specs {
+        scalars.push((spec.name(), context.values(spec)?));
+    }
+    let quality = quality_name.and_then(|q| scalars.iter().find(|(n, _)| *n == q).cloned());
+    let colormap = match args.colormap {
+        ExportColormap::Viridis => Some(Colormap::Viridis),
+        ExportColormap::BlueWhiteRed => Some(Colormap::BlueWhiteRed),
+        ExportColormap::None => None,
+    };
+    let colors = match (&quality, colormap) {
+        (Some((_, q)), Some(c)) => Some(vertex_colors(q, c, range)),
+        _ => None,
+    };
+    let mut named: Vec<(&str, &[f64])> = scalars.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+    if let Some((_, q)) = &quality {
+        named.push(("quality", q.as_slice()));
+    }
     let attrs = VertexAttributes {
-        normals: Some(&normals),
-        colors: None,
-        scalars: vec![("component", &component)],
+        normals: Some(normals),
+        colors: colors.as_deref(),
+        scalars: named,
     };
     write_mesh(
         &args.out,
@@ -117,11 +379,27 @@ pub fn export(args: &ExportArgs) -> Result<()> {
         &attrs,
     )?;
     let seconds = start.elapsed().as_secs_f64();
+    let summary: serde_json::Map<String, serde_json::Value> = scalars
+        .iter()
+        .map(|(name, v)| {
+            let (lo, hi) = color_range(Some(v), Colormap::Viridis, None);
+            (name.to_string(), json!({"min": lo, "max": hi}))
+        })
+        .collect();
+    let color_span = match (&quality, colormap) {
+        (Some((_, q)), Some(c)) => Some(color_range(Some(q), c, range)),
+        _ => None,
+    };
     if args.json {
         let out = json!({
             "path": args.out.display().to_string(),
             "vertices": mesh.vertex_count(),
             "faces": mesh.triangles().len(),
+            "normals": args.normals.name(),
+            "scalars": summary,
+            "quality": quality.as_ref().map(|(n, _)| *n),
+            "colormap": color_span.map(|_| args.colormap.to_possible_value().map(|v| v.get_name().to_string())),
+            "color_range": color_span.map(|(a, b)| [a, b]),
             "seconds": seconds,
         });
         println!("{out}");
@@ -132,6 +410,16 @@ pub fn export(args: &ExportArgs) -> Result<()> {
             mesh.vertex_count(),
             mesh.triangles().len()
         );
+        for (name, v) in &scalars {
+            let (lo, hi) = color_range(Some(v), Colormap::Viridis, None);
+            println!("  {name:<10} [{lo:.6}, {hi:.6}]");
+        }
+        if let Some((name, _)) = &quality {
+            match color_span {
+                Some((a, b)) => println!("  quality = {name}, colours over [{a:.6}, {b:.6}]"),
+                None => println!("  quality = {name}, no colours"),
+            }
+        }
     }
     Ok(())
 }
