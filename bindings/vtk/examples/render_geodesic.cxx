@@ -135,6 +135,20 @@ int main(int argc, char **argv) {
     vtkNew<vtkWindowToImageFilter> grab;
     grab->SetInput(window);
     grab->ReadFrontBufferOff();
+    grab->Update();
+    // A render that drew nothing (no GL context, a broken pipeline) is a failure, not a PNG.
+    vtkDataArray *pixels = grab->GetOutput()->GetPointData()->GetScalars();
+    vtkIdType drawn = 0;
+    for (vtkIdType i = 0; i < pixels->GetNumberOfTuples(); ++i)
+        if (pixels->GetComponent(i, 0) < 250 || pixels->GetComponent(i, 1) < 250 ||
+            pixels->GetComponent(i, 2) < 250)
+            ++drawn;
+    const double coverage = static_cast<double>(drawn) / pixels->GetNumberOfTuples();
+    std::printf("the surface covers %.0f %% of the image\n", 100.0 * coverage);
+    if (coverage < 0.1 || coverage > 0.95) {
+        std::fprintf(stderr, "digilap_vtk_render: implausible render (%.3f covered)\n", coverage);
+        return 1;
+    }
     vtkNew<vtkPNGWriter> png;
     png->SetFileName(out.c_str());
     png->SetInputConnection(grab->GetOutputPort());
