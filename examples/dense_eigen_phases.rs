@@ -1,6 +1,7 @@
 //! Where the time of the dense eigendecomposition goes: faer's three phases (tridiagonalisation,
 //! tridiagonal divide and conquer, back-transformation) on the leading `N × N` block of the
-//! symmetric heat matrix of bunny-64 (t = 3, II radius 6), with the parameters given.
+//! symmetric heat matrix of bunny-64 (t = 3, II radius 6), with the parameters given, and
+//! digilap's blocked tridiagonalisation (`dense_eigen`) against faer's.
 //!
 //! ```sh
 //! cargo run --release --example dense_eigen_phases -- N [RECURSION_THRESHOLD]
@@ -25,7 +26,23 @@ fn main() {
     let op = KernelOperator::heat(&s, &mu, 3.0, KernelEvaluation::DEFAULT).unwrap();
     let n = size.min(op.len());
     let w = op.weights().to_vec();
+    let start = Instant::now();
     let csr = op.to_csr(0.0).unwrap();
+    println!(
+        "to_csr: {:.2} s ({} entries)",
+        start.elapsed().as_secs_f64(),
+        csr.vals.len()
+    );
+    if args.get(3).map(String::as_str) == Some("csr") {
+        let start = Instant::now();
+        let pairs = digilap::spectral::dense_eigenpairs(&op, Some(1), 0.0, 0);
+        println!(
+            "(dense_eigenpairs, k = 1: {:.2} s)",
+            start.elapsed().as_secs_f64()
+        );
+        drop(pairs);
+        return;
+    }
     let mut a = Mat::<f64>::zeros(n, n);
     for i in 0..n {
         for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
@@ -36,13 +53,30 @@ fn main() {
         }
     }
     let par = faer::get_global_parallelism();
+    if args.get(3).map(String::as_str) == Some("blocked") {
+        // digilap's pipeline alone.
+        let lower: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
+        let e = digilap::dense_eigen::symmetric_eigen(lower, n).unwrap();
+        let [r, d, b] = e.seconds;
+        println!(
+            "n = {n}: digilap blocked tridiagonalisation {r:.2} s, divide and conquer {d:.2} s, \
+             back-transformation {b:.2} s, total {:.2} s",
+            r + d + b
+        );
+        return;
+    }
+    let copy: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
     println!("n = {n}, parallelism {par:?}, recursion threshold {threshold}");
 
     // Phase 1: tridiagonalisation (Householder, blocked).
     let start = Instant::now();
     let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n, n);
     let mut householder = Mat::<f64>::zeros(bs, n - 1);
-    let mut mem = MemBuffer::new(tridiag::tridiag_in_place_scratch::<f64>(n, par, Default::default()));
+    let mut mem = MemBuffer::new(tridiag::tridiag_in_place_scratch::<f64>(
+        n,
+        par,
+        Default::default(),
+    ));
     tridiag::tridiag_in_place(
         a.as_mut(),
         householder.as_mut(),
@@ -52,10 +86,27 @@ fn main() {
     );
     let t1 = start.elapsed().as_secs_f64();
 
+    // Phase 1 again with digilap's blocked reduction (what `dense_eigenpairs` uses).
+    let start = Instant::now();
+    let mut blocked = copy;
+    let mut taus = vec![0.0; n - 1];
+    digilap::dense_eigen::tridiagonalize(&mut blocked, n, &mut taus, par);
+    let t1_blocked = start.elapsed().as_secs_f64();
+    let agree = (0..n)
+        .map(|k| (blocked[k * n + k] - a[(k, k)]).abs())
+        .fold(0.0f64, f64::max);
+    println!(
+        "tridiagonalisation: faer {t1:.2} s, digilap (blocked, panel {}) {t1_blocked:.2} s; \
+         max |diagonal difference| {agree:.2e}",
+        digilap::dense_eigen::PANEL
+    );
+
     // Phase 2: divide and conquer on the tridiagonal matrix.
     let start = Instant::now();
     let diag: Vec<f64> = (0..n).map(|i| a[(i, i)]).collect();
-    let sub: Vec<f64> = (0..n).map(|i| if i + 1 < n { a[(i + 1, i)] } else { 0.0 }).collect();
+    let sub: Vec<f64> = (0..n)
+        .map(|i| if i + 1 < n { a[(i + 1, i)] } else { 0.0 })
+        .collect();
     let mut values = vec![0.0; n];
     let mut u = Mat::<f64>::zeros(n, n);
     let params = SelfAdjointEvdParams {

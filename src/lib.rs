@@ -25,6 +25,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod convergence;
+pub mod dense_eigen;
 pub mod diffusion;
 pub mod digitize;
 pub mod dual_mesh;

@@ -223,11 +223,13 @@ fn apply_symmetric(
     Ok(())
 }
 
-/// All eigenpairs (or the first `k`) by dense diagonalisation of `S`.
+/// All eigenpairs (or the first `k`) by dense diagonalisation of `S` ([`crate::dense_eigen`]:
+/// blocked tridiagonalisation, faer's divide and conquer and back-transformation).
 ///
-/// `S` is assembled from [`LaplaceOperator::to_csr`] with `drop_tolerance` (kernel operators:
-/// entries with kernel factor below it are dropped and the diagonal rebalanced; 0 keeps all).
-/// `O(n³)` time, `3·8·n²` bytes; errors with [`Error::TooLarge`] above [`MAX_DENSE`].
+/// `S` comes from [`LaplaceOperator::symmetric_dense_lower`] with `drop_tolerance` (kernel
+/// operators: entries with kernel factor below it are dropped and the diagonal rebalanced; 0
+/// keeps all).
+/// `O(n³)` time, `2·8·n²` bytes; errors with [`Error::TooLarge`] above [`MAX_DENSE`].
 /// Residuals are measured for the first `check` pairs (one application each; the dense solver
 /// is backward stable, so the rest are at rounding level too).
 pub fn dense_eigenpairs(
@@ -249,32 +251,11 @@ pub fn dense_eigenpairs(
         )));
     }
     let sqrt_w = sqrt_weights(op)?;
-    let csr = op.to_csr(drop_tolerance)?;
-    let mut s = crate::error::try_zeroed_f64(n * n)?;
-    // Lower triangle of S_ij = −√(w_i/w_j)·L_ij, averaged with its mirror (symmetric in exact
-    // arithmetic).
-    for i in 0..n {
-        for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
-            let j = csr.cols[p] as usize;
-            let v = -sqrt_w[i] / sqrt_w[j] * csr.vals[p];
-            let (r, c) = if i >= j { (i, j) } else { (j, i) };
-            s[c * n + r] += if i == j { v } else { 0.5 * v };
-        }
-    }
-    drop(csr);
-    let eig = MatRef::from_column_major_slice(&s, n, n)
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| Error::InvalidArgument(format!("dense eigensolver failed: {e:?}")))?;
-    drop(s);
-    let u = eig.U();
-    let values: Vec<f64> = (0..k).map(|i| eig.S().column_vector()[i]).collect();
-    let mut vectors = crate::error::try_zeroed_f64(n * k)?;
-    for i in 0..k {
-        for (r, o) in vectors[i * n..(i + 1) * n].iter_mut().enumerate() {
-            *o = u[(r, i)];
-        }
-    }
-    drop(eig);
+    let s = op.symmetric_dense_lower(drop_tolerance)?;
+    let eig = crate::dense_eigen::symmetric_eigen(s, n)?;
+    let values = eig.values[..k].to_vec();
+    let mut vectors = eig.vectors;
+    vectors.truncate(n * k);
     finish(op, &sqrt_w, vectors, &values, check, 0, "dense")
 }
 

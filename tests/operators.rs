@@ -628,3 +628,52 @@ fn cotan_matrix_market_matches_the_exported_mesh() {
     }
     assert_eq!(entries.len(), checked + n);
 }
+
+/// The symmetric dense form `S = −W^{1/2} L W^{−1/2}` (lower triangle) of every operator equals
+/// the one built from its CSR, for the kernel operators' direct fill too, with and without a
+/// drop tolerance; `S` is symmetric PSD-consistent (`S·√w = 0`).
+#[test]
+fn symmetric_dense_form_matches_the_csr() {
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.25);
+    let mu = exact_measures(&s, &sphere);
+    for op in all_operators(&s, &sphere, &mu) {
+        for drop in [0.0, 1e-3] {
+            let n = op.len();
+            let dense = op.symmetric_dense_lower(drop).unwrap();
+            let csr = op.to_csr(drop).unwrap();
+            let w = op.weights();
+            let mut reference = vec![0.0; n * n];
+            for i in 0..n {
+                for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
+                    let j = csr.cols[p] as usize;
+                    if j <= i {
+                        reference[j * n + i] = -(w[i] / w[j]).sqrt() * csr.vals[p];
+                    }
+                }
+            }
+            let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (k, (a, b)) in dense.iter().zip(&reference).enumerate() {
+                let (r, c) = (k % n, k / n);
+                assert!(
+                    (a - b).abs() <= 1e-12 * scale,
+                    "{} drop {drop}: S[{r},{c}] = {a} vs {b}",
+                    op.name()
+                );
+                if r < c {
+                    assert_eq!(*a, 0.0);
+                }
+            }
+            // S·√w = 0 (L·1 = 0).
+            let sw: Vec<f64> = w.iter().map(|v| v.sqrt()).collect();
+            for r in 0..n {
+                let row: f64 = (0..n).map(|c| dense[r.min(c) * n + r.max(c)] * sw[c]).sum();
+                assert!(
+                    row.abs() <= 1e-10 * scale,
+                    "{}: (S√w)_{r} = {row}",
+                    op.name()
+                );
+            }
+        }
+    }
+}

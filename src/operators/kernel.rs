@@ -891,6 +891,43 @@ impl LaplaceOperator for KernelOperator {
         &self.weights
     }
 
+    /// Direct fill, no CSR: `S_ij = −c·K_ij·√(w_i w_j)` (exactly symmetric), `S_ii` = the kept
+    /// off-diagonal row sum `c·Σ_j K_ij w_j`. Two parallel passes over the pairs.
+    fn symmetric_dense_lower(&self, drop_tolerance: f64) -> Result<Vec<f64>> {
+        let drop = crate::error::ensure_finite("drop tolerance", drop_tolerance)?.max(0.0);
+        let n = self.len();
+        let sqrt_w = super::positive_sqrt_weights(&self.weights)?;
+        let kept = |i: usize, j: usize| {
+            let k = self.kernel(i, j);
+            if k >= drop {
+                k
+            } else {
+                0.0
+            }
+        };
+        let diagonal: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let s: f64 = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| kept(i, j) * self.weights[j])
+                    .sum();
+                self.c * s
+            })
+            .collect();
+        let mut s = crate::error::try_zeroed_f64(n * n)?;
+        if n == 0 {
+            return Ok(s);
+        }
+        s.par_chunks_mut(n).enumerate().for_each(|(c, column)| {
+            column[c] = diagonal[c];
+            for (r, o) in column.iter_mut().enumerate().skip(c + 1) {
+                *o = -self.c * kept(r, c) * sqrt_w[r] * sqrt_w[c];
+            }
+        });
+        Ok(s)
+    }
+
     fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix> {
         let drop = crate::error::ensure_finite("drop tolerance", drop_tolerance)?.max(0.0);
         let n = self.len();

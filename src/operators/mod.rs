@@ -64,6 +64,28 @@ pub trait LaplaceOperator: Send + Sync {
     /// diagonal to minus the kept off-diagonals, so that rows still sum to zero.
     fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix>;
 
+    /// The lower triangle, column-major `n × n` (entry `(r, c)`, `r ≥ c`, at `c·n + r`; the strict
+    /// upper triangle is 0), of the symmetric form `S = −W^{1/2} L W^{−1/2}` (`W = diag(w)`,
+    /// positive weights): `S` is positive semi-definite with the eigenvalues of `−L`. Entries
+    /// as in [`to_csr`](Self::to_csr) with `drop_tolerance`. `O(n²)` time and `8n²` bytes.
+    /// The default goes through [`to_csr`](Self::to_csr) and averages `S_ij` with its mirror
+    /// (equal in exact arithmetic).
+    fn symmetric_dense_lower(&self, drop_tolerance: f64) -> Result<Vec<f64>> {
+        let n = self.len();
+        let sqrt_w = positive_sqrt_weights(self.weights())?;
+        let csr = self.to_csr(drop_tolerance)?;
+        let mut s = crate::error::try_zeroed_f64(n * n)?;
+        for i in 0..n {
+            for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
+                let j = csr.cols[p] as usize;
+                let v = -sqrt_w[i] / sqrt_w[j] * csr.vals[p];
+                let (r, c) = if i >= j { (i, j) } else { (j, i) };
+                s[c * n + r] += if i == j { v } else { 0.5 * v };
+            }
+        }
+        Ok(s)
+    }
+
     /// Whether the matrix has `O(n)` entries (`combi`, `cotan`): sparse factorisations pay off.
     fn is_sparse(&self) -> bool {
         false
@@ -71,6 +93,17 @@ pub trait LaplaceOperator: Send + Sync {
 }
 
 /// Checks the lengths and finiteness of an `apply` call.
+/// `√w` of positive, finite weights (an error names the first bad one).
+pub(crate) fn positive_sqrt_weights(w: &[f64]) -> Result<Vec<f64>> {
+    match w.iter().position(|&v| !(v > 0.0 && v.is_finite())) {
+        Some(i) => Err(crate::error::Error::InvalidArgument(format!(
+            "weight {i} is {}: the symmetric form needs positive weights",
+            w[i]
+        ))),
+        None => Ok(w.iter().map(|v| v.sqrt()).collect()),
+    }
+}
+
 pub(crate) fn check_apply(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
     if u.len() != n || out.len() != n {
         return Err(Error::InvalidArgument(format!(

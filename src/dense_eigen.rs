@@ -1,0 +1,505 @@
+//! Dense symmetric eigendecomposition `A = U Λ Uᵀ` (all pairs), for [`crate::spectral`].
+//!
+//! Three phases: a blocked Householder tridiagonalisation `A = Q T Qᵀ` written here, faer's
+//! divide and conquer on `T`, and faer's blocked back-transformation `U = Q Z`.
+//!
+//! Why not faer's `self_adjoint_eigen` as a whole: its tridiagonalisation is unblocked (each
+//! column applies its rank-2 update to the whole trailing matrix, fused with the next
+//! matrix-vector product), so every column reads *and writes* the trailing triangle. Once the
+//! matrix outgrows the cache that is memory-bound: on the 13 236-surfel bunny it took 383 s of
+//! 464 s (`examples/dense_eigen_phases`), against 205 s for this reduction. Here, as in LAPACK's
+//! `dsytrd`/`dlatrd`, the trailing matrix is read-only inside a panel of [`PANEL`] columns
+//! (the panel's earlier reflectors enter each product as two thin corrections) and is updated
+//! once per panel by one rank-2·[`PANEL`] product (BLAS-3, faer's triangular `matmul`), which
+//! halves the memory traffic of the dominant phase. The symmetric products run on two
+//! interleaved column sets, one accumulator each, with an AVX2+FMA kernel when the CPU has it.
+//!
+//! Cost: `4n³/3` flops for the reduction (half of them in the memory-bound products), about
+//! `2n³` for the back-transformation, `O(n³)` at most for divide and conquer (less with
+//! deflation); memory `2n²` doubles (the matrix and the eigenvectors) plus `O(n·PANEL)`.
+
+use crate::error::{try_zeroed_f64, Error, Result};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
+use faer::linalg::householder;
+use faer::linalg::matmul::triangular::{matmul, BlockStructure};
+use faer::prelude::{Reborrow, ReborrowMut};
+use faer::{Accum, Auto, ColMut, ColRef, Conj, MatMut, MatRef, Par};
+
+/// Columns per panel of the blocked reduction (the rank of each trailing update).
+pub const PANEL: usize = 32;
+
+/// Reduces the symmetric `n × n` matrix whose **lower triangle** is stored column-major in `a`
+/// to tridiagonal form `A = Q T Qᵀ`, in faer's layout: on return `a[k + k·n]` is `T_kk`,
+/// `a[k+1 + k·n]` is `T_{k+1,k}`, and `a[k+2.. + k·n]` holds the essential part of the
+/// Householder vector `v_k = (1, …)` of `H_k = I − v_k v_kᵀ / taus[k]` (faer's convention,
+/// `τ = 1/τ_LAPACK`), `Q = H_0 H_1 ⋯ H_{n−2}`. The strict upper triangle is not read.
+/// `taus` has length `n − 1` (empty for `n ≤ 1`).
+pub fn tridiagonalize(a: &mut [f64], n: usize, taus: &mut [f64], par: Par) {
+    assert_eq!(a.len(), n * n, "matrix buffer");
+    assert_eq!(taus.len(), n.saturating_sub(1), "tau buffer");
+    if n < 2 {
+        return;
+    }
+    let mut v = vec![0.0; n * PANEL];
+    let mut w = vec![0.0; n * PANEL];
+    // [V W] and [W V] of the trailing rows, contiguous for the rank-2nb update.
+    let mut x = vec![0.0; n * 2 * PANEL];
+    let mut y = vec![0.0; n * 2 * PANEL];
+    let mut coef = [0.0; 2 * PANEL];
+    let mut k0 = 0;
+    while k0 + 1 < n {
+        let nb = PANEL.min(n - 1 - k0);
+        for i in 0..nb {
+            let j = k0 + i;
+            // The column, brought up to date with the panel's earlier reflectors.
+            {
+                let col = &mut a[j * n + j..(j + 1) * n];
+                for p in 0..i {
+                    let (vp, wp) = (&v[p * n + j..(p + 1) * n], &w[p * n + j..(p + 1) * n]);
+                    let (vj, wj) = (vp[0], wp[0]);
+                    for ((c, &x), &y) in col.iter_mut().zip(vp).zip(wp) {
+                        *c -= x * wj + y * vj;
+                    }
+                }
+            }
+            // Its reflector, from rows j+1…n−1.
+            let tau = {
+                let (head, tail) = a[j * n + j + 1..(j + 1) * n].split_first_mut().unwrap();
+                let info =
+                    householder::make_householder_in_place(head, ColMut::from_slice_mut(tail));
+                info.tau
+            };
+            taus[j] = tau;
+            let (vi, wi) = (&mut v[i * n..(i + 1) * n], &mut w[i * n..(i + 1) * n]);
+            vi[..=j].fill(0.0);
+            vi[j + 1] = 1.0;
+            vi[j + 2..].copy_from_slice(&a[j * n + j + 2..(j + 1) * n]);
+            // w = A22·v with A22 = a[j+1.., j+1..] (not yet updated by this panel) …
+            wi[..=j].fill(0.0);
+            symmetric_product(a, n, j + 1, &vi[j + 1..], &mut wi[j + 1..], par);
+            // … minus the panel's earlier rank-2 terms: (V Wᵀ + W Vᵀ) v.
+            let m = j + 1;
+            for p in 0..i {
+                let (vp, wp) = (&v[p * n + m..(p + 1) * n], &w[p * n + m..(p + 1) * n]);
+                let vi = &v[i * n + m..(i + 1) * n];
+                coef[2 * p] = dot(wp, vi);
+                coef[2 * p + 1] = dot(vp, vi);
+            }
+            for p in 0..i {
+                let (cw, cv) = (coef[2 * p], coef[2 * p + 1]);
+                let (vw, rest) = w.split_at_mut(i * n);
+                let wi = &mut rest[m..n];
+                let (vp, wp) = (&v[p * n + m..(p + 1) * n], &vw[p * n + m..(p + 1) * n]);
+                for ((o, &x), &y) in wi.iter_mut().zip(vp).zip(wp) {
+                    *o -= x * cw + y * cv;
+                }
+            }
+            // w ← w/τ − ½ (wᵀv)/τ² · v (LAPACK's w = τw − ½τ²(wᵀv)v with τ_LAPACK = 1/τ).
+            let (vi, wi) = (&v[i * n + m..(i + 1) * n], &mut w[i * n + m..(i + 1) * n]);
+            let inv = 1.0 / tau;
+            wi.iter_mut().for_each(|x| *x *= inv);
+            let alpha = -0.5 * inv * dot(wi, vi);
+            for (o, &x) in wi.iter_mut().zip(vi) {
+                *o += alpha * x;
+            }
+        }
+        // The trailing matrix: A22 −= V Wᵀ + W Vᵀ = [V W]·[W V]ᵀ (lower triangle), one rank-2nb
+        // pass.
+        let k1 = k0 + nb;
+        let m = n - k1;
+        if m > 0 {
+            for q in 0..nb {
+                let (vq, wq) = (&v[q * n + k1..(q + 1) * n], &w[q * n + k1..(q + 1) * n]);
+                x[q * m..(q + 1) * m].copy_from_slice(vq);
+                x[(nb + q) * m..(nb + q + 1) * m].copy_from_slice(wq);
+                y[q * m..(q + 1) * m].copy_from_slice(wq);
+                y[(nb + q) * m..(nb + q + 1) * m].copy_from_slice(vq);
+            }
+            let dst =
+                MatMut::from_column_major_slice_with_stride_mut(&mut a[k1 * n + k1..], m, m, n);
+            matmul(
+                dst,
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                MatRef::from_column_major_slice(&x[..2 * nb * m], m, 2 * nb),
+                BlockStructure::Rectangular,
+                MatRef::from_column_major_slice(&y[..2 * nb * m], m, 2 * nb).transpose(),
+                BlockStructure::Rectangular,
+                -1.0,
+                par,
+            );
+        }
+        k0 = k1;
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// `y = A22 · x` for the symmetric trailing block `A22 = a[s.., s..]` (lower triangle, column
+/// stride `n`), `x`, `y` of length `n − s`. Two threads take the two column ranges that split
+/// the triangle's work in half, each with its own accumulator.
+fn symmetric_product(a: &[f64], n: usize, s: usize, x: &[f64], y: &mut [f64], par: Par) {
+    let m = n - s;
+    const BLOCK: usize = 64;
+    let threads = match par {
+        Par::Seq => 1,
+        Par::Rayon(t) => t.get().min(2),
+    };
+    if threads < 2 || m < 512 {
+        y.fill(0.0);
+        product_block(a, n, s, 0, m, x, y);
+        return;
+    }
+    // Columns [0, split) and [split, m) hold equal halves of the triangle's work:
+    // m·c − c²/2 = m²/4 at c = m(1 − 1/√2).
+    let split = ((m as f64 * (1.0 - std::f64::consts::FRAC_1_SQRT_2)) as usize / BLOCK * BLOCK)
+        .clamp(BLOCK, m);
+    let mut other = vec![0.0; m];
+    let part = |lo: usize, hi: usize, out: &mut [f64]| {
+        out.fill(0.0);
+        let mut c = lo;
+        while c < hi {
+            product_block(a, n, s, c, (c + BLOCK).min(hi), x, out);
+            c += BLOCK;
+        }
+    };
+    rayon::join(|| part(0, split, y), || part(split, m, &mut other));
+    for (o, t) in y.iter_mut().zip(&other) {
+        *o += t;
+    }
+}
+
+/// Adds the contribution of columns `c0..c1` (relative to `s`) of the symmetric block to `y`:
+/// the lower part of each column times `x_c` and, by symmetry, its dot with `x` into `y_c`.
+fn product_block(a: &[f64], n: usize, s: usize, c0: usize, c1: usize, x: &[f64], y: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            unsafe { product_block_avx2(a, n, s, c0, c1, x, y) };
+            return;
+        }
+    }
+    product_block_portable::<false>(a, n, s, c0, c1, x, y)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn product_block_avx2(
+    a: &[f64],
+    n: usize,
+    s: usize,
+    c0: usize,
+    c1: usize,
+    x: &[f64],
+    y: &mut [f64],
+) {
+    product_block_portable::<true>(a, n, s, c0, c1, x, y)
+}
+
+/// `a·b + c`, fused (one rounding) when `FUSED` (only with FMA enabled: otherwise `mul_add`
+/// is a slow library call).
+#[inline(always)]
+fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// Four columns at a time: each row of the four is read once, updates `y_r` once and feeds
+/// four dot products (written so that LLVM vectorises it for the enabled target features).
+#[inline(always)]
+fn product_block_portable<const FUSED: bool>(
+    a: &[f64],
+    n: usize,
+    s: usize,
+    c0: usize,
+    c1: usize,
+    x: &[f64],
+    y: &mut [f64],
+) {
+    let m = n - s;
+    let col = |c: usize| &a[(s + c) * n + s..(s + c + 1) * n];
+    let mut c = c0;
+    while c + 4 <= c1 {
+        let (k0, k1, k2, k3) = (col(c), col(c + 1), col(c + 2), col(c + 3));
+        let (x0, x1, x2, x3) = (x[c], x[c + 1], x[c + 2], x[c + 3]);
+        // The 4×4 diagonal block (lower triangle).
+        let mut d = [0.0; 4];
+        for r in c..c + 4 {
+            let row = [k0[r], k1[r], k2[r], k3[r]];
+            for (q, &arq) in row.iter().enumerate().take(r - c + 1) {
+                let cq = c + q;
+                if r == cq {
+                    y[r] += arq * x[r];
+                } else {
+                    y[r] += arq * x[cq];
+                    d[q] += arq * x[r];
+                }
+            }
+        }
+        // Rows below, four columns at once.
+        let start = c + 4;
+        let (k0, k1, k2, k3) = (&k0[start..m], &k1[start..m], &k2[start..m], &k3[start..m]);
+        let (xs, ys) = (&x[start..m], &mut y[start..m]);
+        let rows = ys.len();
+        let (k0, k1, k2, k3, xs) = (
+            &k0[..rows],
+            &k1[..rows],
+            &k2[..rows],
+            &k3[..rows],
+            &xs[..rows],
+        );
+        let mut acc = [[0.0f64; 4]; 4];
+        let body = rows / 4 * 4;
+        for (((((yc, c0), c1), c2), c3), xc) in ys[..body]
+            .chunks_exact_mut(4)
+            .zip(k0[..body].chunks_exact(4))
+            .zip(k1[..body].chunks_exact(4))
+            .zip(k2[..body].chunks_exact(4))
+            .zip(k3[..body].chunks_exact(4))
+            .zip(xs[..body].chunks_exact(4))
+        {
+            for l in 0..4 {
+                let (a0, a1, a2, a3) = (c0[l], c1[l], c2[l], c3[l]);
+                let m = madd::<FUSED>;
+                yc[l] = m(a3, x3, m(a2, x2, m(a1, x1, m(a0, x0, yc[l]))));
+                let xi = xc[l];
+                acc[0][l] = m(a0, xi, acc[0][l]);
+                acc[1][l] = m(a1, xi, acc[1][l]);
+                acc[2][l] = m(a2, xi, acc[2][l]);
+                acc[3][l] = m(a3, xi, acc[3][l]);
+            }
+        }
+        for i in body..rows {
+            let (a0, a1, a2, a3) = (k0[i], k1[i], k2[i], k3[i]);
+            ys[i] += a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3;
+            let xi = xs[i];
+            d[0] += a0 * xi;
+            d[1] += a1 * xi;
+            d[2] += a2 * xi;
+            d[3] += a3 * xi;
+        }
+        for q in 0..4 {
+            y[c + q] += d[q] + acc[q].iter().sum::<f64>();
+        }
+        c += 4;
+    }
+    while c < c1 {
+        let k = col(c);
+        let xc = x[c];
+        y[c] += k[c] * xc;
+        let (ks, xs) = (&k[c + 1..m], &x[c + 1..m]);
+        let ys = &mut y[c + 1..m];
+        let mut d = 0.0;
+        for ((o, &akc), &xi) in ys.iter_mut().zip(ks).zip(xs) {
+            *o += akc * xc;
+            d += akc * xi;
+        }
+        y[c] += d;
+        c += 1;
+    }
+}
+
+/// All eigenpairs of a dense symmetric matrix, with the time of each phase.
+#[derive(Clone, Debug)]
+pub struct SymmetricEigen {
+    /// Eigenvalues in increasing order.
+    pub values: Vec<f64>,
+    /// Orthonormal eigenvectors, column-major `n × n` (column `i` for `values[i]`).
+    pub vectors: Vec<f64>,
+    /// Seconds spent in the tridiagonalisation, the divide and conquer and the
+    /// back-transformation.
+    pub seconds: [f64; 3],
+}
+
+/// All eigenpairs of the symmetric `n × n` matrix whose lower triangle is stored column-major in
+/// `a` (consumed: overwritten by the reduction); the strict upper triangle is not read.
+pub fn symmetric_eigen(mut a: Vec<f64>, n: usize) -> Result<SymmetricEigen> {
+    if a.len() != n * n {
+        return Err(Error::InvalidArgument(format!(
+            "matrix buffer of {} entries for n = {n}",
+            a.len()
+        )));
+    }
+    let par = faer::get_global_parallelism();
+    let mut taus = vec![0.0; n.saturating_sub(1)];
+    let start = std::time::Instant::now();
+    tridiagonalize(&mut a, n, &mut taus, par);
+    let reduction = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    let diag: Vec<f64> = (0..n).map(|k| a[k * n + k]).collect();
+    let sub: Vec<f64> = (0..n)
+        .map(|k| if k + 1 < n { a[k * n + k + 1] } else { 0.0 })
+        .collect();
+    let mut values = vec![0.0; n];
+    let mut u = try_zeroed_f64(n * n)?;
+    let params: SelfAdjointEvdParams = Auto::<f64>::auto();
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n, n).max(1);
+    let scratch =
+        evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, params.into());
+    let mut mem = MemBuffer::try_new(scratch)
+        .map_err(|_| Error::TooLarge(format!("eigensolver workspace for n = {n}")))?;
+    evd::tridiagonal_self_adjoint_evd(
+        ColRef::from_slice(&diag).as_diagonal(),
+        ColRef::from_slice(&sub).as_diagonal(),
+        ColMut::from_slice_mut(&mut values).as_diagonal_mut(),
+        Some(MatMut::from_column_major_slice_mut(&mut u, n, n)),
+        par,
+        MemStack::new(&mut mem),
+        params.into(),
+    )
+    .map_err(|e| Error::InvalidArgument(format!("tridiagonal eigensolver failed: {e:?}")))?;
+    let divide_conquer = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    if n > 1 {
+        // Q's blocked (compact WY) factors from the taus, as faer's own reduction leaves them.
+        let m = n - 1;
+        let reflectors = MatRef::from_column_major_slice_with_stride(&a[1..], m, m, n);
+        let mut factor = try_zeroed_f64(bs * m)?;
+        let mut factor = MatMut::from_column_major_slice_mut(&mut factor, bs, m);
+        let mut j = 0;
+        while j < m {
+            let b = bs.min(m - j);
+            let mut block = factor.rb_mut().submatrix_mut(0, j, b, b);
+            for k in 0..b {
+                block[(k, k)] = taus[j + k];
+            }
+            householder::upgrade_householder_factor(
+                block,
+                reflectors.submatrix(j, j, m - j, b),
+                b,
+                1,
+                par,
+            );
+            j += b;
+        }
+        let mut uu = MatMut::from_column_major_slice_mut(&mut u, n, n);
+        householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
+            reflectors,
+            factor.rb(),
+            Conj::No,
+            uu.rb_mut().subrows_mut(1, m),
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
+    Ok(SymmetricEigen {
+        values,
+        vectors: u,
+        seconds: [reduction, divide_conquer, start.elapsed().as_secs_f64()],
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::{Mat, Side};
+
+    /// A symmetric test matrix with clustered and repeated eigenvalues (a graph Laplacian of a
+    /// ring plus a smooth dense part).
+    fn matrix(n: usize) -> Vec<f64> {
+        let mut a = vec![f64::NAN; n * n]; // the strict upper triangle must not be read
+        for j in 0..n {
+            for i in j..n {
+                let d = (i - j).min(n - (i - j)) as f64;
+                let ring = if i == j {
+                    2.0
+                } else if d == 1.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                a[j * n + i] = ring + 0.3 * (-d * d / 50.0).exp() * ((i * j) % 7) as f64 / 7.0;
+            }
+        }
+        a
+    }
+
+    fn full(a: &[f64], n: usize) -> Mat<f64> {
+        Mat::from_fn(
+            n,
+            n,
+            |i, j| if i >= j { a[j * n + i] } else { a[i * n + j] },
+        )
+    }
+
+    #[test]
+    fn matches_faer_and_reconstructs() {
+        for n in [1, 2, 3, 5, 33, 64, 97, 300, 700] {
+            let a = matrix(n);
+            let reference = full(&a, n).self_adjoint_eigen(Side::Lower).unwrap();
+            let SymmetricEigen {
+                values, vectors, ..
+            } = symmetric_eigen(a.clone(), n).unwrap();
+            let scale = values.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                let r = reference.S().column_vector()[i];
+                assert!(
+                    (values[i] - r).abs() <= 1e-12 * scale,
+                    "n {n}, λ_{i}: {} vs {r}",
+                    values[i]
+                );
+                if i > 0 {
+                    assert!(values[i] >= values[i - 1]);
+                }
+            }
+            // A U = U Λ and Uᵀ U = I.
+            let u = MatRef::from_column_major_slice(&vectors, n, n);
+            let au = full(&a, n) * u;
+            let gram = u.transpose() * u;
+            for j in 0..n {
+                for i in 0..n {
+                    let res = au[(i, j)] - u[(i, j)] * values[j];
+                    assert!(res.abs() <= 1e-11 * scale, "n {n}: residual {res}");
+                    let id = if i == j { 1.0 } else { 0.0 };
+                    assert!(
+                        (gram[(i, j)] - id).abs() <= 1e-11,
+                        "n {n}: gram {}",
+                        gram[(i, j)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn symmetric_product_matches_the_naive_product() {
+        let n = 777;
+        let a = matrix(n);
+        let dense = full(&a, n);
+        for s in [0, 1, 5, 300, 700, 776] {
+            let m = n - s;
+            let x: Vec<f64> = (0..m).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
+            for par in [Par::Seq, Par::rayon(2)] {
+                let mut y = vec![f64::NAN; m];
+                symmetric_product(&a, n, s, &x, &mut y, par);
+                for i in 0..m {
+                    let exact: f64 = (0..m).map(|j| dense[(s + i, s + j)] * x[j]).sum();
+                    assert!(
+                        (y[i] - exact).abs() <= 1e-12 * (1.0 + exact.abs()),
+                        "s {s} row {i}"
+                    );
+                }
+            }
+        }
+    }
+}
