@@ -1,7 +1,7 @@
 //! `digilap geodesic`: geodesic distance by the heat method with the heat operator; on spheres,
 //! the error table against the great-circle distance.
 
-use crate::input::InputArgs;
+use crate::input::{source_surfel, InputArgs};
 use crate::operator_args::OperatorArgs;
 use clap::Args;
 use digilap::geodesic::{distance_errors, heat_method, GeodesicOptions};
@@ -98,19 +98,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
         let mu = SurfelMeasures::new(&surface, &normals)?;
         let t = args.operator_args.kernel_time()?.at(h)?;
         let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options()?.evaluation)?;
-        let target = match &args.source_point {
-            Some(s) => [s[0], s[1], s[2]],
-            None => {
-                let top = (0..n)
-                    .max_by(|&a, &b| centroids[a][2].total_cmp(&centroids[b][2]))
-                    .ok_or_else(|| Error::InvalidArgument("empty surface".into()))?;
-                centroids[top]
-            }
-        };
-        let d2 = |p: [f64; 3]| (0..3).map(|a| (p[a] - target[a]).powi(2)).sum::<f64>();
-        let source = (0..n)
-            .min_by(|&a, &b| d2(centroids[a]).total_cmp(&d2(centroids[b])))
-            .ok_or_else(|| Error::InvalidArgument("empty surface".into()))?;
+        let source = source_surfel(&centroids, args.source_point.as_deref())?;
         let options = GeodesicOptions {
             tau: args.tau,
             ..GeodesicOptions::default()

@@ -85,3 +85,23 @@ impl InputArgs {
         })
     }
 }
+
+/// The source surfel of `geodesic` and `export`: the one nearest `point` (X,Y,Z), or by default
+/// the surfel of largest z.
+pub fn source_surfel(centroids: &[[f64; 3]], point: Option<&[f64]>) -> Result<usize> {
+    let empty = || Error::InvalidArgument("empty surface".into());
+    let target = match point {
+        Some(&[x, y, z]) => [x, y, z],
+        Some(_) => return Err(Error::InvalidArgument("--source takes X,Y,Z".into())),
+        None => {
+            let top = (0..centroids.len())
+                .max_by(|&a, &b| centroids[a][2].total_cmp(&centroids[b][2]))
+                .ok_or_else(empty)?;
+            centroids[top]
+        }
+    };
+    let d2 = |p: [f64; 3]| (0..3).map(|a| (p[a] - target[a]).powi(2)).sum::<f64>();
+    (0..centroids.len())
+        .min_by(|&a, &b| d2(centroids[a]).total_cmp(&d2(centroids[b])))
+        .ok_or_else(empty)
+}

@@ -1,6 +1,6 @@
 //! `digilap surface` and `digilap export`.
 
-use crate::input::InputArgs;
+use crate::input::{source_surfel, InputArgs};
 use crate::operator_args::{Measure, OperatorArgs};
 use clap::{Args, ValueEnum};
 use digilap::diffusion::implicit_step;
@@ -219,22 +219,7 @@ impl ScalarContext<'_> {
     }
 
     fn source(&self) -> Result<usize> {
-        let centroids = self.surface.centroids();
-        let empty = || Error::InvalidArgument("empty surface".into());
-        let target = match &self.args.source_point {
-            Some(s) if s.len() == 3 => [s[0], s[1], s[2]],
-            Some(_) => return Err(Error::InvalidArgument("--source takes X,Y,Z".into())),
-            None => {
-                let top = (0..centroids.len())
-                    .max_by(|&a, &b| centroids[a][2].total_cmp(&centroids[b][2]))
-                    .ok_or_else(empty)?;
-                centroids[top]
-            }
-        };
-        let d2 = |p: [f64; 3]| (0..3).map(|a| (p[a] - target[a]).powi(2)).sum::<f64>();
-        (0..centroids.len())
-            .min_by(|&a, &b| d2(centroids[a]).total_cmp(&d2(centroids[b])))
-            .ok_or_else(empty)
+        source_surfel(&self.surface.centroids(), self.args.source_point.as_deref())
     }
 
     fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
