@@ -5,8 +5,10 @@
 //!
 //! ```sh
 //! cargo run --release --example dense_eigen_phases -- N [RECURSION_THRESHOLD]
+//! cargo run --release --example dense_eigen_phases -- N 0 one-stage|band[B]|csr
 //! ```
 
+use digilap::dense_eigen::Reduction;
 use digilap::operators::{KernelEvaluation, KernelOperator, LaplaceOperator};
 use digilap::{Adjacency, DigitalSurface, IntegralInvariant, NormalField, SurfelMeasures, Volume};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -53,15 +55,26 @@ fn main() {
         }
     }
     let par = faer::get_global_parallelism();
-    if args.get(3).map(String::as_str) == Some("blocked") {
+    let mode = args.get(3).map(String::as_str);
+    if let Some(reduction) = match mode {
+        Some("one-stage") => Some(Reduction::OneStage),
+        Some(m) if m.starts_with("band") => Some(Reduction::TwoStage {
+            band: m[4..].parse().unwrap_or(digilap::dense_eigen::BAND),
+        }),
+        _ => None,
+    } {
         // digilap's pipeline alone.
         let lower: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
-        let e = digilap::dense_eigen::symmetric_eigen(lower, n).unwrap();
-        let [r, d, b] = e.seconds;
+        let e = digilap::dense_eigen::symmetric_eigen_with(lower, n, reduction).unwrap();
+        let total: f64 = e.phases.iter().map(|p| p.1).sum();
+        let phases: Vec<String> = e
+            .phases
+            .iter()
+            .map(|(name, s)| format!("{name} {s:.2} s"))
+            .collect();
         println!(
-            "n = {n}: digilap blocked tridiagonalisation {r:.2} s, divide and conquer {d:.2} s, \
-             back-transformation {b:.2} s, total {:.2} s",
-            r + d + b
+            "n = {n}, {reduction:?}: {}; total {total:.2} s",
+            phases.join(", ")
         );
         return;
     }

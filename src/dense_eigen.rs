@@ -1,22 +1,33 @@
 //! Dense symmetric eigendecomposition `A = U Λ Uᵀ` (all pairs), for [`crate::spectral`].
 //!
-//! Three phases: a blocked Householder tridiagonalisation `A = Q T Qᵀ` written here, faer's
-//! divide and conquer on `T`, and faer's blocked back-transformation `U = Q Z`.
+//! Phases: a reduction to tridiagonal form `A = Q T Qᵀ` written here, faer's divide and
+//! conquer on `T`, and the back-transformation `U = Q Z` (faer's blocked Householder
+//! sequence, plus [`band::apply_bulge_reflectors`] for the two-stage reduction).
 //!
 //! Why not faer's `self_adjoint_eigen` as a whole: its tridiagonalisation is unblocked (each
 //! column applies its rank-2 update to the whole trailing matrix, fused with the next
 //! matrix-vector product), so every column reads *and writes* the trailing triangle. Once the
 //! matrix outgrows the cache that is memory-bound: on the 13 236-surfel bunny it took 383 s of
-//! 464 s (`examples/dense_eigen_phases`), against 205 s for this reduction. Here, as in LAPACK's
-//! `dsytrd`/`dlatrd`, the trailing matrix is read-only inside a panel of [`PANEL`] columns
-//! (the panel's earlier reflectors enter each product as two thin corrections) and is updated
-//! once per panel by one rank-2·[`PANEL`] product (BLAS-3, faer's triangular `matmul`), which
-//! halves the memory traffic of the dominant phase. The symmetric products run on two
-//! interleaved column sets, one accumulator each, with an AVX2+FMA kernel when the CPU has it.
+//! 464 s (`examples/dense_eigen_phases`). Two reductions replace it:
 //!
-//! Cost: `4n³/3` flops for the reduction (half of them in the memory-bound products), about
-//! `2n³` for the back-transformation, `O(n³)` at most for divide and conquer (less with
-//! deflation); memory `2n²` doubles (the matrix and the eigenvectors) plus `O(n·PANEL)`.
+//! - [`tridiagonalize`] (one stage, below [`TWO_STAGE_MIN`]): as in LAPACK's
+//!   `dsytrd`/`dlatrd`, the trailing matrix is read-only inside a panel of [`PANEL`] columns
+//!   (the panel's earlier reflectors enter each product as two thin corrections) and is
+//!   updated once per panel by one rank-2·[`PANEL`] product (BLAS-3, faer's triangular
+//!   `matmul`), which halves the memory traffic; the symmetric products run on two threads
+//!   with an AVX2+FMA kernel. Still, half of its `4n³/3` flops are matrix–vector products that
+//!   stream the trailing matrix from memory once per column: 205 s on the bunny.
+//! - [`band`] (two stages, from [`TWO_STAGE_MIN`] on): dense → band of half-bandwidth
+//!   [`BAND`] in BLAS-3 panels, then bulge chasing to tridiagonal, as in LAPACK's
+//!   `dsytrd_2stage`; its price is a second back-transformation (`2n³` more flops, but
+//!   compute-bound). On the bunny (n = 13 236, 2 cores): reduction 53 + 11 s, divide and
+//!   conquer 49 s, back-transformations 90 + 41 s; 244 s against 292 s in one stage. At
+//!   n = 8000: 70 s against 79 s; at n = 4000 they tie (8 s).
+//!
+//! Cost: `4n³/3` flops for the reduction, `2n³` (one stage) or `4n³` (two stages) for the
+//! back-transformation, `O(n³)` at most for divide and conquer (less with deflation); memory
+//! `2n²` doubles (the matrix, whose free upper triangle holds the bulge-chasing reflectors,
+//! and the eigenvectors) plus `O(n·BAND)`.
 
 use crate::error::{try_zeroed_f64, Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -28,6 +39,16 @@ use faer::{Accum, Auto, ColMut, ColRef, Conj, MatMut, MatRef, Par};
 
 /// Columns per panel of the blocked reduction (the rank of each trailing update).
 pub const PANEL: usize = 32;
+
+/// Half-bandwidth of the two-stage reduction's intermediate band matrix.
+pub const BAND: usize = 64;
+
+/// From this size on [`symmetric_eigen`] reduces in two stages (dense → band → tridiagonal,
+/// see [`band`]); below it the one-stage [`tridiagonalize`], whose trailing matrix then
+/// mostly fits in cache (they tie at n = 4000 on 2 cores).
+pub const TWO_STAGE_MIN: usize = 4000;
+
+pub mod band;
 
 /// Reduces the symmetric `n × n` matrix whose **lower triangle** is stored column-major in `a`
 /// to tridiagonal form `A = Q T Qᵀ`, in faer's layout: on return `a[k + k·n]` is `T_kk`,
@@ -326,14 +347,46 @@ pub struct SymmetricEigen {
     pub values: Vec<f64>,
     /// Orthonormal eigenvectors, column-major `n × n` (column `i` for `values[i]`).
     pub vectors: Vec<f64>,
-    /// Seconds spent in the tridiagonalisation, the divide and conquer and the
-    /// back-transformation.
-    pub seconds: [f64; 3],
+    /// Seconds spent in each phase, in order (reduction stage(s), divide and conquer,
+    /// back-transformation(s)).
+    pub phases: Vec<(&'static str, f64)>,
 }
 
 /// All eigenpairs of the symmetric `n × n` matrix whose lower triangle is stored column-major in
 /// `a` (consumed: overwritten by the reduction); the strict upper triangle is not read.
-pub fn symmetric_eigen(mut a: Vec<f64>, n: usize) -> Result<SymmetricEigen> {
+pub fn symmetric_eigen(a: Vec<f64>, n: usize) -> Result<SymmetricEigen> {
+    let reduction = if n >= TWO_STAGE_MIN {
+        Reduction::TwoStage { band: BAND }
+    } else {
+        Reduction::OneStage
+    };
+    symmetric_eigen_with(a, n, reduction)
+}
+
+/// How [`symmetric_eigen_with`] reaches tridiagonal form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reduction {
+    /// [`tridiagonalize`]: blocked Householder, half the flops in memory-bound products.
+    OneStage,
+    /// [`band`]: dense → band of half-bandwidth `band` → tridiagonal (one-stage when
+    /// `band < 2` or `band ≥ n`).
+    TwoStage {
+        /// Half-bandwidth of the intermediate band matrix.
+        band: usize,
+    },
+}
+
+/// [`symmetric_eigen`] with the reduction chosen (same results to rounding; for tests and
+/// benchmarks).
+pub fn symmetric_eigen_with(
+    mut a: Vec<f64>,
+    n: usize,
+    reduction: Reduction,
+) -> Result<SymmetricEigen> {
+    let band = match reduction {
+        Reduction::OneStage => None,
+        Reduction::TwoStage { band } => Some(band),
+    };
     if a.len() != n * n {
         return Err(Error::InvalidArgument(format!(
             "matrix buffer of {} entries for n = {n}",
@@ -341,39 +394,70 @@ pub fn symmetric_eigen(mut a: Vec<f64>, n: usize) -> Result<SymmetricEigen> {
         )));
     }
     let par = faer::get_global_parallelism();
-    let mut taus = vec![0.0; n.saturating_sub(1)];
+    let band = band.filter(|&b| b >= 2 && b < n);
+    let mut phases = Vec::new();
+    let mut start = std::time::Instant::now();
+    // Q's reflectors: basis a[offset.., 0..n−offset], one τ each.
+    let (offset, taus, diag, sub, scales) = if let Some(b) = band {
+        let mut taus = vec![0.0; n - b];
+        band::reduce_to_band(&mut a, n, b, &mut taus, par)?;
+        phases.push(("dense to band", start.elapsed().as_secs_f64()));
+        start = std::time::Instant::now();
+        let mut diag = vec![0.0; n];
+        let mut sub = vec![0.0; n];
+        let mut scales = try_zeroed_f64(n * band::slots_per_sweep(n, b))?;
+        band::band_to_tridiagonal(&mut a, n, b, &mut diag, &mut sub, &mut scales)?;
+        phases.push(("band to tridiagonal", start.elapsed().as_secs_f64()));
+        (b, taus, diag, sub, scales)
+    } else {
+        let mut taus = vec![0.0; n.saturating_sub(1)];
+        tridiagonalize(&mut a, n, &mut taus, par);
+        let diag: Vec<f64> = (0..n).map(|k| a[k * n + k]).collect();
+        let sub: Vec<f64> = (0..n)
+            .map(|k| if k + 1 < n { a[k * n + k + 1] } else { 0.0 })
+            .collect();
+        phases.push(("tridiagonalisation", start.elapsed().as_secs_f64()));
+        (1, taus, diag, sub, Vec::new())
+    };
     let start = std::time::Instant::now();
-    tridiagonalize(&mut a, n, &mut taus, par);
-    let reduction = start.elapsed().as_secs_f64();
-    let start = std::time::Instant::now();
-    let diag: Vec<f64> = (0..n).map(|k| a[k * n + k]).collect();
-    let sub: Vec<f64> = (0..n)
-        .map(|k| if k + 1 < n { a[k * n + k + 1] } else { 0.0 })
-        .collect();
     let mut values = vec![0.0; n];
-    let mut u = try_zeroed_f64(n * n)?;
+    // The eigenvectors at a column stride that is a multiple of 8, from a 64-byte boundary
+    // (aligned kernels in the band back-transformation); compacted to stride n at the end.
+    let ld = if band.is_some() { n.div_ceil(8) * 8 } else { n };
+    let mut buffer = try_zeroed_f64(ld * n + 8)?;
+    let lead = buffer.as_ptr().align_offset(64).min(7);
+    let u = &mut buffer[lead..lead + ld * n];
     let params: SelfAdjointEvdParams = Auto::<f64>::auto();
     let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n, n).max(1);
     let scratch =
-        evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, params.into());
+        evd::self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, params.into()).or(
+            householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(
+                n, bs, n,
+            ),
+        );
     let mut mem = MemBuffer::try_new(scratch)
         .map_err(|_| Error::TooLarge(format!("eigensolver workspace for n = {n}")))?;
     evd::tridiagonal_self_adjoint_evd(
         ColRef::from_slice(&diag).as_diagonal(),
         ColRef::from_slice(&sub).as_diagonal(),
         ColMut::from_slice_mut(&mut values).as_diagonal_mut(),
-        Some(MatMut::from_column_major_slice_mut(&mut u, n, n)),
+        Some(MatMut::from_column_major_slice_with_stride_mut(u, n, n, ld)),
         par,
         MemStack::new(&mut mem),
         params.into(),
     )
     .map_err(|e| Error::InvalidArgument(format!("tridiagonal eigensolver failed: {e:?}")))?;
-    let divide_conquer = start.elapsed().as_secs_f64();
+    phases.push(("divide and conquer", start.elapsed().as_secs_f64()));
+    if let Some(b) = band {
+        let start = std::time::Instant::now();
+        band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, par);
+        phases.push(("band back-transformation", start.elapsed().as_secs_f64()));
+    }
     let start = std::time::Instant::now();
-    if n > 1 {
+    if n > offset {
         // Q's blocked (compact WY) factors from the taus, as faer's own reduction leaves them.
-        let m = n - 1;
-        let reflectors = MatRef::from_column_major_slice_with_stride(&a[1..], m, m, n);
+        let m = n - offset;
+        let reflectors = MatRef::from_column_major_slice_with_stride(&a[offset..], m, m, n);
         let mut factor = try_zeroed_f64(bs * m)?;
         let mut factor = MatMut::from_column_major_slice_mut(&mut factor, bs, m);
         let mut j = 0;
@@ -392,20 +476,29 @@ pub fn symmetric_eigen(mut a: Vec<f64>, n: usize) -> Result<SymmetricEigen> {
             );
             j += b;
         }
-        let mut uu = MatMut::from_column_major_slice_mut(&mut u, n, n);
+        let mut uu = MatMut::from_column_major_slice_with_stride_mut(&mut *u, n, n, ld);
         householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
             reflectors,
             factor.rb(),
             Conj::No,
-            uu.rb_mut().subrows_mut(1, m),
+            uu.rb_mut().subrows_mut(offset, m),
             par,
             MemStack::new(&mut mem),
         );
     }
+    // Stride ld → n in place (each column moves towards the front, so in increasing order).
+    for c in 0..n {
+        let from = lead + c * ld;
+        buffer.copy_within(from..from + n, c * n);
+    }
+    buffer.truncate(n * n);
     Ok(SymmetricEigen {
         values,
-        vectors: u,
-        seconds: [reduction, divide_conquer, start.elapsed().as_secs_f64()],
+        vectors: buffer,
+        phases: {
+            phases.push(("back-transformation", start.elapsed().as_secs_f64()));
+            phases
+        },
     })
 }
 
@@ -444,12 +537,27 @@ mod tests {
 
     #[test]
     fn matches_faer_and_reconstructs() {
-        for n in [1, 2, 3, 5, 33, 64, 97, 300, 700] {
+        let cases = [1, 2, 3, 5, 33, 64, 97, 300, 700]
+            .into_iter()
+            .map(|n| (n, Reduction::OneStage))
+            .chain(
+                [
+                    (5, 2),
+                    (9, 4),
+                    (40, 3),
+                    (97, 8),
+                    (130, 16),
+                    (300, 64),
+                    (333, 32),
+                ]
+                .map(|(n, band)| (n, Reduction::TwoStage { band })),
+            );
+        for (n, band) in cases {
             let a = matrix(n);
             let reference = full(&a, n).self_adjoint_eigen(Side::Lower).unwrap();
             let SymmetricEigen {
                 values, vectors, ..
-            } = symmetric_eigen(a.clone(), n).unwrap();
+            } = symmetric_eigen_with(a.clone(), n, band).unwrap();
             let scale = values.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             for i in 0..n {
                 let r = reference.S().column_vector()[i];
