@@ -79,8 +79,14 @@ fn dense(c: &mut Criterion) {
     let full = faer::Mat::<f64>::from_fn(n, n, |i, j| lower[i.min(j) * n + i.max(j)]);
     let mut g = c.benchmark_group(format!("bunny32_heat_t3_all_pairs_n{n}"));
     g.sample_size(10).measurement_time(Duration::from_secs(60));
-    g.bench_function("blocked_tridiagonalisation", |b| {
-        b.iter(|| digilap::dense_eigen::symmetric_eigen(lower.clone(), n).unwrap())
+    use digilap::dense_eigen::{symmetric_eigen_with, Reduction, BAND};
+    g.bench_function("one_stage_blocked_tridiagonalisation", |b| {
+        b.iter(|| symmetric_eigen_with(lower.clone(), n, Reduction::OneStage).unwrap())
+    });
+    g.bench_function("two_stage_band_reduction", |b| {
+        b.iter(|| {
+            symmetric_eigen_with(lower.clone(), n, Reduction::TwoStage { band: BAND }).unwrap()
+        })
     });
     g.bench_function("faer_self_adjoint_eigen", |b| {
         b.iter(|| full.self_adjoint_eigen(faer::Side::Lower).unwrap())

@@ -42,9 +42,17 @@ pub struct Eigenpairs {
     residuals: Vec<f64>,
     applications: usize,
     method: &'static str,
+    phases: Vec<(&'static str, f64)>,
 }
 
 impl Eigenpairs {
+    /// Wall-clock seconds of each phase of the computation, in order (for the dense method:
+    /// assembly, the eigensolver's reduction, divide and conquer and back-transformation
+    /// phases, then the normalisation and residual checks).
+    pub fn phases(&self) -> &[(&'static str, f64)] {
+        &self.phases
+    }
+
     /// Number of pairs `k`.
     pub fn len(&self) -> usize {
         self.values.len()
@@ -250,18 +258,26 @@ pub fn dense_eigenpairs(
             "{k} eigenpairs asked of an operator of size {n}"
         )));
     }
+    let start = std::time::Instant::now();
     let sqrt_w = sqrt_weights(op)?;
     let s = op.symmetric_dense_lower(drop_tolerance)?;
+    let mut phases = vec![("dense assembly", start.elapsed().as_secs_f64())];
     let eig = crate::dense_eigen::symmetric_eigen(s, n)?;
+    phases.extend_from_slice(&eig.phases);
+    let start = std::time::Instant::now();
     let values = eig.values[..k].to_vec();
     let mut vectors = eig.vectors;
     vectors.truncate(n * k);
-    finish(op, &sqrt_w, vectors, &values, check, 0, "dense")
+    let mut pairs = finish(op, &sqrt_w, vectors, &values, check, 0, "dense")?;
+    phases.push(("normalisation and checks", start.elapsed().as_secs_f64()));
+    pairs.phases = phases;
+    Ok(pairs)
 }
 
 /// Back-transforms symmetric-form vectors `y` (columns, orthonormal) into M-orthonormal `x`
 /// and sorts by `λ`. The first `check` pairs get their Rayleigh quotient and residual from
-/// fresh operator applications; the others keep the solver's `values`.
+/// fresh operator applications; the others keep the solver's `values`. In place (no second
+/// `n × k` buffer), columns in parallel.
 fn finish(
     op: &dyn LaplaceOperator,
     sqrt_w: &[f64],
@@ -271,21 +287,27 @@ fn finish(
     applications: usize,
     method: &'static str,
 ) -> Result<Eigenpairs> {
+    use rayon::prelude::*;
     let n = sqrt_w.len();
     let k = values.len();
     let check = check.min(k);
+    // Unit norm, largest entry positive (a deterministic sign).
+    if n > 0 {
+        y[..n * k].par_chunks_mut(n).for_each(|col| {
+            let norm = norm2(col);
+            let big = col
+                .iter()
+                .fold(0.0f64, |m, v| if v.abs() > m.abs() { *v } else { m });
+            let scale = if big < 0.0 { -1.0 / norm } else { 1.0 / norm };
+            col.iter_mut().for_each(|v| *v *= scale);
+        });
+    }
     let mut scratch = vec![0.0; n];
     let mut sy = vec![0.0; n];
     let mut pairs = Vec::with_capacity(k);
     for i in 0..k {
-        let col = &mut y[i * n..(i + 1) * n];
-        let norm = norm2(col);
-        let big = col
-            .iter()
-            .fold(0.0f64, |m, v| if v.abs() > m.abs() { *v } else { m });
-        let scale = if big < 0.0 { -1.0 / norm } else { 1.0 / norm };
-        col.iter_mut().for_each(|v| *v *= scale);
         if i < check {
+            let col = &y[i * n..(i + 1) * n];
             apply_symmetric(op, sqrt_w, col, &mut scratch, &mut sy)?;
             let lambda: f64 = col.iter().zip(&sy).map(|(a, b)| a * b).sum();
             let residual = col
@@ -300,24 +322,44 @@ fn finish(
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut vectors = crate::error::try_zeroed_f64(n * k)?;
-    for (slot, &(_, _, i)) in pairs.iter().enumerate() {
-        for ((o, v), r) in vectors[slot * n..(slot + 1) * n]
-            .iter_mut()
-            .zip(&y[i * n..(i + 1) * n])
-            .zip(sqrt_w)
-        {
-            *o = v / r;
+    // x = W^{-1/2} y, then the columns into sorted order (cycle by cycle, one spare column).
+    if n > 0 {
+        y[..n * k].par_chunks_mut(n).for_each(|col| {
+            for (v, r) in col.iter_mut().zip(sqrt_w) {
+                *v /= r;
+            }
+        });
+    }
+    let mut placed = vec![false; k];
+    for start in 0..k {
+        if placed[start] || pairs[start].2 == start {
+            placed[start] = true;
+            continue;
+        }
+        // Slot `slot` receives the column `pairs[slot].2`.
+        scratch.copy_from_slice(&y[start * n..(start + 1) * n]);
+        let mut slot = start;
+        loop {
+            placed[slot] = true;
+            let from = pairs[slot].2;
+            if from == start {
+                y[slot * n..(slot + 1) * n].copy_from_slice(&scratch);
+                break;
+            }
+            y.copy_within(from * n..(from + 1) * n, slot * n);
+            slot = from;
         }
     }
+    y.truncate(n * k);
     Ok(Eigenpairs {
         n,
         values: pairs.iter().map(|p| p.0).collect(),
         residuals: pairs.iter().filter_map(|p| p.1).collect(),
-        vectors,
+        vectors: y,
         weights: op.weights().to_vec(),
         applications: applications + check,
         method,
+        phases: Vec::new(),
     })
 }
 

@@ -336,6 +336,10 @@ const TILE_COLUMNS: usize = 32;
 /// `2b` rows of them, which stay in the core's L2 cache while the task moves down the rows.
 const CHUNK_COLUMNS: usize = 256;
 
+/// Groups of sweeps whose tiles move down `Z` together in [`apply_bulge_reflectors`]
+/// (about `2·WINDOW·b` rows × [`CHUNK_COLUMNS`] in L2: 1 MB).
+const WINDOW: usize = 4;
+
 /// `Z ← Q₂ Z` for the reflectors that [`band_to_tridiagonal`] left in `a` and `scales`;
 /// `z` holds `ncols = z.len() / ld` columns of `n` entries at stride `ld ≥ n`. Parallel over
 /// column chunks; `2n²·ncols` flops. Fastest (aligned AVX-512 accesses) when `ld` is a
@@ -359,33 +363,60 @@ pub fn apply_bulge_reflectors(
         let cols = zc.len() / ld;
         // Groups of b sweeps, last group first; inside a group G_0 first (top rows), and
         // inside G_k the group's last sweep first; each G_k over tiles of TILE_COLUMNS.
+        //
+        // Tile (g, k) covers rows of about [(g+k)·b, (g+k+2)·b): tiles of different groups
+        // overlap only when g + k differ by at most one, so for a window of WINDOW groups the
+        // order by κ = k + (g_hi − g) (ties in any order) respects every overlap of the
+        // group-by-group order, and the window's tiles move down Z together: each row of Z
+        // is loaded from memory once per window instead of once per group.
         let sweeps = n - 2;
         let groups = sweeps.div_ceil(b);
-        for g in (0..groups).rev() {
-            let j0 = g * b;
-            let j1 = (j0 + b).min(sweeps);
-            for k in 0..slots {
-                if j0 + 1 + k * b >= n {
-                    break;
-                }
-                for t0 in (0..cols).step_by(TILE_COLUMNS) {
-                    let tc = TILE_COLUMNS.min(cols - t0);
-                    let tile = &mut zc[t0 * ld..(t0 + tc) * ld];
-                    for i in (j0..j1).rev() {
-                        let s = i + 1 + k * b;
-                        if s >= n {
-                            continue;
+        let mut g_hi = groups;
+        while g_hi > 0 {
+            let g_lo = g_hi.saturating_sub(WINDOW);
+            let width = g_hi - g_lo;
+            for kappa in 0..slots + width {
+                for g in (g_lo..g_hi).rev() {
+                    let Some(k) = (kappa + g + 1).checked_sub(g_hi) else {
+                        continue;
+                    };
+                    let j0 = g * b;
+                    let j1 = (j0 + b).min(sweeps);
+                    if k >= slots || j0 + 1 + k * b >= n {
+                        continue;
+                    }
+                    for t0 in (0..cols).step_by(TILE_COLUMNS) {
+                        let tc = TILE_COLUMNS.min(cols - t0);
+                        let tile = &mut zc[t0 * ld..(t0 + tc) * ld];
+                        // The reflector of sweep i, if any: (v, σ, first row).
+                        let reflector = |i: usize| {
+                            let s = i + 1 + k * b;
+                            let sigma = if s < n { scales[i * slots + k] } else { 0.0 };
+                            (sigma != 0.0).then(|| {
+                                let at = sweep_offset(n, i) + k * b;
+                                (&a[at..at + b.min(n - s)], sigma, s)
+                            })
+                        };
+                        let mut i = j1;
+                        while i > j0 {
+                            let first = reflector(i - 1);
+                            let second = if i - 1 > j0 { reflector(i - 2) } else { None };
+                            // Two consecutive sweeps' reflectors (rows shifted by one) in one pass.
+                            if let (Some(f), Some(g)) = (first, second) {
+                                if aligned && apply_pair(f, g, tile, ld, tc) {
+                                    i -= 2;
+                                    continue;
+                                }
+                            }
+                            if let Some((v, sigma, s)) = first {
+                                apply_reflector(v, sigma, tile, ld, s, tc, aligned);
+                            }
+                            i -= 1;
                         }
-                        let sigma = scales[i * slots + k];
-                        if sigma == 0.0 {
-                            continue;
-                        }
-                        let len = b.min(n - s);
-                        let at = sweep_offset(n, i) + k * b;
-                        apply_reflector(&a[at..at + len], sigma, tile, ld, s, tc, aligned);
                     }
                 }
             }
+            g_hi = g_lo;
         }
     };
     match par {
@@ -394,6 +425,111 @@ pub fn apply_bulge_reflectors(
             // A few chunks per thread (balance), each many tiles wide (reuse of each G_k).
             let _ = threads;
             z.par_chunks_mut(CHUNK_COLUMNS * ld).for_each(chunk_job);
+        }
+    }
+}
+
+/// `Z ← H_f H_g Z`... in application order: first `f = (v, σ, s)`, then `g` with rows starting
+/// one above (`s − 1`), for the `cols` columns of an aligned tile (stride `ld % 8 == 0`).
+/// Each column is loaded once into registers for both reflectors. Returns false (nothing
+/// done) when the pair does not fit the fused kernel (no AVX-512, or near the last rows).
+fn apply_pair(
+    f: (&[f64], f64, usize),
+    g: (&[f64], f64, usize),
+    z: &mut [f64],
+    ld: usize,
+    cols: usize,
+) -> bool {
+    let ((vf, sf, rf), (vg, sg, rg)) = (f, g);
+    if rg + 1 != rf || vf.len() > 64 || vg.len() > 64 {
+        return false;
+    }
+    let w0 = rg - rg % 8;
+    let end = (rf + vf.len()).max(rg + vg.len());
+    if end.div_ceil(8) * 8 - w0 != 72 || end > ld {
+        return false;
+    }
+    assert!(z.len() >= (cols.max(1) - 1) * ld + w0 + 72, "tile bounds");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F; the window [w0, w0 + 72) of every column is in
+            // bounds (checked above) and 64-byte aligned (the caller's `aligned`).
+            unsafe {
+                pair_avx512(
+                    vf,
+                    sf,
+                    rf - w0,
+                    vg,
+                    sg,
+                    rg - w0,
+                    z.as_mut_ptr().add(w0),
+                    ld,
+                    cols,
+                )
+            };
+            return true;
+        }
+    }
+    false
+}
+
+/// `v` placed at row offset `off` of a 72-row window (nine zero-padded registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn padded9(v: &[f64], off: usize) -> [std::arch::x86_64::__m512d; 9] {
+    use std::arch::x86_64::*;
+    std::array::from_fn(|q| {
+        let mut mask: u8 = 0;
+        for l in 0..8 {
+            let idx = (8 * q + l) as isize - off as isize;
+            if idx >= 0 && (idx as usize) < v.len() {
+                mask |= 1 << l;
+            }
+        }
+        _mm512_maskz_loadu_pd(mask, v.as_ptr().wrapping_add(8 * q).wrapping_sub(off))
+    })
+}
+
+/// The fused kernel of [`apply_pair`]: per column, 9 aligned loads, two reflections in
+/// registers, 9 aligned stores.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn pair_avx512(
+    vf: &[f64],
+    sf: f64,
+    of: usize,
+    vg: &[f64],
+    sg: f64,
+    og: usize,
+    base: *mut f64,
+    ld: usize,
+    cols: usize,
+) {
+    use std::arch::x86_64::*;
+    let pf = padded9(vf, of);
+    let pg = padded9(vg, og);
+    let dot = |v: &[__m512d; 9], z: &[__m512d; 9]| {
+        let mut lo = _mm512_mul_pd(v[0], z[0]);
+        let mut hi = _mm512_mul_pd(v[1], z[1]);
+        for q in (2..8).step_by(2) {
+            lo = _mm512_fmadd_pd(v[q], z[q], lo);
+            hi = _mm512_fmadd_pd(v[q + 1], z[q + 1], hi);
+        }
+        lo = _mm512_fmadd_pd(v[8], z[8], lo);
+        _mm512_reduce_add_pd(_mm512_add_pd(lo, hi))
+    };
+    for c in 0..cols {
+        let p = base.add(c * ld);
+        let mut z: [__m512d; 9] = std::array::from_fn(|q| _mm512_load_pd(p.add(8 * q)));
+        let d = _mm512_set1_pd(-sf * dot(&pf, &z));
+        for q in 0..9 {
+            z[q] = _mm512_fmadd_pd(d, pf[q], z[q]);
+        }
+        let d = _mm512_set1_pd(-sg * dot(&pg, &z));
+        for q in 0..9 {
+            _mm512_store_pd(p.add(8 * q), _mm512_fmadd_pd(d, pg[q], z[q]));
         }
     }
 }

@@ -206,6 +206,14 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
             smallest_eigenpairs(op.as_ref(), k, &options)?
         };
         let seconds = op_start.elapsed().as_secs_f64();
+        if !pairs.phases().is_empty() {
+            let phases: Vec<String> = pairs
+                .phases()
+                .iter()
+                .map(|(name, s)| format!("{name} {s:.1} s"))
+                .collect();
+            eprintln!("  {}", phases.join(", "));
+        }
         residual_max = residual_max.max(pairs.residual_max());
         let mut eig_csv = String::from("index,lambda,residual\n");
         for (i, l) in pairs.values().iter().enumerate() {
@@ -294,6 +302,7 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
             "residuals_checked": pairs.residuals().len(),
             "applications": pairs.applications(),
             "seconds": seconds,
+            "phases": pairs.phases().iter().map(|(name, s)| json!({"phase": name, "seconds": s})).collect::<Vec<_>>(),
             "reconstruction": recon_json,
         }));
     }
