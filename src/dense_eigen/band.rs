@@ -699,73 +699,6 @@ unsafe fn aligned_columns<const C: usize>(
     }
 }
 
-/// [`apply_reflector_avx512`] for `v.len() == 64`, eight columns at a time: first the eight
-/// dot products (independent chains, one transposing reduction), then the eight updates.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn apply_full_avx512(
-    v: &[f64],
-    sigma: f64,
-    base: *mut f64,
-    n: usize,
-    s: usize,
-    cols: usize,
-) {
-    use std::arch::x86_64::*;
-    let vp = v.as_ptr();
-    let vr: [__m512d; 8] = std::array::from_fn(|q| _mm512_loadu_pd(vp.add(8 * q)));
-    let scale = _mm512_set1_pd(-sigma);
-    // (a, b) → pairwise sums [a01, b01, a23, b23, …] per 128-bit lane.
-    let pair =
-        |a: __m512d, b: __m512d| _mm512_add_pd(_mm512_unpacklo_pd(a, b), _mm512_unpackhi_pd(a, b));
-    let merge = |x: __m512d, y: __m512d| {
-        _mm512_add_pd(
-            _mm512_shuffle_f64x2::<0b10_00_10_00>(x, y),
-            _mm512_shuffle_f64x2::<0b11_01_11_01>(x, y),
-        )
-    };
-    let mut d = [0.0f64; 8];
-    let mut c = 0;
-    while c + 8 <= cols {
-        let mut acc = [_mm512_setzero_pd(); 8];
-        for (j, a) in acc.iter_mut().enumerate() {
-            let p = base.add((c + j) * n + s);
-            let mut lo = _mm512_mul_pd(vr[0], _mm512_loadu_pd(p));
-            let mut hi = _mm512_mul_pd(vr[1], _mm512_loadu_pd(p.add(8)));
-            for q in (2..8).step_by(2) {
-                lo = _mm512_fmadd_pd(vr[q], _mm512_loadu_pd(p.add(8 * q)), lo);
-                hi = _mm512_fmadd_pd(vr[q + 1], _mm512_loadu_pd(p.add(8 * q + 8)), hi);
-            }
-            *a = _mm512_add_pd(lo, hi);
-        }
-        let x0123 = merge(pair(acc[0], acc[1]), pair(acc[2], acc[3]));
-        let x4567 = merge(pair(acc[4], acc[5]), pair(acc[6], acc[7]));
-        _mm512_storeu_pd(d.as_mut_ptr(), _mm512_mul_pd(merge(x0123, x4567), scale));
-        for (j, &dj) in d.iter().enumerate() {
-            let p = base.add((c + j) * n + s);
-            let dj = _mm512_set1_pd(dj);
-            for (q, &vq) in vr.iter().enumerate() {
-                let at = p.add(8 * q);
-                _mm512_storeu_pd(at, _mm512_fmadd_pd(dj, vq, _mm512_loadu_pd(at)));
-            }
-        }
-        c += 8;
-    }
-    while c < cols {
-        let p = base.add(c * n + s);
-        let mut a = _mm512_setzero_pd();
-        for (q, &vq) in vr.iter().enumerate() {
-            a = _mm512_fmadd_pd(vq, _mm512_loadu_pd(p.add(8 * q)), a);
-        }
-        let dj = _mm512_set1_pd(-sigma * _mm512_reduce_add_pd(a));
-        for (q, &vq) in vr.iter().enumerate() {
-            let at = p.add(8 * q);
-            _mm512_storeu_pd(at, _mm512_fmadd_pd(dj, vq, _mm512_loadu_pd(at)));
-        }
-        c += 1;
-    }
-}
-
 /// AVX-512 kernel: `v` (up to 64 entries) lives in registers; columns go in pairs so that
 /// one column's reduction overlaps the other's loads.
 #[cfg(target_arch = "x86_64")]
@@ -784,9 +717,6 @@ unsafe fn apply_reflector_avx512(
         return apply_reflector_portable(v, sigma, z, n, s, cols);
     }
     assert!(z.len() >= (cols.max(1) - 1) * n + s + len, "tile bounds");
-    if len == 64 {
-        return apply_full_avx512(v, sigma, z.as_mut_ptr(), n, s, cols);
-    }
     let chunks = len.div_ceil(8);
     let mask = |q: usize| -> __mmask8 {
         let rest = len - 8 * q;
