@@ -20,9 +20,9 @@
 //! - [`band`] (two stages, from [`TWO_STAGE_MIN`] on): dense → band of half-bandwidth
 //!   [`BAND`] in BLAS-3 panels, then bulge chasing to tridiagonal, as in LAPACK's
 //!   `dsytrd_2stage`; its price is a second back-transformation (`2n³` more flops, but
-//!   compute-bound). On the bunny (n = 13 236, 2 cores): reduction 53 + 11 s, divide and
-//!   conquer 49 s, back-transformations 90 + 41 s; 244 s against 292 s in one stage. At
-//!   n = 8000: 70 s against 79 s; at n = 4000 they tie (8 s).
+//!   compute-bound). On the bunny (n = 13 236, 2 cores): reduction 53–57 + 11–15 s, divide
+//!   and conquer 49 s, back-transformations 68–88 + 41–51 s. At n = 8000: 70 s against 79 s in
+//!   one stage; at n = 4000 they tie (8 s).
 //!
 //! Cost: `4n³/3` flops for the reduction, `2n³` (one stage) or `4n³` (two stages) for the
 //! back-transformation, `O(n³)` at most for divide and conquer (less with deflation); memory
@@ -421,8 +421,9 @@ pub fn symmetric_eigen_with(
     };
     let start = std::time::Instant::now();
     let mut values = vec![0.0; n];
-    // The eigenvectors at a column stride that is a multiple of 8, from a 64-byte boundary
-    // (aligned kernels in the band back-transformation); compacted to stride n at the end.
+    // Two stages: the eigenvectors at a stride that is a multiple of 8 from a 64-byte boundary
+    // (whole cache lines for the bulge back-transformation's kernels), compacted to stride n
+    // at the end.
     let ld = if band.is_some() { n.div_ceil(8) * 8 } else { n };
     let mut buffer = try_zeroed_f64(ld * n + 8)?;
     let lead = buffer.as_ptr().align_offset(64).min(7);
@@ -450,7 +451,12 @@ pub fn symmetric_eigen_with(
     phases.push(("divide and conquer", start.elapsed().as_secs_f64()));
     if let Some(b) = band {
         let start = std::time::Instant::now();
-        band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, par);
+        // Q₂'s kernels want rows of Z contiguous (Zᵀ), faer wants columns: transpose there
+        // and back (faer 0.24's tridiagonal solver writes Uᵀ into a row-major view, so it
+        // cannot produce Zᵀ directly).
+        transpose_in_place(u, n, ld);
+        band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, n, par);
+        transpose_in_place(u, n, ld);
         phases.push(("band back-transformation", start.elapsed().as_secs_f64()));
     }
     let start = std::time::Instant::now();
@@ -502,6 +508,44 @@ pub fn symmetric_eigen_with(
     })
 }
 
+/// Transposes the `n × n` matrix stored at stride `ld` in `u` in place (entry `(i, j)` at
+/// `i + j·ld` swaps with `j + i·ld`), in 64 × 64 tiles, parallel over tile rows.
+fn transpose_in_place(u: &mut [f64], n: usize, ld: usize) {
+    use rayon::prelude::*;
+    const TILE: usize = 64;
+    assert!(
+        ld >= n && u.len() >= (n.max(1) - 1) * ld + n,
+        "transpose buffer"
+    );
+    #[derive(Clone, Copy)]
+    struct Shared(*mut f64);
+    // SAFETY: the task of tile row I swaps tiles (I, J) and (J, I) for J ≥ I only, so every
+    // entry is touched by exactly one task.
+    unsafe impl Send for Shared {}
+    unsafe impl Sync for Shared {}
+    impl Shared {
+        // A method, so that closures capture the whole (Sync) wrapper.
+        fn ptr(&self) -> *mut f64 {
+            self.0
+        }
+    }
+    let shared = Shared(u.as_mut_ptr());
+    let tiles = n.div_ceil(TILE);
+    (0..tiles).into_par_iter().for_each(|ti| {
+        let p = shared;
+        let (i0, i1) = (ti * TILE, (ti * TILE + TILE).min(n));
+        for tj in ti..tiles {
+            let (j0, j1) = (tj * TILE, (tj * TILE + TILE).min(n));
+            for j in j0..j1 {
+                for i in i0..i1.min(if ti == tj { j } else { i1 }) {
+                    // SAFETY: i, j < n, so both offsets are inside `u`; see `Shared`.
+                    unsafe { std::ptr::swap(p.ptr().add(i + j * ld), p.ptr().add(j + i * ld)) };
+                }
+            }
+        }
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -533,6 +577,20 @@ mod tests {
             n,
             |i, j| if i >= j { a[j * n + i] } else { a[i * n + j] },
         )
+    }
+
+    #[test]
+    fn transpose_in_place_swaps_every_entry_and_leaves_the_padding() {
+        for (n, ld) in [(0, 0), (1, 1), (5, 8), (64, 64), (130, 136), (200, 203)] {
+            let mut u: Vec<f64> = (0..n * ld).map(|k| k as f64).collect();
+            transpose_in_place(&mut u, n, ld);
+            for j in 0..n {
+                for i in 0..ld {
+                    let expected = if i < n { j + i * ld } else { i + j * ld };
+                    assert_eq!(u[i + j * ld], expected as f64, "n {n} ld {ld}: ({i}, {j})");
+                }
+            }
+        }
     }
 
     #[test]

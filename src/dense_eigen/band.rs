@@ -17,8 +17,12 @@
 //! on rows `i+1+kb … i+(k+1)b`; within a group of `b` consecutive sweeps the product can be
 //! reordered as `G_K ⋯ G_1 G_0` with `G_k` the group's `k`-th reflectors (two reflectors of
 //! the group overlap only when their positions `k` differ by at most one, see the test), so
-//! each group sweeps the rows of `Z` once, tile by tile, with each `(2b × 64)` tile and its
-//! reflectors in cache. `Q₁` is then applied by faer's blocked Householder sequence.
+//! each group sweeps the rows of `Z` once, tile by tile. Inside `G_k`, 8 consecutive sweeps'
+//! reflectors (rows shifted by one each) form one compact-WY block `I − V T Vᵀ`, applied to a
+//! **row-major** `Z` (rows contiguous) by broadcast-FMA kernels shaped like a GEMM
+//! micro-kernel: no horizontal reductions, each row of `Z` read twice and written once per 8
+//! reflectors, for 11 % more flops than one by one. `Q₁` is then applied by faer's blocked
+//! Householder sequence.
 
 use crate::error::{try_zeroed_f64, Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -329,21 +333,230 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// Columns of `Z` per tile of [`apply_bulge_reflectors`].
-const TILE_COLUMNS: usize = 32;
+/// Reflectors per compact-WY block of [`apply_bulge_reflectors`]: `BLOCK` consecutive sweeps'
+/// reflectors at one position `k` (rows shifted by one each) form `I − V T Vᵀ` with `V` of
+/// `b + BLOCK − 1` rows, so the block costs `(b + BLOCK − 1)/b` (≈ 1.11 for `b = 64`) times the
+/// flops of its reflectors one by one, but each row of `Z` is read twice and written once per
+/// `BLOCK` reflectors, with all the arithmetic in broadcast FMAs (no horizontal reductions).
+const BLOCK: usize = 8;
 
-/// Columns of `Z` per parallel task of [`apply_bulge_reflectors`]: each `G_k` touches about
-/// `2b` rows of them, which stay in the core's L2 cache while the task moves down the rows.
-const CHUNK_COLUMNS: usize = 256;
+/// Columns of `Z` per tile of [`apply_bulge_reflectors`] (three AVX-512 registers per row of a
+/// block, `BLOCK × 3` accumulators).
+const TILE_COLUMNS: usize = 24;
 
-/// Groups of sweeps whose tiles move down `Z` together in [`apply_bulge_reflectors`]
-/// (about `2·WINDOW·b` rows × [`CHUNK_COLUMNS`] in L2: 1 MB).
-const WINDOW: usize = 4;
+/// Columns of `Z` per parallel task of [`apply_bulge_reflectors`]: a window's rows of them
+/// (about `(2·WINDOW + 2)·b` rows, 1.2 MB) stay in the core's L2 cache while the task moves
+/// down `Z`. Wider chunks re-read the reflectors (`b` of them per row of `Z` and group, from
+/// `b` different columns of `a`) fewer times; narrower ones allow wider windows, which stream
+/// `Z` fewer times. On the bunny (n = 13 236, 2 cores): 288 × 3 took 68 s, 384 × 2 72 s,
+/// 192 × 4 86 s.
+const CHUNK_COLUMNS: usize = 288;
 
-/// `Z ← Q₂ Z` for the reflectors that [`band_to_tridiagonal`] left in `a` and `scales`;
-/// `z` holds `ncols = z.len() / ld` columns of `n` entries at stride `ld ≥ n`. Parallel over
-/// column chunks; `2n²·ncols` flops. Fastest (aligned AVX-512 accesses) when `ld` is a
-/// multiple of 8 and `z` starts on a 64-byte boundary.
+/// Groups of sweeps whose tiles move down `Z` together in [`apply_bulge_reflectors`].
+const WINDOW: usize = 3;
+
+/// One compact-WY block: `P = H_a H_{a+1} ⋯ H_{a+BLOCK−1} = I − V T Vᵀ` on rows
+/// `row0 … row0 + rows − 1`.
+struct WyBlock {
+    row0: usize,
+    rows: usize,
+    /// `V` row-major, `rows × BLOCK` (`V[i][r]` at `i·BLOCK + r`), zero outside each
+    /// reflector's support and for identity reflectors.
+    v: Vec<f64>,
+    /// The upper triangular `T`, row-major `BLOCK × BLOCK`.
+    t: [f64; BLOCK * BLOCK],
+}
+
+impl WyBlock {
+    fn new(b: usize) -> Self {
+        WyBlock {
+            row0: 0,
+            rows: 0,
+            v: vec![0.0; (b + BLOCK) * BLOCK],
+            t: [0.0; BLOCK * BLOCK],
+        }
+    }
+
+    /// Packs the reflectors `(i, k)` of sweeps `first … first + count − 1` (`count ≤ BLOCK`;
+    /// missing ones are identities) and computes `T` as LAPACK's `dlarft` (forward, columnwise):
+    /// `T_qq = σ_q`, `T[0..q, q] = −σ_q T[0..q, 0..q] (Vᵀ v_q)[0..q]`. Returns false when the
+    /// block acts on no row.
+    #[allow(clippy::too_many_arguments)]
+    fn pack(
+        &mut self,
+        a: &[f64],
+        n: usize,
+        b: usize,
+        scales: &[f64],
+        k: usize,
+        first: usize,
+        count: usize,
+        kernel: Kernel,
+    ) -> bool {
+        self.pack_inner(a, n, b, scales, k, first, count, kernel)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn pack_inner(
+        &mut self,
+        a: &[f64],
+        n: usize,
+        b: usize,
+        scales: &[f64],
+        k: usize,
+        first: usize,
+        count: usize,
+        kernel: Kernel,
+    ) -> bool {
+        let slots = slots_per_sweep(n, b);
+        let row0 = first + 1 + k * b;
+        if row0 >= n {
+            return false;
+        }
+        let rows = (count - 1 + b).min(n - row0);
+        self.row0 = row0;
+        self.rows = rows;
+        let v = &mut self.v[..rows * BLOCK];
+        v.fill(0.0);
+        let mut sigma = [0.0; BLOCK];
+        for r in 0..count {
+            let i = first + r;
+            let s = row0 + r;
+            if s >= n || scales[i * slots + k] == 0.0 {
+                continue;
+            }
+            sigma[r] = scales[i * slots + k];
+            let len = b.min(n - s);
+            let at = sweep_offset(n, i) + k * b;
+            for (q, &x) in a[at..at + len].iter().enumerate() {
+                v[(r + q) * BLOCK + r] = x;
+            }
+        }
+        // Gram matrix VᵀV of the block's reflectors, then T column by column.
+        let gram = gram(v, kernel);
+        let t = &mut self.t;
+        t.fill(0.0);
+        for q in 0..BLOCK {
+            t[q * BLOCK + q] = sigma[q];
+            for p in 0..q {
+                let s: f64 = (p..q).map(|m| t[p * BLOCK + m] * gram[m][q]).sum();
+                t[p * BLOCK + q] = -sigma[q] * s;
+            }
+        }
+        true
+    }
+}
+
+/// Asks for the cache lines of `x` (a hint; no effect off x86-64).
+#[inline(always)]
+fn prefetch(x: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in x.chunks(8) {
+        // SAFETY: prefetching is a hint with no memory access semantics; the address is valid.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(
+                line.as_ptr() as *const i8
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
+}
+
+/// `VᵀV` for `V` row-major with [`BLOCK`] columns (the upper triangle is what `T` needs).
+fn gram(v: &[f64], kernel: Kernel) -> [[f64; BLOCK]; BLOCK] {
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx512 {
+        // SAFETY: the CPU has AVX-512F (`Kernel::detect`).
+        return unsafe { gram_avx512(v) };
+    }
+    let _ = kernel;
+    let mut g = [[0.0; BLOCK]; BLOCK];
+    for row in v.chunks_exact(BLOCK) {
+        for p in 0..BLOCK {
+            for q in p + 1..BLOCK {
+                g[p][q] += row[p] * row[q];
+            }
+        }
+    }
+    g
+}
+
+/// [`gram`] with one AVX-512 register per row of `VᵀV` (a scalar Gram matrix took a fifth of
+/// the time of a 192-column chunk's block).
+///
+/// # Safety
+/// AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn gram_avx512(v: &[f64]) -> [[f64; BLOCK]; BLOCK] {
+    use std::arch::x86_64::*;
+    const { assert!(BLOCK == 8) };
+    let mut acc = [_mm512_setzero_pd(); BLOCK];
+    for row in v.chunks_exact(BLOCK) {
+        // SAFETY: `row` has BLOCK = 8 entries.
+        let x = unsafe { _mm512_loadu_pd(row.as_ptr()) };
+        for (p, a) in acc.iter_mut().enumerate() {
+            *a = _mm512_fmadd_pd(_mm512_set1_pd(row[p]), x, *a);
+        }
+    }
+    let mut g = [[0.0; BLOCK]; BLOCK];
+    for (gp, a) in g.iter_mut().zip(acc) {
+        // SAFETY: `gp` has BLOCK = 8 entries.
+        unsafe { _mm512_storeu_pd(gp.as_mut_ptr(), a) };
+    }
+    g
+}
+
+/// The instruction set a tile kernel of [`apply_bulge_reflectors`] may use.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Kernel {
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Kernel {
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return Kernel::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                return Kernel::Avx2;
+            }
+        }
+        Kernel::Portable
+    }
+}
+
+/// A raw view of `Z` shared by the column-chunk tasks, which touch disjoint columns.
+#[derive(Clone, Copy)]
+struct SharedRows(*mut f64);
+// SAFETY: every task writes only its own column range of each row (see
+// `apply_bulge_reflectors`), so no element is accessed by two threads.
+unsafe impl Send for SharedRows {}
+unsafe impl Sync for SharedRows {}
+
+impl SharedRows {
+    // A method, so that closures capture the whole (Sync) wrapper, not its raw field.
+    fn ptr(&self) -> *mut f64 {
+        self.0
+    }
+}
+
+/// `Z ← Q₂ Z` for the reflectors that [`band_to_tridiagonal`] left in `a` and `scales`.
+///
+/// `z` is **row-major**: `n` rows at stride `ld`, of which the first `ncols ≤ ld` columns are
+/// transformed (an eigenvector matrix `U` stored this way is `Uᵀ` column-major). Row-major so
+/// that a reflector's dot products run across columns in vector lanes: the tile kernels are
+/// broadcast FMAs on whole rows, like a GEMM micro-kernel, with no horizontal reductions.
+/// Reflectors go in compact-WY blocks of [`BLOCK`] consecutive sweeps; parallel over column
+/// chunks. `2n²·ncols·(b + 7)/b` flops.
+#[allow(clippy::too_many_arguments)]
 pub fn apply_bulge_reflectors(
     a: &[f64],
     n: usize,
@@ -351,18 +564,39 @@ pub fn apply_bulge_reflectors(
     scales: &[f64],
     z: &mut [f64],
     ld: usize,
+    ncols: usize,
     par: Par,
 ) {
-    assert!(ld >= n && z.len().is_multiple_of(ld), "eigenvector buffer");
-    if n < 3 || z.is_empty() {
+    apply_bulge_reflectors_with(a, n, b, scales, z, ld, ncols, par, Kernel::detect())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn apply_bulge_reflectors_with(
+    a: &[f64],
+    n: usize,
+    b: usize,
+    scales: &[f64],
+    z: &mut [f64],
+    ld: usize,
+    ncols: usize,
+    par: Par,
+    kernel: Kernel,
+) {
+    assert!(ncols <= ld, "columns {ncols} at stride {ld}");
+    assert!(z.len() >= n * ld, "eigenvector buffer");
+    assert_eq!(a.len(), n * n, "matrix buffer");
+    assert_eq!(scales.len(), n * slots_per_sweep(n, b), "scale buffer");
+    if n < 3 || ncols == 0 {
         return;
     }
     let slots = slots_per_sweep(n, b);
-    let aligned = ld.is_multiple_of(8) && (z.as_ptr() as usize).is_multiple_of(64);
-    let chunk_job = |zc: &mut [f64]| {
-        let cols = zc.len() / ld;
+    let shared = SharedRows(z.as_mut_ptr());
+    let chunk_job = |c0: usize| {
+        let width = CHUNK_COLUMNS.min(ncols - c0);
+        let blocks_per_group = b.div_ceil(BLOCK);
+        let mut blocks: Vec<WyBlock> = (0..blocks_per_group).map(|_| WyBlock::new(b)).collect();
         // Groups of b sweeps, last group first; inside a group G_0 first (top rows), and
-        // inside G_k the group's last sweep first; each G_k over tiles of TILE_COLUMNS.
+        // inside G_k the group's last block of sweeps first.
         //
         // Tile (g, k) covers rows of about [(g+k)·b, (g+k+2)·b): tiles of different groups
         // overlap only when g + k differ by at most one, so for a window of WINDOW groups the
@@ -371,47 +605,65 @@ pub fn apply_bulge_reflectors(
         // is loaded from memory once per window instead of once per group.
         let sweeps = n - 2;
         let groups = sweeps.div_ceil(b);
+        let mut order = Vec::new();
         let mut g_hi = groups;
         while g_hi > 0 {
             let g_lo = g_hi.saturating_sub(WINDOW);
-            let width = g_hi - g_lo;
-            for kappa in 0..slots + width {
+            let width_g = g_hi - g_lo;
+            order.clear();
+            for kappa in 0..slots + width_g {
                 for g in (g_lo..g_hi).rev() {
                     let Some(k) = (kappa + g + 1).checked_sub(g_hi) else {
                         continue;
                     };
-                    let j0 = g * b;
-                    let j1 = (j0 + b).min(sweeps);
-                    if k >= slots || j0 + 1 + k * b >= n {
-                        continue;
+                    if k < slots && g * b + 1 + k * b < n {
+                        order.push((g, k));
                     }
-                    for t0 in (0..cols).step_by(TILE_COLUMNS) {
-                        let tc = TILE_COLUMNS.min(cols - t0);
-                        let tile = &mut zc[t0 * ld..(t0 + tc) * ld];
-                        // The reflector of sweep i, if any: (v, σ, first row).
-                        let reflector = |i: usize| {
-                            let s = i + 1 + k * b;
-                            let sigma = if s < n { scales[i * slots + k] } else { 0.0 };
-                            (sigma != 0.0).then(|| {
-                                let at = sweep_offset(n, i) + k * b;
-                                (&a[at..at + b.min(n - s)], sigma, s)
-                            })
-                        };
-                        let mut i = j1;
-                        while i > j0 {
-                            let first = reflector(i - 1);
-                            let second = if i - 1 > j0 { reflector(i - 2) } else { None };
-                            // Two consecutive sweeps' reflectors (rows shifted by one) in one pass.
-                            if let (Some(f), Some(g)) = (first, second) {
-                                if aligned && apply_pair(f, g, tile, ld, tc) {
-                                    i -= 2;
-                                    continue;
+                }
+            }
+            for (step, &(g, k)) in order.iter().enumerate() {
+                let j0 = g * b;
+                let j1 = (j0 + b).min(sweeps);
+                let mut used = 0;
+                for (m, block) in blocks.iter_mut().enumerate() {
+                    let first = j0 + m * BLOCK;
+                    if first >= j1 {
+                        break;
+                    }
+                    let count = BLOCK.min(j1 - first);
+                    if !block.pack(a, n, b, scales, k, first, count, kernel) {
+                        break;
+                    }
+                    used = m + 1;
+                }
+                // The next position's reflectors (one per block application, spread over the
+                // tiles) are fetched while this one computes: they live in b different
+                // columns of `a`, and packing them from memory is otherwise latency-bound.
+                let next = order.get(step + 1).map(|&(g, k)| {
+                    let j0 = g * b;
+                    (j0, (j0 + b).min(sweeps), k)
+                });
+                let mut fetch = 0;
+                for t0 in (0..width).step_by(TILE_COLUMNS) {
+                    let tc = TILE_COLUMNS.min(width - t0);
+                    for block in blocks[..used].iter().rev() {
+                        if let Some((j0, j1, k)) = next {
+                            let mut i = j0 + fetch;
+                            while i < j1 && i < j0 + fetch + 2 {
+                                let s = i + 1 + k * b;
+                                if s < n {
+                                    prefetch(&a[sweep_offset(n, i) + k * b..][..b.min(n - s)]);
                                 }
+                                i += 1;
                             }
-                            if let Some((v, sigma, s)) = first {
-                                apply_reflector(v, sigma, tile, ld, s, tc, aligned);
-                            }
-                            i -= 1;
+                            fetch += 2;
+                        }
+                        // SAFETY: rows row0 … row0 + rows − 1 < n and columns
+                        // c0 + t0 … + tc ≤ ncols ≤ ld are inside `z` (n·ld entries), and
+                        // this task alone touches its columns.
+                        unsafe {
+                            let p = shared.ptr().add(block.row0 * ld + c0 + t0);
+                            apply_block(block, p, ld, tc, kernel);
                         }
                     }
                 }
@@ -419,419 +671,175 @@ pub fn apply_bulge_reflectors(
             g_hi = g_lo;
         }
     };
+    let starts = (0..ncols).step_by(CHUNK_COLUMNS);
     match par {
-        Par::Seq => chunk_job(z),
-        Par::Rayon(threads) => {
-            // A few chunks per thread (balance), each many tiles wide (reuse of each G_k).
-            let _ = threads;
-            z.par_chunks_mut(CHUNK_COLUMNS * ld).for_each(chunk_job);
-        }
+        Par::Seq => starts.for_each(chunk_job),
+        Par::Rayon(_) => starts
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .for_each(chunk_job),
     }
 }
 
-/// `Z ← H_f H_g Z`... in application order: first `f = (v, σ, s)`, then `g` with rows starting
-/// one above (`s − 1`), for the `cols` columns of an aligned tile (stride `ld % 8 == 0`).
-/// Each column is loaded once into registers for both reflectors. Returns false (nothing
-/// done) when the pair does not fit the fused kernel (no AVX-512, or near the last rows).
-fn apply_pair(
-    f: (&[f64], f64, usize),
-    g: (&[f64], f64, usize),
-    z: &mut [f64],
-    ld: usize,
-    cols: usize,
-) -> bool {
-    let ((vf, sf, rf), (vg, sg, rg)) = (f, g);
-    if rg + 1 != rf || vf.len() > 64 || vg.len() > 64 {
-        return false;
-    }
-    let w0 = rg - rg % 8;
-    let end = (rf + vf.len()).max(rg + vg.len());
-    if end.div_ceil(8) * 8 - w0 != 72 || end > ld {
-        return false;
-    }
-    assert!(z.len() >= (cols.max(1) - 1) * ld + w0 + 72, "tile bounds");
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F; the window [w0, w0 + 72) of every column is in
-            // bounds (checked above) and 64-byte aligned (the caller's `aligned`).
-            unsafe {
-                pair_avx512(
-                    vf,
-                    sf,
-                    rf - w0,
-                    vg,
-                    sg,
-                    rg - w0,
-                    z.as_mut_ptr().add(w0),
-                    ld,
-                    cols,
-                )
-            };
-            return true;
-        }
-    }
-    false
-}
-
-/// `v` placed at row offset `off` of a 72-row window (nine zero-padded registers).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn padded9(v: &[f64], off: usize) -> [std::arch::x86_64::__m512d; 9] {
-    use std::arch::x86_64::*;
-    std::array::from_fn(|q| {
-        let mut mask: u8 = 0;
-        for l in 0..8 {
-            let idx = (8 * q + l) as isize - off as isize;
-            if idx >= 0 && (idx as usize) < v.len() {
-                mask |= 1 << l;
-            }
-        }
-        _mm512_maskz_loadu_pd(mask, v.as_ptr().wrapping_add(8 * q).wrapping_sub(off))
-    })
-}
-
-/// The fused kernel of [`apply_pair`]: per column, 9 aligned loads, two reflections in
-/// registers, 9 aligned stores.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn pair_avx512(
-    vf: &[f64],
-    sf: f64,
-    of: usize,
-    vg: &[f64],
-    sg: f64,
-    og: usize,
-    base: *mut f64,
-    ld: usize,
-    cols: usize,
-) {
-    use std::arch::x86_64::*;
-    let pf = padded9(vf, of);
-    let pg = padded9(vg, og);
-    let dot = |v: &[__m512d; 9], z: &[__m512d; 9]| {
-        let mut lo = _mm512_mul_pd(v[0], z[0]);
-        let mut hi = _mm512_mul_pd(v[1], z[1]);
-        for q in (2..8).step_by(2) {
-            lo = _mm512_fmadd_pd(v[q], z[q], lo);
-            hi = _mm512_fmadd_pd(v[q + 1], z[q + 1], hi);
-        }
-        lo = _mm512_fmadd_pd(v[8], z[8], lo);
-        _mm512_reduce_add_pd(_mm512_add_pd(lo, hi))
-    };
-    for c in 0..cols {
-        let p = base.add(c * ld);
-        let mut z: [__m512d; 9] = std::array::from_fn(|q| _mm512_load_pd(p.add(8 * q)));
-        let d = _mm512_set1_pd(-sf * dot(&pf, &z));
-        for q in 0..9 {
-            z[q] = _mm512_fmadd_pd(d, pf[q], z[q]);
-        }
-        let d = _mm512_set1_pd(-sg * dot(&pg, &z));
-        for q in 0..9 {
-            _mm512_store_pd(p.add(8 * q), _mm512_fmadd_pd(d, pg[q], z[q]));
-        }
-    }
-}
-
-/// `Z[s..s+len, 0..cols] ← (I − σ v vᵀ) Z[s..s+len, 0..cols]`, column stride `n`; `aligned`:
-/// `z` starts on a 64-byte boundary and `n` is a multiple of 8.
-fn apply_reflector(
-    v: &[f64],
-    sigma: f64,
-    z: &mut [f64],
-    n: usize,
-    s: usize,
-    cols: usize,
-    aligned: bool,
-) {
-    assert!(
-        z.len() >= (cols.max(1) - 1) * n + s + v.len(),
-        "tile bounds"
-    );
-    #[cfg(target_arch = "x86_64")]
-    {
-        if aligned && v.len() <= 64 && std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F; alignment and bounds are checked above.
-            unsafe { apply_aligned_avx512(v, sigma, z.as_mut_ptr(), n, s, cols) };
-            return;
-        }
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked just above).
-            unsafe { apply_reflector_avx512(v, sigma, z, n, s, cols) };
-            return;
-        }
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            unsafe { apply_reflector_avx2(v, sigma, z, n, s, cols) };
-            return;
-        }
-    }
-    apply_reflector_portable(v, sigma, z, n, s, cols)
-}
-
-/// The AVX-512 kernel for a 64-byte aligned `z` with `ld % 8 == 0`: `v` (≤ 64 entries) is
-/// placed on the cache-line grid of rows (`v'`, zero-padded, up to 9 registers), so that every
-/// access to `z` is an aligned full line: rows `⌊s/8⌋·8 …` of each column, which stay inside
-/// the column because `ld` is a multiple of 8 (the padding rows get `+0`). Eight columns at a
-/// time: the eight dot products (independent chains, one transposing reduction), then the
-/// eight updates.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn apply_aligned_avx512(
-    v: &[f64],
-    sigma: f64,
-    base: *mut f64,
-    ld: usize,
-    s: usize,
-    cols: usize,
-) {
-    use std::arch::x86_64::*;
-    let len = v.len();
-    let off = s % 8;
-    let w0 = s - off;
-    let chunks = (off + len).div_ceil(8);
-    let mut vr = [_mm512_setzero_pd(); 9];
-    for (q, r) in vr.iter_mut().enumerate().take(chunks) {
-        // Lane l of chunk q is v[8q + l − off] when that index is in 0..len.
-        let mut mask: u8 = 0;
-        for l in 0..8 {
-            let idx = (8 * q + l) as isize - off as isize;
-            if idx >= 0 && (idx as usize) < len {
-                mask |= 1 << l;
-            }
-        }
-        let p = v.as_ptr().wrapping_add(8 * q).wrapping_sub(off);
-        *r = _mm512_maskz_loadu_pd(mask, p);
-    }
-    match chunks {
-        8 => aligned_columns::<8>(std::array::from_fn(|q| vr[q]), sigma, base, ld, w0, cols),
-        9 => aligned_columns::<9>(vr, sigma, base, ld, w0, cols),
-        _ => {
-            // Short reflectors (the last rows): the padded registers, at most 8 lines.
-            let mut v8 = [_mm512_setzero_pd(); 8];
-            v8[..chunks].copy_from_slice(&vr[..chunks]);
-            for c in 0..cols {
-                let p = base.add(c * ld + w0);
-                let mut acc = _mm512_setzero_pd();
-                for (q, &vq) in v8.iter().enumerate().take(chunks) {
-                    acc = _mm512_fmadd_pd(vq, _mm512_load_pd(p.add(8 * q)), acc);
-                }
-                let d = _mm512_set1_pd(-sigma * _mm512_reduce_add_pd(acc));
-                for (q, &vq) in v8.iter().enumerate().take(chunks) {
-                    let at = p.add(8 * q);
-                    _mm512_store_pd(at, _mm512_fmadd_pd(d, vq, _mm512_load_pd(at)));
-                }
-            }
-        }
-    }
-}
-
-/// The column loop of [`apply_aligned_avx512`] for `C` cache lines per column (unrolled, `v'`
-/// in registers).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn aligned_columns<const C: usize>(
-    vr: [std::arch::x86_64::__m512d; C],
-    sigma: f64,
-    base: *mut f64,
-    ld: usize,
-    w0: usize,
-    cols: usize,
-) {
-    use std::arch::x86_64::*;
-    let scale = _mm512_set1_pd(-sigma);
-    let pair =
-        |a: __m512d, b: __m512d| _mm512_add_pd(_mm512_unpacklo_pd(a, b), _mm512_unpackhi_pd(a, b));
-    let merge = |x: __m512d, y: __m512d| {
-        _mm512_add_pd(
-            _mm512_shuffle_f64x2::<0b10_00_10_00>(x, y),
-            _mm512_shuffle_f64x2::<0b11_01_11_01>(x, y),
-        )
-    };
-    let dot = |p: *const f64| {
-        let mut lo = _mm512_mul_pd(vr[0], _mm512_load_pd(p));
-        let mut hi = _mm512_mul_pd(vr[1], _mm512_load_pd(p.add(8)));
-        for q in 2..C {
-            if q % 2 == 0 {
-                lo = _mm512_fmadd_pd(vr[q], _mm512_load_pd(p.add(8 * q)), lo);
-            } else {
-                hi = _mm512_fmadd_pd(vr[q], _mm512_load_pd(p.add(8 * q)), hi);
-            }
-        }
-        _mm512_add_pd(lo, hi)
-    };
-    let update = |p: *mut f64, d: f64| {
-        let d = _mm512_set1_pd(d);
-        for (q, &vq) in vr.iter().enumerate() {
-            let at = p.add(8 * q);
-            _mm512_store_pd(at, _mm512_fmadd_pd(d, vq, _mm512_load_pd(at)));
-        }
-    };
-    let dots = |c: usize| -> __m512d {
-        let acc: [__m512d; 8] = std::array::from_fn(|j| dot(base.add((c + j) * ld + w0)));
-        let x0123 = merge(pair(acc[0], acc[1]), pair(acc[2], acc[3]));
-        let x4567 = merge(pair(acc[4], acc[5]), pair(acc[6], acc[7]));
-        _mm512_mul_pd(merge(x0123, x4567), scale)
-    };
-    // Software pipelined: the next group's dot products are issued before this group's
-    // updates, so the reduction latency overlaps with useful work.
-    let groups = cols / 8;
-    let mut d = [0.0f64; 8];
+/// `Z ← (I − V T Vᵀ) Z` for the `block.rows × cols` tile of `Z` at `z` (row stride `ld`).
+///
+/// # Safety
+/// `z` must be valid for reads and writes of `cols` entries at each of `block.rows` rows
+/// `z + i·ld`, not accessed concurrently.
+unsafe fn apply_block(block: &WyBlock, z: *mut f64, ld: usize, cols: usize, kernel: Kernel) {
     let mut c = 0;
-    if groups > 0 {
-        let mut next = dots(0);
-        for g in 0..groups {
-            _mm512_storeu_pd(d.as_mut_ptr(), next);
-            if g + 1 < groups {
-                next = dots(8 * (g + 1));
+    #[cfg(target_arch = "x86_64")]
+    if kernel == Kernel::Avx512 {
+        // SAFETY: the CPU has AVX-512F (`Kernel::detect`); bounds as the caller's.
+        unsafe {
+            while c + 24 <= cols {
+                block_avx512::<3>(block, z.add(c), ld);
+                c += 24;
             }
-            for (j, &dj) in d.iter().enumerate() {
-                update(base.add((8 * g + j) * ld + w0), dj);
+            match cols - c {
+                16..=23 => {
+                    block_avx512::<2>(block, z.add(c), ld);
+                    c += 16;
+                }
+                8..=15 => {
+                    block_avx512::<1>(block, z.add(c), ld);
+                    c += 8;
+                }
+                _ => {}
             }
         }
-        c = 8 * groups;
-    }
-    while c < cols {
-        let p = base.add(c * ld + w0);
-        update(p, -sigma * _mm512_reduce_add_pd(dot(p)));
-        c += 1;
-    }
-}
-
-/// AVX-512 kernel: `v` (up to 64 entries) lives in registers; columns go in pairs so that
-/// one column's reduction overlaps the other's loads.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn apply_reflector_avx512(
-    v: &[f64],
-    sigma: f64,
-    z: &mut [f64],
-    n: usize,
-    s: usize,
-    cols: usize,
-) {
-    use std::arch::x86_64::*;
-    let len = v.len();
-    if len > 64 {
-        return apply_reflector_portable(v, sigma, z, n, s, cols);
-    }
-    assert!(z.len() >= (cols.max(1) - 1) * n + s + len, "tile bounds");
-    let chunks = len.div_ceil(8);
-    let mask = |q: usize| -> __mmask8 {
-        let rest = len - 8 * q;
-        if rest >= 8 {
-            0xff
-        } else {
-            ((1u16 << rest) - 1) as __mmask8
-        }
-    };
-    let mut vr = [_mm512_setzero_pd(); 8];
-    for (q, r) in vr.iter_mut().enumerate().take(chunks) {
-        *r = _mm512_maskz_loadu_pd(mask(q), v.as_ptr().add(8 * q));
-    }
-    let base = z.as_mut_ptr();
-    let mut c = 0;
-    while c + 2 <= cols {
-        let p0 = base.add(c * n + s);
-        let p1 = base.add((c + 1) * n + s);
-        let (mut a0, mut a1, mut b0, mut b1) = (
-            _mm512_setzero_pd(),
-            _mm512_setzero_pd(),
-            _mm512_setzero_pd(),
-            _mm512_setzero_pd(),
-        );
-        let mut q = 0;
-        while q + 2 <= chunks {
-            let (m0, m1) = (mask(q), mask(q + 1));
-            a0 = _mm512_fmadd_pd(vr[q], _mm512_maskz_loadu_pd(m0, p0.add(8 * q)), a0);
-            b0 = _mm512_fmadd_pd(vr[q], _mm512_maskz_loadu_pd(m0, p1.add(8 * q)), b0);
-            a1 = _mm512_fmadd_pd(vr[q + 1], _mm512_maskz_loadu_pd(m1, p0.add(8 * q + 8)), a1);
-            b1 = _mm512_fmadd_pd(vr[q + 1], _mm512_maskz_loadu_pd(m1, p1.add(8 * q + 8)), b1);
-            q += 2;
-        }
-        if q < chunks {
-            let m0 = mask(q);
-            a0 = _mm512_fmadd_pd(vr[q], _mm512_maskz_loadu_pd(m0, p0.add(8 * q)), a0);
-            b0 = _mm512_fmadd_pd(vr[q], _mm512_maskz_loadu_pd(m0, p1.add(8 * q)), b0);
-        }
-        let d0 = _mm512_set1_pd(-sigma * _mm512_reduce_add_pd(_mm512_add_pd(a0, a1)));
-        let d1 = _mm512_set1_pd(-sigma * _mm512_reduce_add_pd(_mm512_add_pd(b0, b1)));
-        for (q, &vq) in vr.iter().enumerate().take(chunks) {
-            let m = mask(q);
-            let z0 = _mm512_maskz_loadu_pd(m, p0.add(8 * q));
-            let z1 = _mm512_maskz_loadu_pd(m, p1.add(8 * q));
-            _mm512_mask_storeu_pd(p0.add(8 * q), m, _mm512_fmadd_pd(d0, vq, z0));
-            _mm512_mask_storeu_pd(p1.add(8 * q), m, _mm512_fmadd_pd(d1, vq, z1));
-        }
-        c += 2;
     }
     if c < cols {
-        let p0 = base.add(c * n + s);
-        let mut a0 = _mm512_setzero_pd();
-        for (q, &vq) in vr.iter().enumerate().take(chunks) {
-            a0 = _mm512_fmadd_pd(vq, _mm512_maskz_loadu_pd(mask(q), p0.add(8 * q)), a0);
+        #[cfg(target_arch = "x86_64")]
+        if kernel == Kernel::Avx2 {
+            // SAFETY: the CPU has AVX2 and FMA (`Kernel::detect`); bounds as the caller's.
+            unsafe { block_avx2(block, z.add(c), ld, cols - c) };
+            return;
         }
-        let d0 = _mm512_set1_pd(-sigma * _mm512_reduce_add_pd(a0));
-        for (q, &vq) in vr.iter().enumerate().take(chunks) {
-            let m = mask(q);
-            let z0 = _mm512_maskz_loadu_pd(m, p0.add(8 * q));
-            _mm512_mask_storeu_pd(p0.add(8 * q), m, _mm512_fmadd_pd(d0, vq, z0));
+        // SAFETY: bounds as the caller's.
+        unsafe { block_portable(block, z.add(c), ld, cols - c) };
+    }
+}
+
+/// The AVX-512 tile kernel, `8·R` columns: `W = Vᵀ Z` (`BLOCK × R` accumulators), `W ← T W`,
+/// `Z −= V W`; every product is a broadcast of `V` or `T` times a row of `Z` or `W`.
+///
+/// # Safety
+/// AVX-512F; `z` as in [`apply_block`] with `cols = 8·R`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_avx512<const R: usize>(block: &WyBlock, z: *mut f64, ld: usize) {
+    use std::arch::x86_64::*;
+    let v = block.v.as_ptr();
+    let t = block.t.as_ptr();
+    let mut w = [[_mm512_setzero_pd(); R]; BLOCK];
+    for i in 0..block.rows {
+        let zr = z.add(i * ld);
+        let vr = v.add(i * BLOCK);
+        let mut x = [_mm512_setzero_pd(); R];
+        for (j, x) in x.iter_mut().enumerate() {
+            *x = _mm512_loadu_pd(zr.add(8 * j));
+        }
+        for (r, wr) in w.iter_mut().enumerate() {
+            let s = _mm512_set1_pd(*vr.add(r));
+            for j in 0..R {
+                wr[j] = _mm512_fmadd_pd(s, x[j], wr[j]);
+            }
+        }
+    }
+    // W ← T W through memory: `w` stays in registers only if every index into it is a
+    // constant after unrolling (the triangular loop is not unrolled, so it works on copies).
+    let mut wm = [[_mm512_setzero_pd(); R]; BLOCK];
+    for r in 0..BLOCK {
+        for j in 0..R {
+            wm[r][j] = w[r][j];
+        }
+    }
+    let mut ym = [[_mm512_setzero_pd(); R]; BLOCK];
+    for p in 0..BLOCK {
+        for j in 0..R {
+            let mut acc = _mm512_mul_pd(_mm512_set1_pd(*t.add(p * BLOCK + p)), wm[p][j]);
+            for q in p + 1..BLOCK {
+                acc = _mm512_fmadd_pd(_mm512_set1_pd(*t.add(p * BLOCK + q)), wm[q][j], acc);
+            }
+            ym[p][j] = acc;
+        }
+    }
+    for r in 0..BLOCK {
+        for j in 0..R {
+            w[r][j] = ym[r][j];
+        }
+    }
+    for i in 0..block.rows {
+        let zr = z.add(i * ld);
+        let vr = v.add(i * BLOCK);
+        for j in 0..R {
+            // Two partial sums halve the dependency chain.
+            let mut lo = _mm512_loadu_pd(zr.add(8 * j));
+            let mut hi = _mm512_setzero_pd();
+            for r in 0..BLOCK / 2 {
+                lo = _mm512_fnmadd_pd(_mm512_set1_pd(*vr.add(r)), w[r][j], lo);
+                let h = r + BLOCK / 2;
+                hi = _mm512_fnmadd_pd(_mm512_set1_pd(*vr.add(h)), w[h][j], hi);
+            }
+            _mm512_storeu_pd(zr.add(8 * j), _mm512_add_pd(lo, hi));
         }
     }
 }
 
+/// The portable kernel compiled for AVX2 + FMA (vectorised by the compiler).
+///
+/// # Safety
+/// AVX2 and FMA; `z` as in [`apply_block`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn apply_reflector_avx2(
-    v: &[f64],
-    sigma: f64,
-    z: &mut [f64],
-    n: usize,
-    s: usize,
-    cols: usize,
-) {
-    apply_reflector_portable(v, sigma, z, n, s, cols)
+unsafe fn block_avx2(block: &WyBlock, z: *mut f64, ld: usize, cols: usize) {
+    // SAFETY: forwarded from the caller.
+    unsafe { block_portable(block, z, ld, cols) }
 }
 
-/// Two columns at a time, eight-lane accumulators (vectorised for the enabled features).
+/// The tile kernel in plain Rust, any number of columns ([`TILE_COLUMNS`] at a time).
+///
+/// # Safety
+/// `z` as in [`apply_block`].
 #[inline(always)]
-fn apply_reflector_portable(v: &[f64], sigma: f64, z: &mut [f64], n: usize, s: usize, cols: usize) {
-    let len = v.len();
-    let mut c = 0;
-    while c + 2 <= cols {
-        let (first, second) = z[c * n..(c + 2) * n].split_at_mut(n);
-        let (z0, z1) = (&mut first[s..s + len], &mut second[s..s + len]);
-        let mut acc0 = [0.0f64; 8];
-        let mut acc1 = [0.0f64; 8];
-        let body = len / 8 * 8;
-        for ((vc, a), b) in v[..body]
-            .chunks_exact(8)
-            .zip(z0[..body].chunks_exact(8))
-            .zip(z1[..body].chunks_exact(8))
-        {
-            for l in 0..8 {
-                acc0[l] += vc[l] * a[l];
-                acc1[l] += vc[l] * b[l];
+unsafe fn block_portable(block: &WyBlock, z: *mut f64, ld: usize, cols: usize) {
+    let mut c0 = 0;
+    while c0 < cols {
+        let width = TILE_COLUMNS.min(cols - c0);
+        let mut w = [[0.0f64; TILE_COLUMNS]; BLOCK];
+        for i in 0..block.rows {
+            // SAFETY: row i of the tile is in bounds and not aliased (the caller's contract).
+            let zr = unsafe { std::slice::from_raw_parts(z.add(i * ld + c0), width) };
+            let vr = &block.v[i * BLOCK..(i + 1) * BLOCK];
+            for (wr, &s) in w.iter_mut().zip(vr) {
+                for (o, &x) in wr.iter_mut().zip(zr) {
+                    *o += s * x;
+                }
             }
         }
-        let mut d0: f64 = acc0.iter().sum();
-        let mut d1: f64 = acc1.iter().sum();
-        for r in body..len {
-            d0 += v[r] * z0[r];
-            d1 += v[r] * z1[r];
+        let t = &block.t;
+        for p in 0..BLOCK {
+            let mut row = [0.0f64; TILE_COLUMNS];
+            for q in p..BLOCK {
+                let s = t[p * BLOCK + q];
+                for (o, &x) in row.iter_mut().zip(&w[q]) {
+                    *o += s * x;
+                }
+            }
+            w[p] = row;
         }
-        let (d0, d1) = (d0 * sigma, d1 * sigma);
-        for ((&vr, a), b) in v.iter().zip(z0.iter_mut()).zip(z1.iter_mut()) {
-            *a -= d0 * vr;
-            *b -= d1 * vr;
+        for i in 0..block.rows {
+            // SAFETY: as above.
+            let zr = unsafe { std::slice::from_raw_parts_mut(z.add(i * ld + c0), width) };
+            let vr = &block.v[i * BLOCK..(i + 1) * BLOCK];
+            for (wr, &s) in w.iter().zip(vr) {
+                for (o, &x) in zr.iter_mut().zip(wr) {
+                    *o -= s * x;
+                }
+            }
         }
-        c += 2;
-    }
-    if c < cols {
-        let z0 = &mut z[c * n + s..c * n + s + len];
-        let d = dot(v, z0) * sigma;
-        axpy(-d, v, z0);
+        c0 += width;
     }
 }
 
@@ -934,35 +942,52 @@ mod tests {
                     assert!((g - id).abs() < 1e-13, "n {n} b {b}: gram {g}");
                 }
             }
-            // The grouped, tiled (aligned and unaligned, parallel and sequential) application.
+            // The grouped, blocked, tiled application on row-major Z (odd and padded strides,
+            // column counts that leave AVX-512 and portable remainders, every kernel).
             let cols = 270;
             let z0: Vec<f64> = (0..n * cols)
                 .map(|k| ((k * 13) % 17) as f64 - 8.0)
                 .collect();
             let mut reference = z0.clone();
             naive_q2(&a, n, b, &scales, &mut reference, cols);
-            for (ld, par) in [
-                (n, Par::Seq),
-                (n.div_ceil(8) * 8, Par::rayon(2)),
-                (n + 3, Par::rayon(2)),
-            ] {
-                let mut buffer = vec![0.0; ld * cols + 8];
-                let lead = buffer.as_ptr().align_offset(64).min(7);
-                let z = &mut buffer[lead..lead + ld * cols];
-                for c in 0..cols {
-                    z[c * ld..c * ld + n].copy_from_slice(&z0[c * n..(c + 1) * n]);
+            let mut kernels = vec![Kernel::Portable];
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                    kernels.push(Kernel::Avx2);
                 }
-                apply_bulge_reflectors(&a, n, b, &scales, z, ld, par);
-                for c in 0..cols {
-                    for r in 0..n {
-                        let (x, y) = (z[c * ld + r], reference[c * n + r]);
-                        assert!(
-                            (x - y).abs() < 1e-11 * (1.0 + y.abs()),
-                            "n {n} b {b} ld {ld}: {x} vs {y}"
-                        );
+                if std::is_x86_feature_detected!("avx512f") {
+                    kernels.push(Kernel::Avx512);
+                }
+            }
+            for kernel in kernels {
+                for (ncols, ld, par) in [
+                    (cols, cols, Par::Seq),
+                    (cols, 272, Par::rayon(2)),
+                    (cols - 5, cols + 3, Par::rayon(2)),
+                ] {
+                    let mut z = vec![0.0; n * ld];
+                    for c in 0..cols {
+                        for r in 0..n {
+                            z[r * ld + c] = z0[c * n + r];
+                        }
                     }
-                    for r in n..ld {
-                        assert_eq!(z[c * ld + r], 0.0, "padding row");
+                    apply_bulge_reflectors_with(&a, n, b, &scales, &mut z, ld, ncols, par, kernel);
+                    for r in 0..n {
+                        for c in 0..ld {
+                            let x = z[r * ld + c];
+                            let y = if c < ncols {
+                                reference[c * n + r]
+                            } else if c < cols {
+                                z0[c * n + r] // beyond ncols: untouched
+                            } else {
+                                0.0
+                            };
+                            assert!(
+                                (x - y).abs() < 1e-11 * (1.0 + y.abs()),
+                                "n {n} b {b} ld {ld} {kernel:?}: Z[{r},{c}] {x} vs {y}"
+                            );
+                        }
                     }
                 }
             }
