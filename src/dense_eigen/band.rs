@@ -787,15 +787,63 @@ unsafe fn block_avx512<const R: usize>(block: &WyBlock, z: *mut f64, ld: usize) 
     }
 }
 
-/// The portable kernel compiled for AVX2 + FMA (vectorised by the compiler).
+/// The AVX2 + FMA tile kernel: four columns per pass (`BLOCK` accumulators of one register
+/// each, as many as sixteen registers allow), the rest by the portable kernel.
 ///
 /// # Safety
 /// AVX2 and FMA; `z` as in [`apply_block`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn block_avx2(block: &WyBlock, z: *mut f64, ld: usize, cols: usize) {
-    // SAFETY: forwarded from the caller.
-    unsafe { block_portable(block, z, ld, cols) }
+    use std::arch::x86_64::*;
+    let v = block.v.as_ptr();
+    let t = &block.t;
+    let mut c = 0;
+    while c + 4 <= cols {
+        let zc = z.add(c);
+        let mut w = [_mm256_setzero_pd(); BLOCK];
+        for i in 0..block.rows {
+            let x = _mm256_loadu_pd(zc.add(i * ld));
+            let vr = v.add(i * BLOCK);
+            for (r, wr) in w.iter_mut().enumerate() {
+                *wr = _mm256_fmadd_pd(_mm256_broadcast_sd(&*vr.add(r)), x, *wr);
+            }
+        }
+        // W ← T W through memory (see `block_avx512`).
+        let mut wm = [[0.0f64; 4]; BLOCK];
+        for (m, &r) in wm.iter_mut().zip(&w) {
+            _mm256_storeu_pd(m.as_mut_ptr(), r);
+        }
+        let mut ym = [[0.0f64; 4]; BLOCK];
+        for p in 0..BLOCK {
+            for q in p..BLOCK {
+                let s = t[p * BLOCK + q];
+                for l in 0..4 {
+                    ym[p][l] += s * wm[q][l];
+                }
+            }
+        }
+        for (r, m) in w.iter_mut().zip(&ym) {
+            *r = _mm256_loadu_pd(m.as_ptr());
+        }
+        for i in 0..block.rows {
+            let zr = zc.add(i * ld);
+            let vr = v.add(i * BLOCK);
+            let mut lo = _mm256_loadu_pd(zr);
+            let mut hi = _mm256_setzero_pd();
+            for r in 0..BLOCK / 2 {
+                lo = _mm256_fnmadd_pd(_mm256_broadcast_sd(&*vr.add(r)), w[r], lo);
+                let h = r + BLOCK / 2;
+                hi = _mm256_fnmadd_pd(_mm256_broadcast_sd(&*vr.add(h)), w[h], hi);
+            }
+            _mm256_storeu_pd(zr, _mm256_add_pd(lo, hi));
+        }
+        c += 4;
+    }
+    if c < cols {
+        // SAFETY: forwarded from the caller.
+        unsafe { block_portable(block, z.add(c), ld, cols - c) }
+    }
 }
 
 /// The tile kernel in plain Rust, any number of columns ([`TILE_COLUMNS`] at a time).
@@ -961,10 +1009,12 @@ mod tests {
                 }
             }
             for kernel in kernels {
+                // 270 = 11·24 + 6, 257 = 10·24 + 17, 250 = 10·24 + 10: every AVX-512 width and
+                // portable remainders.
                 for (ncols, ld, par) in [
                     (cols, cols, Par::Seq),
-                    (cols, 272, Par::rayon(2)),
-                    (cols - 5, cols + 3, Par::rayon(2)),
+                    (257, 272, Par::rayon(2)),
+                    (250, cols + 3, Par::rayon(2)),
                 ] {
                     let mut z = vec![0.0; n * ld];
                     for c in 0..cols {
