@@ -452,11 +452,11 @@ pub fn symmetric_eigen_with(
     if let Some(b) = band {
         let start = std::time::Instant::now();
         // Q₂'s kernels want rows of Z contiguous (Zᵀ), faer wants columns: transpose there
-        // and back (faer 0.24's tridiagonal solver writes Uᵀ into a row-major view, so it
-        // cannot produce Zᵀ directly).
-        transpose_in_place(u, n, ld);
+        // and back (0.3 s each at n = 13 236). faer 0.24.4's tridiagonal solver, given a
+        // row-major view, wrote Uᵀ into it (seen at n = 5), so it cannot produce Zᵀ directly.
+        band::transpose_in_place(u, n, ld);
         band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, n, par);
-        transpose_in_place(u, n, ld);
+        band::transpose_in_place(u, n, ld);
         phases.push(("band back-transformation", start.elapsed().as_secs_f64()));
     }
     let start = std::time::Instant::now();
@@ -508,44 +508,6 @@ pub fn symmetric_eigen_with(
     })
 }
 
-/// Transposes the `n × n` matrix stored at stride `ld` in `u` in place (entry `(i, j)` at
-/// `i + j·ld` swaps with `j + i·ld`), in 64 × 64 tiles, parallel over tile rows.
-fn transpose_in_place(u: &mut [f64], n: usize, ld: usize) {
-    use rayon::prelude::*;
-    const TILE: usize = 64;
-    assert!(
-        ld >= n && u.len() >= (n.max(1) - 1) * ld + n,
-        "transpose buffer"
-    );
-    #[derive(Clone, Copy)]
-    struct Shared(*mut f64);
-    // SAFETY: the task of tile row I swaps tiles (I, J) and (J, I) for J ≥ I only, so every
-    // entry is touched by exactly one task.
-    unsafe impl Send for Shared {}
-    unsafe impl Sync for Shared {}
-    impl Shared {
-        // A method, so that closures capture the whole (Sync) wrapper.
-        fn ptr(&self) -> *mut f64 {
-            self.0
-        }
-    }
-    let shared = Shared(u.as_mut_ptr());
-    let tiles = n.div_ceil(TILE);
-    (0..tiles).into_par_iter().for_each(|ti| {
-        let p = shared;
-        let (i0, i1) = (ti * TILE, (ti * TILE + TILE).min(n));
-        for tj in ti..tiles {
-            let (j0, j1) = (tj * TILE, (tj * TILE + TILE).min(n));
-            for j in j0..j1 {
-                for i in i0..i1.min(if ti == tj { j } else { i1 }) {
-                    // SAFETY: i, j < n, so both offsets are inside `u`; see `Shared`.
-                    unsafe { std::ptr::swap(p.ptr().add(i + j * ld), p.ptr().add(j + i * ld)) };
-                }
-            }
-        }
-    });
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -577,20 +539,6 @@ mod tests {
             n,
             |i, j| if i >= j { a[j * n + i] } else { a[i * n + j] },
         )
-    }
-
-    #[test]
-    fn transpose_in_place_swaps_every_entry_and_leaves_the_padding() {
-        for (n, ld) in [(0, 0), (1, 1), (5, 8), (64, 64), (130, 136), (200, 203)] {
-            let mut u: Vec<f64> = (0..n * ld).map(|k| k as f64).collect();
-            transpose_in_place(&mut u, n, ld);
-            for j in 0..n {
-                for i in 0..ld {
-                    let expected = if i < n { j + i * ld } else { i + j * ld };
-                    assert_eq!(u[i + j * ld], expected as f64, "n {n} ld {ld}: ({i}, {j})");
-                }
-            }
-        }
     }
 
     #[test]

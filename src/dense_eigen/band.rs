@@ -348,8 +348,8 @@ const TILE_COLUMNS: usize = 24;
 /// (about `(2·WINDOW + 2)·b` rows, 1.2 MB) stay in the core's L2 cache while the task moves
 /// down `Z`. Wider chunks re-read the reflectors (`b` of them per row of `Z` and group, from
 /// `b` different columns of `a`) fewer times; narrower ones allow wider windows, which stream
-/// `Z` fewer times. On the bunny (n = 13 236, 2 cores): 288 × 3 took 68 s, 384 × 2 72 s,
-/// 192 × 4 86 s.
+/// `Z` fewer times. On the bunny (n = 13 236, 2 cores): 288 × 3 took 68 s, 384 × 2 72 s
+/// (192 × 4: 86 s, before the prefetch of reflectors).
 const CHUNK_COLUMNS: usize = 288;
 
 /// Groups of sweeps whose tiles move down `Z` together in [`apply_bulge_reflectors`].
@@ -533,11 +533,12 @@ impl Kernel {
     }
 }
 
-/// A raw view of `Z` shared by the column-chunk tasks, which touch disjoint columns.
+/// A raw view of a matrix shared by parallel tasks that touch disjoint entries (column ranges
+/// in `apply_bulge_reflectors`, tile pairs in `transpose_in_place`).
 #[derive(Clone, Copy)]
 struct SharedRows(*mut f64);
-// SAFETY: every task writes only its own column range of each row (see
-// `apply_bulge_reflectors`), so no element is accessed by two threads.
+// SAFETY: the users above give every entry to one task only, so no element is accessed by
+// two threads.
 unsafe impl Send for SharedRows {}
 unsafe impl Sync for SharedRows {}
 
@@ -548,13 +549,43 @@ impl SharedRows {
     }
 }
 
+/// Transposes the `n × n` matrix stored at stride `ld` in `u` in place (entry `(i, j)` at
+/// `i + j·ld` swaps with `j + i·ld`; entries `i ≥ n` of each column are left alone): a
+/// column-major eigenvector matrix becomes the row-major one [`apply_bulge_reflectors`]
+/// wants, and back. 64 × 64 tiles, parallel over tile rows; `O(n²)`.
+pub fn transpose_in_place(u: &mut [f64], n: usize, ld: usize) {
+    const TILE: usize = 64;
+    assert!(
+        ld >= n && u.len() >= (n.max(1) - 1) * ld + n,
+        "transpose buffer"
+    );
+    let shared = SharedRows(u.as_mut_ptr());
+    let tiles = n.div_ceil(TILE);
+    // The task of tile row I swaps tiles (I, J) and (J, I) for J ≥ I only, so every entry is
+    // touched by exactly one task.
+    (0..tiles).into_par_iter().for_each(|ti| {
+        let (i0, i1) = (ti * TILE, (ti * TILE + TILE).min(n));
+        for tj in ti..tiles {
+            let (j0, j1) = (tj * TILE, (tj * TILE + TILE).min(n));
+            for j in j0..j1 {
+                for i in i0..i1.min(if ti == tj { j } else { i1 }) {
+                    // SAFETY: i, j < n, so both offsets are inside `u`; one task per entry.
+                    unsafe {
+                        std::ptr::swap(shared.ptr().add(i + j * ld), shared.ptr().add(j + i * ld))
+                    };
+                }
+            }
+        }
+    });
+}
+
 /// `Z ← Q₂ Z` for the reflectors that [`band_to_tridiagonal`] left in `a` and `scales`.
 ///
 /// `z` is **row-major**: `n` rows at stride `ld`, of which the first `ncols ≤ ld` columns are
 /// transformed (an eigenvector matrix `U` stored this way is `Uᵀ` column-major). Row-major so
 /// that a reflector's dot products run across columns in vector lanes: the tile kernels are
 /// broadcast FMAs on whole rows, like a GEMM micro-kernel, with no horizontal reductions.
-/// Reflectors go in compact-WY blocks of [`BLOCK`] consecutive sweeps; parallel over column
+/// Reflectors go in compact-WY blocks of 8 consecutive sweeps; parallel over column
 /// chunks. `2n²·ncols·(b + 7)/b` flops.
 #[allow(clippy::too_many_arguments)]
 pub fn apply_bulge_reflectors(
@@ -919,6 +950,20 @@ mod tests {
             }
         }
         f
+    }
+
+    #[test]
+    fn transpose_in_place_swaps_every_entry_and_leaves_the_padding() {
+        for (n, ld) in [(0, 0), (1, 1), (5, 8), (64, 64), (130, 136), (200, 203)] {
+            let mut u: Vec<f64> = (0..n * ld).map(|k| k as f64).collect();
+            transpose_in_place(&mut u, n, ld);
+            for j in 0..n {
+                for i in 0..ld {
+                    let expected = if i < n { j + i * ld } else { i + j * ld };
+                    assert_eq!(u[i + j * ld], expected as f64, "n {n} ld {ld}: ({i}, {j})");
+                }
+            }
+        }
     }
 
     /// `Q₂ Z` the naive way: every reflector in reverse generation order (sweep by sweep).

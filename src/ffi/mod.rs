@@ -3,7 +3,7 @@
 //! * Opaque handles, created through out-parameters by `digilap_*_new` / `_from_*` /
 //!   `_extract` / `_compute`, released by `digilap_*_free` (NULL allowed).
 //! * Every function returns a [`digilap_status`]; the message of the last failure on the calling
-//!   thread is `digilap_last_error()`. Every export runs inside [`guard`], which catches panics:
+//!   thread is `digilap_last_error()`. Every export runs inside `guard` (private), which catches panics:
 //!   none crosses the boundary ([`digilap_status::DIGILAP_PANIC`]).
 //! * Arrays cross as pointer + length. Copies into caller buffers check the length exactly
 //!   (`DIGILAP_BUFFER_TOO_SMALL` with the required length in the message); sizes are queried
