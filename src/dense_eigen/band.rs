@@ -393,21 +393,6 @@ impl WyBlock {
         count: usize,
         kernel: Kernel,
     ) -> bool {
-        self.pack_inner(a, n, b, scales, k, first, count, kernel)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn pack_inner(
-        &mut self,
-        a: &[f64],
-        n: usize,
-        b: usize,
-        scales: &[f64],
-        k: usize,
-        first: usize,
-        count: usize,
-        kernel: Kernel,
-    ) -> bool {
         let slots = slots_per_sweep(n, b);
         let row0 = first + 1 + k * b;
         if row0 >= n {
@@ -482,8 +467,7 @@ fn gram(v: &[f64], kernel: Kernel) -> [[f64; BLOCK]; BLOCK] {
     g
 }
 
-/// [`gram`] with one AVX-512 register per row of `VᵀV` (a scalar Gram matrix took a fifth of
-/// the time of a 192-column chunk's block).
+/// [`gram`] with one AVX-512 register per row of `VᵀV`.
 ///
 /// # Safety
 /// AVX-512F.
