@@ -651,7 +651,7 @@ fn apply_bulge_reflectors_with(
                     }
                     used = m + 1;
                 }
-                // The next position's reflectors (one per block application, spread over the
+                // The next position's reflectors (two per block application, spread over the
                 // tiles) are fetched while this one computes: they live in b different
                 // columns of `a`, and packing them from memory is otherwise latency-bound.
                 let next = order.get(step + 1).map(|&(g, k)| {
