@@ -66,7 +66,7 @@ add_dependencies(digilap_static digilap_cargo)
 add_library(digilap::digilap_static ALIAS digilap_static)
 
 if(DIGILAP_BUILD_EXAMPLES AND BUILD_TESTING)
-  set(_data "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
+  set(_data "${CMAKE_CURRENT_SOURCE_DIR}/data")
   foreach(_example sphere_convergence bunny)
     add_executable(example_c_${_example} examples/c/${_example}.c)
     target_link_libraries(example_c_${_example} PRIVATE digilap::digilap m)
@@ -87,7 +87,7 @@ if(DIGILAP_BUILD_TESTS AND BUILD_TESTING)
   target_compile_options(abi_test PRIVATE -Wall -Wextra -Werror)
   add_test(NAME abi_test COMMAND abi_test)
   set_tests_properties(abi_test PROPERTIES
-    ENVIRONMENT "DIGILAP_DATA=${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
+    ENVIRONMENT "DIGILAP_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
 endif()
 
 if(DIGILAP_BUILD_VALIDATION AND BUILD_TESTING)

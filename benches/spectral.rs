@@ -16,7 +16,7 @@ use digilap::{Adjacency, DigitalSurface, IntegralInvariant, NormalField, SurfelM
 use std::time::Duration;
 
 fn bunny(file: &str, evaluation: KernelEvaluation) -> KernelOperator {
-    let path = format!("{}/../shared/data/{file}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/data/{file}", env!("CARGO_MANIFEST_DIR"));
     let s = DigitalSurface::extract(Volume::read_vol(&path).unwrap(), Adjacency::Interior).unwrap();
     let ii = IntegralInvariant {
         radius: 6.0,

@@ -34,7 +34,7 @@ fn sphere_256(c: &mut Criterion) {
 }
 
 fn bunny_128(c: &mut Criterion) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/bunny-128.vol");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/bunny-128.vol");
     let Ok(vol) = Volume::read_vol(path) else {
         eprintln!("skipping bunny-128: {path} not found");
         return;

@@ -10,7 +10,7 @@ use digilap::{Adjacency, DigitalSurface, IntegralInvariant, NormalField, SurfelM
 use std::time::Instant;
 
 fn main() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/bunny-128.vol");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/bunny-128.vol");
     let s = DigitalSurface::extract(
         Volume::read_vol(path).expect("bunny-128"),
         Adjacency::Interior,

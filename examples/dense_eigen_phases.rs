@@ -20,7 +20,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let size: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(4000);
     let threshold: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(128);
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/bunny-64.vol");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/bunny-64.vol");
     let s = DigitalSurface::extract(Volume::read_vol(path).unwrap(), Adjacency::Interior).unwrap();
     let mut ii = IntegralInvariant::dgtal(1.0).unwrap();
     ii.radius = 6.0;

@@ -132,7 +132,7 @@ pub(crate) fn conjugate_gradient(
         }
     }
     let rnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-    Err(Error::InvalidArgument(format!(
+    Err(Error::NotConverged(format!(
         "CG did not converge in {max_iterations} iterations (relative residual {:.2e})",
         rnorm / bnorm
     )))

@@ -21,6 +21,10 @@ pub enum Error {
     /// Memory for a buffer of the given size could not be reserved.
     #[error("out of memory: could not reserve {0} bytes")]
     OutOfMemory(usize),
+    /// An iterative solver (conjugate gradient, Krylov eigensolver) did not converge within its
+    /// iteration budget (the message gives the budget and the residual reached).
+    #[error("not converged: {0}")]
+    NotConverged(String),
     /// An operating-system I/O error, with the path or operation concerned.
     #[error("i/o error ({context}): {source}")]
     Io {

@@ -687,7 +687,7 @@ fn largest_eigenpairs(
             }
         }
         if applications >= options.max_applications {
-            return Err(Error::InvalidArgument(format!(
+            return Err(Error::NotConverged(format!(
                 "eigensolver did not converge in {applications} applications \
                  ({converged} of {k} pairs converged)"
             )));

@@ -148,7 +148,7 @@ fn compile_and_run(source: &Path, dir: &Path) -> std::process::Output {
     std::os::unix::fs::symlink(&lib, dir.join(&soname)).unwrap();
     Command::new(&exe)
         .env("LD_LIBRARY_PATH", dir)
-        .env("DIGILAP_DATA", root().join("../shared/data"))
+        .env("DIGILAP_DATA", root().join("data"))
         .output()
         .unwrap()
 }
@@ -177,4 +177,84 @@ fn c_program_gets_statuses_for_bad_calls_and_runs_the_pipeline() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(stdout.contains("all checks passed"), "{stdout}");
+}
+
+/// `NAME = value` pairs of the header's `typedef enum { … } name;` block.
+fn header_enum(name: &str) -> Vec<(String, i64)> {
+    let text = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
+    let end = text
+        .find(&format!("}} {name};"))
+        .unwrap_or_else(|| panic!("enum {name} not in the header"));
+    let start = text[..end].rfind("typedef enum {").unwrap();
+    text[start..end]
+        .lines()
+        .filter_map(|l| {
+            let (k, v) = l.trim().trim_end_matches(',').split_once(" = ")?;
+            Some((k.to_string(), v.parse().ok()?))
+        })
+        .collect()
+}
+
+/// `"key": value` pairs of the Python binding's dict literal `var = {…}`.
+fn python_table(var: &str) -> Vec<(String, i64)> {
+    let text = std::fs::read_to_string(root().join("bindings/python/digilap/__init__.py")).unwrap();
+    let start = text
+        .find(&format!("{var} = {{"))
+        .unwrap_or_else(|| panic!("{var} not in the Python binding"));
+    let body = &text[start + var.len() + 4..];
+    let body = &body[..body.find('}').unwrap()];
+    body.split(',')
+        .filter_map(|item| {
+            let (k, v) = item.split_once(':')?;
+            let k = k.trim().trim_matches('"');
+            let v = v.trim().trim_matches('"');
+            // Either {"name": value} or {value: "NAME"}.
+            match (k.parse::<i64>(), v.parse::<i64>()) {
+                (Ok(n), _) => Some((v.to_string(), n)),
+                (_, Ok(n)) => Some((k.to_string(), n)),
+                _ => None,
+            }
+        })
+        .collect()
+}
+
+fn sorted(mut v: Vec<(String, i64)>) -> Vec<(String, i64)> {
+    v.sort();
+    v
+}
+
+#[test]
+fn python_tables_match_the_header_enumerations() {
+    let kinds: Vec<(String, i64)> = header_enum("digilap_operator_kind")
+        .into_iter()
+        .map(|(k, v)| {
+            let name = k.trim_start_matches("DIGILAP_OP_").to_lowercase();
+            (name.replace('_', "-"), v)
+        })
+        .collect();
+    assert_eq!(sorted(python_table("_KINDS")), sorted(kinds.clone()));
+    // The header's kinds are the library's operator names, in order.
+    let names: Vec<String> = digilap::operators::OperatorKind::ALL
+        .iter()
+        .map(|k| k.name().to_string())
+        .collect();
+    let mut by_value = kinds.clone();
+    by_value.sort_by_key(|(_, v)| *v);
+    let by_value: Vec<String> = by_value.into_iter().map(|(k, _)| k).collect();
+    assert_eq!(by_value, names);
+    let statuses: Vec<(String, i64)> = header_enum("digilap_status")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_").to_string(), v))
+        .collect();
+    assert_eq!(sorted(python_table("_STATUS")), sorted(statuses));
+    let evaluations: Vec<(String, i64)> = header_enum("digilap_evaluation")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_EVAL_").to_lowercase(), v))
+        .collect();
+    assert_eq!(sorted(python_table("_EVALUATIONS")), sorted(evaluations));
+    let times: Vec<(String, i64)> = header_enum("digilap_time")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_TIME_").to_lowercase(), v))
+        .collect();
+    assert_eq!(sorted(python_table("_TIMES")), sorted(times));
 }

@@ -44,7 +44,7 @@ fn surface_json_has_the_documented_keys() {
         "--json",
     ]);
     assert_eq!(t["euler"], 0);
-    let vol = format!("{}/../shared/data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
+    let vol = format!("{}/data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
     let b = json(&[
         "surface",
         "--vol",
@@ -329,7 +329,7 @@ fn normals_json_reports_area_and_angles() {
     ]);
     assert!(t["area"].as_f64().unwrap() / (4.0 * std::f64::consts::PI) > 1.4);
     // Volumes have no exact geometry: only n, area, seconds.
-    let vol = format!("{}/../shared/data/cat10.vol", env!("CARGO_MANIFEST_DIR"));
+    let vol = format!("{}/data/cat10.vol", env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cat.ply");
     let c = json(&[

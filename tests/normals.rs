@@ -100,7 +100,7 @@ fn centroid_ball_is_an_alternative_with_the_same_fast_and_naive_moments() {
 
 #[test]
 fn bunny_ii_normals_are_outward_and_smooth() {
-    let path = format!("{}/../shared/data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
     let s = DigitalSurface::extract(Volume::read_vol(path).unwrap(), Adjacency::Interior).unwrap();
     let ii = IntegralInvariant::new(6.0, 0.0, 1.0).unwrap(); // the paper's radius: 6 voxels
     assert_eq!(ii.radius, 6.0);

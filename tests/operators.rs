@@ -107,7 +107,7 @@ fn property_table_on_the_sphere() {
 /// without obtuse triangles, for both area kinds.
 #[test]
 fn fast_cotan_assembly_equals_the_reference_exactly() {
-    let bunny = format!("{}/../shared/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
+    let bunny = format!("{}/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
     let surfaces = [
         surface(&Sphere::unit(), 0.07),
         DigitalSurface::extract(Volume::read_vol(bunny).unwrap(), Adjacency::Interior).unwrap(),
@@ -334,7 +334,7 @@ fn truncated_kernel_sums_meet_the_tolerance() {
         .map(|i| s.centroid(i)[0] * s.centroid(i)[1])
         .collect();
     check(&s, &mu, 0.005, &u, "torus");
-    let path = format!("{}/../shared/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
     let s = DigitalSurface::extract(Volume::read_vol(path).unwrap(), Adjacency::Interior).unwrap();
     let mu = SurfelMeasures::new(
         &s,

@@ -5,7 +5,7 @@ use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, Volume
 use proptest::prelude::*;
 
 fn data(name: &str) -> String {
-    format!("{}/../shared/data/{name}", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
 /// Surfels counted straight from the implicit function, without Volume or DigitalSurface.

@@ -15,7 +15,7 @@ add_executable(validate_cotan validate_cotan.cpp)
 target_link_libraries(validate_cotan PRIVATE digilap_reference digilap::digilap)
 set_target_properties(validate_cotan PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
 
-set(_data "${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data")
+set(_data "${CMAKE_CURRENT_SOURCE_DIR}/../data")
 add_test(NAME validate_cotan_sphere COMMAND validate_cotan sphere 0.05)
 add_test(NAME validate_cotan_torus COMMAND validate_cotan "torus:R=1,r=0.4" 0.04)
 add_test(NAME validate_cotan_bunny64 COMMAND validate_cotan "${_data}/bunny-64.vol")

@@ -16,7 +16,7 @@
     } while (0)
 
 int main(int argc, char **argv) {
-    const char *path = argc > 1 ? argv[1] : "../shared/data/bunny-64.vol";
+    const char *path = argc > 1 ? argv[1] : "data/bunny-64.vol";
     digilap_volume *volume;
     digilap_surface *surface;
     digilap_normals *normals;

@@ -7,7 +7,7 @@
 #include <numeric>
 
 int main(int argc, char **argv) try {
-    const char *path = argc > 1 ? argv[1] : "../shared/data/bunny-64.vol";
+    const char *path = argc > 1 ? argv[1] : "data/bunny-64.vol";
     digilap::Surface surface(digilap::Volume::read_vol(path));
     auto normals = digilap::Normals::estimate(surface, DIGILAP_NORMALS_II, 6.0);
     digilap::Measures measures(surface, normals);

@@ -1,22 +1,44 @@
-//! The C ABI: thin glue over the Rust API (no geometry here). DESIGN.md §5.
+//! The C ABI: thin glue over the Rust API (no geometry here). Rules: `docs/design.md`, "C ABI".
+//!
+//! One file per handle family: `volume` (shapes, volumes), `surface` (surfaces, dual meshes),
+//! `normals` (normals, measures), `operator` (parameters, operators, apply, CSR), `geodesic`
+//! (diffusion, geodesic distance), `spectral` (eigenpairs); `enums` holds every C enumeration
+//! and its one conversion from `int`.
 //!
 //! * Opaque handles, created through out-parameters by `digilap_*_new` / `_from_*` /
 //!   `_extract` / `_compute`, released by `digilap_*_free` (NULL allowed).
 //! * Every function returns a [`digilap_status`]; the message of the last failure on the calling
 //!   thread is `digilap_last_error()`. Every export runs inside `guard` (private), which catches panics:
 //!   none crosses the boundary ([`digilap_status::DIGILAP_PANIC`]).
-//! * Arrays cross as pointer + length. Copies into caller buffers check the length exactly
-//!   (`DIGILAP_BUFFER_TOO_SMALL` with the required length in the message); sizes are queried
-//!   first. NULL pointers and NaN/∞ parameters are rejected with a status.
+//! * Arrays cross as pointer + length. Input arrays of the wrong length are
+//!   `DIGILAP_WRONG_LENGTH`; caller output buffers must have the exact length
+//!   (`DIGILAP_BUFFER_TOO_SMALL` otherwise, with the required length in the message); sizes are
+//!   queried first. NULL pointers and NaN/∞ parameters are rejected with a status.
+//! * On failure, out-parameters and caller buffers are left untouched (each function's doc says
+//!   where it is otherwise). Handles own what they need (a surface keeps its own copy of the
+//!   volume, an operator its points and weights): they may be freed in any order.
+//! * `*_free` functions accept NULL and run inside the panic boundary too.
 //! * **Thread safety.** Every handle is immutable after creation: const handles may be shared
 //!   and used from several threads at once (operators parallelise internally with rayon).
 //!   Freeing a handle while another thread uses it is undefined, as in any C API.
 
 #![allow(non_camel_case_types)]
 
-mod handles;
+mod enums;
+mod geodesic;
+mod normals;
+mod operator;
+mod spectral;
+mod surface;
+mod volume;
 
-pub use handles::*;
+pub use enums::*;
+pub use geodesic::*;
+pub use normals::*;
+pub use operator::*;
+pub use spectral::*;
+pub use surface::*;
+pub use volume::*;
 
 use crate::error::Error;
 use std::cell::RefCell;
@@ -33,7 +55,7 @@ pub enum digilap_status {
     DIGILAP_INVALID_ARGUMENT = 1,
     /// A required pointer is NULL.
     DIGILAP_NULL_POINTER = 2,
-    /// A caller buffer has the wrong length (the message gives the required one).
+    /// A caller's output buffer has the wrong length (the message gives the required one).
     DIGILAP_BUFFER_TOO_SMALL = 3,
     /// Malformed text or file contents.
     DIGILAP_PARSE_ERROR = 4,
@@ -45,14 +67,21 @@ pub enum digilap_status {
     DIGILAP_OUT_OF_MEMORY = 7,
     /// A caller's callback reported a failure.
     DIGILAP_CALLBACK_FAILED = 8,
+    /// An input array has the wrong length (the message gives the required one).
+    DIGILAP_WRONG_LENGTH = 9,
+    /// An iterative solver (conjugate gradient, Krylov eigensolver) did not converge within its
+    /// iteration budget.
+    DIGILAP_NOT_CONVERGED = 10,
     /// An internal error (a caught panic): a bug, please report it.
     DIGILAP_PANIC = 99,
 }
 
-/// An error at the boundary: a status and its message.
-pub(crate) struct FfiError {
-    status: digilap_status,
-    message: String,
+/// An error at the boundary: a status and its message (what `digilap_last_error` returns).
+/// Also the error of the C enumerations' `TryFrom<c_int>`.
+#[derive(Debug)]
+pub struct FfiError {
+    pub(crate) status: digilap_status,
+    pub(crate) message: String,
 }
 
 impl From<Error> for FfiError {
@@ -63,6 +92,7 @@ impl From<Error> for FfiError {
             Error::TooLarge(_) => digilap_status::DIGILAP_TOO_LARGE,
             Error::OutOfMemory(_) => digilap_status::DIGILAP_OUT_OF_MEMORY,
             Error::Io { .. } => digilap_status::DIGILAP_IO_ERROR,
+            Error::NotConverged(_) => digilap_status::DIGILAP_NOT_CONVERGED,
         };
         FfiError {
             status,
@@ -84,7 +114,8 @@ impl FfiError {
     }
 }
 
-pub(crate) type FfiResult<T> = std::result::Result<T, FfiError>;
+/// A result at the boundary.
+pub type FfiResult<T> = std::result::Result<T, FfiError>;
 
 thread_local! {
     static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
@@ -263,10 +294,14 @@ pub(crate) fn emit<T>(out: *mut *mut T, value: T, name: &str) -> FfiResult<()> {
     Ok(())
 }
 
-/// Frees a handle created by [`emit`] (NULL allowed).
+/// Frees a handle created by [`emit`] (NULL allowed), inside the panic boundary: a panic in a
+/// destructor is caught (and reported through `digilap_last_error`), never unwound into C.
 pub(crate) fn release<T>(ptr: *mut T) {
-    if !ptr.is_null() {
-        // SAFETY: created by `Box::into_raw` in `emit`, freed once by contract.
-        drop(unsafe { Box::from_raw(ptr) });
-    }
+    let _ = guard(|| {
+        if !ptr.is_null() {
+            // SAFETY: created by `Box::into_raw` in `emit`, freed once by contract.
+            drop(unsafe { Box::from_raw(ptr) });
+        }
+        Ok(())
+    });
 }

@@ -36,6 +36,10 @@ impl LaplaceOperator for Extrapolated {
         self.full.parameters()
     }
 
+    fn heat_kernel(&self) -> Option<&KernelOperator> {
+        self.full.heat_kernel()
+    }
+
     fn len(&self) -> usize {
         self.full.len()
     }

@@ -20,9 +20,7 @@ mod combinatorial;
 mod cotan;
 mod csr;
 mod extrapolated;
-mod gauss_transform;
 mod kernel;
-mod lattice_transform;
 mod scaled;
 
 pub use combinatorial::Combinatorial;
@@ -89,6 +87,12 @@ pub trait LaplaceOperator: Send + Sync {
     /// Whether the matrix has `O(n)` entries (`combi`, `cotan`): sparse factorisations pay off.
     fn is_sparse(&self) -> bool {
         false
+    }
+
+    /// The heat operator `L_t` behind this operator, for the heat method: the `heat` operator
+    /// itself, or the `t` operator of `heat-extrapolated`; `None` for the other kinds.
+    fn heat_kernel(&self) -> Option<&KernelOperator> {
+        None
     }
 }
 

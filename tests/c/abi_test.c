@@ -61,7 +61,7 @@ int main(void) {
     EXPECT(digilap_volume_from_function(sphere_fn, &calls, lo, hi, nan, &volume),
            DIGILAP_INVALID_ARGUMENT);
     unsigned char mask[8] = {0, 0, 0, 0, 0, 0, 0, 1};
-    EXPECT(digilap_volume_from_mask(mask, 7, 2, 2, 2, 1.0, &volume), DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_volume_from_mask(mask, 7, 2, 2, 2, 1.0, &volume), DIGILAP_WRONG_LENGTH);
     EXPECT(digilap_volume_from_mask(NULL, 8, 2, 2, 2, 1.0, &volume), DIGILAP_NULL_POINTER);
     EXPECT(digilap_volume_from_mask(mask, 8, 2, 2, 2, -1.0, &volume), DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_volume_from_mask(mask, 8, (size_t)1 << 40, (size_t)1 << 40, 2, 1.0, &volume),
@@ -193,7 +193,7 @@ int main(void) {
     EXPECT(digilap_operator_time(op, &t), DIGILAP_OK);
     CHECK(fabs(t - 0.1 * cbrt(0.2)) < 1e-15); /* the paper's t = 0.1·h^(1/3) */
     for (size_t i = 0; i < n; i++) u[i] = xyz[3 * i + 2];
-    EXPECT(digilap_operator_apply(op, u, n - 1, lu, n), DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_operator_apply(op, u, n - 1, lu, n), DIGILAP_WRONG_LENGTH);
     EXPECT(digilap_operator_apply(op, u, n, lu, n + 1), DIGILAP_BUFFER_TOO_SMALL);
     u[0] = nan;
     EXPECT(digilap_operator_apply(op, u, n, lu, n), DIGILAP_INVALID_ARGUMENT);
@@ -244,6 +244,11 @@ int main(void) {
     size_t iterations = 0;
     EXPECT(digilap_diffusion_step(op, u, n, nan, 1e-10, 500, lu, n, &iterations),
            DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_diffusion_step(op, u, n - 1, 0.01, 1e-10, 500, lu, n, &iterations),
+           DIGILAP_WRONG_LENGTH);
+    /* One CG iteration cannot reach 1e-14: its own status, not INVALID_ARGUMENT. */
+    EXPECT(digilap_diffusion_step(op, u, n, 0.01, 1e-14, 1, lu, n, &iterations),
+           DIGILAP_NOT_CONVERGED);
     EXPECT(digilap_diffusion_step(op, u, n, 0.01, 1e-10, 500, lu, n, &iterations), DIGILAP_OK);
     double mass = 0;
     for (size_t i = 0; i < n; i++) mass += mu[i] * lu[i];
@@ -262,6 +267,18 @@ int main(void) {
     for (size_t i = 0; i < n; i++) far = lu[i] > far ? lu[i] : far;
     CHECK(fabs(far - PI) < 0.5);
     digilap_operator_free(op);
+
+    /* The heat-extrapolated operator runs the heat method on its heat operator at time t. */
+    params.kind = DIGILAP_OP_HEAT_EXTRAPOLATED;
+    EXPECT(digilap_operator_new(surface, NULL, measures, NULL, &params, &op), DIGILAP_OK);
+    double *extrapolated = calloc(n, sizeof(double));
+    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, extrapolated, n), DIGILAP_OK);
+    double same = 0;
+    for (size_t i = 0; i < n; i++) same = fmax(same, fabs(extrapolated[i] - lu[i]));
+    CHECK(same < 1e-9); /* the same heat operator as the DIGILAP_OP_HEAT run above */
+    free(extrapolated);
+    digilap_operator_free(op);
+    params.kind = DIGILAP_OP_HEAT;
 
     /* COMBI has no measures; the heat method refuses it. */
     params.kind = DIGILAP_OP_COMBI;

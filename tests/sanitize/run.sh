@@ -12,7 +12,7 @@ root="$(cd "$(dirname "$0")/../.." && pwd)"
 work="${DIGILAP_SANITIZE_DIR:-$(mktemp -d)}"
 cargo_dir="${DIGILAP_CARGO_TARGET_DIR:-$work/cargo}"
 validation="${DIGILAP_SANITIZE_VALIDATION:-ON}"
-data="$root/../shared/data"
+data="$root/data"
 common=(-DDIGILAP_CARGO_TARGET_DIR="$cargo_dir" -DDIGILAP_BUILD_VALIDATION="$validation")
 
 # AddressSanitizer + UndefinedBehaviorSanitizer.

@@ -20,7 +20,8 @@ __all__ = [
 
 _STATUS = {
     0: "OK", 1: "INVALID_ARGUMENT", 2: "NULL_POINTER", 3: "BUFFER_TOO_SMALL", 4: "PARSE_ERROR",
-    5: "IO_ERROR", 6: "TOO_LARGE", 7: "OUT_OF_MEMORY", 8: "CALLBACK_FAILED", 99: "PANIC",
+    5: "IO_ERROR", 6: "TOO_LARGE", 7: "OUT_OF_MEMORY", 8: "CALLBACK_FAILED", 9: "WRONG_LENGTH",
+    10: "NOT_CONVERGED", 99: "PANIC",
 }
 
 
@@ -301,8 +302,11 @@ class Measures(_Handle):
         return out
 
 
+# These tables mirror include/digilap.h; tests/abi.rs fails when they differ.
 _KINDS = {"combi": 0, "cotan": 1, "mesh": 2, "mesh-projected": 3, "heat": 4,
           "heat-extrapolated": 5}
+_TIMES = {"paper": 0, "dgtal": 1, "value": 2}
+_EVALUATIONS = {"fast": 0, "truncated": 1, "exact": 2}
 
 
 class Operator(_Handle):
@@ -317,10 +321,12 @@ class Operator(_Handle):
         _check(_F["operator_params_default"](_c.byref(p)))
         p.kind = _KINDS[kind]
         if isinstance(t, str):
-            p.time = {"paper": 0, "dgtal": 1}[t]
+            if t not in ("paper", "dgtal"):
+                raise ValueError(f"t must be 'paper', 'dgtal' or a number, got {t!r}")
+            p.time = _TIMES[t]
         else:
-            p.time, p.time_value = 2, float(t)
-        p.evaluation = {"fast": 0, "truncated": 1, "exact": 2}[evaluation]
+            p.time, p.time_value = _TIMES["value"], float(t)
+        p.evaluation = _EVALUATIONS[evaluation]
         p.tolerance = float(tolerance)
         p.mixed_voronoi = int(bool(mixed_voronoi))
         h = lambda x: x.handle if x is not None else None  # noqa: E731

@@ -1,5 +1,5 @@
 //! Side-by-side cotan assembly (stiffness + barycentric areas) on the same dual meshes:
-//! digilap vs CGAL 5.5 vs OpenMesh 9, in one run. Inputs: bunny-128 (`../shared/data`) and the
+//! digilap vs CGAL 5.5 vs OpenMesh 9, in one run. Inputs: bunny-128 (`data/`) and the
 //! unit sphere at h = 1/128. The references start from their own halfedge mesh (built once,
 //! outside the timing); digilap from its indexed triangles. Each assembles a sorted sparse matrix
 //! (digilap: its CSR; CGAL/OpenMesh: Eigen's `setFromTriplets`, the usual route). The mesh
@@ -15,10 +15,7 @@ use std::hint::black_box;
 
 fn meshes() -> Vec<(&'static str, DualMesh)> {
     let mut out = Vec::new();
-    let bunny = format!(
-        "{}/../../../shared/data/bunny-128.vol",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let bunny = format!("{}/../../data/bunny-128.vol", env!("CARGO_MANIFEST_DIR"));
     match Volume::read_vol(&bunny) {
         Ok(v) => {
             let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();

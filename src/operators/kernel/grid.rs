@@ -355,3 +355,57 @@ mod tests {
         }
     }
 }
+
+/// The gridded transform as a kernel-sum strategy, with the degrees `S[w]` it computes.
+pub(crate) struct GridSum {
+    plan: GridTransform,
+    degree: Vec<f64>,
+    /// The points as coordinates (spread and gathered at every application).
+    points: Vec<[f64; 3]>,
+}
+
+impl GridSum {
+    /// The strategy of `plan` for `data` (computes the degrees: one transform).
+    pub(crate) fn new(data: &super::points::KernelData, plan: GridTransform) -> GridSum {
+        let points = data.points();
+        let degree = plan.transform(&points, &[&data.weights]).remove(0);
+        GridSum {
+            plan,
+            degree,
+            points,
+        }
+    }
+}
+
+impl super::sum::KernelSum for GridSum {
+    fn sums(&self, _data: &super::points::KernelData, q: &[f64]) -> Vec<f64> {
+        self.plan.transform(&self.points, &[q]).remove(0)
+    }
+
+    /// Each of the two sums of `c·(S[wv] − v·S[w])` is within 4δ of the Gaussian mass (times
+    /// `|v| ≤ osc/2`): the bound is `8·c·δ·osc·max S[w]`.
+    fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
+        let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
+        8.0 * data.c * self.plan.delta * osc * super::sum::max_abs(&self.degree)
+    }
+
+    fn diagonal(&self, data: &super::points::KernelData) -> Vec<f64> {
+        super::sum::diagonal_from_degrees(data, &self.degree)
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "fast,grid={},stencil={}",
+            self.plan.grid_points(),
+            self.plan.stencil()
+        )
+    }
+
+    fn is_transform(&self) -> bool {
+        true
+    }
+
+    fn grid_delta(&self) -> Option<f64> {
+        Some(self.plan.delta)
+    }
+}

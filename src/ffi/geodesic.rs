@@ -1,0 +1,89 @@
+//! Diffusion and geodesic distance over an operator.
+
+use super::normals::digilap_normals;
+use super::operator::digilap_operator;
+use super::{
+    digilap_status, finite, guard, handle, input_slice, output_slice, write_out, FfiError,
+};
+use crate::diffusion::implicit_step;
+use crate::geodesic::{heat_method, GeodesicOptions};
+use crate::operators::LaplaceOperator;
+
+/// One implicit diffusion step `(I − τL) g = g0` by CG on `(M − τML)` to relative residual
+/// `tolerance`; `g[n]` receives the result, `*iterations` the CG iterations (may be NULL).
+/// A wrong `g0_len` is `DIGILAP_WRONG_LENGTH`; CG without convergence in `max_iterations` is
+/// `DIGILAP_NOT_CONVERGED`. On failure `g` and `*iterations` are untouched.
+#[no_mangle]
+pub extern "C" fn digilap_diffusion_step(
+    op: *const digilap_operator,
+    g0: *const f64,
+    g0_len: usize,
+    tau: f64,
+    tolerance: f64,
+    max_iterations: usize,
+    g: *mut f64,
+    g_len: usize,
+    iterations: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let o = &handle(op, "op")?.inner;
+        let n = o.len();
+        if g0_len != n {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_WRONG_LENGTH,
+                format!("g0 has length {g0_len}, {n} required"),
+            ));
+        }
+        let g0 = input_slice(g0, g0_len, "g0")?;
+        if g0.iter().any(|v| !v.is_finite()) {
+            return Err(FfiError::invalid("g0 must be finite"));
+        }
+        let out = output_slice(g, g_len, n, "g")?;
+        let (result, report) = implicit_step(o.as_ref(), g0, tau, tolerance, max_iterations)?;
+        out.copy_from_slice(&result);
+        if !iterations.is_null() {
+            write_out(iterations, report.iterations, "iterations")?;
+        }
+        Ok(())
+    })
+}
+
+/// Geodesic distance from the surfels `sources[count]` by the heat method; `normals` for the
+/// tangent projections; `tau ≤ 0` picks `t`. `op` must be a heat operator
+/// (`DIGILAP_OP_HEAT`) or a heat-extrapolated one: the latter runs the heat method on its heat
+/// operator at time `t` (the extrapolation removes the O(t) bias of the Laplacian; the heat
+/// method needs the kernel's own gradient and divergence). Other kinds:
+/// `DIGILAP_INVALID_ARGUMENT`. Non-convergence of the Poisson solve: `DIGILAP_NOT_CONVERGED`.
+/// On failure `distance` is untouched.
+#[no_mangle]
+pub extern "C" fn digilap_geodesic_distance(
+    op: *const digilap_operator,
+    normals: *const digilap_normals,
+    sources: *const u32,
+    count: usize,
+    tau: f64,
+    distance: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let o = handle(op, "op")?;
+        let kernel = o.inner.heat_kernel().ok_or_else(|| {
+            FfiError::invalid(
+                "the heat method needs a heat operator (DIGILAP_OP_HEAT or DIGILAP_OP_HEAT_EXTRAPOLATED)",
+            )
+        })?;
+        let normals = &handle(normals, "normals")?.inner;
+        let sources: Vec<usize> = input_slice(sources, count, "sources")?
+            .iter()
+            .map(|&s| s as usize)
+            .collect();
+        let out = output_slice(distance, len, kernel.len(), "distance")?;
+        let options = GeodesicOptions {
+            tau: (finite(tau, "tau")? > 0.0).then_some(tau),
+            ..GeodesicOptions::default()
+        };
+        let result = heat_method(kernel, normals.as_slice(), &sources, &options)?;
+        out.copy_from_slice(&result.distance);
+        Ok(())
+    })
+}

@@ -1,0 +1,139 @@
+//! Normals and measures: `digilap_normals`, `digilap_measures`.
+
+use super::enums::digilap_estimator;
+use super::surface::digilap_surface;
+use super::volume::digilap_shape;
+use super::{
+    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, output_slice, release,
+    FfiError,
+};
+use crate::{IntegralInvariant, NormalField, SurfelMeasures};
+use std::ffi::c_int;
+
+/// A unit normal per surfel. Immutable; shareable across threads.
+pub struct digilap_normals {
+    pub(crate) inner: NormalField,
+}
+
+/// Surfel measures μ. Immutable; shareable across threads.
+pub struct digilap_measures {
+    pub(crate) inner: SurfelMeasures,
+}
+
+/// Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
+/// `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_normals_estimate(
+    surface: *const digilap_surface,
+    estimator: c_int,
+    radius: f64,
+    shape: *const digilap_shape,
+    out: *mut *mut digilap_normals,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        use digilap_estimator as E;
+        let inner = match E::try_from(estimator)? {
+            E::DIGILAP_NORMALS_TRIVIAL => NormalField::trivial(s),
+            E::DIGILAP_NORMALS_EXACT => {
+                NormalField::exact(s, handle(shape, "shape")?.inner.as_ref())
+            }
+            E::DIGILAP_NORMALS_II => {
+                let mut ii = IntegralInvariant::dgtal(s.h())?;
+                if finite(radius, "radius")? > 0.0 {
+                    ii.radius = radius;
+                }
+                NormalField::integral_invariant(s, &ii)?
+            }
+        };
+        emit(out, digilap_normals { inner }, "out")
+    })
+}
+
+/// Caller-supplied normals `xyz[3n]` (normalised; each must be finite and non-zero).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_normals_from_array(
+    surface: *const digilap_surface,
+    xyz: *const f64,
+    len: usize,
+    out: *mut *mut digilap_normals,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        if len != 3 * s.len() {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_WRONG_LENGTH,
+                format!("xyz has length {len}, {} required", 3 * s.len()),
+            ));
+        }
+        let v = input_slice(xyz, len, "xyz")?;
+        let normals = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let inner = NormalField::from_vectors(s, normals)?;
+        emit(out, digilap_normals { inner }, "out")
+    })
+}
+
+/// Frees normals (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_normals_free(normals: *mut digilap_normals) {
+    release(normals)
+}
+
+/// The normals into `xyz[3n]`.
+#[no_mangle]
+pub extern "C" fn digilap_normals_copy(
+    normals: *const digilap_normals,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        copy_rows(
+            xyz,
+            len,
+            handle(normals, "normals")?.inner.as_slice(),
+            "xyz",
+        )
+    })
+}
+
+/// Surfel measures `μ = h²·|n·n_trivial|` from normals.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_measures_new(
+    surface: *const digilap_surface,
+    normals: *const digilap_normals,
+    out: *mut *mut digilap_measures,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let inner = SurfelMeasures::new(s, &handle(normals, "normals")?.inner)?;
+        emit(out, digilap_measures { inner }, "out")
+    })
+}
+
+/// Frees measures (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_measures_free(measures: *mut digilap_measures) {
+    release(measures)
+}
+
+/// The measures into `mu[n]` (area units).
+#[no_mangle]
+pub extern "C" fn digilap_measures_copy(
+    measures: *const digilap_measures,
+    mu: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let m = &handle(measures, "measures")?.inner;
+        output_slice(mu, len, m.values().len(), "mu")?.copy_from_slice(m.values());
+        Ok(())
+    })
+}

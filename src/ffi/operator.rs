@@ -1,0 +1,222 @@
+//! Operators: `digilap_operator_params`, `digilap_operator` (build, apply, CSR).
+
+use super::enums::{
+    digilap_evaluation, digilap_operator_kind, digilap_time, kernel_evaluation, kernel_time,
+};
+use super::normals::digilap_measures;
+use super::surface::{digilap_mesh, digilap_surface};
+use super::volume::digilap_shape;
+use super::{
+    digilap_status, emit, finite, guard, handle, input_slice, optional_handle, output_slice,
+    release, write_out, FfiError,
+};
+use crate::operators::{
+    build_operator, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions, VertexArea,
+};
+use std::ffi::c_int;
+
+/// A Laplace–Beltrami operator. Immutable; `digilap_operator_apply` may be called from several
+/// threads at once.
+pub struct digilap_operator {
+    pub(crate) inner: Box<dyn LaplaceOperator>,
+}
+
+/// Operator parameters; `digilap_operator_params_default` fills the defaults.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct digilap_operator_params {
+    /// Which operator (a `digilap_operator_kind` value).
+    pub kind: c_int,
+    /// Kernel time preset (a `digilap_time` value).
+    pub time: c_int,
+    /// `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
+    pub time_value: f64,
+    /// Kernel-sum evaluation (a `digilap_evaluation` value).
+    pub evaluation: c_int,
+    /// Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
+    pub tolerance: f64,
+    /// Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
+    pub mixed_voronoi: c_int,
+}
+
+/// The defaults: heat operator, paper's t, fast evaluation, ε = 1e-9, barycentric areas.
+#[no_mangle]
+pub extern "C" fn digilap_operator_params_default(
+    params: *mut digilap_operator_params,
+) -> digilap_status {
+    guard(|| {
+        write_out(
+            params,
+            digilap_operator_params {
+                kind: digilap_operator_kind::DIGILAP_OP_HEAT as c_int,
+                time: digilap_time::DIGILAP_TIME_PAPER as c_int,
+                time_value: 0.0,
+                evaluation: digilap_evaluation::DIGILAP_EVAL_FAST as c_int,
+                tolerance: 1e-9,
+                mixed_voronoi: 0,
+            },
+            "params",
+        )
+    })
+}
+
+/// Builds an operator. `mesh`, `measures` and `shape` may be NULL unless the kind needs them
+/// (`cotan`/`mesh` build the dual mesh themselves when `mesh` is NULL).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_operator_new(
+    surface: *const digilap_surface,
+    mesh: *const digilap_mesh,
+    measures: *const digilap_measures,
+    shape: *const digilap_shape,
+    params: *const digilap_operator_params,
+    out: *mut *mut digilap_operator,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let p = *handle(params, "params")?;
+        let tolerance = finite(p.tolerance, "tolerance")?;
+        let t = kernel_time(digilap_time::try_from(p.time)?, p.time_value)?;
+        let evaluation = kernel_evaluation(digilap_evaluation::try_from(p.evaluation)?, tolerance);
+        let options = OperatorOptions {
+            t,
+            evaluation,
+            vertex_area: if p.mixed_voronoi != 0 {
+                VertexArea::MixedVoronoi
+            } else {
+                VertexArea::Barycentric
+            },
+        };
+        let kind = OperatorKind::from(digilap_operator_kind::try_from(p.kind)?);
+        let mesh = optional_handle(mesh).map(|m| &m.inner);
+        let measures = optional_handle(measures).map(|m| &m.inner);
+        let shape = optional_handle(shape).map(|s| s.inner.as_ref());
+        let inputs = OperatorInputs {
+            surface: s,
+            mesh,
+            measures,
+            shape,
+        };
+        let inner = build_operator(kind, &inputs, &options)?;
+        emit(out, digilap_operator { inner }, "out")
+    })
+}
+
+/// Frees an operator (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_operator_free(op: *mut digilap_operator) {
+    release(op)
+}
+
+/// Size `n` of the operator.
+#[no_mangle]
+pub extern "C" fn digilap_operator_size(
+    op: *const digilap_operator,
+    n: *mut usize,
+) -> digilap_status {
+    guard(|| write_out(n, handle(op, "op")?.inner.len(), "n"))
+}
+
+/// The kernel time `t` (length²) of a heat or heat-extrapolated operator (the extrapolated
+/// one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
+#[no_mangle]
+pub extern "C" fn digilap_operator_time(
+    op: *const digilap_operator,
+    t: *mut f64,
+) -> digilap_status {
+    guard(|| {
+        let time = handle(op, "op")?
+            .inner
+            .heat_kernel()
+            .map(|k| k.t())
+            .ok_or_else(|| FfiError::invalid("only heat operators have a kernel time"))?;
+        write_out(t, time, "t")
+    })
+}
+
+/// The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.
+#[no_mangle]
+pub extern "C" fn digilap_operator_weights(
+    op: *const digilap_operator,
+    w: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let o = &handle(op, "op")?.inner;
+        output_slice(w, len, o.len(), "w")?.copy_from_slice(o.weights());
+        Ok(())
+    })
+}
+
+/// `out[n] = L·u[n]` (sign `Δ = div ∇`; `u` finite). Thread-safe.
+#[no_mangle]
+pub extern "C" fn digilap_operator_apply(
+    op: *const digilap_operator,
+    u: *const f64,
+    u_len: usize,
+    out: *mut f64,
+    out_len: usize,
+) -> digilap_status {
+    guard(|| {
+        let o = &handle(op, "op")?.inner;
+        let n = o.len();
+        if u_len != n {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_WRONG_LENGTH,
+                format!("u has length {u_len}, {n} required"),
+            ));
+        }
+        let u = input_slice(u, u_len, "u")?;
+        let out = output_slice(out, out_len, n, "out")?;
+        o.apply(u, out)?;
+        Ok(())
+    })
+}
+
+/// The operator as CSR (`row_ptr[row_ptr_len = n+1]`, `cols[nnz]`, `vals[nnz]`). Call with NULL
+/// arrays and lengths 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
+/// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
+/// `row_ptr_len != n + 1` or `capacity < nnz`.
+#[no_mangle]
+pub extern "C" fn digilap_operator_csr(
+    op: *const digilap_operator,
+    drop_tolerance: f64,
+    nnz: *mut usize,
+    row_ptr: *mut usize,
+    row_ptr_len: usize,
+    cols: *mut u32,
+    vals: *mut f64,
+    capacity: usize,
+) -> digilap_status {
+    guard(|| {
+        let o = &handle(op, "op")?.inner;
+        let csr = o.to_csr(finite(drop_tolerance, "drop_tolerance")?)?;
+        write_out(nnz, csr.nnz(), "nnz")?;
+        if row_ptr.is_null()
+            && cols.is_null()
+            && vals.is_null()
+            && row_ptr_len == 0
+            && capacity == 0
+        {
+            return Ok(());
+        }
+        if row_ptr_len != csr.n + 1 {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_BUFFER_TOO_SMALL,
+                format!("row_ptr has length {row_ptr_len}, {} required", csr.n + 1),
+            ));
+        }
+        if capacity < csr.nnz() {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_BUFFER_TOO_SMALL,
+                format!("capacity {capacity} < nnz {}", csr.nnz()),
+            ));
+        }
+        output_slice(row_ptr, row_ptr_len, csr.n + 1, "row_ptr")?.copy_from_slice(&csr.row_ptr);
+        output_slice(cols, csr.nnz(), csr.nnz(), "cols")?.copy_from_slice(&csr.cols);
+        output_slice(vals, csr.nnz(), csr.nnz(), "vals")?.copy_from_slice(&csr.vals);
+        Ok(())
+    })
+}

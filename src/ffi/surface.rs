@@ -1,0 +1,145 @@
+//! Digital surfaces and their dual meshes: `digilap_surface`, `digilap_mesh`.
+
+use super::enums::digilap_adjacency;
+use super::volume::digilap_volume;
+use super::{copy_rows, digilap_status, emit, guard, handle, release, write_out};
+use crate::{DigitalSurface, DualMesh};
+use std::ffi::c_int;
+
+/// A digital surface (surfels, centroids, adjacency). Immutable; shareable across threads.
+pub struct digilap_surface {
+    pub(crate) inner: DigitalSurface,
+}
+
+/// The dual (marching-cubes) mesh: vertex i = surfel i. Immutable; shareable across threads.
+pub struct digilap_mesh {
+    pub(crate) inner: DualMesh,
+}
+
+/// Extracts the digital surface (boundary surfels) of a volume.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_extract(
+    volume: *const digilap_volume,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard(|| {
+        let v = &handle(volume, "volume")?.inner;
+        let adjacency = digilap_adjacency::try_from(adjacency)?.into();
+        let inner = DigitalSurface::extract(v.clone(), adjacency)?;
+        emit(out, digilap_surface { inner }, "out")
+    })
+}
+
+/// Frees a surface (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_surface_free(surface: *mut digilap_surface) {
+    release(surface)
+}
+
+/// Number of surfels `n`.
+#[no_mangle]
+pub extern "C" fn digilap_surface_size(
+    surface: *const digilap_surface,
+    n: *mut usize,
+) -> digilap_status {
+    guard(|| write_out(n, handle(surface, "surface")?.inner.len(), "n"))
+}
+
+/// Surfel centroids into `xyz[3n]` (length units).
+#[no_mangle]
+pub extern "C" fn digilap_surface_centroids(
+    surface: *const digilap_surface,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        copy_rows(xyz, len, &s.centroids(), "xyz")
+    })
+}
+
+/// Trivial (axis) normals into `xyz[3n]`, pointing outside.
+#[no_mangle]
+pub extern "C" fn digilap_surface_trivial_normals(
+    surface: *const digilap_surface,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        copy_rows(xyz, len, &s.trivial_normals(), "xyz")
+    })
+}
+
+/// The 4 neighbours of each surfel, counter-clockwise seen from outside, into `ids[4n]`.
+#[no_mangle]
+pub extern "C" fn digilap_surface_adjacency(
+    surface: *const digilap_surface,
+    ids: *mut u32,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let rows: Vec<[u32; 4]> = (0..s.len()).map(|i| s.neighbors(i)).collect();
+        copy_rows(ids, len, &rows, "ids")
+    })
+}
+
+/// The dual mesh of a surface (vertex i = centroid of surfel i).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_from_surface(
+    surface: *const digilap_surface,
+    out: *mut *mut digilap_mesh,
+) -> digilap_status {
+    guard(|| {
+        let inner = DualMesh::from_surface(&handle(surface, "surface")?.inner)?;
+        emit(out, digilap_mesh { inner }, "out")
+    })
+}
+
+/// Frees a mesh (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_free(mesh: *mut digilap_mesh) {
+    release(mesh)
+}
+
+/// Vertex and triangle counts.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_size(
+    mesh: *const digilap_mesh,
+    vertices: *mut usize,
+    triangles: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let m = &handle(mesh, "mesh")?.inner;
+        write_out(vertices, m.vertex_count(), "vertices")?;
+        write_out(triangles, m.triangles().len(), "triangles")
+    })
+}
+
+/// Vertex positions into `xyz[3·vertices]`.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_vertices(
+    mesh: *const digilap_mesh,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| copy_rows(xyz, len, handle(mesh, "mesh")?.inner.positions(), "xyz"))
+}
+
+/// Triangles (vertex ids, counter-clockwise from outside) into `ids[3·triangles]`.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_triangles(
+    mesh: *const digilap_mesh,
+    ids: *mut u32,
+    len: usize,
+) -> digilap_status {
+    guard(|| copy_rows(ids, len, handle(mesh, "mesh")?.inner.triangles(), "ids"))
+}

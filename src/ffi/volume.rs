@@ -1,0 +1,181 @@
+//! Shapes and volumes: `digilap_shape`, `digilap_volume`.
+
+use super::{
+    digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice, release,
+    write_out, FfiError,
+};
+use crate::shape::{Aabb, ImplicitShape};
+use crate::{digitize, digitize_function, parse_shape, Error, Volume};
+use std::ffi::{c_char, c_int, c_void};
+
+/// An implicit shape (built-in, by spec). Immutable; shareable across threads.
+pub struct digilap_shape {
+    pub(crate) inner: Box<dyn ImplicitShape>,
+}
+
+/// A binary volume with its grid step. Immutable; shareable across threads.
+pub struct digilap_volume {
+    pub(crate) inner: Volume,
+}
+
+/// A caller's implicit function: writes `f(point)` (inside where ≤ 0) to `*value` and returns
+/// 0, or non-zero to abort. Called from the calling thread only.
+pub type digilap_implicit_fn =
+    Option<unsafe extern "C" fn(user: *mut c_void, point: *const f64, value: *mut f64) -> c_int>;
+
+/// Parses a built-in shape spec (`"sphere"`, `"torus:R=1,r=0.4"`, `"poly:x^2+y^2+z^2-1"`, …).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_shape_from_spec(
+    spec: *const c_char,
+    out: *mut *mut digilap_shape,
+) -> digilap_status {
+    guard(|| {
+        let inner = parse_shape(input_str(spec, "spec")?)?;
+        emit(out, digilap_shape { inner }, "out")
+    })
+}
+
+/// Frees a shape (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_shape_free(shape: *mut digilap_shape) {
+    release(shape)
+}
+
+/// Gauss digitization of a shape at grid step `h` (> 0).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_shape(
+    shape: *const digilap_shape,
+    h: f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard(|| {
+        let shape = handle(shape, "shape")?;
+        let inner = digitize(shape.inner.as_ref(), finite(h, "h")?, None)?;
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// Gauss digitization of a caller's function over the box `lo[3]..hi[3]` (padded by 2 voxels).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_function(
+    function: digilap_implicit_fn,
+    user: *mut c_void,
+    lo: *const f64,
+    hi: *const f64,
+    h: f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard(|| {
+        let f = function.ok_or_else(|| {
+            FfiError::new(digilap_status::DIGILAP_NULL_POINTER, "function is NULL")
+        })?;
+        let lo = input_slice(lo, 3, "lo")?;
+        let hi = input_slice(hi, 3, "hi")?;
+        let bounds = Aabb {
+            min: [lo[0], lo[1], lo[2]],
+            max: [hi[0], hi[1], hi[2]],
+        };
+        let mut failed = false;
+        let mut call = |p: [f64; 3]| -> crate::Result<f64> {
+            let (code, value) = call_implicit(f, user, p);
+            if code != 0 {
+                failed = true;
+                return Err(Error::InvalidArgument(format!(
+                    "the implicit function returned {code} at {p:?}"
+                )));
+            }
+            Ok(value)
+        };
+        let result = digitize_function(&mut call, bounds, finite(h, "h")?);
+        match result {
+            Err(e) if failed => Err(FfiError::new(
+                digilap_status::DIGILAP_CALLBACK_FAILED,
+                e.to_string(),
+            )),
+            r => emit(out, digilap_volume { inner: r? }, "out"),
+        }
+    })
+}
+
+/// Calls a caller's implicit function at `p`: `(return code, value)`.
+fn call_implicit(
+    f: unsafe extern "C" fn(*mut c_void, *const f64, *mut f64) -> c_int,
+    user: *mut c_void,
+    p: [f64; 3],
+) -> (c_int, f64) {
+    let mut value = f64::NAN;
+    // SAFETY: the caller's callback, given valid pointers to 3 coordinates and 1 value.
+    let code = unsafe { f(user, p.as_ptr(), &mut value) };
+    (code, value)
+}
+
+/// A volume from a mask of `nx·ny·nz` bytes (x fastest; non-zero = inside), grid step `h`,
+/// lattice origin 0.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_mask(
+    mask: *const u8,
+    len: usize,
+    nx: usize,
+    ny: usize,
+    nz: usize,
+    h: f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard(|| {
+        let count = crate::volume::checked_voxel_count([nx as u64, ny as u64, nz as u64])?;
+        if len != count {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_WRONG_LENGTH,
+                format!("mask has length {len}, {nx}·{ny}·{nz} = {count} required"),
+            ));
+        }
+        let mask = input_slice(mask, len, "mask")?;
+        let inner = Volume::from_mask([nx, ny, nz], [0; 3], finite(h, "h")?, mask)?;
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// Reads a DGtal `.vol` file (Version 2 or 3); the grid step is 1 (see
+/// `digilap_volume_from_mask` for others).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_volume_read_vol(
+    path: *const c_char,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard(|| {
+        let inner = Volume::read_vol(input_str(path, "path")?)?;
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// Frees a volume (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_volume_free(volume: *mut digilap_volume) {
+    release(volume)
+}
+
+/// The volume's dimensions (`dims[3]`) and inside-voxel count.
+#[no_mangle]
+pub extern "C" fn digilap_volume_info(
+    volume: *const digilap_volume,
+    dims: *mut usize,
+    inside: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let v = &handle(volume, "volume")?.inner;
+        output_slice(dims, 3, 3, "dims")?.copy_from_slice(&v.dims());
+        write_out(inside, v.inside_count(), "inside")
+    })
+}

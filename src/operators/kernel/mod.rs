@@ -1,0 +1,501 @@
+//! Gaussian-kernel Laplacians ([`KernelOperator`]: the paper's heat operator `L_h^*` and
+//! Belkin et al.'s mesh Laplacian) and the strategies that evaluate their kernel sums.
+//!
+//! Layout: `points` (the point set and its pairwise kernel), `sum` (the [`KernelSum`]
+//! interface and the one truncation-radius formula), one file per strategy — `all_pairs`
+//! (the reference), `cells` (tolerance-derived truncation), `grid` (Gaussian gridding + FFT),
+//! `lattice` (separable passes on the centroid lattice) — and `planner`, which picks one.
+
+mod all_pairs;
+mod cells;
+mod grid;
+mod lattice;
+mod planner;
+mod points;
+mod sum;
+
+use super::{check_apply, CsrMatrix, LaplaceOperator};
+use crate::dual_mesh::DualMesh;
+use crate::error::{ensure_positive, Error, Result};
+use crate::measures::SurfelMeasures;
+use crate::numeric::vec3::{cross, norm, sub};
+use crate::shape::ImplicitShape;
+use crate::surface::DigitalSurface;
+use all_pairs::AllPairs;
+use points::{Geometry, KernelData};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use sum::KernelSum;
+
+/// How kernel sums are evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum KernelEvaluation {
+    /// All pairs, no approximation (the reference).
+    Exact,
+    /// Pairs within a tolerance-derived radius, with `max |Lu − L_exact u| ≤ ε·max |L_exact u|`
+    /// guaranteed for every applied vector.
+    Truncated {
+        /// The relative tolerance ε (finite, > 0).
+        tolerance: f64,
+    },
+    /// Gaussian gridding with FFT (near-linear in N), with the same guarantee
+    /// `max |Lu − L_exact u| ≤ ε·max |L_exact u|`, verified a posteriori; small problems and
+    /// grids too large for memory are summed directly (exactly).
+    Fast {
+        /// The relative tolerance ε (finite, > 0).
+        tolerance: f64,
+    },
+    /// Like [`Fast`](Self::Fast) but always gridded when the grid fits, even where direct
+    /// summation would be cheaper (for tests and benchmarks of the gridding itself).
+    Gridded {
+        /// The relative tolerance ε (finite, > 0).
+        tolerance: f64,
+    },
+}
+
+impl KernelEvaluation {
+    /// The default of the library and the command line: fast, ε = 1e-9.
+    pub const DEFAULT: KernelEvaluation = KernelEvaluation::Fast { tolerance: 1e-9 };
+
+    fn check(self) -> Result<()> {
+        match self {
+            KernelEvaluation::Exact => Ok(()),
+            KernelEvaluation::Truncated { tolerance }
+            | KernelEvaluation::Fast { tolerance }
+            | KernelEvaluation::Gridded { tolerance } => {
+                ensure_positive("kernel tolerance", tolerance)?;
+                if tolerance >= 1.0 {
+                    return Err(Error::InvalidArgument(format!(
+                        "kernel tolerance must be < 1, got {tolerance}"
+                    )));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// A Gaussian-kernel Laplacian: the paper's heat operator `L_h^*` (eqs. 10–11, `heat`) and
+/// Belkin et al.'s mesh Laplacian (eq. 9, `mesh`, `mesh-projected`), or any weighted points.
+///
+/// **Formula.** `(L u)_i = c Σ_j K_ij w_j (u_j − u_i)` with `K_ij = exp(−|x_i − x_j|²/4t)` and
+/// `c = 1/(4πt²)`. For `heat` the points `x_i` are the surfel centroids and `w = μ` (surfel
+/// measures, area units); for `mesh` the points are the dual-mesh vertices (= centroids) and
+/// `w` their barycentric areas (⅓ of the incident triangles: eq. 9's face sum regrouped by
+/// vertex); `mesh-projected` projects the vertices on the shape first.
+///
+/// **Properties.** Size `N × N` (points), dense. Units: `t` in length², `L` in length⁻².
+/// Sign `Δ = div ∇`: `L·1 = 0`, off-diagonals `c K_ij w_j ≥ 0` (POS), diagonal ≤ 0.
+/// `diag(w)·L = c (W K W − diag(W K w))` is symmetric (`L` is self-adjoint for
+/// `⟨u, v⟩_w = Σ w_i u_i v_i`), and `−diag(w)·L` is a weighted graph Laplacian with weights
+/// `c·w_i K_ij w_j`: positive semi-definite, eigenvalues of `−L` in about `[0, 1/t]`.
+/// Weak form: `−⟨v, L u⟩_w = ½ c Σ_ij w_i w_j K_ij (u_i − u_j)(v_i − v_j)`.
+///
+/// **Evaluation.** [`KernelEvaluation`] selects how the sums are done, with the accuracy
+/// contract `max |L u − L_exact u| ≤ ε·max |L_exact u|` for every applied vector (verified a
+/// posteriori): all pairs (`O(N²)`, the reference), truncation at a tolerance-derived radius
+/// (grown until the skipped terms' bound meets ε), Gaussian gridding with FFT
+/// (`O(N·m³ + G log G)`), or separable passes over the centroid lattice (exact to rounding, no
+/// `exp` in the loop). A planner picks the cheapest by a cost model measured on 2 cores.
+/// Sums take the differences `u_j − u_i` inside (direct strategies) or shift `u` by its
+/// mid-range (transforms), so the O(t) cancellation between the two halves of the Laplacian
+/// costs no accuracy.
+///
+/// Cloning is cheap where it matters: clones share the planned strategy (transform, cells).
+#[derive(Clone)]
+pub struct KernelOperator {
+    name: String,
+    evaluation: KernelEvaluation,
+    data: Arc<KernelData>,
+    /// The planned strategy (shared by clones; the points never change).
+    plan: Arc<dyn KernelSum>,
+}
+
+impl std::fmt::Debug for KernelOperator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "KernelOperator {{ {}, n = {}, {} }}",
+            self.name,
+            self.data.len(),
+            self.parameters()
+        )
+    }
+}
+
+impl KernelOperator {
+    /// The paper's `L_h^*`: surfel centroids with measures μ, time `t`.
+    pub fn heat(
+        surface: &DigitalSurface,
+        measures: &SurfelMeasures,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        if measures.values().len() != surface.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} measures for {} surfels",
+                measures.values().len(),
+                surface.len()
+            )));
+        }
+        let geometry = centroid_lattice(surface);
+        KernelOperator::build("heat", geometry, measures.values().to_vec(), t, evaluation)
+    }
+
+    /// Belkin et al.'s `L_MESH` on the dual mesh (vertices = surfel centroids), barycentric
+    /// vertex areas.
+    pub fn mesh(
+        surface: &DigitalSurface,
+        mesh: &DualMesh,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        if mesh.vertex_count() != surface.len() {
+            return Err(Error::InvalidArgument("mesh and surface differ".into()));
+        }
+        let areas = barycentric_areas(mesh.positions(), mesh.triangles());
+        KernelOperator::build("mesh", centroid_lattice(surface), areas, t, evaluation)
+    }
+
+    /// `L_MESH^P`: the dual mesh with its vertices projected onto `shape` (areas of the
+    /// projected triangles).
+    pub fn mesh_projected(
+        mesh: &DualMesh,
+        shape: &dyn ImplicitShape,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        let projected: Vec<[f64; 3]> = mesh
+            .positions()
+            .par_iter()
+            .map(|&p| shape.project(p))
+            .collect();
+        let areas = barycentric_areas(&projected, mesh.triangles());
+        let coords = [0, 1, 2].map(|a| projected.iter().map(|p| p[a]).collect());
+        KernelOperator::build(
+            "mesh-projected",
+            Geometry::Points { coords },
+            areas,
+            t,
+            evaluation,
+        )
+    }
+
+    /// A kernel Laplacian on arbitrary points with weights (areas), e.g. a caller's mesh.
+    pub fn from_points(
+        points: &[[f64; 3]],
+        weights: Vec<f64>,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        if weights.len() != points.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} weights for {} points",
+                weights.len(),
+                points.len()
+            )));
+        }
+        if points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidArgument("points must be finite".into()));
+        }
+        let coords = [0, 1, 2].map(|a| points.iter().map(|p| p[a]).collect());
+        KernelOperator::build(
+            "kernel",
+            Geometry::Points { coords },
+            weights,
+            t,
+            evaluation,
+        )
+    }
+
+    fn build(
+        name: &str,
+        geometry: Geometry,
+        weights: Vec<f64>,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
+        let t = ensure_positive("kernel time t", t)?;
+        evaluation.check()?;
+        if let Some(i) = weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+            return Err(Error::InvalidArgument(format!(
+                "weight {i} = {} must be finite and ≥ 0",
+                weights[i]
+            )));
+        }
+        let data = KernelData::new(geometry, weights, t);
+        let plan = planner::plan(&data, evaluation)?;
+        Ok(KernelOperator {
+            name: name.to_string(),
+            evaluation,
+            data: Arc::new(data),
+            plan,
+        })
+    }
+
+    /// The points (surfel centroids or mesh vertices), length units.
+    pub fn points(&self) -> Vec<[f64; 3]> {
+        self.data.points()
+    }
+
+    /// Unnormalised Gaussian sums `s_i = Σ_j K_ij q_j`, `K_ij = exp(−|x_i − x_j|²/4t)` (the
+    /// building block of kernel gradients and divergences). Uses the operator's fast transform
+    /// when it has one (the separable lattice passes are exact to rounding; the grid is within
+    /// `4δ·max|q|` per pair mass), else direct sums over the cells of the radius where a unit
+    /// Gaussian falls below `ε·10⁻³` (all pairs for [`KernelEvaluation::Exact`]).
+    /// `O(N)`–`O(N²)` by evaluation.
+    pub fn gaussian_sums(&self, q: &[f64]) -> Result<Vec<f64>> {
+        check_apply(self.len(), q, q)?;
+        Ok(self.plan.sums(&self.data, q))
+    }
+
+    /// The kernel time `t` (length²).
+    pub fn t(&self) -> f64 {
+        self.data.t
+    }
+
+    /// How sums are evaluated.
+    pub fn evaluation(&self) -> KernelEvaluation {
+        self.evaluation
+    }
+
+    /// The same operator with another evaluation strategy (re-planned).
+    pub fn with_evaluation(self, evaluation: KernelEvaluation) -> Result<KernelOperator> {
+        let data = Arc::unwrap_or_clone(self.data);
+        KernelOperator::build(&self.name, data.geometry, data.weights, data.t, evaluation)
+    }
+
+    /// The same points and weights at another time `t` (used by [`super::Extrapolated`]).
+    pub fn with_time(&self, t: f64) -> Result<KernelOperator> {
+        KernelOperator::build(
+            &self.name,
+            self.data.geometry.clone(),
+            self.data.weights.clone(),
+            t,
+            self.evaluation,
+        )
+    }
+
+    /// Rows `rows` of `L u` by exact all-pairs sums (the reference, `O(N)` per row), e.g. to
+    /// check a fast evaluation where the full naive product is too slow.
+    pub fn apply_rows_exact(&self, u: &[f64], rows: &[usize]) -> Result<Vec<f64>> {
+        check_apply(self.len(), u, u)?;
+        if let Some(&r) = rows.iter().find(|&&r| r >= self.len()) {
+            return Err(Error::InvalidArgument(format!("row {r} out of range")));
+        }
+        Ok(rows
+            .par_iter()
+            .map(|&i| self.data.c * self.data.row_sum(i, u))
+            .collect())
+    }
+}
+
+fn centroid_lattice(surface: &DigitalSurface) -> Geometry {
+    // Centroid = (h/2)·(K − 1) with K the Khalimsky coordinates.
+    let mut coords = [Vec::new(), Vec::new(), Vec::new()];
+    for id in 0..surface.len() {
+        let k = surface.surfel(id).khalimsky();
+        for a in 0..3 {
+            coords[a].push((k[a] - 1) as i32);
+        }
+    }
+    Geometry::Lattice {
+        coords,
+        step: 0.5 * surface.h(),
+    }
+}
+
+/// One third of the incident triangle areas per vertex.
+pub(crate) fn barycentric_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut areas = vec![0.0; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|v| positions[v as usize]);
+        let area = 0.5 * norm(cross(sub(b, a), sub(c, a)));
+        for &v in t {
+            areas[v as usize] += area / 3.0;
+        }
+    }
+    areas
+}
+
+/// Largest number of CSR entries `to_csr` builds.
+const MAX_NNZ: usize = 1 << 28;
+
+impl LaplaceOperator for KernelOperator {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn parameters(&self) -> String {
+        let t = self.data.t;
+        match self.evaluation {
+            KernelEvaluation::Exact => format!("t={t},evaluation=exact"),
+            KernelEvaluation::Truncated { tolerance } => {
+                format!("t={t},evaluation=truncated,tolerance={tolerance}")
+            }
+            KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance } => {
+                if self.plan.is_transform() {
+                    format!(
+                        "t={t},evaluation={},tolerance={tolerance}",
+                        self.plan.describe()
+                    )
+                } else {
+                    format!("t={t},evaluation=fast(direct),tolerance={tolerance}")
+                }
+            }
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.data.len()
+    }
+
+    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
+        check_apply(self.len(), u, out)?;
+        let data = &*self.data;
+        let bound = self.plan.laplacian(data, u, out);
+        let (KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }) =
+            self.evaluation
+        else {
+            return Ok(());
+        };
+        // Direct strategies meet the tolerance by construction; transforms are checked here.
+        if !self.plan.is_transform() {
+            return Ok(());
+        }
+        let accept = |bound: f64, out: &[f64]| {
+            let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            bound * (1.0 + tolerance) <= tolerance * max_out
+        };
+        if accept(bound, out) {
+            return Ok(());
+        }
+        // Rare (a near-zero Lu): tighten a grid twice, then sum directly.
+        if let Some(mut delta) = self.plan.grid_delta() {
+            let gridded_only = matches!(self.evaluation, KernelEvaluation::Gridded { .. });
+            for _ in 0..2 {
+                delta = (delta * 1e-3).max(1e-15);
+                if let Some(tight) = planner::plan_transform(data, gridded_only, delta)? {
+                    let bound = tight.laplacian(data, u, out);
+                    if accept(bound, out) {
+                        return Ok(());
+                    }
+                }
+            }
+        }
+        AllPairs.laplacian(data, u, out);
+        Ok(())
+    }
+
+    fn diagonal(&self) -> Vec<f64> {
+        self.plan.diagonal(&self.data)
+    }
+
+    fn heat_kernel(&self) -> Option<&KernelOperator> {
+        (self.name == "heat").then_some(self)
+    }
+
+    fn weights(&self) -> &[f64] {
+        &self.data.weights
+    }
+
+    /// Direct fill, no CSR: `S_ij = −c·K_ij·√(w_i w_j)` (exactly symmetric), `S_ii` = the kept
+    /// off-diagonal row sum `c·Σ_j K_ij w_j`. Two parallel passes over the pairs.
+    fn symmetric_dense_lower(&self, drop_tolerance: f64) -> Result<Vec<f64>> {
+        let drop = crate::error::ensure_finite("drop tolerance", drop_tolerance)?.max(0.0);
+        let data = &*self.data;
+        let n = self.len();
+        let sqrt_w = super::positive_sqrt_weights(&data.weights)?;
+        let kept = |i: usize, j: usize| {
+            let k = data.kernel(i, j);
+            if k >= drop {
+                k
+            } else {
+                0.0
+            }
+        };
+        let diagonal: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let s: f64 = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| kept(i, j) * data.weights[j])
+                    .sum();
+                data.c * s
+            })
+            .collect();
+        let mut s = crate::error::try_zeroed_f64(n * n)?;
+        if n == 0 {
+            return Ok(s);
+        }
+        s.par_chunks_mut(n).enumerate().for_each(|(c, column)| {
+            column[c] = diagonal[c];
+            for (r, o) in column.iter_mut().enumerate().skip(c + 1) {
+                *o = -data.c * kept(r, c) * sqrt_w[r] * sqrt_w[c];
+            }
+        });
+        Ok(s)
+    }
+
+    /// One pass over the pairs: each kept kernel entry is evaluated once. Rows are built in
+    /// parallel; a shared count stops every row as soon as the total would pass the limit.
+    fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix> {
+        let drop = crate::error::ensure_finite("drop tolerance", drop_tolerance)?.max(0.0);
+        let data = &*self.data;
+        let n = self.len();
+        let total = AtomicUsize::new(0);
+        let rows: Option<Vec<(Vec<u32>, Vec<f64>)>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                if total.load(Ordering::Relaxed) > MAX_NNZ {
+                    return None;
+                }
+                let mut cols = Vec::new();
+                let mut vals = Vec::new();
+                let mut kept_sum = 0.0;
+                let mut diagonal = 0;
+                for j in 0..n {
+                    if j == i {
+                        diagonal = cols.len();
+                        cols.push(j as u32);
+                        vals.push(0.0);
+                        continue;
+                    }
+                    let k = data.kernel(i, j);
+                    if k >= drop {
+                        let v = data.c * k * data.weights[j];
+                        cols.push(j as u32);
+                        vals.push(v);
+                        kept_sum += v;
+                    }
+                }
+                // The diagonal balances the kept entries: rows sum to zero.
+                vals[diagonal] = -kept_sum;
+                let before = total.fetch_add(cols.len(), Ordering::Relaxed);
+                (before + cols.len() <= MAX_NNZ).then_some((cols, vals))
+            })
+            .collect();
+        let Some(rows) = rows else {
+            return Err(Error::TooLarge(format!(
+                "more than {MAX_NNZ} entries at drop tolerance {drop_tolerance}; raise the tolerance"
+            )));
+        };
+        let kept = rows.iter().map(|(c, _)| c.len()).sum();
+        let mut row_ptr = Vec::with_capacity(n + 1);
+        row_ptr.push(0);
+        let mut cols = Vec::with_capacity(kept);
+        let mut vals = Vec::with_capacity(kept);
+        for (c, v) in rows {
+            cols.extend(c);
+            vals.extend(v);
+            row_ptr.push(cols.len());
+        }
+        Ok(CsrMatrix {
+            n,
+            row_ptr,
+            cols,
+            vals,
+        })
+    }
+}

@@ -1,0 +1,87 @@
+//! The kernel-sum interface: one implementation per evaluation strategy, picked by the planner.
+
+use super::points::KernelData;
+use crate::numeric::vec3::value_range;
+use rayon::prelude::*;
+
+/// One way of evaluating the Gaussian sums of a [`KernelData`]: all pairs, cells within a
+/// truncation radius, gridding + FFT, or separable lattice passes.
+///
+/// Every method takes the data it was planned for (strategies keep only what they precompute).
+pub(crate) trait KernelSum: Send + Sync {
+    /// Unnormalised sums `s_i = Σ_j K_ij q_j` (the pairs the strategy keeps).
+    fn sums(&self, data: &KernelData, q: &[f64]) -> Vec<f64>;
+
+    /// `out = L u`, `(L u)_i = c Σ_j K_ij w_j (u_j − u_i)`; returns an a-posteriori bound on
+    /// `max_i |out_i − (L_exact u)_i|` (0 for exact strategies).
+    fn laplacian(&self, data: &KernelData, u: &[f64], out: &mut [f64]) -> f64;
+
+    /// The diagonal `L_ii = −c Σ_{j≠i} K_ij w_j`.
+    fn diagonal(&self, data: &KernelData) -> Vec<f64>;
+
+    /// Text for `parameters()`, e.g. `fast,grid=…,stencil=…`.
+    fn describe(&self) -> String;
+
+    /// Whether this is a fast transform (grid or lattice) whose result must be checked against
+    /// the tolerance by the caller; direct strategies meet it by construction.
+    fn is_transform(&self) -> bool {
+        false
+    }
+
+    /// The per-pair error δ of a gridded transform (`None` for the others).
+    fn grid_delta(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// The exponent `E = max(1, ln(mass/target))` of the truncation radius `R = √(4tE)` at which
+/// a Gaussian tail `mass·e^{−R²/4t}` falls to `target`. The one formula behind every
+/// tolerance-derived radius: the Laplacian's (`mass = c·Σw`, `target = ε·t`, see
+/// [`laplacian_exponent`]) and the unnormalised sums' (`mass = 1`, `target = ε·10⁻³`).
+pub(crate) fn tail_exponent(mass: f64, target: f64) -> f64 {
+    (mass / target).ln().max(1.0)
+}
+
+/// The radius `√(4t·E)` of a tail exponent `E` (length units).
+pub(crate) fn radius(t: f64, exponent: f64) -> f64 {
+    (4.0 * t * exponent).sqrt()
+}
+
+/// The first truncation exponent of the Laplacian at relative tolerance ε: where the crude
+/// tail bound `c·Σw·e^{−R²/4t}` is `ε·t` (the Laplacian is O(t) smaller than its halves).
+pub(crate) fn laplacian_exponent(data: &KernelData, tolerance: f64) -> f64 {
+    tail_exponent(data.c * data.total_weight(), tolerance * data.t)
+}
+
+/// `out = L u` through a transform's sums: `c(S[w(u − m)] − (u − m)·S[w])`, `m` the mid-range
+/// of `u` (L annihilates constants, and the shift halves the error bound), `degree = S[w]`.
+/// Returns `osc(u) = max u − min u`.
+pub(crate) fn shifted_laplacian(
+    data: &KernelData,
+    sums: impl Fn(&[f64]) -> Vec<f64>,
+    degree: &[f64],
+    u: &[f64],
+    out: &mut [f64],
+) -> f64 {
+    let (lo, hi) = value_range(u);
+    let mid = 0.5 * (lo + hi);
+    let v: Vec<f64> = u.iter().map(|x| x - mid).collect();
+    let q: Vec<f64> = v.iter().zip(&data.weights).map(|(a, w)| a * w).collect();
+    let s = sums(&q);
+    out.par_iter_mut().enumerate().for_each(|(i, o)| {
+        *o = data.c * (s[i] - v[i] * degree[i]);
+    });
+    hi - lo
+}
+
+/// `max_i |d_i|`.
+pub(crate) fn max_abs(d: &[f64]) -> f64 {
+    d.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// The diagonal `−c(S[w]_i − w_i)` from a transform's degrees.
+pub(crate) fn diagonal_from_degrees(data: &KernelData, degree: &[f64]) -> Vec<f64> {
+    (0..data.len())
+        .map(|i| -data.c * (degree[i] - data.weights[i]))
+        .collect()
+}
