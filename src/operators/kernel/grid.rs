@@ -312,50 +312,6 @@ impl GridTransform {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn gridded_sums_match_direct_sums_to_delta() {
-        let n = 500;
-        let pts: Vec<[f64; 3]> = (0..n)
-            .map(|i| {
-                let s = i as f64 * 0.618;
-                let th = (1.0 - 2.0 * (i as f64 + 0.5) / n as f64).acos();
-                [th.sin() * s.cos(), th.sin() * s.sin(), th.cos()]
-            })
-            .collect();
-        let q: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i as f64).sin()).collect();
-        for (t, delta) in [(0.03, 1e-12), (0.01, 1e-10), (0.1, 1e-8)] {
-            let plan = GridTransform::plan(n, [-1.0; 3], [1.0; 3], t, delta)
-                .unwrap()
-                .unwrap();
-            let s = plan.transform(&pts, &[&q]);
-            for i in 0..n {
-                let exact: f64 = (0..n)
-                    .map(|j| {
-                        let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
-                        q[j] * (-d2 / (4.0 * t)).exp()
-                    })
-                    .sum();
-                let mass: f64 = (0..n)
-                    .map(|j| {
-                        let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
-                        q[j].abs() * (-d2 / (4.0 * (t - plan.a))).exp()
-                    })
-                    .sum();
-                assert!(
-                    (s[0][i] - exact).abs() <= delta * mass * 4.0,
-                    "t = {t}: {} vs {exact} (δ·mass {})",
-                    s[0][i],
-                    delta * mass
-                );
-            }
-        }
-    }
-}
-
 /// The gridded transform as a kernel-sum strategy, with the degrees `S[w]` it computes.
 pub(crate) struct GridSum {
     plan: GridTransform,
@@ -407,5 +363,49 @@ impl super::sum::KernelSum for GridSum {
 
     fn grid_delta(&self) -> Option<f64> {
         Some(self.plan.delta)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gridded_sums_match_direct_sums_to_delta() {
+        let n = 500;
+        let pts: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let s = i as f64 * 0.618;
+                let th = (1.0 - 2.0 * (i as f64 + 0.5) / n as f64).acos();
+                [th.sin() * s.cos(), th.sin() * s.sin(), th.cos()]
+            })
+            .collect();
+        let q: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i as f64).sin()).collect();
+        for (t, delta) in [(0.03, 1e-12), (0.01, 1e-10), (0.1, 1e-8)] {
+            let plan = GridTransform::plan(n, [-1.0; 3], [1.0; 3], t, delta)
+                .unwrap()
+                .unwrap();
+            let s = plan.transform(&pts, &[&q]);
+            for i in 0..n {
+                let exact: f64 = (0..n)
+                    .map(|j| {
+                        let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
+                        q[j] * (-d2 / (4.0 * t)).exp()
+                    })
+                    .sum();
+                let mass: f64 = (0..n)
+                    .map(|j| {
+                        let d2: f64 = (0..3).map(|k| (pts[i][k] - pts[j][k]).powi(2)).sum();
+                        q[j].abs() * (-d2 / (4.0 * (t - plan.a))).exp()
+                    })
+                    .sum();
+                assert!(
+                    (s[0][i] - exact).abs() <= delta * mass * 4.0,
+                    "t = {t}: {} vs {exact} (δ·mass {})",
+                    s[0][i],
+                    delta * mass
+                );
+            }
+        }
     }
 }

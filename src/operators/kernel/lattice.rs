@@ -265,6 +265,48 @@ impl LatticeTransform {
     }
 }
 
+/// The separable lattice passes as a kernel-sum strategy, with the degrees `S[w]`.
+pub(crate) struct LatticeSum {
+    transform: LatticeTransform,
+    degree: Vec<f64>,
+}
+
+impl LatticeSum {
+    /// The strategy of `transform` for `data` (computes the degrees: one transform).
+    pub(crate) fn new(data: &super::points::KernelData, transform: LatticeTransform) -> LatticeSum {
+        let degree = transform.transform(&data.weights);
+        LatticeSum { transform, degree }
+    }
+}
+
+impl super::sum::KernelSum for LatticeSum {
+    fn sums(&self, _data: &super::points::KernelData, q: &[f64]) -> Vec<f64> {
+        self.transform.transform(q)
+    }
+
+    /// Dropped factors (< [`FACTOR_CUT`] on some axis) and recursive-summation rounding:
+    /// `c·osc·(3·FACTOR_CUT·Σw + 2·len·ε_mach·max S[w])`.
+    fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
+        let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
+        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
+        data.c
+            * osc
+            * (3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree))
+    }
+
+    fn diagonal(&self, data: &super::points::KernelData) -> Vec<f64> {
+        super::sum::diagonal_from_degrees(data, &self.degree)
+    }
+
+    fn describe(&self) -> String {
+        format!("fast,separable-lattice,reach={}", self.transform.reach())
+    }
+
+    fn is_transform(&self) -> bool {
+        true
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -319,47 +361,5 @@ mod tests {
         .unwrap();
         assert_eq!(narrow.reach(), 7, "exp(−49) ≥ 1e-24 > exp(−64)");
         assert_eq!(narrow.transform(&[1.0, 2.0]), vec![1.0, 2.0]);
-    }
-}
-
-/// The separable lattice passes as a kernel-sum strategy, with the degrees `S[w]`.
-pub(crate) struct LatticeSum {
-    transform: LatticeTransform,
-    degree: Vec<f64>,
-}
-
-impl LatticeSum {
-    /// The strategy of `transform` for `data` (computes the degrees: one transform).
-    pub(crate) fn new(data: &super::points::KernelData, transform: LatticeTransform) -> LatticeSum {
-        let degree = transform.transform(&data.weights);
-        LatticeSum { transform, degree }
-    }
-}
-
-impl super::sum::KernelSum for LatticeSum {
-    fn sums(&self, _data: &super::points::KernelData, q: &[f64]) -> Vec<f64> {
-        self.transform.transform(q)
-    }
-
-    /// Dropped factors (< [`FACTOR_CUT`] on some axis) and recursive-summation rounding:
-    /// `c·osc·(3·FACTOR_CUT·Σw + 2·len·ε_mach·max S[w])`.
-    fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
-        let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
-        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
-        data.c
-            * osc
-            * (3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree))
-    }
-
-    fn diagonal(&self, data: &super::points::KernelData) -> Vec<f64> {
-        super::sum::diagonal_from_degrees(data, &self.degree)
-    }
-
-    fn describe(&self) -> String {
-        format!("fast,separable-lattice,reach={}", self.transform.reach())
-    }
-
-    fn is_transform(&self) -> bool {
-        true
     }
 }
