@@ -1,5 +1,5 @@
 //! Gives the shared library an SONAME on ELF platforms, so that consumers record
-//! `libdigilap.so.<major>` rather than the build path (DESIGN.md §3, pitfalls).
+//! `libdigilap.so.<major>` rather than the build path (docs/design.md §7).
 fn main() {
     let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
     if matches!(

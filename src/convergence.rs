@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::expr::Expr;
 use crate::ground_truth::GroundTruth;
 use crate::measures::SurfelMeasures;
-use crate::normals::{IntegralInvariant, NormalField};
+use crate::normals::{BallCentering, IntegralInvariant, NormalField};
 use crate::operators::{
     apply_to_vec, build_operator, OperatorInputs, OperatorKind, OperatorOptions,
 };
@@ -21,20 +21,66 @@ use std::time::Instant;
 pub enum MeasureSource {
     /// Not used by the operator.
     None,
-    /// Integral-invariant normals (DGtal's parameters).
+    /// Trivial normals: `μ = h²`.
+    Trivial,
+    /// Integral-invariant normals ([`Setup`]'s radius; DGtal's by default).
     IntegralInvariant,
     /// Exact normals of the shape.
     Exact,
 }
 
 impl MeasureSource {
-    /// Name used in the CSV (`-`, `ii`, `exact`).
+    /// Name used in the CSV (`-`, `trivial`, `ii`, `exact`).
     pub fn name(self) -> &'static str {
         match self {
             MeasureSource::None => "-",
+            MeasureSource::Trivial => "trivial",
             MeasureSource::IntegralInvariant => "ii",
             MeasureSource::Exact => "exact",
         }
+    }
+}
+
+/// How each grid step's surface, normals and operators are built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setup {
+    /// Operator options (kernel time, evaluation, cotan areas).
+    pub operators: OperatorOptions,
+    /// Surfel adjacency.
+    pub adjacency: Adjacency,
+    /// II radius factor `k` in `r = k·h^α`.
+    pub ii_k: f64,
+    /// II radius exponent `α`.
+    pub ii_alpha: f64,
+    /// A fixed II radius (length units) instead of `k·h^α`.
+    pub ii_radius: Option<f64>,
+    /// II ball centre.
+    pub ii_centering: BallCentering,
+}
+
+impl Default for Setup {
+    /// The paper's: default operators, interior adjacency, DGtal's II radius `3·h^0.33`.
+    fn default() -> Setup {
+        Setup {
+            operators: OperatorOptions::default(),
+            adjacency: Adjacency::Interior,
+            ii_k: crate::normals::integral_invariant::DEFAULT_K,
+            ii_alpha: crate::normals::integral_invariant::DGTAL_ALPHA,
+            ii_radius: None,
+            ii_centering: BallCentering::default(),
+        }
+    }
+}
+
+impl Setup {
+    /// The II estimator at grid step `h`.
+    pub fn integral_invariant(&self, h: f64) -> Result<IntegralInvariant> {
+        let mut ii = IntegralInvariant::new(self.ii_k, self.ii_alpha, h)?;
+        if let Some(r) = self.ii_radius {
+            ii.radius = r;
+        }
+        ii.centering = self.ii_centering;
+        Ok(ii)
     }
 }
 
@@ -85,6 +131,22 @@ impl Variant {
         ]
     }
 
+    /// `variants` with the measures of every operator that has some replaced by `measure`
+    /// (duplicates removed, order kept).
+    pub fn with_measure(variants: &[Variant], measure: MeasureSource) -> Vec<Variant> {
+        let mut out: Vec<Variant> = Vec::new();
+        for v in variants {
+            let v = match v.measure {
+                MeasureSource::None => *v,
+                _ => Variant { measure, ..*v },
+            };
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        }
+        out
+    }
+
     /// Label for legends: `heat (ii)`, `cotan`, ….
     pub fn label(&self) -> String {
         match self.measure {
@@ -132,7 +194,7 @@ pub fn run(
     functions: &[Expr],
     variants: &[Variant],
     steps: &[f64],
-    options: &OperatorOptions,
+    setup: &Setup,
     mut progress: impl FnMut(usize, usize, &str),
 ) -> Result<Vec<Record>> {
     if functions.is_empty() || variants.is_empty() || steps.is_empty() {
@@ -143,12 +205,13 @@ pub fn run(
     let mut records = Vec::with_capacity(total);
     for &h in steps {
         let volume = digitize(shape, h, None)?;
-        let surface = DigitalSurface::extract(volume, Adjacency::Interior)?;
+        let surface = DigitalSurface::extract(volume, setup.adjacency)?;
         let mesh = DualMesh::from_surface(&surface)?;
         let truths: Vec<GroundTruth> = functions
             .iter()
             .map(|f| GroundTruth::new(&surface, shape, f))
             .collect::<Result<_>>()?;
+        let options = &setup.operators;
         let t = options.t.at(h)?;
         for variant in variants {
             let start = Instant::now();
@@ -158,9 +221,13 @@ pub fn run(
                     &surface,
                     &NormalField::exact(&surface, shape),
                 )?),
+                MeasureSource::Trivial => Some(SurfelMeasures::new(
+                    &surface,
+                    &NormalField::trivial(&surface),
+                )?),
                 MeasureSource::IntegralInvariant => Some(SurfelMeasures::new(
                     &surface,
-                    &NormalField::integral_invariant(&surface, &IntegralInvariant::dgtal(h)?)?,
+                    &NormalField::integral_invariant(&surface, &setup.integral_invariant(h)?)?,
                 )?),
             };
             let inputs = OperatorInputs {
@@ -237,7 +304,7 @@ mod tests {
             &f,
             &variants,
             &[0.2, 0.15],
-            &OperatorOptions::default(),
+            &Setup::default(),
             |d, t, _| {
                 calls += 1;
                 assert!(d <= t);

@@ -6,7 +6,7 @@
 //!
 //! (κ = 2 on the unit sphere; sign convention `Δ = div ∇`). Derivatives of `F` come from exact
 //! forward differentiation of its expression; those of `f` from the shape. Evaluated at the
-//! projections `ξ(ṡ)` of the surfel centroids, as the experiments require (`DESIGN.md` §1).
+//! projections `ξ(ṡ)` of the surfel centroids, as the experiments require (`docs/design.md` §1).
 
 use crate::error::{Error, Result};
 use crate::expr::Expr;
@@ -69,7 +69,7 @@ impl GroundTruth {
         Ok(GroundTruth { values, laplacian })
     }
 
-    /// `(l2, linf)`: RMS and maximum over surfels of `estimate − Δ_M F∘ξ` (`DESIGN.md` §1).
+    /// `(l2, linf)`: RMS and maximum over surfels of `estimate − Δ_M F∘ξ` (`docs/design.md` §1).
     pub fn errors(&self, estimate: &[f64]) -> Result<(f64, f64)> {
         if estimate.len() != self.laplacian.len() || estimate.is_empty() {
             return Err(Error::InvalidArgument(format!(

@@ -1,5 +1,5 @@
 //! Spectral decomposition of the Laplace–Beltrami operators: the generalized symmetric
-//! eigenproblem `(−M·L) x = λ M x` (DESIGN.md §3) with `M = diag(w)` the operator's weights
+//! eigenproblem `(−M·L) x = λ M x` (docs/design.md §3) with `M = diag(w)` the operator's weights
 //! (surfel measures μ, vertex areas, or 1 for `combi`).
 //!
 //! **Convention.** Eigenvalues are `λ ≥ 0` in increasing order (`−L x = λ x`, so `λ` is the

@@ -63,7 +63,7 @@ fn continuous_heat_eigenvalue(l: usize, t: f64) -> f64 {
 
 #[test]
 fn continuous_spectrum_quadrature_matches_the_design_values() {
-    // DESIGN.md §3: t = 0.0215 gives 5.74 for l = 2 and 39.8 for l = 9.
+    // docs/design.md §3: t = 0.0215 gives 5.74 for l = 2 and 39.8 for l = 9.
     assert!((continuous_heat_eigenvalue(2, 0.0215) - 5.74).abs() < 0.01);
     assert!((continuous_heat_eigenvalue(9, 0.0215) - 39.8).abs() < 0.1);
     assert!(continuous_heat_eigenvalue(0, 0.0215).abs() < 1e-12);

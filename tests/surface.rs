@@ -48,7 +48,7 @@ fn unit_sphere_surfel_counts_and_topology() {
     assert_eq!(
         s.len(),
         1854,
-        "DESIGN.md §1: the unit sphere at h = 0.1 has 1854 surfels"
+        "docs/design.md §1: the unit sphere at h = 0.1 has 1854 surfels"
     );
     for h in [0.2, 0.15, 0.1, 0.07, 0.05, 0.033, 0.025] {
         let v = digitize(&sphere, h, None).unwrap();

@@ -156,6 +156,17 @@ impl KernelTime {
     }
 }
 
+/// `paper`, `dgtal` or the value: the text [`FromStr`](std::str::FromStr) reads back.
+impl std::fmt::Display for KernelTime {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            KernelTime::Paper => f.write_str("paper"),
+            KernelTime::Dgtal => f.write_str("dgtal"),
+            KernelTime::Value(t) => write!(f, "{t}"),
+        }
+    }
+}
+
 impl std::str::FromStr for KernelTime {
     type Err = Error;
     fn from_str(s: &str) -> Result<KernelTime> {
@@ -202,6 +213,49 @@ impl OperatorKind {
         OperatorKind::Heat,
         OperatorKind::HeatExtrapolated,
     ];
+
+    /// Whether the kind needs surfel measures μ (the heat operators).
+    pub fn needs_measures(self) -> bool {
+        match self {
+            OperatorKind::Heat | OperatorKind::HeatExtrapolated => true,
+            OperatorKind::Combi
+            | OperatorKind::Cotan
+            | OperatorKind::Mesh
+            | OperatorKind::MeshProjected => false,
+        }
+    }
+
+    /// Whether the kind needs the implicit shape (`mesh-projected`).
+    pub fn needs_shape(self) -> bool {
+        match self {
+            OperatorKind::MeshProjected => true,
+            OperatorKind::Combi
+            | OperatorKind::Cotan
+            | OperatorKind::Mesh
+            | OperatorKind::Heat
+            | OperatorKind::HeatExtrapolated => false,
+        }
+    }
+
+    /// Whether the kind acts on the dual mesh (built by [`build_operator`] when not given).
+    pub fn needs_mesh(self) -> bool {
+        match self {
+            OperatorKind::Cotan | OperatorKind::Mesh | OperatorKind::MeshProjected => true,
+            OperatorKind::Combi | OperatorKind::Heat | OperatorKind::HeatExtrapolated => false,
+        }
+    }
+
+    /// Position in [`ALL`](Self::ALL) (exhaustive: a new kind must be placed there).
+    pub fn index(self) -> usize {
+        match self {
+            OperatorKind::Combi => 0,
+            OperatorKind::Cotan => 1,
+            OperatorKind::Mesh => 2,
+            OperatorKind::MeshProjected => 3,
+            OperatorKind::Heat => 4,
+            OperatorKind::HeatExtrapolated => 5,
+        }
+    }
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
@@ -271,13 +325,9 @@ pub fn build_operator(
 ) -> Result<Box<dyn LaplaceOperator>> {
     let surface = inputs.surface;
     let owned_mesh;
-    let needs_mesh = matches!(
-        kind,
-        OperatorKind::Cotan | OperatorKind::Mesh | OperatorKind::MeshProjected
-    );
     let mesh = match inputs.mesh {
         Some(m) => Some(m),
-        None if needs_mesh => {
+        None if kind.needs_mesh() => {
             owned_mesh = crate::dual_mesh::DualMesh::from_surface(surface)?;
             Some(&owned_mesh)
         }
@@ -323,4 +373,33 @@ pub fn build_operator(
             options.evaluation,
         )?)?),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::OperatorKind;
+
+    #[test]
+    fn all_lists_every_kind_once_at_its_index() {
+        for (i, k) in OperatorKind::ALL.into_iter().enumerate() {
+            assert_eq!(k.index(), i, "{k:?}");
+            assert_eq!(k.name().parse::<OperatorKind>().ok(), Some(k));
+        }
+        // The heat kinds need measures, mesh-projected the shape, the mesh kinds the mesh.
+        let needs: Vec<(bool, bool, bool)> = OperatorKind::ALL
+            .iter()
+            .map(|k| (k.needs_measures(), k.needs_shape(), k.needs_mesh()))
+            .collect();
+        assert_eq!(
+            needs,
+            [
+                (false, false, false),
+                (false, false, true),
+                (false, false, true),
+                (false, true, true),
+                (true, false, false),
+                (true, false, false)
+            ]
+        );
+    }
 }

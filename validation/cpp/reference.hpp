@@ -2,7 +2,7 @@
 // Laplacian and heat-method geodesics on the same triangle meshes. Development only: the CTest
 // validation (validate_cotan.cpp) and the Rust cxx bridge (validation/bridge) both call these.
 //
-// Conventions (digilap's, DESIGN.md §3): the stiffness W_ij = ½(cot α_ij + cot β_ij) for every
+// Conventions (digilap's, docs/design.md §3): the stiffness W_ij = ½(cot α_ij + cot β_ij) for every
 // edge ij (both directions listed), vertex areas A_i (barycentric: a third of each incident
 // triangle; mixed Voronoi: Meyer et al.), and L = diag(A)^{-1} (W − diag(W·1)).
 #pragma once

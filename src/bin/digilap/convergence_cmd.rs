@@ -1,23 +1,32 @@
 //! `digilap convergence`: the paper's Fig. 3, as CSV, a markdown table with fitted rates, and
 //! log-log plots (PNG and SVG).
 
-use crate::operator_args::OperatorArgs;
+use crate::input::{create_dir, write_file, InputArgs, InputDefaults};
+use crate::operator_args::{IiCenter, Measure, OperatorArgs};
+use crate::plot::{LogLogPlot, Series, PALETTE};
 use clap::Args;
-use digilap::convergence::{default_steps, fitted_rate, run, Record, Variant};
+use digilap::convergence::{
+    default_steps, fitted_rate, run, MeasureSource, Record, Setup, Variant,
+};
 use digilap::expr::Expr;
-use digilap::plot::{LogLogPlot, Series, PALETTE};
-use digilap::{parse_shape, Error, Result};
+use digilap::{BallCentering, Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
+
+/// The unit sphere, the paper's shape.
+const DEFAULTS: InputDefaults = InputDefaults {
+    shape: Some("sphere"),
+    shape_h: 0.1,
+};
 
 #[derive(Args, Debug)]
 pub struct ConvergenceArgs {
-    /// Implicit shape with ground truth (default: the unit sphere)
-    #[arg(long, value_name = "SPEC", default_value = "sphere")]
-    pub shape: String,
+    /// The shape, which needs ground truth (default: the unit sphere; --h gives a single step)
+    #[command(flatten)]
+    pub input: InputArgs,
     /// Functions, separated by ';'
     #[arg(long, default_value = "cos(z);x^2;exp(x)")]
     pub functions: String,
@@ -32,9 +41,6 @@ pub struct ConvergenceArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
 fn slug(text: &str) -> String {
@@ -45,13 +51,15 @@ fn slug(text: &str) -> String {
     s.trim_matches('_').to_string()
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    std::fs::write(path, bytes).map_err(|e| Error::io(path.display(), e))
-}
-
-pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
+pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let shape = parse_shape(&args.shape)?;
+    if !args.input.is_shape(DEFAULTS) {
+        return Err(Error::InvalidArgument(
+            "convergence needs an implicit shape with ground truth (--shape), not a volume file"
+                .into(),
+        ));
+    }
+    let shape = digilap::parse_shape(args.input.source.shape.as_deref().unwrap_or("sphere"))?;
     let functions: Vec<Expr> = args
         .functions
         .split(';')
@@ -59,16 +67,38 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         .filter(|s| !s.is_empty())
         .map(Expr::parse)
         .collect::<Result<_>>()?;
-    let steps = match &args.steps {
-        Some(s) => s.clone(),
-        None => default_steps(args.fine),
+    let steps = match (&args.steps, args.input.h) {
+        (Some(s), _) => s.clone(),
+        (None, Some(h)) => vec![h],
+        (None, None) => default_steps(args.fine),
     };
     if let Some(h) = steps.iter().find(|h| !(h.is_finite() && **h > 0.0)) {
         return Err(Error::InvalidArgument(format!("grid step {h} must be > 0")));
     }
-    let options = args.operator_args.options()?;
-    let variants = Variant::paper_set();
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+    let oa = &args.operator_args;
+    let setup = Setup {
+        operators: oa.options(),
+        adjacency: args.input.adjacency.into(),
+        ii_k: oa.normal_args.ii_k,
+        ii_alpha: oa.normal_args.ii_alpha,
+        ii_radius: oa.normal_args.ii_radius,
+        ii_centering: match oa.normal_args.ii_center {
+            IiCenter::InnerOuter => BallCentering::InnerOuter,
+            IiCenter::Centroid => BallCentering::Centroid,
+        },
+    };
+    let variants = match oa.measure {
+        None => Variant::paper_set(),
+        Some(m) => Variant::with_measure(
+            &Variant::paper_set(),
+            match m {
+                Measure::Trivial => MeasureSource::Trivial,
+                Measure::Exact => MeasureSource::Exact,
+                Measure::Ii => MeasureSource::IntegralInvariant,
+            },
+        ),
+    };
+    create_dir(&args.out)?;
 
     let total = (steps.len() * variants.len() * functions.len()) as u64;
     let bar = ProgressBar::new(total);
@@ -82,7 +112,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         &functions,
         &variants,
         &steps,
-        &options,
+        &setup,
         |done, _, msg| {
             bar.set_position(done as u64);
             bar.set_message(msg.to_string());
@@ -108,7 +138,7 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         );
     }
     let csv_path = args.out.join("convergence.csv");
-    write(&csv_path, csv.as_bytes())?;
+    write_file(&csv_path, csv.as_bytes())?;
 
     // Markdown with fitted rates, and one plot per function.
     let mut md = format!(
@@ -171,15 +201,15 @@ pub fn convergence(args: &ConvergenceArgs) -> Result<()> {
         }
         let base = args.out.join(format!("convergence-{}", slug(f.text())));
         let (svg, png) = (base.with_extension("svg"), base.with_extension("png"));
-        write(&svg, plot.to_svg()?.as_bytes())?;
-        write(&png, &plot.to_png()?)?;
+        write_file(&svg, plot.to_svg()?.as_bytes())?;
+        write_file(&png, plot.to_png()?)?;
         plots.push(png.display().to_string());
         plots.push(svg.display().to_string());
     }
     let md_path = args.out.join("convergence.md");
-    write(&md_path, md.as_bytes())?;
+    write_file(&md_path, md.as_bytes())?;
     let seconds = start.elapsed().as_secs_f64();
-    if args.json {
+    if json {
         println!(
             "{}",
             json!({"records": records.len(), "csv": csv_path.display().to_string(),

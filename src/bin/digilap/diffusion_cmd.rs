@@ -1,45 +1,48 @@
 //! `digilap diffusion` (the paper's Fig. 6): heat diffusion of a Dirac on a rotated cube face
 //! with COMBI, the heat operator and the direct heat kernel; renders and isotropy numbers.
 
+use crate::input::{create_dir, nearest_surfel, write_file, InputArgs, InputDefaults};
+use crate::operator_args::{Measure, OperatorArgs, ViewArgs};
+use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
 use digilap::diffusion::{heat_kernel_from_point, implicit_step, radial_residual};
-use digilap::operators::{
-    Combinatorial, KernelEvaluation, KernelOperator, KernelTime, LaplaceOperator, Scaled,
-};
-use digilap::render::{render_mesh, Colormap, View};
-use digilap::{
-    digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, Error, IntegralInvariant,
-    NormalField, Result, SurfelMeasures,
-};
+use digilap::operators::{Combinatorial, KernelOperator, LaplaceOperator, Scaled};
+use digilap::{DigitalSurface, DualMesh, Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The paper's Fig. 6 setting: a rotated cube at h = 0.05.
+const DEFAULTS: InputDefaults = InputDefaults {
+    shape: Some("cube:a=1,rx=20,ry=30,rz=10"),
+    shape_h: 0.05,
+};
+
 #[derive(Args, Debug)]
 pub struct DiffusionArgs {
-    /// Implicit shape
-    #[arg(long, default_value = "cube:a=1,rx=20,ry=30,rz=10")]
-    pub shape: String,
-    /// Grid step
-    #[arg(long, default_value_t = 0.05)]
-    pub h: f64,
-    /// Source point (default: the centre of the cube's +z face, rotated)
+    /// The surface (default: the rotated cube cube:a=1,rx=20,ry=30,rz=10 at h = 0.05)
+    #[command(flatten)]
+    pub input: InputArgs,
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Source point; the nearest surfel is the source (default for shapes: the centre of the
+    /// (rotated) cube's +z face; for volumes: the surfel of largest z)
     #[arg(
-        long,
+        long = "source",
+        id = "source_point",
         value_delimiter = ',',
         allow_negative_numbers = true,
         value_name = "X,Y,Z"
     )]
-    pub source: Option<Vec<f64>>,
+    pub source_point: Option<Vec<f64>>,
     /// Implicit time step τ
     #[arg(long, default_value_t = 0.01)]
     pub tau: f64,
     /// Number of implicit steps
     #[arg(long, default_value_t = 1)]
     pub steps: usize,
-    /// Kernel time of the heat operator: paper, dgtal or a value
-    #[arg(long, default_value = "paper")]
-    pub t: String,
     /// Ring of distances from the source for the isotropy number (min,max)
     #[arg(
         long,
@@ -51,56 +54,51 @@ pub struct DiffusionArgs {
     /// Output directory for the renders
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
-pub fn diffusion(args: &DiffusionArgs) -> Result<()> {
+pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let shape = parse_shape(&args.shape)?;
-    let h = args.h;
-    let surface = DigitalSurface::extract(digitize(shape.as_ref(), h, None)?, Adjacency::Interior)?;
+    let input = args.input.load_with(DEFAULTS, args.input.h)?;
+    let shape = input.shape.as_deref();
+    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let h = surface.h();
     let mesh = DualMesh::from_surface(&surface)?;
     let centroids = surface.centroids();
-    if args.ring.len() != 2 || args.source.as_ref().is_some_and(|v| v.len() != 3) {
-        return Err(Error::InvalidArgument(
-            "--ring takes MIN,MAX and --source X,Y,Z".into(),
-        ));
+    if args.ring.len() != 2 {
+        return Err(Error::InvalidArgument("--ring takes MIN,MAX".into()));
     }
-    let source_point = match &args.source {
-        Some(v) => [v[0], v[1], v[2]],
-        None => {
+    let source = match (&args.source_point, shape) {
+        (Some(_), _) | (None, None) => {
+            crate::input::source_surfel(&centroids, args.source_point.as_deref())?
+        }
+        (None, Some(shape)) => {
             // The +z face centre of a (rotated) cube: the surface point farthest along R·e_z.
             let g = shape.unit_normal(shape.project([0.0, 0.0, 10.0]));
-            shape.project([10.0 * g[0], 10.0 * g[1], 10.0 * g[2]])
+            let p = shape.project([10.0 * g[0], 10.0 * g[1], 10.0 * g[2]]);
+            if p.iter().any(|v| !v.is_finite()) {
+                return Err(Error::InvalidArgument("source must be finite".into()));
+            }
+            nearest_surfel(&centroids, p)?
         }
     };
-    if source_point.iter().any(|v| !v.is_finite()) {
-        return Err(Error::InvalidArgument("source must be finite".into()));
-    }
-    let dist = |p: [f64; 3]| {
-        ((0..3)
-            .map(|a| (p[a] - source_point[a]).powi(2))
-            .sum::<f64>())
-        .sqrt()
+    let options = args.operator_args.options();
+    let measure = args.operator_args.measure();
+    let mu = args.operator_args.measures(measure, &surface, shape)?;
+    let t = options.t.at(h)?;
+    // Ring on the source's face: equal distance, same normal as the source (the exact normals
+    // of a shape, else the estimated ones of the measures).
+    let normals = match shape {
+        Some(_) => args
+            .operator_args
+            .normals(Measure::Exact, &surface, shape)?,
+        None => args.operator_args.normals(measure, &surface, shape)?,
     };
-    let source = (0..surface.len())
-        .min_by(|&a, &b| dist(centroids[a]).total_cmp(&dist(centroids[b])))
-        .ok_or_else(|| Error::InvalidArgument("empty surface".into()))?;
-    let mu = SurfelMeasures::new(
-        &surface,
-        &NormalField::integral_invariant(&surface, &IntegralInvariant::dgtal(h)?)?,
-    )?;
-    let t = args.t.parse::<KernelTime>()?.at(h)?;
-    // Ring on the source's face: equal distance, same exact normal as the source.
-    let exact = NormalField::exact(&surface, shape.as_ref());
-    let n0 = exact.as_slice()[source];
+    let n0 = normals.as_slice()[source];
     let (r1, r2) = (args.ring[0], args.ring[1]);
     let ring: Vec<usize> = (0..surface.len())
         .filter(|&i| {
             let d = dist_between(centroids[i], centroids[source]);
-            let n = exact.as_slice()[i];
+            let n = normals.as_slice()[i];
             d >= r1 && d <= r2 && n[0] * n0[0] + n[1] * n0[1] + n[2] * n0[2] > 0.985
         })
         .collect();
@@ -113,10 +111,16 @@ pub fn diffusion(args: &DiffusionArgs) -> Result<()> {
         .iter()
         .map(|&c| dist_between(c, centroids[source]))
         .collect();
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+    create_dir(&args.out)?;
+    let view = args.view.view(View {
+        iso_lines: 16,
+        azimuth_deg: 25.0,
+        elevation_deg: 25.0,
+        ..View::default()
+    })?;
 
     let combi = Scaled::new(Combinatorial::new(&surface), 1.0 / (h * h))?;
-    let heat = KernelOperator::heat(&surface, &mu, t, KernelEvaluation::DEFAULT)?;
+    let heat = KernelOperator::heat(&surface, &mu, t, options.evaluation)?;
     let ops: [(&str, &dyn LaplaceOperator); 2] = [("combi", &combi), ("heat", &heat)];
     let mut isotropy = serde_json::Map::new();
     let mut iterations = serde_json::Map::new();
@@ -149,12 +153,6 @@ pub fn diffusion(args: &DiffusionArgs) -> Result<()> {
         let gmax = g.iter().fold(0.0f64, |m, v| m.max(*v));
         let floor = (1e-12 * gmax).max(f64::MIN_POSITIVE);
         let values: Vec<f64> = g.iter().map(|v| v.max(floor).ln().abs()).collect();
-        let view = View {
-            iso_lines: 16,
-            azimuth_deg: 25.0,
-            elevation_deg: 25.0,
-            ..View::default()
-        };
         let png = render_mesh(
             mesh.positions(),
             mesh.triangles(),
@@ -164,14 +162,15 @@ pub fn diffusion(args: &DiffusionArgs) -> Result<()> {
             &view,
         )?;
         let path = args.out.join(format!("diffusion-{name}.png"));
-        std::fs::write(&path, png).map_err(|e| Error::io(path.display(), e))?;
+        write_file(&path, png)?;
         renders.push(path.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
     let out = json!({"n": surface.len(), "source": source, "ring_surfels": ring.len(), "t": t,
+                     "measure": measure.name(), "parameters": heat.parameters(),
                      "tau": args.tau, "steps": args.steps, "isotropy": isotropy,
                      "cg_iterations": iterations, "renders": renders, "seconds": seconds});
-    if args.json {
+    if json {
         println!("{out}");
     } else {
         println!(

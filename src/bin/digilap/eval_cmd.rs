@@ -2,11 +2,11 @@
 //! Laplacian.
 
 use crate::input::InputArgs;
-use crate::operator_args::OperatorArgs;
+use crate::operator_args::{OperatorArg, OperatorArgs};
 use clap::Args;
 use digilap::expr::Expr;
 use digilap::ground_truth::GroundTruth;
-use digilap::operators::{apply_to_vec, build_operator, OperatorInputs, OperatorKind};
+use digilap::operators::{apply_to_vec, build_operator, OperatorInputs};
 use digilap::{DigitalSurface, Result};
 use serde_json::json;
 use std::time::Instant;
@@ -15,23 +15,20 @@ use std::time::Instant;
 pub struct EvalArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Operator: combi, cotan, mesh, mesh-projected, heat, heat-extrapolated
-    #[arg(long)]
-    pub operator: String,
+    /// Operator
+    #[arg(long, value_enum)]
+    pub operator: OperatorArg,
     /// Function of x, y, z, e.g. cos(z), x^2, exp(x)
     #[arg(long)]
     pub function: String,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
-pub fn eval(args: &EvalArgs) -> Result<()> {
-    let kind: OperatorKind = args.operator.parse()?;
+pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
+    let kind = args.operator.0;
     let function = Expr::parse(&args.function)?;
-    let options = args.operator_args.options()?;
+    let options = args.operator_args.options();
     let input = args.input.load()?;
     let shape = input.shape.as_deref();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
@@ -46,10 +43,10 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
             .collect(),
     };
     let start = Instant::now();
-    let needs_measures = matches!(kind, OperatorKind::Heat | OperatorKind::HeatExtrapolated);
+    let needs_measures = kind.needs_measures();
     let mu = if needs_measures {
         let a = &args.operator_args;
-        Some(a.measures(a.measure, &surface, shape)?)
+        Some(a.measures(a.measure(), &surface, shape)?)
     } else {
         None
     };
@@ -68,7 +65,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         "t": t_value,
         "seconds": seconds,
         "operator": kind.name(),
-        "measure": needs_measures.then(|| args.operator_args.measure.name()),
+        "measure": needs_measures.then(|| args.operator_args.measure().name()),
         "function": function.text(),
         "h": surface.h(),
         "parameters": op.parameters(),
@@ -78,7 +75,7 @@ pub fn eval(args: &EvalArgs) -> Result<()> {
         out["l2"] = json!(l2);
         out["linf"] = json!(linf);
     }
-    if args.json {
+    if json {
         println!("{out}");
     } else {
         println!("operator        {} ({})", kind.name(), op.parameters());

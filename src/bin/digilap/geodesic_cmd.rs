@@ -1,12 +1,12 @@
 //! `digilap geodesic`: geodesic distance by the heat method with the heat operator; on spheres,
 //! the error table against the great-circle distance.
 
-use crate::input::{source_surfel, InputArgs};
-use crate::operator_args::OperatorArgs;
+use crate::input::{create_dir, source_surfel, write_file, InputArgs};
+use crate::operator_args::{OperatorArgs, ViewArgs};
+use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
 use digilap::geodesic::{distance_errors, heat_method, GeodesicOptions};
 use digilap::operators::KernelOperator;
-use digilap::render::{render_mesh, Colormap, View};
 use digilap::shape::ImplicitShape;
 use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
 use serde_json::json;
@@ -20,6 +20,9 @@ pub struct GeodesicArgs {
     pub input: InputArgs,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
+    /// Render view of the finest run (default: azimuth 30, elevation 35)
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// Grid steps of an error table (implicit shapes only; overrides --h)
     #[arg(long, value_delimiter = ',', value_name = "H1,H2,...")]
     pub h_list: Vec<f64>,
@@ -38,9 +41,6 @@ pub struct GeodesicArgs {
     /// Output directory (CSV of distances, render of the finest run)
     #[arg(long, default_value = "results/geodesic")]
     pub out: PathBuf,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Centre and radius of a `sphere:` shape (the ground truth is the great-circle distance).
@@ -63,7 +63,7 @@ fn sphere_of(shape: &dyn ImplicitShape) -> Option<([f64; 3], f64)> {
     Some((center, radius?))
 }
 
-pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
+pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     if args.source_point.as_ref().is_some_and(|s| s.len() != 3) {
         return Err(Error::InvalidArgument("--source takes X,Y,Z".into()));
@@ -78,7 +78,13 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
         }
         args.h_list.iter().map(|&h| Some(h)).collect()
     };
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
+    create_dir(&args.out)?;
+    let view = args.view.view(View {
+        iso_lines: 20,
+        azimuth_deg: 30.0,
+        elevation_deg: 35.0,
+        ..View::default()
+    })?;
     let mut rows = Vec::new();
     let mut table = String::from("| h | n | t | τ | mean error | max error | relative |\n");
     table.push_str("|---|---|---|---|---|---|---|\n");
@@ -86,7 +92,9 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
     let last = steps.len() - 1;
     for (index, &h) in steps.iter().enumerate() {
         let run_start = Instant::now();
-        let input = args.input.load_with_h(h)?;
+        let input = args
+            .input
+            .load_with(crate::input::InputDefaults::REQUIRED, h)?;
         let shape = input.shape;
         let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
         let h = surface.h();
@@ -94,10 +102,10 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
         let centroids = surface.centroids();
         let normals =
             args.operator_args
-                .normals(args.operator_args.measure, &surface, shape.as_deref())?;
+                .normals(args.operator_args.measure(), &surface, shape.as_deref())?;
         let mu = SurfelMeasures::new(&surface, &normals)?;
-        let t = args.operator_args.kernel_time()?.at(h)?;
-        let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options()?.evaluation)?;
+        let t = args.operator_args.t.at(h)?;
+        let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options().evaluation)?;
         let source = source_surfel(&centroids, args.source_point.as_deref())?;
         let options = GeodesicOptions {
             tau: args.tau,
@@ -145,7 +153,7 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
                 );
             }
             let path = args.out.join("geodesic.csv");
-            std::fs::write(&path, csv).map_err(|e| Error::io(path.display(), e))?;
+            write_file(&path, csv)?;
             files.push(path.display().to_string());
             let mesh = DualMesh::from_surface(&surface)?;
             let png = render_mesh(
@@ -154,15 +162,10 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
                 Some(&result.distance),
                 Colormap::Viridis,
                 None,
-                &View {
-                    iso_lines: 20,
-                    azimuth_deg: 30.0,
-                    elevation_deg: 35.0,
-                    ..View::default()
-                },
+                &view,
             )?;
             let path = args.out.join("geodesic.png");
-            std::fs::write(&path, png).map_err(|e| Error::io(path.display(), e))?;
+            write_file(&path, png)?;
             files.push(path.display().to_string());
         }
         let max_distance = result.distance.iter().fold(0.0f64, |m, v| m.max(*v));
@@ -179,11 +182,11 @@ pub fn geodesic(args: &GeodesicArgs) -> Result<()> {
     let has_truth = rows.iter().any(|r| !r["mean_error"].is_null());
     if has_truth {
         let path = args.out.join("geodesic-errors.md");
-        std::fs::write(&path, &table).map_err(|e| Error::io(path.display(), e))?;
+        write_file(&path, &table)?;
         files.push(path.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
-    if args.json {
+    if json {
         println!(
             "{}",
             json!({"runs": rows, "files": files, "seconds": seconds})

@@ -3,6 +3,10 @@
 //! Every command accepts `--json` and then prints exactly one JSON object on stdout; otherwise it
 //! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
 
+// Index loops over fixed-size coordinate arrays read better than zipped iterators (as in the
+// library).
+#![allow(clippy::needless_range_loop)]
+
 mod convergence_cmd;
 mod diffusion_cmd;
 mod eval_cmd;
@@ -11,6 +15,8 @@ mod input;
 mod normals_cmd;
 mod operator_args;
 mod operator_cmds;
+mod plot;
+mod render;
 mod render_cmd;
 mod spectral_cmd;
 mod surface_cmd;
@@ -29,6 +35,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Print exactly one JSON object on stdout (human-readable text otherwise)
+    #[arg(long, global = true)]
+    json: bool,
 }
 
 #[derive(Subcommand)]
@@ -59,18 +68,19 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let json = cli.json;
     let result = match cli.command {
-        Command::Surface(a) => surface_cmd::surface(&a),
-        Command::Export(a) => surface_cmd::export(&a),
-        Command::Normals(a) => normals_cmd::normals(&a),
-        Command::Eval(a) => eval_cmd::eval(&a),
-        Command::Convergence(a) => convergence_cmd::convergence(&a),
-        Command::Render(a) => render_cmd::render(&a),
-        Command::Spectral(a) => spectral_cmd::spectral(&a),
-        Command::Geodesic(a) => geodesic_cmd::geodesic(&a),
-        Command::Diffusion(a) => diffusion_cmd::diffusion(&a),
-        Command::Properties(a) => operator_cmds::properties(&a),
-        Command::Matrix(a) => operator_cmds::matrix(&a),
+        Command::Surface(a) => surface_cmd::surface(&a, json),
+        Command::Export(a) => surface_cmd::export(&a, json),
+        Command::Normals(a) => normals_cmd::normals(&a, json),
+        Command::Eval(a) => eval_cmd::eval(&a, json),
+        Command::Convergence(a) => convergence_cmd::convergence(&a, json),
+        Command::Render(a) => render_cmd::render(&a, json),
+        Command::Spectral(a) => spectral_cmd::spectral(&a, json),
+        Command::Geodesic(a) => geodesic_cmd::geodesic(&a, json),
+        Command::Diffusion(a) => diffusion_cmd::diffusion(&a, json),
+        Command::Properties(a) => operator_cmds::properties(&a, json),
+        Command::Matrix(a) => operator_cmds::matrix(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

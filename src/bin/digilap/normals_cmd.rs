@@ -1,26 +1,13 @@
 //! `digilap normals`: normal estimation and surfel measures.
 
 use crate::input::InputArgs;
-use clap::{Args, ValueEnum};
+use crate::operator_args::{Measure, NormalArgs};
+use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
-use digilap::{
-    BallCentering, DigitalSurface, DualMesh, Error, IntegralInvariant, NormalField, Result,
-    SurfelMeasures,
-};
+use digilap::{DigitalSurface, DualMesh, Error, NormalField, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Estimator {
-    /// q − p of each surfel
-    Trivial,
-    /// Gradient of the implicit shape at the projected centroid (needs --shape)
-    Exact,
-    /// Integral-invariant covariance estimator
-    Ii,
-}
 
 #[derive(Args, Debug)]
 pub struct NormalsArgs {
@@ -28,43 +15,30 @@ pub struct NormalsArgs {
     pub input: InputArgs,
     /// Normal estimator
     #[arg(long, value_enum, default_value = "ii")]
-    pub estimator: Estimator,
-    /// II ball radius factor k in r = k·h^α (Euclidean units)
-    #[arg(long, default_value_t = DEFAULT_K)]
-    pub ii_k: f64,
-    /// II radius exponent α in r = k·h^α (DGtal: 0.33; theory: 1/3)
-    #[arg(long, default_value_t = DGTAL_ALPHA)]
-    pub ii_alpha: f64,
-    /// II ball centre: inner-outer (DGtal) or centroid
-    #[arg(long, default_value = "inner-outer", value_parser = ["inner-outer", "centroid"])]
-    pub ii_center: String,
+    pub estimator: Measure,
+    #[command(flatten)]
+    pub normal_args: NormalArgs,
     /// Write the dual mesh with per-vertex normals, μ ("mu") and μ/h² ("quality") as PLY
     #[arg(long, value_name = "FILE.ply")]
     pub out: Option<PathBuf>,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
-pub fn normals(args: &NormalsArgs) -> Result<()> {
+pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     let input = args.input.load()?;
     let h = input.volume.h();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let start = Instant::now();
     let mut ii_radius = None;
     let field = match args.estimator {
-        Estimator::Trivial => NormalField::trivial(&surface),
-        Estimator::Exact => {
+        Measure::Trivial => NormalField::trivial(&surface),
+        Measure::Exact => {
             let shape = input.shape.as_deref().ok_or_else(|| {
                 Error::InvalidArgument("--estimator exact needs an implicit --shape".into())
             })?;
             NormalField::exact(&surface, shape)
         }
-        Estimator::Ii => {
-            let ii = IntegralInvariant {
-                centering: args.ii_center.parse::<BallCentering>()?,
-                ..IntegralInvariant::new(args.ii_k, args.ii_alpha, h)?
-            };
+        Measure::Ii => {
+            let ii = args.normal_args.integral_invariant(h)?;
             ii_radius = Some(ii.radius);
             NormalField::integral_invariant(&surface, &ii)?
         }
@@ -77,7 +51,7 @@ pub fn normals(args: &NormalsArgs) -> Result<()> {
         "n": surface.len(),
         "area": area,
         "seconds": seconds,
-        "estimator": format!("{:?}", args.estimator).to_lowercase(),
+        "estimator": args.estimator.name(),
         "h": h,
     });
     if let Some(r) = ii_radius {
@@ -99,11 +73,11 @@ pub fn normals(args: &NormalsArgs) -> Result<()> {
         out["out"] = json!(path.display().to_string());
     }
 
-    if args.json {
+    if json {
         println!("{out}");
     } else {
         println!("surfels         {}", surface.len());
-        println!("estimator       {:?}", args.estimator);
+        println!("estimator       {}", args.estimator.name());
         if let Some(r) = ii_radius {
             println!("II radius       {r:.6} ({:.2} voxels)", r / h);
         }

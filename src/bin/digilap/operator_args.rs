@@ -1,20 +1,26 @@
-//! Operator options shared by `eval`, `matrix` and `convergence`.
+//! The flags shared by the commands, declared once: normal estimation (`--ii-*`), operators
+//! and their measures (`--measure`, `--t`, `--evaluation`, `--tolerance`, `--cotan-area`),
+//! operator names (`--operator`) and render views (`--azimuth`, `--elevation`, `--size`).
 
+use crate::render::View;
+use clap::builder::PossibleValue;
 use clap::{Args, ValueEnum};
 use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
-use digilap::operators::{KernelEvaluation, KernelTime, OperatorOptions, VertexArea};
+use digilap::operators::{KernelEvaluation, KernelTime, OperatorKind, OperatorOptions, VertexArea};
 use digilap::{
-    DigitalSurface, Error, ImplicitShape, IntegralInvariant, NormalField, Result, SurfelMeasures,
+    BallCentering, DigitalSurface, Error, ImplicitShape, IntegralInvariant, NormalField, Result,
+    SurfelMeasures,
 };
+use std::sync::LazyLock;
 
-/// Surfel measures μ of the heat operators.
+/// Where normals (and the measures μ derived from them) come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Measure {
-    /// μ = h² (trivial normals)
+    /// q − p of each surfel (μ = h²)
     Trivial,
-    /// μ from the exact normals (needs --shape)
+    /// Gradient of the implicit shape at the projected centroid (needs --shape)
     Exact,
-    /// μ from integral-invariant normals
+    /// Integral-invariant covariance estimator
     Ii,
 }
 
@@ -29,64 +35,114 @@ impl Measure {
     }
 }
 
+/// Kernel-sum evaluation of the kernel operators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Evaluation {
+    /// Fast transforms (gridding + FFT, separable lattice passes), tolerance verified
+    Fast,
+    /// Cut-off radius from the tolerance, verified
+    Truncated,
+    /// All pairs (the reference)
+    Exact,
+}
+
+/// Vertex areas of the cotan operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CotanArea {
+    /// ⅓ of the incident triangle areas
+    Barycentric,
+    /// Meyer et al.'s mixed Voronoi areas
+    MixedVoronoi,
+}
+
+/// Centre of the II balls.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum IiCenter {
+    /// Average of the balls at the inner and outer voxels (DGtal)
+    InnerOuter,
+    /// One ball at the surfel centroid
+    Centroid,
+}
+
+/// Surfel adjacency where two inside voxels share only an edge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AdjacencyArg {
+    /// Surfaces stay apart (DGtal's interior adjacency)
+    Interior,
+    /// Surfaces join
+    Exterior,
+}
+
+impl AdjacencyArg {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            AdjacencyArg::Interior => "interior",
+            AdjacencyArg::Exterior => "exterior",
+        }
+    }
+}
+
+impl From<AdjacencyArg> for digilap::Adjacency {
+    fn from(a: AdjacencyArg) -> Self {
+        match a {
+            AdjacencyArg::Interior => digilap::Adjacency::Interior,
+            AdjacencyArg::Exterior => digilap::Adjacency::Exterior,
+        }
+    }
+}
+
+/// An operator name on the command line: the library's [`OperatorKind`] with its names, so a
+/// new kind is a new value here with no change.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OperatorArg(pub OperatorKind);
+
+static OPERATOR_ARGS: LazyLock<Vec<OperatorArg>> =
+    LazyLock::new(|| OperatorKind::ALL.into_iter().map(OperatorArg).collect());
+
+impl ValueEnum for OperatorArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &OPERATOR_ARGS
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.0.name()))
+    }
+}
+
+/// Integral-invariant normal flags.
 #[derive(Args, Debug, Clone)]
-pub struct OperatorArgs {
-    /// Surfel measures of the heat operators
-    #[arg(long, value_enum, default_value = "ii")]
-    pub measure: Measure,
-    /// II radius factor k (r = k·h^α) for --measure ii
+pub struct NormalArgs {
+    /// II radius factor k in r = k·h^α (Euclidean units)
     #[arg(long, default_value_t = DEFAULT_K)]
     pub ii_k: f64,
-    /// II radius exponent α for --measure ii
+    /// II radius exponent α in r = k·h^α (DGtal: 0.33; theory: 1/3)
     #[arg(long, default_value_t = DGTAL_ALPHA)]
     pub ii_alpha: f64,
     /// II ball radius in length units (overrides --ii-k and --ii-alpha), e.g. 6 on a volume
     /// read with h = 1
     #[arg(long, value_name = "R")]
     pub ii_radius: Option<f64>,
-    /// Kernel time: paper (0.1·h^{1/3}), dgtal (0.1·h^{2/3}) or a value
-    #[arg(long, default_value = "paper")]
-    pub t: String,
-    /// Kernel sums: fast (gridding + FFT), truncated (cut-off radius) or exact (all pairs)
-    #[arg(long, default_value = "fast", value_parser = ["fast", "truncated", "exact"])]
-    pub evaluation: String,
-    /// Relative tolerance ε of fast and truncated sums: max |L u − L_exact u| ≤ ε·max |L_exact u|
-    #[arg(long, default_value_t = 1e-9)]
-    pub tolerance: f64,
-    /// Vertex areas of the cotan operator
-    #[arg(long, default_value = "barycentric", value_parser = ["barycentric", "mixed-voronoi"])]
-    pub cotan_area: String,
+    /// II ball centre
+    #[arg(long, value_enum, default_value = "inner-outer")]
+    pub ii_center: IiCenter,
 }
 
-impl OperatorArgs {
-    /// The kernel time preset.
-    pub fn kernel_time(&self) -> Result<KernelTime> {
-        self.t.parse()
-    }
-
-    /// The library options these flags select.
-    pub fn options(&self) -> Result<OperatorOptions> {
-        let evaluation = match self.evaluation.as_str() {
-            "exact" => KernelEvaluation::Exact,
-            "truncated" => KernelEvaluation::Truncated {
-                tolerance: self.tolerance,
-            },
-            _ => KernelEvaluation::Fast {
-                tolerance: self.tolerance,
-            },
+impl NormalArgs {
+    /// The II estimator these flags select at grid step `h`.
+    pub fn integral_invariant(&self, h: f64) -> Result<IntegralInvariant> {
+        let mut ii = IntegralInvariant::new(self.ii_k, self.ii_alpha, h)?;
+        if let Some(r) = self.ii_radius {
+            ii.radius = r;
+        }
+        ii.centering = match self.ii_center {
+            IiCenter::InnerOuter => BallCentering::InnerOuter,
+            IiCenter::Centroid => BallCentering::Centroid,
         };
-        Ok(OperatorOptions {
-            t: self.kernel_time()?,
-            evaluation,
-            vertex_area: if self.cotan_area == "mixed-voronoi" {
-                VertexArea::MixedVoronoi
-            } else {
-                VertexArea::Barycentric
-            },
-        })
+        Ok(ii)
     }
 
-    /// Surfel normals of kind `kind` with these flags' II radius (`exact` needs the shape).
+    /// Surfel normals of kind `kind` (`exact` needs the shape).
     pub fn normals(
         &self,
         kind: Measure,
@@ -97,18 +153,68 @@ impl OperatorArgs {
             Measure::Trivial => NormalField::trivial(surface),
             Measure::Exact => NormalField::exact(
                 surface,
-                shape.ok_or_else(|| {
-                    Error::InvalidArgument("--measure exact needs --shape".into())
-                })?,
+                shape.ok_or_else(|| Error::InvalidArgument("exact normals need --shape".into()))?,
             ),
             Measure::Ii => {
-                let mut ii = IntegralInvariant::new(self.ii_k, self.ii_alpha, surface.h())?;
-                if let Some(r) = self.ii_radius {
-                    ii.radius = r;
-                }
-                NormalField::integral_invariant(surface, &ii)?
+                NormalField::integral_invariant(surface, &self.integral_invariant(surface.h())?)?
             }
         })
+    }
+}
+
+/// Operator, measure and normal flags.
+#[derive(Args, Debug, Clone)]
+pub struct OperatorArgs {
+    /// Surfel measures of the heat operators (default: ii; convergence: the paper's set)
+    #[arg(long, value_enum)]
+    pub measure: Option<Measure>,
+    #[command(flatten)]
+    pub normal_args: NormalArgs,
+    /// Kernel time: paper (0.1·h^{1/3}), dgtal (0.1·h^{2/3}) or a value (length²)
+    #[arg(long, default_value = "paper", value_name = "paper|dgtal|VALUE")]
+    pub t: KernelTime,
+    /// Kernel sums
+    #[arg(long, value_enum, default_value = "fast")]
+    pub evaluation: Evaluation,
+    /// Relative tolerance ε of fast and truncated sums: max |L u − L_exact u| ≤ ε·max |L_exact u|
+    #[arg(long, default_value_t = 1e-9)]
+    pub tolerance: f64,
+    /// Vertex areas of the cotan operator
+    #[arg(long, value_enum, default_value = "barycentric")]
+    pub cotan_area: CotanArea,
+}
+
+impl OperatorArgs {
+    /// The measure kind: `--measure`, else ii.
+    pub fn measure(&self) -> Measure {
+        self.measure.unwrap_or(Measure::Ii)
+    }
+
+    /// The library options these flags select.
+    pub fn options(&self) -> OperatorOptions {
+        let tolerance = self.tolerance;
+        OperatorOptions {
+            t: self.t,
+            evaluation: match self.evaluation {
+                Evaluation::Exact => KernelEvaluation::Exact,
+                Evaluation::Truncated => KernelEvaluation::Truncated { tolerance },
+                Evaluation::Fast => KernelEvaluation::Fast { tolerance },
+            },
+            vertex_area: match self.cotan_area {
+                CotanArea::Barycentric => VertexArea::Barycentric,
+                CotanArea::MixedVoronoi => VertexArea::MixedVoronoi,
+            },
+        }
+    }
+
+    /// Surfel normals of kind `kind` with these flags' II radius (`exact` needs the shape).
+    pub fn normals(
+        &self,
+        kind: Measure,
+        surface: &DigitalSurface,
+        shape: Option<&dyn ImplicitShape>,
+    ) -> Result<NormalField> {
+        self.normal_args.normals(kind, surface, shape)
     }
 
     /// Surfel measures of kind `kind` with these flags' II radius.
@@ -119,5 +225,38 @@ impl OperatorArgs {
         shape: Option<&dyn ImplicitShape>,
     ) -> Result<SurfelMeasures> {
         SurfelMeasures::new(surface, &self.normals(kind, surface, shape)?)
+    }
+}
+
+/// View of the offscreen renders; each command has its own defaults.
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// Rotation about the vertical axis of the renders, degrees
+    #[arg(long, allow_negative_numbers = true)]
+    pub azimuth: Option<f64>,
+    /// Elevation of the renders, degrees
+    #[arg(long, allow_negative_numbers = true)]
+    pub elevation: Option<f64>,
+    /// Pixel size of each (square) render
+    #[arg(long)]
+    pub size: Option<usize>,
+}
+
+impl ViewArgs {
+    /// `defaults` with the flags given applied (angles must be finite).
+    pub fn view(&self, defaults: View) -> Result<View> {
+        let view = View {
+            azimuth_deg: self.azimuth.unwrap_or(defaults.azimuth_deg),
+            elevation_deg: self.elevation.unwrap_or(defaults.elevation_deg),
+            width: self.size.unwrap_or(defaults.width),
+            height: self.size.unwrap_or(defaults.height),
+            ..defaults
+        };
+        if !(view.azimuth_deg.is_finite() && view.elevation_deg.is_finite()) {
+            return Err(Error::InvalidArgument(
+                "--azimuth and --elevation must be finite".into(),
+            ));
+        }
+        Ok(view)
     }
 }

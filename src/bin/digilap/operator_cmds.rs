@@ -1,12 +1,10 @@
 //! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
 
 use crate::input::InputArgs;
-use crate::operator_args::{Measure, OperatorArgs};
+use crate::operator_args::{Measure, OperatorArg, OperatorArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::operators::{
-    build_operator, KernelTime, OperatorInputs, OperatorKind, OperatorOptions,
-};
+use digilap::operators::{build_operator, OperatorInputs, OperatorKind};
 use digilap::properties::{linear_precision, measure, neighbourhoods, Properties};
 use digilap::shape::{Aabb, ExpressionShape, ImplicitShape};
 use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, Error, Result};
@@ -18,21 +16,18 @@ use std::time::Instant;
 pub struct PropertiesArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Kernel time: paper, dgtal or a value
-    #[arg(long, default_value = "paper")]
-    pub t: String,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
+    /// Operator flags (measures default to exact for shapes, ii for volumes)
+    #[command(flatten)]
+    pub operator_args: OperatorArgs,
 }
 
 #[derive(Args, Debug)]
 pub struct MatrixArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Operator: combi, cotan, mesh, mesh-projected, heat, heat-extrapolated
-    #[arg(long)]
-    pub operator: String,
+    /// Operator
+    #[arg(long, value_enum)]
+    pub operator: OperatorArg,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
     /// Kernel entries with exp(−d²/4t) below this are dropped (the diagonal keeps rows at 0)
@@ -44,9 +39,6 @@ pub struct MatrixArgs {
     /// Also write the dual mesh whose vertex order the matrix uses
     #[arg(long, value_name = "FILE.ply")]
     pub mesh: Option<PathBuf>,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2: its tilted
@@ -68,17 +60,6 @@ fn digital_plane() -> Result<(DigitalSurface, ExpressionShape, Vec<usize>)> {
     Ok((surface, shape, interior))
 }
 
-/// The operator flags at their defaults (II radius for measures).
-fn default_args() -> OperatorArgs {
-    use clap::Parser;
-    #[derive(Parser)]
-    struct Defaults {
-        #[command(flatten)]
-        args: OperatorArgs,
-    }
-    Defaults::parse_from(["digilap"]).args
-}
-
 fn operator_inputs<'a>(
     surface: &'a DigitalSurface,
     mesh: &'a DualMesh,
@@ -93,33 +74,32 @@ fn operator_inputs<'a>(
     }
 }
 
-pub fn properties(args: &PropertiesArgs) -> Result<()> {
+pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let t: KernelTime = args.t.parse()?;
+    let oa = &args.operator_args;
     let mut input_args_h = args.input.h;
     if args.input.source.shape.is_some() && input_args_h.is_none() {
         input_args_h = Some(0.2);
     }
-    let input = args.input.load_with_h(input_args_h)?;
+    let input = args
+        .input
+        .load_with(crate::input::InputDefaults::REQUIRED, input_args_h)?;
     let shape = input.shape.as_deref();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let kind = if shape.is_some() {
+    let kind = oa.measure.unwrap_or(if shape.is_some() {
         Measure::Exact
     } else {
         Measure::Ii
-    };
-    let mu = default_args().measures(kind, &surface, shape)?;
+    });
+    let mu = oa.measures(kind, &surface, shape)?;
     let neighbours = neighbourhoods(&surface, &mesh);
-    let options = OperatorOptions {
-        t,
-        ..OperatorOptions::default()
-    };
+    let options = oa.options();
 
     // Linear precision on a digital plane.
     let (plane, plane_shape, interior) = digital_plane()?;
     let plane_mesh = DualMesh::from_surface(&plane)?;
-    let plane_mu = default_args().measures(Measure::Exact, &plane, Some(&plane_shape))?;
+    let plane_mu = oa.measures(Measure::Exact, &plane, Some(&plane_shape))?;
     let xi: Vec<[f64; 3]> = (0..plane.len())
         .map(|i| plane_shape.project(plane.centroid(i)))
         .collect();
@@ -129,7 +109,7 @@ pub fn properties(args: &PropertiesArgs) -> Result<()> {
 
     let mut rows: Vec<Properties> = Vec::new();
     for kind in OperatorKind::ALL {
-        if kind == OperatorKind::MeshProjected && shape.is_none() {
+        if kind.needs_shape() && shape.is_none() {
             continue;
         }
         let op = build_operator(
@@ -153,7 +133,7 @@ pub fn properties(args: &PropertiesArgs) -> Result<()> {
     }
     let seconds = start.elapsed().as_secs_f64();
     let yes = |b: bool| if b { "yes" } else { "no" };
-    if args.json {
+    if json {
         let ops: Vec<_> = rows
             .iter()
             .map(|p| {
@@ -208,17 +188,17 @@ pub fn properties(args: &PropertiesArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn matrix(args: &MatrixArgs) -> Result<()> {
+pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let kind: OperatorKind = args.operator.parse()?;
-    let options = args.operator_args.options()?;
+    let kind = args.operator.0;
+    let options = args.operator_args.options();
     let input = args.input.load()?;
     let shape = input.shape.as_deref();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let mesh = DualMesh::from_surface(&surface)?;
     let mu = args
         .operator_args
-        .measures(args.operator_args.measure, &surface, shape)?;
+        .measures(args.operator_args.measure(), &surface, shape)?;
     let op = build_operator(
         kind,
         &operator_inputs(&surface, &mesh, &mu, shape),
@@ -245,7 +225,7 @@ pub fn matrix(args: &MatrixArgs) -> Result<()> {
         )?;
     }
     let seconds = start.elapsed().as_secs_f64();
-    if args.json {
+    if json {
         println!(
             "{}",
             json!({"n": csr.n, "nnz": csr.nnz(), "operator": kind.name(), "out": args.out.display().to_string(),

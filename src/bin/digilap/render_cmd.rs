@@ -1,10 +1,11 @@
 //! `digilap render`: the dual mesh to PNG, optionally coloured by a function of position.
 
-use crate::input::InputArgs;
+use crate::input::{write_file, InputArgs};
+use crate::operator_args::ViewArgs;
+use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
 use digilap::expr::Expr;
-use digilap::render::{render_mesh, Colormap, View};
-use digilap::{DigitalSurface, DualMesh, Error, Result};
+use digilap::{DigitalSurface, DualMesh, Result};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -16,30 +17,21 @@ pub struct RenderArgs {
     /// Colour the surface by this function of x, y, z (evaluated at the surfel centroids)
     #[arg(long, value_name = "EXPR")]
     pub scalar: Option<String>,
-    /// Colormap: viridis, blue-white-red (centred on 0) or grey
-    #[arg(long, default_value = "viridis", value_parser = ["viridis", "blue-white-red", "grey"])]
-    pub colormap: String,
+    /// Colormap of the scalar (grey without --scalar)
+    #[arg(long, value_enum, default_value = "viridis")]
+    pub colormap: Colormap,
     /// Number of iso-lines of the scalar
     #[arg(long, default_value_t = 0)]
     pub iso_lines: usize,
-    /// Rotation about the vertical axis, degrees
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
-    pub azimuth: f64,
-    /// Elevation, degrees
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    pub elevation: f64,
-    /// Image size in pixels (square)
-    #[arg(long, default_value_t = 512)]
-    pub size: usize,
+    /// Render view (default: azimuth 30, elevation 20, 512 px)
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// Output PNG
     #[arg(long, value_name = "FILE.png")]
     pub out: PathBuf,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
-pub fn render(args: &RenderArgs) -> Result<()> {
+pub fn render(args: &RenderArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let input = args.input.load()?;
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
@@ -51,23 +43,17 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         }
         None => None,
     };
-    if !args.azimuth.is_finite() || !args.elevation.is_finite() {
-        return Err(Error::InvalidArgument(
-            "camera angles must be finite".into(),
-        ));
-    }
-    let colormap = match (args.colormap.as_str(), &values) {
-        (_, None) | ("grey", _) => Colormap::Grey,
-        ("blue-white-red", _) => Colormap::BlueWhiteRed,
-        _ => Colormap::Viridis,
+    let colormap = match values {
+        None => Colormap::Grey,
+        Some(_) => args.colormap,
     };
-    let view = View {
-        width: args.size,
-        height: args.size,
-        azimuth_deg: args.azimuth,
-        elevation_deg: args.elevation,
+    let view = args.view.view(View {
+        width: 512,
+        height: 512,
+        azimuth_deg: 30.0,
+        elevation_deg: 20.0,
         iso_lines: args.iso_lines,
-    };
+    })?;
     let png = render_mesh(
         mesh.positions(),
         mesh.triangles(),
@@ -76,9 +62,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         None,
         &view,
     )?;
-    std::fs::write(&args.out, png).map_err(|e| Error::io(args.out.display(), e))?;
+    write_file(&args.out, png)?;
     let seconds = start.elapsed().as_secs_f64();
-    if args.json {
+    if json {
         println!(
             "{}",
             json!({"out": args.out.display().to_string(), "vertices": mesh.vertex_count(),

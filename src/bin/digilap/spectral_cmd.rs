@@ -1,19 +1,19 @@
 //! `digilap spectral` (the paper's Figs. 4 and 5): eigenpairs of `(−M·L) x = λ M x`,
 //! reconstructions of the surface from the first k eigenvectors, eigenfunction renders.
 
-use crate::input::InputArgs;
-use crate::operator_args::OperatorArgs;
-use clap::Args;
+use crate::input::{create_dir, write_file, InputArgs};
+use crate::operator_args::{OperatorArg, OperatorArgs, ViewArgs};
+use crate::plot::{LogLogPlot, Series, PALETTE};
+use crate::render::{mosaic, render_mesh_rgb, Colormap, View};
+use clap::{Args, ValueEnum};
 use digilap::operators::{build_operator, LaplaceOperator, OperatorInputs, OperatorKind};
-use digilap::plot::{LogLogPlot, Series, PALETTE};
-use digilap::render::{mosaic, render_mesh_rgb, Colormap, View};
 use digilap::spectral::{
     dense_eigenpairs, smallest_eigenpairs, EigenOptions, Eigenpairs, SpectralTransform,
 };
 use digilap::{DigitalSurface, DualMesh, Error, Result};
 use serde_json::json;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -22,52 +22,59 @@ pub struct SpectralArgs {
     pub input: InputArgs,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
-    /// Operators, comma-separated (combi, cotan, mesh, mesh-projected, heat, heat-extrapolated)
-    #[arg(long, value_delimiter = ',', default_value = "heat")]
-    pub operator: Vec<String>,
+    /// Operators, comma-separated
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "heat")]
+    pub operator: Vec<OperatorArg>,
     /// Number of eigenpairs (smallest eigenvalues)
     #[arg(long, default_value_t = 100)]
     pub k: usize,
     /// All eigenpairs, by dense diagonalisation (implies --method dense)
     #[arg(long)]
     pub all: bool,
-    /// krylov (thick-restart block Krylov, the first k) or dense (all pairs, keeps k)
-    #[arg(long, default_value = "krylov", value_parser = ["krylov", "dense"])]
-    pub method: String,
+    /// Eigensolver
+    #[arg(long, value_enum, default_value = "krylov")]
+    pub method: Method,
     /// Block size of the Krylov method (default: clamp(k/8, 4, 32))
     #[arg(long)]
     pub block: Option<usize>,
     /// Convergence tolerance of the Krylov method (relative residual)
     #[arg(long, default_value_t = 1e-10)]
     pub eig_tolerance: f64,
-    /// Spectral transformation: auto (shift-invert for sparse operators), none, shift-invert
-    #[arg(long, default_value = "auto", value_parser = ["auto", "none", "shift-invert"])]
-    pub transform: String,
+    /// Spectral transformation of the Krylov method
+    #[arg(long, value_enum, default_value = "auto")]
+    pub transform: Transform,
     /// Reconstruct the surfel positions from the first k eigenvectors, for each k listed
     #[arg(long, value_delimiter = ',', value_name = "K1,K2,...")]
     pub reconstruct: Vec<usize>,
     /// Render the first N eigenfunctions (blue–white–red mosaic)
     #[arg(long, default_value_t = 0)]
     pub modes: usize,
-    /// Rotation about the vertical axis of the renders, degrees
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
-    pub azimuth: f64,
-    /// Elevation of the renders, degrees
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    pub elevation: f64,
-    /// Pixel size of each render
-    #[arg(long, default_value_t = 256)]
-    pub size: usize,
+    /// Render view (default: azimuth 30, elevation 20, 256 px)
+    #[command(flatten)]
+    pub view: ViewArgs,
     /// Output directory (CSV, plots, renders)
     #[arg(long, default_value = "results/spectral")]
     pub out: PathBuf,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    std::fs::write(path, bytes).map_err(|e| Error::io(path.display(), e))
+/// Eigensolver of `digilap spectral`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// Thick-restart block Krylov: the first k pairs
+    Krylov,
+    /// Dense diagonalisation: all pairs, keeps k
+    Dense,
+}
+
+/// Spectral transformation of the Krylov method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Transform {
+    /// Shift-invert for sparse operators, none for dense ones
+    Auto,
+    /// Plain Krylov on the operator
+    None,
+    /// Shift-invert by sparse Cholesky (sparse operators)
+    ShiftInvert,
 }
 
 /// M-weighted RMS and max distance between positions and their reconstruction.
@@ -105,18 +112,20 @@ struct Recon {
     points: Vec<[f64; 3]>,
 }
 
-pub fn spectral(args: &SpectralArgs) -> Result<()> {
+pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    if !(args.azimuth.is_finite() && args.elevation.is_finite()) {
-        return Err(Error::InvalidArgument(
-            "camera angles must be finite".into(),
-        ));
-    }
+    let view = args.view.view(View {
+        width: 256,
+        height: 256,
+        azimuth_deg: 30.0,
+        elevation_deg: 20.0,
+        iso_lines: 0,
+    })?;
     let input = args.input.load()?;
     let shape = input.shape;
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let n = surface.len();
-    let dense = args.all || args.method == "dense";
+    let dense = args.all || args.method == Method::Dense;
     let k = if args.all { n } else { args.k };
     if k == 0 || k > n {
         return Err(Error::InvalidArgument(format!(
@@ -134,24 +143,19 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
             args.modes
         )));
     }
-    let kinds: Vec<OperatorKind> = args
-        .operator
-        .iter()
-        .map(|s| s.parse())
-        .collect::<Result<_>>()?;
+    let kinds: Vec<OperatorKind> = args.operator.iter().map(|k| k.0).collect();
     let mesh = DualMesh::from_surface(&surface)?;
-    let needs_mu = kinds
-        .iter()
-        .any(|k| matches!(k, OperatorKind::Heat | OperatorKind::HeatExtrapolated));
+    let needs_mu = kinds.iter().any(|k| k.needs_measures());
     let mu = if needs_mu {
         eprintln!(
-            "estimating normals and measures ({:?})",
-            args.operator_args.measure
+            "estimating normals and measures ({})",
+            args.operator_args.measure().name()
         );
-        Some(
-            args.operator_args
-                .measures(args.operator_args.measure, &surface, shape.as_deref())?,
-        )
+        Some(args.operator_args.measures(
+            args.operator_args.measure(),
+            &surface,
+            shape.as_deref(),
+        )?)
     } else {
         None
     };
@@ -164,21 +168,14 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
     let options = EigenOptions {
         block: args.block,
         tolerance: args.eig_tolerance,
-        transform: match args.transform.as_str() {
-            "none" => SpectralTransform::None,
-            "shift-invert" => SpectralTransform::ShiftInvert { shift: None },
-            _ => SpectralTransform::Auto,
+        transform: match args.transform {
+            Transform::None => SpectralTransform::None,
+            Transform::ShiftInvert => SpectralTransform::ShiftInvert { shift: None },
+            Transform::Auto => SpectralTransform::Auto,
         },
         ..EigenOptions::default()
     };
-    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
-    let view = View {
-        width: args.size,
-        height: args.size,
-        azimuth_deg: args.azimuth,
-        elevation_deg: args.elevation,
-        iso_lines: 0,
-    };
+    create_dir(&args.out)?;
     let centroids = surface.centroids();
     let mut files = Vec::new();
     let mut reports = Vec::new();
@@ -193,7 +190,7 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
     for (index, &kind) in kinds.iter().enumerate() {
         let op_start = Instant::now();
         let op: Box<dyn LaplaceOperator> =
-            build_operator(kind, &inputs, &args.operator_args.options()?)?;
+            build_operator(kind, &inputs, &args.operator_args.options())?;
         eprintln!(
             "{}: {} eigenpairs of a size-{n} operator ({})",
             kind.name(),
@@ -221,7 +218,7 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
             let _ = writeln!(eig_csv, "{i},{l:.17e},{r:.3e}");
         }
         let path = args.out.join(format!("eigenvalues-{}.csv", kind.name()));
-        write(&path, eig_csv.as_bytes())?;
+        write_file(&path, eig_csv.as_bytes())?;
         files.push(path.display().to_string());
 
         let mut recon_json = Vec::new();
@@ -251,7 +248,7 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
             let path = args
                 .out
                 .join(format!("reconstruction-{}-k{kr}.png", kind.name()));
-            write(&path, &image.to_png()?)?;
+            write_file(&path, &image.to_png()?)?;
             files.push(path.display().to_string());
             images.push(image);
             recon_json.push(json!({"k": kr, "rms": rec.rms, "max": rec.max}));
@@ -260,7 +257,7 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
             let path = args
                 .out
                 .join(format!("reconstructions-{}.png", kind.name()));
-            write(&path, &mosaic(&images, images.len().min(6))?.to_png()?)?;
+            write_file(&path, &mosaic(&images, images.len().min(6))?.to_png()?)?;
             files.push(path.display().to_string());
             let color = PALETTE[index % PALETTE.len()];
             plot.series.push(Series {
@@ -290,7 +287,7 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
                 })
                 .collect::<Result<_>>()?;
             let path = args.out.join(format!("modes-{}.png", kind.name()));
-            write(&path, &mosaic(&modes, 5)?.to_png()?)?;
+            write_file(&path, &mosaic(&modes, 5)?.to_png()?)?;
             files.push(path.display().to_string());
         }
         reports.push(json!({
@@ -308,18 +305,18 @@ pub fn spectral(args: &SpectralArgs) -> Result<()> {
     }
     if !args.reconstruct.is_empty() {
         let path = args.out.join("reconstruction-errors.csv");
-        write(&path, errors_csv.as_bytes())?;
+        write_file(&path, errors_csv.as_bytes())?;
         files.push(path.display().to_string());
         let png = args.out.join("reconstruction-errors.png");
-        write(&png, &plot.to_png()?)?;
+        write_file(&png, &plot.to_png()?)?;
         let svg = args.out.join("reconstruction-errors.svg");
-        write(&svg, plot.to_svg()?.as_bytes())?;
+        write_file(&svg, plot.to_svg()?.as_bytes())?;
         files.push(png.display().to_string());
         files.push(svg.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
     let first = &reports[0];
-    if args.json {
+    if json {
         println!(
             "{}",
             json!({"n": n, "k": k, "eigenvalues": first["eigenvalues"], "residual_max": residual_max,

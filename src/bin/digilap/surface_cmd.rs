@@ -1,16 +1,14 @@
 //! `digilap surface` and `digilap export`.
 
 use crate::input::{source_surfel, InputArgs};
-use crate::operator_args::{Measure, OperatorArgs};
+use crate::operator_args::{Measure, OperatorArg, OperatorArgs};
+use crate::render::{color_range, vertex_colors, Colormap};
 use clap::{Args, ValueEnum};
 use digilap::diffusion::implicit_step;
 use digilap::expr::Expr;
 use digilap::geodesic::{heat_method, GeodesicOptions};
 use digilap::mesh_io::{write_mesh, MeshFormat, PlyEncoding, VertexAttributes};
-use digilap::operators::{
-    apply_to_vec, build_operator, KernelOperator, OperatorInputs, OperatorKind,
-};
-use digilap::render::{color_range, vertex_colors, Colormap};
+use digilap::operators::{apply_to_vec, build_operator, KernelOperator, OperatorInputs};
 use digilap::shape::ImplicitShape;
 use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
 use serde_json::json;
@@ -21,9 +19,6 @@ use std::time::Instant;
 pub struct SurfaceArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -62,8 +57,8 @@ pub struct ExportArgs {
     pub range: Option<Vec<f64>>,
     /// Operator of laplacian: and heat: combi, cotan, mesh, mesh-projected, heat,
     /// heat-extrapolated
-    #[arg(long, default_value = "heat")]
-    pub operator: String,
+    #[arg(long, value_enum, default_value = "heat")]
+    pub operator: OperatorArg,
     /// Source point of geodesic and heat; the nearest surfel is the source (default: the
     /// surfel of largest z)
     #[arg(
@@ -79,9 +74,6 @@ pub struct ExportArgs {
     pub tau: Option<f64>,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
-    /// Print one JSON object on stdout
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Colormaps of `digilap export`.
@@ -95,7 +87,7 @@ pub enum ExportColormap {
     None,
 }
 
-pub fn surface(args: &SurfaceArgs) -> Result<()> {
+pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let input = args.input.load()?;
     let inside = input.volume.inside_count();
@@ -107,7 +99,7 @@ pub fn surface(args: &SurfaceArgs) -> Result<()> {
     let mesh = DualMesh::from_surface(&surface)?;
     let seconds = start.elapsed().as_secs_f64();
     let euler = counts.euler_characteristic();
-    if args.json {
+    if json {
         let out = json!({
             "surfels": counts.surfels,
             "linels": counts.linels,
@@ -120,7 +112,7 @@ pub fn surface(args: &SurfaceArgs) -> Result<()> {
             "inside_voxels": inside,
             "dims": dims,
             "h": h,
-            "adjacency": args.input.adjacency,
+            "adjacency": args.input.adjacency.name(),
             "shape": input.shape.as_ref().map(|s| s.describe()),
             "seconds": seconds,
         });
@@ -139,7 +131,7 @@ pub fn surface(args: &SurfaceArgs) -> Result<()> {
         println!("pointels        {}", counts.pointels);
         println!(
             "components      {components} ({} adjacency)",
-            args.input.adjacency
+            args.input.adjacency.name()
         );
         println!("euler           {euler}");
         println!(
@@ -215,7 +207,7 @@ struct ScalarContext<'a> {
 impl ScalarContext<'_> {
     fn measures(&self) -> Result<SurfelMeasures> {
         let a = &self.args.operator_args;
-        a.measures(a.measure, self.surface, self.shape)
+        a.measures(a.measure(), self.surface, self.shape)
     }
 
     fn source(&self) -> Result<usize> {
@@ -223,14 +215,14 @@ impl ScalarContext<'_> {
     }
 
     fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
-        let kind: OperatorKind = self.args.operator.parse()?;
+        let kind = self.args.operator.0;
         let inputs = OperatorInputs {
             surface: self.surface,
             mesh: Some(self.mesh),
             measures: Some(mu),
             shape: self.shape,
         };
-        build_operator(kind, &inputs, &self.args.operator_args.options()?)
+        build_operator(kind, &inputs, &self.args.operator_args.options())
     }
 
     fn values(&self, spec: &ScalarSpec) -> Result<Vec<f64>> {
@@ -252,8 +244,8 @@ impl ScalarContext<'_> {
             }
             ScalarSpec::Geodesic => {
                 let mu = self.measures()?;
-                let t = self.args.operator_args.kernel_time()?.at(surface.h())?;
-                let evaluation = self.args.operator_args.options()?.evaluation;
+                let t = self.args.operator_args.t.at(surface.h())?;
+                let evaluation = self.args.operator_args.options().evaluation;
                 let op = KernelOperator::heat(surface, &mu, t, evaluation)?;
                 let options = GeodesicOptions {
                     tau: self.args.tau,
@@ -266,7 +258,7 @@ impl ScalarContext<'_> {
                 let op = self.operator(&mu)?;
                 let tau = match self.args.tau {
                     Some(tau) => tau,
-                    None => self.args.operator_args.kernel_time()?.at(surface.h())?,
+                    None => self.args.operator_args.t.at(surface.h())?,
                 };
                 let source = self.source()?;
                 let mut g0 = vec![0.0; surface.len()];
@@ -277,7 +269,7 @@ impl ScalarContext<'_> {
     }
 }
 
-pub fn export(args: &ExportArgs) -> Result<()> {
+pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let mut format = MeshFormat::from_path(&args.out)?;
     if args.ascii {
@@ -375,7 +367,7 @@ pub fn export(args: &ExportArgs) -> Result<()> {
         (Some((_, q)), Some(c)) => Some(color_range(Some(q), c, range)),
         _ => None,
     };
-    if args.json {
+    if json {
         let out = json!({
             "path": args.out.display().to_string(),
             "vertices": mesh.vertex_count(),

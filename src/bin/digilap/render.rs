@@ -1,13 +1,13 @@
 //! A small offscreen renderer: triangle meshes to PNG with a z-buffer, Lambert shading,
 //! per-vertex scalars through a colormap, and optional iso-lines. No display or GPU needed.
 
-use crate::error::{Error, Result};
-use crate::numeric::vec3::{bounding_box, cross, sub, value_range};
+use digilap::numeric::vec3::{bounding_box, cross, sub, value_range};
+use digilap::{Error, Result};
 
 /// Colormaps for per-vertex scalars.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Colormap {
-    /// Perceptually ordered dark-blue → green → yellow (viridis-like).
+    /// Perceptually ordered dark-blue → green → yellow (viridis-like)
     Viridis,
     /// Diverging blue → white → red, centred on 0 (for eigenfunctions).
     BlueWhiteRed,

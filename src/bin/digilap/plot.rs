@@ -1,7 +1,7 @@
 //! Log-log line plots (Fig. 3 style) as SVG and PNG, with no system dependencies: the PNG
 //! rasterizer draws with a built-in 5×7 bitmap font.
 
-use crate::error::{Error, Result};
+use digilap::{Error, Result};
 use std::fmt::Write as _;
 
 /// One curve.
