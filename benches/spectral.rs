@@ -62,6 +62,7 @@ fn eigenpairs(c: &mut Criterion) {
     g.finish();
 }
 
+#[cfg(feature = "internals")]
 fn dense(c: &mut Criterion) {
     let op = bunny("bunny-32.vol", KernelEvaluation::DEFAULT);
     let n = op.len();
@@ -92,6 +93,11 @@ fn dense(c: &mut Criterion) {
         b.iter(|| full.self_adjoint_eigen(faer::Side::Lower).unwrap())
     });
     g.finish();
+}
+
+#[cfg(not(feature = "internals"))]
+fn dense(_: &mut Criterion) {
+    eprintln!("the dense group needs `cargo bench --bench spectral --features internals`");
 }
 
 criterion_group!(benches, apply, eigenpairs, dense);

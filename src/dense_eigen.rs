@@ -348,7 +348,7 @@ pub struct SymmetricEigen {
     /// Orthonormal eigenvectors, column-major `n × n` (column `i` for `values[i]`).
     pub vectors: Vec<f64>,
     /// Seconds spent in each phase, in order (reduction stage(s), divide and conquer,
-    /// back-transformation(s)).
+    /// back-transformation(s)); empty unless built with the `timing` feature.
     pub phases: Vec<(&'static str, f64)>,
 }
 
@@ -395,19 +395,17 @@ pub fn symmetric_eigen_with(
     }
     let par = faer::get_global_parallelism();
     let band = band.filter(|&b| b >= 2 && b < n);
-    let mut phases = Vec::new();
-    let mut start = std::time::Instant::now();
+    let mut clock = crate::numeric::timing::PhaseClock::start();
     // Q's reflectors: basis a[offset.., 0..n−offset], one τ each.
     let (offset, taus, diag, sub, scales) = if let Some(b) = band {
         let mut taus = vec![0.0; n - b];
         band::reduce_to_band(&mut a, n, b, &mut taus, par)?;
-        phases.push(("dense to band", start.elapsed().as_secs_f64()));
-        start = std::time::Instant::now();
+        clock.lap("dense to band");
         let mut diag = vec![0.0; n];
         let mut sub = vec![0.0; n];
         let mut scales = try_zeroed_f64(n * band::slots_per_sweep(n, b))?;
         band::band_to_tridiagonal(&mut a, n, b, &mut diag, &mut sub, &mut scales)?;
-        phases.push(("band to tridiagonal", start.elapsed().as_secs_f64()));
+        clock.lap("band to tridiagonal");
         (b, taus, diag, sub, scales)
     } else {
         let mut taus = vec![0.0; n.saturating_sub(1)];
@@ -416,10 +414,9 @@ pub fn symmetric_eigen_with(
         let sub: Vec<f64> = (0..n)
             .map(|k| if k + 1 < n { a[k * n + k + 1] } else { 0.0 })
             .collect();
-        phases.push(("tridiagonalisation", start.elapsed().as_secs_f64()));
+        clock.lap("tridiagonalisation");
         (1, taus, diag, sub, Vec::new())
     };
-    let start = std::time::Instant::now();
     let mut values = vec![0.0; n];
     // Two stages: the eigenvectors at a stride that is a multiple of 8 from a 64-byte boundary
     // (whole cache lines for the bulge back-transformation's kernels), compacted to stride n
@@ -448,18 +445,16 @@ pub fn symmetric_eigen_with(
         params.into(),
     )
     .map_err(|e| Error::InvalidArgument(format!("tridiagonal eigensolver failed: {e:?}")))?;
-    phases.push(("divide and conquer", start.elapsed().as_secs_f64()));
+    clock.lap("divide and conquer");
     if let Some(b) = band {
-        let start = std::time::Instant::now();
         // Q₂'s kernels want rows of Z contiguous (Zᵀ), faer wants columns: transpose there
         // and back (0.3 s each at n = 13 236). faer 0.24.4's tridiagonal solver, given a
         // row-major view, wrote Uᵀ into it (seen at n = 5), so it cannot produce Zᵀ directly.
         band::transpose_in_place(u, n, ld);
         band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, n, par);
         band::transpose_in_place(u, n, ld);
-        phases.push(("band back-transformation", start.elapsed().as_secs_f64()));
+        clock.lap("band back-transformation");
     }
-    let start = std::time::Instant::now();
     if n > offset {
         // Q's blocked (compact WY) factors from the taus, as faer's own reduction leaves them.
         let m = n - offset;
@@ -502,8 +497,8 @@ pub fn symmetric_eigen_with(
         values,
         vectors: buffer,
         phases: {
-            phases.push(("back-transformation", start.elapsed().as_secs_f64()));
-            phases
+            clock.lap("back-transformation");
+            clock.into_phases()
         },
     })
 }
@@ -593,6 +588,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn every_symmetric_product_kernel_matches_the_naive_product() {
+        let n = 300;
+        let a = matrix(n);
+        let dense = full(&a, n);
+        let x: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
+        let naive: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| dense[(i, j)] * x[j]).sum())
+            .collect();
+        let check = |y: &[f64], what: &str| {
+            for i in 0..n {
+                assert!(
+                    (y[i] - naive[i]).abs() <= 1e-12 * (1.0 + naive[i].abs()),
+                    "{what}: row {i}"
+                );
+            }
+        };
+        let mut y = vec![0.0; n];
+        product_block_portable::<false>(&a, n, 0, 0, n, &x, &mut y);
+        check(&y, "portable");
+        let mut ran = vec!["portable"];
+        let mut not_run = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                let mut y = vec![0.0; n];
+                // SAFETY: AVX2 and FMA detected just above.
+                unsafe { product_block_avx2(&a, n, 0, 0, n, &x, &mut y) };
+                check(&y, "avx2+fma");
+                ran.push("avx2+fma");
+            } else {
+                not_run.push("avx2+fma");
+            }
+        }
+        println!(
+            "CPU path report (symmetric product): ran {ran:?}, not run on this CPU {not_run:?}"
+        );
     }
 
     #[test]

@@ -73,7 +73,13 @@ pub(crate) type LinearMap<'a> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'a
 /// Preconditioned conjugate gradient for a symmetric positive (semi-)definite `apply`, from
 /// `x`, to relative residual `‖b − Ax‖₂ ≤ tolerance·‖b‖₂`; `precond` is the inverse diagonal.
 /// A singular PSD system converges when `b` is in the range of `A` (e.g. Poisson problems
-/// whose right-hand side sums to zero). Errors on breakdown or non-convergence.
+/// whose right-hand side sums to zero). Errors on breakdown (`InvalidArgument`: not positive
+/// definite) or non-convergence ([`Error::NotConverged`]).
+///
+/// Why not faer's matrix-free `conjugate_gradient`: its operator trait (`LinOp::apply`) cannot
+/// fail, while applying a kernel operator can (the a-posteriori accuracy check may re-plan a
+/// transform, which can run out of memory), and that error must reach the caller as a status,
+/// not a panic inside faer; this loop is 30 lines and keeps the published iteration counts.
 pub(crate) fn conjugate_gradient(
     apply: &mut LinearMap,
     b: &[f64],

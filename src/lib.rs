@@ -25,7 +25,13 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod convergence;
+// The dense eigensolver's internals (panel and band sizes, the reductions, the bulge kernels)
+// are crate-private; `--features internals` exposes them to the phase example and the bench.
+#[cfg(feature = "internals")]
+#[doc(hidden)]
 pub mod dense_eigen;
+#[cfg(not(feature = "internals"))]
+pub(crate) mod dense_eigen;
 pub mod diffusion;
 pub mod digitize;
 pub mod dual_mesh;

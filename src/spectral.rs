@@ -258,19 +258,18 @@ pub fn dense_eigenpairs(
             "{k} eigenpairs asked of an operator of size {n}"
         )));
     }
-    let start = std::time::Instant::now();
+    let mut clock = crate::numeric::timing::PhaseClock::start();
     let sqrt_w = sqrt_weights(op)?;
     let s = op.symmetric_dense_lower(drop_tolerance)?;
-    let mut phases = vec![("dense assembly", start.elapsed().as_secs_f64())];
+    clock.lap("dense assembly");
     let eig = crate::dense_eigen::symmetric_eigen(s, n)?;
-    phases.extend_from_slice(&eig.phases);
-    let start = std::time::Instant::now();
+    clock.extend(&eig.phases);
     let values = eig.values[..k].to_vec();
     let mut vectors = eig.vectors;
     vectors.truncate(n * k);
     let mut pairs = finish(op, &sqrt_w, vectors, &values, check, 0, "dense")?;
-    phases.push(("normalisation and checks", start.elapsed().as_secs_f64()));
-    pairs.phases = phases;
+    clock.lap("normalisation and checks");
+    pairs.phases = clock.into_phases();
     Ok(pairs)
 }
 

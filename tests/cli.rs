@@ -9,6 +9,15 @@ fn digilap(args: &[&str]) -> std::process::Output {
         .expect("run digilap")
 }
 
+/// Width and height of a PNG file (from its IHDR chunk), after checking the signature.
+fn png_size(path: impl AsRef<std::path::Path>) -> (u32, u32) {
+    let bytes = std::fs::read(path.as_ref()).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{:?}", path.as_ref());
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    (be(16), be(20))
+}
+
 fn json(args: &[&str]) -> serde_json::Value {
     let out = digilap(args);
     assert!(
@@ -69,8 +78,20 @@ fn export_writes_each_format() {
             v["vertices"],
             json(&["surface", "--shape", "sphere", "--h", "0.2", "--json"])["surfels"]
         );
+        // The file holds the sphere's 438 vertices and 872 triangles in its own format.
         let bytes = std::fs::read(&path).unwrap();
-        assert!(bytes.len() > 1000, "{ext}");
+        let text = String::from_utf8_lossy(&bytes);
+        match ext {
+            "ply" => assert!(
+                text.contains("element vertex 438\n") && text.contains("element face 872\n"),
+                "{ext}"
+            ),
+            "obj" => {
+                assert_eq!(text.lines().filter(|l| l.starts_with("v ")).count(), 438);
+                assert_eq!(text.lines().filter(|l| l.starts_with("f ")).count(), 872);
+            }
+            _ => assert!(text.starts_with("OFF\n438 872 "), "{ext}"),
+        }
     }
     let path = dir.path().join("a.ply");
     json(&[
@@ -316,7 +337,12 @@ fn normals_json_reports_area_and_angles() {
     assert!(v["area_error"].as_f64().unwrap().abs() < 0.02);
     assert!(v["angle_mean_deg"].as_f64().unwrap() < 1.0);
     assert!(v["angle_max_deg"].as_f64().unwrap() < 2.0);
-    assert!(v["seconds"].as_f64().unwrap() >= 0.0);
+    assert_eq!(v["estimator"], "ii");
+    let r = v["ii_radius"].as_f64().unwrap();
+    assert!(
+        (r - 3.0 * 0.1f64.powf(0.33)).abs() < 1e-12,
+        "DGtal's radius, {r}"
+    );
     let t = json(&[
         "normals",
         "--shape",
@@ -502,7 +528,9 @@ fn properties_and_matrix_commands() {
     let mut lines = text.lines().filter(|l| !l.starts_with('%'));
     assert_eq!(lines.next().unwrap(), "438 438 2190");
     assert_eq!(lines.next().unwrap(), "1 1 -4e0");
-    assert!(ply.exists());
+    // The mesh whose vertex order the matrix uses: one vertex per row.
+    let header = String::from_utf8_lossy(&std::fs::read(&ply).unwrap()[..200]).to_string();
+    assert!(header.contains("element vertex 438\n"), "{header}");
 }
 
 #[test]
@@ -530,12 +558,20 @@ fn convergence_writes_csv_markdown_and_plots() {
     assert!(std::fs::read_to_string(out.join("convergence.md"))
         .unwrap()
         .contains("| heat (ii) |"));
-    for f in [
-        "convergence-cos_z.png",
-        "convergence-cos_z.svg",
-        "convergence-x_2.png",
+    for f in ["convergence-cos_z.png", "convergence-x_2.png"] {
+        assert_eq!(png_size(out.join(f)), (1000, 600), "{f}");
+    }
+    // The SVG plot has one legend entry per variant.
+    let svg = std::fs::read_to_string(out.join("convergence-cos_z.svg")).unwrap();
+    assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"));
+    for label in [
+        "combi",
+        "cotan",
+        "heat (ii)",
+        "heat (exact)",
+        "heat-extrapolated (ii)",
     ] {
-        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
+        assert!(svg.contains(&format!(">{label}<")), "{label}");
     }
     assert_eq!(v["rates"].as_array().unwrap().len(), 14);
     assert!(!digilap(&[
@@ -612,8 +648,10 @@ fn diffusion_reports_isotropy_and_renders() {
     assert!(kernel < 1e-9, "{kernel}");
     assert!(heat < 0.5 * combi, "heat {heat} vs combi {combi}");
     assert!(v["cg_iterations"]["heat"][0].as_u64().unwrap() < 100);
-    for r in v["renders"].as_array().unwrap() {
-        assert!(std::fs::metadata(r.as_str().unwrap()).unwrap().len() > 1000);
+    let renders = v["renders"].as_array().unwrap();
+    assert_eq!(renders.len(), 3);
+    for r in renders {
+        assert_eq!(png_size(r.as_str().unwrap()), (512, 512), "{r}");
     }
 }
 
@@ -677,7 +715,6 @@ fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
     let l1 = values[1].as_f64().unwrap();
     assert!((l1 - 2.0).abs() < 0.3, "{l1}");
     assert!(v["residual_max"].as_f64().unwrap() < 1e-7);
-    assert!(v["seconds"].as_f64().unwrap() > 0.0);
     let ops = v["operators"].as_array().unwrap();
     assert_eq!(ops[1]["method"], "krylov-shift-invert");
     // Reconstruction errors decrease with k; k = 4 holds the sphere's l ≤ 1 modes.
@@ -687,14 +724,12 @@ fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
         rms[0] > rms[1] && rms[1] > rms[2] && rms[1] < 0.05,
         "{rms:?}"
     );
-    for f in v["files"].as_array().unwrap() {
-        assert!(
-            std::fs::metadata(f.as_str().unwrap()).unwrap().len() > 100,
-            "{f}"
-        );
-    }
-    assert!(dir.path().join("modes-heat.png").exists());
-    assert!(dir.path().join("reconstruction-errors.csv").exists());
+    // Four 64-px modes in a mosaic; one CSV row per operator and reconstruction k.
+    let (w, h) = png_size(dir.path().join("modes-heat.png"));
+    assert!(w >= 64 && h >= 64 && w * h >= 4 * 64 * 64, "{w}x{h}");
+    let csv = std::fs::read_to_string(dir.path().join("reconstruction-errors.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some("operator,k,rms,max"));
+    assert_eq!(csv.lines().count(), 1 + 2 * 3);
     // Dense, all pairs, and a bad request.
     let all = json(&[
         "spectral",
@@ -748,8 +783,18 @@ fn geodesic_error_table_on_the_sphere() {
     // The antipode is at distance π.
     let far = runs[1]["max_distance"].as_f64().unwrap();
     assert!((far - std::f64::consts::PI).abs() < 0.3, "{far}");
-    assert!(dir.path().join("geodesic.png").exists());
-    assert!(dir.path().join("geodesic-errors.md").exists());
+    assert_eq!(png_size(dir.path().join("geodesic.png")), (512, 512));
+    // The error table: header, separator, one row per grid step.
+    let table = std::fs::read_to_string(dir.path().join("geodesic-errors.md")).unwrap();
+    assert_eq!(table.lines().count(), 2 + 2);
+    assert!(
+        table
+            .lines()
+            .nth(3)
+            .unwrap()
+            .starts_with("| 0.1000 | 1854 |"),
+        "{table}"
+    );
     let bad = digilap(&["geodesic", "--shape", "sphere", "--source", "1,2"]);
     assert!(!bad.status.success());
 }

@@ -83,6 +83,18 @@ fn dgtal_volumes_have_the_published_surfel_counts() {
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
         assert_eq!(s.len(), surfels, "{name}");
     }
+    // The two tutorial volumes: fertility has genus 4 (χ = −6), the torus knot genus 1 (χ = 0);
+    // 367 660 surfels is the torus knot's count of the scale issue's table.
+    for (name, surfels, euler) in [
+        ("fertility-64.vol", 9596, -6),
+        ("torus-knot-256.vol", 367660, 0),
+    ] {
+        let v = Volume::read_vol(data(name)).unwrap();
+        let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+        assert_eq!(s.len(), surfels, "{name}");
+        assert_eq!(s.euler_characteristic(), euler, "{name}");
+        assert_eq!(s.components().0, 1, "{name}");
+    }
     let v = Volume::read_vol(data("bunny-64.vol")).unwrap();
     assert_eq!(v.dims(), [64, 64, 64]);
     assert_eq!(v.origin(), [-1, -1, -1]);

@@ -1028,14 +1028,24 @@ mod tests {
             let mut reference = z0.clone();
             naive_q2(&a, n, b, &scales, &mut reference, cols);
             let mut kernels = vec![Kernel::Portable];
+            let mut not_run: Vec<&str> = Vec::new();
             #[cfg(target_arch = "x86_64")]
             {
                 if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                     kernels.push(Kernel::Avx2);
+                } else {
+                    not_run.push("avx2+fma");
                 }
                 if std::is_x86_feature_detected!("avx512f") {
                     kernels.push(Kernel::Avx512);
+                } else {
+                    not_run.push("avx512f");
                 }
+            }
+            if n == 3 {
+                println!(
+                    "CPU path report (bulge back-transformation): ran {kernels:?}, not run on this CPU {not_run:?}"
+                );
             }
             for kernel in kernels {
                 // 270 = 11·24 + 6, 257 = 10·24 + 17, 250 = 10·24 + 10: every AVX-512 width and

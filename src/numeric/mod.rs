@@ -3,6 +3,7 @@
 
 mod interval;
 mod jet;
+pub(crate) mod timing;
 pub mod vec3;
 
 pub use interval::Interval;

@@ -1,0 +1,49 @@
+//! Phase timing of long computations (the dense eigensolver), compiled in only with the
+//! `timing` feature, which the command line enables. Without it every call is a no-op, no clock
+//! is read inside the numerics, and the phase lists are empty.
+
+/// Seconds per named phase, each measured from the previous [`lap`](Self::lap) (or the start).
+#[derive(Debug, Default)]
+pub(crate) struct PhaseClock {
+    #[cfg(feature = "timing")]
+    last: Option<std::time::Instant>,
+    phases: Vec<(&'static str, f64)>,
+}
+
+impl PhaseClock {
+    /// A clock started now.
+    pub(crate) fn start() -> PhaseClock {
+        PhaseClock {
+            #[cfg(feature = "timing")]
+            last: Some(std::time::Instant::now()),
+            phases: Vec::new(),
+        }
+    }
+
+    /// Records the phase `name` as the time since the previous lap, and restarts.
+    pub(crate) fn lap(&mut self, name: &'static str) {
+        #[cfg(feature = "timing")]
+        {
+            let now = std::time::Instant::now();
+            let seconds = self.last.map_or(0.0, |t| (now - t).as_secs_f64());
+            self.phases.push((name, seconds));
+            self.last = Some(now);
+        }
+        #[cfg(not(feature = "timing"))]
+        let _ = name;
+    }
+
+    /// Appends phases measured elsewhere (they keep their own times), and restarts.
+    pub(crate) fn extend(&mut self, phases: &[(&'static str, f64)]) {
+        self.phases.extend_from_slice(phases);
+        #[cfg(feature = "timing")]
+        {
+            self.last = Some(std::time::Instant::now());
+        }
+    }
+
+    /// The phases recorded (empty without the `timing` feature).
+    pub(crate) fn into_phases(self) -> Vec<(&'static str, f64)> {
+        self.phases
+    }
+}
