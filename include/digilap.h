@@ -209,6 +209,7 @@ digilap_status digilap_normals_from_array(const digilap_surface *surface,
 void digilap_normals_free(digilap_normals *normals);
 
 // The normals into `xyz[3n]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_normals_copy(const digilap_normals *normals, double *xyz, size_t len);
 
 // Surfel measures `μ = h²·|n·n_trivial|` from normals.
@@ -223,10 +224,24 @@ digilap_status digilap_measures_new(const digilap_surface *surface,
 void digilap_measures_free(digilap_measures *measures);
 
 // The measures into `mu[n]` (area units).
+// On failure the outputs are left untouched.
 digilap_status digilap_measures_copy(const digilap_measures *measures, double *mu, size_t len);
 
 // The defaults: heat operator, paper's t, fast evaluation, ε = 1e-9, barycentric areas.
+// On failure the outputs are left untouched.
 digilap_status digilap_operator_params_default(digilap_operator_params *params);
+
+// What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel
+// measures (`*needs_measures`: the heat kinds), the implicit shape (`*needs_shape`:
+// mesh-projected), the dual mesh (`*needs_mesh`: built by `digilap_operator_new` when NULL is
+// passed); and `*name`, its command-line name (static storage, e.g. `"heat"`). Any output may
+// be NULL. Hosts ask this instead of repeating the rule. An unknown kind is
+// `DIGILAP_INVALID_ARGUMENT`; on failure the outputs are left untouched.
+digilap_status digilap_operator_kind_info(int kind,
+                                          int *needs_measures,
+                                          int *needs_shape,
+                                          int *needs_mesh,
+                                          const char **name);
 
 // Builds an operator. `mesh`, `measures` and `shape` may be NULL unless the kind needs them
 // (`cotan`/`mesh` build the dual mesh themselves when `mesh` is NULL).
@@ -244,16 +259,21 @@ digilap_status digilap_operator_new(const digilap_surface *surface,
 void digilap_operator_free(digilap_operator *op);
 
 // Size `n` of the operator.
+// On failure the outputs are left untouched.
 digilap_status digilap_operator_size(const digilap_operator *op, size_t *n);
 
 // The kernel time `t` (length²) of a heat or heat-extrapolated operator (the extrapolated
 // one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
+// On failure the outputs are left untouched.
 digilap_status digilap_operator_time(const digilap_operator *op, double *t);
 
 // The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_operator_weights(const digilap_operator *op, double *w, size_t len);
 
 // `out[n] = L·u[n]` (sign `Δ = div ∇`; `u` finite). Thread-safe.
+// On failure the contents of `out` are unspecified (a kernel operator may have written a
+// first, rejected approximation); `u` is never modified.
 digilap_status digilap_operator_apply(const digilap_operator *op,
                                       const double *u,
                                       size_t u_len,
@@ -264,6 +284,7 @@ digilap_status digilap_operator_apply(const digilap_operator *op,
 // arrays and lengths 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
 // `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
 // `row_ptr_len != n + 1` or `capacity < nnz`.
+// On failure the outputs are left untouched.
 digilap_status digilap_operator_csr(const digilap_operator *op,
                                     double drop_tolerance,
                                     size_t *nnz,
@@ -288,17 +309,20 @@ digilap_status digilap_eigenpairs_compute(const digilap_operator *op,
 void digilap_eigenpairs_free(digilap_eigenpairs *pairs);
 
 // Number of pairs `k`, operator size `n` and the largest residual `‖Lx + λx‖_M`.
+// On failure the outputs are left untouched.
 digilap_status digilap_eigenpairs_info(const digilap_eigenpairs *pairs,
                                        size_t *k,
                                        size_t *n,
                                        double *residual_max);
 
 // Eigenvalues `λ_0 ≤ … ≤ λ_{k−1}` (of `−L`, length⁻²) into `values[k]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_eigenpairs_values(const digilap_eigenpairs *pairs,
                                          double *values,
                                          size_t len);
 
 // Eigenvector `index` (M-orthonormal) into `vector[n]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_eigenpairs_vector(const digilap_eigenpairs *pairs,
                                          size_t index,
                                          double *vector,
@@ -316,17 +340,21 @@ digilap_status digilap_surface_extract(const digilap_volume *volume,
 void digilap_surface_free(digilap_surface *surface);
 
 // Number of surfels `n`.
+// On failure the outputs are left untouched.
 digilap_status digilap_surface_size(const digilap_surface *surface, size_t *n);
 
 // Surfel centroids into `xyz[3n]` (length units).
+// On failure the outputs are left untouched.
 digilap_status digilap_surface_centroids(const digilap_surface *surface, double *xyz, size_t len);
 
 // Trivial (axis) normals into `xyz[3n]`, pointing outside.
+// On failure the outputs are left untouched.
 digilap_status digilap_surface_trivial_normals(const digilap_surface *surface,
                                                double *xyz,
                                                size_t len);
 
 // The 4 neighbours of each surfel, counter-clockwise seen from outside, into `ids[4n]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_surface_adjacency(const digilap_surface *surface, uint32_t *ids, size_t len);
 
 // The dual mesh of a surface (vertex i = centroid of surfel i).
@@ -339,12 +367,15 @@ digilap_status digilap_mesh_from_surface(const digilap_surface *surface, digilap
 void digilap_mesh_free(digilap_mesh *mesh);
 
 // Vertex and triangle counts.
+// On failure the outputs are left untouched.
 digilap_status digilap_mesh_size(const digilap_mesh *mesh, size_t *vertices, size_t *triangles);
 
 // Vertex positions into `xyz[3·vertices]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_mesh_vertices(const digilap_mesh *mesh, double *xyz, size_t len);
 
 // Triangles (vertex ids, counter-clockwise from outside) into `ids[3·triangles]`.
+// On failure the outputs are left untouched.
 digilap_status digilap_mesh_triangles(const digilap_mesh *mesh, uint32_t *ids, size_t len);
 
 // Parses a built-in shape spec (`"sphere"`, `"torus:R=1,r=0.4"`, `"poly:x^2+y^2+z^2-1"`, …).
@@ -396,6 +427,7 @@ digilap_status digilap_volume_read_vol(const char *path, digilap_volume **out);
 void digilap_volume_free(digilap_volume *volume);
 
 // The volume's dimensions (`dims[3]`) and inside-voxel count.
+// On failure the outputs are left untouched.
 digilap_status digilap_volume_info(const digilap_volume *volume, size_t *dims, size_t *inside);
 
 #ifdef __cplusplus

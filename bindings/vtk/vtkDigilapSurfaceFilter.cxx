@@ -121,8 +121,18 @@ vtkSmartPointer<vtkDoubleArray> point_array(const char *name, int components,
     return array;
 }
 
+// What a kind needs comes from the library, not from a copy of its rule.
 bool is_heat(int kind) {
-    return kind == DIGILAP_OP_HEAT || kind == DIGILAP_OP_HEAT_EXTRAPOLATED;
+    int needs_measures = 0;
+    return digilap_operator_kind_info(kind, &needs_measures, nullptr, nullptr, nullptr) ==
+               DIGILAP_OK &&
+           needs_measures != 0;
+}
+
+bool needs_shape(int kind) {
+    int needs = 0;
+    return digilap_operator_kind_info(kind, nullptr, &needs, nullptr, nullptr) == DIGILAP_OK &&
+           needs != 0;
 }
 
 }  // namespace
@@ -225,7 +235,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
                               " is not a point of the output (0 ≤ id < " + std::to_string(n) +
                               ")");
         }
-        if (this->Operator == DIGILAP_OP_MESH_PROJECTED) {
+        if (needs_shape(this->Operator)) {
             throw FilterError("MESH_PROJECTED needs an exact shape, which an image does not have");
         }
         auto params_for = [this](int kind) {

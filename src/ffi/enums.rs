@@ -181,6 +181,18 @@ impl From<OperatorKind> for digilap_operator_kind {
     }
 }
 
+/// The operator name as a C string (static storage): the library's [`OperatorKind::name`].
+pub(crate) fn operator_name(k: OperatorKind) -> &'static std::ffi::CStr {
+    match k {
+        OperatorKind::Combi => c"combi",
+        OperatorKind::Cotan => c"cotan",
+        OperatorKind::Mesh => c"mesh",
+        OperatorKind::MeshProjected => c"mesh-projected",
+        OperatorKind::Heat => c"heat",
+        OperatorKind::HeatExtrapolated => c"heat-extrapolated",
+    }
+}
+
 /// The kernel time a preset and its value select.
 pub(crate) fn kernel_time(preset: digilap_time, value: f64) -> FfiResult<KernelTime> {
     Ok(match preset {
@@ -212,6 +224,13 @@ mod tests {
         }
         assert!(digilap_operator_kind::try_from(OperatorKind::ALL.len() as c_int).is_err());
         assert!(digilap_operator_kind::try_from(-1).is_err());
+    }
+
+    #[test]
+    fn c_names_are_the_library_names() {
+        for kind in OperatorKind::ALL {
+            assert_eq!(operator_name(kind).to_str().ok(), Some(kind.name()));
+        }
     }
 
     #[test]

@@ -85,6 +85,7 @@ pub extern "C" fn digilap_normals_free(normals: *mut digilap_normals) {
 }
 
 /// The normals into `xyz[3n]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_normals_copy(
     normals: *const digilap_normals,
@@ -125,6 +126,7 @@ pub extern "C" fn digilap_measures_free(measures: *mut digilap_measures) {
 }
 
 /// The measures into `mu[n]` (area units).
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_measures_copy(
     measures: *const digilap_measures,

@@ -2,6 +2,7 @@
 
 use super::enums::{
     digilap_evaluation, digilap_operator_kind, digilap_time, kernel_evaluation, kernel_time,
+    operator_name,
 };
 use super::normals::digilap_measures;
 use super::surface::{digilap_mesh, digilap_surface};
@@ -13,7 +14,7 @@ use super::{
 use crate::operators::{
     build_operator, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions, VertexArea,
 };
-use std::ffi::c_int;
+use std::ffi::{c_char, c_int};
 
 /// A Laplace–Beltrami operator. Immutable; `digilap_operator_apply` may be called from several
 /// threads at once.
@@ -40,6 +41,7 @@ pub struct digilap_operator_params {
 }
 
 /// The defaults: heat operator, paper's t, fast evaluation, ε = 1e-9, barycentric areas.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_params_default(
     params: *mut digilap_operator_params,
@@ -57,6 +59,38 @@ pub extern "C" fn digilap_operator_params_default(
             },
             "params",
         )
+    })
+}
+
+/// What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel
+/// measures (`*needs_measures`: the heat kinds), the implicit shape (`*needs_shape`:
+/// mesh-projected), the dual mesh (`*needs_mesh`: built by `digilap_operator_new` when NULL is
+/// passed); and `*name`, its command-line name (static storage, e.g. `"heat"`). Any output may
+/// be NULL. Hosts ask this instead of repeating the rule. An unknown kind is
+/// `DIGILAP_INVALID_ARGUMENT`; on failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_operator_kind_info(
+    kind: c_int,
+    needs_measures: *mut c_int,
+    needs_shape: *mut c_int,
+    needs_mesh: *mut c_int,
+    name: *mut *const c_char,
+) -> digilap_status {
+    guard(|| {
+        let kind = OperatorKind::from(digilap_operator_kind::try_from(kind)?);
+        for (ptr, flag) in [
+            (needs_measures, kind.needs_measures()),
+            (needs_shape, kind.needs_shape()),
+            (needs_mesh, kind.needs_mesh()),
+        ] {
+            if !ptr.is_null() {
+                write_out(ptr, c_int::from(flag), "flag")?;
+            }
+        }
+        if !name.is_null() {
+            write_out(name, operator_name(kind).as_ptr(), "name")?;
+        }
+        Ok(())
     })
 }
 
@@ -111,6 +145,7 @@ pub extern "C" fn digilap_operator_free(op: *mut digilap_operator) {
 }
 
 /// Size `n` of the operator.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_size(
     op: *const digilap_operator,
@@ -121,6 +156,7 @@ pub extern "C" fn digilap_operator_size(
 
 /// The kernel time `t` (length²) of a heat or heat-extrapolated operator (the extrapolated
 /// one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_time(
     op: *const digilap_operator,
@@ -137,6 +173,7 @@ pub extern "C" fn digilap_operator_time(
 }
 
 /// The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_weights(
     op: *const digilap_operator,
@@ -151,6 +188,8 @@ pub extern "C" fn digilap_operator_weights(
 }
 
 /// `out[n] = L·u[n]` (sign `Δ = div ∇`; `u` finite). Thread-safe.
+/// On failure the contents of `out` are unspecified (a kernel operator may have written a
+/// first, rejected approximation); `u` is never modified.
 #[no_mangle]
 pub extern "C" fn digilap_operator_apply(
     op: *const digilap_operator,
@@ -179,6 +218,7 @@ pub extern "C" fn digilap_operator_apply(
 /// arrays and lengths 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
 /// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
 /// `row_ptr_len != n + 1` or `capacity < nnz`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_csr(
     op: *const digilap_operator,

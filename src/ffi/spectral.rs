@@ -47,6 +47,7 @@ pub extern "C" fn digilap_eigenpairs_free(pairs: *mut digilap_eigenpairs) {
 }
 
 /// Number of pairs `k`, operator size `n` and the largest residual `‖Lx + λx‖_M`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_info(
     pairs: *const digilap_eigenpairs,
@@ -63,6 +64,7 @@ pub extern "C" fn digilap_eigenpairs_info(
 }
 
 /// Eigenvalues `λ_0 ≤ … ≤ λ_{k−1}` (of `−L`, length⁻²) into `values[k]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_values(
     pairs: *const digilap_eigenpairs,
@@ -77,6 +79,7 @@ pub extern "C" fn digilap_eigenpairs_values(
 }
 
 /// Eigenvector `index` (M-orthonormal) into `vector[n]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_vector(
     pairs: *const digilap_eigenpairs,

@@ -41,6 +41,7 @@ pub extern "C" fn digilap_surface_free(surface: *mut digilap_surface) {
 }
 
 /// Number of surfels `n`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_size(
     surface: *const digilap_surface,
@@ -50,6 +51,7 @@ pub extern "C" fn digilap_surface_size(
 }
 
 /// Surfel centroids into `xyz[3n]` (length units).
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_centroids(
     surface: *const digilap_surface,
@@ -63,6 +65,7 @@ pub extern "C" fn digilap_surface_centroids(
 }
 
 /// Trivial (axis) normals into `xyz[3n]`, pointing outside.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_trivial_normals(
     surface: *const digilap_surface,
@@ -76,6 +79,7 @@ pub extern "C" fn digilap_surface_trivial_normals(
 }
 
 /// The 4 neighbours of each surfel, counter-clockwise seen from outside, into `ids[4n]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_adjacency(
     surface: *const digilap_surface,
@@ -111,6 +115,7 @@ pub extern "C" fn digilap_mesh_free(mesh: *mut digilap_mesh) {
 }
 
 /// Vertex and triangle counts.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_mesh_size(
     mesh: *const digilap_mesh,
@@ -125,6 +130,7 @@ pub extern "C" fn digilap_mesh_size(
 }
 
 /// Vertex positions into `xyz[3·vertices]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_mesh_vertices(
     mesh: *const digilap_mesh,
@@ -135,6 +141,7 @@ pub extern "C" fn digilap_mesh_vertices(
 }
 
 /// Triangles (vertex ids, counter-clockwise from outside) into `ids[3·triangles]`.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_mesh_triangles(
     mesh: *const digilap_mesh,

@@ -167,6 +167,7 @@ pub extern "C" fn digilap_volume_free(volume: *mut digilap_volume) {
 }
 
 /// The volume's dimensions (`dims[3]`) and inside-voxel count.
+/// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_volume_info(
     volume: *const digilap_volume,

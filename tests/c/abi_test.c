@@ -280,6 +280,23 @@ int main(void) {
     digilap_operator_free(op);
     params.kind = DIGILAP_OP_HEAT;
 
+    /* What each kind needs, from the library (hosts do not repeat the rule). */
+    int needs_measures = -1, needs_shape = -1, needs_mesh = -1;
+    const char *kind_name = NULL;
+    EXPECT(digilap_operator_kind_info(DIGILAP_OP_HEAT_EXTRAPOLATED, &needs_measures, &needs_shape,
+                                      &needs_mesh, &kind_name),
+           DIGILAP_OK);
+    CHECK(needs_measures == 1 && needs_shape == 0 && needs_mesh == 0);
+    CHECK(strcmp(kind_name, "heat-extrapolated") == 0);
+    EXPECT(digilap_operator_kind_info(DIGILAP_OP_MESH_PROJECTED, &needs_measures, &needs_shape,
+                                      NULL, NULL),
+           DIGILAP_OK);
+    CHECK(needs_measures == 0 && needs_shape == 1);
+    needs_mesh = 7;
+    EXPECT(digilap_operator_kind_info(6, &needs_measures, &needs_shape, &needs_mesh, &kind_name),
+           DIGILAP_INVALID_ARGUMENT);
+    CHECK(needs_mesh == 7); /* untouched on failure */
+
     /* COMBI has no measures; the heat method refuses it. */
     params.kind = DIGILAP_OP_COMBI;
     EXPECT(digilap_operator_new(surface, NULL, NULL, NULL, &params, &op), DIGILAP_OK);

@@ -27,16 +27,10 @@ pub struct DiffusionArgs {
     pub operator_args: OperatorArgs,
     #[command(flatten)]
     pub view: ViewArgs,
-    /// Source point; the nearest surfel is the source (default for shapes: the centre of the
-    /// (rotated) cube's +z face; for volumes: the surfel of largest z)
-    #[arg(
-        long = "source",
-        id = "source_point",
-        value_delimiter = ',',
-        allow_negative_numbers = true,
-        value_name = "X,Y,Z"
-    )]
-    pub source_point: Option<Vec<f64>>,
+    /// Source point (default for shapes: the centre of the (rotated) cube's +z face; for
+    /// volumes: the surfel of largest z)
+    #[command(flatten)]
+    pub source_point: crate::input::SourcePoint,
     /// Implicit time step τ
     #[arg(long, default_value_t = 0.01)]
     pub tau: f64,
@@ -67,10 +61,8 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     if args.ring.len() != 2 {
         return Err(Error::InvalidArgument("--ring takes MIN,MAX".into()));
     }
-    let source = match (&args.source_point, shape) {
-        (Some(_), _) | (None, None) => {
-            crate::input::source_surfel(&centroids, args.source_point.as_deref())?
-        }
+    let source = match (&args.source_point.point, shape) {
+        (Some(_), _) | (None, None) => args.source_point.surfel(&centroids)?,
         (None, Some(shape)) => {
             // The +z face centre of a (rotated) cube: the surface point farthest along R·e_z.
             let g = shape.unit_normal(shape.project([0.0, 0.0, 10.0]));
@@ -90,8 +82,12 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     let normals = match shape {
         Some(_) => args
             .operator_args
+            .normal_args
             .normals(Measure::Exact, &surface, shape)?,
-        None => args.operator_args.normals(measure, &surface, shape)?,
+        None => args
+            .operator_args
+            .normal_args
+            .normals(measure, &surface, shape)?,
     };
     let n0 = normals.as_slice()[source];
     let (r1, r2) = (args.ring[0], args.ring[1]);

@@ -1,7 +1,7 @@
 //! `digilap geodesic`: geodesic distance by the heat method with the heat operator; on spheres,
 //! the error table against the great-circle distance.
 
-use crate::input::{create_dir, source_surfel, write_file, InputArgs};
+use crate::input::{create_dir, write_file, InputArgs};
 use crate::operator_args::{OperatorArgs, ViewArgs};
 use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
@@ -26,15 +26,9 @@ pub struct GeodesicArgs {
     /// Grid steps of an error table (implicit shapes only; overrides --h)
     #[arg(long, value_delimiter = ',', value_name = "H1,H2,...")]
     pub h_list: Vec<f64>,
-    /// Source point; the nearest surfel is the source (default: the surfel of largest z)
-    #[arg(
-        long = "source",
-        id = "source_point",
-        value_delimiter = ',',
-        allow_negative_numbers = true,
-        value_name = "X,Y,Z"
-    )]
-    pub source_point: Option<Vec<f64>>,
+    /// Source point (default: the surfel of largest z)
+    #[command(flatten)]
+    pub source_point: crate::input::SourcePoint,
     /// Heat-flow time τ (default: the kernel time t)
     #[arg(long)]
     pub tau: Option<f64>,
@@ -65,7 +59,12 @@ fn sphere_of(shape: &dyn ImplicitShape) -> Option<([f64; 3], f64)> {
 
 pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    if args.source_point.as_ref().is_some_and(|s| s.len() != 3) {
+    if args
+        .source_point
+        .point
+        .as_ref()
+        .is_some_and(|s| s.len() != 3)
+    {
         return Err(Error::InvalidArgument("--source takes X,Y,Z".into()));
     }
     let steps: Vec<Option<f64>> = if args.h_list.is_empty() {
@@ -100,13 +99,15 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
         let h = surface.h();
         let n = surface.len();
         let centroids = surface.centroids();
-        let normals =
-            args.operator_args
-                .normals(args.operator_args.measure(), &surface, shape.as_deref())?;
+        let normals = args.operator_args.normal_args.normals(
+            args.operator_args.measure(),
+            &surface,
+            shape.as_deref(),
+        )?;
         let mu = SurfelMeasures::new(&surface, &normals)?;
         let t = args.operator_args.t.at(h)?;
         let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options().evaluation)?;
-        let source = source_surfel(&centroids, args.source_point.as_deref())?;
+        let source = args.source_point.surfel(&centroids)?;
         let options = GeodesicOptions {
             tau: args.tau,
             ..GeodesicOptions::default()

@@ -119,6 +119,28 @@ impl InputArgs {
     }
 }
 
+/// `--source X,Y,Z`: a point whose nearest surfel is the source of a diffusion, a geodesic or
+/// an exported scalar (default: the command's own, usually the surfel of largest z).
+#[derive(Args, Debug, Clone)]
+pub struct SourcePoint {
+    /// Source point; the nearest surfel is the source
+    #[arg(
+        long = "source",
+        id = "source_point",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        value_name = "X,Y,Z"
+    )]
+    pub point: Option<Vec<f64>>,
+}
+
+impl SourcePoint {
+    /// The source surfel: nearest the point, or by default the surfel of largest z.
+    pub fn surfel(&self, centroids: &[[f64; 3]]) -> Result<usize> {
+        source_surfel(centroids, self.point.as_deref())
+    }
+}
+
 /// The surfel whose centroid is nearest `target` (length units).
 pub fn nearest_surfel(centroids: &[[f64; 3]], target: [f64; 3]) -> Result<usize> {
     let d2 = |p: [f64; 3]| (0..3).map(|a| (p[a] - target[a]).powi(2)).sum::<f64>();

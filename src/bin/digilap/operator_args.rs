@@ -207,16 +207,6 @@ impl OperatorArgs {
         }
     }
 
-    /// Surfel normals of kind `kind` with these flags' II radius (`exact` needs the shape).
-    pub fn normals(
-        &self,
-        kind: Measure,
-        surface: &DigitalSurface,
-        shape: Option<&dyn ImplicitShape>,
-    ) -> Result<NormalField> {
-        self.normal_args.normals(kind, surface, shape)
-    }
-
     /// Surfel measures of kind `kind` with these flags' II radius.
     pub fn measures(
         &self,
@@ -224,7 +214,7 @@ impl OperatorArgs {
         surface: &DigitalSurface,
         shape: Option<&dyn ImplicitShape>,
     ) -> Result<SurfelMeasures> {
-        SurfelMeasures::new(surface, &self.normals(kind, surface, shape)?)
+        SurfelMeasures::new(surface, &self.normal_args.normals(kind, surface, shape)?)
     }
 }
 

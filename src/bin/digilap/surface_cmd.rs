@@ -1,6 +1,6 @@
 //! `digilap surface` and `digilap export`.
 
-use crate::input::{source_surfel, InputArgs};
+use crate::input::InputArgs;
 use crate::operator_args::{Measure, OperatorArg, OperatorArgs};
 use crate::render::{color_range, vertex_colors, Colormap};
 use clap::{Args, ValueEnum};
@@ -59,16 +59,9 @@ pub struct ExportArgs {
     /// heat-extrapolated
     #[arg(long, value_enum, default_value = "heat")]
     pub operator: OperatorArg,
-    /// Source point of geodesic and heat; the nearest surfel is the source (default: the
-    /// surfel of largest z)
-    #[arg(
-        long = "source",
-        id = "source_point",
-        value_delimiter = ',',
-        allow_negative_numbers = true,
-        value_name = "X,Y,Z"
-    )]
-    pub source_point: Option<Vec<f64>>,
+    /// Source point of geodesic and heat (default: the surfel of largest z)
+    #[command(flatten)]
+    pub source_point: crate::input::SourcePoint,
     /// Time τ of heat and of the geodesic's heat step (default: the kernel time t)
     #[arg(long)]
     pub tau: Option<f64>,
@@ -211,7 +204,7 @@ impl ScalarContext<'_> {
     }
 
     fn source(&self) -> Result<usize> {
-        source_surfel(&self.surface.centroids(), self.args.source_point.as_deref())
+        self.args.source_point.surfel(&self.surface.centroids())
     }
 
     fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
@@ -312,7 +305,10 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     let shape = input.shape.as_deref();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let normal_field = args.operator_args.normals(args.normals, &surface, shape)?;
+    let normal_field = args
+        .operator_args
+        .normal_args
+        .normals(args.normals, &surface, shape)?;
     let normals = normal_field.as_slice();
     let context = ScalarContext {
         args,
