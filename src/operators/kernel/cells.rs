@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 /// Points sorted into cubic cells of side ≥ a truncation radius, with the worst far-field
 /// weight `max_C Σ_{far C'} w(C')·exp(−d_min(C, C')²/4t)` used by the truncation bound.
 #[derive(Debug)]
-struct CellIndex {
+pub(crate) struct CellIndex {
     radius: f64,
     dims: [usize; 3],
     reach: i64,
@@ -174,11 +174,16 @@ impl Truncated {
         }
     }
 
+    /// The cell index of `radius` (built once per radius, shared by threads).
+    pub(crate) fn cells(&self, data: &KernelData, radius: f64) -> Arc<CellIndex> {
+        self.cache.get(data, radius)
+    }
+
     /// `out = L u` over the pairs in neighbouring cells of side ≥ `radius` (every pair closer
     /// than `radius` is included). Returns a bound on `max |out − L_exact u|`: per target cell,
     /// `c·osc(u)·Σ_{far cells} w(cell)·exp(−d_min²/4t)` with `d_min` the cell-to-cell distance.
     fn apply_cells(&self, data: &KernelData, u: &[f64], out: &mut [f64], radius: f64) -> f64 {
-        let cc = self.cache.get(data, radius);
+        let cc = self.cells(data, radius);
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
             let mut acc = 0.0;
             cc.for_each_neighbour(i, |j| {
@@ -198,7 +203,7 @@ impl KernelSum for Truncated {
         if r >= data.diameter {
             return AllPairs.sums(data, q);
         }
-        let cc = self.cache.get(data, r);
+        let cc = self.cells(data, r);
         (0..data.len())
             .into_par_iter()
             .map(|i| {
@@ -233,7 +238,7 @@ impl KernelSum for Truncated {
         if r >= data.diameter {
             return AllPairs.diagonal(data);
         }
-        let cc = self.cache.get(data, r);
+        let cc = self.cells(data, r);
         (0..data.len())
             .into_par_iter()
             .map(|i| {

@@ -499,3 +499,149 @@ impl LaplaceOperator for KernelOperator {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::cells::Truncated;
+    use super::grid::{GridSum, GridTransform};
+    use super::lattice::{LatticeSum, LatticeTransform};
+    use super::*;
+    use crate::numeric::vec3::bounding_box;
+    use crate::{digitize, parse_shape, Adjacency, NormalField};
+
+    /// The heat operator's data on the unit sphere at h = 0.1 with exact measures.
+    fn sphere_data(t: f64) -> (KernelData, Vec<f64>) {
+        let shape = parse_shape("sphere").unwrap();
+        let surface = DigitalSurface::extract(
+            digitize(shape.as_ref(), 0.1, None).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
+        let mu =
+            SurfelMeasures::new(&surface, &NormalField::exact(&surface, shape.as_ref())).unwrap();
+        let data = KernelData::new(centroid_lattice(&surface), mu.values().to_vec(), t);
+        let u = surface
+            .centroids()
+            .iter()
+            .map(|p| (p[2]).cos() + p[0] * p[0])
+            .collect();
+        (data, u)
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    }
+
+    #[test]
+    fn every_strategy_matches_all_pairs_within_its_bound() {
+        // A narrow kernel (truncation skips most pairs) and the paper's width.
+        for t in [0.004, 0.1 * 0.1f64.cbrt()] {
+            let (data, u) = sphere_data(t);
+            let n = data.len();
+            let mut exact = vec![0.0; n];
+            assert_eq!(AllPairs.laplacian(&data, &u, &mut exact), 0.0);
+            let scale = sum::max_abs(&exact);
+            let exact_sums = AllPairs.sums(&data, &data.weights);
+            let exact_diagonal = AllPairs.diagonal(&data);
+            let (lo, hi) = bounding_box(&data.points());
+            let grid = GridTransform::plan(n, lo, hi, t, 1e-13).unwrap().unwrap();
+            let Geometry::Lattice { coords, .. } = &data.geometry else {
+                unreachable!()
+            };
+            let lattice = LatticeTransform::plan(coords, &data.table).unwrap();
+            let strategies: Vec<(&str, Box<dyn KernelSum>)> = vec![
+                ("truncated", Box::new(Truncated::new(1e-10))),
+                ("grid", Box::new(GridSum::new(&data, grid))),
+                ("lattice", Box::new(LatticeSum::new(&data, lattice))),
+            ];
+            for (name, s) in strategies {
+                let mut out = vec![0.0; n];
+                let bound = s.laplacian(&data, &u, &mut out);
+                let err = max_diff(&out, &exact);
+                assert!(
+                    err <= bound.max(1e-12 * scale),
+                    "{name} t {t}: {err} > {bound}"
+                );
+                assert!(err <= 1e-9 * scale, "{name} t {t}: {err} vs {scale}");
+                let sums = s.sums(&data, &data.weights);
+                assert!(
+                    max_diff(&sums, &exact_sums) <= 1e-9 * sum::max_abs(&exact_sums),
+                    "{name} t {t}: sums"
+                );
+                let diagonal = s.diagonal(&data);
+                assert!(
+                    max_diff(&diagonal, &exact_diagonal) <= 1e-9 * sum::max_abs(&exact_diagonal),
+                    "{name} t {t}: diagonal"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn truncation_keeps_one_cell_index_per_radius() {
+        let (data, u) = sphere_data(0.004);
+        let truncated = Truncated::new(1e-10);
+        let r1 = sum::radius(data.t, sum::laplacian_exponent(&data, 1e-10));
+        let r2 = sum::radius(data.t, sum::laplacian_exponent(&data, 1e-10) + 7.0);
+        assert!(r2 < data.diameter, "the test needs truncating radii");
+        let (a, b) = (truncated.cells(&data, r1), truncated.cells(&data, r2));
+        assert!(!Arc::ptr_eq(&a, &b));
+        // Alternating radii (threads applying different vectors) find their own index again.
+        assert!(Arc::ptr_eq(&a, &truncated.cells(&data, r1)));
+        assert!(Arc::ptr_eq(&b, &truncated.cells(&data, r2)));
+        // Applications from two threads at once agree with a sequential one.
+        let mut seq = vec![0.0; data.len()];
+        truncated.laplacian(&data, &u, &mut seq);
+        let (x, y) = rayon::join(
+            || {
+                let mut o = vec![0.0; data.len()];
+                truncated.laplacian(&data, &u, &mut o);
+                o
+            },
+            || {
+                let mut o = vec![0.0; data.len()];
+                truncated.laplacian(&data, &u, &mut o);
+                o
+            },
+        );
+        assert_eq!(x, seq);
+        assert_eq!(y, seq);
+    }
+
+    #[test]
+    fn one_truncation_formula() {
+        // R² = 4t·max(1, ln(mass/target)): e^{−R²/4t}·mass = target when the log exceeds 1.
+        let (t, mass, target) = (0.02, 3.0e4, 1e-9);
+        let r = sum::radius(t, sum::tail_exponent(mass, target));
+        assert!((mass * (-r * r / (4.0 * t)).exp() / target - 1.0).abs() < 1e-12);
+        assert_eq!(sum::tail_exponent(1.0, 0.9), 1.0);
+    }
+
+    #[test]
+    fn csr_rows_sum_to_zero_and_match_apply() {
+        let (data, u) = sphere_data(0.01);
+        let op = KernelOperator {
+            name: "heat".into(),
+            evaluation: KernelEvaluation::Exact,
+            plan: Arc::new(AllPairs),
+            data: Arc::new(data),
+        };
+        let csr = op.to_csr(0.0).unwrap();
+        assert_eq!(csr.nnz(), op.len() * op.len());
+        let mut by_csr = vec![0.0; op.len()];
+        csr.mul_vec(&u, &mut by_csr).unwrap();
+        let mut by_apply = vec![0.0; op.len()];
+        op.apply(&u, &mut by_apply).unwrap();
+        assert!(max_diff(&by_csr, &by_apply) <= 1e-10 * sum::max_abs(&by_apply));
+        let ones = vec![1.0; op.len()];
+        csr.mul_vec(&ones, &mut by_csr).unwrap();
+        assert!(sum::max_abs(&by_csr) < 1e-9);
+        // Dropping small kernel factors keeps the rows at zero and fewer entries.
+        let dropped = op.to_csr(1e-3).unwrap();
+        assert!(dropped.nnz() < csr.nnz());
+        dropped.mul_vec(&ones, &mut by_csr).unwrap();
+        assert!(sum::max_abs(&by_csr) < 1e-9);
+    }
+}
