@@ -270,6 +270,18 @@ pub fn c_abi(data: &[u8]) {
                 if params.time_value > 4.0 {
                     params.time_value = 4.0; // keep kernel supports (and fuzz runs) short
                 }
+                let (mut needs_measures, mut name) = (0, std::ptr::null());
+                check(digilap_operator_kind_info(
+                    params.kind,
+                    if b.u8() % 4 == 0 {
+                        null_mut()
+                    } else {
+                        &mut needs_measures
+                    },
+                    null_mut(),
+                    null_mut(),
+                    &mut name,
+                ));
                 let s = if b.u8() % 2 == 0 { shape } else { null_mut() };
                 let m = if b.u8() % 2 == 0 { mesh } else { null_mut() };
                 check(digilap_operator_new(

@@ -203,16 +203,46 @@ pub enum OperatorKind {
     HeatExtrapolated,
 }
 
+/// The kind after `kind` in the paper's order (`None` starts the list, `None` ends it). An
+/// exhaustive `match`: a new kind does not compile until it has its place, and
+/// [`OperatorKind::ALL`] (hence the command line's `--operator` values) follows.
+const fn next_kind(kind: Option<OperatorKind>) -> Option<OperatorKind> {
+    use OperatorKind as K;
+    match kind {
+        None => Some(K::Combi),
+        Some(K::Combi) => Some(K::Cotan),
+        Some(K::Cotan) => Some(K::Mesh),
+        Some(K::Mesh) => Some(K::MeshProjected),
+        Some(K::MeshProjected) => Some(K::Heat),
+        Some(K::Heat) => Some(K::HeatExtrapolated),
+        Some(K::HeatExtrapolated) => None,
+    }
+}
+
+/// Number of operator kinds.
+const KIND_COUNT: usize = {
+    let mut count = 0;
+    let mut kind = next_kind(None);
+    while let Some(k) = kind {
+        count += 1;
+        kind = next_kind(Some(k));
+    }
+    count
+};
+
 impl OperatorKind {
-    /// All kinds, in the paper's order.
-    pub const ALL: [OperatorKind; 6] = [
-        OperatorKind::Combi,
-        OperatorKind::Cotan,
-        OperatorKind::Mesh,
-        OperatorKind::MeshProjected,
-        OperatorKind::Heat,
-        OperatorKind::HeatExtrapolated,
-    ];
+    /// All kinds, in the paper's order (built from the exhaustive `next_kind`).
+    pub const ALL: [OperatorKind; KIND_COUNT] = {
+        let mut all = [OperatorKind::Combi; KIND_COUNT];
+        let mut i = 0;
+        let mut kind = next_kind(None);
+        while let Some(k) = kind {
+            all[i] = k;
+            i += 1;
+            kind = next_kind(Some(k));
+        }
+        all
+    };
 
     /// Whether the kind needs surfel measures μ (the heat operators).
     pub fn needs_measures(self) -> bool {
@@ -242,18 +272,6 @@ impl OperatorKind {
         match self {
             OperatorKind::Cotan | OperatorKind::Mesh | OperatorKind::MeshProjected => true,
             OperatorKind::Combi | OperatorKind::Heat | OperatorKind::HeatExtrapolated => false,
-        }
-    }
-
-    /// Position in [`ALL`](Self::ALL) (exhaustive: a new kind must be placed there).
-    pub fn index(self) -> usize {
-        match self {
-            OperatorKind::Combi => 0,
-            OperatorKind::Cotan => 1,
-            OperatorKind::Mesh => 2,
-            OperatorKind::MeshProjected => 3,
-            OperatorKind::Heat => 4,
-            OperatorKind::HeatExtrapolated => 5,
         }
     }
 
@@ -380,10 +398,11 @@ mod tests {
     use super::OperatorKind;
 
     #[test]
-    fn all_lists_every_kind_once_at_its_index() {
+    fn all_lists_every_kind_once_with_its_needs() {
+        assert_eq!(OperatorKind::ALL.len(), 6);
         for (i, k) in OperatorKind::ALL.into_iter().enumerate() {
-            assert_eq!(k.index(), i, "{k:?}");
             assert_eq!(k.name().parse::<OperatorKind>().ok(), Some(k));
+            assert!(!OperatorKind::ALL[..i].contains(&k), "{k:?} twice");
         }
         // The heat kinds need measures, mesh-projected the shape, the mesh kinds the mesh.
         let needs: Vec<(bool, bool, bool)> = OperatorKind::ALL
