@@ -18,7 +18,7 @@ else:
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = os.environ.get("DIGILAP_BIN", str(ROOT / "target" / "debug" / "digilap"))
-BUNNY = ROOT.parent / "shared" / "data" / "bunny-32.vol"
+BUNNY = ROOT / "data" / "bunny-32.vol"
 
 
 def export(out, *extra):

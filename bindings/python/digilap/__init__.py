@@ -131,7 +131,7 @@ def _dptr(a):
 def _vector(values, n=None, name="array"):
     a = _np.ascontiguousarray(values, dtype=_np.float64).ravel()
     if n is not None and a.size != n:
-        raise DigilapError(3, f"{name} has {a.size} values, {n} required")
+        raise DigilapError(9, f"{name} has {a.size} values, {n} required")
     return a
 
 

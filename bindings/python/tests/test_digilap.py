@@ -8,7 +8,7 @@ import pytest
 
 import digilap
 
-DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
+DATA = Path(__file__).resolve().parents[3] / "data"  # the repository's sample volumes
 
 
 @pytest.fixture(scope="module")
@@ -81,8 +81,7 @@ def test_masks_and_files():
     dims, inside = volume.info()
     assert dims == (3, 4, 5) and inside == 1
     assert digilap.Surface(volume).size == 6
-    if (DATA / "bunny-64.vol").exists():
-        assert digilap.Surface(digilap.Volume.read_vol(DATA / "bunny-64.vol")).size == 13236
+    assert digilap.Surface(digilap.Volume.read_vol(DATA / "bunny-64.vol")).size == 13236
 
 
 def test_errors_carry_the_status():
@@ -97,7 +96,7 @@ def test_errors_carry_the_status():
     combi = digilap.Operator(surface, "combi")
     with pytest.raises(digilap.DigilapError) as e:
         combi.apply(np.zeros(surface.size + 1))
-    assert e.value.name == "BUFFER_TOO_SMALL"
+    assert e.value.name == "WRONG_LENGTH"  # an input of the wrong length
     with pytest.raises(digilap.DigilapError):
         digilap.Operator(surface, "heat")  # needs measures
     with pytest.raises(digilap.DigilapError) as e:
