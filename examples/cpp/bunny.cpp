@@ -32,7 +32,7 @@ int main(int argc, char **argv) try {
         heat.apply(std::vector<double>(n + 1, 0.0));
         return 1;  // a wrong length must throw
     } catch (const digilap::Error &e) {
-        if (e.status() != DIGILAP_BUFFER_TOO_SMALL) return 1;
+        if (e.status() != DIGILAP_WRONG_LENGTH) return 1;
     }
     return (mass > 0.999999 && mass < 1.000001 && far > 10) ? 0 : 1;
 } catch (const digilap::Error &e) {
