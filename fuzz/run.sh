@@ -22,10 +22,11 @@ RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
 -Cforce-frame-pointers" \
     cargo build --locked --release --target "$host" --bins
 bin="$here/target/$host/release"
-# The three targets side by side (libFuzzer is single-threaded; 2 cores share 3 runs).
+# The targets side by side (libFuzzer is single-threaded; 2 cores share the runs).
 pids=()
-for target in vol_reader shape_spec c_abi; do mkdir -p "artifacts/$target"; done
-for target in vol_reader shape_spec c_abi; do
+targets="vol_reader image_reader shape_spec c_abi"
+for target in $targets; do mkdir -p "artifacts/$target"; done
+for target in $targets; do
     mkdir -p "$scratch/$target"
     cp -r "corpus/$target/." "$scratch/$target/" 2>/dev/null || true
     "$bin/$target" "$scratch/$target" \
@@ -34,8 +35,8 @@ for target in vol_reader shape_spec c_abi; do
     pids+=($!)
 done
 failed=0
-for i in 0 1 2; do
-    target=$(echo vol_reader shape_spec c_abi | cut -d' ' -f$((i + 1)))
+for i in "${!pids[@]}"; do
+    target=$(echo $targets | cut -d' ' -f$((i + 1)))
     if wait "${pids[$i]}"; then
         grep -E "^Done|stat::number_of_executed_units" "$scratch/$target.log" | sed "s/^/$target: /"
     else

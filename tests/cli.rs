@@ -798,3 +798,118 @@ fn geodesic_error_table_on_the_sphere() {
     let bad = digilap(&["geodesic", "--shape", "sphere", "--source", "1,2"]);
     assert!(!bad.status.success());
 }
+
+#[test]
+fn info_reports_grey_levels_and_selections() {
+    let vol = format!("{}/data/bunny-32.vol", env!("CARGO_MANIFEST_DIR"));
+    let v = json(&["info", &vol, "--json"]);
+    assert_eq!(v["format"], "vol");
+    assert_eq!(v["datatype"], "u8");
+    assert_eq!(v["dims"], serde_json::json!([35, 35, 35]));
+    assert_eq!(v["spacing"], serde_json::json!([1.0, 1.0, 1.0]));
+    assert_eq!(v["direction"].as_array().unwrap().len(), 9);
+    assert_eq!(v["non_zero"], 6808);
+    assert_eq!(v["nan_count"], 0);
+    let labels: Vec<(i64, u64)> = v["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| (l[0].as_i64().unwrap(), l[1].as_u64().unwrap()))
+        .collect();
+    assert_eq!(labels.iter().map(|l| l.1).sum::<u64>(), 35 * 35 * 35);
+    assert!(labels.len() > 2, "several grey levels: {labels:?}");
+    // DGtal's ]128, 255]: exactly the voxels of the levels above 128.
+    let above: u64 = labels.iter().filter(|l| l.0 > 128).map(|l| l.1).sum();
+    let t = json(&["info", &vol, "--threshold", "128,255", "--json"]);
+    assert_eq!(t["selected"], above);
+    assert_eq!(t["selection"], "]128, 255]");
+    // A label selection keeps that level's voxels.
+    let (label, count) = labels[labels.len() - 1];
+    let l = json(&["info", &vol, "--label", &label.to_string(), "--json"]);
+    assert_eq!(l["selected"], count);
+    // ]0, 255] is the default "non-zero" for bytes: the published surfel count.
+    let s = json(&["surface", "--vol", &vol, "--threshold", "0,255", "--json"]);
+    assert_eq!(s["surfels"], 3496);
+    assert_eq!(s["selection"], "]0, 255]");
+    // Selections are for volume files; unknown formats are errors.
+    for bad in [
+        vec!["surface", "--shape", "sphere", "--threshold", "0,1"],
+        vec!["info", "/nonexistent.nii"],
+        vec!["info", &vol, "--threshold", "5,1"],
+        vec!["info", &vol, "--threshold", "1,2", "--label", "3"],
+    ] {
+        let out = digilap(&bad);
+        assert!(!out.status.success(), "{bad:?}");
+        assert!(!out.stderr.is_empty(), "{bad:?}");
+    }
+}
+
+#[test]
+fn raw_float_images_count_nan_voxels() {
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("f.raw");
+    // A 3×3×3 float block: the centre is 2.0, one corner NaN, the rest 0.5.
+    let mut values = [0.5f32; 27];
+    values[13] = 2.0;
+    values[0] = f32::NAN;
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(&raw, bytes).unwrap();
+    let r = raw.to_str().unwrap();
+    let info = json(&["info", r, "--dims", "3,3,3", "--dtype", "f32", "--json"]);
+    assert_eq!(info["nan_count"], 1);
+    assert_eq!(info["min"], 0.5);
+    assert_eq!(info["max"], 2.0);
+    assert!(info["labels"].is_null());
+    // ]1, ∞[ keeps the centre voxel only: one cube, 6 surfels; NaN is never inside.
+    let v = json(&[
+        "surface",
+        "--raw",
+        r,
+        "--dims",
+        "3,3,3",
+        "--dtype",
+        "f32",
+        "--threshold",
+        "1,",
+        "--json",
+    ]);
+    assert_eq!(v["surfels"], 6);
+    assert_eq!(v["nan_voxels"], 1);
+    // The file must hold exactly 27 floats.
+    assert!(!digilap(&["info", r, "--dims", "3,3,3", "--dtype", "f64"])
+        .status
+        .success());
+}
+
+#[test]
+fn nifti_label_maps_through_the_input_flag() {
+    let nii = format!(
+        "{}/data/images/spheres-u8.nii.gz",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let info = json(&["info", &nii, "--json"]);
+    assert_eq!(info["format"], "nifti");
+    assert_eq!(info["origin"], serde_json::json!([-12.0, -12.0, -12.0]));
+    // Label 1 is the Gauss digitization of a sphere of radius 5 at (−6, 0, 0), h = 1.
+    let one = json(&["surface", "--input", &nii, "--label", "1", "--json"]);
+    let shape = json(&[
+        "surface",
+        "--shape",
+        "sphere:radius=5,cx=-6",
+        "--h",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(one["surfels"], shape["surfels"]);
+    let both = json(&["surface", "--input", &nii, "--label", "1,2", "--json"]);
+    assert_eq!(both["components"], 2);
+    // Anisotropic images are read and reported, and refused for surfaces with the reason.
+    let ramp = format!("{}/data/images/ramp-u16.nii", env!("CARGO_MANIFEST_DIR"));
+    assert_eq!(
+        json(&["info", &ramp, "--json"])["spacing"],
+        serde_json::json!([0.5, 0.75, 1.25])
+    );
+    let out = digilap(&["surface", "--input", &ramp]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("anisotropic"));
+}

@@ -34,6 +34,11 @@ fn vol_reader_corpus() {
 }
 
 #[test]
+fn image_reader_corpus() {
+    replay("image_reader", bodies::image_reader);
+}
+
+#[test]
 fn shape_spec_corpus() {
     replay("shape_spec", bodies::shape_spec);
 }

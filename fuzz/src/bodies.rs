@@ -37,6 +37,37 @@ pub fn vol_reader(data: &[u8]) {
     let _ = DigitalSurface::extract(volume, Adjacency::Interior);
 }
 
+/// Image bytes: as NIfTI (scaled and not) and as a grey-level `.vol`; a valid small image is
+/// re-encoded as NIfTI and must read back equal, and a selection of it becomes a volume.
+pub fn image_reader(data: &[u8]) {
+    use digilap::image::{nifti_bytes, parse_nifti, NiftiOptions};
+    use digilap::{Image, Selection};
+    for apply_scaling in [false, true] {
+        if let Ok(image) = parse_nifti(data, NiftiOptions { apply_scaling }) {
+            let d = image.dims();
+            if d[0] * d[1] * d[2] > 1 << 18 {
+                continue;
+            }
+            let _ = image.value_range();
+            let _ = image.labels(1 << 16);
+            if let Ok(bytes) = nifti_bytes(&image) {
+                let again = parse_nifti(&bytes, NiftiOptions::default()).expect("own NIfTI");
+                assert_eq!(again.dims(), image.dims());
+                assert_eq!(again.scalar_type(), image.scalar_type());
+            }
+            if let Ok((volume, report)) = image.to_volume(&Selection::NonZero) {
+                assert_eq!(volume.inside_count(), report.inside);
+            }
+        }
+    }
+    if let Ok(image) = Image::parse_vol(data) {
+        let d = image.dims();
+        if d[0] * d[1] * d[2] <= 1 << 18 {
+            let _ = image.to_volume(&Selection::dgtal(128.0, 255.0));
+        }
+    }
+}
+
 /// Text: as a shape spec (evaluated, and digitized when the grid is small) and as an
 /// expression (evaluated at a few points).
 pub fn shape_spec(data: &[u8]) {

@@ -132,48 +132,13 @@ impl Volume {
         Volume::parse_vol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
     }
 
-    /// Parses `.vol` bytes. Sizes are checked against the limits and against the data actually
-    /// present before any voxel buffer is allocated; compressed data is inflated incrementally,
-    /// so a truncated stream fails after allocating at most what it really contains.
+    /// Parses `.vol` bytes (any non-zero voxel is inside; [`crate::image::Image::parse_vol`]
+    /// keeps the grey values). Sizes are checked against the limits and against the data
+    /// actually present before any voxel buffer is allocated; compressed data is inflated
+    /// incrementally, so a truncated stream fails after allocating at most what it really
+    /// contains.
     pub fn parse_vol(bytes: &[u8]) -> Result<Volume> {
-        let (header, start) = parse_header(bytes)?;
-        let n = checked_voxel_count(header.dims)?;
-        let dims = header.dims.map(|d| d as usize);
-        let origin = match header.center {
-            None => [0; 3],
-            Some(c) => [0, 1, 2].map(|a| c[a] - (header.dims[a] as i64 - 1) / 2),
-        };
-        let payload = &bytes[start..];
-        let data = match header.version {
-            VolVersion::Raw2 => {
-                if payload.len() < n {
-                    return Err(Error::Parse(format!(
-                        "truncated .vol data: {} bytes for {n} voxels",
-                        payload.len()
-                    )));
-                }
-                payload[..n].to_vec()
-            }
-            VolVersion::Zlib3 => {
-                let mut out = Vec::new();
-                ZlibDecoder::new(payload)
-                    .take(n as u64 + 1)
-                    .read_to_end(&mut out)
-                    .map_err(|e| Error::Parse(format!("corrupt zlib data in .vol: {e}")))?;
-                if out.len() != n {
-                    return Err(Error::Parse(format!(
-                        "{} .vol data: {} bytes inflated for {n} voxels",
-                        if out.len() < n {
-                            "truncated"
-                        } else {
-                            "oversized"
-                        },
-                        out.len()
-                    )));
-                }
-                out
-            }
-        };
+        let (dims, origin, data) = parse_vol_voxels(bytes)?;
         Volume::from_bytes(dims, origin, 1.0, data)
     }
 
@@ -235,6 +200,50 @@ impl Volume {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
         Volume::from_bytes(dims, origin, h, bytes)
     }
+}
+
+/// The dimensions, lattice origin (from `Center-X/Y/Z`) and voxel bytes (grey values as stored)
+/// of `.vol` bytes; see [`Volume::parse_vol`] for the checks.
+pub(crate) fn parse_vol_voxels(bytes: &[u8]) -> Result<([usize; 3], [i64; 3], Vec<u8>)> {
+    let (header, start) = parse_header(bytes)?;
+    let n = checked_voxel_count(header.dims)?;
+    let dims = header.dims.map(|d| d as usize);
+    let origin = match header.center {
+        None => [0; 3],
+        Some(c) => [0, 1, 2].map(|a| c[a] - (header.dims[a] as i64 - 1) / 2),
+    };
+    let payload = &bytes[start..];
+    let data = match header.version {
+        VolVersion::Raw2 => {
+            if payload.len() < n {
+                return Err(Error::Parse(format!(
+                    "truncated .vol data: {} bytes for {n} voxels",
+                    payload.len()
+                )));
+            }
+            payload[..n].to_vec()
+        }
+        VolVersion::Zlib3 => {
+            let mut out = Vec::new();
+            ZlibDecoder::new(payload)
+                .take(n as u64 + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| Error::Parse(format!("corrupt zlib data in .vol: {e}")))?;
+            if out.len() != n {
+                return Err(Error::Parse(format!(
+                    "{} .vol data: {} bytes inflated for {n} voxels",
+                    if out.len() < n {
+                        "truncated"
+                    } else {
+                        "oversized"
+                    },
+                    out.len()
+                )));
+            }
+            out
+        }
+    };
+    Ok((dims, origin, data))
 }
 
 #[cfg(test)]

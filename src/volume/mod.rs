@@ -7,6 +7,8 @@
 
 mod io;
 
+pub(crate) use io::parse_vol_voxels;
+
 pub use io::{VolVersion, MAX_HEADER_BYTES};
 
 use crate::error::{ensure_positive, try_zeroed_bytes, Error, Result};

@@ -2,10 +2,13 @@
 //! file, the grid step and the adjacency; and the helpers that pick surfels by position.
 
 use crate::operator_args::AdjacencyArg;
-use clap::Args;
+use clap::{Args, ValueEnum};
+use digilap::image::SelectionReport;
 use digilap::shape::ImplicitShape;
-use digilap::{digitize, parse_shape, Adjacency, Error, Result, Volume};
-use std::path::PathBuf;
+use digilap::{
+    digitize, parse_shape, Adjacency, Error, Image, Result, ScalarType, Selection, Volume,
+};
+use std::path::{Path, PathBuf};
 
 /// Where the voxels come from (at most one; a command may have a default shape).
 #[derive(Args, Debug)]
@@ -15,6 +18,10 @@ pub struct Source {
     /// cube:a=1,rx=10,ry=20,rz=30, superquadric:a=1, goursat, poly:EXPR
     #[arg(long, value_name = "SPEC")]
     pub shape: Option<String>,
+    /// An image file of any supported format, by extension: .vol, .nii, .nii.gz, .hdr/.img,
+    /// .raw (with --dims, --dtype); non-zero voxels are inside unless --threshold/--label
+    #[arg(long, value_name = "FILE")]
+    pub input: Option<PathBuf>,
     /// DGtal .vol volume (Version 2 or 3); any non-zero voxel is inside
     #[arg(long, value_name = "FILE")]
     pub vol: Option<PathBuf>,
@@ -32,12 +39,106 @@ pub struct InputArgs {
     /// files)
     #[arg(long, value_name = "H")]
     pub h: Option<f64>,
-    /// Dimensions of a --raw volume
-    #[arg(long, value_name = "NX,NY,NZ", value_delimiter = ',')]
-    pub dims: Option<Vec<usize>>,
+    #[command(flatten)]
+    pub raw: RawArgs,
+    #[command(flatten)]
+    pub selection: SelectionArgs,
     /// Surfel adjacency where two inside voxels share only an edge
     #[arg(long, value_enum, default_value = "interior")]
     pub adjacency: AdjacencyArg,
+}
+
+/// The voxel type of a headerless `.raw` file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Dtype {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    F32,
+    F64,
+}
+
+impl From<Dtype> for ScalarType {
+    fn from(d: Dtype) -> ScalarType {
+        match d {
+            Dtype::U8 => ScalarType::U8,
+            Dtype::I8 => ScalarType::I8,
+            Dtype::U16 => ScalarType::U16,
+            Dtype::I16 => ScalarType::I16,
+            Dtype::U32 => ScalarType::U32,
+            Dtype::I32 => ScalarType::I32,
+            Dtype::F32 => ScalarType::F32,
+            Dtype::F64 => ScalarType::F64,
+        }
+    }
+}
+
+/// How a headerless `.raw` file is laid out.
+#[derive(Args, Debug, Clone)]
+pub struct RawArgs {
+    /// Dimensions of a .raw volume
+    #[arg(long, value_name = "NX,NY,NZ", value_delimiter = ',')]
+    pub dims: Option<Vec<usize>>,
+    /// Voxel type of a .raw volume
+    #[arg(long, value_enum, default_value = "u8")]
+    pub dtype: Dtype,
+    /// The .raw voxels are big-endian (default little-endian)
+    #[arg(long)]
+    pub big_endian: bool,
+}
+
+/// Which voxels of an image are inside: one definition for every command.
+#[derive(Args, Debug, Clone)]
+pub struct SelectionArgs {
+    /// Keep the voxels in DGtal's ]LO, HI] ("LO," or ",HI" for one side) instead of the
+    /// non-zero ones
+    #[arg(long, value_name = "LO,HI", allow_hyphen_values = true)]
+    pub threshold: Option<String>,
+    /// Keep the voxels whose value is one of these labels
+    #[arg(
+        long,
+        value_name = "L[,L2…]",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        conflicts_with = "threshold"
+    )]
+    pub label: Option<Vec<i64>>,
+}
+
+impl SelectionArgs {
+    /// The rule the flags give, or `None` (the default: non-zero is inside).
+    pub fn selection(&self) -> Result<Option<Selection>> {
+        Ok(match (&self.threshold, &self.label) {
+            (Some(t), _) => Some(Selection::parse_threshold(t)?),
+            (None, Some(labels)) => Some(Selection::Labels(labels.clone())),
+            (None, None) => None,
+        })
+    }
+}
+
+/// Reads an image file by its extension (`digilap::image::ImageFormat`), or a headerless `.raw`
+/// file laid out by `raw`; returns the format's name and the image.
+pub fn read_image(path: &Path, raw: &RawArgs) -> Result<(&'static str, Image)> {
+    let is_raw = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("raw"));
+    if !is_raw {
+        let (format, image) = Image::read(path)?;
+        return Ok((format.name(), image));
+    }
+    let d = raw
+        .dims
+        .as_deref()
+        .filter(|d| d.len() == 3)
+        .ok_or_else(|| Error::InvalidArgument("a .raw file needs --dims NX,NY,NZ".into()))?;
+    Ok((
+        "raw",
+        Image::read_raw(path, [d[0], d[1], d[2]], raw.dtype.into(), raw.big_endian)?,
+    ))
 }
 
 /// A loaded input: the volume and, for implicit shapes, the shape itself.
@@ -45,6 +146,8 @@ pub struct Input {
     pub volume: Volume,
     pub shape: Option<Box<dyn ImplicitShape>>,
     pub adjacency: Adjacency,
+    /// What the selection kept (volume files).
+    pub selection: Option<SelectionReport>,
 }
 
 /// A command's defaults for an input given without --shape/--vol/--raw.
@@ -67,8 +170,12 @@ impl InputDefaults {
 impl InputArgs {
     /// Whether the input is an implicit shape (given, or the default of a command that has one).
     pub fn is_shape(&self, defaults: InputDefaults) -> bool {
-        self.source.shape.is_some()
-            || (self.source.vol.is_none() && self.source.raw.is_none() && defaults.shape.is_some())
+        self.source.shape.is_some() || (!self.has_file() && defaults.shape.is_some())
+    }
+
+    /// Whether a volume file is given (--input, --vol or --raw).
+    fn has_file(&self) -> bool {
+        self.source.input.is_some() || self.source.vol.is_some() || self.source.raw.is_some()
     }
 
     /// Digitizes or reads the input (a source is required).
@@ -80,41 +187,54 @@ impl InputArgs {
     /// defaults).
     pub fn load_with(&self, defaults: InputDefaults, h: Option<f64>) -> Result<Input> {
         let adjacency = self.adjacency.into();
-        let spec = self.source.shape.as_deref().or(
-            if self.source.vol.is_none() && self.source.raw.is_none() {
-                defaults.shape
-            } else {
-                None
-            },
-        );
+        let spec = self.source.shape.as_deref().or(if self.has_file() {
+            None
+        } else {
+            defaults.shape
+        });
         if let Some(spec) = spec {
+            if self.selection.threshold.is_some() || self.selection.label.is_some() {
+                return Err(Error::InvalidArgument(
+                    "--threshold and --label select voxels of a volume file, not of a --shape"
+                        .into(),
+                ));
+            }
             let shape = parse_shape(spec)?;
             let volume = digitize(shape.as_ref(), h.unwrap_or(defaults.shape_h), None)?;
             return Ok(Input {
                 volume,
                 shape: Some(shape),
                 adjacency,
+                selection: None,
             });
         }
-        let mut volume = if let Some(path) = &self.source.vol {
-            Volume::read_vol(path)?
-        } else if let Some(path) = &self.source.raw {
-            let d = self
-                .dims
-                .as_deref()
-                .filter(|d| d.len() == 3)
-                .ok_or_else(|| Error::InvalidArgument("--raw needs --dims NX,NY,NZ".into()))?;
-            Volume::read_raw(path, [d[0], d[1], d[2]], [0; 3], 1.0)?
-        } else {
-            return Err(Error::InvalidArgument(
-                "give --shape, --vol or --raw".into(),
-            ));
+        let image = match (&self.source.input, &self.source.vol, &self.source.raw) {
+            (Some(path), _, _) => read_image(path, &self.raw)?.1,
+            (None, Some(path), _) => Image::read_vol(path)?,
+            (None, None, Some(path)) => {
+                let d = self
+                    .raw
+                    .dims
+                    .as_deref()
+                    .filter(|d| d.len() == 3)
+                    .ok_or_else(|| Error::InvalidArgument("--raw needs --dims NX,NY,NZ".into()))?;
+                let raw = &self.raw;
+                Image::read_raw(path, [d[0], d[1], d[2]], raw.dtype.into(), raw.big_endian)?
+            }
+            (None, None, None) => {
+                return Err(Error::InvalidArgument(
+                    "give --shape, --input, --vol or --raw".into(),
+                ))
+            }
         };
+        let selection = self.selection.selection()?.unwrap_or(Selection::NonZero);
+        let (mut volume, report) = image.to_volume(&selection)?;
         volume.set_h(h.unwrap_or(1.0))?;
         Ok(Input {
             volume,
             shape: None,
             adjacency,
+            selection: Some(report),
         })
     }
 }

@@ -11,6 +11,7 @@ mod convergence_cmd;
 mod diffusion_cmd;
 mod eval_cmd;
 mod geodesic_cmd;
+mod info_cmd;
 mod input;
 mod normals_cmd;
 mod operator_args;
@@ -42,6 +43,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// What an image file holds: format, type, geometry, value range, labels, selections.
+    Info(info_cmd::InfoArgs),
     /// Digitize or load a volume, extract its digital surface and print cell counts.
     Surface(surface_cmd::SurfaceArgs),
     /// Write the dual (marching-cubes) mesh of a digital surface as PLY, OBJ or OFF.
@@ -70,6 +73,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let json = cli.json;
     let result = match cli.command {
+        Command::Info(a) => info_cmd::info(&a, json),
         Command::Surface(a) => surface_cmd::surface(&a, json),
         Command::Export(a) => surface_cmd::export(&a, json),
         Command::Normals(a) => normals_cmd::normals(&a, json),

@@ -107,6 +107,8 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             "h": h,
             "adjacency": args.input.adjacency.name(),
             "shape": input.shape.as_ref().map(|s| s.describe()),
+            "selection": args.input.selection.selection()?.map(|s| s.describe()),
+            "nan_voxels": input.selection.map(|r| r.nan),
             "seconds": seconds,
         });
         println!("{out}");

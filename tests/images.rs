@@ -1,0 +1,213 @@
+//! Images written by an independent writer (nibabel 5, `tests/images/make_images.py`) read back
+//! with their values, dims, spacing, origin and direction; selections turn them into the same
+//! surfaces and operators as the other inputs.
+
+use digilap::image::{read_nifti, write_nifti, NiftiOptions};
+use digilap::operators::{apply_to_vec, KernelEvaluation, KernelOperator};
+use digilap::{
+    digitize, parse_shape, Adjacency, DigitalSurface, Image, ImageData, NormalField, ScalarType,
+    Selection, SurfelMeasures, Volume,
+};
+
+fn data(name: &str) -> String {
+    format!("{}/data/images/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The ramp's value at linear index `n` (x fastest over 6 × 5 × 4).
+fn ramp(n: usize, signed: bool) -> f64 {
+    let (i, j, k) = (n % 6, (n / 6) % 5, n / 30);
+    (i + 6 * j + 30 * k) as f64 - if signed { 40.0 } else { 0.0 }
+}
+
+fn check_ramp_geometry(image: &Image, what: &str, tolerance: f64) {
+    assert_eq!(image.dims(), [6, 5, 4], "{what}");
+    let g = image.geometry();
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tolerance);
+    assert!(
+        close(&g.spacing, &[0.5, 0.75, 1.25]),
+        "{what}: spacing {:?}",
+        g.spacing
+    );
+    assert!(
+        close(&g.origin, &[-10.0, 20.5, 3.0]),
+        "{what}: origin {:?}",
+        g.origin
+    );
+    let rotation = [0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let d: Vec<f64> = g.direction.iter().flatten().copied().collect();
+    assert!(close(&d, &rotation), "{what}: direction {d:?}");
+}
+
+#[test]
+fn every_datatype_reads_back_exactly() {
+    for (name, t) in [
+        ("u8", ScalarType::U8),
+        ("i8", ScalarType::I8),
+        ("u16", ScalarType::U16),
+        ("i16", ScalarType::I16),
+        ("u32", ScalarType::U32),
+        ("i32", ScalarType::I32),
+        ("f32", ScalarType::F32),
+        ("f64", ScalarType::F64),
+    ] {
+        let image = read_nifti(data(&format!("ramp-{name}.nii")), NiftiOptions::default()).unwrap();
+        assert_eq!(image.scalar_type(), t, "{name}");
+        check_ramp_geometry(&image, name, 0.0);
+        let signed = name.starts_with('i');
+        for n in 0..120 {
+            assert_eq!(image.data().value(n), ramp(n, signed), "{name} voxel {n}");
+        }
+    }
+}
+
+#[test]
+fn every_encoding_and_layout_reads_the_same_image() {
+    let reference = read_nifti(data("ramp-i16.nii"), NiftiOptions::default()).unwrap();
+    for (file, tolerance) in [
+        ("ramp-i16.nii.gz", 0.0),
+        ("ramp-i16-pair.hdr", 0.0),
+        ("ramp-i16-pair.img", 0.0),
+        ("ramp-i16-big-endian.nii", 0.0),
+        // The quaternion's float32 components: rotation to ~1e-7.
+        ("ramp-i16-qform.nii", 1e-6),
+    ] {
+        let image = read_nifti(data(file), NiftiOptions::default()).unwrap();
+        assert_eq!(image.data(), reference.data(), "{file}");
+        check_ramp_geometry(&image, file, tolerance);
+    }
+    let v2 = read_nifti(data("ramp-f32-nifti2.nii"), NiftiOptions::default()).unwrap();
+    assert_eq!(v2.scalar_type(), ScalarType::F32);
+    check_ramp_geometry(&v2, "nifti2", 0.0);
+    assert!((0..120).all(|n| v2.data().value(n) == ramp(n, false)));
+    // Image::read picks the reader by extension.
+    let (format, by_extension) = Image::read(data("ramp-i16.nii.gz")).unwrap();
+    assert_eq!((format.name(), &by_extension), ("nifti", &reference));
+}
+
+#[test]
+fn scaling_is_applied_when_asked_as_nibabel_does() {
+    let raw = read_nifti(data("ramp-i16-scaled.nii"), NiftiOptions::default()).unwrap();
+    assert_eq!(raw.scalar_type(), ScalarType::I16);
+    let scaled = read_nifti(
+        data("ramp-i16-scaled.nii"),
+        NiftiOptions {
+            apply_scaling: true,
+        },
+    )
+    .unwrap();
+    assert_eq!(scaled.scalar_type(), ScalarType::F32);
+    let expected: Vec<f64> = std::fs::read_to_string(data("ramp-i16-scaled.txt"))
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(expected.len(), 120);
+    for (n, e) in expected.iter().enumerate() {
+        assert_eq!(scaled.data().value(n), f64::from(*e as f32), "voxel {n}");
+        // And close to the float values the file was made from.
+        assert!(
+            (e - (ramp(n, false) * 0.37 + 12.5)).abs() < 0.02,
+            "voxel {n}"
+        );
+    }
+}
+
+/// Surfels of the Gauss digitization of `spec` at h = 1, as sorted centroids.
+fn digitized(spec: &str) -> Vec<[i64; 3]> {
+    let shape = parse_shape(spec).unwrap();
+    let s = DigitalSurface::extract(
+        digitize(shape.as_ref(), 1.0, None).unwrap(),
+        Adjacency::Interior,
+    )
+    .unwrap();
+    sorted_centroids(&s)
+}
+
+fn sorted_centroids(s: &DigitalSurface) -> Vec<[i64; 3]> {
+    let mut c: Vec<[i64; 3]> = s
+        .centroids()
+        .iter()
+        .map(|p| p.map(|v| (2.0 * v).round() as i64))
+        .collect();
+    c.sort_unstable();
+    c
+}
+
+#[test]
+fn label_maps_give_each_label_and_the_union() {
+    let (_, image) = Image::read(data("spheres-u8.nii.gz")).unwrap();
+    assert_eq!(image.dims(), [24, 24, 24]);
+    assert_eq!(image.geometry().origin, [-12.0; 3]);
+    let labels = image.labels(16).unwrap();
+    assert_eq!(labels.len(), 3, "{labels:?}");
+    let surface = |selection: Selection| {
+        let (volume, _) = image.to_volume(&selection).unwrap();
+        DigitalSurface::extract(volume, Adjacency::Interior).unwrap()
+    };
+    // Each label is the Gauss digitization of its sphere (same surfels, same places).
+    let one = surface(Selection::Labels(vec![1]));
+    let two = surface(Selection::Labels(vec![2]));
+    assert_eq!(sorted_centroids(&one), digitized("sphere:radius=5,cx=-6"));
+    assert_eq!(
+        sorted_centroids(&two),
+        digitized("sphere:radius=4,cx=6,cy=1")
+    );
+    // The union of the two disjoint spheres: both surfaces, two components.
+    let union = surface(Selection::Labels(vec![1, 2]));
+    assert_eq!(union.components().0, 2);
+    assert_eq!(union.len(), one.len() + two.len());
+    let mut both = [sorted_centroids(&one), sorted_centroids(&two)].concat();
+    both.sort_unstable();
+    assert_eq!(sorted_centroids(&union), both);
+    assert_eq!(
+        surface(Selection::dgtal(0.0, 2.0)).len(),
+        union.len(),
+        "]0, 2] is the union"
+    );
+}
+
+#[test]
+fn the_same_object_in_nifti_and_vol_gives_the_same_operator_bit_for_bit() {
+    let (_, image) = Image::read(data("spheres-u8.nii.gz")).unwrap();
+    let (from_nifti, _) = image.to_volume(&Selection::Labels(vec![1])).unwrap();
+    let vol_bytes = from_nifti
+        .to_vol_bytes(digilap::volume::VolVersion::Zlib3)
+        .unwrap();
+    let from_vol = Volume::parse_vol(&vol_bytes).unwrap();
+    assert_eq!(from_vol, from_nifti);
+    let apply = |v: Volume| {
+        let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+        let mu = SurfelMeasures::new(&s, &NormalField::trivial(&s)).unwrap();
+        let op = KernelOperator::heat(&s, &mu, 3.0, KernelEvaluation::DEFAULT).unwrap();
+        let u: Vec<f64> = s.centroids().iter().map(|p| p[0] * p[1] + p[2]).collect();
+        apply_to_vec(&op, &u).unwrap()
+    };
+    let (a, b) = (apply(from_nifti), apply(from_vol));
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+}
+
+#[test]
+fn written_nifti_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in ["ramp-f64.nii", "ramp-u16.nii", "spheres-u8.nii.gz"] {
+        let (_, image) = Image::read(data(file)).unwrap();
+        for out in ["a.nii", "a.nii.gz"] {
+            let path = dir.path().join(out);
+            write_nifti(&image, &path).unwrap();
+            let back = read_nifti(&path, NiftiOptions::default()).unwrap();
+            assert_eq!(back, image, "{file} → {out}");
+        }
+    }
+    // A float image keeps its NaN voxels.
+    let mut v = vec![1.5f32; 8];
+    v[2] = f32::NAN;
+    let nan = Image::new([2, 2, 2], ImageData::F32(v), Default::default()).unwrap();
+    let path = dir.path().join("nan.nii");
+    write_nifti(&nan, &path).unwrap();
+    assert_eq!(
+        read_nifti(&path, NiftiOptions::default())
+            .unwrap()
+            .nan_count(),
+        1
+    );
+}
