@@ -211,3 +211,109 @@ fn written_nifti_reads_back() {
         1
     );
 }
+
+#[test]
+fn nrrd_and_metaimage_in_every_encoding_read_the_same_image() {
+    let reference = read_nifti(data("ramp-i16.nii"), NiftiOptions::default()).unwrap();
+    for file in [
+        "ramp-i16.mha",
+        "ramp-i16-zlib.mha",
+        "ramp-i16-detached.mhd",
+        "ramp-i16.nrrd",
+        "ramp-i16-gzip.nrrd",
+        "ramp-i16-ascii.nrrd",
+        "ramp-i16-big-endian.nrrd",
+        "ramp-i16-detached-nrrd.nhdr",
+    ] {
+        let (_, image) = Image::read(data(file)).unwrap();
+        assert_eq!(image.scalar_type(), ScalarType::I16, "{file}");
+        assert_eq!(image.data(), reference.data(), "{file}");
+        check_ramp_geometry(&image, file, 0.0);
+    }
+    let (_, f32) = Image::read(data("ramp-f32.mha")).unwrap();
+    assert_eq!(f32.scalar_type(), ScalarType::F32);
+    assert!((0..120).all(|n| f32.data().value(n) == ramp(n, false)));
+}
+
+#[test]
+fn the_same_label_map_in_every_format_gives_the_same_operator_bit_for_bit() {
+    let apply = |file: &str| {
+        let (_, image) = Image::read(data(file)).unwrap();
+        let (volume, _) = image.to_volume(&Selection::Labels(vec![2])).unwrap();
+        let s = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+        let mu = SurfelMeasures::new(&s, &NormalField::trivial(&s)).unwrap();
+        let op = KernelOperator::heat(&s, &mu, 2.0, KernelEvaluation::DEFAULT).unwrap();
+        let u: Vec<f64> = s.centroids().iter().map(|p| p[0] - 2.0 * p[2]).collect();
+        (s.len(), apply_to_vec(&op, &u).unwrap())
+    };
+    let (n, reference) = apply("spheres-u8.nii.gz");
+    assert_eq!(n, digitized("sphere:radius=4,cx=6,cy=1").len());
+    for file in ["spheres-u8.mha", "spheres-u8.nrrd"] {
+        let (m, values) = apply(file);
+        assert_eq!(m, n, "{file}");
+        assert!(
+            values
+                .iter()
+                .zip(&reference)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn malformed_text_headers_are_errors() {
+    use digilap::image::{parse_metaimage, parse_nrrd};
+    let nrrd = std::fs::read(data("ramp-i16.nrrd")).unwrap();
+    let text = String::from_utf8_lossy(&nrrd).to_string();
+    let header_end = text.find("\n\n").unwrap();
+    let header = &text[..header_end];
+    let payload = &nrrd[header_end + 2..];
+    let with = |from: &str, to: &str| {
+        let mut b = header.replace(from, to).into_bytes();
+        b.extend_from_slice(b"\n\n");
+        b.extend_from_slice(payload);
+        b
+    };
+    for (bytes, needle) in [
+        (with("type: short", "type: long long"), "type"),
+        (with("dimension: 3", "dimension: 4"), "dimension"),
+        (with("sizes: 6 5 4", "sizes: 6 5"), "sizes"),
+        (with("sizes: 6 5 4", "sizes: 6 5 40"), "truncated"),
+        (with("encoding: raw", "encoding: bzip2"), "encoding"),
+        (with("endian: little\n", ""), "endian"),
+        (with("(0,0.5,0)", "(0,0.5,0.5)"), "sheared"),
+        (b"NRRX0004\n".to_vec(), "magic"),
+    ] {
+        let e = parse_nrrd(&bytes).unwrap_err().to_string();
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    let mha = std::fs::read(data("ramp-i16.mha")).unwrap();
+    let cut = mha
+        .windows(15)
+        .position(|w| w == b"ElementDataFile")
+        .unwrap();
+    let (head, rest) = mha.split_at(cut);
+    let head = String::from_utf8_lossy(head).to_string();
+    let with = |from: &str, to: &str| [head.replace(from, to).as_bytes(), rest].concat();
+    for (bytes, needle) in [
+        (with("NDims = 3", "NDims = 2"), "NDims"),
+        (
+            with("ElementType = MET_SHORT", "ElementType = MET_LONG"),
+            "ElementType",
+        ),
+        (with("DimSize = 6 5 4", "DimSize = 6 5 400"), "truncated"),
+        (with("DimSize = 6 5 4", "DimSize = 6 0 4"), "DimSize"),
+        (
+            with("CompressedData = False", "CompressedData = True"),
+            "zlib",
+        ),
+        (
+            with("ObjectType = Image", "ObjectType = Mesh"),
+            "ObjectType",
+        ),
+    ] {
+        let e = parse_metaimage(&bytes).unwrap_err().to_string();
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+}

@@ -37,7 +37,7 @@ pub fn vol_reader(data: &[u8]) {
     let _ = DigitalSurface::extract(volume, Adjacency::Interior);
 }
 
-/// Image bytes: as NIfTI (scaled and not) and as a grey-level `.vol`; a valid small image is
+/// Image bytes: as NIfTI (scaled and not), NRRD, MetaImage and a grey-level `.vol`; a valid small image is
 /// re-encoded as NIfTI and must read back equal, and a selection of it becomes a volume.
 pub fn image_reader(data: &[u8]) {
     use digilap::image::{nifti_bytes, parse_nifti, NiftiOptions};
@@ -59,6 +59,16 @@ pub fn image_reader(data: &[u8]) {
                 assert_eq!(volume.inside_count(), report.inside);
             }
         }
+    }
+    for image in [
+        digilap::image::parse_nrrd(data),
+        digilap::image::parse_metaimage(data),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        let _ = image.value_range();
+        let _ = image.count_selected(&Selection::Labels(vec![1]));
     }
     if let Ok(image) = Image::parse_vol(data) {
         let d = image.dims();

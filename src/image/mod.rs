@@ -11,10 +11,15 @@
 //! lattice point (`origin / spacing` integral), and refuses the others with a message saying so —
 //! never a silently wrong surface. Anisotropic and rotated geometry is the next step.
 
+mod metaimage;
 mod nifti;
+mod nrrd;
+mod payload;
 mod selection;
 
+pub use metaimage::{parse_metaimage, read_metaimage};
 pub use nifti::{nifti_bytes, parse_nifti, read_nifti, write_nifti, NiftiOptions};
+pub use nrrd::{parse_nrrd, read_nrrd};
 pub use selection::{Bound, Selection};
 
 use crate::error::{try_zeroed_bytes, Error, Result};
@@ -27,6 +32,10 @@ pub enum ImageFormat {
     Vol,
     /// NIfTI-1/2: `.nii`, `.nii.gz`, `.hdr`/`.img` (optionally gzipped).
     Nifti,
+    /// NRRD: `.nrrd`, `.nhdr`.
+    Nrrd,
+    /// MetaImage: `.mha`, `.mhd`.
+    MetaImage,
 }
 
 impl ImageFormat {
@@ -38,6 +47,10 @@ impl ImageFormat {
             Some(ImageFormat::Vol)
         } else if [".nii", ".hdr", ".img"].iter().any(|e| name.ends_with(e)) {
             Some(ImageFormat::Nifti)
+        } else if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
+            Some(ImageFormat::Nrrd)
+        } else if name.ends_with(".mha") || name.ends_with(".mhd") {
+            Some(ImageFormat::MetaImage)
         } else {
             None
         }
@@ -48,6 +61,8 @@ impl ImageFormat {
         match self {
             ImageFormat::Vol => "vol",
             ImageFormat::Nifti => "nifti",
+            ImageFormat::Nrrd => "nrrd",
+            ImageFormat::MetaImage => "metaimage",
         }
     }
 }
@@ -516,13 +531,16 @@ impl Image {
         let path = path.as_ref();
         let format = ImageFormat::of(path).ok_or_else(|| {
             Error::InvalidArgument(format!(
-                "{}: unknown image format (.vol, .nii, .nii.gz, .hdr/.img; .raw with its layout)",
+                "{}: unknown image format (.vol, .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd; \
+                 .raw with its layout)",
                 path.display()
             ))
         })?;
         let image = match format {
             ImageFormat::Vol => Image::read_vol(path)?,
             ImageFormat::Nifti => read_nifti(path, NiftiOptions::default())?,
+            ImageFormat::Nrrd => read_nrrd(path)?,
+            ImageFormat::MetaImage => read_metaimage(path)?,
         };
         Ok((format, image))
     }

@@ -404,7 +404,7 @@ fn parse_header(h: &[u8]) -> Result<Header> {
 }
 
 /// Spacing, direction and origin of a 3×4 affine (columns: index axes, then the origin).
-fn geometry_of(a: &[[f64; 4]; 3]) -> Result<ImageGeometry> {
+pub(crate) fn geometry_of(a: &[[f64; 4]; 3]) -> Result<ImageGeometry> {
     let mut g = ImageGeometry::default();
     for c in 0..3 {
         let s = (0..3).map(|r| a[r][c] * a[r][c]).sum::<f64>().sqrt();

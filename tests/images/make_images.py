@@ -1,6 +1,8 @@
-"""Writes the small NIfTI files of data/images/ with nibabel, an independent writer.
+"""Writes the small image files of data/images/ with independent writers: NIfTI with nibabel,
+MetaImage and NRRD with SimpleITK, NRRD encodings SimpleITK does not write with pynrrd.
 
-Run from the repository root: python3 tests/images/make_images.py (nibabel 5). The Rust tests
+Run from the repository root: python3 tests/images/make_images.py (nibabel 5, SimpleITK 2,
+pynrrd 1). The Rust tests
 (src/image/ and tests/images.rs) know the formulas below and check every value, dims, spacing,
 origin and direction read back.
 
@@ -13,6 +15,8 @@ c2 = (6, 1, 0)), unit spacing: Gauss digitizations of two disjoint spheres.
 
 import numpy as np
 import nibabel as nib
+import nrrd
+import SimpleITK as sitk
 
 OUT = "data/images/"
 DIMS = (6, 5, 4)
@@ -74,6 +78,36 @@ def main():
     a = np.eye(4)
     a[:3, 3] = -12.0
     nib.save(nib.Nifti1Image(labels, a), OUT + "spheres-u8.nii.gz")
+    # SimpleITK: MetaImage (raw, zlib, detached) and NRRD (raw, gzip) of the i16 ramp and the
+    # spheres, with the same numbers for spacing, origin and direction.
+    def itk(array_xyz, spacing, origin, direction):
+        img = sitk.GetImageFromArray(np.ascontiguousarray(array_xyz.transpose(2, 1, 0)))
+        img.SetSpacing(tuple(float(v) for v in spacing))
+        img.SetOrigin(tuple(float(v) for v in origin))
+        img.SetDirection(tuple(float(v) for v in direction.ravel()))
+        return img
+
+    ramp_itk = itk(i16, SPACING, ORIGIN, ROTATION)
+    sitk.WriteImage(ramp_itk, OUT + "ramp-i16.mha", useCompression=False)
+    sitk.WriteImage(ramp_itk, OUT + "ramp-i16-zlib.mha", useCompression=True)
+    sitk.WriteImage(ramp_itk, OUT + "ramp-i16-detached.mhd", useCompression=False)
+    sitk.WriteImage(itk(ramp("<f4"), SPACING, ORIGIN, ROTATION), OUT + "ramp-f32.mha")
+    sitk.WriteImage(ramp_itk, OUT + "ramp-i16.nrrd", useCompression=False)
+    sitk.WriteImage(ramp_itk, OUT + "ramp-i16-gzip.nrrd", useCompression=True)
+    spheres = itk(labels, [1.0] * 3, [-12.0] * 3, np.eye(3))
+    sitk.WriteImage(spheres, OUT + "spheres-u8.mha", useCompression=True)
+    sitk.WriteImage(spheres, OUT + "spheres-u8.nrrd", useCompression=True)
+    # pynrrd: ASCII, big-endian raw, and a detached header.
+    header = {
+        "space": "left-posterior-superior",
+        "space directions": (ROTATION * SPACING).T,  # one row per index axis
+        "space origin": ORIGIN,
+    }
+    nrrd.write(OUT + "ramp-i16-ascii.nrrd", i16, dict(header, encoding="ascii"), index_order="F")
+    nrrd.write(OUT + "ramp-i16-big-endian.nrrd", i16.astype(">i2"),
+               dict(header, encoding="raw", endian="big"), index_order="F")
+    nrrd.write(OUT + "ramp-i16-detached-nrrd.nhdr", i16, dict(header, encoding="raw"),
+               detached_header=True, index_order="F")
 
 
 if __name__ == "__main__":
