@@ -101,8 +101,46 @@ typedef enum {
   DIGILAP_EVAL_EXACT = 2,
 } digilap_evaluation;
 
+// Voxel types of images.
+typedef enum {
+  // Unsigned 8-bit.
+  DIGILAP_DTYPE_U8 = 0,
+  // Signed 8-bit.
+  DIGILAP_DTYPE_I8 = 1,
+  // Unsigned 16-bit.
+  DIGILAP_DTYPE_U16 = 2,
+  // Signed 16-bit.
+  DIGILAP_DTYPE_I16 = 3,
+  // Unsigned 32-bit.
+  DIGILAP_DTYPE_U32 = 4,
+  // Signed 32-bit.
+  DIGILAP_DTYPE_I32 = 5,
+  // 32-bit float.
+  DIGILAP_DTYPE_F32 = 6,
+  // 64-bit float.
+  DIGILAP_DTYPE_F64 = 7,
+} digilap_dtype;
+
+// Kinds of selection rules.
+typedef enum {
+  // Non-zero voxels are inside (the default of `.vol` files and masks).
+  DIGILAP_SELECT_NONZERO = 0,
+  // Voxels with `lo < v ≤ hi` (DGtal's `]lo, hi]` by default; ends set by `lo_closed`,
+  // `hi_closed`; ±∞ for one side).
+  DIGILAP_SELECT_THRESHOLD = 1,
+  // Voxels whose value is one of `labels[label_count]`.
+  DIGILAP_SELECT_LABELS = 2,
+} digilap_selection_kind;
+
+// The scalar type of an image's voxels.
+typedef struct ScalarType ScalarType;
+
 // Eigenpairs of `(−M·L)x = λMx`. Immutable; shareable across threads.
 typedef struct digilap_eigenpairs digilap_eigenpairs;
+
+// A scalar image (typed voxels, spacing, origin, direction). Immutable; shareable across
+// threads.
+typedef struct digilap_image digilap_image;
 
 // Surfel measures μ. Immutable; shareable across threads.
 typedef struct digilap_measures digilap_measures;
@@ -125,6 +163,25 @@ typedef struct digilap_surface digilap_surface;
 
 // A binary volume with its grid step. Immutable; shareable across threads.
 typedef struct digilap_volume digilap_volume;
+
+// Which voxels of an image are inside; `digilap_selection_default` fills "non-zero". NaN
+// voxels are never inside.
+typedef struct {
+  // A `digilap_selection_kind` value.
+  int kind;
+  // Lower end of a threshold (`-INFINITY`: none).
+  double lo;
+  // Upper end of a threshold (`INFINITY`: none).
+  double hi;
+  // Non-zero: `lo` itself is inside (`[lo`); 0: DGtal's `]lo`.
+  int lo_closed;
+  // Non-zero: `hi` itself is inside (`hi]`, DGtal's); 0: `hi[`.
+  int hi_closed;
+  // Labels of `DIGILAP_SELECT_LABELS` (may be NULL when `label_count` is 0).
+  const int64_t *labels;
+  // Number of labels.
+  size_t label_count;
+} digilap_selection;
 
 // Operator parameters; `digilap_operator_params_default` fills the defaults.
 typedef struct {
@@ -185,6 +242,66 @@ digilap_status digilap_geodesic_distance(const digilap_operator *op,
                                          double tau,
                                          double *distance,
                                          size_t len);
+
+// Fills `*selection` with the default rule: non-zero voxels are inside; threshold ends
+// `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels.
+digilap_status digilap_selection_default(digilap_selection *selection);
+
+// Reads an image file by extension: `.vol`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
+// `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
+// float image). Malformed files are `DIGILAP_PARSE_ERROR` (the message names the file and
+// the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_image_read(const char *path, int apply_scaling, digilap_image **out);
+
+// An image from a caller's buffer of `len` voxels of type `dtype` (x fastest), `dims[3]`,
+// `spacing[3]` (NULL: 1), `origin[3]` (NULL: 0) and `direction[9]` (row-major, column `c` the
+// direction of index axis `c`; NULL: identity; must be orthonormal). The voxels are copied.
+// A wrong `len` is `DIGILAP_WRONG_LENGTH`.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_image_from_buffer(int dtype,
+                                         const void *data,
+                                         size_t len,
+                                         const size_t *dims,
+                                         const double *spacing,
+                                         const double *origin,
+                                         const double *direction,
+                                         digilap_image **out);
+
+// Frees an image (NULL allowed).
+// Runs inside the panic boundary.
+void digilap_image_free(digilap_image *image);
+
+// The image's `dims[3]`, voxel type (`*dtype`, a `digilap_dtype` value), `spacing[3]`,
+// `origin[3]` and `direction[9]` (row-major). Any output may be NULL.
+// On failure the outputs are left untouched.
+digilap_status digilap_image_info(const digilap_image *image,
+                                  size_t *dims,
+                                  int *dtype,
+                                  double *spacing,
+                                  double *origin,
+                                  double *direction);
+
+// The range of the non-NaN voxels (`*min`, `*max`; NaN when every voxel is NaN) and the
+// number of NaN voxels. Any output may be NULL. `O(N)`.
+// On failure the outputs are left untouched.
+digilap_status digilap_image_range(const digilap_image *image,
+                                   double *min,
+                                   double *max,
+                                   size_t *nan_count);
+
+// The binary volume of the voxels `selection` keeps (NULL: non-zero), grid step = the
+// spacing; `*selected` (may be NULL) receives the inside count. Images with anisotropic
+// spacing, a direction other than the identity or an origin off the voxel lattice are
+// `DIGILAP_INVALID_ARGUMENT` for now (the message says which), never a wrong surface.
+// On failure `*out` and `*selected` are left untouched. The volume owns its voxels: the
+// image may be freed first.
+digilap_status digilap_volume_from_image(const digilap_image *image,
+                                         const digilap_selection *selection,
+                                         digilap_volume **out,
+                                         size_t *selected);
 
 // Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
 // `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).

@@ -10,6 +10,7 @@
 
 use super::{FfiError, FfiResult};
 use crate::operators::{KernelEvaluation, KernelTime, OperatorKind};
+use crate::ScalarType;
 use crate::Adjacency;
 use std::ffi::c_int;
 
@@ -77,6 +78,41 @@ pub enum digilap_evaluation {
     DIGILAP_EVAL_EXACT = 2,
 }
 
+/// Voxel types of images.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum digilap_dtype {
+    /// Unsigned 8-bit.
+    DIGILAP_DTYPE_U8 = 0,
+    /// Signed 8-bit.
+    DIGILAP_DTYPE_I8 = 1,
+    /// Unsigned 16-bit.
+    DIGILAP_DTYPE_U16 = 2,
+    /// Signed 16-bit.
+    DIGILAP_DTYPE_I16 = 3,
+    /// Unsigned 32-bit.
+    DIGILAP_DTYPE_U32 = 4,
+    /// Signed 32-bit.
+    DIGILAP_DTYPE_I32 = 5,
+    /// 32-bit float.
+    DIGILAP_DTYPE_F32 = 6,
+    /// 64-bit float.
+    DIGILAP_DTYPE_F64 = 7,
+}
+
+/// Kinds of selection rules.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum digilap_selection_kind {
+    /// Non-zero voxels are inside (the default of `.vol` files and masks).
+    DIGILAP_SELECT_NONZERO = 0,
+    /// Voxels with `lo < v ≤ hi` (DGtal's `]lo, hi]` by default; ends set by `lo_closed`,
+    /// `hi_closed`; ±∞ for one side).
+    DIGILAP_SELECT_THRESHOLD = 1,
+    /// Voxels whose value is one of `labels[label_count]`.
+    DIGILAP_SELECT_LABELS = 2,
+}
+
 /// `TryFrom<c_int>` for a C enumeration from the list of its variants. The `match` in
 /// `_exhaustive` fails to compile when a variant is missing from the list.
 macro_rules! c_enum_from_int {
@@ -141,6 +177,54 @@ c_enum_from_int!(
         DIGILAP_EVAL_EXACT,
     ]
 );
+
+c_enum_from_int!(digilap_dtype, "dtype", [
+    DIGILAP_DTYPE_U8,
+    DIGILAP_DTYPE_I8,
+    DIGILAP_DTYPE_U16,
+    DIGILAP_DTYPE_I16,
+    DIGILAP_DTYPE_U32,
+    DIGILAP_DTYPE_I32,
+    DIGILAP_DTYPE_F32,
+    DIGILAP_DTYPE_F64,
+]);
+c_enum_from_int!(digilap_selection_kind, "selection kind", [
+    DIGILAP_SELECT_NONZERO,
+    DIGILAP_SELECT_THRESHOLD,
+    DIGILAP_SELECT_LABELS,
+]);
+
+impl From<digilap_dtype> for ScalarType {
+    fn from(d: digilap_dtype) -> ScalarType {
+        use digilap_dtype as D;
+        match d {
+            D::DIGILAP_DTYPE_U8 => ScalarType::U8,
+            D::DIGILAP_DTYPE_I8 => ScalarType::I8,
+            D::DIGILAP_DTYPE_U16 => ScalarType::U16,
+            D::DIGILAP_DTYPE_I16 => ScalarType::I16,
+            D::DIGILAP_DTYPE_U32 => ScalarType::U32,
+            D::DIGILAP_DTYPE_I32 => ScalarType::I32,
+            D::DIGILAP_DTYPE_F32 => ScalarType::F32,
+            D::DIGILAP_DTYPE_F64 => ScalarType::F64,
+        }
+    }
+}
+
+impl From<ScalarType> for digilap_dtype {
+    fn from(t: ScalarType) -> digilap_dtype {
+        use digilap_dtype as D;
+        match t {
+            ScalarType::U8 => D::DIGILAP_DTYPE_U8,
+            ScalarType::I8 => D::DIGILAP_DTYPE_I8,
+            ScalarType::U16 => D::DIGILAP_DTYPE_U16,
+            ScalarType::I16 => D::DIGILAP_DTYPE_I16,
+            ScalarType::U32 => D::DIGILAP_DTYPE_U32,
+            ScalarType::I32 => D::DIGILAP_DTYPE_I32,
+            ScalarType::F32 => D::DIGILAP_DTYPE_F32,
+            ScalarType::F64 => D::DIGILAP_DTYPE_F64,
+        }
+    }
+}
 
 impl From<digilap_adjacency> for Adjacency {
     fn from(a: digilap_adjacency) -> Adjacency {

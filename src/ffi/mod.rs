@@ -1,6 +1,7 @@
 //! The C ABI: thin glue over the Rust API (no geometry here). Rules: `docs/design.md`, "C ABI".
 //!
-//! One file per handle family: `volume` (shapes, volumes), `surface` (surfaces, dual meshes),
+//! One file per handle family: `volume` (shapes, volumes), `image` (images, selections),
+//! `surface` (surfaces, dual meshes),
 //! `normals` (normals, measures), `operator` (parameters, operators, apply, CSR), `geodesic`
 //! (diffusion, geodesic distance), `spectral` (eigenpairs); `enums` holds every C enumeration
 //! and its one conversion from `int`.
@@ -26,6 +27,7 @@
 
 mod enums;
 mod geodesic;
+mod image;
 mod normals;
 mod operator;
 mod spectral;
@@ -34,6 +36,7 @@ mod volume;
 
 pub use enums::*;
 pub use geodesic::*;
+pub use image::*;
 pub use normals::*;
 pub use operator::*;
 pub use spectral::*;

@@ -115,6 +115,7 @@ int main(void) {
     digilap_measures_free(NULL);
     digilap_operator_free(NULL);
     digilap_eigenpairs_free(NULL);
+    digilap_image_free(NULL);
 
     /* ---- the pipeline on the unit sphere ---- */
     EXPECT(digilap_shape_from_spec("sphere", &shape), DIGILAP_OK);
@@ -306,21 +307,103 @@ int main(void) {
     EXPECT(digilap_operator_time(op, &t), DIGILAP_INVALID_ARGUMENT);
     digilap_operator_free(op);
 
-    /* A .vol file, when the data are there. */
+    /* Images: a caller's buffer, its geometry, DGtal's threshold, labels. */
+    uint16_t ramp[24];
+    for (int i = 0; i < 24; i++) ramp[i] = (uint16_t)i;
+    const size_t idims[3] = {4, 3, 2};
+    const double spacing[3] = {0.5, 0.5, 0.5}, origin[3] = {1.0, 0.0, -0.5};
+    digilap_image *image = NULL;
+    EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 23, idims, spacing, origin, NULL,
+                                     &image),
+           DIGILAP_WRONG_LENGTH);
+    EXPECT(digilap_image_from_buffer(99, ramp, 24, idims, NULL, NULL, NULL, &image),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, NULL, 24, idims, NULL, NULL, NULL, &image),
+           DIGILAP_NULL_POINTER);
+    CHECK(image == NULL);
+    EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 24, idims, spacing, origin, NULL,
+                                     &image),
+           DIGILAP_OK);
+    size_t got[3] = {0, 0, 0};
+    int dtype = -1;
+    double direction[9], got_origin[3];
+    EXPECT(digilap_image_info(NULL, got, &dtype, NULL, NULL, NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_image_info(image, got, &dtype, NULL, got_origin, direction), DIGILAP_OK);
+    CHECK(got[0] == 4 && got[1] == 3 && got[2] == 2 && dtype == DIGILAP_DTYPE_U16);
+    CHECK(got_origin[0] == 1.0 && direction[0] == 1.0 && direction[1] == 0.0 && direction[8] == 1.0);
+    double vmin = 0, vmax = 0;
+    size_t nans = 7;
+    EXPECT(digilap_image_range(image, &vmin, &vmax, &nans), DIGILAP_OK);
+    CHECK(vmin == 0.0 && vmax == 23.0 && nans == 0);
+    digilap_selection selection;
+    EXPECT(digilap_selection_default(NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_selection_default(&selection), DIGILAP_OK);
+    selection.kind = DIGILAP_SELECT_THRESHOLD; /* DGtal's ]10, 20]: 11 … 20 */
+    selection.lo = 10;
+    selection.hi = 20;
+    size_t selected = 0, in_volume = 0, vdims[3];
+    digilap_volume *from_image = NULL;
+    EXPECT(digilap_volume_from_image(image, &selection, &from_image, &selected), DIGILAP_OK);
+    EXPECT(digilap_volume_info(from_image, vdims, &in_volume), DIGILAP_OK);
+    CHECK(selected == 10 && in_volume == 10 && vdims[0] == 4);
+    digilap_volume_free(from_image);
+    const int64_t labels[2] = {3, 5};
+    selection.kind = DIGILAP_SELECT_LABELS;
+    selection.labels = labels;
+    selection.label_count = 2;
+    EXPECT(digilap_volume_from_image(image, &selection, &from_image, &selected), DIGILAP_OK);
+    CHECK(selected == 2);
+    digilap_volume_free(from_image);
+    selection.labels = NULL;
+    EXPECT(digilap_volume_from_image(image, &selection, &from_image, NULL), DIGILAP_NULL_POINTER);
+    selection.kind = DIGILAP_SELECT_THRESHOLD;
+    selection.lo = nan;
+    EXPECT(digilap_volume_from_image(image, &selection, &from_image, NULL),
+           DIGILAP_INVALID_ARGUMENT);
+    selection.kind = 9;
+    EXPECT(digilap_volume_from_image(image, &selection, &from_image, NULL),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_volume_from_image(image, NULL, &from_image, &selected), DIGILAP_OK);
+    CHECK(selected == 23); /* non-zero */
+    digilap_volume_free(from_image);
+    digilap_image_free(image);
+    /* Anisotropic spacing is read, and refused for volumes with a message. */
+    const double anisotropic[3] = {0.5, 0.5, 1.25};
+    EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 24, idims, anisotropic, NULL, NULL,
+                                     &image),
+           DIGILAP_OK);
+    from_image = NULL;
+    EXPECT(digilap_volume_from_image(image, NULL, &from_image, NULL), DIGILAP_INVALID_ARGUMENT);
+    CHECK(from_image == NULL && strstr(digilap_last_error(), "anisotropic") != NULL);
+    digilap_image_free(image);
+    EXPECT(digilap_image_read(NULL, 0, &image), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_image_read("/nonexistent.nii", 0, &image), DIGILAP_IO_ERROR);
+    EXPECT(digilap_image_read("/nonexistent.xyz", 0, &image), DIGILAP_INVALID_ARGUMENT);
+
+    /* Files of the repository's data/ (DIGILAP_DATA): a .vol and a NIfTI label map. */
     const char *data = getenv("DIGILAP_DATA");
     if (data) {
         char path[4096];
         snprintf(path, sizeof path, "%s/bunny-32.vol", data);
         digilap_volume *bunny = NULL;
-        if (digilap_volume_read_vol(path, &bunny) == DIGILAP_OK) {
-            digilap_surface *s = NULL;
-            EXPECT(digilap_surface_extract(bunny, DIGILAP_ADJACENCY_INTERIOR, &s), DIGILAP_OK);
-            size_t count = 0;
-            EXPECT(digilap_surface_size(s, &count), DIGILAP_OK);
-            CHECK(count > 1000);
-            digilap_surface_free(s);
-            digilap_volume_free(bunny);
-        }
+        EXPECT(digilap_volume_read_vol(path, &bunny), DIGILAP_OK);
+        digilap_surface *s = NULL;
+        EXPECT(digilap_surface_extract(bunny, DIGILAP_ADJACENCY_INTERIOR, &s), DIGILAP_OK);
+        size_t count = 0;
+        EXPECT(digilap_surface_size(s, &count), DIGILAP_OK);
+        CHECK(count == 3496);
+        digilap_surface_free(s);
+        digilap_volume_free(bunny);
+        snprintf(path, sizeof path, "%s/images/spheres-u8.nii.gz", data);
+        EXPECT(digilap_image_read(path, 0, &image), DIGILAP_OK);
+        const int64_t two = 2;
+        selection.kind = DIGILAP_SELECT_LABELS;
+        selection.labels = &two;
+        selection.label_count = 1;
+        EXPECT(digilap_volume_from_image(image, &selection, &from_image, &selected), DIGILAP_OK);
+        CHECK(selected == 257);
+        digilap_volume_free(from_image);
+        digilap_image_free(image);
     }
 
     free(xyz);

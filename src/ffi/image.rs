@@ -1,0 +1,279 @@
+//! Images and selections: `digilap_image`, `digilap_selection`, `digilap_volume_from_image`.
+
+use super::enums::{digilap_dtype, digilap_selection_kind};
+use super::volume::digilap_volume;
+use super::{
+    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, release,
+    write_out, FfiError,
+};
+use crate::image::{Bound, ImageData, ImageGeometry, NiftiOptions};
+use crate::{Image, ScalarType, Selection};
+use std::ffi::{c_char, c_int, c_void};
+
+/// A scalar image (typed voxels, spacing, origin, direction). Immutable; shareable across
+/// threads.
+pub struct digilap_image {
+    pub(crate) inner: Image,
+}
+
+/// Which voxels of an image are inside; `digilap_selection_default` fills "non-zero". NaN
+/// voxels are never inside.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct digilap_selection {
+    /// A `digilap_selection_kind` value.
+    pub kind: c_int,
+    /// Lower end of a threshold (`-INFINITY`: none).
+    pub lo: f64,
+    /// Upper end of a threshold (`INFINITY`: none).
+    pub hi: f64,
+    /// Non-zero: `lo` itself is inside (`[lo`); 0: DGtal's `]lo`.
+    pub lo_closed: c_int,
+    /// Non-zero: `hi` itself is inside (`hi]`, DGtal's); 0: `hi[`.
+    pub hi_closed: c_int,
+    /// Labels of `DIGILAP_SELECT_LABELS` (may be NULL when `label_count` is 0).
+    pub labels: *const i64,
+    /// Number of labels.
+    pub label_count: usize,
+}
+
+/// The library's rule for a C selection (the labels are copied).
+fn selection_of(s: &digilap_selection) -> super::FfiResult<Selection> {
+    let bound = |v: f64, closed: c_int, infinite: f64| -> super::FfiResult<Bound> {
+        if v.is_nan() {
+            return Err(FfiError::invalid("a threshold end is NaN"));
+        }
+        Ok(if v == infinite {
+            Bound::Unbounded
+        } else if closed != 0 {
+            Bound::Closed(v)
+        } else {
+            Bound::Open(v)
+        })
+    };
+    use digilap_selection_kind as K;
+    let selection = match K::try_from(s.kind)? {
+        K::DIGILAP_SELECT_NONZERO => Selection::NonZero,
+        K::DIGILAP_SELECT_THRESHOLD => Selection::Threshold {
+            lo: bound(s.lo, s.lo_closed, f64::NEG_INFINITY)?,
+            hi: bound(s.hi, s.hi_closed, f64::INFINITY)?,
+        },
+        K::DIGILAP_SELECT_LABELS => {
+            Selection::Labels(input_slice(s.labels, s.label_count, "labels")?.to_vec())
+        }
+    };
+    selection.check()?;
+    Ok(selection)
+}
+
+/// Fills `*selection` with the default rule: non-zero voxels are inside; threshold ends
+/// `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels.
+#[no_mangle]
+pub extern "C" fn digilap_selection_default(selection: *mut digilap_selection) -> digilap_status {
+    guard(|| {
+        write_out(
+            selection,
+            digilap_selection {
+                kind: digilap_selection_kind::DIGILAP_SELECT_NONZERO as c_int,
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+                lo_closed: 0,
+                hi_closed: 1,
+                labels: std::ptr::null(),
+                label_count: 0,
+            },
+            "selection",
+        )
+    })
+}
+
+/// Reads an image file by extension: `.vol`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
+/// `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
+/// float image). Malformed files are `DIGILAP_PARSE_ERROR` (the message names the file and
+/// the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_image_read(
+    path: *const c_char,
+    apply_scaling: c_int,
+    out: *mut *mut digilap_image,
+) -> digilap_status {
+    guard(|| {
+        let path = std::path::Path::new(input_str(path, "path")?);
+        let inner = match crate::image::ImageFormat::of(path) {
+            Some(crate::image::ImageFormat::Nifti) => crate::image::read_nifti(
+                path,
+                NiftiOptions {
+                    apply_scaling: apply_scaling != 0,
+                },
+            )?,
+            _ => Image::read(path)?.1,
+        };
+        emit(out, digilap_image { inner }, "out")
+    })
+}
+
+/// An image from a caller's buffer of `len` voxels of type `dtype` (x fastest), `dims[3]`,
+/// `spacing[3]` (NULL: 1), `origin[3]` (NULL: 0) and `direction[9]` (row-major, column `c` the
+/// direction of index axis `c`; NULL: identity; must be orthonormal). The voxels are copied.
+/// A wrong `len` is `DIGILAP_WRONG_LENGTH`.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub extern "C" fn digilap_image_from_buffer(
+    dtype: c_int,
+    data: *const c_void,
+    len: usize,
+    dims: *const usize,
+    spacing: *const f64,
+    origin: *const f64,
+    direction: *const f64,
+    out: *mut *mut digilap_image,
+) -> digilap_status {
+    guard(|| {
+        let t = ScalarType::from(digilap_dtype::try_from(dtype)?);
+        let d = input_slice(dims, 3, "dims")?;
+        let d = [d[0], d[1], d[2]];
+        let count = crate::volume::checked_voxel_count(d.map(|v| v as u64))?;
+        if len != count {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_WRONG_LENGTH,
+                format!("data has {len} voxels, {}·{}·{} = {count} required", d[0], d[1], d[2]),
+            ));
+        }
+        macro_rules! copy {
+            ($ty:ty, $variant:ident) => {
+                ImageData::$variant(input_slice(data as *const $ty, len, "data")?.to_vec())
+            };
+        }
+        let voxels = match t {
+            ScalarType::U8 => copy!(u8, U8),
+            ScalarType::I8 => copy!(i8, I8),
+            ScalarType::U16 => copy!(u16, U16),
+            ScalarType::I16 => copy!(i16, I16),
+            ScalarType::U32 => copy!(u32, U32),
+            ScalarType::I32 => copy!(i32, I32),
+            ScalarType::F32 => copy!(f32, F32),
+            ScalarType::F64 => copy!(f64, F64),
+        };
+        let mut geometry = ImageGeometry::default();
+        if !spacing.is_null() {
+            let s = input_slice(spacing, 3, "spacing")?;
+            geometry.spacing = [s[0], s[1], s[2]];
+        }
+        if !origin.is_null() {
+            let o = input_slice(origin, 3, "origin")?;
+            geometry.origin = [o[0], o[1], o[2]];
+        }
+        if !direction.is_null() {
+            let m = input_slice(direction, 9, "direction")?;
+            for r in 0..3 {
+                for c in 0..3 {
+                    geometry.direction[r][c] = m[3 * r + c];
+                }
+            }
+        }
+        let inner = Image::new(d, voxels, geometry)?;
+        emit(out, digilap_image { inner }, "out")
+    })
+}
+
+/// Frees an image (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_image_free(image: *mut digilap_image) {
+    release(image)
+}
+
+/// The image's `dims[3]`, voxel type (`*dtype`, a `digilap_dtype` value), `spacing[3]`,
+/// `origin[3]` and `direction[9]` (row-major). Any output may be NULL.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_image_info(
+    image: *const digilap_image,
+    dims: *mut usize,
+    dtype: *mut c_int,
+    spacing: *mut f64,
+    origin: *mut f64,
+    direction: *mut f64,
+) -> digilap_status {
+    guard(|| {
+        let i = &handle(image, "image")?.inner;
+        let g = i.geometry();
+        if !dims.is_null() {
+            output_slice(dims, 3, 3, "dims")?.copy_from_slice(&i.dims());
+        }
+        if !dtype.is_null() {
+            write_out(dtype, digilap_dtype::from(i.scalar_type()) as c_int, "dtype")?;
+        }
+        if !spacing.is_null() {
+            output_slice(spacing, 3, 3, "spacing")?.copy_from_slice(&g.spacing);
+        }
+        if !origin.is_null() {
+            output_slice(origin, 3, 3, "origin")?.copy_from_slice(&g.origin);
+        }
+        if !direction.is_null() {
+            let flat: Vec<f64> = g.direction.iter().flatten().copied().collect();
+            output_slice(direction, 9, 9, "direction")?.copy_from_slice(&flat);
+        }
+        Ok(())
+    })
+}
+
+/// The range of the non-NaN voxels (`*min`, `*max`; NaN when every voxel is NaN) and the
+/// number of NaN voxels. Any output may be NULL. `O(N)`.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_image_range(
+    image: *const digilap_image,
+    min: *mut f64,
+    max: *mut f64,
+    nan_count: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let i = &handle(image, "image")?.inner;
+        let (lo, hi) = i.value_range().unwrap_or((f64::NAN, f64::NAN));
+        for (ptr, v) in [(min, lo), (max, hi)] {
+            if !ptr.is_null() {
+                write_out(ptr, v, "range")?;
+            }
+        }
+        if !nan_count.is_null() {
+            write_out(nan_count, i.nan_count(), "nan_count")?;
+        }
+        Ok(())
+    })
+}
+
+/// The binary volume of the voxels `selection` keeps (NULL: non-zero), grid step = the
+/// spacing; `*selected` (may be NULL) receives the inside count. Images with anisotropic
+/// spacing, a direction other than the identity or an origin off the voxel lattice are
+/// `DIGILAP_INVALID_ARGUMENT` for now (the message says which), never a wrong surface.
+/// On failure `*out` and `*selected` are left untouched. The volume owns its voxels: the
+/// image may be freed first.
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_image(
+    image: *const digilap_image,
+    selection: *const digilap_selection,
+    out: *mut *mut digilap_volume,
+    selected: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let i = &handle(image, "image")?.inner;
+        let rule = match super::optional_handle(selection) {
+            None => Selection::NonZero,
+            Some(s) => selection_of(s)?,
+        };
+        let (inner, report) = i.to_volume(&rule)?;
+        if out.is_null() {
+            return Err(FfiError::new(digilap_status::DIGILAP_NULL_POINTER, "out is NULL"));
+        }
+        if !selected.is_null() {
+            write_out(selected, report.inside, "selected")?;
+        }
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
