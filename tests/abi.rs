@@ -257,4 +257,14 @@ fn python_tables_match_the_header_enumerations() {
         .map(|(k, v)| (k.trim_start_matches("DIGILAP_TIME_").to_lowercase(), v))
         .collect();
     assert_eq!(sorted(python_table("_TIMES")), sorted(times));
+    let dtypes: Vec<(String, i64)> = header_enum("digilap_dtype")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_DTYPE_").to_lowercase(), v))
+        .collect();
+    assert_eq!(sorted(python_table("_DTYPES")), sorted(dtypes));
+    let selections: Vec<(String, i64)> = header_enum("digilap_selection_kind")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_SELECT_").to_lowercase(), v))
+        .collect();
+    assert_eq!(sorted(python_table("_SELECTIONS")), sorted(selections));
 }

@@ -10,8 +10,8 @@
 
 use super::{FfiError, FfiResult};
 use crate::operators::{KernelEvaluation, KernelTime, OperatorKind};
-use crate::ScalarType;
 use crate::Adjacency;
+use crate::ScalarType;
 use std::ffi::c_int;
 
 /// Surfel adjacency where two inside voxels share only an edge.
@@ -178,21 +178,29 @@ c_enum_from_int!(
     ]
 );
 
-c_enum_from_int!(digilap_dtype, "dtype", [
-    DIGILAP_DTYPE_U8,
-    DIGILAP_DTYPE_I8,
-    DIGILAP_DTYPE_U16,
-    DIGILAP_DTYPE_I16,
-    DIGILAP_DTYPE_U32,
-    DIGILAP_DTYPE_I32,
-    DIGILAP_DTYPE_F32,
-    DIGILAP_DTYPE_F64,
-]);
-c_enum_from_int!(digilap_selection_kind, "selection kind", [
-    DIGILAP_SELECT_NONZERO,
-    DIGILAP_SELECT_THRESHOLD,
-    DIGILAP_SELECT_LABELS,
-]);
+c_enum_from_int!(
+    digilap_dtype,
+    "dtype",
+    [
+        DIGILAP_DTYPE_U8,
+        DIGILAP_DTYPE_I8,
+        DIGILAP_DTYPE_U16,
+        DIGILAP_DTYPE_I16,
+        DIGILAP_DTYPE_U32,
+        DIGILAP_DTYPE_I32,
+        DIGILAP_DTYPE_F32,
+        DIGILAP_DTYPE_F64,
+    ]
+);
+c_enum_from_int!(
+    digilap_selection_kind,
+    "selection kind",
+    [
+        DIGILAP_SELECT_NONZERO,
+        DIGILAP_SELECT_THRESHOLD,
+        DIGILAP_SELECT_LABELS,
+    ]
+);
 
 impl From<digilap_dtype> for ScalarType {
     fn from(d: digilap_dtype) -> ScalarType {

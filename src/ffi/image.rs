@@ -3,8 +3,8 @@
 use super::enums::{digilap_dtype, digilap_selection_kind};
 use super::volume::digilap_volume;
 use super::{
-    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, release,
-    write_out, FfiError,
+    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, release, write_out,
+    FfiError,
 };
 use crate::image::{Bound, ImageData, ImageGeometry, NiftiOptions};
 use crate::{Image, ScalarType, Selection};
@@ -140,7 +140,10 @@ pub extern "C" fn digilap_image_from_buffer(
         if len != count {
             return Err(FfiError::new(
                 digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("data has {len} voxels, {}·{}·{} = {count} required", d[0], d[1], d[2]),
+                format!(
+                    "data has {len} voxels, {}·{}·{} = {count} required",
+                    d[0], d[1], d[2]
+                ),
             ));
         }
         macro_rules! copy {
@@ -206,7 +209,11 @@ pub extern "C" fn digilap_image_info(
             output_slice(dims, 3, 3, "dims")?.copy_from_slice(&i.dims());
         }
         if !dtype.is_null() {
-            write_out(dtype, digilap_dtype::from(i.scalar_type()) as c_int, "dtype")?;
+            write_out(
+                dtype,
+                digilap_dtype::from(i.scalar_type()) as c_int,
+                "dtype",
+            )?;
         }
         if !spacing.is_null() {
             output_slice(spacing, 3, 3, "spacing")?.copy_from_slice(&g.spacing);
@@ -268,7 +275,10 @@ pub extern "C" fn digilap_volume_from_image(
         };
         let (inner, report) = i.to_volume(&rule)?;
         if out.is_null() {
-            return Err(FfiError::new(digilap_status::DIGILAP_NULL_POINTER, "out is NULL"));
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_NULL_POINTER,
+                "out is NULL",
+            ));
         }
         if !selected.is_null() {
             write_out(selected, report.inside, "selected")?;
@@ -276,4 +286,3 @@ pub extern "C" fn digilap_volume_from_image(
         emit(out, digilap_volume { inner }, "out")
     })
 }
-

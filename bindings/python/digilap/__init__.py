@@ -14,8 +14,8 @@ from pathlib import Path as _Path
 import numpy as _np
 
 __all__ = [
-    "DigilapError", "version", "Shape", "Volume", "Surface", "Mesh", "Normals", "Measures",
-    "Operator", "eigenpairs",
+    "DigilapError", "version", "Shape", "Image", "Volume", "Surface", "Mesh", "Normals",
+    "Measures", "Operator", "eigenpairs",
 ]
 
 _STATUS = {
@@ -58,6 +58,12 @@ class _OperatorParams(_c.Structure):
                 ("mixed_voronoi", _c.c_int)]
 
 
+class _Selection(_c.Structure):
+    _fields_ = [("kind", _c.c_int), ("lo", _c.c_double), ("hi", _c.c_double),
+                ("lo_closed", _c.c_int), ("hi_closed", _c.c_int),
+                ("labels", _c.POINTER(_c.c_int64)), ("label_count", _c.c_size_t)]
+
+
 def _sig(name, *args):
     f = getattr(_lib, name)
     f.argtypes = list(args)
@@ -74,6 +80,14 @@ _F = {
                              _c.c_size_t, _c.c_size_t, _c.c_size_t, _c.c_double, _c.POINTER(_P)),
     "volume_read_vol": _sig("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
     "volume_info": _sig("digilap_volume_info", _P, _SZ, _SZ),
+    "image_read": _sig("digilap_image_read", _c.c_char_p, _c.c_int, _c.POINTER(_P)),
+    "image_from_buffer": _sig("digilap_image_from_buffer", _c.c_int, _c.c_void_p, _c.c_size_t,
+                              _SZ, _D, _D, _D, _c.POINTER(_P)),
+    "image_info": _sig("digilap_image_info", _P, _SZ, _c.POINTER(_c.c_int), _D, _D, _D),
+    "image_range": _sig("digilap_image_range", _P, _D, _D, _SZ),
+    "selection_default": _sig("digilap_selection_default", _c.POINTER(_Selection)),
+    "volume_from_image": _sig("digilap_volume_from_image", _P, _c.POINTER(_Selection),
+                              _c.POINTER(_P), _SZ),
     "surface_extract": _sig("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
     "surface_size": _sig("digilap_surface_size", _P, _SZ),
     "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
@@ -111,8 +125,8 @@ _F = {
     "eigenpairs_vector": _sig("digilap_eigenpairs_vector", _P, _c.c_size_t, _D, _c.c_size_t),
 }
 _FREE = {}
-for _name in ["shape", "volume", "surface", "mesh", "normals", "measures", "operator",
-              "eigenpairs"]:
+for _name in ["shape", "image", "volume", "surface", "mesh", "normals", "measures",
+              "operator", "eigenpairs"]:
     _f = getattr(_lib, f"digilap_{_name}_free")
     _f.argtypes = [_P]
     _f.restype = None
@@ -171,6 +185,61 @@ class Shape(_Handle):
         super().__init__(_new(_F["shape_from_spec"], spec.encode()))
 
 
+# These tables mirror include/digilap.h; tests/abi.rs fails when they differ.
+_DTYPES = {"u8": 0, "i8": 1, "u16": 2, "i16": 3, "u32": 4, "i32": 5, "f32": 6, "f64": 7}
+_SELECTIONS = {"nonzero": 0, "threshold": 1, "labels": 2}
+_NUMPY_DTYPES = {"u8": _np.uint8, "i8": _np.int8, "u16": _np.uint16, "i16": _np.int16,
+                 "u32": _np.uint32, "i32": _np.int32, "f32": _np.float32, "f64": _np.float64}
+
+
+class Image(_Handle):
+    """A scalar image: typed voxels with spacing, origin and direction (as the file says)."""
+
+    _kind = "image"
+
+    @classmethod
+    def read(cls, path, apply_scaling=False):
+        """Reads ``.vol``, ``.nii``/``.nii.gz``/``.hdr``/``.img``, ``.nrrd``/``.nhdr`` or
+        ``.mha``/``.mhd``; ``apply_scaling`` applies NIfTI's slope and intercept."""
+        return cls(_new(_F["image_read"], str(path).encode(), int(bool(apply_scaling))))
+
+    @classmethod
+    def from_array(cls, array, spacing=None, origin=None, direction=None):
+        """An image from a 3-D array indexed ``array[x, y, z]`` of a supported type (uint8 …
+        float64); ``direction`` is 3 × 3, column ``c`` the direction of index axis ``c``."""
+        a = _np.asarray(array)
+        if a.ndim != 3:
+            raise DigilapError(1, "array must be 3-dimensional, indexed [x, y, z]")
+        name = next((k for k, t in _NUMPY_DTYPES.items() if a.dtype == t), None)
+        if name is None:
+            raise DigilapError(1, f"unsupported dtype {a.dtype}")
+        flat = _np.ascontiguousarray(a.transpose(2, 1, 0)).ravel()
+        dims = (_c.c_size_t * 3)(*a.shape)
+        # The arrays stay alive (in `keep`) until the call has copied them.
+        keep = [None if v is None else _vector(v, n)
+                for v, n in ((spacing, 3), (origin, 3), (direction, 9))]
+        ptrs = [None if k is None else _dptr(k) for k in keep]
+        return cls(_new(_F["image_from_buffer"], _DTYPES[name], flat.ctypes.data, flat.size,
+                        dims, *ptrs))
+
+    def info(self):
+        """``dict(dims, dtype, spacing, origin, direction)`` (direction 3 × 3)."""
+        dims = (_c.c_size_t * 3)()
+        dtype = _c.c_int()
+        spacing, origin, direction = _np.empty(3), _np.empty(3), _np.empty(9)
+        _check(_F["image_info"](self.handle, dims, _c.byref(dtype), _dptr(spacing),
+                                _dptr(origin), _dptr(direction)))
+        name = {v: k for k, v in _DTYPES.items()}[dtype.value]
+        return {"dims": tuple(dims), "dtype": name, "spacing": spacing, "origin": origin,
+                "direction": direction.reshape(3, 3)}
+
+    def range(self):
+        """``(min, max, nan_count)`` over the voxels."""
+        lo, hi, nan = _c.c_double(), _c.c_double(), _c.c_size_t()
+        _check(_F["image_range"](self.handle, _c.byref(lo), _c.byref(hi), _c.byref(nan)))
+        return lo.value, hi.value, nan.value
+
+
 class Volume(_Handle):
     """A binary volume with its grid step."""
 
@@ -193,6 +262,32 @@ class Volume(_Handle):
         flat = _np.ascontiguousarray((m != 0).astype(_np.uint8).transpose(2, 1, 0)).ravel()
         ptr = flat.ctypes.data_as(_c.POINTER(_c.c_uint8))
         return cls(_new(_F["volume_from_mask"], ptr, flat.size, nx, ny, nz, float(h)))
+
+    @classmethod
+    def from_image(cls, image, threshold=None, labels=None):
+        """The voxels of ``image`` that a selection keeps: ``threshold=(lo, hi)`` is DGtal's
+        ``]lo, hi]`` (``None`` for an open side), ``labels=[...]`` a label set, neither:
+        non-zero. Returns ``(volume, selected_count)``."""
+        sel = _Selection()
+        _check(_F["selection_default"](_c.byref(sel)))
+        keep = None
+        if threshold is not None and labels is not None:
+            raise DigilapError(1, "give threshold or labels, not both")
+        if threshold is not None:
+            lo, hi = threshold
+            sel.kind = _SELECTIONS["threshold"]
+            sel.lo = float("-inf") if lo is None else float(lo)
+            sel.hi = float("inf") if hi is None else float(hi)
+        elif labels is not None:
+            keep = _np.ascontiguousarray(labels, dtype=_np.int64)
+            sel.kind = _SELECTIONS["labels"]
+            sel.labels = keep.ctypes.data_as(_c.POINTER(_c.c_int64))
+            sel.label_count = keep.size
+        selected = _c.c_size_t()
+        out = _P()
+        _check(_F["volume_from_image"](image.handle, _c.byref(sel), _c.byref(out),
+                                       _c.byref(selected)))
+        return cls(out), selected.value
 
     @classmethod
     def read_vol(cls, path):

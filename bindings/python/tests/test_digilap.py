@@ -102,3 +102,27 @@ def test_errors_carry_the_status():
     with pytest.raises(digilap.DigilapError) as e:
         digilap.Volume.read_vol("/nonexistent.vol")
     assert e.value.name == "IO_ERROR"
+
+
+def test_images_and_selections():
+    # A ramp indexed [x, y, z]; DGtal's ]10, 20] keeps 10 voxels, labels {3, 5} two.
+    ramp = np.arange(24, dtype=np.uint16).reshape((2, 3, 4)).transpose(2, 1, 0)
+    image = digilap.Image.from_array(ramp, spacing=(0.5, 0.5, 0.5), origin=(1, 0, -0.5))
+    info = image.info()
+    assert info["dims"] == (4, 3, 2) and info["dtype"] == "u16"
+    assert (info["origin"] == [1, 0, -0.5]).all() and (info["direction"] == np.eye(3)).all()
+    assert image.range() == (0.0, 23.0, 0)
+    volume, selected = digilap.Volume.from_image(image, threshold=(10, 20))
+    assert selected == 10 and volume.info()[1] == 10
+    assert digilap.Volume.from_image(image, labels=[3, 5])[1] == 2
+    assert digilap.Volume.from_image(image, threshold=(None, 0))[1] == 1  # ]-inf, 0]
+    anisotropic = digilap.Image.from_array(ramp, spacing=(0.5, 0.5, 1.0))
+    assert (anisotropic.info()["spacing"] == [0.5, 0.5, 1.0]).all()
+    with pytest.raises(digilap.DigilapError) as e:
+        digilap.Volume.from_image(anisotropic)
+    assert e.value.name == "INVALID_ARGUMENT" and "anisotropic" in str(e.value)
+    # A NIfTI label map written by nibabel: label 2 has 257 voxels.
+    labels = digilap.Image.read(DATA / "images" / "spheres-u8.nii.gz")
+    assert labels.info()["dims"] == (24, 24, 24)
+    surface = digilap.Surface(digilap.Volume.from_image(labels, labels=[2])[0])
+    assert surface.size == 294
