@@ -76,6 +76,105 @@ private:
     detail::Owned<digilap_shape, digilap_shape_free> handle_;
 };
 
+/// Which voxels of an image are inside: non-zero (the default), a threshold interval (DGtal's
+/// ]lo, hi] by default) or a set of labels. NaN voxels are never inside.
+class Selection {
+public:
+    /// Non-zero voxels are inside.
+    Selection() { detail::check(digilap_selection_default(&c_)); }
+    /// lo < v ≤ hi by default (±infinity for one side); the ends' closedness as given.
+    static Selection threshold(double lo, double hi, bool lo_closed = false, bool hi_closed = true) {
+        Selection s;
+        s.c_.kind = DIGILAP_SELECT_THRESHOLD;
+        s.c_.lo = lo;
+        s.c_.hi = hi;
+        s.c_.lo_closed = lo_closed ? 1 : 0;
+        s.c_.hi_closed = hi_closed ? 1 : 0;
+        return s;
+    }
+    /// Voxels whose value is one of `labels`.
+    static Selection labels(std::vector<std::int64_t> labels) {
+        Selection s;
+        s.c_.kind = DIGILAP_SELECT_LABELS;
+        s.labels_ = std::move(labels);
+        return s;
+    }
+    /// The C rule (valid while this object lives).
+    const digilap_selection *get() const noexcept {
+        c_.labels = labels_.empty() ? nullptr : labels_.data();
+        c_.label_count = labels_.size();
+        return &c_;
+    }
+
+private:
+    mutable digilap_selection c_{};
+    std::vector<std::int64_t> labels_;
+};
+
+/// A scalar image: typed voxels with spacing, origin and direction (row-major, column c the
+/// direction of index axis c), as the file says.
+class Image {
+public:
+    /// Reads .vol, .nii/.nii.gz/.hdr/.img, .nrrd/.nhdr or .mha/.mhd (by extension).
+    static Image read(const std::string &path, bool apply_scaling = false) {
+        digilap_image *p = nullptr;
+        detail::check(digilap_image_read(path.c_str(), apply_scaling ? 1 : 0, &p));
+        return Image(p);
+    }
+    /// An image from `len` voxels of `dtype` at `data` (x fastest; copied).
+    static Image from_buffer(digilap_dtype dtype, const void *data, std::size_t len,
+                             std::array<std::size_t, 3> dims,
+                             std::array<double, 3> spacing = {1.0, 1.0, 1.0},
+                             std::array<double, 3> origin = {0.0, 0.0, 0.0},
+                             std::array<double, 9> direction = {1, 0, 0, 0, 1, 0, 0, 0, 1}) {
+        digilap_image *p = nullptr;
+        detail::check(digilap_image_from_buffer(dtype, data, len, dims.data(), spacing.data(),
+                                                origin.data(), direction.data(), &p));
+        return Image(p);
+    }
+    std::array<std::size_t, 3> dims() const {
+        std::array<std::size_t, 3> d{};
+        detail::check(digilap_image_info(get(), d.data(), nullptr, nullptr, nullptr, nullptr));
+        return d;
+    }
+    digilap_dtype dtype() const {
+        int t = 0;
+        detail::check(digilap_image_info(get(), nullptr, &t, nullptr, nullptr, nullptr));
+        return static_cast<digilap_dtype>(t);
+    }
+    std::array<double, 3> spacing() const {
+        std::array<double, 3> v{};
+        detail::check(digilap_image_info(get(), nullptr, nullptr, v.data(), nullptr, nullptr));
+        return v;
+    }
+    std::array<double, 3> origin() const {
+        std::array<double, 3> v{};
+        detail::check(digilap_image_info(get(), nullptr, nullptr, nullptr, v.data(), nullptr));
+        return v;
+    }
+    std::array<double, 9> direction() const {
+        std::array<double, 9> v{};
+        detail::check(digilap_image_info(get(), nullptr, nullptr, nullptr, nullptr, v.data()));
+        return v;
+    }
+    /// (min, max) of the non-NaN voxels.
+    std::array<double, 2> range() const {
+        std::array<double, 2> r{};
+        detail::check(digilap_image_range(get(), &r[0], &r[1], nullptr));
+        return r;
+    }
+    std::size_t nan_count() const {
+        std::size_t n = 0;
+        detail::check(digilap_image_range(get(), nullptr, nullptr, &n));
+        return n;
+    }
+    const digilap_image *get() const noexcept { return handle_.get(); }
+
+private:
+    explicit Image(digilap_image *p) : handle_(p) {}
+    detail::Owned<digilap_image, digilap_image_free> handle_;
+};
+
 /// A binary volume with its grid step.
 class Volume {
 public:
@@ -100,6 +199,14 @@ public:
                             std::size_t nz, double h) {
         digilap_volume *p = nullptr;
         detail::check(digilap_volume_from_mask(mask.data, mask.size, nx, ny, nz, h, &p));
+        return Volume(p);
+    }
+    /// The voxels of `image` that `selection` keeps (grid step = the image's spacing);
+    /// `*selected` receives their count. Anisotropic or rotated images throw for now.
+    static Volume from_image(const Image &image, const Selection &selection = Selection(),
+                             std::size_t *selected = nullptr) {
+        digilap_volume *p = nullptr;
+        detail::check(digilap_volume_from_image(image.get(), selection.get(), &p, selected));
         return Volume(p);
     }
     /// Reads a DGtal .vol file (grid step 1).

@@ -101,14 +101,13 @@ Frame image_frame(vtkImageData *image) {
     return f;
 }
 
-std::vector<std::uint8_t> inside_mask(vtkDataArray *values, double lower, double upper) {
+/// The first component of every tuple, as doubles (exact for every VTK scalar type digilap
+/// selects on).
+std::vector<double> scalar_values(vtkDataArray *values) {
     const vtkIdType count = values->GetNumberOfTuples();
-    std::vector<std::uint8_t> mask(static_cast<std::size_t>(count));
-    for (vtkIdType i = 0; i < count; ++i) {
-        const double v = values->GetComponent(i, 0);
-        mask[static_cast<std::size_t>(i)] = (v >= lower && v <= upper) ? 1 : 0;
-    }
-    return mask;
+    std::vector<double> out(static_cast<std::size_t>(count));
+    for (vtkIdType i = 0; i < count; ++i) out[static_cast<std::size_t>(i)] = values->GetComponent(i, 0);
+    return out;
 }
 
 vtkSmartPointer<vtkDoubleArray> point_array(const char *name, int components,
@@ -157,14 +156,20 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
         if (std::isnan(this->LowerThreshold) || std::isnan(this->UpperThreshold)) {
             throw FilterError("the thresholds must not be NaN");
         }
-        const std::vector<std::uint8_t> mask =
-            inside_mask(values, this->LowerThreshold, this->UpperThreshold);
         const std::size_t nx = static_cast<std::size_t>(dims[0]);
         const std::size_t ny = static_cast<std::size_t>(dims[1]);
         const std::size_t nz = static_cast<std::size_t>(dims[2]);
+        // The library's selection (one definition of "inside"): [Lower, Upper], both closed,
+        // NaN never inside; on the index lattice with step h (the frame maps it to the image).
+        const std::vector<double> scalars = scalar_values(values);
+        const auto grey = digilap::Image::from_buffer(DIGILAP_DTYPE_F64, scalars.data(),
+                                                      scalars.size(), {nx, ny, nz},
+                                                      {frame.h, frame.h, frame.h});
         this->UpdateProgress(0.05);
 
-        const auto volume = digilap::Volume::from_mask(mask, nx, ny, nz, frame.h);
+        const auto volume = digilap::Volume::from_image(
+            grey,
+            digilap::Selection::threshold(this->LowerThreshold, this->UpperThreshold, true, true));
         const digilap::Surface surface(volume, this->Adjacency == 0 ? DIGILAP_ADJACENCY_INTERIOR
                                                                     : DIGILAP_ADJACENCY_EXTERIOR);
         const std::size_t n = surface.size();

@@ -1,5 +1,6 @@
 // A bunny pipeline with the C++ wrapper: .vol → surface → II normals → heat operator (t = 3)
-// → diffusion, geodesic distance, eigenvalues; and the error a bad call throws.
+// → diffusion, geodesic distance, eigenvalues; the file as a grey-level image with a selection;
+// and the error a bad call throws.
 #include "digilap.hpp"
 
 #include <algorithm>
@@ -28,6 +29,19 @@ int main(int argc, char **argv) try {
     std::printf("%s: %zu surfels, %zu CG iterations, mass %.12f, farthest %.2f voxels, "
                 "λ1 = %.5f, residual %.1e\n",
                 path, n, iterations, mass, far, pairs.values()[1], pairs.residual_max());
+    // The same file as a grey-level image: ]0, 255] selects the non-zero voxels, the same surface.
+    const auto image = digilap::Image::read(path);
+    std::size_t selected = 0;
+    const digilap::Surface from_image(
+        digilap::Volume::from_image(image, digilap::Selection::threshold(0.0, 255.0), &selected));
+    if (from_image.size() != n || image.dtype() != DIGILAP_DTYPE_U8 || selected == 0) return 1;
+    // A caller's 16-bit buffer and a label selection.
+    const std::vector<std::uint16_t> ramp = {0, 1, 2, 3, 4, 5, 6, 7};
+    std::size_t kept = 0;
+    digilap::Volume::from_image(
+        digilap::Image::from_buffer(DIGILAP_DTYPE_U16, ramp.data(), ramp.size(), {2, 2, 2}),
+        digilap::Selection::labels({2, 7}), &kept);
+    if (kept != 2) return 1;
     try {
         heat.apply(std::vector<double>(n + 1, 0.0));
         return 1;  // a wrong length must throw
