@@ -912,4 +912,13 @@ fn nifti_label_maps_through_the_input_flag() {
     let out = digilap(&["surface", "--input", &ramp]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("anisotropic"));
+    // --format overrides the extension.
+    let dir = tempfile::tempdir().unwrap();
+    let renamed = dir.path().join("labels.data");
+    std::fs::copy(&nii, &renamed).unwrap();
+    let r = renamed.to_str().unwrap();
+    assert!(!digilap(&["info", r]).status.success());
+    let v = json(&["info", r, "--format", "nifti", "--json"]);
+    assert_eq!(v["format"], "nifti");
+    assert_eq!(v["non_zero"], info["non_zero"]);
 }

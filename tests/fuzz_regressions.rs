@@ -34,8 +34,18 @@ fn vol_reader_corpus() {
 }
 
 #[test]
-fn image_reader_corpus() {
-    replay("image_reader", bodies::image_reader);
+fn nifti_reader_corpus() {
+    replay("nifti_reader", bodies::nifti_reader);
+}
+
+#[test]
+fn nrrd_reader_corpus() {
+    replay("nrrd_reader", bodies::nrrd_reader);
+}
+
+#[test]
+fn metaimage_reader_corpus() {
+    replay("metaimage_reader", bodies::metaimage_reader);
 }
 
 #[test]

@@ -216,7 +216,7 @@ fn written_nifti_reads_back() {
 fn nrrd_and_metaimage_in_every_encoding_read_the_same_image() {
     let reference = read_nifti(data("ramp-i16.nii"), NiftiOptions::default()).unwrap();
     for file in [
-        "ramp-i16.mha",
+        "ramp-i16-raw.mha",
         "ramp-i16-zlib.mha",
         "ramp-i16-detached.mhd",
         "ramp-i16.nrrd",
@@ -230,9 +230,17 @@ fn nrrd_and_metaimage_in_every_encoding_read_the_same_image() {
         assert_eq!(image.data(), reference.data(), "{file}");
         check_ramp_geometry(&image, file, 0.0);
     }
-    let (_, f32) = Image::read(data("ramp-f32.mha")).unwrap();
-    assert_eq!(f32.scalar_type(), ScalarType::F32);
-    assert!((0..120).all(|n| f32.data().value(n) == ramp(n, false)));
+    // Every datatype, written by SimpleITK as MetaImage (zlib) and NRRD (raw), equals the
+    // NIfTI nibabel wrote.
+    for name in ["u8", "i8", "u16", "i16", "u32", "i32", "f32", "f64"] {
+        let nifti = read_nifti(data(&format!("ramp-{name}.nii")), NiftiOptions::default()).unwrap();
+        for ext in ["mha", "nrrd"] {
+            let file = format!("ramp-{name}.{ext}");
+            let (_, image) = Image::read(data(&file)).unwrap();
+            assert_eq!(image.data(), nifti.data(), "{file}");
+            check_ramp_geometry(&image, &file, 0.0);
+        }
+    }
 }
 
 #[test]
@@ -288,7 +296,7 @@ fn malformed_text_headers_are_errors() {
         let e = parse_nrrd(&bytes).unwrap_err().to_string();
         assert!(e.contains(needle), "{needle}: {e}");
     }
-    let mha = std::fs::read(data("ramp-i16.mha")).unwrap();
+    let mha = std::fs::read(data("ramp-i16-raw.mha")).unwrap();
     let cut = mha
         .windows(15)
         .position(|w| w == b"ElementDataFile")

@@ -15,6 +15,11 @@ const SMALL_SURFACE: usize = 2_000;
 /// `.vol` bytes: parse; a valid small volume is re-encoded in both versions and must read back
 /// equal, and its surface is extracted.
 pub fn vol_reader(data: &[u8]) {
+    if let Ok(image) = digilap::Image::parse_vol(data) {
+        if small(&image) {
+            select(&image);
+        }
+    }
     let Ok(volume) = Volume::parse_vol(data) else {
         return;
     };
@@ -37,43 +42,62 @@ pub fn vol_reader(data: &[u8]) {
     let _ = DigitalSurface::extract(volume, Adjacency::Interior);
 }
 
-/// Image bytes: as NIfTI (scaled and not), NRRD, MetaImage and a grey-level `.vol`; a valid small image is
-/// re-encoded as NIfTI and must read back equal, and a selection of it becomes a volume.
-pub fn image_reader(data: &[u8]) {
+/// NIfTI bytes (scaled and not): a valid small image is re-encoded and must read back with the
+/// same dims and type, and its non-zero selection becomes a volume of the same count.
+pub fn nifti_reader(data: &[u8]) {
     use digilap::image::{nifti_bytes, parse_nifti, NiftiOptions};
-    use digilap::{Image, Selection};
     for apply_scaling in [false, true] {
-        if let Ok(image) = parse_nifti(data, NiftiOptions { apply_scaling }) {
-            let d = image.dims();
-            if d[0] * d[1] * d[2] > 1 << 18 {
-                continue;
-            }
-            let _ = image.value_range();
-            let _ = image.labels(1 << 16);
+        let Ok(image) = parse_nifti(data, NiftiOptions { apply_scaling }) else {
+            continue;
+        };
+        if small(&image) {
             if let Ok(bytes) = nifti_bytes(&image) {
                 let again = parse_nifti(&bytes, NiftiOptions::default()).expect("own NIfTI");
                 assert_eq!(again.dims(), image.dims());
                 assert_eq!(again.scalar_type(), image.scalar_type());
             }
-            if let Ok((volume, report)) = image.to_volume(&Selection::NonZero) {
-                assert_eq!(volume.inside_count(), report.inside);
-            }
+            select(&image);
         }
     }
-    for image in [
-        digilap::image::parse_nrrd(data),
-        digilap::image::parse_metaimage(data),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        let _ = image.value_range();
-        let _ = image.count_selected(&Selection::Labels(vec![1]));
+}
+
+/// NRRD bytes (attached data).
+pub fn nrrd_reader(data: &[u8]) {
+    if let Ok(image) = digilap::image::parse_nrrd(data) {
+        if small(&image) {
+            select(&image);
+        }
     }
-    if let Ok(image) = Image::parse_vol(data) {
-        let d = image.dims();
-        if d[0] * d[1] * d[2] <= 1 << 18 {
-            let _ = image.to_volume(&Selection::dgtal(128.0, 255.0));
+}
+
+/// MetaImage bytes (`ElementDataFile = LOCAL`).
+pub fn metaimage_reader(data: &[u8]) {
+    if let Ok(image) = digilap::image::parse_metaimage(data) {
+        if small(&image) {
+            select(&image);
+        }
+    }
+}
+
+fn small(image: &digilap::Image) -> bool {
+    let d = image.dims();
+    d[0] * d[1] * d[2] <= 1 << 18
+}
+
+/// Range, labels and selections of a parsed image: a volume keeps exactly the count reported.
+fn select(image: &digilap::Image) {
+    use digilap::Selection;
+    let _ = image.value_range();
+    let _ = image.labels(1 << 16);
+    for s in [
+        Selection::NonZero,
+        Selection::dgtal(0.0, 100.0),
+        Selection::Labels(vec![1]),
+    ] {
+        let counted = image.count_selected(&s).expect("a valid selection");
+        if let Ok((volume, report)) = image.to_volume(&s) {
+            assert_eq!(volume.inside_count(), report.inside);
+            assert_eq!(report, counted);
         }
     }
 }

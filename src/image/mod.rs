@@ -536,13 +536,18 @@ impl Image {
                 path.display()
             ))
         })?;
-        let image = match format {
-            ImageFormat::Vol => Image::read_vol(path)?,
-            ImageFormat::Nifti => read_nifti(path, NiftiOptions::default())?,
-            ImageFormat::Nrrd => read_nrrd(path)?,
-            ImageFormat::MetaImage => read_metaimage(path)?,
-        };
-        Ok((format, image))
+        Ok((format, Image::read_as(path, format)?))
+    }
+
+    /// Reads an image file in the given format, whatever its extension.
+    pub fn read_as(path: impl AsRef<std::path::Path>, format: ImageFormat) -> Result<Image> {
+        let path = path.as_ref();
+        match format {
+            ImageFormat::Vol => Image::read_vol(path),
+            ImageFormat::Nifti => read_nifti(path, NiftiOptions::default()),
+            ImageFormat::Nrrd => read_nrrd(path),
+            ImageFormat::MetaImage => read_metaimage(path),
+        }
     }
 
     /// Reads a DGtal `.vol` file keeping its grey values (`u8`), unit spacing, origin from

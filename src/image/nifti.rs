@@ -47,6 +47,14 @@ fn is_gz(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
 }
 
+/// Whether the file starts with gzip's magic bytes (whatever its name).
+fn starts_gzipped(path: &Path) -> bool {
+    let mut magic = [0u8; 2];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut magic))
+        .is_ok_and(|()| magic == [0x1f, 0x8b])
+}
+
 /// Reads a NIfTI file: `.nii`, `.nii.gz`, or either file of a `.hdr`/`.img` pair.
 pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image> {
     let path = path.as_ref();
@@ -66,7 +74,7 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
     let open = |p: &Path| -> Result<Box<dyn Read>> {
         let f = std::fs::File::open(p).map_err(|e| Error::io(p.display(), e))?;
         let f = std::io::BufReader::new(f);
-        Ok(if is_gz(p) {
+        Ok(if is_gz(p) || starts_gzipped(p) {
             Box::new(MultiGzDecoder::new(f))
         } else {
             Box::new(f)
@@ -83,9 +91,10 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
         .ok_or_else(|| context(Error::TooLarge("voxel data size overflows".into())))?;
     let data = match (&data_path, header.pair) {
         (Some(p), _) => {
+            let cap = capacity(p);
             let mut r = open(p)?;
             skip(&mut r, header.vox_offset).map_err(|e| Error::io(p.display(), e))?;
-            read_exact_len(r, bytes).map_err(context)?
+            read_exact_len(r, bytes, cap).map_err(context)?
         }
         (None, true) => {
             return Err(context(Error::Parse(
@@ -104,7 +113,7 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
             let already = &head[..got];
             let mut stream = already.chain(reader);
             skip(&mut stream, header.vox_offset).map_err(|e| Error::io(&name, e))?;
-            read_exact_len(stream, bytes).map_err(context)?
+            read_exact_len(stream, bytes, capacity(&header_path)).map_err(context)?
         }
     };
     let mut values = ImageData::from_bytes(header.scalar, &data, header.big_endian)?;
@@ -114,6 +123,16 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
         values = scale(&values, header.scl_slope, header.scl_inter);
     }
     Image::new(header.dims, values, header.geometry).map_err(context)
+}
+
+/// What the file at `p` can hold once decompressed (its size, or the deflate bound when gzipped).
+fn capacity(p: &Path) -> u64 {
+    let size = std::fs::metadata(p).map_or(0, |m| m.len());
+    if is_gz(p) || starts_gzipped(p) {
+        inflated_bound(size)
+    } else {
+        size
+    }
 }
 
 /// `v·slope + inter` as `f32` (from 8/16-bit integers and `f32`) or `f64`.
@@ -145,6 +164,23 @@ fn read_up_to(r: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
     Ok(n)
 }
 
+/// Deflate expands at most ~1032:1: what a compressed stream of `n` bytes can hold.
+pub(crate) fn inflated_bound(n: u64) -> u64 {
+    n.saturating_mul(1032).saturating_add(1024)
+}
+
+/// An empty buffer with room for `min(len, cap)` bytes (`cap`: what the source can hold at
+/// most, so that an absurd header never reserves more than its file could fill), or
+/// `OutOfMemory`.
+pub(crate) fn reserved(len: u64, cap: u64) -> Result<Vec<u8>> {
+    let want = len.min(cap);
+    let want = usize::try_from(want).map_err(|_| Error::TooLarge(format!("{want} bytes")))?;
+    let mut out = Vec::new();
+    out.try_reserve_exact(want)
+        .map_err(|_| Error::OutOfMemory(want))?;
+    Ok(out)
+}
+
 fn skip(r: &mut dyn Read, count: u64) -> std::io::Result<()> {
     let skipped = std::io::copy(&mut r.take(count), &mut std::io::sink())?;
     if skipped < count {
@@ -156,9 +192,11 @@ fn skip(r: &mut dyn Read, count: u64) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Exactly `len` bytes from `r`; the buffer grows only with data actually present.
-fn read_exact_len(r: impl Read, len: u64) -> Result<Vec<u8>> {
-    let mut out = Vec::new();
+/// Exactly `len` bytes from `r`. The buffer is reserved up front, at most `cap` (what the file
+/// can hold), fallibly, so it is filled without regrowing; only data actually present is
+/// written.
+fn read_exact_len(r: impl Read, len: u64, cap: u64) -> Result<Vec<u8>> {
+    let mut out = reserved(len, cap)?;
     r.take(len)
         .read_to_end(&mut out)
         .map_err(|e| Error::Parse(format!("voxel data: {e}")))?;

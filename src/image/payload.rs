@@ -34,7 +34,8 @@ pub(crate) fn decode(
         .checked_mul(t.size() as u64)
         .ok_or_else(|| Error::TooLarge("voxel data size overflows".into()))?;
     let inflate = |reader: &mut dyn Read, what: &str| -> Result<Vec<u8>> {
-        let mut out = Vec::new();
+        let mut out =
+            super::nifti::reserved(len, super::nifti::inflated_bound(bytes.len() as u64))?;
         reader
             .take(len + 1)
             .read_to_end(&mut out)

@@ -88,11 +88,14 @@ def main():
         return img
 
     ramp_itk = itk(i16, SPACING, ORIGIN, ROTATION)
-    sitk.WriteImage(ramp_itk, OUT + "ramp-i16.mha", useCompression=False)
+    sitk.WriteImage(ramp_itk, OUT + "ramp-i16-raw.mha", useCompression=False)
     sitk.WriteImage(ramp_itk, OUT + "ramp-i16-zlib.mha", useCompression=True)
     sitk.WriteImage(ramp_itk, OUT + "ramp-i16-detached.mhd", useCompression=False)
-    sitk.WriteImage(itk(ramp("<f4"), SPACING, ORIGIN, ROTATION), OUT + "ramp-f32.mha")
-    sitk.WriteImage(ramp_itk, OUT + "ramp-i16.nrrd", useCompression=False)
+    for name, dtype in [("u8", "u1"), ("i8", "i1"), ("u16", "<u2"), ("i16", "<i2"),
+                        ("u32", "<u4"), ("i32", "<i4"), ("f32", "<f4"), ("f64", "<f8")]:
+        typed = itk(ramp(dtype), SPACING, ORIGIN, ROTATION)
+        sitk.WriteImage(typed, OUT + f"ramp-{name}.mha", useCompression=True)
+        sitk.WriteImage(typed, OUT + f"ramp-{name}.nrrd", useCompression=False)
     sitk.WriteImage(ramp_itk, OUT + "ramp-i16-gzip.nrrd", useCompression=True)
     spheres = itk(labels, [1.0] * 3, [-12.0] * 3, np.eye(3))
     sitk.WriteImage(spheres, OUT + "spheres-u8.mha", useCompression=True)

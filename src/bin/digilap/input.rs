@@ -76,9 +76,22 @@ impl From<Dtype> for ScalarType {
     }
 }
 
-/// How a headerless `.raw` file is laid out.
+/// An image format named on the command line (overrides the extension).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    Vol,
+    Nifti,
+    Nrrd,
+    Metaimage,
+    Raw,
+}
+
+/// How a headerless `.raw` file is laid out, and the format of an image file.
 #[derive(Args, Debug, Clone)]
 pub struct RawArgs {
+    /// Image format of --input or of `info`'s file (default: by extension)
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
     /// Dimensions of a .raw volume
     #[arg(long, value_name = "NX,NY,NZ", value_delimiter = ',')]
     pub dims: Option<Vec<usize>>,
@@ -119,26 +132,39 @@ impl SelectionArgs {
     }
 }
 
-/// Reads an image file by its extension (`digilap::image::ImageFormat`), or a headerless `.raw`
-/// file laid out by `raw`; returns the format's name and the image.
+impl RawArgs {
+    /// Reads `path` as a headerless `.raw` file laid out by these flags.
+    fn read_raw(&self, path: &Path) -> Result<Image> {
+        let d = self
+            .dims
+            .as_deref()
+            .filter(|d| d.len() == 3)
+            .ok_or_else(|| Error::InvalidArgument("a .raw file needs --dims NX,NY,NZ".into()))?;
+        Image::read_raw(path, [d[0], d[1], d[2]], self.dtype.into(), self.big_endian)
+    }
+}
+
+/// Reads an image file in the `--format` given, else by its extension (`.raw`: laid out by
+/// `raw`); returns the format's name and the image.
 pub fn read_image(path: &Path, raw: &RawArgs) -> Result<(&'static str, Image)> {
-    let is_raw = path
+    use digilap::image::ImageFormat;
+    let by_extension = path
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("raw"));
-    if !is_raw {
-        let (format, image) = Image::read(path)?;
-        return Ok((format.name(), image));
+    let format = match raw.format {
+        Some(FormatArg::Raw) => None,
+        Some(FormatArg::Vol) => Some(ImageFormat::Vol),
+        Some(FormatArg::Nifti) => Some(ImageFormat::Nifti),
+        Some(FormatArg::Nrrd) => Some(ImageFormat::Nrrd),
+        Some(FormatArg::Metaimage) => Some(ImageFormat::MetaImage),
+        None if by_extension => None,
+        None => return Image::read(path).map(|(f, image)| (f.name(), image)),
+    };
+    match format {
+        Some(f) => Ok((f.name(), Image::read_as(path, f)?)),
+        None => Ok(("raw", raw.read_raw(path)?)),
     }
-    let d = raw
-        .dims
-        .as_deref()
-        .filter(|d| d.len() == 3)
-        .ok_or_else(|| Error::InvalidArgument("a .raw file needs --dims NX,NY,NZ".into()))?;
-    Ok((
-        "raw",
-        Image::read_raw(path, [d[0], d[1], d[2]], raw.dtype.into(), raw.big_endian)?,
-    ))
 }
 
 /// A loaded input: the volume and, for implicit shapes, the shape itself.
@@ -211,16 +237,7 @@ impl InputArgs {
         let image = match (&self.source.input, &self.source.vol, &self.source.raw) {
             (Some(path), _, _) => read_image(path, &self.raw)?.1,
             (None, Some(path), _) => Image::read_vol(path)?,
-            (None, None, Some(path)) => {
-                let d = self
-                    .raw
-                    .dims
-                    .as_deref()
-                    .filter(|d| d.len() == 3)
-                    .ok_or_else(|| Error::InvalidArgument("--raw needs --dims NX,NY,NZ".into()))?;
-                let raw = &self.raw;
-                Image::read_raw(path, [d[0], d[1], d[2]], raw.dtype.into(), raw.big_endian)?
-            }
+            (None, None, Some(path)) => self.raw.read_raw(path)?,
             (None, None, None) => {
                 return Err(Error::InvalidArgument(
                     "give --shape, --input, --vol or --raw".into(),
