@@ -386,12 +386,26 @@ fn parse_header(h: &[u8]) -> Result<Header> {
     let affine: [[f64; 4]; 3] = if sform > 0 {
         [0, 1, 2].map(|r| [0, 1, 2, 3].map(|c| get(l.srow + (4 * r + c) * step)))
     } else if qform > 0 {
-        let (b, c, d) = (
+        let (mut b, mut c, mut d) = (
             get(l.quatern),
             get(l.quatern + step),
             get(l.quatern + 2 * step),
         );
-        let a = (1.0 - (b * b + c * c + d * d)).max(0.0).sqrt();
+        // As nifti1_io: a = √(1 − b² − c² − d²); when that is not positive (a 180° rotation, or
+        // b, c, d too large), (b, c, d) is normalised and a = 0, so R is always a rotation.
+        let q2 = b * b + c * c + d * d;
+        if !q2.is_finite() {
+            return Err(Error::Parse(format!("qform quaternion ({b}, {c}, {d})")));
+        }
+        let a = if 1.0 - q2 < 1e-7 {
+            let norm = q2.sqrt();
+            if norm > 0.0 {
+                (b, c, d) = (b / norm, c / norm, d / norm);
+            }
+            0.0
+        } else {
+            (1.0 - q2).sqrt()
+        };
         let r = [
             [
                 a * a + b * b - c * c - d * d,
@@ -475,6 +489,26 @@ pub fn nifti_bytes(image: &Image) -> Result<Vec<u8>> {
         )));
     }
     let g = image.geometry();
+    // The sform in float32 must still be a valid geometry (finite, positive spacing,
+    // orthonormal direction), or the file would not read back.
+    let affine: [[f64; 4]; 3] = [0, 1, 2].map(|r| {
+        let mut row = [0.0; 4];
+        for c in 0..3 {
+            row[c] = f64::from((g.direction[r][c] * g.spacing[c]) as f32);
+        }
+        row[3] = f64::from(g.origin[r] as f32);
+        row
+    });
+    if affine.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(Error::TooLarge(
+            "the geometry does not fit NIfTI-1's float32 header".into(),
+        ));
+    }
+    geometry_of(&affine).map_err(|e| {
+        Error::InvalidArgument(format!(
+            "the geometry does not survive NIfTI-1's float32 header: {e}"
+        ))
+    })?;
     let t = image.scalar_type();
     let mut h = vec![0u8; 352];
     let put_i16 = |h: &mut Vec<u8>, o: usize, v: i16| h[o..o + 2].copy_from_slice(&v.to_le_bytes());
