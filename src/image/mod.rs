@@ -22,7 +22,7 @@ pub use nifti::{nifti_bytes, parse_nifti, read_nifti, write_nifti, NiftiOptions}
 pub use nrrd::{parse_nrrd, read_nrrd};
 pub use selection::{Bound, Selection};
 
-use crate::error::{try_zeroed_bytes, Error, Result};
+use crate::error::{Error, Result};
 use crate::volume::{checked_voxel_count, Volume};
 
 /// The file formats [`Image::read`] recognises by extension.
@@ -187,6 +187,113 @@ trait Voxel: Copy + Send + Sync {
     fn to_f64(self) -> f64;
 }
 
+/// `count` zero values of a plain numeric type, from the allocator's zeroed pages (no memset:
+/// large blocks come zero-filled from the kernel), or `OutOfMemory` instead of an abort.
+fn zeroed_vec<T: Copy>(count: usize) -> Result<Vec<T>> {
+    let layout = std::alloc::Layout::array::<T>(count)
+        .map_err(|_| Error::TooLarge(format!("{count} voxels")))?;
+    if layout.size() == 0 {
+        return Ok(Vec::new());
+    }
+    // SAFETY: a non-zero-sized layout; the pointer, when not NULL, owns `count` zeroed `T`s
+    // (all-zero bytes are a valid value of the numeric types this is used with) with the
+    // layout `Vec` expects for that capacity.
+    unsafe {
+        let ptr = std::alloc::alloc_zeroed(layout).cast::<T>();
+        if ptr.is_null() {
+            return Err(Error::OutOfMemory(layout.size()));
+        }
+        Ok(Vec::from_raw_parts(ptr, count, count))
+    }
+}
+
+/// Voxels per parallel task of a selection.
+const SELECT_CHUNK: usize = 1 << 16;
+
+/// Counts (and, with `mask`, marks 1/0) the voxels `s` keeps. The rule is matched once, outside
+/// the loop: a threshold is two comparisons per voxel (NaN fails both), labels a lookup.
+fn select<T: Voxel>(v: &[T], s: &Selection, mask: Option<&mut [u8]>) -> SelectionReport {
+    use rayon::prelude::*;
+    let labels: Vec<f64> = match s {
+        Selection::Labels(l) => l.iter().map(|&x| x as f64).collect(),
+        _ => Vec::new(),
+    };
+    let bound = |b: &Bound, low: bool| match *b {
+        Bound::Unbounded => (
+            if low {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            },
+            true,
+        ),
+        Bound::Closed(x) => (x, true),
+        Bound::Open(x) => (x, false),
+    };
+    let ((lo, lo_in), (hi, hi_in)) = match s {
+        Selection::Threshold { lo, hi } => (bound(lo, true), bound(hi, false)),
+        _ => ((0.0, true), (0.0, true)),
+    };
+    let kind = match s {
+        Selection::NonZero => 0u8,
+        Selection::Threshold { .. } => 1,
+        Selection::Labels(_) => 2,
+    };
+    // One monomorphised loop per rule kind: the predicate is a plain comparison in the loop.
+    fn run<T: Voxel>(
+        chunk: &[T],
+        out: Option<&mut [u8]>,
+        inside: impl Fn(f64) -> bool,
+    ) -> SelectionReport {
+        let mut r = SelectionReport { inside: 0, nan: 0 };
+        match out {
+            Some(out) => {
+                for (m, x) in out.iter_mut().zip(chunk) {
+                    let x = x.to_f64();
+                    let keep = inside(x);
+                    r.nan += usize::from(x.is_nan());
+                    r.inside += usize::from(keep);
+                    *m = u8::from(keep);
+                }
+            }
+            None => {
+                for x in chunk {
+                    let x = x.to_f64();
+                    r.nan += usize::from(x.is_nan());
+                    r.inside += usize::from(inside(x));
+                }
+            }
+        }
+        r
+    }
+    let run = |chunk: &[T], out: Option<&mut [u8]>| -> SelectionReport {
+        match (kind, lo_in, hi_in) {
+            (0, _, _) => run(chunk, out, |x| x != 0.0 && !x.is_nan()),
+            (1, true, true) => run(chunk, out, |x| x >= lo && x <= hi),
+            (1, true, false) => run(chunk, out, |x| x >= lo && x < hi),
+            (1, false, true) => run(chunk, out, |x| x > lo && x <= hi),
+            (1, false, false) => run(chunk, out, |x| x > lo && x < hi),
+            _ => run(chunk, out, |x| labels.contains(&x)),
+        }
+    };
+    let add = |a: SelectionReport, b: SelectionReport| SelectionReport {
+        inside: a.inside + b.inside,
+        nan: a.nan + b.nan,
+    };
+    let zero = || SelectionReport { inside: 0, nan: 0 };
+    match mask {
+        Some(mask) => v
+            .par_chunks(SELECT_CHUNK)
+            .zip(mask.par_chunks_mut(SELECT_CHUNK))
+            .map(|(c, m)| run(c, Some(m)))
+            .reduce(zero, add),
+        None => v
+            .par_chunks(SELECT_CHUNK)
+            .map(|c| run(c, None))
+            .reduce(zero, add),
+    }
+}
+
 macro_rules! voxel {
     ($($t:ty),*) => {$(
         impl Voxel for $t {
@@ -198,6 +305,37 @@ macro_rules! voxel {
     )*};
 }
 voxel!(u8, i8, u16, i16, u32, i32, f32, f64);
+
+/// Byte order reversal of a voxel value (for files of the other endianness).
+trait SwapBytes: Sized {
+    fn byte_swapped(self) -> Self;
+}
+
+macro_rules! swap_int {
+    ($($t:ty),*) => {$(
+        impl SwapBytes for $t {
+            #[inline]
+            fn byte_swapped(self) -> Self {
+                self.swap_bytes()
+            }
+        }
+    )*};
+}
+swap_int!(u8, i8, u16, i16, u32, i32);
+
+impl SwapBytes for f32 {
+    #[inline]
+    fn byte_swapped(self) -> Self {
+        f32::from_bits(self.to_bits().swap_bytes())
+    }
+}
+
+impl SwapBytes for f64 {
+    #[inline]
+    fn byte_swapped(self) -> Self {
+        f64::from_bits(self.to_bits().swap_bytes())
+    }
+}
 
 impl ImageData {
     /// The scalar type.
@@ -227,6 +365,59 @@ impl ImageData {
     /// Voxel `i` as `f64` (exact for every type).
     pub fn value(&self, i: usize) -> f64 {
         with_voxels!(self, v => v[i].to_f64())
+    }
+
+    /// Reads exactly `count` voxels of type `t` from `r` in one pass, straight into the typed
+    /// buffer (byte-swapped in place when the file's endianness is not the machine's).
+    /// `available` bounds what the source can hold: more voxels than that are an error before
+    /// any allocation. A short stream is a parse error.
+    pub(crate) fn read_from(
+        mut r: impl std::io::Read,
+        t: ScalarType,
+        count: usize,
+        big_endian: bool,
+        available: u64,
+    ) -> Result<ImageData> {
+        let len = (count as u64)
+            .checked_mul(t.size() as u64)
+            .ok_or_else(|| Error::TooLarge("voxel data size overflows".into()))?;
+        if len > available {
+            return Err(Error::Parse(format!(
+                "truncated voxel data: {len} bytes needed, the file holds at most {available}"
+            )));
+        }
+        macro_rules! typed {
+            ($ty:ty, $variant:ident) => {{
+                let mut v: Vec<$ty> = zeroed_vec(count)?;
+                // SAFETY: a plain numeric slice viewed as its bytes (no padding; every bit
+                // pattern is a valid value of these types).
+                let bytes = unsafe {
+                    std::slice::from_raw_parts_mut(
+                        v.as_mut_ptr().cast::<u8>(),
+                        count * std::mem::size_of::<$ty>(),
+                    )
+                };
+                r.read_exact(bytes).map_err(|e| {
+                    Error::Parse(format!("truncated voxel data ({len} bytes expected): {e}"))
+                })?;
+                if big_endian != cfg!(target_endian = "big") {
+                    for x in v.iter_mut() {
+                        *x = <$ty>::byte_swapped(*x);
+                    }
+                }
+                ImageData::$variant(v)
+            }};
+        }
+        Ok(match t {
+            ScalarType::U8 => typed!(u8, U8),
+            ScalarType::I8 => typed!(i8, I8),
+            ScalarType::U16 => typed!(u16, U16),
+            ScalarType::I16 => typed!(i16, I16),
+            ScalarType::U32 => typed!(u32, U32),
+            ScalarType::I32 => typed!(i32, I32),
+            ScalarType::F32 => typed!(f32, F32),
+            ScalarType::F64 => typed!(f64, F64),
+        })
     }
 
     /// Decodes `bytes` (exactly `count·size` of them) of type `t`, little- or big-endian.
@@ -441,41 +632,22 @@ impl Image {
     }
 
     /// How many voxels `selection` keeps (and how many are NaN), without building a volume.
+    /// `O(N)`, parallel.
     pub fn count_selected(&self, selection: &Selection) -> Result<SelectionReport> {
         selection.check()?;
-        fn count<T: Voxel>(v: &[T], s: &Selection) -> SelectionReport {
-            let mut report = SelectionReport { inside: 0, nan: 0 };
-            for x in v {
-                let x = x.to_f64();
-                report.nan += usize::from(x.is_nan());
-                report.inside += usize::from(s.contains(x));
-            }
-            report
-        }
-        Ok(with_voxels!(&self.data, v => count(v, selection)))
+        Ok(with_voxels!(&self.data, v => select(v, selection, None)))
     }
 
     /// The binary volume of the voxels `selection` keeps, on the index lattice with grid step
     /// `h = spacing` and lattice origin `origin / spacing`. Refuses (with the reason) images the
     /// pipeline cannot compute with yet: anisotropic spacing, a direction other than the
-    /// identity, an origin off the voxel lattice. `O(N)`.
+    /// identity, an origin off the voxel lattice. `O(N)`, parallel.
     pub fn to_volume(&self, selection: &Selection) -> Result<(Volume, SelectionReport)> {
         selection.check()?;
         let (h, origin) = self.lattice()?;
-        let n = self.data.len();
-        let mut mask = try_zeroed_bytes(n)?;
-        let mut report = SelectionReport { inside: 0, nan: 0 };
-        fn fill<T: Voxel>(v: &[T], s: &Selection, mask: &mut [u8], r: &mut SelectionReport) {
-            for (m, x) in mask.iter_mut().zip(v) {
-                let x = x.to_f64();
-                r.nan += usize::from(x.is_nan());
-                let inside = s.contains(x);
-                r.inside += usize::from(inside);
-                *m = u8::from(inside);
-            }
-        }
-        with_voxels!(&self.data, v => fill(v, selection, &mut mask, &mut report));
-        Ok((Volume::from_bytes(self.dims, origin, h, mask)?, report))
+        let mut mask: Vec<u8> = zeroed_vec(self.data.len())?;
+        let report = with_voxels!(&self.data, v => select(v, selection, Some(&mut mask)));
+        Ok((Volume::from_binary(self.dims, origin, h, mask)?, report))
     }
 
     /// The grid step and integer lattice origin of an isotropic, axis-aligned image whose origin

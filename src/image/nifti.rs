@@ -86,15 +86,12 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
     let got = read_up_to(&mut reader, &mut head).map_err(|e| Error::io(&name, e))?;
     let header = parse_header(&head[..got]).map_err(context)?;
     let size = checked_voxel_count(header.dims.map(|d| d as u64)).map_err(context)?;
-    let bytes = (size as u64)
-        .checked_mul(header.scalar.size() as u64)
-        .ok_or_else(|| context(Error::TooLarge("voxel data size overflows".into())))?;
     let data = match (&data_path, header.pair) {
         (Some(p), _) => {
             let cap = capacity(p);
             let mut r = open(p)?;
             skip(&mut r, header.vox_offset).map_err(|e| Error::io(p.display(), e))?;
-            read_exact_len(r, bytes, cap).map_err(context)?
+            ImageData::read_from(r, header.scalar, size, header.big_endian, cap).map_err(context)?
         }
         (None, true) => {
             return Err(context(Error::Parse(
@@ -113,11 +110,12 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
             let already = &head[..got];
             let mut stream = already.chain(reader);
             skip(&mut stream, header.vox_offset).map_err(|e| Error::io(&name, e))?;
-            read_exact_len(stream, bytes, capacity(&header_path)).map_err(context)?
+            let cap = capacity(&header_path).saturating_sub(header.vox_offset);
+            ImageData::read_from(stream, header.scalar, size, header.big_endian, cap)
+                .map_err(context)?
         }
     };
-    let mut values = ImageData::from_bytes(header.scalar, &data, header.big_endian)?;
-    drop(data);
+    let mut values = data;
     let identity = header.scl_slope == 0.0 || (header.scl_slope == 1.0 && header.scl_inter == 0.0);
     if options.apply_scaling && !identity {
         values = scale(&values, header.scl_slope, header.scl_inter);
@@ -169,18 +167,6 @@ pub(crate) fn inflated_bound(n: u64) -> u64 {
     n.saturating_mul(1032).saturating_add(1024)
 }
 
-/// An empty buffer with room for `min(len, cap)` bytes (`cap`: what the source can hold at
-/// most, so that an absurd header never reserves more than its file could fill), or
-/// `OutOfMemory`.
-pub(crate) fn reserved(len: u64, cap: u64) -> Result<Vec<u8>> {
-    let want = len.min(cap);
-    let want = usize::try_from(want).map_err(|_| Error::TooLarge(format!("{want} bytes")))?;
-    let mut out = Vec::new();
-    out.try_reserve_exact(want)
-        .map_err(|_| Error::OutOfMemory(want))?;
-    Ok(out)
-}
-
 fn skip(r: &mut dyn Read, count: u64) -> std::io::Result<()> {
     let skipped = std::io::copy(&mut r.take(count), &mut std::io::sink())?;
     if skipped < count {
@@ -190,23 +176,6 @@ fn skip(r: &mut dyn Read, count: u64) -> std::io::Result<()> {
         ));
     }
     Ok(())
-}
-
-/// Exactly `len` bytes from `r`. The buffer is reserved up front, at most `cap` (what the file
-/// can hold), fallibly, so it is filled without regrowing; only data actually present is
-/// written.
-fn read_exact_len(r: impl Read, len: u64, cap: u64) -> Result<Vec<u8>> {
-    let mut out = reserved(len, cap)?;
-    r.take(len)
-        .read_to_end(&mut out)
-        .map_err(|e| Error::Parse(format!("voxel data: {e}")))?;
-    if (out.len() as u64) < len {
-        return Err(Error::Parse(format!(
-            "truncated voxel data: {} bytes of {len}",
-            out.len()
-        )));
-    }
-    Ok(out)
 }
 
 fn parse_header(h: &[u8]) -> Result<Header> {

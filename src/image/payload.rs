@@ -30,44 +30,52 @@ pub(crate) fn decode(
     count: usize,
     big_endian: bool,
 ) -> Result<ImageData> {
-    let len = (count as u64)
-        .checked_mul(t.size() as u64)
-        .ok_or_else(|| Error::TooLarge("voxel data size overflows".into()))?;
-    let inflate = |reader: &mut dyn Read, what: &str| -> Result<Vec<u8>> {
-        let mut out =
-            super::nifti::reserved(len, super::nifti::inflated_bound(bytes.len() as u64))?;
-        reader
-            .take(len + 1)
-            .read_to_end(&mut out)
-            .map_err(|e| Error::Parse(format!("corrupt {what} data: {e}")))?;
-        if out.len() as u64 != len {
-            return Err(Error::Parse(format!(
-                "{what} data inflate to {} bytes, {len} expected",
-                out.len()
-            )));
-        }
-        Ok(out)
-    };
     match encoding {
-        Encoding::Raw => {
-            if (bytes.len() as u64) < len {
-                return Err(Error::Parse(format!(
-                    "truncated voxel data: {} bytes, {len} expected",
-                    bytes.len()
-                )));
-            }
-            ImageData::from_bytes(t, &bytes[..len as usize], big_endian)
-        }
-        Encoding::Gzip => {
-            let data = inflate(&mut flate2::read::MultiGzDecoder::new(bytes), "gzip")?;
-            ImageData::from_bytes(t, &data, big_endian)
-        }
-        Encoding::Zlib => {
-            let data = inflate(&mut flate2::read::ZlibDecoder::new(bytes), "zlib")?;
-            ImageData::from_bytes(t, &data, big_endian)
-        }
+        Encoding::Raw => ImageData::read_from(bytes, t, count, big_endian, bytes.len() as u64),
+        Encoding::Gzip => inflate(
+            flate2::read::MultiGzDecoder::new(bytes),
+            "gzip",
+            bytes.len(),
+            t,
+            count,
+            big_endian,
+        ),
+        Encoding::Zlib => inflate(
+            flate2::read::ZlibDecoder::new(bytes),
+            "zlib",
+            bytes.len(),
+            t,
+            count,
+            big_endian,
+        ),
         Encoding::Ascii => ascii(bytes, t, count),
     }
+}
+
+/// `count` voxels from a compressed stream of `compressed` bytes: exactly that many (a
+/// stream that holds more is an error too).
+fn inflate(
+    mut reader: impl Read,
+    what: &str,
+    compressed: usize,
+    t: ScalarType,
+    count: usize,
+    big_endian: bool,
+) -> Result<ImageData> {
+    let available = super::nifti::inflated_bound(compressed as u64);
+    let data = ImageData::read_from(&mut reader, t, count, big_endian, available)
+        .map_err(|e| Error::Parse(format!("{what} data: {e}")))?;
+    let mut extra = [0u8; 1];
+    if reader
+        .read(&mut extra)
+        .map_err(|e| Error::Parse(format!("corrupt {what} data: {e}")))?
+        > 0
+    {
+        return Err(Error::Parse(format!(
+            "{what} data inflate to more than the {count} voxels expected"
+        )));
+    }
+    Ok(data)
 }
 
 /// Whitespace-separated numbers, each in the range of `t` (integers exactly).

@@ -98,6 +98,31 @@ impl Volume {
         Ok(v)
     }
 
+    /// Takes ownership of a mask that is already 0/1 (no normalising pass).
+    pub(crate) fn from_binary(
+        dims: [usize; 3],
+        origin: [i64; 3],
+        h: f64,
+        data: Vec<u8>,
+    ) -> Result<Volume> {
+        let n = checked_voxel_count(dims.map(|d| d as u64))?;
+        check_origin(origin, dims)?;
+        let h = ensure_positive("grid step h", h)?;
+        if data.len() != n {
+            return Err(Error::InvalidArgument(format!(
+                "{} voxel bytes for dimensions {dims:?} ({n} needed)",
+                data.len()
+            )));
+        }
+        debug_assert!(data.iter().all(|&d| d <= 1));
+        Ok(Volume {
+            dims,
+            origin,
+            h,
+            data,
+        })
+    }
+
     /// Takes ownership of raw bytes, normalising non-zero to 1.
     pub(crate) fn from_bytes(
         dims: [usize; 3],
