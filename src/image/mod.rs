@@ -420,7 +420,8 @@ impl ImageData {
         })
     }
 
-    /// Decodes `bytes` (exactly `count·size` of them) of type `t`, little- or big-endian.
+    /// Decodes `bytes` (a whole number of voxels of type `t`), little- or big-endian, through
+    /// [`ImageData::read_from`].
     pub fn from_bytes(t: ScalarType, bytes: &[u8], big_endian: bool) -> Result<ImageData> {
         if !bytes.len().is_multiple_of(t.size()) {
             return Err(Error::Parse(format!(
@@ -429,35 +430,13 @@ impl ImageData {
                 t.name()
             )));
         }
-        macro_rules! decode {
-            ($ty:ty, $variant:ident) => {{
-                const N: usize = std::mem::size_of::<$ty>();
-                ImageData::$variant(
-                    bytes
-                        .chunks_exact(N)
-                        .map(|c| {
-                            let mut a = [0u8; N];
-                            a.copy_from_slice(c);
-                            if big_endian {
-                                <$ty>::from_be_bytes(a)
-                            } else {
-                                <$ty>::from_le_bytes(a)
-                            }
-                        })
-                        .collect(),
-                )
-            }};
-        }
-        Ok(match t {
-            ScalarType::U8 => ImageData::U8(bytes.to_vec()),
-            ScalarType::I8 => decode!(i8, I8),
-            ScalarType::U16 => decode!(u16, U16),
-            ScalarType::I16 => decode!(i16, I16),
-            ScalarType::U32 => decode!(u32, U32),
-            ScalarType::I32 => decode!(i32, I32),
-            ScalarType::F32 => decode!(f32, F32),
-            ScalarType::F64 => decode!(f64, F64),
-        })
+        ImageData::read_from(
+            bytes,
+            t,
+            bytes.len() / t.size(),
+            big_endian,
+            bytes.len() as u64,
+        )
     }
 }
 

@@ -115,11 +115,11 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
                 .map_err(context)?
         }
     };
-    let mut values = data;
-    let identity = header.scl_slope == 0.0 || (header.scl_slope == 1.0 && header.scl_inter == 0.0);
-    if options.apply_scaling && !identity {
-        values = scale(&values, header.scl_slope, header.scl_inter);
-    }
+    let values = if options.apply_scaling {
+        header.scaled(data)
+    } else {
+        data
+    };
     Image::new(header.dims, values, header.geometry).map_err(context)
 }
 
@@ -130,6 +130,19 @@ fn capacity(p: &Path) -> u64 {
         inflated_bound(size)
     } else {
         size
+    }
+}
+
+impl Header {
+    /// The voxels with `scl_slope`/`scl_inter` applied, unless the scaling is the identity
+    /// (slope 0 means "none" in NIfTI).
+    fn scaled(&self, values: ImageData) -> ImageData {
+        let (slope, inter) = (self.scl_slope, self.scl_inter);
+        if slope == 0.0 || (slope == 1.0 && inter == 0.0) {
+            values
+        } else {
+            scale(&values, slope, inter)
+        }
     }
 }
 
@@ -587,15 +600,16 @@ pub fn parse_nifti(bytes: &[u8], options: NiftiOptions) -> Result<Image> {
             (bytes.len() as u64).saturating_sub(start)
         )));
     };
-    let mut values = ImageData::from_bytes(
+    let data = ImageData::from_bytes(
         header.scalar,
         &bytes[start as usize..end as usize],
         header.big_endian,
     )?;
-    let identity = header.scl_slope == 0.0 || (header.scl_slope == 1.0 && header.scl_inter == 0.0);
-    if options.apply_scaling && !identity {
-        values = scale(&values, header.scl_slope, header.scl_inter);
-    }
+    let values = if options.apply_scaling {
+        header.scaled(data)
+    } else {
+        data
+    };
     Image::new(header.dims, values, header.geometry)
 }
 

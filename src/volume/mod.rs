@@ -130,24 +130,10 @@ impl Volume {
         h: f64,
         mut data: Vec<u8>,
     ) -> Result<Volume> {
-        let n = checked_voxel_count(dims.map(|d| d as u64))?;
-        check_origin(origin, dims)?;
-        let h = ensure_positive("grid step h", h)?;
-        if data.len() != n {
-            return Err(Error::InvalidArgument(format!(
-                "{} voxel bytes for dimensions {dims:?} ({n} needed)",
-                data.len()
-            )));
-        }
         for d in &mut data {
             *d = u8::from(*d != 0);
         }
-        Ok(Volume {
-            dims,
-            origin,
-            h,
-            data,
-        })
+        Volume::from_binary(dims, origin, h, data)
     }
 
     /// Extent `(nx, ny, nz)` in voxels.
