@@ -34,6 +34,16 @@ fn vol_reader_corpus() {
 }
 
 #[test]
+fn longvol_reader_corpus() {
+    replay("longvol_reader", bodies::longvol_reader);
+}
+
+#[test]
+fn pgm3d_reader_corpus() {
+    replay("pgm3d_reader", bodies::pgm3d_reader);
+}
+
+#[test]
 fn nifti_reader_corpus() {
     replay("nifti_reader", bodies::nifti_reader);
 }

@@ -270,6 +270,90 @@ fn the_same_label_map_in_every_format_gives_the_same_operator_bit_for_bit() {
 }
 
 #[test]
+fn dgtal_longvol_and_pgm3d_read_the_ramp() {
+    for (file, t, scale, origin) in [
+        ("ramp-u32.longvol", ScalarType::U32, 1.0, [1.0, 0.0, 0.0]),
+        (
+            "ramp-u32-zlib.longvol",
+            ScalarType::U32,
+            1.0,
+            [1.0, 0.0, 0.0],
+        ),
+        ("ramp-u8-ascii.pgm3d", ScalarType::U8, 1.0, [0.0; 3]),
+        ("ramp-u8.pgm3d", ScalarType::U8, 1.0, [0.0; 3]),
+        ("ramp-u16.pgm3d", ScalarType::U16, 500.0, [0.0; 3]),
+    ] {
+        let (_, image) = Image::read(data(file)).unwrap();
+        assert_eq!(image.dims(), [6, 5, 4], "{file}");
+        assert_eq!(image.scalar_type(), t, "{file}");
+        assert_eq!(image.geometry().origin, origin, "{file}");
+        assert_eq!(image.geometry().spacing, [1.0; 3], "{file}");
+        for n in 0..120 {
+            assert_eq!(
+                image.data().value(n),
+                scale * ramp(n, false),
+                "{file} voxel {n}"
+            );
+        }
+    }
+}
+
+/// DGtal read each file, kept `]lo, hi]` and wrote the result as `.vol`
+/// (`tests/images/make_dgtal_images.py`): digilap's reader and selection keep the same voxels.
+#[test]
+fn dgtal_thresholds_select_what_dgtal_selects() {
+    for (source, lo, hi) in [
+        ("ramp-u32.longvol", 50, 100),
+        ("ramp-u32-zlib.longvol", 16, 17),
+        ("ramp-u8-ascii.pgm3d", 0, 60),
+        ("ramp-u8.pgm3d", 29, 89),
+    ] {
+        let (_, image) = Image::read(data(source)).unwrap();
+        let (ours, report) = image
+            .to_volume(&Selection::dgtal(f64::from(lo), f64::from(hi)))
+            .unwrap();
+        let stem = source.replace('.', "-");
+        let theirs = Volume::read_vol(data(&format!("dgtal-select-{stem}-{lo}-{hi}.vol"))).unwrap();
+        assert_eq!(ours.dims(), theirs.dims(), "{source}");
+        assert_eq!(ours.origin(), theirs.origin(), "{source}");
+        assert_eq!(ours.data(), theirs.data(), "{source}");
+        let direct = (0..120)
+            .filter(|&n| ramp(n, false) > f64::from(lo) && ramp(n, false) <= f64::from(hi))
+            .count();
+        assert_eq!(report.inside, direct, "{source}");
+    }
+}
+
+/// The two spheres written by DGtal's own `.pgm3d` and `.vol` writers give the surface of the
+/// NIfTI label map's union (`.vol` keeps the origin: the same operator bit for bit).
+#[test]
+fn dgtal_written_spheres_match_the_label_map() {
+    let heat = |volume: Volume| {
+        let s = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+        let mu = SurfelMeasures::new(&s, &NormalField::trivial(&s)).unwrap();
+        let op = KernelOperator::heat(&s, &mu, 2.0, KernelEvaluation::DEFAULT).unwrap();
+        let u: Vec<f64> = s.centroids().iter().map(|p| p[0] - 2.0 * p[2]).collect();
+        (sorted_centroids(&s), apply_to_vec(&op, &u).unwrap())
+    };
+    let union = Selection::Labels(vec![1, 2]);
+    let (_, labels) = Image::read(data("spheres-u8.nii.gz")).unwrap();
+    let (reference, values) = heat(labels.to_volume(&union).unwrap().0);
+    let (_, vol) = Image::read(data("spheres-dgtal.vol")).unwrap();
+    let (centroids, vol_values) = heat(vol.to_volume(&Selection::NonZero).unwrap().0);
+    assert_eq!(centroids, reference);
+    assert!(values
+        .iter()
+        .zip(&vol_values)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    let (_, pgm) = Image::read(data("spheres-dgtal.pgm3d")).unwrap();
+    assert_eq!(pgm.dims(), [24; 3]);
+    let (centroids, _) = heat(pgm.to_volume(&Selection::dgtal(128.0, 255.0)).unwrap().0);
+    // `.pgm3d` has no origin: the same surface, 12 voxels up each axis.
+    let shifted: Vec<[i64; 3]> = reference.iter().map(|c| c.map(|x| x + 24)).collect();
+    assert_eq!(centroids, shifted);
+}
+
+#[test]
 fn malformed_text_headers_are_errors() {
     use digilap::image::{parse_metaimage, parse_nrrd};
     let nrrd = std::fs::read(data("ramp-i16.nrrd")).unwrap();

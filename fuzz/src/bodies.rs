@@ -61,6 +61,24 @@ pub fn nifti_reader(data: &[u8]) {
     }
 }
 
+/// DGtal `.longvol` bytes.
+pub fn longvol_reader(data: &[u8]) {
+    if let Ok(image) = digilap::Image::parse_longvol(data) {
+        if small(&image) {
+            select(&image);
+        }
+    }
+}
+
+/// DGtal `.pgm3d` bytes (ASCII and binary).
+pub fn pgm3d_reader(data: &[u8]) {
+    if let Ok(image) = digilap::Image::parse_pgm3d(data) {
+        if small(&image) {
+            select(&image);
+        }
+    }
+}
+
 /// NRRD bytes (attached data).
 pub fn nrrd_reader(data: &[u8]) {
     if let Ok(image) = digilap::image::parse_nrrd(data) {

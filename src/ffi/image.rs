@@ -87,7 +87,7 @@ pub extern "C" fn digilap_selection_default(selection: *mut digilap_selection) -
     })
 }
 
-/// Reads an image file by extension: `.vol`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
+/// Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
 /// `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
 /// float image). Malformed files are `DIGILAP_PARSE_ERROR` (the message names the file and
 /// the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.

@@ -11,6 +11,7 @@
 //! lattice point (`origin / spacing` integral), and refuses the others with a message saying so —
 //! never a silently wrong surface. Anisotropic and rotated geometry is the next step.
 
+mod dgtal;
 mod metaimage;
 mod nifti;
 mod nrrd;
@@ -30,6 +31,10 @@ use crate::volume::{checked_voxel_count, Volume};
 pub enum ImageFormat {
     /// DGtal `.vol` (grey values kept).
     Vol,
+    /// DGtal `.longvol` (64-bit words, stored as `u32`).
+    Longvol,
+    /// DGtal `.pgm3d` (3-D PGM, ASCII or binary, 8 or 16 bits).
+    Pgm3d,
     /// NIfTI-1/2: `.nii`, `.nii.gz`, `.hdr`/`.img` (optionally gzipped).
     Nifti,
     /// NRRD: `.nrrd`, `.nhdr`.
@@ -45,6 +50,10 @@ impl ImageFormat {
         let name = name.strip_suffix(".gz").unwrap_or(&name);
         if name.ends_with(".vol") {
             Some(ImageFormat::Vol)
+        } else if name.ends_with(".longvol") {
+            Some(ImageFormat::Longvol)
+        } else if name.ends_with(".pgm3d") {
+            Some(ImageFormat::Pgm3d)
         } else if [".nii", ".hdr", ".img"].iter().any(|e| name.ends_with(e)) {
             Some(ImageFormat::Nifti)
         } else if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
@@ -60,6 +69,8 @@ impl ImageFormat {
     pub fn name(self) -> &'static str {
         match self {
             ImageFormat::Vol => "vol",
+            ImageFormat::Longvol => "longvol",
+            ImageFormat::Pgm3d => "pgm3d",
             ImageFormat::Nifti => "nifti",
             ImageFormat::Nrrd => "nrrd",
             ImageFormat::MetaImage => "metaimage",
@@ -682,7 +693,7 @@ impl Image {
         let path = path.as_ref();
         let format = ImageFormat::of(path).ok_or_else(|| {
             Error::InvalidArgument(format!(
-                "{}: unknown image format (.vol, .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd; \
+                "{}: unknown image format (.vol, .longvol, .pgm3d, .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd; \
                  .raw with its layout)",
                 path.display()
             ))
@@ -695,6 +706,8 @@ impl Image {
         let path = path.as_ref();
         match format {
             ImageFormat::Vol => Image::read_vol(path),
+            ImageFormat::Longvol => Image::read_longvol(path),
+            ImageFormat::Pgm3d => Image::read_pgm3d(path),
             ImageFormat::Nifti => read_nifti(path, NiftiOptions::default()),
             ImageFormat::Nrrd => read_nrrd(path),
             ImageFormat::MetaImage => read_metaimage(path),

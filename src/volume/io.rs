@@ -27,97 +27,149 @@ pub enum VolVersion {
 
 struct VolHeader {
     dims: [u64; 3],
-    center: Option<[i64; 3]>,
+    /// Index of voxel 0.
+    origin: [i64; 3],
     version: VolVersion,
 }
 
-fn parse_header(bytes: &[u8]) -> Result<(VolHeader, usize)> {
-    let mut pos = 0;
-    let mut fields: Vec<(String, String)> = Vec::new();
-    loop {
-        let rest = &bytes[pos..];
-        let nl = rest
-            .iter()
-            .take(MAX_HEADER_BYTES.saturating_sub(pos) + 1)
-            .position(|&b| b == b'\n')
-            .ok_or_else(|| {
-                if pos + rest.len() <= MAX_HEADER_BYTES {
-                    Error::Parse("truncated .vol header (no line '.')".into())
-                } else {
-                    Error::Parse(format!(".vol header longer than {MAX_HEADER_BYTES} bytes"))
-                }
+/// The `Key: value` header shared by DGtal's `.vol` and `.longvol` files, ended by a line `.`.
+pub(crate) struct KeyValueHeader {
+    fields: Vec<(String, String)>,
+    /// `.vol` or `.longvol`, for messages.
+    format: &'static str,
+}
+
+impl KeyValueHeader {
+    /// Splits the header off `bytes`; returns it and the offset of the voxel data.
+    pub(crate) fn parse(bytes: &[u8], format: &'static str) -> Result<(KeyValueHeader, usize)> {
+        let mut pos = 0;
+        let mut fields: Vec<(String, String)> = Vec::new();
+        loop {
+            let rest = &bytes[pos..];
+            let nl = rest
+                .iter()
+                .take(MAX_HEADER_BYTES.saturating_sub(pos) + 1)
+                .position(|&b| b == b'\n')
+                .ok_or_else(|| {
+                    if pos + rest.len() <= MAX_HEADER_BYTES {
+                        Error::Parse(format!("truncated {format} header (no line '.')"))
+                    } else {
+                        Error::Parse(format!(
+                            "{format} header longer than {MAX_HEADER_BYTES} bytes"
+                        ))
+                    }
+                })?;
+            let line = std::str::from_utf8(&rest[..nl])
+                .map_err(|_| {
+                    Error::Parse(format!(
+                        "{format} header line {} is not text",
+                        fields.len() + 1
+                    ))
+                })?
+                .trim_end_matches('\r');
+            pos += nl + 1;
+            if line == "." {
+                break;
+            }
+            let (k, v) = line.split_once(':').ok_or_else(|| {
+                Error::Parse(format!(
+                    "invalid {format} header line {}: '{line}' (expected 'Key: value')",
+                    fields.len() + 1
+                ))
             })?;
-        let line = std::str::from_utf8(&rest[..nl])
-            .map_err(|_| {
-                Error::Parse(format!(".vol header line {} is not text", fields.len() + 1))
-            })?
-            .trim_end_matches('\r');
-        pos += nl + 1;
-        if line == "." {
-            break;
+            fields.push((k.trim().to_string(), v.trim().to_string()));
         }
-        let (k, v) = line.split_once(':').ok_or_else(|| {
-            Error::Parse(format!(
-                "invalid .vol header line {}: '{line}' (expected 'Key: value')",
-                fields.len() + 1
-            ))
-        })?;
-        fields.push((k.trim().to_string(), v.trim().to_string()));
+        Ok((KeyValueHeader { fields, format }, pos))
     }
-    let get = |key: &str| {
-        fields
+
+    /// The value of `key`, if present.
+    pub(crate) fn get(&self, key: &str) -> Option<&str> {
+        self.fields
             .iter()
             .find(|(k, _)| k == key)
             .map(|(_, v)| v.as_str())
-    };
-    let int = |key: &str| -> Result<Option<i64>> {
-        get(key)
+    }
+
+    /// The integer value of `key`, if present.
+    pub(crate) fn int(&self, key: &str) -> Result<Option<i64>> {
+        self.get(key)
             .map(|v| {
                 v.parse::<i64>().map_err(|_| {
-                    Error::Parse(format!(".vol header: {key} = '{v}' is not an integer"))
+                    Error::Parse(format!(
+                        "{} header: {key} = '{v}' is not an integer",
+                        self.format
+                    ))
                 })
             })
             .transpose()
-    };
-    let mut dims = [0u64; 3];
-    for (a, key) in ["X", "Y", "Z"].iter().enumerate() {
-        let d = int(key)?.ok_or_else(|| Error::Parse(format!(".vol header: missing {key}")))?;
-        if d <= 0 {
-            return Err(Error::Parse(format!(
-                ".vol header: {key} = {d} must be ≥ 1"
-            )));
-        }
-        dims[a] = d as u64;
     }
-    if let Some(vs) = int("Voxel-Size")? {
+
+    /// `X`, `Y`, `Z` (each ≥ 1, required).
+    pub(crate) fn dims(&self) -> Result<[u64; 3]> {
+        let mut dims = [0u64; 3];
+        for (a, key) in ["X", "Y", "Z"].iter().enumerate() {
+            let d = self
+                .int(key)?
+                .ok_or_else(|| Error::Parse(format!("{} header: missing {key}", self.format)))?;
+            if d <= 0 {
+                return Err(Error::Parse(format!(
+                    "{} header: {key} = {d} must be ≥ 1",
+                    self.format
+                )));
+            }
+            dims[a] = d as u64;
+        }
+        Ok(dims)
+    }
+
+    /// `Version` (2: raw, 3: zlib; required).
+    pub(crate) fn version(&self) -> Result<VolVersion> {
+        match self.get("Version") {
+            Some("2") => Ok(VolVersion::Raw2),
+            Some("3") => Ok(VolVersion::Zlib3),
+            Some(v) => Err(Error::Parse(format!(
+                "{} header: Version {v} is not supported (2 or 3)",
+                self.format
+            ))),
+            None => Err(Error::Parse(format!(
+                "{} header: missing Version",
+                self.format
+            ))),
+        }
+    }
+
+    /// The index of voxel 0: `Center − (dim − 1)/2` (integer division, as DGtal's readers)
+    /// when `Center-X` is present, else 0.
+    pub(crate) fn origin(&self, dims: [u64; 3]) -> Result<[i64; 3]> {
+        Ok(match self.int("Center-X")? {
+            None => [0; 3],
+            Some(cx) => {
+                let c = [
+                    cx,
+                    self.int("Center-Y")?.unwrap_or(0),
+                    self.int("Center-Z")?.unwrap_or(0),
+                ];
+                [0, 1, 2].map(|a| c[a].saturating_sub((dims[a] as i64 - 1) / 2))
+            }
+        })
+    }
+}
+
+fn parse_header(bytes: &[u8]) -> Result<(VolHeader, usize)> {
+    let (header, pos) = KeyValueHeader::parse(bytes, ".vol")?;
+    let dims = header.dims()?;
+    if let Some(vs) = header.int("Voxel-Size")? {
         if vs != 1 {
             return Err(Error::Parse(format!(
                 ".vol header: Voxel-Size {vs} is not supported (only 1 byte per voxel)"
             )));
         }
     }
-    let version = match get("Version") {
-        Some("2") => VolVersion::Raw2,
-        Some("3") => VolVersion::Zlib3,
-        Some(v) => {
-            return Err(Error::Parse(format!(
-                ".vol header: Version {v} is not supported (2 or 3)"
-            )))
-        }
-        None => return Err(Error::Parse(".vol header: missing Version".into())),
-    };
-    let center = match int("Center-X")? {
-        None => None,
-        Some(cx) => Some([
-            cx,
-            int("Center-Y")?.unwrap_or(0),
-            int("Center-Z")?.unwrap_or(0),
-        ]),
-    };
+    let version = header.version()?;
     Ok((
         VolHeader {
             dims,
-            center,
+            origin: header.origin(dims)?,
             version,
         },
         pos,
@@ -208,10 +260,7 @@ pub(crate) fn parse_vol_voxels(bytes: &[u8]) -> Result<([usize; 3], [i64; 3], Ve
     let (header, start) = parse_header(bytes)?;
     let n = checked_voxel_count(header.dims)?;
     let dims = header.dims.map(|d| d as usize);
-    let origin = match header.center {
-        None => [0; 3],
-        Some(c) => [0, 1, 2].map(|a| c[a] - (header.dims[a] as i64 - 1) / 2),
-    };
+    let origin = header.origin;
     let payload = &bytes[start..];
     let data = match header.version {
         VolVersion::Raw2 => {

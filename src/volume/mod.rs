@@ -7,7 +7,7 @@
 
 mod io;
 
-pub(crate) use io::parse_vol_voxels;
+pub(crate) use io::{parse_vol_voxels, KeyValueHeader};
 
 pub use io::{VolVersion, MAX_HEADER_BYTES};
 

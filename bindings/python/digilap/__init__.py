@@ -199,8 +199,8 @@ class Image(_Handle):
 
     @classmethod
     def read(cls, path, apply_scaling=False):
-        """Reads ``.vol``, ``.nii``/``.nii.gz``/``.hdr``/``.img``, ``.nrrd``/``.nhdr`` or
-        ``.mha``/``.mhd``; ``apply_scaling`` applies NIfTI's slope and intercept."""
+        """Reads ``.vol``, ``.longvol``, ``.pgm3d``, ``.nii``/``.nii.gz``/``.hdr``/``.img``,
+        ``.nrrd``/``.nhdr`` or ``.mha``/``.mhd``; ``apply_scaling`` applies NIfTI's slope and intercept."""
         return cls(_new(_F["image_read"], str(path).encode(), int(bool(apply_scaling))))
 
     @classmethod

@@ -126,3 +126,9 @@ def test_images_and_selections():
     assert labels.info()["dims"] == (24, 24, 24)
     surface = digilap.Surface(digilap.Volume.from_image(labels, labels=[2])[0])
     assert surface.size == 294
+    # DGtal's .longvol (64-bit words, kept as u32) and .pgm3d (16-bit binary).
+    longvol = digilap.Image.read(DATA / "images" / "ramp-u32-zlib.longvol")
+    assert longvol.info()["dtype"] == "u32" and (longvol.info()["origin"] == [1, 0, 0]).all()
+    assert digilap.Volume.from_image(longvol, threshold=(50, 100))[1] == 50
+    pgm = digilap.Image.read(DATA / "images" / "ramp-u16.pgm3d")
+    assert pgm.info()["dtype"] == "u16" and pgm.range() == (0.0, 59500.0, 0)

@@ -80,6 +80,8 @@ impl From<Dtype> for ScalarType {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum FormatArg {
     Vol,
+    Longvol,
+    Pgm3d,
     Nifti,
     Nrrd,
     Metaimage,
@@ -155,6 +157,8 @@ pub fn read_image(path: &Path, raw: &RawArgs) -> Result<(&'static str, Image)> {
     let format = match raw.format {
         Some(FormatArg::Raw) => None,
         Some(FormatArg::Vol) => Some(ImageFormat::Vol),
+        Some(FormatArg::Longvol) => Some(ImageFormat::Longvol),
+        Some(FormatArg::Pgm3d) => Some(ImageFormat::Pgm3d),
         Some(FormatArg::Nifti) => Some(ImageFormat::Nifti),
         Some(FormatArg::Nrrd) => Some(ImageFormat::Nrrd),
         Some(FormatArg::Metaimage) => Some(ImageFormat::MetaImage),
