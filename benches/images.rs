@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use digilap::image::{read_nifti, write_nifti, NiftiOptions};
-use digilap::{Image, ImageData, ImageGeometry, Selection};
+use digilap::{Grid, Image, ImageData, Selection};
 use std::io::Read;
 use std::time::Duration;
 
@@ -24,7 +24,7 @@ fn ct_like(n: usize) -> Image {
             }
         }
     }
-    Image::new([n; 3], ImageData::U16(v), ImageGeometry::default()).unwrap()
+    Image::new([n; 3], ImageData::U16(v), Grid::default()).unwrap()
 }
 
 fn nifti_gzip_512(c: &mut Criterion) {

@@ -247,13 +247,15 @@ digilap_status digilap_geodesic_distance(const digilap_operator *op,
 // `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels.
 digilap_status digilap_selection_default(digilap_selection *selection);
 
-// Reads an image file by extension: `.vol`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
+// Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
 // `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
 // float image). Malformed files are `DIGILAP_PARSE_ERROR` (the message names the file and
 // the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_image_read(const char *path, int apply_scaling, digilap_image **out);
+digilap_status digilap_image_read(const char *path,
+                                  int apply_scaling,
+                                  digilap_image **out);
 
 // An image from a caller's buffer of `len` voxels of type `dtype` (x fastest), `dims[3]`,
 // `spacing[3]` (NULL: 1), `origin[3]` (NULL: 0) and `direction[9]` (row-major, column `c` the
@@ -292,10 +294,9 @@ digilap_status digilap_image_range(const digilap_image *image,
                                    double *max,
                                    size_t *nan_count);
 
-// The binary volume of the voxels `selection` keeps (NULL: non-zero), grid step = the
-// spacing; `*selected` (may be NULL) receives the inside count. Images with anisotropic
-// spacing, a direction other than the identity or an origin off the voxel lattice are
-// `DIGILAP_INVALID_ARGUMENT` for now (the message says which), never a wrong surface.
+// The binary volume of the voxels `selection` keeps (NULL: non-zero), on the image's grid
+// (spacing, origin and direction: see `digilap_volume_grid`); `*selected` (may be NULL)
+// receives the inside count.
 // On failure `*out` and `*selected` are left untouched. The volume owns its voxels: the
 // image may be freed first.
 digilap_status digilap_volume_from_image(const digilap_image *image,
@@ -532,6 +533,30 @@ digilap_status digilap_volume_from_mask(const uint8_t *mask,
                                         size_t nz,
                                         double h,
                                         digilap_volume **out);
+
+// A volume from a mask of `nx·ny·nz` bytes (x fastest; non-zero = inside) on a physical grid:
+// voxel `(i, j, k)` sits at `origin + D·diag(spacing)·(i, j, k)` (length units), with
+// `spacing[3]` (NULL: 1), `origin[3]` (NULL: 0) and the orthonormal direction `D` as
+// `direction[9]` (row-major, column `c` the direction of index axis `c`; NULL: identity;
+// reflections allowed). Operators are computed with physical distances and do not depend on
+// the origin and direction; positions and normals are reported in the world.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_volume_from_mask_on_grid(const uint8_t *mask,
+                                                size_t len,
+                                                const size_t *dims,
+                                                const double *spacing,
+                                                const double *origin,
+                                                const double *direction,
+                                                digilap_volume **out);
+
+// The volume's grid: `spacing[3]`, `origin[3]` (the world position of lattice point 0) and
+// `direction[9]` (row-major). Any output may be NULL.
+// On failure the outputs are left untouched.
+digilap_status digilap_volume_grid(const digilap_volume *volume,
+                                   double *spacing,
+                                   double *origin,
+                                   double *direction);
 
 // Reads a DGtal `.vol` file (Version 2 or 3); the grid step is 1 (see
 // `digilap_volume_from_mask` for others).

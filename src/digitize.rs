@@ -1,4 +1,6 @@
-//! Gauss digitization of implicit shapes: the voxels `p` of a lattice box with `f(h·p) ≤ 0`.
+//! Gauss digitization of implicit shapes: the voxels `p` of a lattice box with `f(x(p)) ≤ 0`,
+//! `x(p) = h·p` on the usual isotropic grid, or the world position of `p` on any [`Grid`]
+//! (anisotropic spacing, origin, rotation: [`digitize_on`]).
 //!
 //! [`digitize`] is exact — it produces the same voxels as [`digitize_brute_force`] — but skips
 //! boxes of voxels on which the shape's interval enclosure of `f` is certainly negative (filled)
@@ -8,6 +10,7 @@
 //! Slabs of the box are processed in parallel.
 
 use crate::error::{ensure_positive, Error, Result};
+use crate::grid::Grid;
 use crate::shape::{Aabb, ImplicitShape};
 use crate::volume::Volume;
 use rayon::prelude::*;
@@ -31,10 +34,41 @@ impl LatticeBox {
     /// on every side. Fails on a non-finite box or a box too large for the lattice range.
     pub fn covering(bounds: Aabb, h: f64, pad: i64) -> Result<LatticeBox> {
         let h = ensure_positive("grid step h", h)?;
+        LatticeBox::covering_grid(bounds, &Grid::isotropic(h)?, pad)
+    }
+
+    /// The lattice points of `grid` whose world positions cover `bounds` (the lattice box of the
+    /// bounds' eight corners in the grid frame), padded by `pad` voxels on every side.
+    pub fn covering_grid(bounds: Aabb, grid: &Grid, pad: i64) -> Result<LatticeBox> {
+        let mut lo_f = [f64::INFINITY; 3];
+        let mut hi_f = [f64::NEG_INFINITY; 3];
+        if grid.is_canonical() {
+            for a in 0..3 {
+                lo_f[a] = bounds.min[a] / grid.spacing[a];
+                hi_f[a] = bounds.max[a] / grid.spacing[a];
+            }
+        } else {
+            for c in 0..8 {
+                let corner = [0, 1, 2].map(|a| {
+                    if c >> a & 1 == 0 {
+                        bounds.min[a]
+                    } else {
+                        bounds.max[a]
+                    }
+                });
+                let y = grid.world_to_frame(corner);
+                for a in 0..3 {
+                    let v = y[a] / grid.spacing[a];
+                    lo_f[a] = lo_f[a].min(v);
+                    hi_f[a] = hi_f[a].max(v);
+                }
+            }
+        }
+        let h = grid.h_max();
         let mut min = [0i64; 3];
         let mut max = [0i64; 3];
         for a in 0..3 {
-            let (lo, hi) = (bounds.min[a] / h, bounds.max[a] / h);
+            let (lo, hi) = (lo_f[a], hi_f[a]);
             if !(lo.is_finite() && hi.is_finite()) || lo > hi || lo.abs() > 1e15 || hi.abs() > 1e15
             {
                 return Err(Error::TooLarge(format!(
@@ -62,23 +96,30 @@ impl LatticeBox {
     }
 }
 
-/// Euclidean position `h·p` of lattice point `p`; both digitizers use exactly this expression.
+/// Euclidean position `h·p` of lattice point `p`.
 #[inline]
 pub fn lattice_point(h: f64, p: [i64; 3]) -> [f64; 3] {
     [h * p[0] as f64, h * p[1] as f64, h * p[2] as f64]
 }
 
+/// World position of lattice point `p` on `grid` (`h·p` on an isotropic canonical grid, the same
+/// bits as [`lattice_point`]); both digitizers use exactly this expression.
+#[inline]
+pub fn grid_point(grid: &Grid, p: [i64; 3]) -> [f64; 3] {
+    grid.frame_to_world(grid.lattice_to_frame(p.map(|v| v as f64)))
+}
+
 fn domain_volume<S: ImplicitShape + ?Sized>(
     shape: &S,
-    h: f64,
+    grid: &Grid,
     domain: Option<LatticeBox>,
 ) -> Result<Volume> {
-    let h = ensure_positive("grid step h", h)?;
+    grid.check()?;
     let domain = match domain {
         Some(d) => d,
-        None => LatticeBox::covering(shape.bounds(), h, 2)?,
+        None => LatticeBox::covering_grid(shape.bounds(), grid, 2)?,
     };
-    Volume::new(domain.dims()?, domain.min, h)
+    Volume::new(domain.dims()?, domain.min, grid.h_max())?.with_grid(*grid)
 }
 
 /// Gauss digitization of `shape` at grid step `h` in `domain` (default: the shape's bounds padded
@@ -88,7 +129,20 @@ pub fn digitize<S: ImplicitShape + ?Sized>(
     h: f64,
     domain: Option<LatticeBox>,
 ) -> Result<Volume> {
-    let mut vol = domain_volume(shape, h, domain)?;
+    let h = ensure_positive("grid step h", h)?;
+    digitize_on(shape, &Grid::isotropic(h)?, domain)
+}
+
+/// Gauss digitization of `shape` on `grid` in `domain` (default: the lattice box covering the
+/// shape's bounds, padded by 2 voxels): exactly the voxels with `shape.value(x(p)) ≤ 0`, `x(p)`
+/// the world position of lattice point `p` ([`grid_point`]). The volume carries `grid`.
+pub fn digitize_on<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    grid: &Grid,
+    domain: Option<LatticeBox>,
+) -> Result<Volume> {
+    let mut vol = domain_volume(shape, grid, domain)?;
+    let grid = *vol.grid();
     let [nx, ny, nz] = vol.dims();
     let origin = vol.origin();
     let slab_len = nx * ny * SLAB;
@@ -100,7 +154,7 @@ pub fn digitize<S: ImplicitShape + ?Sized>(
             let z1 = (z0 + SLAB).min(nz);
             let ctx = Fill {
                 shape,
-                h,
+                grid,
                 origin,
                 nx,
                 ny,
@@ -113,7 +167,7 @@ pub fn digitize<S: ImplicitShape + ?Sized>(
 
 struct Fill<'a, S: ?Sized> {
     shape: &'a S,
-    h: f64,
+    grid: Grid,
     origin: [i64; 3],
     nx: usize,
     ny: usize,
@@ -131,8 +185,24 @@ impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
         if count == 0 {
             return;
         }
-        let pmin = lattice_point(self.h, [0, 1, 2].map(|a| self.global(lo[a], a)));
-        let pmax = lattice_point(self.h, [0, 1, 2].map(|a| self.global(hi[a] - 1, a)));
+        let plo = [0, 1, 2].map(|a| self.global(lo[a], a));
+        let phi = [0, 1, 2].map(|a| self.global(hi[a] - 1, a));
+        let (pmin, pmax) = if self.grid.is_canonical() {
+            (grid_point(&self.grid, plo), grid_point(&self.grid, phi))
+        } else {
+            // The world box of the block's corners encloses the rotated block.
+            let mut pmin = [f64::INFINITY; 3];
+            let mut pmax = [f64::NEG_INFINITY; 3];
+            for c in 0..8 {
+                let corner = [0, 1, 2].map(|a| if c >> a & 1 == 0 { plo[a] } else { phi[a] });
+                let x = grid_point(&self.grid, corner);
+                for a in 0..3 {
+                    pmin[a] = pmin[a].min(x[a]);
+                    pmax[a] = pmax[a].max(x[a]);
+                }
+            }
+            (pmin, pmax)
+        };
         let range = self.shape.interval(pmin, pmax);
         if !range.is_undefined() {
             let margin = 1e-9 * (1.0 + range.magnitude());
@@ -176,7 +246,7 @@ impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
                 let r = self.row_offset(j, k);
                 for i in lo[0]..hi[0] {
                     let p = [self.global(i, 0), self.global(j, 1), self.global(k, 2)];
-                    slab[r + i] = u8::from(self.shape.value(lattice_point(self.h, p)) <= 0.0);
+                    slab[r + i] = u8::from(self.shape.value(grid_point(&self.grid, p)) <= 0.0);
                 }
             }
         }
@@ -238,7 +308,18 @@ pub fn digitize_brute_force<S: ImplicitShape + ?Sized>(
     h: f64,
     domain: Option<LatticeBox>,
 ) -> Result<Volume> {
-    let mut vol = domain_volume(shape, h, domain)?;
+    let h = ensure_positive("grid step h", h)?;
+    digitize_brute_force_on(shape, &Grid::isotropic(h)?, domain)
+}
+
+/// [`digitize_brute_force`] on any grid.
+pub fn digitize_brute_force_on<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    grid: &Grid,
+    domain: Option<LatticeBox>,
+) -> Result<Volume> {
+    let mut vol = domain_volume(shape, grid, domain)?;
+    let grid = *vol.grid();
     let [nx, ny, _] = vol.dims();
     let origin = vol.origin();
     vol.data_mut()
@@ -252,7 +333,7 @@ pub fn digitize_brute_force<S: ImplicitShape + ?Sized>(
                         origin[1] + j as i64,
                         origin[2] + k as i64,
                     ];
-                    layer[i + nx * j] = u8::from(shape.value(lattice_point(h, p)) <= 0.0);
+                    layer[i + nx * j] = u8::from(shape.value(grid_point(&grid, p)) <= 0.0);
                 }
             }
         });
@@ -291,6 +372,42 @@ mod tests {
             a,
             digitize_brute_force(goursat.as_ref(), 0.5, None).unwrap()
         );
+    }
+
+    #[test]
+    fn digitization_on_anisotropic_and_rotated_grids_equals_brute_force() {
+        let grids = [
+            Grid::with_spacing([0.05, 0.1, 0.15]).unwrap(),
+            Grid {
+                spacing: [0.1, 0.07, 0.12],
+                origin: [0.013, -0.02, 0.031],
+                direction: Grid::rotation_degrees(25.0, -40.0, 70.0),
+            },
+            Grid {
+                spacing: [0.1; 3],
+                origin: [0.0; 3],
+                direction: [[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]],
+            },
+        ];
+        for s in [
+            "ellipsoid:a=1,b=0.8,c=0.6",
+            "torus:R=1,r=0.4",
+            "cube:a=1,rx=10",
+        ] {
+            let shape = parse_shape(s).unwrap();
+            for grid in &grids {
+                let a = digitize_on(shape.as_ref(), grid, None).unwrap();
+                let b = digitize_brute_force_on(shape.as_ref(), grid, None).unwrap();
+                assert_eq!(a, b, "{s} on {grid:?}");
+                assert_eq!(a.grid(), grid);
+                // The box covers the shape: its boundary layers are outside.
+                let [nx, ny, nz] = a.dims();
+                for (i, j, k) in [(0, ny / 2, nz / 2), (nx - 1, ny / 2, nz / 2)] {
+                    assert!(!a.is_inside_local(i as i64, j as i64, k as i64));
+                }
+                assert!(a.inside_count() > 0);
+            }
+        }
     }
 
     #[test]

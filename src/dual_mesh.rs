@@ -6,8 +6,13 @@
 //! oriented outward, and triangulated **without adding vertices** by repeatedly cutting the ear
 //! whose new diagonal is shortest (ties: lowest position in the ring), skipping diagonals that
 //! would duplicate an existing edge (possible only next to a linel shared by four surfels). All
-//! centroids around a pointel lie on a sphere of radius `h/√2` around it, so no triangle is
-//! degenerate.
+//! centroids around a pointel lie on a sphere of radius `h/√2` around it (an ellipsoid on an
+//! anisotropic grid), so no triangle is degenerate.
+//!
+//! The triangulation is chosen in the grid frame (so that it does not depend on the grid's
+//! rotation: exact ties stay exact); the positions are then placed in the world, and on a
+//! reflecting grid (`det D < 0`) every polygon and triangle is listed in reverse, so that the
+//! mesh stays counter-clockwise seen from outside.
 //!
 //! Because the adjacency pairs the surfels at every linel, every dual edge lies in exactly two
 //! polygons with opposite orientations, and every vertex has exactly four incident polygons: the
@@ -42,7 +47,7 @@ impl DualMesh {
     /// Builds the dual mesh of `surface`. `O(N)`.
     pub fn from_surface(surface: &DigitalSurface) -> Result<DualMesh> {
         let n = surface.len();
-        let positions = surface.centroids();
+        let positions = surface.frame_centroids();
         let mut visited = vec![0u8; n]; // bit m: corner m of the surfel already in a ring
         let mut ring_offsets = vec![0u32];
         let mut ring_vertices: Vec<u32> = Vec::with_capacity(n);
@@ -53,8 +58,9 @@ impl DualMesh {
         // Diagonals between surfels sharing a linel: only these can recur in another ring (at the
         // linel's other end), where they would duplicate an edge.
         let mut shared_linel_diagonals: HashSet<(u32, u32)> = HashSet::new();
-        // Surfels sharing a linel have centroids at most h apart; longer diagonals need no check.
-        let near2 = 1.01 * surface.h() * surface.h();
+        // Surfels sharing a linel have centroids at most the largest spacing apart; longer
+        // diagonals need no check.
+        let near2 = 1.01 * surface.grid().h_max() * surface.grid().h_max();
         for start in 0..n {
             for m0 in 0..4 {
                 if visited[start] & (1 << m0) != 0 {
@@ -102,6 +108,20 @@ impl DualMesh {
                 ring_pointels.push(pointel);
             }
         }
+        let grid = surface.grid();
+        let positions = if grid.is_canonical() {
+            positions
+        } else {
+            positions.iter().map(|&y| grid.frame_to_world(y)).collect()
+        };
+        if grid.is_reflection() {
+            for t in &mut triangles {
+                t.swap(1, 2);
+            }
+            for r in 0..ring_pointels.len() {
+                ring_vertices[ring_offsets[r] as usize..ring_offsets[r + 1] as usize].reverse();
+            }
+        }
         Ok(DualMesh {
             positions,
             ring_offsets,
@@ -112,7 +132,7 @@ impl DualMesh {
         })
     }
 
-    /// Vertex positions (surfel centroids, Euclidean units), vertex `i` = surfel `i`.
+    /// Vertex positions (world surfel centroids, length units), vertex `i` = surfel `i`.
     pub fn positions(&self) -> &[[f64; 3]] {
         &self.positions
     }

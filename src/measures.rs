@@ -1,5 +1,6 @@
-//! Surfel measures `μ(s) = h²·|n(s)·n_trivial(s)|`: the area of surfel `s` projected onto the
-//! tangent plane of the estimated normal `n(s)`. Their sum estimates the surface area; it is
+//! Surfel measures `μ(s) = a(s)·|n(s)·n_trivial(s)|`: the area of surfel `s` projected onto the
+//! tangent plane of the estimated normal `n(s)`, with `a(s)` the face's physical area (`h²` on an
+//! isotropic grid, `s_y·s_z` for a face normal to x on an anisotropic one). Their sum estimates the surface area; it is
 //! multigrid convergent when the normals are (exact or II normals), and not for trivial normals
 //! (≈ 1.5× the area on a sphere).
 
@@ -14,7 +15,7 @@ pub struct SurfelMeasures {
 }
 
 impl SurfelMeasures {
-    /// `μ(s) = h²·|n(s)·n_trivial(s)|` for the given normals. `O(N)`.
+    /// `μ(s) = a(s)·|n(s)·n_trivial(s)|` for the given (world) normals. `O(N)`.
     pub fn new(surface: &DigitalSurface, normals: &NormalField) -> Result<SurfelMeasures> {
         if normals.len() != surface.len() {
             return Err(Error::InvalidArgument(format!(
@@ -23,12 +24,16 @@ impl SurfelMeasures {
                 surface.len()
             )));
         }
-        let h2 = surface.h() * surface.h();
+        let grid = surface.grid();
         let values = normals
             .as_slice()
             .iter()
             .enumerate()
-            .map(|(i, n)| h2 * n[surface.surfel(i).axis].abs())
+            .map(|(i, &n)| {
+                let axis = surface.surfel(i).axis;
+                // n·(D e_k) = (Dᵀ n)_k.
+                grid.face_area(axis) * grid.vector_to_frame(n)[axis].abs()
+            })
             .collect();
         Ok(SurfelMeasures { values })
     }

@@ -6,7 +6,8 @@
 //!
 //! **Geometry.** Surfel `s = (p, q)`, `q = p + n` with `n = ±e_k` the trivial (outward) normal,
 //! has Khalimsky coordinates `p + q + 1` (even along `k`, odd elsewhere) and centroid
-//! `h·(p + q)/2`. Its four edges (linels) are listed counter-clockwise around `n`, seen from
+//! `h·(p + q)/2` (on the volume's [`Grid`]: `diag(s)·(p + q)/2` in the grid frame, placed in the
+//! world by the grid's origin and direction). Its four edges (linels) are listed counter-clockwise around `n`, seen from
 //! outside: with `(e_i, e_j, e_k)` right-handed, the sides `+e_i, +e_j, −e_i, −e_j` for `n = +e_k`
 //! and `+e_i, −e_j, −e_i, +e_j` for `n = −e_k`. Corner `m` is the pointel shared by edges `m` and
 //! `m + 1`.
@@ -19,6 +20,7 @@
 //! adjacency joins them. Both relations are symmetric, so every linel pairs its surfels.
 
 use crate::error::{Error, Result};
+use crate::grid::Grid;
 use crate::volume::Volume;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -318,9 +320,14 @@ impl DigitalSurface {
         &self.volume
     }
 
-    /// Grid step `h`.
+    /// Grid step `h` (the largest spacing on an anisotropic grid).
     pub fn h(&self) -> f64 {
         self.volume.h()
+    }
+
+    /// The volume's grid (spacing, origin, direction).
+    pub fn grid(&self) -> &Grid {
+        self.volume.grid()
     }
 
     /// The adjacency used for [`neighbors`](Self::neighbors).
@@ -343,14 +350,21 @@ impl DigitalSurface {
         }
     }
 
-    /// Centroid `h·(p + q)/2` of surfel `id`, in Euclidean units.
-    pub fn centroid(&self, id: usize) -> [f64; 3] {
+    /// Centroid of surfel `id` in the grid frame: `diag(s)·(p + q)/2` (length units; `h·(p + q)/2`
+    /// on an isotropic grid). Operators are computed in this frame.
+    pub fn frame_centroid(&self, id: usize) -> [f64; 3] {
         let k = self.surfel(id).khalimsky();
-        let h = self.h();
-        k.map(|c| 0.5 * h * (c - 1) as f64)
+        let s = self.grid().spacing;
+        [0, 1, 2].map(|a| 0.5 * s[a] * (k[a] - 1) as f64)
     }
 
-    /// All centroids, in surfel order.
+    /// Centroid of surfel `id` in the world (length units): the grid frame's centroid placed by
+    /// the grid's origin and direction (the same numbers on a canonical grid).
+    pub fn centroid(&self, id: usize) -> [f64; 3] {
+        self.grid().frame_to_world(self.frame_centroid(id))
+    }
+
+    /// All world centroids, in surfel order.
     pub fn centroids(&self) -> Vec<[f64; 3]> {
         (0..self.len())
             .into_par_iter()
@@ -358,12 +372,26 @@ impl DigitalSurface {
             .collect()
     }
 
-    /// Trivial outward normal `q − p` of surfel `id` (a unit axis vector).
+    /// All grid-frame centroids, in surfel order.
+    pub fn frame_centroids(&self) -> Vec<[f64; 3]> {
+        (0..self.len())
+            .into_par_iter()
+            .map(|i| self.frame_centroid(i))
+            .collect()
+    }
+
+    /// Trivial outward normal of surfel `id` in the world: `D·(q − p)` (a unit vector, an axis
+    /// vector on an axis-aligned grid).
     pub fn trivial_normal(&self, id: usize) -> [f64; 3] {
+        self.grid().vector_to_world(self.frame_trivial_normal(id))
+    }
+
+    /// Trivial outward normal `q − p` of surfel `id` in the grid frame (a unit axis vector).
+    pub fn frame_trivial_normal(&self, id: usize) -> [f64; 3] {
         self.surfel(id).normal().map(|v| v as f64)
     }
 
-    /// All trivial normals, in surfel order.
+    /// All world trivial normals, in surfel order.
     pub fn trivial_normals(&self) -> Vec<[f64; 3]> {
         (0..self.len()).map(|i| self.trivial_normal(i)).collect()
     }

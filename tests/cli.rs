@@ -903,15 +903,33 @@ fn nifti_label_maps_through_the_input_flag() {
     assert_eq!(one["surfels"], shape["surfels"]);
     let both = json(&["surface", "--input", &nii, "--label", "1,2", "--json"]);
     assert_eq!(both["components"], 2);
-    // Anisotropic images are read and reported, and refused for surfaces with the reason.
+    // Anisotropic, rotated images are computed with their geometry: the 6 × 5 × 4 ramp without
+    // its zero voxel has the box's 148 faces, of total area 2·(3·3.75 + 3·5 + 3.75·5) (the dual
+    // mesh is smaller, its vertices being the face centres); --h replaces the spacing only.
     let ramp = format!("{}/data/images/ramp-u16.nii", env!("CARGO_MANIFEST_DIR"));
     assert_eq!(
         json(&["info", &ramp, "--json"])["spacing"],
         serde_json::json!([0.5, 0.75, 1.25])
     );
-    let out = digilap(&["surface", "--input", &ramp]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("anisotropic"));
+    let placed = json(&["surface", "--input", &ramp, "--json"]);
+    assert_eq!(placed["surfels"], 148);
+    assert_eq!(placed["spacing"], serde_json::json!([0.5, 0.75, 1.25]));
+    assert_eq!(placed["origin"], serde_json::json!([-10.0, 20.5, 3.0]));
+    assert_eq!(placed["direction"][1], -1.0);
+    let unit = json(&["surface", "--input", &ramp, "--h", "1", "--json"]);
+    assert_eq!(unit["spacing"], serde_json::json!([1.0, 1.0, 1.0]));
+    assert_eq!(unit["direction"], placed["direction"]);
+    let scaled = json(&[
+        "surface",
+        "--input",
+        &ramp,
+        "--h",
+        "0.5,0.75,1.25",
+        "--json",
+    ]);
+    assert_eq!(scaled["area"], placed["area"]);
+    let a = placed["area"].as_f64().unwrap();
+    assert!(a > 0.0 && a < 2.0 * (3.0 * 3.75 + 3.0 * 5.0 + 3.75 * 5.0));
     // --format overrides the extension.
     let dir = tempfile::tempdir().unwrap();
     let renamed = dir.path().join("labels.data");
@@ -921,4 +939,49 @@ fn nifti_label_maps_through_the_input_flag() {
     let v = json(&["info", r, "--format", "nifti", "--json"]);
     assert_eq!(v["format"], "nifti");
     assert_eq!(v["non_zero"], info["non_zero"]);
+}
+
+#[test]
+fn shapes_digitize_on_anisotropic_rotated_grids() {
+    let exact = json(&[
+        "normals",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.05,0.05,0.1",
+        "--rotate",
+        "10,-20,30",
+        "--estimator",
+        "exact",
+        "--json",
+    ]);
+    assert_eq!(exact["h"], 0.1);
+    assert!(
+        exact["area_error"].as_f64().unwrap().abs() < 0.01,
+        "{exact}"
+    );
+    let surface = json(&[
+        "surface",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.05,0.05,0.1",
+        "--rotate",
+        "0,0,90",
+        "--json",
+    ]);
+    assert_eq!(surface["spacing"], serde_json::json!([0.05, 0.05, 0.1]));
+    assert_eq!(surface["components"], 1);
+    for bad in [
+        &["surface", "--shape", "sphere", "--h", "0.1,0.2"][..],
+        &["surface", "--shape", "sphere", "--h", "0.1,-0.2,0.1"],
+        &["surface", "--shape", "sphere", "--rotate", "10,20"],
+        &["surface", "--vol", "data/cat10.vol", "--rotate", "10,20,30"],
+        &["convergence", "--rotate", "1,2,3", "--h", "0.2"],
+        &["convergence", "--h", "0.1,0.1,0.2"],
+    ] {
+        let out = digilap(bad);
+        assert!(!out.status.success(), "{bad:?}");
+        assert!(!out.stderr.is_empty(), "{bad:?}");
+    }
 }

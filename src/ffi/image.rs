@@ -3,10 +3,10 @@
 use super::enums::{digilap_dtype, digilap_selection_kind};
 use super::volume::digilap_volume;
 use super::{
-    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, release, write_out,
-    FfiError,
+    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, read_grid, release,
+    write_grid, write_out, FfiError,
 };
-use crate::image::{Bound, ImageData, ImageGeometry, NiftiOptions};
+use crate::image::{Bound, ImageData, NiftiOptions};
 use crate::{Image, ScalarType, Selection};
 use std::ffi::{c_char, c_int, c_void};
 
@@ -161,23 +161,7 @@ pub extern "C" fn digilap_image_from_buffer(
             ScalarType::F32 => copy!(f32, F32),
             ScalarType::F64 => copy!(f64, F64),
         };
-        let mut geometry = ImageGeometry::default();
-        if !spacing.is_null() {
-            let s = input_slice(spacing, 3, "spacing")?;
-            geometry.spacing = [s[0], s[1], s[2]];
-        }
-        if !origin.is_null() {
-            let o = input_slice(origin, 3, "origin")?;
-            geometry.origin = [o[0], o[1], o[2]];
-        }
-        if !direction.is_null() {
-            let m = input_slice(direction, 9, "direction")?;
-            for r in 0..3 {
-                for c in 0..3 {
-                    geometry.direction[r][c] = m[3 * r + c];
-                }
-            }
-        }
+        let geometry = read_grid(spacing, origin, direction)?;
         let inner = Image::new(d, voxels, geometry)?;
         emit(out, digilap_image { inner }, "out")
     })
@@ -204,7 +188,6 @@ pub extern "C" fn digilap_image_info(
 ) -> digilap_status {
     guard(|| {
         let i = &handle(image, "image")?.inner;
-        let g = i.geometry();
         if !dims.is_null() {
             output_slice(dims, 3, 3, "dims")?.copy_from_slice(&i.dims());
         }
@@ -215,17 +198,7 @@ pub extern "C" fn digilap_image_info(
                 "dtype",
             )?;
         }
-        if !spacing.is_null() {
-            output_slice(spacing, 3, 3, "spacing")?.copy_from_slice(&g.spacing);
-        }
-        if !origin.is_null() {
-            output_slice(origin, 3, 3, "origin")?.copy_from_slice(&g.origin);
-        }
-        if !direction.is_null() {
-            let flat: Vec<f64> = g.direction.iter().flatten().copied().collect();
-            output_slice(direction, 9, 9, "direction")?.copy_from_slice(&flat);
-        }
-        Ok(())
+        write_grid(i.geometry(), spacing, origin, direction)
     })
 }
 
@@ -254,10 +227,9 @@ pub extern "C" fn digilap_image_range(
     })
 }
 
-/// The binary volume of the voxels `selection` keeps (NULL: non-zero), grid step = the
-/// spacing; `*selected` (may be NULL) receives the inside count. Images with anisotropic
-/// spacing, a direction other than the identity or an origin off the voxel lattice are
-/// `DIGILAP_INVALID_ARGUMENT` for now (the message says which), never a wrong surface.
+/// The binary volume of the voxels `selection` keeps (NULL: non-zero), on the image's grid
+/// (spacing, origin and direction: see `digilap_volume_grid`); `*selected` (may be NULL)
+/// receives the inside count.
 /// On failure `*out` and `*selected` are left untouched. The volume owns its voxels: the
 /// image may be freed first.
 #[no_mangle]

@@ -308,3 +308,50 @@ pub(crate) fn release<T>(ptr: *mut T) {
         Ok(())
     });
 }
+
+/// A grid from optional C arrays: `spacing[3]` (NULL: 1), `origin[3]` (NULL: 0) and
+/// `direction[9]` (row-major; NULL: identity), checked (positive spacing, orthonormal direction).
+pub(crate) fn read_grid(
+    spacing: *const f64,
+    origin: *const f64,
+    direction: *const f64,
+) -> FfiResult<crate::grid::Grid> {
+    let mut grid = crate::grid::Grid::default();
+    if !spacing.is_null() {
+        let s = input_slice(spacing, 3, "spacing")?;
+        grid.spacing = [s[0], s[1], s[2]];
+    }
+    if !origin.is_null() {
+        let o = input_slice(origin, 3, "origin")?;
+        grid.origin = [o[0], o[1], o[2]];
+    }
+    if !direction.is_null() {
+        let m = input_slice(direction, 9, "direction")?;
+        for r in 0..3 {
+            for c in 0..3 {
+                grid.direction[r][c] = m[3 * r + c];
+            }
+        }
+    }
+    grid.check()?;
+    Ok(grid)
+}
+
+/// Copies a grid to optional C arrays `spacing[3]`, `origin[3]`, `direction[9]` (row-major).
+pub(crate) fn write_grid(
+    grid: &crate::grid::Grid,
+    spacing: *mut f64,
+    origin: *mut f64,
+    direction: *mut f64,
+) -> FfiResult<()> {
+    if !spacing.is_null() {
+        output_slice(spacing, 3, 3, "spacing")?.copy_from_slice(&grid.spacing);
+    }
+    if !origin.is_null() {
+        output_slice(origin, 3, 3, "origin")?.copy_from_slice(&grid.origin);
+    }
+    if !direction.is_null() {
+        output_slice(direction, 9, 9, "direction")?.copy_from_slice(&grid.direction.concat());
+    }
+    Ok(())
+}

@@ -1,8 +1,8 @@
 //! Shapes and volumes: `digilap_shape`, `digilap_volume`.
 
 use super::{
-    digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice, release,
-    write_out, FfiError,
+    digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice, read_grid,
+    release, write_grid, write_out, FfiError,
 };
 use crate::shape::{Aabb, ImplicitShape};
 use crate::{digitize, digitize_function, parse_shape, Error, Volume};
@@ -141,6 +141,64 @@ pub extern "C" fn digilap_volume_from_mask(
         let mask = input_slice(mask, len, "mask")?;
         let inner = Volume::from_mask([nx, ny, nz], [0; 3], finite(h, "h")?, mask)?;
         emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// A volume from a mask of `nx·ny·nz` bytes (x fastest; non-zero = inside) on a physical grid:
+/// voxel `(i, j, k)` sits at `origin + D·diag(spacing)·(i, j, k)` (length units), with
+/// `spacing[3]` (NULL: 1), `origin[3]` (NULL: 0) and the orthonormal direction `D` as
+/// `direction[9]` (row-major, column `c` the direction of index axis `c`; NULL: identity;
+/// reflections allowed). Operators are computed with physical distances and do not depend on
+/// the origin and direction; positions and normals are reported in the world.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_mask_on_grid(
+    mask: *const u8,
+    len: usize,
+    dims: *const usize,
+    spacing: *const f64,
+    origin: *const f64,
+    direction: *const f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard(|| {
+        let d = input_slice(dims, 3, "dims")?;
+        let d = [d[0], d[1], d[2]];
+        let count = crate::volume::checked_voxel_count(d.map(|v| v as u64))?;
+        if len != count {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_WRONG_LENGTH,
+                format!(
+                    "mask has length {len}, {}·{}·{} = {count} required",
+                    d[0], d[1], d[2]
+                ),
+            ));
+        }
+        let grid = read_grid(spacing, origin, direction)?;
+        let mask = input_slice(mask, len, "mask")?;
+        let inner = Volume::from_mask(d, [0; 3], grid.h_max(), mask)?.with_grid(grid)?;
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// The volume's grid: `spacing[3]`, `origin[3]` (the world position of lattice point 0) and
+/// `direction[9]` (row-major). Any output may be NULL.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_volume_grid(
+    volume: *const digilap_volume,
+    spacing: *mut f64,
+    origin: *mut f64,
+    direction: *mut f64,
+) -> digilap_status {
+    guard(|| {
+        write_grid(
+            handle(volume, "volume")?.inner.grid(),
+            spacing,
+            origin,
+            direction,
+        )
     })
 }
 

@@ -16,7 +16,7 @@
 //! no geometry: unit spacing, origin 0. Bytes after the last voxel are ignored (as DGtal's and
 //! Netpbm's readers do).
 
-use super::{Image, ImageData, ImageGeometry, ScalarType};
+use super::{Grid, Image, ImageData, ScalarType};
 use crate::error::{Error, Result};
 use crate::volume::{checked_voxel_count, KeyValueHeader, VolVersion};
 use flate2::read::ZlibDecoder;
@@ -131,9 +131,9 @@ impl Image {
         Image::new(
             dims,
             ImageData::U32(values),
-            ImageGeometry {
+            Grid {
                 origin: origin.map(|o| o as f64),
-                ..ImageGeometry::default()
+                ..Grid::default()
             },
         )
     }
@@ -197,7 +197,7 @@ impl Image {
             let payload = &bytes[cursor.pos..];
             ImageData::read_from(payload, t, n, true, payload.len() as u64)?
         };
-        Image::new(dims, data, ImageGeometry::default())
+        Image::new(dims, data, Grid::default())
     }
 }
 

@@ -4,7 +4,7 @@
 //! `TransformMatrix` (whose nine numbers list the index axes' directions one after the other).
 
 use super::payload::{decode, numbers, sizes, split_header, Encoding};
-use super::{Image, ImageGeometry, ScalarType};
+use super::{Grid, Image, ScalarType};
 use crate::error::{Error, Result};
 use crate::volume::checked_voxel_count;
 use std::path::Path;
@@ -104,10 +104,10 @@ fn parse(bytes: &[u8], folder: Option<&Path>) -> Result<Image> {
     };
     let spacing = three(&["ElementSpacing", "ElementSize"], [1.0; 3])?;
     let origin = three(&["Offset", "Position", "Origin"], [0.0; 3])?;
-    let mut geometry = ImageGeometry {
+    let mut geometry = Grid {
         spacing,
         origin,
-        ..ImageGeometry::default()
+        ..Grid::default()
     };
     if let Some(m) = get(&["TransformMatrix", "Rotation", "Orientation"]) {
         let m = numbers(m, "TransformMatrix")?;

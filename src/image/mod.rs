@@ -24,6 +24,7 @@ pub use nrrd::{parse_nrrd, read_nrrd};
 pub use selection::{Bound, Selection};
 
 use crate::error::{Error, Result};
+pub use crate::grid::Grid;
 use crate::volume::{checked_voxel_count, Volume};
 
 /// The file formats [`Image::read`] recognises by extension.
@@ -451,76 +452,6 @@ impl ImageData {
     }
 }
 
-/// Where the voxels are: `x(i, j, k) = origin + D·diag(spacing)·(i, j, k)` (length units).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImageGeometry {
-    /// Voxel size along each index axis (> 0).
-    pub spacing: [f64; 3],
-    /// Position of voxel `(0, 0, 0)`.
-    pub origin: [f64; 3],
-    /// Direction matrix `D`, row-major (`direction[r][c]`): column `c` is index axis `c`'s unit
-    /// direction. Orthonormal (reflections allowed).
-    pub direction: [[f64; 3]; 3],
-}
-
-impl Default for ImageGeometry {
-    /// Unit spacing, origin 0, identity direction.
-    fn default() -> ImageGeometry {
-        ImageGeometry {
-            spacing: [1.0; 3],
-            origin: [0.0; 3],
-            direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        }
-    }
-}
-
-impl ImageGeometry {
-    /// Checks finiteness, positive spacing and an orthonormal direction (to 1e-6).
-    pub fn check(&self) -> Result<()> {
-        if let Some(s) = self.spacing.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(Error::InvalidArgument(format!(
-                "voxel spacing {s} must be finite and > 0"
-            )));
-        }
-        if self
-            .origin
-            .iter()
-            .chain(self.direction.iter().flatten())
-            .any(|v| !v.is_finite())
-        {
-            return Err(Error::InvalidArgument(
-                "image origin and direction must be finite".into(),
-            ));
-        }
-        let d = &self.direction;
-        for a in 0..3 {
-            for b in 0..3 {
-                let dot: f64 = (0..3).map(|r| d[r][a] * d[r][b]).sum();
-                let want = if a == b { 1.0 } else { 0.0 };
-                if (dot - want).abs() > 1e-6 {
-                    return Err(Error::InvalidArgument(format!(
-                        "image direction matrix {d:?} is not orthonormal"
-                    )));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Whether the three spacings agree to a relative 1e-9.
-    pub fn is_isotropic(&self) -> bool {
-        let s = self.spacing;
-        (1..3).all(|a| (s[a] - s[0]).abs() <= 1e-9 * s[0])
-    }
-
-    /// Whether the direction is the identity (to 1e-9).
-    pub fn is_identity_direction(&self) -> bool {
-        (0..3).all(|r| {
-            (0..3).all(|c| (self.direction[r][c] - if r == c { 1.0 } else { 0.0 }).abs() <= 1e-9)
-        })
-    }
-}
-
 /// What a selection kept.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SelectionReport {
@@ -535,13 +466,13 @@ pub struct SelectionReport {
 pub struct Image {
     dims: [usize; 3],
     data: ImageData,
-    geometry: ImageGeometry,
+    geometry: Grid,
 }
 
 impl Image {
     /// An image of `dims` voxels (x fastest). Fails on a wrong voxel count, absurd dimensions or
     /// an invalid geometry.
-    pub fn new(dims: [usize; 3], data: ImageData, geometry: ImageGeometry) -> Result<Image> {
+    pub fn new(dims: [usize; 3], data: ImageData, geometry: Grid) -> Result<Image> {
         let n = checked_voxel_count(dims.map(|d| d as u64))?;
         if data.len() != n {
             return Err(Error::InvalidArgument(format!(
@@ -573,7 +504,7 @@ impl Image {
     }
 
     /// Spacing, origin and direction.
-    pub fn geometry(&self) -> &ImageGeometry {
+    pub fn geometry(&self) -> &Grid {
         &self.geometry
     }
 
@@ -628,61 +559,50 @@ impl Image {
         Ok(with_voxels!(&self.data, v => select(v, selection, None)))
     }
 
-    /// The binary volume of the voxels `selection` keeps, on the index lattice with grid step
-    /// `h = spacing` and lattice origin `origin / spacing`. Refuses (with the reason) images the
-    /// pipeline cannot compute with yet: anisotropic spacing, a direction other than the
-    /// identity, an origin off the voxel lattice. `O(N)`, parallel.
+    /// The binary volume of the voxels `selection` keeps, on the image's grid (spacing, origin
+    /// and direction as read). When the direction is the identity and the origin is a whole
+    /// number of voxels along each axis, the volume's lattice starts at `origin / spacing` on a
+    /// grid at the world origin (as `.vol` files place their boxes); otherwise the lattice starts
+    /// at 0 and the grid carries the origin. `O(N)`, parallel.
     pub fn to_volume(&self, selection: &Selection) -> Result<(Volume, SelectionReport)> {
         selection.check()?;
-        let (h, origin) = self.lattice()?;
+        let (grid, origin) = self.lattice();
         let mut mask: Vec<u8> = zeroed_vec(self.data.len())?;
         let report = with_voxels!(&self.data, v => select(v, selection, Some(&mut mask)));
-        Ok((Volume::from_binary(self.dims, origin, h, mask)?, report))
+        let volume = Volume::from_binary(self.dims, origin, grid.h_max(), mask)?.with_grid(grid)?;
+        Ok((volume, report))
     }
 
-    /// The grid step and integer lattice origin of an isotropic, axis-aligned image whose origin
-    /// is a lattice point; an error naming what is not supported yet otherwise.
-    fn lattice(&self) -> Result<(f64, [i64; 3])> {
-        let g = &self.geometry;
-        if !g.is_isotropic() {
-            return Err(Error::InvalidArgument(format!(
-                "anisotropic voxel spacing {:?} is not supported yet: the surface would be \
-                 computed on the wrong geometry (resample to cubic voxels for now)",
-                g.spacing
-            )));
-        }
-        if !g.is_identity_direction() {
-            return Err(Error::InvalidArgument(format!(
-                "image direction {:?} (not the identity) is not supported yet",
-                g.direction
-            )));
-        }
-        let h = g.spacing[0];
-        let mut origin = [0i64; 3];
-        for a in 0..3 {
-            let p = g.origin[a] / h;
-            if (p - p.round()).abs() > 1e-6 || p.abs() > 1e12 {
-                return Err(Error::InvalidArgument(format!(
-                    "image origin {:?} is not on the voxel lattice of step {h} \
-                     (origin/spacing must be integral for now)",
-                    g.origin
-                )));
+    /// The grid and integer lattice origin of the volume of this image (see
+    /// [`to_volume`](Self::to_volume)).
+    fn lattice(&self) -> (Grid, [i64; 3]) {
+        let g = self.geometry;
+        if g.direction == crate::grid::IDENTITY {
+            let p = [0, 1, 2].map(|a| g.origin[a] / g.spacing[a]);
+            if p.iter()
+                .all(|v| (v - v.round()).abs() <= 1e-6 && v.abs() <= 1e12)
+            {
+                let grid = Grid {
+                    origin: [0.0; 3],
+                    ..g
+                };
+                return (grid, p.map(|v| v.round() as i64));
             }
-            origin[a] = p.round() as i64;
         }
-        Ok((h, origin))
+        (g, [0; 3])
     }
 
-    /// An image from a binary volume (`u8`, 1 inside, 0 outside) with its grid step and origin.
+    /// An image from a binary volume (`u8`, 1 inside, 0 outside) with its grid: the image's
+    /// origin is the world position of the volume's first voxel.
     pub fn from_volume(volume: &Volume) -> Image {
-        let h = volume.h();
+        let grid = *volume.grid();
+        let first = crate::digitize::grid_point(&grid, volume.origin());
         Image {
             dims: volume.dims(),
             data: ImageData::U8(volume.data().to_vec()),
-            geometry: ImageGeometry {
-                spacing: [h; 3],
-                origin: volume.origin().map(|o| o as f64 * h),
-                ..ImageGeometry::default()
+            geometry: Grid {
+                origin: first,
+                ..grid
             },
         }
     }
@@ -728,9 +648,9 @@ impl Image {
         Image::new(
             dims,
             ImageData::U8(data),
-            ImageGeometry {
+            Grid {
                 origin: origin.map(|o| o as f64),
-                ..ImageGeometry::default()
+                ..Grid::default()
             },
         )
     }
@@ -761,7 +681,7 @@ impl Image {
         Image::new(
             dims,
             ImageData::from_bytes(t, &bytes, big_endian)?,
-            ImageGeometry::default(),
+            Grid::default(),
         )
     }
 }
@@ -784,7 +704,7 @@ mod tests {
             ScalarType::F32 => ImageData::F32(values.iter().map(|&v| v as f32).collect()),
             ScalarType::F64 => ImageData::F64(values.clone()),
         };
-        Image::new(dims, data, ImageGeometry::default()).unwrap()
+        Image::new(dims, data, Grid::default()).unwrap()
     }
 
     #[test]
@@ -824,7 +744,7 @@ mod tests {
         let mut v = vec![1.0f32; 8];
         v[3] = f32::NAN;
         v[5] = f32::NAN;
-        let image = Image::new([2, 2, 2], ImageData::F32(v), ImageGeometry::default()).unwrap();
+        let image = Image::new([2, 2, 2], ImageData::F32(v), Grid::default()).unwrap();
         assert_eq!(image.nan_count(), 2);
         assert_eq!(image.value_range(), Some((1.0, 1.0)));
         let (volume, report) = image.to_volume(&Selection::at_least(-1e30)).unwrap();
@@ -836,7 +756,7 @@ mod tests {
     #[test]
     fn labels_are_counted_and_selected() {
         let v: Vec<u16> = (0..27).map(|i| [0, 3, 7][i % 3]).collect();
-        let image = Image::new([3, 3, 3], ImageData::U16(v), ImageGeometry::default()).unwrap();
+        let image = Image::new([3, 3, 3], ImageData::U16(v), Grid::default()).unwrap();
         assert_eq!(image.labels(10), Some(vec![(0, 9), (3, 9), (7, 9)]));
         assert_eq!(image.labels(2), None);
         let (one, _) = image.to_volume(&Selection::Labels(vec![7])).unwrap();
@@ -851,55 +771,50 @@ mod tests {
     }
 
     #[test]
-    fn unsupported_geometry_is_refused_with_the_reason() {
+    fn every_geometry_is_carried_to_the_volume() {
         let base = ramp(ScalarType::U8);
-        let with = |g: ImageGeometry| Image::new(base.dims(), base.data().clone(), g).unwrap();
-        let aniso = with(ImageGeometry {
-            spacing: [0.5, 0.5, 1.25],
-            ..ImageGeometry::default()
-        });
-        let e = aniso
-            .to_volume(&Selection::NonZero)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("anisotropic"), "{e}");
-        let rotated = with(ImageGeometry {
-            direction: [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
-            ..ImageGeometry::default()
-        });
-        assert!(rotated
-            .to_volume(&Selection::NonZero)
-            .unwrap_err()
-            .to_string()
-            .contains("direction"));
-        let off = with(ImageGeometry {
-            spacing: [0.5; 3],
-            origin: [0.25, 0.0, 0.0],
-            ..ImageGeometry::default()
-        });
-        assert!(off
-            .to_volume(&Selection::NonZero)
-            .unwrap_err()
-            .to_string()
-            .contains("lattice"));
+        let with = |g: Grid| Image::new(base.dims(), base.data().clone(), g).unwrap();
+        // Anisotropic, rotated and off-lattice images keep their grid (lattice origin 0, the
+        // grid carries the origin) and round-trip through `from_volume`.
+        for g in [
+            Grid {
+                spacing: [0.5, 0.5, 1.25],
+                ..Grid::default()
+            },
+            Grid {
+                direction: [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+                origin: [1.0, 2.0, 3.0],
+                ..Grid::default()
+            },
+            Grid {
+                spacing: [0.5; 3],
+                origin: [0.25, 0.0, 0.0],
+                ..Grid::default()
+            },
+        ] {
+            let (v, report) = with(g).to_volume(&Selection::NonZero).unwrap();
+            assert_eq!((v.grid(), v.origin()), (&g, [0; 3]));
+            assert_eq!(report.inside, 299);
+            assert_eq!(Image::from_volume(&v).geometry(), &g);
+        }
         // On the lattice: h = spacing, lattice origin = origin / spacing.
-        let on = with(ImageGeometry {
+        let on = with(Grid {
             spacing: [0.5; 3],
             origin: [-1.0, 2.0, 0.5],
-            ..ImageGeometry::default()
+            ..Grid::default()
         });
         let (v, _) = on.to_volume(&Selection::NonZero).unwrap();
         assert_eq!((v.h(), v.origin()), (0.5, [-2, 4, 1]));
         assert_eq!(Image::from_volume(&v).geometry().origin, [-1.0, 2.0, 0.5]);
         // Invalid geometries do not make an image.
-        let bad = ImageGeometry {
+        let bad = Grid {
             spacing: [1.0, f64::NAN, 1.0],
-            ..ImageGeometry::default()
+            ..Grid::default()
         };
         assert!(Image::new(base.dims(), base.data().clone(), bad).is_err());
-        let skew = ImageGeometry {
+        let skew = Grid {
             direction: [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            ..ImageGeometry::default()
+            ..Grid::default()
         };
         assert!(Image::new(base.dims(), base.data().clone(), skew).is_err());
     }

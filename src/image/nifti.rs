@@ -12,7 +12,7 @@
 //! `scl_slope`/`scl_inter` are applied (to an `f32` image, `f64` for 32-bit integers and
 //! doubles) only when asked.
 
-use super::{Image, ImageData, ImageGeometry, ScalarType};
+use super::{Grid, Image, ImageData, ScalarType};
 use crate::error::{Error, Result};
 use crate::volume::checked_voxel_count;
 use flate2::read::MultiGzDecoder;
@@ -37,7 +37,7 @@ struct Header {
     vox_offset: u64,
     scl_slope: f64,
     scl_inter: f64,
-    geometry: ImageGeometry,
+    geometry: Grid,
     /// A header of a `.hdr`/`.img` pair (magic `ni1`/`ni2`).
     pair: bool,
 }
@@ -438,8 +438,8 @@ fn parse_header(h: &[u8]) -> Result<Header> {
 }
 
 /// Spacing, direction and origin of a 3×4 affine (columns: index axes, then the origin).
-pub(crate) fn geometry_of(a: &[[f64; 4]; 3]) -> Result<ImageGeometry> {
-    let mut g = ImageGeometry::default();
+pub(crate) fn geometry_of(a: &[[f64; 4]; 3]) -> Result<Grid> {
+    let mut g = Grid::default();
     for c in 0..3 {
         let s = (0..3).map(|r| a[r][c] * a[r][c]).sum::<f64>().sqrt();
         if !(s.is_finite() && s > 0.0) {
@@ -621,10 +621,10 @@ mod tests {
         let image = Image::new(
             [3, 2, 2],
             ImageData::I16((0..12).collect()),
-            ImageGeometry {
+            Grid {
                 spacing: [0.5, 1.0, 2.0],
                 origin: [1.0, -2.0, 3.5],
-                ..ImageGeometry::default()
+                ..Grid::default()
             },
         )
         .unwrap();

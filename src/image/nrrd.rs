@@ -3,7 +3,7 @@
 //! `space origin` (in the file's own `space`, e.g. LPS), else `spacings`.
 
 use super::payload::{decode, numbers, sizes, split_header, Encoding};
-use super::{Image, ImageGeometry, ScalarType};
+use super::{Grid, Image, ScalarType};
 use crate::error::{Error, Result};
 use crate::volume::checked_voxel_count;
 use std::path::Path;
@@ -94,7 +94,7 @@ fn parse(bytes: &[u8], folder: Option<&Path>) -> Result<Image> {
             return Err(Error::Parse(format!("'{skip}' is not supported")));
         }
     }
-    let mut geometry = ImageGeometry::default();
+    let mut geometry = Grid::default();
     if let Some(d) = get("space directions") {
         if d.contains("none") {
             return Err(Error::Parse(

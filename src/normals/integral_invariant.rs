@@ -8,6 +8,13 @@
 //! [`IntegralInvariant::dgtal`] reproduces. Voxel `p` belongs to the ball when `|h·p − c| ≤ r`,
 //! evaluated exactly on doubled integer coordinates.
 //!
+//! **Anisotropic grids.** The ball is Euclidean in the grid frame: voxel `p` belongs to it when
+//! `|diag(s)·(p − c)| ≤ r`, an ellipsoid of semi-axes `r/s_a` in index space, tested by one
+//! predicate (monotone along each row) that the fast and the naive paths share, so they still
+//! agree exactly. The covariance is taken in length units (`diag(s)·C·diag(s)` up to a common
+//! factor); the normal is computed in the grid frame and placed in the world by the grid's
+//! direction.
+//!
 //! The error on digitized spheres depends erratically on `r/h` (the ball's and the shape's
 //! lattice samplings alias): at h = 0.025, k between 2.9 and 3.1 gives mean errors from 0.012° to
 //! 0.032°. Compare estimators at identical radii.
@@ -24,6 +31,7 @@
 //! parallel; the run table takes a few bytes per row.
 
 use crate::error::{ensure_positive, Error, Result};
+use crate::grid::Grid;
 use crate::surface::DigitalSurface;
 use crate::volume::Volume;
 use nalgebra::{Matrix3, SymmetricEigen};
@@ -110,6 +118,87 @@ pub fn smallest_eigenvector(c: [[f64; 3]; 3]) -> [f64; 3] {
     [v[0], v[1], v[2]]
 }
 
+/// Which voxels a ball holds, tested on doubled coordinates `e = 2v − C` (`C` the doubled
+/// centre).
+#[derive(Clone, Copy, Debug)]
+enum BallShape {
+    /// `|e|² ≤ 4R²`, `R` in voxels (isotropic grids): integer norms.
+    Isotropic { four_r2: f64, reach: i64 },
+    /// `Σ_a (s_a·e_a)² ≤ 4r²`, `r` in length units (per-axis spacing `s`).
+    Anisotropic {
+        spacing: [f64; 3],
+        four_r2: f64,
+        reach: [i64; 3],
+    },
+}
+
+impl BallShape {
+    /// Half-extent of the ball's bounding box per axis, in voxels (one voxel of slack).
+    fn reach(&self) -> [i64; 3] {
+        match *self {
+            BallShape::Isotropic { reach, .. } => [reach; 3],
+            BallShape::Anisotropic { reach, .. } => reach,
+        }
+    }
+
+    #[inline]
+    fn contains(&self, e: [i64; 3]) -> bool {
+        match *self {
+            BallShape::Isotropic { four_r2, .. } => {
+                ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) as f64) <= four_r2
+            }
+            BallShape::Anisotropic {
+                spacing: s,
+                four_r2,
+                ..
+            } => {
+                let q = |a: usize| (s[a] * e[a] as f64) * (s[a] * e[a] as f64);
+                q(0) + q(1) + q(2) <= four_r2
+            }
+        }
+    }
+
+    /// The largest `t ≥ 0` with `contains([t, ey, ez])` (`None` when not even `t = 0`): the row's
+    /// doubled half-width. `contains` is monotone in `|e_x|`, so the row is `|e_x| ≤ t` exactly.
+    fn half_width(&self, ey: i64, ez: i64) -> Option<i64> {
+        match *self {
+            BallShape::Isotropic { four_r2, .. } => {
+                let rest = four_r2 - (ey * ey + ez * ez) as f64;
+                if rest < 0.0 {
+                    return None;
+                }
+                // Largest t with t² ≤ rest, exactly.
+                let mut t = rest.sqrt() as i64;
+                while ((t + 1) * (t + 1)) as f64 <= rest {
+                    t += 1;
+                }
+                while t > 0 && (t * t) as f64 > rest {
+                    t -= 1;
+                }
+                Some(t)
+            }
+            BallShape::Anisotropic {
+                spacing: s,
+                four_r2,
+                ..
+            } => {
+                if !self.contains([0, ey, ez]) {
+                    return None;
+                }
+                let rest = four_r2 - (s[1] * ey as f64).powi(2) - (s[2] * ez as f64).powi(2);
+                let mut t = (rest.max(0.0).sqrt() / s[0]) as i64;
+                while self.contains([t + 1, ey, ez]) {
+                    t += 1;
+                }
+                while t > 0 && !self.contains([t, ey, ez]) {
+                    t -= 1;
+                }
+                Some(t)
+            }
+        }
+    }
+}
+
 /// The rows along x of a ball for one parity of its doubled centre, grouped by plane: offsets
 /// `(dy, x_lo, x_hi)` from `floor(centre)`, voxel `x` in `[x_lo, x_hi]`.
 #[derive(Clone, Debug)]
@@ -120,29 +209,19 @@ struct BallRows {
 }
 
 impl BallRows {
-    /// Rows of the voxels `v` with `|2v − C|² ≤ 4R²`, `C = 2·floor(C/2) + parity`.
-    fn new(radius_voxels: f64, parity: [i64; 3]) -> BallRows {
-        let four_r2 = 4.0 * radius_voxels * radius_voxels;
-        let reach = radius_voxels.ceil() as i64 + 1;
+    /// Rows of the voxels `v` with `shape.contains(2v − C)`, `C = 2·floor(C/2) + parity`.
+    fn new(shape: &BallShape, parity: [i64; 3]) -> BallRows {
+        let reach = shape.reach();
         let mut rows = Vec::new();
         let mut planes = Vec::new();
-        for dz in -reach..=reach {
+        for dz in -reach[2]..=reach[2] {
             let ez = 2 * dz - parity[2];
             let first = rows.len();
-            for dy in -reach..=reach {
+            for dy in -reach[1]..=reach[1] {
                 let ey = 2 * dy - parity[1];
-                let rest = four_r2 - (ey * ey + ez * ez) as f64;
-                if rest < 0.0 {
+                let Some(t) = shape.half_width(ey, ez) else {
                     continue;
-                }
-                // Largest t with t² ≤ rest, exactly.
-                let mut t = rest.sqrt() as i64;
-                while ((t + 1) * (t + 1)) as f64 <= rest {
-                    t += 1;
-                }
-                while t > 0 && (t * t) as f64 > rest {
-                    t -= 1;
-                }
+                };
                 // 2x − px ∈ [−t, t].
                 let lo = (parity[0] - t + 1).div_euclid(2);
                 let hi = (parity[0] + t).div_euclid(2);
@@ -318,16 +397,33 @@ impl IntegralInvariant {
         IntegralInvariant::new(DEFAULT_K, DGTAL_ALPHA, h)
     }
 
-    /// Ball radius in voxel units, validated (≥ 1 voxel, ≤ 4096 voxels).
-    fn radius_voxels(&self, h: f64) -> Result<f64> {
-        let r = ensure_positive("II radius", self.radius)? / h;
-        if !(1.0..=4096.0).contains(&r) {
-            return Err(Error::InvalidArgument(format!(
-                "II radius {} is {r} voxels at h = {h}; it must be between 1 and 4096 voxels",
-                self.radius
-            )));
+    /// The ball on `grid`, validated: at least 1 voxel along the coarsest axis, at most 4096
+    /// along the finest.
+    fn ball_shape(&self, grid: &Grid) -> Result<BallShape> {
+        let radius = ensure_positive("II radius", self.radius)?;
+        let (coarse, fine) = (grid.h_max(), grid.h_min());
+        for (h, what) in [(coarse, "the largest"), (fine, "the smallest")] {
+            let r = radius / h;
+            if !(1.0..=4096.0).contains(&r) {
+                return Err(Error::InvalidArgument(format!(
+                    "II radius {radius} is {r} voxels along {what} spacing {h}; it must be \
+                     between 1 and 4096 voxels"
+                )));
+            }
         }
-        Ok(r)
+        Ok(if grid.is_isotropic() {
+            let r = radius / grid.spacing[0];
+            BallShape::Isotropic {
+                four_r2: 4.0 * r * r,
+                reach: r.ceil() as i64 + 1,
+            }
+        } else {
+            BallShape::Anisotropic {
+                spacing: grid.spacing,
+                four_r2: 4.0 * radius * radius,
+                reach: grid.spacing.map(|s| (radius / s).ceil() as i64 + 1),
+            }
+        })
     }
 
     /// The doubled local centres (voxel units) of the balls of surfel `id`.
@@ -346,10 +442,10 @@ impl IntegralInvariant {
     /// relative to its inner voxel (fast path).
     pub fn moments(&self, surface: &DigitalSurface) -> Result<Vec<[Moments; 2]>> {
         let volume = surface.volume();
-        let radius = self.radius_voxels(volume.h())?;
+        let shape = self.ball_shape(volume.grid())?;
         let runs = RowRuns::new(volume)?;
         let tables: Vec<BallRows> = (0..8)
-            .map(|b| BallRows::new(radius, [b & 1, (b >> 1) & 1, (b >> 2) & 1]))
+            .map(|b| BallRows::new(&shape, [b & 1, (b >> 1) & 1, (b >> 2) & 1]))
             .collect();
         // Balls are shared: a voxel is the inner (or outer) voxel of several surfels. Distinct
         // centres are evaluated once, in (z, y, x) order for cache locality.
@@ -403,18 +499,17 @@ impl IntegralInvariant {
     /// The naive reference: every voxel of each ball's bounding cube is tested, `O((r/h)³)`.
     pub fn moments_naive(&self, surface: &DigitalSurface) -> Result<Vec<[Moments; 2]>> {
         let volume = surface.volume();
-        let radius = self.radius_voxels(volume.h())?;
-        let four_r2 = 4.0 * radius * radius;
-        let reach = radius.ceil() as i64 + 1;
+        let shape = self.ball_shape(volume.grid())?;
+        let reach = shape.reach();
         let ball = |c2: [i64; 3], inner: [i64; 3]| {
             let mut m = Moments::default();
             let o = c2.map(|v| v.div_euclid(2));
-            for z in o[2] - reach..=o[2] + reach {
-                for y in o[1] - reach..=o[1] + reach {
-                    for x in o[0] - reach..=o[0] + reach {
+            for z in o[2] - reach[2]..=o[2] + reach[2] {
+                for y in o[1] - reach[1]..=o[1] + reach[1] {
+                    for x in o[0] - reach[0]..=o[0] + reach[0] {
                         let v = [x, y, z];
                         let e = [0, 1, 2].map(|a| 2 * v[a] - c2[a]);
-                        if ((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) as f64) > four_r2 {
+                        if !shape.contains(e) {
                             continue;
                         }
                         if !volume.is_inside_local(x, y, z) {
@@ -439,16 +534,30 @@ impl IntegralInvariant {
             .collect())
     }
 
-    /// II normals of every surfel, oriented like the trivial normals.
+    /// II normals of every surfel (world frame, unit), oriented like the trivial normals.
     pub fn normals(&self, surface: &DigitalSurface) -> Result<Vec<[f64; 3]>> {
         let moments = self.moments(surface)?;
+        let grid = surface.grid();
+        // Voxel units to length units, up to the common factor s_0 (exactly 1 when isotropic).
+        let scale = grid.spacing.map(|s| s / grid.spacing[0]);
+        let isotropic = scale == [1.0; 3];
         Ok(moments
             .par_iter()
             .enumerate()
             .map(|(id, m)| {
-                let trivial = surface.trivial_normal(id);
-                let n = smallest_eigenvector(surfel_covariance(m));
-                orient(n, trivial, inward_offset(m, trivial))
+                let trivial = surface.frame_trivial_normal(id);
+                let mut c = surfel_covariance(m);
+                let mut inward = inward_offset(m, trivial);
+                if !isotropic {
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            c[i][j] *= scale[i] * scale[j];
+                        }
+                        inward[i] *= scale[i];
+                    }
+                }
+                let n = smallest_eigenvector(c);
+                grid.vector_to_world(orient(n, trivial, inward))
             })
             .collect())
     }
@@ -522,7 +631,11 @@ mod tests {
             (4.2, [0, 1, 1]),
             (1.0, [1, 1, 1]),
         ] {
-            let count = BallRows::new(r, parity).voxel_count();
+            let shape = BallShape::Isotropic {
+                four_r2: 4.0 * r * r,
+                reach: r.ceil() as i64 + 1,
+            };
+            let count = BallRows::new(&shape, parity).voxel_count();
             let mut brute = 0;
             let reach = 6;
             for z in -reach..=reach {
@@ -538,7 +651,11 @@ mod tests {
             assert_eq!(count, brute, "r = {r}, parity {parity:?}");
         }
         // The radius-3 ball around a lattice point has 123 lattice points.
-        assert_eq!(BallRows::new(3.0, [0, 0, 0]).voxel_count(), 123);
+        let three = BallShape::Isotropic {
+            four_r2: 36.0,
+            reach: 4,
+        };
+        assert_eq!(BallRows::new(&three, [0, 0, 0]).voxel_count(), 123);
     }
 
     #[test]
@@ -559,6 +676,29 @@ mod tests {
                 let fast = ii.moments(&s).unwrap();
                 let naive = ii.moments_naive(&s).unwrap();
                 assert_eq!(fast, naive, "{spec} {centering:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn fast_moments_equal_the_naive_reference_on_anisotropic_grids() {
+        let shape = parse_shape("ellipsoid:a=1,b=0.8,c=0.6").unwrap();
+        for spacing in [[0.1, 0.1, 0.2], [0.05, 0.12, 0.08]] {
+            let grid = crate::Grid::with_spacing(spacing).unwrap();
+            let v = crate::digitize_on(shape.as_ref(), &grid, None).unwrap();
+            let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+            for centering in [BallCentering::InnerOuter, BallCentering::Centroid] {
+                let ii = IntegralInvariant {
+                    radius: 0.45,
+                    centering,
+                };
+                let fast = ii.moments(&s).unwrap();
+                assert_eq!(fast, ii.moments_naive(&s).unwrap(), "{spacing:?}");
+                // The ball is an ellipsoid in index space: fewer voxels along coarse axes.
+                let count = fast[0][0].count as f64;
+                let volume = 4.0 / 3.0 * std::f64::consts::PI * 0.45f64.powi(3)
+                    / (spacing[0] * spacing[1] * spacing[2]);
+                assert!(count < volume, "{count} voxels of {volume}");
             }
         }
     }

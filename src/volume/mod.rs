@@ -1,7 +1,8 @@
 //! Binary voxel volumes: a box of the lattice `Z³` with a grid step, one byte per voxel.
 //!
 //! Voxel `(i, j, k)` of the box (local indices, `0 ≤ i < nx` …) is the lattice point
-//! `p = origin + (i, j, k)`, at Euclidean position `h·p`. Storage is x fastest, then y, then z.
+//! `p = origin + (i, j, k)`, at world position `grid.origin + D·diag(s)·p` ([`Grid`]; for the
+//! usual isotropic grid of step `h`, `h·p`). Storage is x fastest, then y, then z.
 //! A voxel is inside when its byte is non-zero; constructors normalise inside voxels to 1.
 //! Everything outside the box is outside.
 
@@ -12,6 +13,7 @@ pub(crate) use io::{parse_vol_voxels, KeyValueHeader};
 pub use io::{VolVersion, MAX_HEADER_BYTES};
 
 use crate::error::{ensure_positive, try_zeroed_bytes, Error, Result};
+use crate::grid::Grid;
 
 /// Largest number of voxels a volume may hold (4 GiB of bytes).
 pub const MAX_VOXELS: u64 = 1 << 32;
@@ -23,7 +25,7 @@ pub const MAX_DIM: usize = 1 << 20;
 pub struct Volume {
     dims: [usize; 3],
     origin: [i64; 3],
-    h: f64,
+    grid: Grid,
     data: Vec<u8>,
 }
 
@@ -76,7 +78,7 @@ impl Volume {
         Ok(Volume {
             dims,
             origin,
-            h,
+            grid: Grid::isotropic(h)?,
             data: try_zeroed_bytes(n)?,
         })
     }
@@ -118,7 +120,7 @@ impl Volume {
         Ok(Volume {
             dims,
             origin,
-            h,
+            grid: Grid::isotropic(h)?,
             data,
         })
     }
@@ -146,15 +148,36 @@ impl Volume {
         self.origin
     }
 
-    /// Grid step `h` (Euclidean length of a voxel edge).
+    /// Grid step `h` (length of a voxel edge); on an anisotropic grid, the largest spacing.
     pub fn h(&self) -> f64 {
-        self.h
+        self.grid.h_max()
     }
 
-    /// Sets the grid step (finite, > 0).
+    /// Where the lattice sits: spacing, origin and direction.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Sets an isotropic grid step (finite, > 0), keeping the grid's origin and direction.
     pub fn set_h(&mut self, h: f64) -> Result<()> {
-        self.h = ensure_positive("grid step h", h)?;
+        let h = ensure_positive("grid step h", h)?;
+        self.set_grid(Grid {
+            spacing: [h; 3],
+            ..self.grid
+        })
+    }
+
+    /// Places the lattice on `grid` (checked: positive spacing, orthonormal direction).
+    pub fn set_grid(&mut self, grid: Grid) -> Result<()> {
+        grid.check()?;
+        self.grid = grid;
         Ok(())
+    }
+
+    /// The volume placed on `grid` (checked).
+    pub fn with_grid(mut self, grid: Grid) -> Result<Volume> {
+        self.set_grid(grid)?;
+        Ok(self)
     }
 
     /// Number of voxels of the box.

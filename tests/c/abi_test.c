@@ -367,15 +367,46 @@ int main(void) {
     CHECK(selected == 23); /* non-zero */
     digilap_volume_free(from_image);
     digilap_image_free(image);
-    /* Anisotropic spacing is read, and refused for volumes with a message. */
+    /* Anisotropic, rotated images pass their grid on to the volume. */
     const double anisotropic[3] = {0.5, 0.5, 1.25};
-    EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 24, idims, anisotropic, NULL, NULL,
+    const double shift[3] = {1.0, -2.0, 0.5};
+    const double turn[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};
+    EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 24, idims, anisotropic, shift, turn,
                                      &image),
            DIGILAP_OK);
-    from_image = NULL;
-    EXPECT(digilap_volume_from_image(image, NULL, &from_image, NULL), DIGILAP_INVALID_ARGUMENT);
-    CHECK(from_image == NULL && strstr(digilap_last_error(), "anisotropic") != NULL);
+    EXPECT(digilap_volume_from_image(image, NULL, &from_image, &selected), DIGILAP_OK);
+    CHECK(selected == 23);
+    double grid_spacing[3], grid_origin[3], grid_direction[9];
+    EXPECT(digilap_volume_grid(NULL, grid_spacing, NULL, NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_grid(from_image, grid_spacing, grid_origin, grid_direction), DIGILAP_OK);
+    CHECK(grid_spacing[2] == 1.25 && grid_origin[1] == -2.0 && grid_direction[1] == -1.0);
+    digilap_volume_free(from_image);
     digilap_image_free(image);
+    /* A mask on a reflecting grid: centroids in the world, x mirrored. */
+    const uint8_t one_voxel[1] = {1};
+    const size_t one_dims[3] = {1, 1, 1};
+    const double mirror[9] = {-1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const double skew[9] = {1, 0.5, 0, 0, 1, 0, 0, 0, 1};
+    digilap_volume *on_grid = NULL;
+    EXPECT(digilap_volume_from_mask_on_grid(one_voxel, 1, one_dims, anisotropic, NULL, skew,
+                                            &on_grid),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_volume_from_mask_on_grid(one_voxel, 2, one_dims, anisotropic, NULL, mirror,
+                                            &on_grid),
+           DIGILAP_WRONG_LENGTH);
+    EXPECT(digilap_volume_from_mask_on_grid(NULL, 1, one_dims, NULL, NULL, NULL, &on_grid),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_from_mask_on_grid(one_voxel, 1, one_dims, anisotropic, shift, mirror,
+                                            &on_grid),
+           DIGILAP_OK);
+    digilap_surface *cube = NULL;
+    EXPECT(digilap_surface_extract(on_grid, DIGILAP_ADJACENCY_INTERIOR, &cube), DIGILAP_OK);
+    double cube_xyz[18];
+    EXPECT(digilap_surface_centroids(cube, cube_xyz, 18), DIGILAP_OK);
+    /* Surfel 0 is the -x face: grid-frame centroid (-0.25, 0, 0), world (1 + 0.25, -2, 0.5). */
+    CHECK(cube_xyz[0] == 1.25 && cube_xyz[1] == -2.0 && cube_xyz[2] == 0.5);
+    digilap_surface_free(cube);
+    digilap_volume_free(on_grid);
     EXPECT(digilap_image_read(NULL, 0, &image), DIGILAP_NULL_POINTER);
     EXPECT(digilap_image_read("/nonexistent.nii", 0, &image), DIGILAP_IO_ERROR);
     EXPECT(digilap_image_read("/nonexistent.xyz", 0, &image), DIGILAP_INVALID_ARGUMENT);

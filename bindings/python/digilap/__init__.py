@@ -78,6 +78,10 @@ _F = {
     "volume_from_shape": _sig("digilap_volume_from_shape", _P, _c.c_double, _c.POINTER(_P)),
     "volume_from_mask": _sig("digilap_volume_from_mask", _c.POINTER(_c.c_uint8), _c.c_size_t,
                              _c.c_size_t, _c.c_size_t, _c.c_size_t, _c.c_double, _c.POINTER(_P)),
+    "volume_from_mask_on_grid": _sig("digilap_volume_from_mask_on_grid",
+                                     _c.POINTER(_c.c_uint8), _c.c_size_t, _SZ, _D, _D, _D,
+                                     _c.POINTER(_P)),
+    "volume_grid": _sig("digilap_volume_grid", _P, _D, _D, _D),
     "volume_read_vol": _sig("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
     "volume_info": _sig("digilap_volume_info", _P, _SZ, _SZ),
     "image_read": _sig("digilap_image_read", _c.c_char_p, _c.c_int, _c.POINTER(_P)),
@@ -253,15 +257,25 @@ class Volume(_Handle):
         return v
 
     @classmethod
-    def from_mask(cls, mask, h=1.0):
-        """A volume from a 3-D array indexed ``mask[x, y, z]`` (non-zero = inside)."""
+    def from_mask(cls, mask, h=1.0, spacing=None, origin=None, direction=None):
+        """A volume from a 3-D array indexed ``mask[x, y, z]`` (non-zero = inside), at grid
+        step ``h``, or on a physical grid: voxel ``(i, j, k)`` at ``origin + D @ (spacing *
+        (i, j, k))`` with ``direction`` ``D`` 3 × 3 orthonormal (column ``c`` the direction of
+        index axis ``c``). Operators use physical distances; positions and normals come back in
+        the world."""
         m = _np.asarray(mask)
         if m.ndim != 3:
             raise DigilapError(1, "mask must be 3-dimensional, indexed [x, y, z]")
         nx, ny, nz = m.shape
         flat = _np.ascontiguousarray((m != 0).astype(_np.uint8).transpose(2, 1, 0)).ravel()
         ptr = flat.ctypes.data_as(_c.POINTER(_c.c_uint8))
-        return cls(_new(_F["volume_from_mask"], ptr, flat.size, nx, ny, nz, float(h)))
+        if spacing is None and origin is None and direction is None:
+            return cls(_new(_F["volume_from_mask"], ptr, flat.size, nx, ny, nz, float(h)))
+        keep = [None if v is None else _vector(v, n)
+                for v, n in ((spacing, 3), (origin, 3), (direction, 9))]
+        ptrs = [None if k is None else _dptr(k) for k in keep]
+        dims = (_c.c_size_t * 3)(nx, ny, nz)
+        return cls(_new(_F["volume_from_mask_on_grid"], ptr, flat.size, dims, *ptrs))
 
     @classmethod
     def from_image(cls, image, threshold=None, labels=None):
@@ -300,6 +314,12 @@ class Volume(_Handle):
         inside = _c.c_size_t()
         _check(_F["volume_info"](self.handle, dims, _c.byref(inside)))
         return tuple(dims), inside.value
+
+    def grid(self):
+        """``dict(spacing, origin, direction)`` (direction 3 × 3): where the voxels are."""
+        spacing, origin, direction = _np.empty(3), _np.empty(3), _np.empty(9)
+        _check(_F["volume_grid"](self.handle, _dptr(spacing), _dptr(origin), _dptr(direction)))
+        return {"spacing": spacing, "origin": origin, "direction": direction.reshape(3, 3)}
 
 
 class Surface(_Handle):

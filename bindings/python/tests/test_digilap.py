@@ -116,11 +116,21 @@ def test_images_and_selections():
     assert selected == 10 and volume.info()[1] == 10
     assert digilap.Volume.from_image(image, labels=[3, 5])[1] == 2
     assert digilap.Volume.from_image(image, threshold=(None, 0))[1] == 1  # ]-inf, 0]
-    anisotropic = digilap.Image.from_array(ramp, spacing=(0.5, 0.5, 1.0))
+    # Anisotropic, rotated images pass their grid on; a mask can be placed the same way.
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    anisotropic = digilap.Image.from_array(ramp, spacing=(0.5, 0.5, 1.0), direction=turn)
     assert (anisotropic.info()["spacing"] == [0.5, 0.5, 1.0]).all()
+    volume, selected = digilap.Volume.from_image(anisotropic)
+    assert selected == 23 and (volume.grid()["direction"] == turn).all()
+    block = digilap.Volume.from_mask(np.ones((2, 1, 1)), spacing=(0.5, 1, 2), origin=(1, 2, 3),
+                                     direction=turn)
+    assert (block.grid()["spacing"] == [0.5, 1, 2]).all()
+    centroids = digilap.Surface(block).centroids()
+    # The -x face of voxel 0 is at grid-frame (-0.25, 0, 0): world (1, 2, 3) + turn @ that.
+    assert np.allclose(centroids[0], [1, 2 - 0.25, 3])
     with pytest.raises(digilap.DigilapError) as e:
-        digilap.Volume.from_image(anisotropic)
-    assert e.value.name == "INVALID_ARGUMENT" and "anisotropic" in str(e.value)
+        digilap.Volume.from_mask(np.ones((1, 1, 1)), direction=np.eye(3) * 2)
+    assert e.value.name == "INVALID_ARGUMENT" and "orthonormal" in str(e.value)
     # A NIfTI label map written by nibabel: label 2 has 257 voxels.
     labels = digilap.Image.read(DATA / "images" / "spheres-u8.nii.gz")
     assert labels.info()["dims"] == (24, 24, 24)

@@ -59,6 +59,12 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                 .into(),
         ));
     }
+    if args.input.rotate.is_some() {
+        return Err(Error::InvalidArgument(
+            "convergence sweeps axis-aligned grids; --rotate is for the single-grid commands"
+                .into(),
+        ));
+    }
     let shape = digilap::parse_shape(args.input.source.shape.as_deref().unwrap_or("sphere"))?;
     let functions: Vec<Expr> = args
         .functions
@@ -69,7 +75,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
         .collect::<Result<_>>()?;
     let steps = match (&args.steps, args.input.h) {
         (Some(s), _) => s.clone(),
-        (None, Some(h)) => vec![h],
+        (None, Some(h)) => vec![h.isotropic()?],
         (None, None) => default_steps(args.fine),
     };
     if let Some(h) = steps.iter().find(|h| !(h.is_finite() && **h > 0.0)) {

@@ -67,7 +67,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
     {
         return Err(Error::InvalidArgument("--source takes X,Y,Z".into()));
     }
-    let steps: Vec<Option<f64>> = if args.h_list.is_empty() {
+    let steps: Vec<Option<crate::input::Spacing>> = if args.h_list.is_empty() {
         vec![args.input.h]
     } else {
         if args.input.source.shape.is_none() {
@@ -75,7 +75,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
                 "--h-list needs an implicit --shape".into(),
             ));
         }
-        args.h_list.iter().map(|&h| Some(h)).collect()
+        args.h_list.iter().map(|&h| Some(h.into())).collect()
     };
     create_dir(&args.out)?;
     let view = args.view.view(View {

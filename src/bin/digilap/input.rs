@@ -6,7 +6,7 @@ use clap::{Args, ValueEnum};
 use digilap::image::SelectionReport;
 use digilap::shape::ImplicitShape;
 use digilap::{
-    digitize, parse_shape, Adjacency, Error, Image, Result, ScalarType, Selection, Volume,
+    digitize_on, parse_shape, Adjacency, Error, Grid, Image, Result, ScalarType, Selection, Volume,
 };
 use std::path::{Path, PathBuf};
 
@@ -35,10 +35,19 @@ pub struct Source {
 pub struct InputArgs {
     #[command(flatten)]
     pub source: Source,
-    /// Grid step h (default: 0.1 for shapes unless the command says otherwise, 1 for volume
-    /// files)
-    #[arg(long, value_name = "H")]
-    pub h: Option<f64>,
+    /// Grid step h, or one spacing per axis HX,HY,HZ (default: 0.1 for shapes unless the
+    /// command says otherwise; a volume file's own spacing)
+    #[arg(long, value_name = "H|HX,HY,HZ")]
+    pub h: Option<Spacing>,
+    /// Digitize the shape on a grid rotated by RX, RY, RZ degrees about x, then y, then z
+    /// (direction R = Rz·Ry·Rx); positions and normals are reported in the shape's frame
+    #[arg(
+        long,
+        value_name = "RX,RY,RZ",
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
+    pub rotate: Option<Vec<f64>>,
     #[command(flatten)]
     pub raw: RawArgs,
     #[command(flatten)]
@@ -46,6 +55,56 @@ pub struct InputArgs {
     /// Surfel adjacency where two inside voxels share only an edge
     #[arg(long, value_enum, default_value = "interior")]
     pub adjacency: AdjacencyArg,
+}
+
+/// `--h`: one grid step, or one spacing per axis (length units, each finite and > 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spacing(pub [f64; 3]);
+
+impl std::str::FromStr for Spacing {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<Spacing> {
+        let values: Vec<f64> = text
+            .split(',')
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .map_err(|_| Error::Parse(format!("grid step '{v}' is not a number")))
+            })
+            .collect::<Result<_>>()?;
+        let spacing = match values[..] {
+            [h] => [h; 3],
+            [x, y, z] => [x, y, z],
+            _ => {
+                return Err(Error::Parse(format!(
+                    "--h takes H or HX,HY,HZ, got '{text}'"
+                )))
+            }
+        };
+        Grid::with_spacing(spacing)?;
+        Ok(Spacing(spacing))
+    }
+}
+
+impl Spacing {
+    /// The one grid step of an isotropic spacing (commands that sweep `h` take one).
+    pub fn isotropic(self) -> Result<f64> {
+        let [x, y, z] = self.0;
+        if x == y && y == z {
+            Ok(x)
+        } else {
+            Err(Error::InvalidArgument(format!(
+                "this command takes one grid step, not the spacing {:?}",
+                self.0
+            )))
+        }
+    }
+}
+
+impl From<f64> for Spacing {
+    fn from(h: f64) -> Spacing {
+        Spacing([h; 3])
+    }
 }
 
 /// The voxel type of a headerless `.raw` file.
@@ -213,9 +272,9 @@ impl InputArgs {
         self.load_with(InputDefaults::REQUIRED, self.h)
     }
 
-    /// Digitizes or reads the input with a command's defaults, at grid step `h` (`None`: the
+    /// Digitizes or reads the input with a command's defaults, with spacing `h` (`None`: the
     /// defaults).
-    pub fn load_with(&self, defaults: InputDefaults, h: Option<f64>) -> Result<Input> {
+    pub fn load_with(&self, defaults: InputDefaults, h: Option<Spacing>) -> Result<Input> {
         let adjacency = self.adjacency.into();
         let spec = self.source.shape.as_deref().or(if self.has_file() {
             None
@@ -230,7 +289,24 @@ impl InputArgs {
                 ));
             }
             let shape = parse_shape(spec)?;
-            let volume = digitize(shape.as_ref(), h.unwrap_or(defaults.shape_h), None)?;
+            let spacing = h.unwrap_or(Spacing::from(defaults.shape_h)).0;
+            let direction = match self.rotate.as_deref() {
+                None => digilap::grid::IDENTITY,
+                Some(&[rx, ry, rz]) if [rx, ry, rz].iter().all(|v| v.is_finite()) => {
+                    Grid::rotation_degrees(rx, ry, rz)
+                }
+                Some(_) => {
+                    return Err(Error::InvalidArgument(
+                        "--rotate takes three finite angles RX,RY,RZ (degrees)".into(),
+                    ))
+                }
+            };
+            let grid = Grid {
+                spacing,
+                origin: [0.0; 3],
+                direction,
+            };
+            let volume = digitize_on(shape.as_ref(), &grid, None)?;
             return Ok(Input {
                 volume,
                 shape: Some(shape),
@@ -248,9 +324,20 @@ impl InputArgs {
                 ))
             }
         };
+        if self.rotate.is_some() {
+            return Err(Error::InvalidArgument(
+                "--rotate places the grid of a --shape; a volume file has its own direction".into(),
+            ));
+        }
         let selection = self.selection.selection()?.unwrap_or(Selection::NonZero);
         let (mut volume, report) = image.to_volume(&selection)?;
-        volume.set_h(h.unwrap_or(1.0))?;
+        if let Some(Spacing(spacing)) = h {
+            // --h replaces the file's spacing, keeping its origin and direction.
+            volume.set_grid(Grid {
+                spacing,
+                ..*volume.grid()
+            })?;
+        }
         Ok(Input {
             volume,
             shape: None,

@@ -18,7 +18,7 @@ pub struct NormalsArgs {
     pub estimator: Measure,
     #[command(flatten)]
     pub normal_args: NormalArgs,
-    /// Write the dual mesh with per-vertex normals, μ ("mu") and μ/h² ("quality") as PLY
+    /// Write the dual mesh with per-vertex normals, μ ("mu") and μ/area ("quality", μ/h² on an isotropic grid) as PLY
     #[arg(long, value_name = "FILE.ply")]
     pub out: Option<PathBuf>,
 }
@@ -104,7 +104,8 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     Ok(())
 }
 
-/// The dual mesh with the normals (also as RGB = (n + 1)/2), μ and μ/h² per vertex.
+/// The dual mesh with the normals (also as RGB = (n + 1)/2), μ and μ/area (μ/h² on an isotropic
+/// grid) per vertex.
 fn write_normals_ply(
     path: &std::path::Path,
     surface: &DigitalSurface,
@@ -113,8 +114,14 @@ fn write_normals_ply(
 ) -> Result<()> {
     let format = MeshFormat::from_path(path)?;
     let mesh = DualMesh::from_surface(surface)?;
-    let h2 = surface.h() * surface.h();
-    let quality: Vec<f64> = measures.values().iter().map(|m| m / h2).collect();
+    // μ over the face's area (h² on an isotropic grid): |n·n_trivial|.
+    let grid = surface.grid();
+    let quality: Vec<f64> = measures
+        .values()
+        .iter()
+        .enumerate()
+        .map(|(i, m)| m / grid.face_area(surface.surfel(i).axis))
+        .collect();
     let colors: Vec<[u8; 3]> = field
         .as_slice()
         .iter()

@@ -79,7 +79,7 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
     let oa = &args.operator_args;
     let mut input_args_h = args.input.h;
     if args.input.source.shape.is_some() && input_args_h.is_none() {
-        input_args_h = Some(0.2);
+        input_args_h = Some(0.2.into());
     }
     let input = args
         .input

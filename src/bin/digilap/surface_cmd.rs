@@ -86,6 +86,7 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
     let inside = input.volume.inside_count();
     let dims = input.volume.dims();
     let h = input.volume.h();
+    let grid = *input.volume.grid();
     let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
     let counts = surface.cell_counts();
     let (components, _) = surface.components();
@@ -105,6 +106,10 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             "inside_voxels": inside,
             "dims": dims,
             "h": h,
+            "spacing": grid.spacing,
+            "origin": grid.origin,
+            "direction": grid.direction.concat(),
+            "area": mesh.area(),
             "adjacency": args.input.adjacency.name(),
             "shape": input.shape.as_ref().map(|s| s.describe()),
             "selection": args.input.selection.selection()?.map(|s| s.describe()),
@@ -116,10 +121,23 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
         if let Some(s) = &input.shape {
             println!("shape           {}", s.describe());
         }
-        println!(
-            "grid            {} × {} × {} voxels, h = {h}",
-            dims[0], dims[1], dims[2]
-        );
+        if grid.is_isotropic() {
+            println!(
+                "grid            {} × {} × {} voxels, h = {h}",
+                dims[0], dims[1], dims[2]
+            );
+        } else {
+            println!(
+                "grid            {} × {} × {} voxels, spacing {:?}",
+                dims[0], dims[1], dims[2], grid.spacing
+            );
+        }
+        if !grid.is_canonical() {
+            println!(
+                "placement       origin {:?}, direction {:?}",
+                grid.origin, grid.direction
+            );
+        }
         println!("inside voxels   {inside}");
         println!("surfels         {}", counts.surfels);
         println!("linels          {}", counts.linels);

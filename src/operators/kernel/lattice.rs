@@ -1,7 +1,9 @@
 //! Exact Gaussian sums `s_i = Σ_j K_ij q_j` on lattice points by three separable passes.
 //!
 //! Surfel centroids lie on the lattice `(h/2)Z³`, where the kernel factorises exactly:
-//! `K_ij = E[|Δx|]·E[|Δy|]·E[|Δz|]` with `E[d] = exp(−(step·d)²/4t)`. The sum is then three
+//! `K_ij = E_x[|Δx|]·E_y[|Δy|]·E_z[|Δz|]` with `E_a[d] = exp(−(step_a·d)²/4t)` (one step per axis:
+//! anisotropic grids keep the factorisation, since `|diag(s)·Δp|²` is a sum over axes). The sum
+//! is then three
 //! one-dimensional convolutions restricted to the occupied part of the lattice:
 //!
 //! 1. along z, per occupied `(x, y)` column, onto every occupied z level;
@@ -25,9 +27,10 @@ const MAX_ENTRIES: usize = 1 << 27;
 /// The planned separable transform of a fixed lattice point set.
 pub(crate) struct LatticeTransform {
     n: usize,
-    /// `table[d] = exp(−(step·d)²/4t)` for `d ≤ reach`.
-    table: Vec<f64>,
-    reach: i64,
+    /// Per pass axis (0: the x pass, 1: y, 2: z, after the axis permutation):
+    /// `tables[a][d] = exp(−(step_a·d)²/4t)` for `d ≤ reach[a]`.
+    tables: [Vec<f64>; 3],
+    reach: [i64; 3],
     z_levels: Vec<i32>,
     x_levels: Vec<i32>,
     /// Columns sorted by `(x, y)`: their y coordinate and point range in `column_points`.
@@ -49,11 +52,10 @@ pub(crate) struct LatticeTransform {
 }
 
 impl LatticeTransform {
-    /// Plans the transform for lattice `coords` (per axis), `table` the full per-axis kernel
-    /// table, with the cheapest of the six axis orders (the kernel is the same on every axis,
-    /// so any order gives the same sums). `None` when an intermediate array would exceed the
-    /// memory cap.
-    pub(crate) fn plan(coords: &[Vec<i32>; 3], table: &[f64]) -> Option<LatticeTransform> {
+    /// Plans the transform for lattice `coords` (per axis), `tables` the full per-axis kernel
+    /// tables, with the cheapest of the six axis orders (every order gives the same sums up to
+    /// rounding). `None` when an intermediate array would exceed the memory cap.
+    pub(crate) fn plan(coords: &[Vec<i32>; 3], tables: &[Vec<f64>; 3]) -> Option<LatticeTransform> {
         const ORDERS: [[usize; 3]; 6] = [
             [0, 1, 2],
             [0, 2, 1],
@@ -70,16 +72,17 @@ impl LatticeTransform {
                     coords[o[1]].clone(),
                     coords[o[2]].clone(),
                 ];
-                Self::plan_ordered(&permuted, table)
+                let permuted_tables = [&tables[o[0]], &tables[o[1]], &tables[o[2]]];
+                Self::plan_ordered(&permuted, permuted_tables)
             })
             .min_by(|a, b| a.multiply_adds.total_cmp(&b.multiply_adds))
     }
 
     /// [`plan`](Self::plan) for one axis order: passes along axis 2, then 1, then 0.
-    fn plan_ordered(coords: &[Vec<i32>; 3], table: &[f64]) -> Option<LatticeTransform> {
+    fn plan_ordered(coords: &[Vec<i32>; 3], tables: [&Vec<f64>; 3]) -> Option<LatticeTransform> {
         let n = coords[0].len();
-        let reach = table.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64;
-        let table: Vec<f64> = table[..=reach as usize].to_vec();
+        let reach = tables.map(|t| t.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64);
+        let tables: [Vec<f64>; 3] = [0, 1, 2].map(|a| tables[a][..=reach[a] as usize].to_vec());
         let mut z_levels = coords[2].clone();
         z_levels.sort_unstable();
         z_levels.dedup();
@@ -143,8 +146,10 @@ impl LatticeTransform {
                     .enumerate()
                     .filter_map(|(xi, &(a, b))| {
                         let ys = &column_y[a..b];
-                        let lo = a + ys.partition_point(|&v| i64::from(v) < i64::from(y) - reach);
-                        let hi = a + ys.partition_point(|&v| i64::from(v) <= i64::from(y) + reach);
+                        let lo =
+                            a + ys.partition_point(|&v| i64::from(v) < i64::from(y) - reach[1]);
+                        let hi =
+                            a + ys.partition_point(|&v| i64::from(v) <= i64::from(y) + reach[1]);
                         (lo < hi).then_some((xi as u32, lo as u32, hi as u32))
                     })
                     .collect()
@@ -153,8 +158,8 @@ impl LatticeTransform {
         let x_level_range: Vec<(u32, u32)> = (0..n)
             .map(|p| {
                 let x = i64::from(coords[0][p]);
-                let a = x_levels.partition_point(|&v| i64::from(v) < x - reach);
-                let b = x_levels.partition_point(|&v| i64::from(v) <= x + reach);
+                let a = x_levels.partition_point(|&v| i64::from(v) < x - reach[0]);
+                let b = x_levels.partition_point(|&v| i64::from(v) <= x + reach[0]);
                 (a as u32, b as u32)
             })
             .collect();
@@ -176,7 +181,7 @@ impl LatticeTransform {
         let multiply_adds = (n * z_levels.len() + stage2 + stage3) as f64;
         Some(LatticeTransform {
             n,
-            table,
+            tables,
             reach,
             z_levels,
             x_levels,
@@ -200,12 +205,12 @@ impl LatticeTransform {
 
     /// Points in the widest pass (for the rounding bound `γ_L`).
     pub(crate) fn summation_length(&self) -> usize {
-        self.z_levels.len() + 2 * (2 * self.reach as usize + 1)
+        self.z_levels.len() + (2 * self.reach[1] as usize + 1) + (2 * self.reach[0] as usize + 1)
     }
 
-    /// Per-axis kernel half-width in lattice steps.
+    /// Kernel half-width in lattice steps (the largest over the axes).
     pub(crate) fn reach(&self) -> i64 {
-        self.reach
+        self.reach[0].max(self.reach[1]).max(self.reach[2])
     }
 
     /// `s_i = Σ_j K_ij q_j` for all points (parallel).
@@ -213,8 +218,8 @@ impl LatticeTransform {
         debug_assert_eq!(q.len(), self.n);
         let columns = self.column_y.len();
         let nz = self.z_levels.len();
-        let t = &self.table;
-        let reach = self.reach;
+        let [tx, ty, tz] = &self.tables;
+        let reach = self.reach[2];
         // Stage 1 (z): g1[zi][c].
         let mut g1 = vec![0.0; nz * columns];
         g1.par_chunks_mut(columns.max(1))
@@ -227,7 +232,7 @@ impl LatticeTransform {
                     for &(p, zp) in &self.column_points[a as usize..b as usize] {
                         let d = (i64::from(self.z_levels[zp as usize]) - z).abs();
                         if d <= reach {
-                            acc += t[d as usize] * q[p as usize];
+                            acc += tz[d as usize] * q[p as usize];
                         }
                     }
                     *slot = acc;
@@ -244,7 +249,7 @@ impl LatticeTransform {
                 for &(xi, a, b) in &self.ranges[self.row_y_index[r] as usize] {
                     let mut acc = 0.0;
                     for c in a as usize..b as usize {
-                        acc += t[(self.column_y[c] - y).unsigned_abs() as usize] * src[c];
+                        acc += ty[(self.column_y[c] - y).unsigned_abs() as usize] * src[c];
                     }
                     out[xi as usize] = acc;
                 }
@@ -258,7 +263,7 @@ impl LatticeTransform {
                 let row = &g2[self.row_of_point[p] as usize * nx..][..nx];
                 let (a, b) = self.x_level_range[p];
                 (a as usize..b as usize)
-                    .map(|xi| t[(self.x_levels[xi] - x).unsigned_abs() as usize] * row[xi])
+                    .map(|xi| tx[(self.x_levels[xi] - x).unsigned_abs() as usize] * row[xi])
                     .sum()
             })
             .collect()
@@ -312,7 +317,7 @@ mod tests {
     use super::*;
 
     /// Pseudo-random lattice points (with repeated columns and rows) against direct sums.
-    fn check(t: f64, step: f64, count: usize, extent: i32) {
+    fn check(t: f64, step: [f64; 3], count: usize, extent: i32) {
         let mut state = 0x1234_5678_u64;
         let mut next = |m: i32| {
             state = state
@@ -327,10 +332,12 @@ mod tests {
             [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).collect())
         };
         let span = extent as usize + 2;
-        let table: Vec<f64> = (0..=span)
-            .map(|d| (-(d as f64 * step).powi(2) / (4.0 * t)).exp())
-            .collect();
-        let plan = LatticeTransform::plan(&coords, &table).unwrap();
+        let tables: [Vec<f64>; 3] = step.map(|h| {
+            (0..=span)
+                .map(|d| (-(d as f64 * h).powi(2) / (4.0 * t)).exp())
+                .collect()
+        });
+        let plan = LatticeTransform::plan(&coords, &tables).unwrap();
         let q: Vec<f64> = (0..count).map(|i| ((i * 7 % 13) as f64) - 6.0).collect();
         let fast = plan.transform(&q);
         let mut worst = 0.0f64;
@@ -338,7 +345,7 @@ mod tests {
             let direct: f64 = (0..count)
                 .map(|j| {
                     let d = |a: usize| (coords[a][i] - coords[a][j]).unsigned_abs() as usize;
-                    table[d(0)] * table[d(1)] * table[d(2)] * q[j]
+                    tables[0][d(0)] * tables[1][d(1)] * tables[2][d(2)] * q[j]
                 })
                 .sum();
             let scale: f64 = q.iter().map(|v| v.abs()).sum();
@@ -350,13 +357,15 @@ mod tests {
     #[test]
     fn separable_sums_equal_direct_sums() {
         // Wide kernel (no cut) and a narrow one (the cut at FACTOR_CUT is active).
-        check(0.5, 0.1, 700, 40);
-        check(0.002, 0.1, 700, 40);
+        check(0.5, [0.1; 3], 700, 40);
+        check(0.002, [0.1; 3], 700, 40);
+        // Anisotropic steps: each pass uses its own axis' table (whatever the axis order).
+        check(0.5, [0.05, 0.1, 0.2], 700, 40);
+        check(0.004, [0.1, 0.03, 0.07], 700, 40);
+        let table: Vec<f64> = (0..=60).map(|d| (-(d as f64).powi(2)).exp()).collect();
         let narrow = LatticeTransform::plan(
             &[vec![0, 50], vec![0, 0], vec![0, 0]],
-            &(0..=60)
-                .map(|d| (-(d as f64).powi(2)).exp())
-                .collect::<Vec<_>>(),
+            &[table.clone(), table.clone(), table],
         )
         .unwrap();
         assert_eq!(narrow.reach(), 7, "exp(−49) ≥ 1e-24 > exp(−64)");

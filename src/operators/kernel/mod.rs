@@ -292,7 +292,7 @@ impl KernelOperator {
 }
 
 fn centroid_lattice(surface: &DigitalSurface) -> Geometry {
-    // Centroid = (h/2)·(K − 1) with K the Khalimsky coordinates.
+    // Grid-frame centroid = (s_a/2)·(K_a − 1) with K the Khalimsky coordinates.
     let mut coords = [Vec::new(), Vec::new(), Vec::new()];
     for id in 0..surface.len() {
         let k = surface.surfel(id).khalimsky();
@@ -302,7 +302,7 @@ fn centroid_lattice(surface: &DigitalSurface) -> Geometry {
     }
     Geometry::Lattice {
         coords,
-        step: 0.5 * surface.h(),
+        step: surface.grid().spacing.map(|s| 0.5 * s),
     }
 }
 
@@ -507,13 +507,18 @@ mod tests {
     use super::lattice::{LatticeSum, LatticeTransform};
     use super::*;
     use crate::numeric::vec3::bounding_box;
-    use crate::{digitize, parse_shape, Adjacency, NormalField};
+    use crate::{parse_shape, Adjacency, NormalField};
 
     /// The heat operator's data on the unit sphere at h = 0.1 with exact measures.
     fn sphere_data(t: f64) -> (KernelData, Vec<f64>) {
+        sphere_data_on(t, crate::Grid::isotropic(0.1).unwrap())
+    }
+
+    /// The same on any grid.
+    fn sphere_data_on(t: f64, grid: crate::Grid) -> (KernelData, Vec<f64>) {
         let shape = parse_shape("sphere").unwrap();
         let surface = DigitalSurface::extract(
-            digitize(shape.as_ref(), 0.1, None).unwrap(),
+            crate::digitize_on(shape.as_ref(), &grid, None).unwrap(),
             Adjacency::Interior,
         )
         .unwrap();
@@ -537,8 +542,14 @@ mod tests {
     #[test]
     fn every_strategy_matches_all_pairs_within_its_bound() {
         // A narrow kernel (truncation skips most pairs) and the paper's width.
-        for t in [0.004, 0.1 * 0.1f64.cbrt()] {
-            let (data, u) = sphere_data(t);
+        let anisotropic = crate::Grid::with_spacing([0.08, 0.1, 0.13]).unwrap();
+        for (t, grid) in [
+            (0.004, crate::Grid::isotropic(0.1).unwrap()),
+            (0.1 * 0.1f64.cbrt(), crate::Grid::isotropic(0.1).unwrap()),
+            (0.004, anisotropic),
+            (0.1 * 0.13f64.cbrt(), anisotropic),
+        ] {
+            let (data, u) = sphere_data_on(t, grid);
             let n = data.len();
             let mut exact = vec![0.0; n];
             assert_eq!(AllPairs.laplacian(&data, &u, &mut exact), 0.0);
@@ -550,7 +561,7 @@ mod tests {
             let Geometry::Lattice { coords, .. } = &data.geometry else {
                 unreachable!()
             };
-            let lattice = LatticeTransform::plan(coords, &data.table).unwrap();
+            let lattice = LatticeTransform::plan(coords, &data.tables).unwrap();
             let strategies: Vec<(&str, Box<dyn KernelSum>)> = vec![
                 ("truncated", Box::new(Truncated::new(1e-10))),
                 ("grid", Box::new(GridSum::new(&data, grid))),

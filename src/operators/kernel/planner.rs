@@ -63,7 +63,7 @@ pub(crate) fn plan_transform(
         return Ok(grid.map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>));
     }
     let lattice = match &data.geometry {
-        Geometry::Lattice { coords, .. } => LatticeTransform::plan(coords, &data.table),
+        Geometry::Lattice { coords, .. } => LatticeTransform::plan(coords, &data.tables),
         Geometry::Points { .. } => None,
     };
     let separable = lattice

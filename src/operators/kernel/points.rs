@@ -4,12 +4,16 @@
 use crate::numeric::vec3::value_range;
 use std::f64::consts::PI;
 
-/// Point coordinates: integer lattice coordinates (points = step·coords) or general positions.
+/// Point coordinates: integer lattice coordinates (points = step ⊙ coords, one step per axis) or
+/// general positions.
 #[derive(Clone, Debug)]
 pub(crate) enum Geometry {
-    /// Points `step·coords` (surfel centroids lie on `(h/2)Z³`): the kernel factorises into
-    /// per-axis tables.
-    Lattice { coords: [Vec<i32>; 3], step: f64 },
+    /// Points `(step[0]·x, step[1]·y, step[2]·z)` (surfel centroids lie on `diag(s/2)·Z³` in the
+    /// grid frame): the kernel factorises into per-axis tables.
+    Lattice {
+        coords: [Vec<i32>; 3],
+        step: [f64; 3],
+    },
     /// General positions (length units).
     Points { coords: [Vec<f64>; 3] },
 }
@@ -24,8 +28,8 @@ pub(crate) struct KernelData {
     pub(crate) t: f64,
     /// `1/(4πt²)`.
     pub(crate) c: f64,
-    /// Per-axis kernel table for lattice geometry: `table[d] = exp(−(step·d)²/4t)`.
-    pub(crate) table: Vec<f64>,
+    /// Per-axis kernel tables for lattice geometry: `tables[a][d] = exp(−(step[a]·d)²/4t)`.
+    pub(crate) tables: [Vec<f64>; 3],
     /// Bounding-box diagonal of the points (length units).
     pub(crate) diameter: f64,
 }
@@ -34,26 +38,25 @@ impl KernelData {
     /// The data of `geometry` with `weights` (one per point) at time `t > 0` (checked by the
     /// caller). `O(N + span)`.
     pub(crate) fn new(geometry: Geometry, weights: Vec<f64>, t: f64) -> KernelData {
-        let (table, diameter) = match &geometry {
+        let (tables, diameter) = match &geometry {
             Geometry::Lattice { coords, step } => {
-                let mut span = 0i64;
                 let mut diag2 = 0.0;
-                for c in coords {
+                let mut tables: [Vec<f64>; 3] = Default::default();
+                for (a, c) in coords.iter().enumerate() {
                     let (lo, hi) = c
                         .iter()
                         .fold((i32::MAX, i32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-                    let s = if c.is_empty() {
+                    let span = if c.is_empty() {
                         0
                     } else {
                         i64::from(hi) - i64::from(lo)
                     };
-                    span = span.max(s);
-                    diag2 += (s as f64 * step).powi(2);
+                    diag2 += (span as f64 * step[a]).powi(2);
+                    tables[a] = (0..=span)
+                        .map(|d| (-(d as f64 * step[a]).powi(2) / (4.0 * t)).exp())
+                        .collect();
                 }
-                let table = (0..=span)
-                    .map(|d| (-(d as f64 * step).powi(2) / (4.0 * t)).exp())
-                    .collect();
-                (table, diag2.sqrt())
+                (tables, diag2.sqrt())
             }
             Geometry::Points { coords } => {
                 let mut diag2 = 0.0;
@@ -63,7 +66,7 @@ impl KernelData {
                         diag2 += (hi - lo).powi(2);
                     }
                 }
-                (Vec::new(), diag2.sqrt())
+                (Default::default(), diag2.sqrt())
             }
         };
         KernelData {
@@ -71,7 +74,7 @@ impl KernelData {
             weights,
             t,
             c: 1.0 / (4.0 * PI * t * t),
-            table,
+            tables,
             diameter,
         }
     }
@@ -91,7 +94,7 @@ impl KernelData {
         (0..self.len())
             .map(|i| match &self.geometry {
                 Geometry::Lattice { coords, step } => {
-                    [0, 1, 2].map(|a| f64::from(coords[a][i]) * step)
+                    [0, 1, 2].map(|a| f64::from(coords[a][i]) * step[a])
                 }
                 Geometry::Points { coords } => [0, 1, 2].map(|a| coords[a][i]),
             })
@@ -104,7 +107,7 @@ impl KernelData {
         match &self.geometry {
             Geometry::Lattice { coords, .. } => {
                 let d = |a: usize| (coords[a][i] - coords[a][j]).unsigned_abs() as usize;
-                self.table[d(0)] * self.table[d(1)] * self.table[d(2)]
+                self.tables[0][d(0)] * self.tables[1][d(1)] * self.tables[2][d(2)]
             }
             Geometry::Points { coords } => {
                 let d2: f64 = (0..3).map(|a| (coords[a][i] - coords[a][j]).powi(2)).sum();
@@ -118,10 +121,16 @@ impl KernelData {
     pub(crate) fn dist2(&self, i: usize, j: usize) -> f64 {
         match &self.geometry {
             Geometry::Lattice { coords, step } => {
-                let d2: i64 = (0..3)
-                    .map(|a| i64::from(coords[a][i] - coords[a][j]).pow(2))
-                    .sum();
-                d2 as f64 * step * step
+                if step[0] == step[1] && step[1] == step[2] {
+                    let d2: i64 = (0..3)
+                        .map(|a| i64::from(coords[a][i] - coords[a][j]).pow(2))
+                        .sum();
+                    d2 as f64 * step[0] * step[0]
+                } else {
+                    (0..3)
+                        .map(|a| (f64::from(coords[a][i] - coords[a][j]) * step[a]).powi(2))
+                        .sum()
+                }
             }
             Geometry::Points { coords } => {
                 (0..3).map(|a| (coords[a][i] - coords[a][j]).powi(2)).sum()
@@ -137,11 +146,11 @@ impl KernelData {
         let mut acc = 0.0;
         if let Geometry::Lattice { coords, .. } = &self.geometry {
             let (xi, yi, zi) = (coords[0][i], coords[1][i], coords[2][i]);
-            let t = &self.table;
+            let [tx, ty, tz] = &self.tables;
             for j in 0..n {
-                let k = t[(coords[0][j] - xi).unsigned_abs() as usize]
-                    * t[(coords[1][j] - yi).unsigned_abs() as usize]
-                    * t[(coords[2][j] - zi).unsigned_abs() as usize];
+                let k = tx[(coords[0][j] - xi).unsigned_abs() as usize]
+                    * ty[(coords[1][j] - yi).unsigned_abs() as usize]
+                    * tz[(coords[2][j] - zi).unsigned_abs() as usize];
                 acc += k * self.weights[j] * (u[j] - ui);
             }
         } else {
