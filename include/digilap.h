@@ -461,15 +461,26 @@ void digilap_surface_free(digilap_surface *surface);
 // On failure the outputs are left untouched.
 digilap_status digilap_surface_size(const digilap_surface *surface, size_t *n);
 
-// Surfel centroids into `xyz[3n]` (length units).
+// Surfel centroids into `xyz[3n]` (length units, world positions: the volume's grid applied).
 // On failure the outputs are left untouched.
 digilap_status digilap_surface_centroids(const digilap_surface *surface, double *xyz, size_t len);
 
-// Trivial (axis) normals into `xyz[3n]`, pointing outside.
+// Trivial normals into `xyz[3n]`, pointing outside (world: `D·(q − p)`, an axis vector on an
+// axis-aligned grid).
 // On failure the outputs are left untouched.
 digilap_status digilap_surface_trivial_normals(const digilap_surface *surface,
                                                double *xyz,
                                                size_t len);
+
+// The voxels of each surfel as local indices of the volume's box (`0 ≤ i < nx` …, x fastest as
+// the mask): the inside voxel `p` into `inner[3n]` and the outside voxel `q` into `outer[3n]`
+// (`q` may lie one step outside the box: −1 or the dimension). Either output may be NULL; a
+// non-NULL one needs `len ≥ 3n`. To read a caller's voxel values at a surfel.
+// On failure the outputs are left untouched.
+digilap_status digilap_surface_voxels(const digilap_surface *surface,
+                                      int64_t *inner,
+                                      int64_t *outer,
+                                      size_t len);
 
 // The 4 neighbours of each surfel, counter-clockwise seen from outside, into `ids[4n]`.
 // On failure the outputs are left untouched.

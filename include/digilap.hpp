@@ -201,8 +201,20 @@ public:
         detail::check(digilap_volume_from_mask(mask.data, mask.size, nx, ny, nz, h, &p));
         return Volume(p);
     }
-    /// The voxels of `image` that `selection` keeps (grid step = the image's spacing);
-    /// `*selected` receives their count. Anisotropic or rotated images throw for now.
+    /// A volume from nx·ny·nz bytes on a physical grid: voxel (i, j, k) at
+    /// origin + D·diag(spacing)·(i, j, k), `direction` D row-major and orthonormal.
+    static Volume from_mask(View<std::uint8_t> mask, std::array<std::size_t, 3> dims,
+                            std::array<double, 3> spacing,
+                            std::array<double, 3> origin = {0.0, 0.0, 0.0},
+                            std::array<double, 9> direction = {1, 0, 0, 0, 1, 0, 0, 0, 1}) {
+        digilap_volume *p = nullptr;
+        detail::check(digilap_volume_from_mask_on_grid(mask.data, mask.size, dims.data(),
+                                                       spacing.data(), origin.data(),
+                                                       direction.data(), &p));
+        return Volume(p);
+    }
+    /// The voxels of `image` that `selection` keeps, on the image's grid (spacing, origin,
+    /// direction); `*selected` receives their count.
     static Volume from_image(const Image &image, const Selection &selection = Selection(),
                              std::size_t *selected = nullptr) {
         digilap_volume *p = nullptr;
@@ -228,6 +240,24 @@ public:
         std::size_t inside = 0;
         detail::check(digilap_volume_info(get(), d.data(), &inside));
         return inside;
+    }
+    /// The grid's spacing.
+    std::array<double, 3> spacing() const {
+        std::array<double, 3> v{};
+        detail::check(digilap_volume_grid(get(), v.data(), nullptr, nullptr));
+        return v;
+    }
+    /// The world position of lattice point 0.
+    std::array<double, 3> origin() const {
+        std::array<double, 3> v{};
+        detail::check(digilap_volume_grid(get(), nullptr, v.data(), nullptr));
+        return v;
+    }
+    /// The grid's direction, row-major.
+    std::array<double, 9> direction() const {
+        std::array<double, 9> v{};
+        detail::check(digilap_volume_grid(get(), nullptr, nullptr, v.data()));
+        return v;
     }
     const digilap_volume *get() const noexcept { return handle_.get(); }
 
@@ -260,17 +290,24 @@ public:
         detail::check(digilap_surface_size(get(), &n));
         return n;
     }
-    /// Surfel centroids, 3n values (x, y, z per surfel).
+    /// Surfel centroids, 3n values (x, y, z per surfel; world positions).
     std::vector<double> centroids() const {
         std::vector<double> v(3 * size());
         detail::check(digilap_surface_centroids(get(), v.data(), v.size()));
         return v;
     }
-    /// Trivial (axis) normals, 3n values.
+    /// Trivial (axis) normals, 3n values (world: the grid's direction applied).
     std::vector<double> trivial_normals() const {
         std::vector<double> v(3 * size());
         detail::check(digilap_surface_trivial_normals(get(), v.data(), v.size()));
         return v;
+    }
+    /// Local indices in the volume's box of each surfel's inside voxel (`inner`, 3n) and outside
+    /// voxel (`outer`, 3n; may be −1 or the dimension, one step outside the box).
+    std::pair<std::vector<std::int64_t>, std::vector<std::int64_t>> voxels() const {
+        std::vector<std::int64_t> inner(3 * size()), outer(3 * size());
+        detail::check(digilap_surface_voxels(get(), inner.data(), outer.data(), inner.size()));
+        return {std::move(inner), std::move(outer)};
     }
     /// The 4 neighbours of each surfel, 4n ids.
     std::vector<std::uint32_t> adjacency() const {

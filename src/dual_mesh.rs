@@ -1,6 +1,6 @@
 //! The dual mesh of a digital surface — the paper's marching-cubes mesh.
 //!
-//! One vertex per surfel, at its centroid (vertex `i` is surfel `i`); one polygon per *pointel
+//! One vertex per surfel, at its centroid or sub-voxel position (vertex `i` is surfel `i`); one polygon per *pointel
 //! ring*: the cycle of surfels met when turning around a pointel from edge to edge through the
 //! surface adjacency. Polygons are listed counter-clockwise seen from outside, so the mesh is
 //! oriented outward, and triangulated **without adding vertices** by repeatedly cutting the ear
@@ -47,7 +47,7 @@ impl DualMesh {
     /// Builds the dual mesh of `surface`. `O(N)`.
     pub fn from_surface(surface: &DigitalSurface) -> Result<DualMesh> {
         let n = surface.len();
-        let positions = surface.frame_centroids();
+        let positions = surface.frame_positions();
         let mut visited = vec![0u8; n]; // bit m: corner m of the surfel already in a ring
         let mut ring_offsets = vec![0u32];
         let mut ring_vertices: Vec<u32> = Vec::with_capacity(n);

@@ -52,7 +52,7 @@ impl GroundTruth {
         let pairs: Vec<(f64, f64)> = (0..surface.len())
             .into_par_iter()
             .map(|i| {
-                let xi = shape.project(surface.centroid(i));
+                let xi = shape.project(surface.position(i));
                 (function.value(xi), laplace_beltrami_at(shape, function, xi))
             })
             .collect();

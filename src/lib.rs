@@ -50,6 +50,7 @@ pub mod operators;
 pub mod properties;
 pub mod shape;
 pub mod spectral;
+pub mod subvoxel;
 pub mod surface;
 pub mod volume;
 

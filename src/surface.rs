@@ -149,6 +149,9 @@ pub struct DigitalSurface {
     /// `row_start[j + ny·k]` = first surfel whose inside voxel lies in row `(j, k)`.
     row_start: Vec<u32>,
     neighbors: Vec<[u32; 4]>,
+    /// Sub-voxel positions: per surfel, the fraction `τ ∈ [0, 1]` of the way from the inside
+    /// voxel's centre to the outside voxel's centre (`None`: `τ = ½`, the centroids).
+    crossings: Option<Arc<Vec<f64>>>,
 }
 
 const ONES: u64 = 0x0101_0101_0101_0101;
@@ -267,6 +270,7 @@ impl DigitalSurface {
             keys,
             row_start,
             neighbors: Vec::new(),
+            crossings: None,
         };
         surface.neighbors = surface.compute_neighbors()?;
         Ok(surface)
@@ -348,6 +352,72 @@ impl DigitalSurface {
             axis: code / 2,
             positive: code % 2 == 1,
         }
+    }
+
+    /// The surface with sub-voxel positions: surfel `i` sits at `p + τ_i·(q − p)` (lattice units,
+    /// then placed by the grid) instead of its centroid (`τ = ½`), e.g. the iso-surface crossings
+    /// of a grey image ([`crate::subvoxel`]). Every `τ` must be finite in `[0, 1]`. Positions
+    /// ([`position`](Self::position)) feed the dual mesh and the operators; the combinatorics do
+    /// not change.
+    pub fn with_crossings(mut self, crossings: Vec<f64>) -> Result<DigitalSurface> {
+        if crossings.len() != self.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} crossings for {} surfels",
+                crossings.len(),
+                self.len()
+            )));
+        }
+        if let Some((i, t)) = crossings
+            .iter()
+            .enumerate()
+            .find(|(_, t)| !(0.0..=1.0).contains(*t))
+        {
+            return Err(Error::InvalidArgument(format!(
+                "crossing {i} = {t} must be in [0, 1]"
+            )));
+        }
+        self.crossings = Some(Arc::new(crossings));
+        Ok(self)
+    }
+
+    /// The sub-voxel crossings `τ`, when the surface has them.
+    pub fn crossings(&self) -> Option<&[f64]> {
+        self.crossings.as_deref().map(|v| v.as_slice())
+    }
+
+    /// Position of surfel `id` in the grid frame: its centroid, or its sub-voxel crossing
+    /// ([`with_crossings`](Self::with_crossings)).
+    pub fn frame_position(&self, id: usize) -> [f64; 3] {
+        match &self.crossings {
+            None => self.frame_centroid(id),
+            Some(t) => {
+                let sf = self.surfel(id);
+                let n = sf.normal();
+                let sp = self.grid().spacing;
+                [0, 1, 2].map(|a| sp[a] * (sf.inner[a] as f64 + t[id] * n[a] as f64))
+            }
+        }
+    }
+
+    /// Position of surfel `id` in the world (see [`frame_position`](Self::frame_position)).
+    pub fn position(&self, id: usize) -> [f64; 3] {
+        self.grid().frame_to_world(self.frame_position(id))
+    }
+
+    /// All world positions, in surfel order.
+    pub fn positions(&self) -> Vec<[f64; 3]> {
+        (0..self.len())
+            .into_par_iter()
+            .map(|i| self.position(i))
+            .collect()
+    }
+
+    /// All grid-frame positions, in surfel order.
+    pub fn frame_positions(&self) -> Vec<[f64; 3]> {
+        (0..self.len())
+            .into_par_iter()
+            .map(|i| self.frame_position(i))
+            .collect()
     }
 
     /// Centroid of surfel `id` in the grid frame: `diag(s)·(p + q)/2` (length units; `h·(p + q)/2`

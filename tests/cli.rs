@@ -985,3 +985,65 @@ fn shapes_digitize_on_anisotropic_rotated_grids() {
         assert!(!out.stderr.is_empty(), "{bad:?}");
     }
 }
+
+#[test]
+fn grey_images_place_surfels_at_crossings_for_the_heat_operators() {
+    let ramp = format!("{}/data/images/ramp-f32.nii", env!("CARGO_MANIFEST_DIR"));
+    let run = |operator: &str, extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "--input",
+            &ramp,
+            "--threshold",
+            "50,",
+            "--operator",
+            operator,
+            "--t",
+            "1",
+            "--function",
+            "x",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        json(&args)
+    };
+    assert_eq!(run("heat", &[])["positions"], "interpolated");
+    assert_eq!(run("heat-extrapolated", &[])["positions"], "interpolated");
+    assert_eq!(run("cotan", &[])["positions"], "centroid");
+    assert_eq!(
+        run("heat", &["--positions", "centroid"])["positions"],
+        "centroid"
+    );
+    assert_eq!(
+        run("cotan", &["--positions", "interpolated"])["positions"],
+        "interpolated"
+    );
+    // Labels and shapes have no iso-level to interpolate.
+    let out = digilap(&[
+        "eval",
+        "--input",
+        &ramp,
+        "--label",
+        "60",
+        "--operator",
+        "heat",
+        "--function",
+        "x",
+        "--positions",
+        "interpolated",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--threshold"));
+    let out = digilap(&[
+        "eval",
+        "--shape",
+        "sphere",
+        "--operator",
+        "heat",
+        "--function",
+        "x",
+        "--positions",
+        "interpolated",
+    ]);
+    assert!(!out.status.success());
+}

@@ -204,3 +204,62 @@ fn an_anisotropic_ellipsoid_has_its_area_and_a_convergent_laplacian() {
     );
     assert!(aniso.2 <= coarse.2, "{} vs {}", aniso.2, coarse.2);
 }
+
+/// The measurement behind `--positions auto` (README, `examples/subvoxel_table.rs`): on a
+/// sampled signed-distance sphere, the interpolated crossings make `heat-extrapolated` more
+/// accurate than the centroids, and leave `heat` as accurate.
+#[test]
+fn interpolated_crossings_help_the_heat_operators_on_a_grey_sphere() {
+    use digilap::image::{Bound, ImageData};
+    use digilap::subvoxel::{place, PositionMode};
+    let h = 0.1;
+    let sphere = parse_shape("sphere").unwrap();
+    let domain = digilap::LatticeBox::covering(sphere.bounds(), h, 3).unwrap();
+    let dims = domain.dims().unwrap();
+    let mut values = Vec::new();
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let x = [i, j, k].map(|v| v as i64);
+                let p = [0, 1, 2].map(|a| h * (domain.min[a] + x[a]) as f64);
+                values.push(((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() - 1.0) as f32);
+            }
+        }
+    }
+    let grid = Grid {
+        spacing: [h; 3],
+        origin: domain.min.map(|v| v as f64 * h),
+        ..Grid::default()
+    };
+    let image = digilap::Image::new(dims, ImageData::F32(values), grid).unwrap();
+    let inside = digilap::Selection::Threshold {
+        lo: Bound::Unbounded,
+        hi: Bound::Closed(0.0),
+    };
+    let base = surface(image.to_volume(&inside).unwrap().0);
+    let mu = SurfelMeasures::new(&base, &ii_normals(&base)).unwrap();
+    let function = digilap::expr::Expr::parse("cos(z)").unwrap();
+    let errors = |mode: PositionMode, kind: OperatorKind| {
+        let s = place(base.clone(), &image, &inside, mode).unwrap();
+        let truth = GroundTruth::new(&s, sphere.as_ref(), &function).unwrap();
+        let inputs = OperatorInputs {
+            surface: &s,
+            mesh: None,
+            measures: Some(&mu),
+            shape: None,
+        };
+        let op = build_operator(kind, &inputs, &OperatorOptions::default()).unwrap();
+        truth
+            .errors(&apply_to_vec(op.as_ref(), &truth.values).unwrap())
+            .unwrap()
+    };
+    let (c, i) = (PositionMode::Centroid, PositionMode::Interpolated);
+    let extrapolated = OperatorKind::HeatExtrapolated;
+    let (centroid_l2, centroid_linf) = errors(c, extrapolated);
+    let (crossing_l2, crossing_linf) = errors(i, extrapolated);
+    eprintln!("heat-extrapolated l2/linf: centroids {centroid_l2}/{centroid_linf}, crossings {crossing_l2}/{crossing_linf}");
+    assert!(crossing_l2 < 0.6 * centroid_l2 && crossing_linf < 0.6 * centroid_linf);
+    let (heat_c, _) = errors(c, OperatorKind::Heat);
+    let (heat_i, _) = errors(i, OperatorKind::Heat);
+    assert!(heat_i < 1.05 * heat_c, "{heat_i} vs {heat_c}");
+}

@@ -49,55 +49,32 @@ struct FilterError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-/// Index-to-physical map of an image: x = origin + D·(h·(index)), D orthonormal.
+/// Where an image's voxels are: index (i, j, k) of the extent at
+/// origin + D·diag(spacing)·(i, j, k), D row-major. digilap computes with this grid itself
+/// (anisotropic spacing, any orthonormal direction, reflections): positions, normals and
+/// triangle orientation come back in physical coordinates.
 struct Frame {
-    double h = 0.0;
-    std::array<double, 3> origin{};
-    std::array<std::array<double, 3>, 3> direction{};  // row-major D
-    std::array<int, 3> extent_min{};
-    bool reflects = false;
-
-    /// Physical point of a digilap lattice point c (length units, mask index · h).
-    std::array<double, 3> point(const double *c) const {
-        std::array<double, 3> local{};
-        for (int a = 0; a < 3; ++a) local[a] = c[a] + h * extent_min[a];
-        return rotate(local.data(), origin);
-    }
-    /// D·v (+ offset).
-    std::array<double, 3> rotate(const double *v, std::array<double, 3> offset = {}) const {
-        for (int r = 0; r < 3; ++r)
-            for (int a = 0; a < 3; ++a) offset[r] += direction[r][a] * v[a];
-        return offset;
-    }
+    std::array<double, 3> spacing{};
+    /// Physical position of the first voxel of the extent.
+    std::array<double, 3> first{};
+    std::array<double, 9> direction{};
 };
 
 Frame image_frame(vtkImageData *image) {
     Frame f;
     const double *spacing = image->GetSpacing();
-    f.h = spacing[0];
-    if (!(f.h > 0.0) || !std::isfinite(f.h) ||
-        std::abs(spacing[1] - f.h) > 1e-9 * f.h || std::abs(spacing[2] - f.h) > 1e-9 * f.h) {
-        throw FilterError("digilap needs an isotropic positive spacing (one grid step h); got (" +
-                          std::to_string(spacing[0]) + ", " + std::to_string(spacing[1]) + ", " +
-                          std::to_string(spacing[2]) + "): resample the image first");
-    }
     const double *origin = image->GetOrigin();
     const int *extent = image->GetExtent();
     vtkMatrix3x3 *d = image->GetDirectionMatrix();
     for (int r = 0; r < 3; ++r) {
-        f.origin[r] = origin[r];
-        f.extent_min[r] = extent[2 * r];
-        for (int a = 0; a < 3; ++a) f.direction[r][a] = d->GetElement(r, a);
+        f.spacing[r] = spacing[r];
+        for (int a = 0; a < 3; ++a) f.direction[3 * r + a] = d->GetElement(r, a);
     }
-    for (int r = 0; r < 3; ++r)
-        for (int s = 0; s < 3; ++s) {
-            double dot = 0.0;
-            for (int a = 0; a < 3; ++a) dot += f.direction[a][r] * f.direction[a][s];
-            if (std::abs(dot - (r == s ? 1.0 : 0.0)) > 1e-9) {
-                throw FilterError("the image's direction matrix is not orthonormal");
-            }
-        }
-    f.reflects = d->Determinant() < 0.0;
+    for (int r = 0; r < 3; ++r) {
+        f.first[r] = origin[r];
+        for (int a = 0; a < 3; ++a)
+            f.first[r] += f.direction[3 * r + a] * spacing[a] * extent[2 * a];
+    }
     return f;
 }
 
@@ -160,11 +137,13 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
         const std::size_t ny = static_cast<std::size_t>(dims[1]);
         const std::size_t nz = static_cast<std::size_t>(dims[2]);
         // The library's selection (one definition of "inside"): [Lower, Upper], both closed,
-        // NaN never inside; on the index lattice with step h (the frame maps it to the image).
+        // NaN never inside; on the image's own grid (the library checks it: positive spacing,
+        // orthonormal direction).
         const std::vector<double> scalars = scalar_values(values);
         const auto grey = digilap::Image::from_buffer(DIGILAP_DTYPE_F64, scalars.data(),
                                                       scalars.size(), {nx, ny, nz},
-                                                      {frame.h, frame.h, frame.h});
+                                                      frame.spacing, frame.first,
+                                                      frame.direction);
         this->UpdateProgress(0.05);
 
         const auto volume = digilap::Volume::from_image(
@@ -189,17 +168,14 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
         const digilap::Measures measures(surface, normals);
         this->UpdateProgress(0.5);
 
-        // Geometry: physical points and normals, triangles (orientation kept under a
-        // reflecting direction matrix).
-        const std::vector<double> lattice = mesh.vertices();
+        // Geometry, physical from the library: points, normals, triangles counter-clockwise
+        // from outside (also under a reflecting direction matrix).
+        const std::vector<double> physical = mesh.vertices();
         auto points = vtkSmartPointer<vtkPoints>::New();
         points->SetDataTypeToDouble();
         points->SetNumberOfPoints(static_cast<vtkIdType>(n));
-        std::vector<double> physical(3 * n);
         for (std::size_t i = 0; i < n; ++i) {
-            const auto p = frame.point(&lattice[3 * i]);
-            std::copy(p.begin(), p.end(), &physical[3 * i]);
-            points->SetPoint(static_cast<vtkIdType>(i), p.data());
+            points->SetPoint(static_cast<vtkIdType>(i), &physical[3 * i]);
         }
         const std::vector<std::uint32_t> triangles = mesh.triangles();
         auto polys = vtkSmartPointer<vtkCellArray>::New();
@@ -212,17 +188,13 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
             offsets->SetValue(c, 3 * c);
             const std::uint32_t *t = &triangles[static_cast<std::size_t>(3 * c)];
             connectivity->SetValue(3 * c, t[0]);
-            connectivity->SetValue(3 * c + 1, frame.reflects ? t[2] : t[1]);
-            connectivity->SetValue(3 * c + 2, frame.reflects ? t[1] : t[2]);
+            connectivity->SetValue(3 * c + 1, t[1]);
+            connectivity->SetValue(3 * c + 2, t[2]);
         }
         offsets->SetValue(cells, 3 * cells);
         polys->SetData(offsets, connectivity);
 
-        std::vector<double> normal_values = normals.values(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            const auto r = frame.rotate(&normal_values[3 * i]);
-            std::copy(r.begin(), r.end(), &normal_values[3 * i]);
-        }
+        const std::vector<double> normal_values = normals.values(n);
 
         auto result = vtkSmartPointer<vtkPolyData>::New();
         result->SetPoints(points);
@@ -271,24 +243,20 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
                     throw FilterError("the input has no point-data array named '" +
                                       this->LaplacianArrayName + "'");
                 }
-                // Surfel = (inside voxel p, outside voxel q = p + n_trivial): the mean of the
-                // two voxel values (q outside the image: p's value).
-                const std::vector<double> axis = surface.trivial_normals();
-                const long extent[3] = {static_cast<long>(nx), static_cast<long>(ny),
-                                        static_cast<long>(nz)};
-                auto voxel_id = [&](const long *v) -> vtkIdType {
+                // Surfel = (inside voxel p, outside voxel q): the mean of the two voxel values
+                // (q outside the image: p's value). The library gives both as indices of the
+                // image's extent.
+                const auto [inner, outer] = surface.voxels();
+                const std::int64_t extent[3] = {static_cast<std::int64_t>(nx),
+                                                static_cast<std::int64_t>(ny),
+                                                static_cast<std::int64_t>(nz)};
+                auto voxel_id = [&](const std::int64_t *v) -> vtkIdType {
                     for (int a = 0; a < 3; ++a)
                         if (v[a] < 0 || v[a] >= extent[a]) return -1;
                     return static_cast<vtkIdType>(v[0] + extent[0] * (v[1] + extent[1] * v[2]));
                 };
                 for (std::size_t i = 0; i < n; ++i) {
-                    long p[3], q[3];
-                    for (int a = 0; a < 3; ++a) {
-                        const double k = axis[3 * i + a];
-                        p[a] = std::lround(lattice[3 * i + a] / frame.h - 0.5 * k);
-                        q[a] = p[a] + std::lround(k);
-                    }
-                    const vtkIdType ip = voxel_id(p), iq = voxel_id(q);
+                    const vtkIdType ip = voxel_id(&inner[3 * i]), iq = voxel_id(&outer[3 * i]);
                     const double vp = field->GetComponent(ip, 0);
                     u[i] = iq < 0 ? vp : 0.5 * (vp + field->GetComponent(iq, 0));
                 }

@@ -4,14 +4,15 @@
 // Input: vtkImageData (a volume). A voxel is inside when component 0 of the selected point-data
 // array (SetInputArrayToProcess, default: the active scalars) lies in
 // [LowerThreshold, UpperThreshold] (default [0.5, +inf): any non-zero mask; SetInsideLabel(v)
-// selects one label). Spacing must be isotropic (the grid step h); origin, extent and an
-// orthonormal direction matrix are honoured.
+// selects one label). Spacing (anisotropic too), origin, extent and any orthonormal direction
+// matrix (reflections too) are computed with: distances are physical.
 //
 // Output: vtkPolyData, the dual (marching-cubes) mesh of the digital surface: point i is the
 // centroid of surfel i in physical coordinates, triangles counter-clockwise seen from outside.
 // Point data:
 //   "Normals"          unit normals of the chosen estimator (active normals), physical frame;
-//   "Mu"               surfel measure μ = h²·|n·n_trivial| (area units);
+//   "Mu"               surfel measure μ = area·|n·n_trivial| (area units; area = h² when
+//                      isotropic, sy·sz for a face normal to x);
 //   "Laplacian"        optional: L·u for the chosen operator (sign Δ = div ∇, L·1 = 0) of a
 //                      coordinate function or of an input image array sampled at the surfels
 //                      (mean of the inside and outside voxel = linear interpolation at the

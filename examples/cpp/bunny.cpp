@@ -42,6 +42,16 @@ int main(int argc, char **argv) try {
         digilap::Image::from_buffer(DIGILAP_DTYPE_U16, ramp.data(), ramp.size(), {2, 2, 2}),
         digilap::Selection::labels({2, 7}), &kept);
     if (kept != 2) return 1;
+    // A mask on an anisotropic, mirrored grid: world centroids, the caller's voxel indices back.
+    const std::vector<std::uint8_t> pair = {1, 1};
+    const auto placed = digilap::Volume::from_mask(pair, {2, 1, 1}, {0.5, 1.0, 2.0},
+                                                   {10.0, 0.0, 0.0}, {-1, 0, 0, 0, 1, 0, 0, 0, 1});
+    const digilap::Surface slab(placed);
+    const auto [inner, outer] = slab.voxels();
+    // Surfel 0 is the −x face of voxel (0, 0, 0): grid frame x = −0.25, mirrored to 10.25.
+    if (slab.size() != 10 || placed.spacing()[2] != 2.0 || placed.direction()[0] != -1.0 ||
+        slab.centroids()[0] != 10.25 || inner[0] != 0 || outer[0] != -1)
+        return 1;
     try {
         heat.apply(std::vector<double>(n + 1, 0.0));
         return 1;  // a wrong length must throw

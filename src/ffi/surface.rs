@@ -2,7 +2,9 @@
 
 use super::enums::digilap_adjacency;
 use super::volume::digilap_volume;
-use super::{copy_rows, digilap_status, emit, guard, handle, release, write_out};
+use super::{
+    copy_rows, digilap_status, emit, guard, handle, output_slice, release, write_out, FfiError,
+};
 use crate::{DigitalSurface, DualMesh};
 use std::ffi::c_int;
 
@@ -50,7 +52,7 @@ pub extern "C" fn digilap_surface_size(
     guard(|| write_out(n, handle(surface, "surface")?.inner.len(), "n"))
 }
 
-/// Surfel centroids into `xyz[3n]` (length units).
+/// Surfel centroids into `xyz[3n]` (length units, world positions: the volume's grid applied).
 /// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_centroids(
@@ -64,7 +66,8 @@ pub extern "C" fn digilap_surface_centroids(
     })
 }
 
-/// Trivial (axis) normals into `xyz[3n]`, pointing outside.
+/// Trivial normals into `xyz[3n]`, pointing outside (world: `D·(q − p)`, an axis vector on an
+/// axis-aligned grid).
 /// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_trivial_normals(
@@ -75,6 +78,46 @@ pub extern "C" fn digilap_surface_trivial_normals(
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
         copy_rows(xyz, len, &s.trivial_normals(), "xyz")
+    })
+}
+
+/// The voxels of each surfel as local indices of the volume's box (`0 ≤ i < nx` …, x fastest as
+/// the mask): the inside voxel `p` into `inner[3n]` and the outside voxel `q` into `outer[3n]`
+/// (`q` may lie one step outside the box: −1 or the dimension). Either output may be NULL; a
+/// non-NULL one needs `len ≥ 3n`. To read a caller's voxel values at a surfel.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_voxels(
+    surface: *const digilap_surface,
+    inner: *mut i64,
+    outer: *mut i64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let o = s.volume().origin();
+        let local = |p: [i64; 3]| [0, 1, 2].map(|a| p[a] - o[a]);
+        if inner.is_null() && outer.is_null() {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_NULL_POINTER,
+                "inner and outer are both NULL",
+            ));
+        }
+        // Lengths are checked for both outputs before either is written.
+        for (ptr, name) in [(inner, "inner"), (outer, "outer")] {
+            if !ptr.is_null() {
+                output_slice(ptr, len, 3 * s.len(), name)?;
+            }
+        }
+        if !inner.is_null() {
+            let rows: Vec<[i64; 3]> = (0..s.len()).map(|i| local(s.surfel(i).inner)).collect();
+            copy_rows(inner, len, &rows, "inner")?;
+        }
+        if !outer.is_null() {
+            let rows: Vec<[i64; 3]> = (0..s.len()).map(|i| local(s.surfel(i).outer())).collect();
+            copy_rows(outer, len, &rows, "outer")?;
+        }
+        Ok(())
     })
 }
 

@@ -44,7 +44,7 @@ impl NormalField {
         let normals = (0..surface.len())
             .into_par_iter()
             .map(|i| {
-                let xi = shape.project(surface.centroid(i));
+                let xi = shape.project(surface.position(i));
                 normalize(shape.gradient(xi)).unwrap_or_else(|| surface.trivial_normal(i))
             })
             .collect();

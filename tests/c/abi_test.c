@@ -405,6 +405,15 @@ int main(void) {
     EXPECT(digilap_surface_centroids(cube, cube_xyz, 18), DIGILAP_OK);
     /* Surfel 0 is the -x face: grid-frame centroid (-0.25, 0, 0), world (1 + 0.25, -2, 0.5). */
     CHECK(cube_xyz[0] == 1.25 && cube_xyz[1] == -2.0 && cube_xyz[2] == 0.5);
+    int64_t inner_voxels[18], outer_voxels[18];
+    EXPECT(digilap_surface_voxels(cube, NULL, NULL, 18), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_voxels(cube, inner_voxels, outer_voxels, 17),
+           DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_surface_voxels(cube, inner_voxels, outer_voxels, 18), DIGILAP_OK);
+    /* Surfels -x, +x, -y, +y, -z, +z of voxel (0, 0, 0). */
+    CHECK(inner_voxels[0] == 0 && inner_voxels[17] == 0);
+    CHECK(outer_voxels[0] == -1 && outer_voxels[3] == 1 && outer_voxels[16] == 0 &&
+          outer_voxels[17] == 1);
     digilap_surface_free(cube);
     digilap_volume_free(on_grid);
     EXPECT(digilap_image_read(NULL, 0, &image), DIGILAP_NULL_POINTER);

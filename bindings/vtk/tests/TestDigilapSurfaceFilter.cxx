@@ -18,6 +18,7 @@
 #include <vtkSmartPointer.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
@@ -133,9 +134,12 @@ int main() {
     auto plain = run(filter, image);
     const vtkIdType n = plain->GetNumberOfPoints();
 
-    // The C ABI on the same voxels.
-    const auto volume = digilap::Volume::from_mask(mask_of(image, 0.5, 1e300), kSize, kSize,
-                                                   kSize, kH);
+    // The C ABI on the same voxels on the same grid (spacing h, origin −13h).
+    const std::vector<std::uint8_t> sphere_mask = mask_of(image, 0.5, 1e300);
+    const auto volume = digilap::Volume::from_image(digilap::Image::from_buffer(
+        DIGILAP_DTYPE_U8, sphere_mask.data(), sphere_mask.size(),
+        {std::size_t{kSize}, std::size_t{kSize}, std::size_t{kSize}}, {kH, kH, kH},
+        {-13 * kH, -13 * kH, -13 * kH}));
     const digilap::Surface surface(volume);
     const digilap::Mesh mesh(surface);
     const auto normals = digilap::Normals::estimate(surface, DIGILAP_NORMALS_II);
@@ -152,13 +156,12 @@ int main() {
         double p[3];
         plain->GetPoint(i, p);
         for (int a = 0; a < 3; ++a)
-            position_error = std::max(
-                position_error, std::abs(p[a] - (centroids[3 * i + a] - 13 * kH)));
+            position_error = std::max(position_error, std::abs(p[a] - centroids[3 * i + a]));
     }
     CHECK(position_error < 1e-14);
 
     std::vector<double> z(static_cast<std::size_t>(n));
-    for (vtkIdType i = 0; i < n; ++i) z[i] = centroids[3 * i + 2] - 13 * kH;
+    for (vtkIdType i = 0; i < n; ++i) z[i] = centroids[3 * i + 2];
     const std::vector<double> lz_abi = heat.apply(z);
     const std::vector<double> lz = values(plain, "Laplacian");
     CHECK(lz.size() == lz_abi.size());
@@ -259,14 +262,35 @@ int main() {
     CHECK(frame_error < 1e-12);
     CHECK(lap_error < 1e-9 * max_abs(lz));
 
-    // --- A reflecting frame keeps the triangles counter-clockwise from outside.
+    // --- A reflecting frame keeps the triangles counter-clockwise from outside: the enclosed
+    // volume stays positive, equal to the C ABI's on the same grid. (The plain image's origin
+    // is a whole number of voxels, so its lattice starts at −13 while the reflected one starts
+    // at 0: dual-mesh diagonals of equal length may then be chosen differently, whence the
+    // looser comparison with the plain mesh.)
     auto mirrored = sphere_image();
     mirrored->SetDirectionMatrix(1, 0, 0, 0, 1, 0, 0, 0, -1);
     auto reflected = run(filter, mirrored);
-    std::printf("enclosed volume: %.4f (plain), %.4f (reflected frame), 4π/3 = %.4f\n",
-                enclosed_volume(plain), enclosed_volume(reflected), 4.0 / 3.0 * kPi);
+    const digilap::Mesh mirrored_abi(digilap::Surface(digilap::Volume::from_image(
+        digilap::Image::from_buffer(DIGILAP_DTYPE_U8, sphere_mask.data(), sphere_mask.size(),
+                                    {std::size_t{kSize}, std::size_t{kSize}, std::size_t{kSize}},
+                                    {kH, kH, kH}, {-13 * kH, -13 * kH, -13 * kH},
+                                    {1, 0, 0, 0, 1, 0, 0, 0, -1}))));
+    double abi_volume = 0.0;
+    {
+        const std::vector<double> xyz = mirrored_abi.vertices();
+        const std::vector<std::uint32_t> tri = mirrored_abi.triangles();
+        for (std::size_t c = 0; c + 2 < tri.size(); c += 3) {
+            const double *a = &xyz[3 * tri[c]], *b = &xyz[3 * tri[c + 1]], *d = &xyz[3 * tri[c + 2]];
+            abi_volume += (a[0] * (b[1] * d[2] - b[2] * d[1]) - a[1] * (b[0] * d[2] - b[2] * d[0]) +
+                           a[2] * (b[0] * d[1] - b[1] * d[0])) / 6.0;
+        }
+    }
+    std::printf("enclosed volume: %.6f (plain), %.6f (reflected frame), %.6f (C ABI, reflected), "
+                "4π/3 = %.4f\n",
+                enclosed_volume(plain), enclosed_volume(reflected), abi_volume, 4.0 / 3.0 * kPi);
+    CHECK(std::abs(enclosed_volume(reflected) - abi_volume) < 1e-12 * abi_volume);
     CHECK(std::abs(enclosed_volume(reflected) - enclosed_volume(plain)) <
-          1e-12 * enclosed_volume(plain));
+          1e-3 * enclosed_volume(plain));
 
     // --- The Laplacian of an image array: voxel z sampled at the surfels (linear, so the
     // mean of the two voxels is the centroid's z) equals the coordinate Laplacian.
@@ -332,6 +356,54 @@ int main() {
     CHECK(values(shell, "Laplacian").size() == complement.size());
     CHECK(!shell->GetFieldData()->GetArray("KernelTime"));
 
+    // --- Anisotropic spacing (0.5, 0.5, 1.0) and a rotated direction: the filter gives the
+    // same points and Laplacian as the C ABI on the same voxels on the same grid.
+    {
+        auto slanted = sphere_image();
+        const double c = std::cos(0.6), s = std::sin(0.6);
+        const std::array<double, 9> turn = {c, 0, s, 0, 1, 0, -s, 0, c};
+        slanted->SetSpacing(0.5, 0.5, 1.0);
+        slanted->SetOrigin(2.0, -1.0, 0.5);
+        slanted->SetDirectionMatrix(turn.data());
+        vtkNew<vtkDigilapSurfaceFilter> f;
+        f->SetLaplacianInput(vtkDigilapSurfaceFilter::COORDINATE);
+        f->SetLaplacianCoordinate(2);
+        auto out = run(f, slanted);
+        const std::size_t size = kSize;
+        const auto v = digilap::Volume::from_mask(mask_of(slanted, 0.5, 1e300),
+                                                  {size, size, size}, {0.5, 0.5, 1.0},
+                                                  {2.0, -1.0, 0.5}, turn);
+        const digilap::Surface sv(v);
+        const digilap::Mesh mv(sv);
+        const auto nv = digilap::Normals::estimate(sv, DIGILAP_NORMALS_II);
+        const digilap::Measures muv(sv, nv);
+        const digilap::Operator hv(sv, digilap::OperatorParams(DIGILAP_OP_HEAT), &mv, &muv);
+        const std::vector<double> xyz = mv.vertices();
+        CHECK(static_cast<std::size_t>(out->GetNumberOfPoints()) == sv.size());
+        double point_error = 0.0;
+        std::vector<double> zv(sv.size());
+        for (std::size_t i = 0; i < sv.size() && i < static_cast<std::size_t>(out->GetNumberOfPoints()); ++i) {
+            double p[3];
+            out->GetPoint(static_cast<vtkIdType>(i), p);
+            for (int a = 0; a < 3; ++a)
+                point_error = std::max(point_error, std::abs(p[a] - xyz[3 * i + a]));
+            zv[i] = xyz[3 * i + 2];
+        }
+        const std::vector<double> lz_filter = values(out, "Laplacian");
+        const std::vector<double> lz_c = hv.apply(zv);
+        double lap_error = 0.0;
+        for (std::size_t i = 0; i < lz_filter.size() && i < lz_c.size(); ++i)
+            lap_error = std::max(lap_error, std::abs(lz_filter[i] - lz_c[i]));
+        std::printf("anisotropic, rotated: %zu points, max |Δpoint| = %.3g, max |ΔL z| = %.3g "
+                    "(max |L z| = %.3g), volume %.4f\n",
+                    sv.size(), point_error, lap_error, max_abs(lz_c), enclosed_volume(out));
+        CHECK(point_error <= 1e-12);
+        CHECK(lz_filter.size() == lz_c.size() && lap_error <= 1e-12 * max_abs(lz_c));
+        // The ellipsoid of semi-axes (5, 5, 10): volume 4/3·π·250, outward triangles.
+        const double ratio = enclosed_volume(out) / (4.0 / 3.0 * kPi * 250.0);
+        CHECK(ratio > 0.9 && ratio < 1.02);
+    }
+
     // --- Bad input: an error event with a message, an empty output, no crash.
     auto expect_error = [](vtkDigilapSurfaceFilter *f, vtkImageData *input, const char *what) {
         vtkNew<ErrorCounter> errors;
@@ -348,10 +420,7 @@ int main() {
             ++failures;
         }
     };
-    auto anisotropic = sphere_image();
-    anisotropic->SetSpacing(0.1, 0.1, 0.2);
     vtkNew<vtkDigilapSurfaceFilter> bad;
-    expect_error(bad, anisotropic, "anisotropic spacing");
     auto skewed = sphere_image();
     skewed->SetDirectionMatrix(1, 0.5, 0, 0, 1, 0, 0, 0, 1);
     expect_error(bad, skewed, "non-orthonormal direction");

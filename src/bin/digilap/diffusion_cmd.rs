@@ -54,10 +54,13 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let input = args.input.load_with(DEFAULTS, args.input.h)?;
     let shape = input.shape.as_deref();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        Some(digilap::operators::OperatorKind::Heat),
+    )?;
     let h = surface.h();
     let mesh = DualMesh::from_surface(&surface)?;
-    let centroids = surface.centroids();
+    let centroids = surface.positions();
     if args.ring.len() != 2 {
         return Err(Error::InvalidArgument("--ring takes MIN,MAX".into()));
     }

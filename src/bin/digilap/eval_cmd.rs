@@ -31,7 +31,10 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     let options = args.operator_args.options();
     let input = args.input.load()?;
     let shape = input.shape.as_deref();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        Some(kind),
+    )?;
     let truth = match shape {
         Some(s) => Some(GroundTruth::new(&surface, s, &function)?),
         None => None,
@@ -39,7 +42,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     let values: Vec<f64> = match &truth {
         Some(g) => g.values.clone(),
         None => (0..surface.len())
-            .map(|i| function.value(surface.centroid(i)))
+            .map(|i| function.value(surface.position(i)))
             .collect(),
     };
     let start = Instant::now();
@@ -68,6 +71,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
         "measure": needs_measures.then(|| args.operator_args.measure().name()),
         "function": function.text(),
         "h": surface.h(),
+        "positions": if surface.crossings().is_some() { "interpolated" } else { "centroid" },
         "parameters": op.parameters(),
     });
     if let Some(g) = &truth {

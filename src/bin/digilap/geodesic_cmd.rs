@@ -95,10 +95,13 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             .input
             .load_with(crate::input::InputDefaults::REQUIRED, h)?;
         let shape = input.shape;
-        let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+        let surface = input.placement.place(
+            DigitalSurface::extract(input.volume, input.adjacency)?,
+            Some(digilap::operators::OperatorKind::Heat),
+        )?;
         let h = surface.h();
         let n = surface.len();
-        let centroids = surface.centroids();
+        let centroids = surface.positions();
         let normals = args.operator_args.normal_args.normals(
             args.operator_args.measure(),
             &surface,

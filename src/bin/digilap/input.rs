@@ -4,9 +4,12 @@
 use crate::operator_args::AdjacencyArg;
 use clap::{Args, ValueEnum};
 use digilap::image::SelectionReport;
+use digilap::operators::OperatorKind;
 use digilap::shape::ImplicitShape;
+use digilap::subvoxel::{self, PositionMode};
 use digilap::{
-    digitize_on, parse_shape, Adjacency, Error, Grid, Image, Result, ScalarType, Selection, Volume,
+    digitize_on, parse_shape, Adjacency, DigitalSurface, Error, Grid, Image, Result, ScalarType,
+    Selection, Volume,
 };
 use std::path::{Path, PathBuf};
 
@@ -55,6 +58,10 @@ pub struct InputArgs {
     /// Surfel adjacency where two inside voxels share only an edge
     #[arg(long, value_enum, default_value = "interior")]
     pub adjacency: AdjacencyArg,
+    /// Where surfels sit on a thresholded grey image: face centroids or the interpolated
+    /// iso-surface crossings (auto: crossings for the heat operators, measured better there)
+    #[arg(long, value_enum, default_value = "auto")]
+    pub positions: PositionsArg,
 }
 
 /// `--h`: one grid step, or one spacing per axis (length units, each finite and > 0).
@@ -237,6 +244,60 @@ pub struct Input {
     pub adjacency: Adjacency,
     /// What the selection kept (volume files).
     pub selection: Option<SelectionReport>,
+    /// Where the surfels go (grey images thresholded: centroids or iso-surface crossings).
+    pub placement: Placement,
+}
+
+/// `--positions`: where surfels sit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PositionsArg {
+    /// Interpolated iso-surface crossings for the heat operators on thresholded grey images
+    /// (measured better there), centroids otherwise
+    Auto,
+    /// Face centroids
+    Centroid,
+    /// Iso-surface crossings of the grey levels (needs --threshold)
+    Interpolated,
+}
+
+/// The grey image and threshold a surface may be placed on, and the requested mode.
+pub struct Placement {
+    grey: Option<(Image, Selection)>,
+    mode: PositionsArg,
+}
+
+impl Placement {
+    /// The mode for an operator kind (`None`: no operator, e.g. surface statistics).
+    pub fn mode(&self, kind: Option<OperatorKind>) -> Result<PositionMode> {
+        Ok(match self.mode {
+            PositionsArg::Centroid => PositionMode::Centroid,
+            PositionsArg::Interpolated if self.grey.is_none() => {
+                return Err(Error::InvalidArgument(
+                    "--positions interpolated needs a grey image selected by --threshold".into(),
+                ))
+            }
+            PositionsArg::Interpolated => PositionMode::Interpolated,
+            PositionsArg::Auto => match (&self.grey, kind) {
+                (Some(_), Some(OperatorKind::Heat | OperatorKind::HeatExtrapolated)) => {
+                    PositionMode::Interpolated
+                }
+                _ => PositionMode::Centroid,
+            },
+        })
+    }
+
+    /// `surface` with its surfels where the mode for `kind` puts them.
+    pub fn place(
+        &self,
+        surface: DigitalSurface,
+        kind: Option<OperatorKind>,
+    ) -> Result<DigitalSurface> {
+        let mode = self.mode(kind)?;
+        match &self.grey {
+            Some((image, selection)) => subvoxel::place(surface, image, selection, mode),
+            None => Ok(surface),
+        }
+    }
 }
 
 /// A command's defaults for an input given without --shape/--vol/--raw.
@@ -307,11 +368,20 @@ impl InputArgs {
                 direction,
             };
             let volume = digitize_on(shape.as_ref(), &grid, None)?;
+            if self.positions == PositionsArg::Interpolated {
+                return Err(Error::InvalidArgument(
+                    "--positions interpolated needs a grey image selected by --threshold".into(),
+                ));
+            }
             return Ok(Input {
                 volume,
                 shape: Some(shape),
                 adjacency,
                 selection: None,
+                placement: Placement {
+                    grey: None,
+                    mode: self.positions,
+                },
             });
         }
         let image = match (&self.source.input, &self.source.vol, &self.source.raw) {
@@ -338,11 +408,23 @@ impl InputArgs {
                 ..*volume.grid()
             })?;
         }
+        // Only a threshold has an iso-level to interpolate; keep the image only then.
+        let grey = match (&selection, self.positions) {
+            (_, PositionsArg::Centroid) => None,
+            (Selection::Threshold { .. }, _) => Some((image, selection)),
+            _ => None,
+        };
+        let placement = Placement {
+            grey,
+            mode: self.positions,
+        };
+        placement.mode(None)?;
         Ok(Input {
             volume,
             shape: None,
             adjacency,
             selection: Some(report),
+            placement,
         })
     }
 }

@@ -26,7 +26,10 @@ pub struct NormalsArgs {
 pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     let input = args.input.load()?;
     let h = input.volume.h();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        None,
+    )?;
     let start = Instant::now();
     let mut ii_radius = None;
     let field = match args.estimator {

@@ -53,7 +53,7 @@ fn digital_plane() -> Result<(DigitalSurface, ExpressionShape, Vec<usize>)> {
     let surface = DigitalSurface::extract(volume, Adjacency::Interior)?;
     let interior = (0..surface.len())
         .filter(|&i| {
-            let c = surface.centroid(i);
+            let c = surface.position(i);
             c.iter().all(|v| v.abs() < 0.6) && shape.value(c).abs() < 0.2
         })
         .collect();
@@ -85,7 +85,10 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
         .input
         .load_with(crate::input::InputDefaults::REQUIRED, input_args_h)?;
     let shape = input.shape.as_deref();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        None,
+    )?;
     let mesh = DualMesh::from_surface(&surface)?;
     let kind = oa.measure.unwrap_or(if shape.is_some() {
         Measure::Exact
@@ -101,7 +104,7 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
     let plane_mesh = DualMesh::from_surface(&plane)?;
     let plane_mu = oa.measures(Measure::Exact, &plane, Some(&plane_shape))?;
     let xi: Vec<[f64; 3]> = (0..plane.len())
-        .map(|i| plane_shape.project(plane.centroid(i)))
+        .map(|i| plane_shape.project(plane.position(i)))
         .collect();
     // Tangent directions of the plane x + 2y + 3z = c.
     let linear: Vec<f64> = xi.iter().map(|p| 2.0 * p[0] - p[1] + 0.5).collect();
@@ -194,7 +197,10 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
     let options = args.operator_args.options();
     let input = args.input.load()?;
     let shape = input.shape.as_deref();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        Some(kind),
+    )?;
     let mesh = DualMesh::from_surface(&surface)?;
     let mu = args
         .operator_args

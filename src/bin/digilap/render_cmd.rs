@@ -34,7 +34,10 @@ pub struct RenderArgs {
 pub fn render(args: &RenderArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let input = args.input.load()?;
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        None,
+    )?;
     let mesh = DualMesh::from_surface(&surface)?;
     let values: Option<Vec<f64>> = match &args.scalar {
         Some(text) => {

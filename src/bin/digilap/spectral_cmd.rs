@@ -123,7 +123,10 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
     })?;
     let input = args.input.load()?;
     let shape = input.shape;
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        (args.operator.len() == 1).then(|| args.operator[0].0),
+    )?;
     let n = surface.len();
     let dense = args.all || args.method == Method::Dense;
     let k = if args.all { n } else { args.k };
@@ -176,7 +179,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         ..EigenOptions::default()
     };
     create_dir(&args.out)?;
-    let centroids = surface.centroids();
+    let centroids = surface.positions();
     let mut files = Vec::new();
     let mut reports = Vec::new();
     let mut errors_csv = String::from("operator,k,rms,max\n");

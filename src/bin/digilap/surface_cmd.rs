@@ -87,7 +87,10 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
     let dims = input.volume.dims();
     let h = input.volume.h();
     let grid = *input.volume.grid();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        None,
+    )?;
     let counts = surface.cell_counts();
     let (components, _) = surface.components();
     let mesh = DualMesh::from_surface(&surface)?;
@@ -224,7 +227,7 @@ impl ScalarContext<'_> {
     }
 
     fn source(&self) -> Result<usize> {
-        self.args.source_point.surfel(&self.surface.centroids())
+        self.args.source_point.surfel(&self.surface.positions())
     }
 
     fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
@@ -247,11 +250,11 @@ impl ScalarContext<'_> {
                 labels.iter().map(|&l| f64::from(l)).collect()
             }
             ScalarSpec::Function(f) => (0..surface.len())
-                .map(|i| f.value(surface.centroid(i)))
+                .map(|i| f.value(surface.position(i)))
                 .collect(),
             ScalarSpec::Laplacian(f) => {
                 let u: Vec<f64> = (0..surface.len())
-                    .map(|i| f.value(surface.centroid(i)))
+                    .map(|i| f.value(surface.position(i)))
                     .collect();
                 apply_to_vec(self.operator(&self.measures()?)?.as_ref(), &u)?
             }
@@ -323,7 +326,10 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     };
     let input = args.input.load()?;
     let shape = input.shape.as_deref();
-    let surface = DigitalSurface::extract(input.volume, input.adjacency)?;
+    let surface = input.placement.place(
+        DigitalSurface::extract(input.volume, input.adjacency)?,
+        None,
+    )?;
     let mesh = DualMesh::from_surface(&surface)?;
     let normal_field = args
         .operator_args

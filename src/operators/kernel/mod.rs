@@ -292,6 +292,13 @@ impl KernelOperator {
 }
 
 fn centroid_lattice(surface: &DigitalSurface) -> Geometry {
+    if surface.crossings().is_some() {
+        // Sub-voxel positions are off the lattice: general points (grid frame).
+        let p = surface.frame_positions();
+        return Geometry::Points {
+            coords: [0, 1, 2].map(|a| p.iter().map(|x| x[a]).collect()),
+        };
+    }
     // Grid-frame centroid = (s_a/2)·(K_a − 1) with K the Khalimsky coordinates.
     let mut coords = [Vec::new(), Vec::new(), Vec::new()];
     for id in 0..surface.len() {
