@@ -3,14 +3,15 @@
 //! the surface, with surfels at their centroids or at the interpolated iso-surface crossings.
 //! For each operator, the l2 and l∞ errors of `L(cos z)` against the exact Laplace–Beltrami
 //! operator (II normals and measures, the paper's `t`; II radius `3·h^0.33`, `0.6·h^0.33` on the
-//! torus), and the II normals' mean angle error against the exact normal at the surfel's position.
+//! torus), and the mean angle errors of the II normals and of the grey levels' gradient
+//! (`subvoxel::gradient_normals`) against the exact normal at the surfel's position.
 //!
 //! `cargo run --release --example subvoxel_table` prints the README's markdown table.
 
 use digilap::ground_truth::GroundTruth;
 use digilap::image::{Bound, Grid, ImageData};
 use digilap::operators::{apply_to_vec, build_operator, OperatorInputs, OperatorKind};
-use digilap::subvoxel::{place, PositionMode};
+use digilap::subvoxel::{gradient_normals, place, PositionMode};
 use digilap::{
     parse_shape, Adjacency, DigitalSurface, Image, IntegralInvariant, LatticeBox, NormalField,
     Selection, SurfelMeasures,
@@ -74,13 +75,16 @@ const OPERATORS: [OperatorKind; 4] = [
 
 fn main() {
     let function = digilap::expr::Expr::parse("cos(z)").unwrap();
-    println!("| shape | image | h | n | positions | II angle ° | {} |", {
-        let names: Vec<String> = OPERATORS
-            .iter()
-            .map(|k| format!("{} l2 / l∞", k.name()))
-            .collect();
-        names.join(" | ")
-    });
+    println!(
+        "| shape | image | h | n | positions | II angle ° | gradient angle ° | {} |",
+        {
+            let names: Vec<String> = OPERATORS
+                .iter()
+                .map(|k| format!("{} l2 / l∞", k.name()))
+                .collect();
+            names.join(" | ")
+        }
+    );
     println!(
         "|---|---|---|---:|---|---:|{}",
         "---:|".repeat(OPERATORS.len())
@@ -100,8 +104,11 @@ fn main() {
                 let mu = SurfelMeasures::new(&base, &normals).unwrap();
                 for mode in [PositionMode::Centroid, PositionMode::Interpolated] {
                     let s = place(base.clone(), &image, &selection, mode).unwrap();
-                    let (angle, _) = normals
-                        .angle_errors_deg(&NormalField::exact(&s, exact_shape.as_ref()))
+                    let exact = NormalField::exact(&s, exact_shape.as_ref());
+                    let (angle, _) = normals.angle_errors_deg(&exact).unwrap();
+                    let (gradient_angle, _) = gradient_normals(&s, &image)
+                        .unwrap()
+                        .angle_errors_deg(&exact)
                         .unwrap();
                     let truth = GroundTruth::new(&s, exact_shape.as_ref(), &function).unwrap();
                     let inputs = OperatorInputs {
@@ -120,7 +127,7 @@ fn main() {
                         })
                         .collect();
                     println!(
-                        "| {shape} | {} | {h} | {} | {} | {angle:.3} | {} |",
+                        "| {shape} | {} | {h} | {} | {} | {angle:.3} | {gradient_angle:.3} | {} |",
                         if bytes { "u8" } else { "f32" },
                         s.len(),
                         mode.name(),

@@ -8,6 +8,9 @@
 //! surfel from its centroid (`τ = ½`) to its crossing turns the dual mesh into an interpolated,
 //! marching-cubes-like mesh of the grey image ([`PositionMode::Interpolated`]).
 //!
+//! [`gradient_normals`] is a further normal estimator from the same data: the grey levels'
+//! central-difference gradient, interpolated between the two voxels at the crossing.
+//!
 //! The threshold of a surfel is the end of the selection interval that its outside value lies
 //! beyond (the lower end for `]lo, +∞[`, the upper for `]−∞, hi]`, whichever is crossed for a
 //! two-sided interval). Label and non-zero selections have no iso-level: their surfels stay at
@@ -16,6 +19,7 @@
 
 use crate::error::{Error, Result};
 use crate::image::{Bound, Image, Selection};
+use crate::normals::NormalField;
 use crate::surface::DigitalSurface;
 use rayon::prelude::*;
 
@@ -88,14 +92,8 @@ pub fn iso_crossings(
             image.dims()
         )));
     }
-    let [nx, ny, nz] = image.dims();
-    let origin = volume.origin();
     let data = image.data();
-    let index = |p: [i64; 3]| -> Option<usize> {
-        let l = [0, 1, 2].map(|a| p[a] - origin[a]);
-        let inside_box = (0..3).all(|a| l[a] >= 0 && (l[a] as usize) < [nx, ny, nz][a]);
-        inside_box.then(|| l[0] as usize + nx * (l[1] as usize + ny * l[2] as usize))
-    };
+    let index = |p: [i64; 3]| voxel_index(surface, image, p);
     Ok((0..surface.len())
         .into_par_iter()
         .map(|id| {
@@ -117,6 +115,70 @@ pub fn iso_crossings(
             }
         })
         .collect())
+}
+
+/// The index of lattice voxel `p` in `image` (the surface's volume box), or `None` off the box.
+fn voxel_index(surface: &DigitalSurface, image: &Image, p: [i64; 3]) -> Option<usize> {
+    let [nx, ny, nz] = image.dims();
+    let o = surface.volume().origin();
+    let l = [0, 1, 2].map(|a| p[a] - o[a]);
+    let inside_box = (0..3).all(|a| l[a] >= 0 && (l[a] as usize) < [nx, ny, nz][a]);
+    inside_box.then(|| l[0] as usize + nx * (l[1] as usize + ny * l[2] as usize))
+}
+
+/// Normals from the grey levels: at each surfel, the central-difference gradient of `image`
+/// (one-sided at the box's faces, in length units along the grid axes) at its two voxels,
+/// interpolated at the surfel's position (`τ`, ½ for centroids), oriented from the inside
+/// value towards the outside one and placed in the world by the grid's direction. Where the
+/// gradient vanishes or is not finite, the trivial normal is used. `O(N)`, parallel.
+pub fn gradient_normals(surface: &DigitalSurface, image: &Image) -> Result<NormalField> {
+    if surface.volume().dims() != image.dims() {
+        return Err(Error::InvalidArgument(format!(
+            "the surface's volume has dimensions {:?}, the image {:?}",
+            surface.volume().dims(),
+            image.dims()
+        )));
+    }
+    let data = image.data();
+    let spacing = surface.grid().spacing;
+    let value = |p: [i64; 3]| voxel_index(surface, image, p).map(|i| data.value(i));
+    let gradient = |p: [i64; 3]| -> [f64; 3] {
+        [0, 1, 2].map(|a| {
+            let (mut lo, mut hi) = (p, p);
+            lo[a] -= 1;
+            hi[a] += 1;
+            match (value(lo), value(p), value(hi)) {
+                (Some(l), _, Some(h)) => (h - l) / (2.0 * spacing[a]),
+                (None, Some(c), Some(h)) => (h - c) / spacing[a],
+                (Some(l), Some(c), None) => (c - l) / spacing[a],
+                _ => 0.0,
+            }
+        })
+    };
+    let normals = (0..surface.len())
+        .into_par_iter()
+        .map(|id| {
+            let s = surface.surfel(id);
+            let (p, q) = (s.inner, s.outer());
+            let t = surface.crossings().map_or(0.5, |c| c[id]);
+            let (gp, gq) = (gradient(p), gradient(q));
+            let g: [f64; 3] = [0, 1, 2].map(|a| (1.0 - t) * gp[a] + t * gq[a]);
+            // Outward = towards the outside voxel's value: along +∇ when it is the larger.
+            let a = value(p).unwrap_or(f64::NAN);
+            let sign = match value(q) {
+                Some(b) if b < a => -1.0,
+                _ => 1.0,
+            };
+            let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            if norm.is_finite() && norm > 0.0 {
+                let n = g.map(|v| sign * v / norm);
+                surface.grid().vector_to_world(n)
+            } else {
+                surface.trivial_normal(id)
+            }
+        })
+        .collect();
+    NormalField::from_vectors(surface, normals)
 }
 
 /// `surface` with its surfels at the crossings of `image` under `selection` (unchanged for
@@ -168,6 +230,14 @@ mod tests {
             }
         }
         assert_eq!(on_plane, 9);
+        // The gradient of the ramp is +x: the normals of the +x faces are +x, outward.
+        let normals = gradient_normals(&placed, &image).unwrap();
+        for id in 0..placed.len() {
+            let s = placed.surfel(id);
+            if s.axis == 0 && s.positive {
+                assert_eq!(normals.as_slice()[id], [1.0, 0.0, 0.0]);
+            }
+        }
         // Labels have no iso-level: centroids everywhere.
         let t = iso_crossings(&placed, &image, &Selection::Labels(vec![1])).unwrap();
         assert!(t.iter().all(|&v| v == 0.5));
