@@ -304,6 +304,28 @@ digilap_status digilap_volume_from_image(const digilap_image *image,
                                          digilap_volume **out,
                                          size_t *selected);
 
+// A copy of `surface` whose surfels sit at the iso-surface crossings of `image`'s grey levels
+// under `selection` (a threshold; NULL or a label/non-zero selection keeps the centroids):
+// surfel `(p, q)` at `p + τ(q − p)`, `τ = (a − θ)/(a − b)` clamped to `[0.01, 0.99]` (`a`, `b`
+// the voxel values, `θ` the threshold crossed). `surface` must come from a volume of `image`
+// (same dimensions). Positions, the dual mesh and the operators built from the new surface use
+// the crossings (measured in the README: better for the heat operators, worse for cotan).
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_surface_at_crossings(const digilap_surface *surface,
+                                            const digilap_image *image,
+                                            const digilap_selection *selection,
+                                            digilap_surface **out);
+
+// Normals from `image`'s grey-level gradient (central differences, interpolated at each
+// surfel's position, oriented outward, in the world), for a `surface` extracted from a volume
+// of `image`. Most accurate on float images (see the README).
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_normals_from_image_gradient(const digilap_surface *surface,
+                                                   const digilap_image *image,
+                                                   digilap_normals **out);
+
 // Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
 // `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
@@ -462,6 +484,8 @@ void digilap_surface_free(digilap_surface *surface);
 digilap_status digilap_surface_size(const digilap_surface *surface, size_t *n);
 
 // Surfel centroids into `xyz[3n]` (length units, world positions: the volume's grid applied).
+// These are the faces' centres even for a surface at sub-voxel crossings
+// (`digilap_surface_at_crossings`), whose positions are its dual mesh's vertices.
 // On failure the outputs are left untouched.
 digilap_status digilap_surface_centroids(const digilap_surface *surface, double *xyz, size_t len);
 

@@ -315,9 +315,18 @@ public:
         detail::check(digilap_surface_adjacency(get(), v.data(), v.size()));
         return v;
     }
+    /// A copy whose surfels sit at the iso-surface crossings of `image`'s grey levels under the
+    /// threshold `selection` (this surface must come from a volume of `image`); its dual mesh
+    /// and operators use the crossings.
+    Surface at_crossings(const Image &image, const Selection &selection) const {
+        digilap_surface *p = nullptr;
+        detail::check(digilap_surface_at_crossings(get(), image.get(), selection.get(), &p));
+        return Surface(p);
+    }
     const digilap_surface *get() const noexcept { return handle_.get(); }
 
 private:
+    explicit Surface(digilap_surface *p) { handle_.reset(p); }
     detail::Owned<digilap_surface, digilap_surface_free> handle_;
 };
 
@@ -366,6 +375,12 @@ public:
                                                shape ? shape->get() : nullptr, &p));
         return Normals(p);
     }
+    /// Normals from `image`'s grey-level gradient (the surface must come from a volume of it).
+    static Normals from_image_gradient(const Surface &surface, const Image &image) {
+        digilap_normals *p = nullptr;
+        detail::check(digilap_normals_from_image_gradient(surface.get(), image.get(), &p));
+        return Normals(p);
+    }
     /// Caller-supplied normals, 3n values.
     static Normals from_array(const Surface &surface, View<double> xyz) {
         digilap_normals *p = nullptr;
@@ -385,7 +400,7 @@ private:
     detail::Owned<digilap_normals, digilap_normals_free> handle_;
 };
 
-/// Surfel measures μ = h²·|n·n_trivial|.
+/// Surfel measures μ = area·|n·n_trivial| (area = h² on an isotropic grid).
 class Measures {
 public:
     Measures(const Surface &surface, const Normals &normals) {

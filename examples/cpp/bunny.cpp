@@ -4,6 +4,7 @@
 #include "digilap.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 
@@ -52,6 +53,19 @@ int main(int argc, char **argv) try {
     if (slab.size() != 10 || placed.spacing()[2] != 2.0 || placed.direction()[0] != -1.0 ||
         slab.centroids()[0] != 10.25 || inner[0] != 0 || outer[0] != -1)
         return 1;
+    // The grey ramp at its 3.5 crossings, with gradient normals (+z: the ramp grows by 4 per z).
+    const auto grey =
+        digilap::Image::from_buffer(DIGILAP_DTYPE_U16, ramp.data(), ramp.size(), {2, 2, 2});
+    const auto above = digilap::Selection::threshold(3.5, 1e300);
+    const digilap::Surface upper(digilap::Volume::from_image(grey, above));
+    const digilap::Surface crossing = upper.at_crossings(grey, above);
+    const auto gradient = digilap::Normals::from_image_gradient(crossing, grey).values(crossing.size());
+    if (crossing.size() != upper.size() || digilap::Mesh(crossing).vertices() == digilap::Mesh(upper).vertices())
+        return 1;
+    for (std::size_t i = 0; i < crossing.size(); ++i)
+        if (std::abs(gradient[3 * i] * gradient[3 * i] + gradient[3 * i + 1] * gradient[3 * i + 1] +
+                     gradient[3 * i + 2] * gradient[3 * i + 2] - 1.0) > 1e-12)
+            return 1;
     try {
         heat.apply(std::vector<double>(n + 1, 0.0));
         return 1;  // a wrong length must throw

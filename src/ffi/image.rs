@@ -1,12 +1,15 @@
 //! Images and selections: `digilap_image`, `digilap_selection`, `digilap_volume_from_image`.
 
 use super::enums::{digilap_dtype, digilap_selection_kind};
+use super::normals::digilap_normals;
+use super::surface::digilap_surface;
 use super::volume::digilap_volume;
 use super::{
     digilap_status, emit, guard, handle, input_slice, input_str, output_slice, read_grid, release,
     write_grid, write_out, FfiError,
 };
 use crate::image::{Bound, ImageData, NiftiOptions};
+use crate::subvoxel::PositionMode;
 use crate::{Image, ScalarType, Selection};
 use std::ffi::{c_char, c_int, c_void};
 
@@ -256,5 +259,51 @@ pub extern "C" fn digilap_volume_from_image(
             write_out(selected, report.inside, "selected")?;
         }
         emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// A copy of `surface` whose surfels sit at the iso-surface crossings of `image`'s grey levels
+/// under `selection` (a threshold; NULL or a label/non-zero selection keeps the centroids):
+/// surfel `(p, q)` at `p + τ(q − p)`, `τ = (a − θ)/(a − b)` clamped to `[0.01, 0.99]` (`a`, `b`
+/// the voxel values, `θ` the threshold crossed). `surface` must come from a volume of `image`
+/// (same dimensions). Positions, the dual mesh and the operators built from the new surface use
+/// the crossings (measured in the README: better for the heat operators, worse for cotan).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_at_crossings(
+    surface: *const digilap_surface,
+    image: *const digilap_image,
+    selection: *const digilap_selection,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let i = &handle(image, "image")?.inner;
+        let rule = match super::optional_handle(selection) {
+            None => Selection::NonZero,
+            Some(sel) => selection_of(sel)?,
+        };
+        let inner = crate::subvoxel::place(s.clone(), i, &rule, PositionMode::Interpolated)?;
+        emit(out, digilap_surface { inner }, "out")
+    })
+}
+
+/// Normals from `image`'s grey-level gradient (central differences, interpolated at each
+/// surfel's position, oriented outward, in the world), for a `surface` extracted from a volume
+/// of `image`. Most accurate on float images (see the README).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_normals_from_image_gradient(
+    surface: *const digilap_surface,
+    image: *const digilap_image,
+    out: *mut *mut digilap_normals,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let i = &handle(image, "image")?.inner;
+        let inner = crate::subvoxel::gradient_normals(s, i)?;
+        emit(out, digilap_normals { inner }, "out")
     })
 }

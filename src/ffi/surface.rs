@@ -53,6 +53,8 @@ pub extern "C" fn digilap_surface_size(
 }
 
 /// Surfel centroids into `xyz[3n]` (length units, world positions: the volume's grid applied).
+/// These are the faces' centres even for a surface at sub-voxel crossings
+/// (`digilap_surface_at_crossings`), whose positions are its dual mesh's vertices.
 /// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_centroids(

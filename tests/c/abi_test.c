@@ -367,6 +367,54 @@ int main(void) {
     CHECK(selected == 23); /* non-zero */
     digilap_volume_free(from_image);
     digilap_image_free(image);
+    /* Sub-voxel crossings and gradient normals of a grey ramp (value = x + 4y + 12z). */
+    {
+        digilap_image *grey = NULL;
+        EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 24, idims, NULL, NULL, NULL,
+                                         &grey),
+               DIGILAP_OK);
+        digilap_selection above;
+        EXPECT(digilap_selection_default(&above), DIGILAP_OK);
+        above.kind = DIGILAP_SELECT_THRESHOLD;
+        above.lo = 10.5; /* ]10.5, +inf[ */
+        digilap_volume *upper = NULL;
+        EXPECT(digilap_volume_from_image(grey, &above, &upper, NULL), DIGILAP_OK);
+        digilap_surface *plain = NULL, *placed = NULL;
+        EXPECT(digilap_surface_extract(upper, DIGILAP_ADJACENCY_INTERIOR, &plain), DIGILAP_OK);
+        EXPECT(digilap_surface_at_crossings(NULL, grey, &above, &placed), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_surface_at_crossings(plain, grey, &above, &placed), DIGILAP_OK);
+        size_t np = 0, nq = 0;
+        EXPECT(digilap_surface_size(plain, &np), DIGILAP_OK);
+        EXPECT(digilap_surface_size(placed, &nq), DIGILAP_OK);
+        CHECK(np == nq && np > 0);
+        /* Positions are the dual mesh's vertices (centroids stay the faces' centres). */
+        double *cp = malloc(3 * np * sizeof(double)), *cq = malloc(3 * np * sizeof(double));
+        digilap_mesh *mp = NULL, *mq = NULL;
+        EXPECT(digilap_mesh_from_surface(plain, &mp), DIGILAP_OK);
+        EXPECT(digilap_mesh_from_surface(placed, &mq), DIGILAP_OK);
+        EXPECT(digilap_mesh_vertices(mp, cp, 3 * np), DIGILAP_OK);
+        EXPECT(digilap_mesh_vertices(mq, cq, 3 * np), DIGILAP_OK);
+        digilap_mesh_free(mp);
+        digilap_mesh_free(mq);
+        /* Surfels between a value ≤ 10 and one ≥ 11 leave their centroids (the crossing of
+           10.5), none by more than half a voxel; faces on the box keep theirs. */
+        int moved = 0;
+        for (size_t k = 0; k < 3 * np; k++) {
+            CHECK(fabs(cp[k] - cq[k]) <= 0.5);
+            moved += cp[k] != cq[k];
+        }
+        CHECK(moved > 0);
+        free(cp);
+        free(cq);
+        digilap_normals *grad = NULL;
+        EXPECT(digilap_normals_from_image_gradient(plain, NULL, &grad), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_normals_from_image_gradient(plain, grey, &grad), DIGILAP_OK);
+        digilap_normals_free(grad);
+        digilap_surface_free(placed);
+        digilap_surface_free(plain);
+        digilap_volume_free(upper);
+        digilap_image_free(grey);
+    }
     /* Anisotropic, rotated images pass their grid on to the volume. */
     const double anisotropic[3] = {0.5, 0.5, 1.25};
     const double shift[3] = {1.0, -2.0, 0.5};

@@ -93,6 +93,10 @@ _F = {
     "volume_from_image": _sig("digilap_volume_from_image", _P, _c.POINTER(_Selection),
                               _c.POINTER(_P), _SZ),
     "surface_extract": _sig("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
+    "surface_at_crossings": _sig("digilap_surface_at_crossings", _P, _P, _c.POINTER(_Selection),
+                                 _c.POINTER(_P)),
+    "normals_from_image_gradient": _sig("digilap_normals_from_image_gradient", _P, _P,
+                                        _c.POINTER(_P)),
     "surface_size": _sig("digilap_surface_size", _P, _SZ),
     "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
     "surface_trivial_normals": _sig("digilap_surface_trivial_normals", _P, _D, _c.c_size_t),
@@ -244,6 +248,26 @@ class Image(_Handle):
         return lo.value, hi.value, nan.value
 
 
+def _selection(threshold, labels):
+    """A C selection (and the label array it points to, to keep alive)."""
+    sel = _Selection()
+    _check(_F["selection_default"](_c.byref(sel)))
+    keep = None
+    if threshold is not None and labels is not None:
+        raise DigilapError(1, "give threshold or labels, not both")
+    if threshold is not None:
+        lo, hi = threshold
+        sel.kind = _SELECTIONS["threshold"]
+        sel.lo = float("-inf") if lo is None else float(lo)
+        sel.hi = float("inf") if hi is None else float(hi)
+    elif labels is not None:
+        keep = _np.ascontiguousarray(labels, dtype=_np.int64)
+        sel.kind = _SELECTIONS["labels"]
+        sel.labels = keep.ctypes.data_as(_c.POINTER(_c.c_int64))
+        sel.label_count = keep.size
+    return sel, keep
+
+
 class Volume(_Handle):
     """A binary volume with its grid step."""
 
@@ -282,21 +306,7 @@ class Volume(_Handle):
         """The voxels of ``image`` that a selection keeps: ``threshold=(lo, hi)`` is DGtal's
         ``]lo, hi]`` (``None`` for an open side), ``labels=[...]`` a label set, neither:
         non-zero. Returns ``(volume, selected_count)``."""
-        sel = _Selection()
-        _check(_F["selection_default"](_c.byref(sel)))
-        keep = None
-        if threshold is not None and labels is not None:
-            raise DigilapError(1, "give threshold or labels, not both")
-        if threshold is not None:
-            lo, hi = threshold
-            sel.kind = _SELECTIONS["threshold"]
-            sel.lo = float("-inf") if lo is None else float(lo)
-            sel.hi = float("inf") if hi is None else float(hi)
-        elif labels is not None:
-            keep = _np.ascontiguousarray(labels, dtype=_np.int64)
-            sel.kind = _SELECTIONS["labels"]
-            sel.labels = keep.ctypes.data_as(_c.POINTER(_c.c_int64))
-            sel.label_count = keep.size
+        sel, keep = _selection(threshold, labels)
         selected = _c.c_size_t()
         out = _P()
         _check(_F["volume_from_image"](image.handle, _c.byref(sel), _c.byref(out),
@@ -351,6 +361,19 @@ class Surface(_Handle):
         """The 4 neighbours of each surfel (counter-clockwise), shape ``(n, 4)``."""
         return self._copy3(_F["surface_adjacency"], 4, _np.uint32, _U32)
 
+    def at_crossings(self, image, threshold):
+        """A copy with the surfels at the iso-surface crossings of ``image``'s grey levels under
+        ``threshold=(lo, hi)`` (DGtal's ``]lo, hi]``); this surface must come from a volume of
+        ``image``. Its dual mesh (``Mesh``) and operators use the crossings."""
+        sel, _ = _selection(threshold, None)
+        out = _P()
+        _check(_F["surface_at_crossings"](self.handle, image.handle, _c.byref(sel),
+                                          _c.byref(out)))
+        placed = Surface.__new__(Surface)
+        _Handle.__init__(placed, out)
+        placed.size = self.size
+        return placed
+
 
 class Mesh(_Handle):
     """The dual mesh (vertex i = centroid of surfel i)."""
@@ -378,6 +401,14 @@ class Normals(_Handle):
     """A unit normal per surfel."""
 
     _kind = "normals"
+
+    @classmethod
+    def from_image_gradient(cls, surface, image):
+        """Normals from ``image``'s grey-level gradient (the surface must come from a volume of
+        it); most accurate on float images."""
+        n = cls(_new(_F["normals_from_image_gradient"], surface.handle, image.handle))
+        n.size = surface.size
+        return n
 
     @classmethod
     def estimate(cls, surface, estimator="ii", radius=0.0, shape=None):

@@ -128,6 +128,14 @@ def test_images_and_selections():
     centroids = digilap.Surface(block).centroids()
     # The -x face of voxel 0 is at grid-frame (-0.25, 0, 0): world (1, 2, 3) + turn @ that.
     assert np.allclose(centroids[0], [1, 2 - 0.25, 3])
+    # Sub-voxel crossings of the grey ramp and its gradient normals.
+    grey = digilap.Image.from_array(ramp)
+    upper = digilap.Surface(digilap.Volume.from_image(grey, threshold=(10.5, None))[0])
+    crossing = upper.at_crossings(grey, (10.5, None))
+    moved = digilap.Mesh(crossing).vertices() - digilap.Mesh(upper).vertices()
+    assert np.abs(moved).max() > 0 and np.abs(moved).max() <= 0.5
+    g = digilap.Normals.from_image_gradient(crossing, grey).values()
+    assert np.allclose(np.linalg.norm(g, axis=1), 1.0)
     with pytest.raises(digilap.DigilapError) as e:
         digilap.Volume.from_mask(np.ones((1, 1, 1)), direction=np.eye(3) * 2)
     assert e.value.name == "INVALID_ARGUMENT" and "orthonormal" in str(e.value)
