@@ -1,6 +1,7 @@
 //! Anisotropic grids keep the fast path: one heat application (t = 3, trivial μ) on bunny-128
 //! resampled to spacing (1, 1, 2) (every other z slice) against the isotropic bunny-64, in the
-//! same run. Compare the time per surfel (the group names carry the surfel counts).
+//! same run, and the isotropic bunny-128 (the same object at the finer z sampling). Compare the
+//! time per surfel (the group names carry the surfel counts; the strategies are printed).
 //!
 //! `cargo bench --bench geometry`
 
@@ -29,16 +30,19 @@ fn half_slices(volume: &Volume) -> Volume {
 
 fn heat_apply(c: &mut Criterion) {
     let bunny64 = Volume::read_vol(data("bunny-64.vol")).unwrap();
-    let bunny128 = half_slices(&Volume::read_vol(data("bunny-128.vol")).unwrap());
+    let full128 = Volume::read_vol(data("bunny-128.vol")).unwrap();
+    let bunny128 = half_slices(&full128);
     for (label, volume) in [
         ("isotropic_bunny64", bunny64),
         ("spacing_1_1_2_bunny128", bunny128),
+        ("isotropic_bunny128", full128),
     ] {
         let s = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
         let mu = SurfelMeasures::new(&s, &NormalField::trivial(&s)).unwrap();
         let op = KernelOperator::heat(&s, &mu, 3.0, KernelEvaluation::DEFAULT).unwrap();
         let u: Vec<f64> = s.centroids().iter().map(|p| (0.1 * p[2]).cos()).collect();
         let mut out = vec![0.0; s.len()];
+        eprintln!("{label}: {} surfels, {}", s.len(), op.parameters());
         let mut g = c.benchmark_group(format!("heat_apply_t3_{label}_n{}", s.len()));
         g.sample_size(20).measurement_time(Duration::from_secs(10));
         g.bench_function("apply", |b| b.iter(|| op.apply(&u, &mut out).unwrap()));
