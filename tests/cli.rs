@@ -979,6 +979,7 @@ fn shapes_digitize_on_anisotropic_rotated_grids() {
         &["surface", "--vol", "data/cat10.vol", "--rotate", "10,20,30"],
         &["convergence", "--rotate", "1,2,3", "--h", "0.2"],
         &["convergence", "--h", "0.1,0.1,0.2"],
+        &["convergence", "--positions", "interpolated", "--h", "0.2"],
     ] {
         let out = digilap(bad);
         assert!(!out.status.success(), "{bad:?}");

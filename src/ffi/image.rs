@@ -4,6 +4,7 @@ use super::enums::{digilap_dtype, digilap_selection_kind};
 use super::normals::digilap_normals;
 use super::surface::digilap_surface;
 use super::volume::digilap_volume;
+use super::voxel_dims;
 use super::{
     digilap_status, emit, guard, handle, input_slice, input_str, output_slice, read_grid, release,
     write_grid, write_out, FfiError,
@@ -137,18 +138,7 @@ pub extern "C" fn digilap_image_from_buffer(
 ) -> digilap_status {
     guard(|| {
         let t = ScalarType::from(digilap_dtype::try_from(dtype)?);
-        let d = input_slice(dims, 3, "dims")?;
-        let d = [d[0], d[1], d[2]];
-        let count = crate::volume::checked_voxel_count(d.map(|v| v as u64))?;
-        if len != count {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!(
-                    "data has {len} voxels, {}·{}·{} = {count} required",
-                    d[0], d[1], d[2]
-                ),
-            ));
-        }
+        let d = voxel_dims(dims, len, "data")?;
         macro_rules! copy {
             ($ty:ty, $variant:ident) => {
                 ImageData::$variant(input_slice(data as *const $ty, len, "data")?.to_vec())

@@ -355,3 +355,21 @@ pub(crate) fn write_grid(
     }
     Ok(())
 }
+
+/// `dims[3]` of a voxel buffer of `len` elements named `what`: the dimensions are checked
+/// against the volume limits and `len` against their product (`DIGILAP_WRONG_LENGTH`).
+pub(crate) fn voxel_dims(dims: *const usize, len: usize, what: &str) -> FfiResult<[usize; 3]> {
+    let d = input_slice(dims, 3, "dims")?;
+    let d = [d[0], d[1], d[2]];
+    let count = crate::volume::checked_voxel_count(d.map(|v| v as u64))?;
+    if len != count {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_WRONG_LENGTH,
+            format!(
+                "{what} has {len} voxels, {}·{}·{} = {count} required",
+                d[0], d[1], d[2]
+            ),
+        ));
+    }
+    Ok(d)
+}

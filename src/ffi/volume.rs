@@ -1,5 +1,6 @@
 //! Shapes and volumes: `digilap_shape`, `digilap_volume`.
 
+use super::voxel_dims;
 use super::{
     digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice, read_grid,
     release, write_grid, write_out, FfiError,
@@ -163,18 +164,7 @@ pub extern "C" fn digilap_volume_from_mask_on_grid(
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
     guard(|| {
-        let d = input_slice(dims, 3, "dims")?;
-        let d = [d[0], d[1], d[2]];
-        let count = crate::volume::checked_voxel_count(d.map(|v| v as u64))?;
-        if len != count {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!(
-                    "mask has length {len}, {}·{}·{} = {count} required",
-                    d[0], d[1], d[2]
-                ),
-            ));
-        }
+        let d = voxel_dims(dims, len, "mask")?;
         let grid = read_grid(spacing, origin, direction)?;
         let mask = input_slice(mask, len, "mask")?;
         let inner = Volume::from_mask(d, [0; 3], grid.h_max(), mask)?.with_grid(grid)?;

@@ -65,6 +65,11 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                 .into(),
         ));
     }
+    if args.input.positions == crate::input::PositionsArg::Interpolated {
+        return Err(Error::InvalidArgument(
+            "--positions interpolated needs a grey image selected by --threshold".into(),
+        ));
+    }
     let shape = digilap::parse_shape(args.input.source.shape.as_deref().unwrap_or("sphere"))?;
     let functions: Vec<Expr> = args
         .functions
