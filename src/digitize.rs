@@ -40,30 +40,17 @@ impl LatticeBox {
     /// The lattice points of `grid` whose world positions cover `bounds` (the lattice box of the
     /// bounds' eight corners in the grid frame), padded by `pad` voxels on every side.
     pub fn covering_grid(bounds: Aabb, grid: &Grid, pad: i64) -> Result<LatticeBox> {
-        let mut lo_f = [f64::INFINITY; 3];
-        let mut hi_f = [f64::NEG_INFINITY; 3];
-        if grid.is_canonical() {
-            for a in 0..3 {
-                lo_f[a] = bounds.min[a] / grid.spacing[a];
-                hi_f[a] = bounds.max[a] / grid.spacing[a];
-            }
+        let (lo_f, hi_f) = if grid.is_canonical() {
+            (
+                [0, 1, 2].map(|a| bounds.min[a] / grid.spacing[a]),
+                [0, 1, 2].map(|a| bounds.max[a] / grid.spacing[a]),
+            )
         } else {
-            for c in 0..8 {
-                let corner = [0, 1, 2].map(|a| {
-                    if c >> a & 1 == 0 {
-                        bounds.min[a]
-                    } else {
-                        bounds.max[a]
-                    }
-                });
+            corner_box(bounds.min, bounds.max, |corner| {
                 let y = grid.world_to_frame(corner);
-                for a in 0..3 {
-                    let v = y[a] / grid.spacing[a];
-                    lo_f[a] = lo_f[a].min(v);
-                    hi_f[a] = hi_f[a].max(v);
-                }
-            }
-        }
+                [0, 1, 2].map(|a| y[a] / grid.spacing[a])
+            })
+        };
         let h = grid.h_max();
         let mut min = [0i64; 3];
         let mut max = [0i64; 3];
@@ -94,6 +81,26 @@ impl LatticeBox {
         }
         Ok(d)
     }
+}
+
+/// The axis-aligned box `(min, max)` of the images under `map` of the eight corners of the box
+/// `[lo, hi]`.
+fn corner_box(
+    lo: [f64; 3],
+    hi: [f64; 3],
+    map: impl Fn([f64; 3]) -> [f64; 3],
+) -> ([f64; 3], [f64; 3]) {
+    let mut min = [f64::INFINITY; 3];
+    let mut max = [f64::NEG_INFINITY; 3];
+    for c in 0..8 {
+        let corner = [0, 1, 2].map(|a| if c >> a & 1 == 0 { lo[a] } else { hi[a] });
+        let x = map(corner);
+        for a in 0..3 {
+            min[a] = min[a].min(x[a]);
+            max[a] = max[a].max(x[a]);
+        }
+    }
+    (min, max)
 }
 
 /// Euclidean position `h·p` of lattice point `p`.
@@ -191,17 +198,9 @@ impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
             (grid_point(&self.grid, plo), grid_point(&self.grid, phi))
         } else {
             // The world box of the block's corners encloses the rotated block.
-            let mut pmin = [f64::INFINITY; 3];
-            let mut pmax = [f64::NEG_INFINITY; 3];
-            for c in 0..8 {
-                let corner = [0, 1, 2].map(|a| if c >> a & 1 == 0 { plo[a] } else { phi[a] });
-                let x = grid_point(&self.grid, corner);
-                for a in 0..3 {
-                    pmin[a] = pmin[a].min(x[a]);
-                    pmax[a] = pmax[a].max(x[a]);
-                }
-            }
-            (pmin, pmax)
+            corner_box(plo.map(|v| v as f64), phi.map(|v| v as f64), |corner| {
+                grid_point(&self.grid, corner.map(|v| v as i64))
+            })
         };
         let range = self.shape.interval(pmin, pmax);
         if !range.is_undefined() {

@@ -84,14 +84,7 @@ pub fn iso_crossings(
     image: &Image,
     selection: &Selection,
 ) -> Result<Vec<f64>> {
-    let volume = surface.volume();
-    if volume.dims() != image.dims() {
-        return Err(Error::InvalidArgument(format!(
-            "the surface's volume has dimensions {:?}, the image {:?}",
-            volume.dims(),
-            image.dims()
-        )));
-    }
+    check_same_box(surface, image)?;
     let data = image.data();
     let index = |p: [i64; 3]| voxel_index(surface, image, p);
     Ok((0..surface.len())
@@ -117,6 +110,18 @@ pub fn iso_crossings(
         .collect())
 }
 
+/// Whether `surface` comes from a volume of `image`'s dimensions (its voxels index the image).
+fn check_same_box(surface: &DigitalSurface, image: &Image) -> Result<()> {
+    if surface.volume().dims() != image.dims() {
+        return Err(Error::InvalidArgument(format!(
+            "the surface's volume has dimensions {:?}, the image {:?}",
+            surface.volume().dims(),
+            image.dims()
+        )));
+    }
+    Ok(())
+}
+
 /// The index of lattice voxel `p` in `image` (the surface's volume box), or `None` off the box.
 fn voxel_index(surface: &DigitalSurface, image: &Image, p: [i64; 3]) -> Option<usize> {
     let [nx, ny, nz] = image.dims();
@@ -132,13 +137,7 @@ fn voxel_index(surface: &DigitalSurface, image: &Image, p: [i64; 3]) -> Option<u
 /// value towards the outside one and placed in the world by the grid's direction. Where the
 /// gradient vanishes or is not finite, the trivial normal is used. `O(N)`, parallel.
 pub fn gradient_normals(surface: &DigitalSurface, image: &Image) -> Result<NormalField> {
-    if surface.volume().dims() != image.dims() {
-        return Err(Error::InvalidArgument(format!(
-            "the surface's volume has dimensions {:?}, the image {:?}",
-            surface.volume().dims(),
-            image.dims()
-        )));
-    }
+    check_same_box(surface, image)?;
     let data = image.data();
     let spacing = surface.grid().spacing;
     let value = |p: [i64; 3]| voxel_index(surface, image, p).map(|i| data.value(i));

@@ -406,18 +406,12 @@ impl DigitalSurface {
 
     /// All world positions, in surfel order.
     pub fn positions(&self) -> Vec<[f64; 3]> {
-        (0..self.len())
-            .into_par_iter()
-            .map(|i| self.position(i))
-            .collect()
+        self.per_surfel(|i| self.position(i))
     }
 
     /// All grid-frame positions, in surfel order.
     pub fn frame_positions(&self) -> Vec<[f64; 3]> {
-        (0..self.len())
-            .into_par_iter()
-            .map(|i| self.frame_position(i))
-            .collect()
+        self.per_surfel(|i| self.frame_position(i))
     }
 
     /// Centroid of surfel `id` in the grid frame: `diag(s)·(p + q)/2` (length units; `h·(p + q)/2`
@@ -436,18 +430,12 @@ impl DigitalSurface {
 
     /// All world centroids, in surfel order.
     pub fn centroids(&self) -> Vec<[f64; 3]> {
-        (0..self.len())
-            .into_par_iter()
-            .map(|i| self.centroid(i))
-            .collect()
+        self.per_surfel(|i| self.centroid(i))
     }
 
     /// All grid-frame centroids, in surfel order.
     pub fn frame_centroids(&self) -> Vec<[f64; 3]> {
-        (0..self.len())
-            .into_par_iter()
-            .map(|i| self.frame_centroid(i))
-            .collect()
+        self.per_surfel(|i| self.frame_centroid(i))
     }
 
     /// Trivial outward normal of surfel `id` in the world: `D·(q − p)` (a unit vector, an axis
@@ -459,6 +447,11 @@ impl DigitalSurface {
     /// Trivial outward normal `q − p` of surfel `id` in the grid frame (a unit axis vector).
     pub fn frame_trivial_normal(&self, id: usize) -> [f64; 3] {
         self.surfel(id).normal().map(|v| v as f64)
+    }
+
+    /// `f(i)` for every surfel `i`, in surfel order (parallel).
+    fn per_surfel(&self, f: impl Fn(usize) -> [f64; 3] + Sync + Send) -> Vec<[f64; 3]> {
+        (0..self.len()).into_par_iter().map(f).collect()
     }
 
     /// All world trivial normals, in surfel order.

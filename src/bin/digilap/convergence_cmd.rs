@@ -65,11 +65,8 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                 .into(),
         ));
     }
-    if args.input.positions == crate::input::PositionsArg::Interpolated {
-        return Err(Error::InvalidArgument(
-            "--positions interpolated needs a grey image selected by --threshold".into(),
-        ));
-    }
+    // Shapes only: no grey levels to place surfels on.
+    crate::input::Placement::new(None, args.input.positions)?;
     let shape = digilap::parse_shape(args.input.source.shape.as_deref().unwrap_or("sphere"))?;
     let functions: Vec<Expr> = args
         .functions

@@ -267,23 +267,29 @@ pub struct Placement {
 }
 
 impl Placement {
+    /// The placement of `grey` (a thresholded image, if any) in `mode`; refuses
+    /// `--positions interpolated` without one.
+    pub fn new(grey: Option<(Image, Selection)>, mode: PositionsArg) -> Result<Placement> {
+        if mode == PositionsArg::Interpolated && grey.is_none() {
+            return Err(Error::InvalidArgument(
+                "--positions interpolated needs a grey image selected by --threshold".into(),
+            ));
+        }
+        Ok(Placement { grey, mode })
+    }
+
     /// The mode for an operator kind (`None`: no operator, e.g. surface statistics).
-    pub fn mode(&self, kind: Option<OperatorKind>) -> Result<PositionMode> {
-        Ok(match self.mode {
-            PositionsArg::Centroid => PositionMode::Centroid,
-            PositionsArg::Interpolated if self.grey.is_none() => {
-                return Err(Error::InvalidArgument(
-                    "--positions interpolated needs a grey image selected by --threshold".into(),
-                ))
-            }
-            PositionsArg::Interpolated => PositionMode::Interpolated,
-            PositionsArg::Auto => match (&self.grey, kind) {
-                (Some(_), Some(OperatorKind::Heat | OperatorKind::HeatExtrapolated)) => {
-                    PositionMode::Interpolated
-                }
-                _ => PositionMode::Centroid,
-            },
-        })
+    pub fn mode(&self, kind: Option<OperatorKind>) -> PositionMode {
+        match (self.mode, &self.grey, kind) {
+            (PositionsArg::Centroid, _, _) | (_, None, _) => PositionMode::Centroid,
+            (PositionsArg::Interpolated, Some(_), _) => PositionMode::Interpolated,
+            (
+                PositionsArg::Auto,
+                Some(_),
+                Some(OperatorKind::Heat | OperatorKind::HeatExtrapolated),
+            ) => PositionMode::Interpolated,
+            (PositionsArg::Auto, Some(_), _) => PositionMode::Centroid,
+        }
     }
 
     /// `surface` with its surfels where the mode for `kind` puts them.
@@ -292,7 +298,7 @@ impl Placement {
         surface: DigitalSurface,
         kind: Option<OperatorKind>,
     ) -> Result<DigitalSurface> {
-        let mode = self.mode(kind)?;
+        let mode = self.mode(kind);
         match &self.grey {
             Some((image, selection)) => subvoxel::place(surface, image, selection, mode),
             None => Ok(surface),
@@ -367,21 +373,15 @@ impl InputArgs {
                 origin: [0.0; 3],
                 direction,
             };
+            // Checked before the digitization: a shape has no grey levels.
+            let placement = Placement::new(None, self.positions)?;
             let volume = digitize_on(shape.as_ref(), &grid, None)?;
-            if self.positions == PositionsArg::Interpolated {
-                return Err(Error::InvalidArgument(
-                    "--positions interpolated needs a grey image selected by --threshold".into(),
-                ));
-            }
             return Ok(Input {
                 volume,
                 shape: Some(shape),
                 adjacency,
                 selection: None,
-                placement: Placement {
-                    grey: None,
-                    mode: self.positions,
-                },
+                placement,
             });
         }
         let image = match (&self.source.input, &self.source.vol, &self.source.raw) {
@@ -414,11 +414,7 @@ impl InputArgs {
             (Selection::Threshold { .. }, _) => Some((image, selection)),
             _ => None,
         };
-        let placement = Placement {
-            grey,
-            mode: self.positions,
-        };
-        placement.mode(None)?;
+        let placement = Placement::new(grey, self.positions)?;
         Ok(Input {
             volume,
             shape: None,
