@@ -3,28 +3,59 @@
 //! Surfel centroids lie on the lattice `(h/2)Z³`, where the kernel factorises exactly:
 //! `K_ij = E_x[|Δx|]·E_y[|Δy|]·E_z[|Δz|]` with `E_a[d] = exp(−(step_a·d)²/4t)` (one step per axis:
 //! anisotropic grids keep the factorisation, since `|diag(s)·Δp|²` is a sum over axes). The sum
-//! is then three
-//! one-dimensional convolutions restricted to the occupied part of the lattice:
+//! is then three one-dimensional convolutions, each evaluated only where the next one reads it:
 //!
-//! 1. along z, per occupied `(x, y)` column, onto every occupied z level;
-//! 2. along y, per x level, onto every occupied `(y, z)` row;
+//! 1. along z, per occupied `(x, y)` column, onto the occupied z levels within reach of the
+//!    column's points (elsewhere the sum has no term);
+//! 2. along y, per occupied `(y, z)` row, onto the x levels within reach of the row's points
+//!    (the only ones the last pass reads);
 //! 3. along x, onto the points themselves.
 //!
 //! No approximation is made but the cut of factors below [`FACTOR_CUT`] (each dropped term is
 //! below `FACTOR_CUT·q_j`, so the sum moves by at most `FACTOR_CUT·Σ|q|`, far below rounding).
-//! The cost is `N·|Z| + Σ_rows Σ_x (columns within reach) + N·|X|` multiply-adds: for a
-//! narrow kernel (e.g. t = 3 voxel² on a 64³ or 128³ volume) it is tens of millions where the
-//! all-pairs sum is `N²` and a gridded FFT needs a large grid with little locality.
+//! The work follows the occupied shell, not the bounding box: per point, about the kernel's
+//! reach in sums of each pass (e.g. t = 3 voxel² on bunny-64 or bunny-128: 1–2 µs per surfel
+//! on one core), where the all-pairs sum is `N²` and a gridded FFT needs a large grid with
+//! little locality. The passes run level by level (a row reads only its level's first pass, a
+//! point only its row's second pass), so a transform needs O(N) memory besides its plan.
 
 use rayon::prelude::*;
 
+/// The six axis orders of the passes.
+const AXIS_ORDERS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
+
 /// Per-axis kernel factors below this are dropped (the dropped mass is counted in the bound).
 pub(crate) const FACTOR_CUT: f64 = 1e-24;
+
+/// The cost model's weights, in the planner's unit (one step of a table-driven pass, ≈ 1.5 ns
+/// on one core): per multiply-add of a pass, and per stored first and second pass sum (a first
+/// pass sum walks its column's points, a second pass sum moves its window). Fitted to the six
+/// axis orders of bunny-128 at spacing (1, 1, 2), one thread: 0.3 ns, 17 ns and 20 ns.
+const MULTIPLY_ADD_COST: f64 = 0.2;
+const FIRST_PASS_ENTRY_COST: f64 = 11.0;
+const SECOND_PASS_ENTRY_COST: f64 = 13.0;
+
+/// Plans up to this size are kept while the other axis orders are planned.
+const KEPT_PLAN_BYTES: usize = 64 << 20;
 
 /// Largest intermediate array (entries) a transform may allocate.
 const MAX_ENTRIES: usize = 1 << 27;
 
 /// The planned separable transform of a fixed lattice point set.
+///
+/// Both intermediate arrays are sparse: the first pass is evaluated only where its result is
+/// not identically zero (z levels within reach of a column's points), the second only where the
+/// last pass reads it (x levels within reach of a row's points). Each stored sum adds the same
+/// terms in the same order as the dense passes, so the sparsity changes no bit of the result;
+/// it makes the cost follow the occupied shell rather than the box (a surface in a large box
+/// leaves most of the dense arrays zero or unread).
 pub(crate) struct LatticeTransform {
     n: usize,
     /// Per pass axis (0: the x pass, 1: y, 2: z, after the axis permutation):
@@ -33,49 +64,109 @@ pub(crate) struct LatticeTransform {
     reach: [i64; 3],
     z_levels: Vec<i32>,
     x_levels: Vec<i32>,
-    /// Columns sorted by `(x, y)`: their y coordinate and point range in `column_points`.
-    column_y: Vec<i32>,
+    /// Columns sorted by `(x, y)`: their point range in `column_points`.
     column_start: Vec<u32>,
-    /// `(point, z level index)` sorted by column.
-    column_points: Vec<(u32, u32)>,
-    /// Rows `(y, z level index)` of the points, and each point's row.
-    rows: Vec<(i32, u32)>,
-    row_of_point: Vec<u32>,
-    /// Per distinct row y, per x level: the column range within reach.
-    ranges: Vec<Vec<(u32, u32, u32)>>,
-    /// Index into `row_y_levels` of each row.
-    row_y_index: Vec<u32>,
-    /// The x levels within reach of each point: `x_level_range[p]`.
-    x_level_range: Vec<(u32, u32)>,
-    point_x: Vec<i32>,
-    multiply_adds: f64,
+    /// `(point, z)` sorted by column.
+    column_points: Vec<(u32, i32)>,
+    /// First pass output, per z level `zi`: the columns with a point within reach,
+    /// `active_start[zi]..active_start[zi + 1]` in `active_column` and `active_y` (column
+    /// index and its y, in column order; split because the second pass reads only the y);
+    /// `block_start[zi·(nx + 1) + xi]` is where those of x level `xi` begin.
+    active_start: Vec<u32>,
+    active_column: Vec<u32>,
+    active_y: Vec<i32>,
+    block_start: Vec<u32>,
+    /// Rows `(z level index, y)` of the points sorted by level, `level_rows[zi]..[zi + 1]` those
+    /// of level `zi`; per row the x-level intervals the last pass reads,
+    /// `intervals[row_intervals[r]..row_intervals[r + 1]]` as `(first, end, offset)` with
+    /// `offset` the position of `first` in the row's second pass output, and the row's points
+    /// `row_order[row_points[r]..row_points[r + 1]]`.
+    rows: Vec<(u32, i32)>,
+    level_rows: Vec<u32>,
+    row_intervals: Vec<u32>,
+    intervals: Vec<(u32, u32, u32)>,
+    row_points: Vec<u32>,
+    /// The points in row order, and per position in that order: the point's x coordinate, the
+    /// x levels within reach `[a, b)`, and where `a` sits in its row's second pass output.
+    row_order: Vec<u32>,
+    ordered_x: Vec<i32>,
+    ordered_x_range: Vec<(u32, u32)>,
+    ordered_offset: Vec<u32>,
+    /// The cost model, in multiply-adds (see [`cost`](Self::cost)).
+    cost: f64,
+}
+
+/// The level-index range `[a, b)` of `levels` (sorted) within `reach` of `v`.
+fn within(levels: &[i32], v: i32, reach: i64) -> (u32, u32) {
+    let v = i64::from(v);
+    let a = levels.partition_point(|&l| i64::from(l) < v - reach);
+    let b = levels.partition_point(|&l| i64::from(l) <= v + reach);
+    (a as u32, b as u32)
+}
+
+/// Merges `[a, b)` ranges sorted by `a` into disjoint ones, in place of `out`.
+fn merge_ranges(ranges: impl Iterator<Item = (u32, u32)>, out: &mut Vec<(u32, u32)>) {
+    out.clear();
+    for (a, b) in ranges {
+        match out.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => out.push((a, b)),
+        }
+    }
 }
 
 impl LatticeTransform {
     /// Plans the transform for lattice `coords` (per axis), `tables` the full per-axis kernel
     /// tables, with the cheapest of the six axis orders (every order gives the same sums up to
     /// rounding). `None` when an intermediate array would exceed the memory cap.
+    ///
+    /// The best plan so far is kept while it is small; a large one (above
+    /// [`KEPT_PLAN_BYTES`]) is dropped and planned again at the end, so that large volumes
+    /// have one plan alive at a time (a plan's arrays are their peak memory).
     pub(crate) fn plan(coords: &[Vec<i32>; 3], tables: &[Vec<f64>; 3]) -> Option<LatticeTransform> {
-        const ORDERS: [[usize; 3]; 6] = [
-            [0, 1, 2],
-            [0, 2, 1],
-            [1, 0, 2],
-            [1, 2, 0],
-            [2, 0, 1],
-            [2, 1, 0],
-        ];
-        ORDERS
-            .iter()
-            .filter_map(|o| {
-                let permuted = [
-                    coords[o[0]].clone(),
-                    coords[o[1]].clone(),
-                    coords[o[2]].clone(),
-                ];
-                let permuted_tables = [&tables[o[0]], &tables[o[1]], &tables[o[2]]];
-                Self::plan_ordered(&permuted, permuted_tables)
-            })
-            .min_by(|a, b| a.multiply_adds.total_cmp(&b.multiply_adds))
+        let mut best: Option<(f64, [usize; 3], Option<LatticeTransform>)> = None;
+        for order in AXIS_ORDERS {
+            let Some(plan) = Self::plan_order(coords, tables, order) else {
+                continue;
+            };
+            if best.as_ref().is_none_or(|b| plan.cost < b.0) {
+                let cost = plan.cost;
+                best = Some((
+                    cost,
+                    order,
+                    (plan.bytes() <= KEPT_PLAN_BYTES).then_some(plan),
+                ));
+            }
+        }
+        let (_, order, kept) = best?;
+        kept.or_else(|| Self::plan_order(coords, tables, order))
+    }
+
+    /// The plan's memory (bytes, its arrays' lengths).
+    fn bytes(&self) -> usize {
+        4 * (self.column_start.len()
+            + self.active_start.len()
+            + self.active_column.len()
+            + self.active_y.len()
+            + self.block_start.len()
+            + self.level_rows.len()
+            + self.row_intervals.len()
+            + self.row_points.len()
+            + self.row_order.len()
+            + self.ordered_x.len()
+            + self.ordered_offset.len())
+            + 8 * (self.column_points.len() + self.rows.len() + self.ordered_x_range.len())
+            + 12 * self.intervals.len()
+    }
+
+    /// The plan whose passes run along axes `order[2]`, then `order[1]`, then `order[0]`.
+    fn plan_order(
+        coords: &[Vec<i32>; 3],
+        tables: &[Vec<f64>; 3],
+        order: [usize; 3],
+    ) -> Option<LatticeTransform> {
+        let permuted = order.map(|a| coords[a].clone());
+        Self::plan_ordered(&permuted, order.map(|a| &tables[a]))
     }
 
     /// [`plan`](Self::plan) for one axis order: passes along axis 2, then 1, then 0.
@@ -83,124 +174,245 @@ impl LatticeTransform {
         let n = coords[0].len();
         let reach = tables.map(|t| t.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64);
         let tables: [Vec<f64>; 3] = [0, 1, 2].map(|a| tables[a][..=reach[a] as usize].to_vec());
-        let mut z_levels = coords[2].clone();
-        z_levels.sort_unstable();
-        z_levels.dedup();
-        let mut x_levels = coords[0].clone();
-        x_levels.sort_unstable();
-        x_levels.dedup();
-        let z_index = |z: i32| z_levels.binary_search(&z).unwrap_or(0) as u32;
+        let levels = |axis: usize| {
+            let mut l = coords[axis].clone();
+            l.par_sort_unstable();
+            l.dedup();
+            l
+        };
+        let z_levels = levels(2);
+        let x_levels = levels(0);
+        let (nz, nx) = (z_levels.len(), x_levels.len());
+        let z_index = |p: usize| z_levels.binary_search(&coords[2][p]).unwrap_or(0) as u32;
+        let x_index = |p: usize| x_levels.binary_search(&coords[0][p]).unwrap_or(0) as u32;
+        if nz.checked_mul(nx + 1)? > MAX_ENTRIES {
+            return None;
+        }
         // Columns: points sorted by (x, y).
         let mut by_column: Vec<(i32, i32, u32)> = (0..n)
             .map(|p| (coords[0][p], coords[1][p], p as u32))
             .collect();
         by_column.par_sort_unstable();
-        let mut column_x = Vec::new();
+        let mut column_xi = Vec::new();
         let mut column_y = Vec::new();
         let mut column_start = Vec::new();
         let mut column_points = Vec::with_capacity(n);
-        for (k, &(x, y, p)) in by_column.iter().enumerate() {
-            if k == 0 || (x, y) != (by_column[k - 1].0, by_column[k - 1].1) {
-                column_x.push(x);
+        for (k, &(_, y, p)) in by_column.iter().enumerate() {
+            let (x0, y0, _) = by_column[k.saturating_sub(1)];
+            if k == 0 || (x0, y0) != (by_column[k].0, y) {
+                column_xi.push(x_index(p as usize));
                 column_y.push(y);
                 column_start.push(column_points.len() as u32);
             }
-            column_points.push((p, z_index(coords[2][p as usize])));
+            column_points.push((p, coords[2][p as usize]));
         }
         column_start.push(column_points.len() as u32);
+        drop(by_column);
         let columns = column_y.len();
-        // Column range of each x level.
-        let mut x_columns = Vec::with_capacity(x_levels.len());
-        let mut c = 0;
-        for &x in &x_levels {
-            let a = c;
-            while c < columns && column_x[c] == x {
-                c += 1;
-            }
-            x_columns.push((a, c));
-        }
-        // Rows (y, z) of the points.
-        let mut row_keys: Vec<(i32, u32)> = (0..n)
-            .map(|p| (coords[1][p], z_index(coords[2][p])))
-            .collect();
-        row_keys.par_sort_unstable();
-        row_keys.dedup();
-        let rows = row_keys;
-        let row_of_point: Vec<u32> = (0..n)
-            .map(|p| {
-                let key = (coords[1][p], z_index(coords[2][p]));
-                rows.binary_search(&key).unwrap_or(0) as u32
-            })
-            .collect();
-        let mut row_y_levels: Vec<i32> = rows.iter().map(|r| r.0).collect();
-        row_y_levels.dedup();
-        let row_y_index: Vec<u32> = rows
-            .iter()
-            .map(|r| row_y_levels.binary_search(&r.0).unwrap_or(0) as u32)
-            .collect();
-        let ranges: Vec<Vec<(u32, u32, u32)>> = row_y_levels
-            .iter()
-            .map(|&y| {
-                x_columns
+        // First pass support: per column, the merged z-level ranges within reach of its points
+        // (exactly the levels where its dense sum has a term), then per level by counting sort.
+        let column_ranges: Vec<Vec<(u32, u32)>> = (0..columns)
+            .into_par_iter()
+            .map(|c| {
+                let mut zs: Vec<i32> = column_points
+                    [column_start[c] as usize..column_start[c + 1] as usize]
                     .iter()
-                    .enumerate()
-                    .filter_map(|(xi, &(a, b))| {
-                        let ys = &column_y[a..b];
-                        let lo =
-                            a + ys.partition_point(|&v| i64::from(v) < i64::from(y) - reach[1]);
-                        let hi =
-                            a + ys.partition_point(|&v| i64::from(v) <= i64::from(y) + reach[1]);
-                        (lo < hi).then_some((xi as u32, lo as u32, hi as u32))
-                    })
-                    .collect()
+                    .map(|&(_, z)| z)
+                    .collect();
+                zs.sort_unstable();
+                let mut merged = Vec::new();
+                merge_ranges(
+                    zs.iter().map(|&z| within(&z_levels, z, reach[2])),
+                    &mut merged,
+                );
+                merged
             })
             .collect();
-        let x_level_range: Vec<(u32, u32)> = (0..n)
-            .map(|p| {
-                let x = i64::from(coords[0][p]);
-                let a = x_levels.partition_point(|&v| i64::from(v) < x - reach[0]);
-                let b = x_levels.partition_point(|&v| i64::from(v) <= x + reach[0]);
-                (a as u32, b as u32)
-            })
-            .collect();
-        let g1 = z_levels.len().checked_mul(columns)?;
-        let g2 = rows.len().checked_mul(x_levels.len())?;
-        if g1 > MAX_ENTRIES || g2 > MAX_ENTRIES {
+        let mut active_start = vec![0u32; nz + 1];
+        let mut first_pass_adds = 0usize;
+        for (c, ranges) in column_ranges.iter().enumerate() {
+            let size = (column_start[c + 1] - column_start[c]) as usize;
+            for &(a, b) in ranges {
+                for zi in a..b {
+                    active_start[zi as usize + 1] += 1;
+                }
+                first_pass_adds += (b - a) as usize * size;
+            }
+        }
+        for zi in 0..nz {
+            active_start[zi + 1] += active_start[zi];
+        }
+        let active_len = active_start[nz] as usize;
+        if active_len > MAX_ENTRIES {
             return None;
         }
-        let stage2: usize = row_y_index
-            .iter()
-            .map(|&yi| {
-                ranges[yi as usize]
-                    .iter()
-                    .map(|&(_, a, b)| (b - a) as usize)
-                    .sum::<usize>()
+        let mut fill = active_start[..nz].to_vec();
+        let mut active_column = vec![0u32; active_len];
+        for (c, ranges) in column_ranges.iter().enumerate() {
+            for &(a, b) in ranges {
+                for zi in a as usize..b as usize {
+                    active_column[fill[zi] as usize] = c as u32;
+                    fill[zi] += 1;
+                }
+            }
+        }
+        drop(column_ranges);
+        let column_xi = &column_xi;
+        let block_start: Vec<u32> = (0..nz)
+            .into_par_iter()
+            .flat_map_iter(|zi| {
+                let (lo, hi) = (active_start[zi] as usize, active_start[zi + 1] as usize);
+                let level = &active_column[lo..hi];
+                (0..=nx).map(move |xi| {
+                    let before = level.partition_point(|&c| (column_xi[c as usize] as usize) < xi);
+                    (lo + before) as u32
+                })
             })
-            .sum();
-        let stage3: usize = x_level_range.iter().map(|&(a, b)| (b - a) as usize).sum();
-        let multiply_adds = (n * z_levels.len() + stage2 + stage3) as f64;
-        Some(LatticeTransform {
+            .collect();
+        // Rows (level, y), and the x levels the last pass reads of each.
+        let mut by_row: Vec<(u32, i32, i32, u32)> = (0..n)
+            .map(|p| (z_index(p), coords[1][p], coords[0][p], p as u32))
+            .collect();
+        by_row.par_sort_unstable();
+        let mut rows = Vec::new();
+        let mut level_rows = vec![0u32; nz + 1];
+        let mut row_intervals = vec![0u32];
+        let mut intervals = Vec::new();
+        let mut row_points = vec![0u32];
+        let mut ordered_x_range = Vec::with_capacity(n);
+        let mut ordered_offset = Vec::with_capacity(n);
+        let mut merged = Vec::new();
+        let mut k = 0;
+        while k < n {
+            let (zi, y, _, _) = by_row[k];
+            let end = k + by_row[k..].partition_point(|r| (r.0, r.1) == (zi, y));
+            let windows: Vec<(u32, u32)> = by_row[k..end]
+                .iter()
+                .map(|&(_, _, x, _)| within(&x_levels, x, reach[0]))
+                .collect();
+            merge_ranges(windows.iter().copied(), &mut merged);
+            let first_interval = intervals.len();
+            let mut entries = 0u32;
+            for &(a, b) in &merged {
+                intervals.push((a, b, entries));
+                entries += b - a;
+            }
+            let mine = &intervals[first_interval..];
+            for &(a, b) in &windows {
+                let j = mine.partition_point(|iv| iv.1 <= a);
+                ordered_x_range.push((a, b));
+                ordered_offset.push(mine[j].2 + (a - mine[j].0));
+            }
+            rows.push((zi, y));
+            row_points.push(end as u32);
+            level_rows[zi as usize + 1] += 1;
+            row_intervals.push(intervals.len() as u32);
+            k = end;
+        }
+        for zi in 0..nz {
+            level_rows[zi + 1] += level_rows[zi];
+        }
+        let row_order: Vec<u32> = by_row.iter().map(|r| r.3).collect();
+        let ordered_x: Vec<i32> = by_row.iter().map(|r| r.2).collect();
+        drop(by_row);
+        let mut plan = LatticeTransform {
             n,
             tables,
             reach,
             z_levels,
             x_levels,
-            column_y,
             column_start,
             column_points,
+            active_start,
+            active_y: active_column
+                .iter()
+                .map(|&c| column_y[c as usize])
+                .collect(),
+            active_column,
+            block_start,
             rows,
-            row_of_point,
-            ranges,
-            row_y_index,
-            x_level_range,
-            point_x: coords[0].clone(),
-            multiply_adds,
-        })
+            level_rows,
+            row_intervals,
+            intervals,
+            row_points,
+            row_order,
+            ordered_x,
+            ordered_x_range,
+            ordered_offset,
+            cost: 0.0,
+        };
+        let second_pass_adds: usize = (0..nz)
+            .into_par_iter()
+            .map(|zi| {
+                let mut adds = 0usize;
+                plan.walk_level(zi, |step| {
+                    if let Step::Entry { window, .. } = step {
+                        adds += window.len();
+                    }
+                });
+                adds
+            })
+            .sum();
+        let last_pass_adds: usize = plan
+            .ordered_x_range
+            .iter()
+            .map(|&(a, b)| (b - a) as usize)
+            .sum();
+        let entries: usize = plan
+            .intervals
+            .iter()
+            .map(|&(a, b, _)| (b - a) as usize)
+            .sum();
+        let multiply_adds = first_pass_adds + second_pass_adds + last_pass_adds;
+        plan.cost = MULTIPLY_ADD_COST * multiply_adds as f64
+            + FIRST_PASS_ENTRY_COST * plan.active_y.len() as f64
+            + SECOND_PASS_ENTRY_COST * entries as f64;
+        Some(plan)
     }
 
-    /// Multiply-adds per transform (the cost model).
-    pub(crate) fn multiply_adds(&self) -> f64 {
-        self.multiply_adds
+    /// Walks the second pass of level `zi` in output order: for each row of the level
+    /// (increasing y), a [`Step::Entry`] per x level the row needs, then [`Step::RowEnd`]. The
+    /// windows slide monotonically per x level, so the walk costs O(the rows' entries + the
+    /// level's active columns) besides the visits.
+    fn walk_level(&self, zi: usize, mut visit: impl FnMut(Step<'_>)) {
+        let nx = self.x_levels.len();
+        let blocks = &self.block_start[zi * (nx + 1)..(zi + 1) * (nx + 1)];
+        let mut lo: Vec<u32> = blocks[..nx].to_vec();
+        let mut hi = lo.clone();
+        let reach = self.reach[1];
+        for r in self.level_rows[zi] as usize..self.level_rows[zi + 1] as usize {
+            let row_y = self.rows[r].1;
+            let y = i64::from(row_y);
+            let spans =
+                &self.intervals[self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize];
+            for &(a, b, _) in spans {
+                for xi in a as usize..b as usize {
+                    let end = blocks[xi + 1] as usize;
+                    let (mut l, mut h) = (lo[xi] as usize, hi[xi] as usize);
+                    while l < end && i64::from(self.active_y[l]) < y - reach {
+                        l += 1;
+                    }
+                    h = h.max(l);
+                    while h < end && i64::from(self.active_y[h]) <= y + reach {
+                        h += 1;
+                    }
+                    (lo[xi], hi[xi]) = (l as u32, h as u32);
+                    visit(Step::Entry {
+                        y: row_y,
+                        window: &self.active_y[l..h],
+                        first: l - self.active_start[zi] as usize,
+                    });
+                }
+            }
+            visit(Step::RowEnd(r));
+        }
+    }
+
+    /// The cost model of one transform in the planner's unit (see [`MULTIPLY_ADD_COST`]): the
+    /// multiply-adds of the three passes plus an overhead per first and second pass sum, which
+    /// dominates on narrow kernels and decides between axis orders of similar arithmetic.
+    pub(crate) fn cost(&self) -> f64 {
+        self.cost
     }
 
     /// Points in the widest pass (for the rounding bound `γ_L`).
@@ -213,61 +425,88 @@ impl LatticeTransform {
         self.reach[0].max(self.reach[1]).max(self.reach[2])
     }
 
-    /// `s_i = Σ_j K_ij q_j` for all points (parallel).
+    /// `s_i = Σ_j K_ij q_j` for all points (parallel over z levels).
+    ///
+    /// The three passes run level by level: a row of level `zi` reads only that level's first
+    /// pass sums, and a point only its row's second pass sums, so both stay in per-level
+    /// buffers (memory O(n) per transform besides the plan, and cache-local).
     pub(crate) fn transform(&self, q: &[f64]) -> Vec<f64> {
         debug_assert_eq!(q.len(), self.n);
-        let columns = self.column_y.len();
         let nz = self.z_levels.len();
         let [tx, ty, tz] = &self.tables;
-        let reach = self.reach[2];
-        // Stage 1 (z): g1[zi][c].
-        let mut g1 = vec![0.0; nz * columns];
-        g1.par_chunks_mut(columns.max(1))
-            .enumerate()
-            .for_each(|(zi, row)| {
-                let z = i64::from(self.z_levels[zi]);
-                for (c, slot) in row.iter_mut().enumerate() {
-                    let (a, b) = (self.column_start[c], self.column_start[c + 1]);
-                    let mut acc = 0.0;
-                    for &(p, zp) in &self.column_points[a as usize..b as usize] {
-                        let d = (i64::from(self.z_levels[zp as usize]) - z).abs();
-                        if d <= reach {
-                            acc += tz[d as usize] * q[p as usize];
-                        }
-                    }
-                    *slot = acc;
-                }
-            });
-        // Stage 2 (y): g2[row][xi].
-        let nx = self.x_levels.len();
-        let mut g2 = vec![0.0; self.rows.len() * nx];
-        g2.par_chunks_mut(nx.max(1))
-            .enumerate()
-            .for_each(|(r, out)| {
-                let (y, zi) = self.rows[r];
-                let src = &g1[zi as usize * columns..(zi as usize + 1) * columns];
-                for &(xi, a, b) in &self.ranges[self.row_y_index[r] as usize] {
-                    let mut acc = 0.0;
-                    for c in a as usize..b as usize {
-                        acc += ty[(self.column_y[c] - y).unsigned_abs() as usize] * src[c];
-                    }
-                    out[xi as usize] = acc;
-                }
-            });
-        drop(g1);
-        // Stage 3 (x): the points.
-        (0..self.n)
+        let ordered: Vec<f64> = (0..nz)
             .into_par_iter()
-            .map(|p| {
-                let x = self.point_x[p];
-                let row = &g2[self.row_of_point[p] as usize * nx..][..nx];
-                let (a, b) = self.x_level_range[p];
-                (a as usize..b as usize)
-                    .map(|xi| tx[(self.x_levels[xi] - x).unsigned_abs() as usize] * row[xi])
-                    .sum()
+            .flat_map_iter(|zi| {
+                // Pass 1 (z): the level's active columns.
+                let z = i64::from(self.z_levels[zi]);
+                let level = &self.active_column
+                    [self.active_start[zi] as usize..self.active_start[zi + 1] as usize];
+                let g1: Vec<f64> = level
+                    .iter()
+                    .map(|&c| {
+                        let (a, b) = (
+                            self.column_start[c as usize],
+                            self.column_start[c as usize + 1],
+                        );
+                        let mut acc = 0.0;
+                        for &(p, zp) in &self.column_points[a as usize..b as usize] {
+                            let d = (i64::from(zp) - z).abs();
+                            if d <= self.reach[2] {
+                                acc += tz[d as usize] * q[p as usize];
+                            }
+                        }
+                        acc
+                    })
+                    .collect();
+                // Pass 2 (y) per row, then pass 3 (x) for the row's points.
+                let mut g2 = Vec::new();
+                let mut out = Vec::new();
+                self.walk_level(zi, |step| match step {
+                    Step::Entry { y, window, first } => {
+                        let mut acc = 0.0;
+                        for (&cy, v) in window.iter().zip(&g1[first..]) {
+                            acc += ty[(cy - y).unsigned_abs() as usize] * v;
+                        }
+                        g2.push(acc);
+                    }
+                    Step::RowEnd(r) => {
+                        for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
+                            let x = self.ordered_x[k];
+                            let (a, b) = self.ordered_x_range[k];
+                            let row = &g2[self.ordered_offset[k] as usize..][..(b - a) as usize];
+                            let s: f64 = (a as usize..b as usize)
+                                .zip(row)
+                                .map(|(xi, v)| {
+                                    tx[(self.x_levels[xi] - x).unsigned_abs() as usize] * v
+                                })
+                                .sum();
+                            out.push(s);
+                        }
+                        g2.clear();
+                    }
+                });
+                out
             })
-            .collect()
+            .collect();
+        let mut sums = vec![0.0; self.n];
+        for (&p, v) in self.row_order.iter().zip(ordered) {
+            sums[p as usize] = v;
+        }
+        sums
     }
+}
+
+/// One step of [`LatticeTransform::walk_level`].
+enum Step<'a> {
+    /// A second pass entry of the current row at `y`: the first pass sums to combine are the
+    /// level's `first..first + window.len()`, whose y coordinates are `window`.
+    Entry {
+        y: i32,
+        window: &'a [i32],
+        first: usize,
+    },
+    /// The current row (index) is complete.
+    RowEnd(usize),
 }
 
 /// The separable lattice passes as a kernel-sum strategy, with the degrees `S[w]`.
@@ -337,21 +576,29 @@ mod tests {
                 .map(|d| (-(d as f64 * h).powi(2) / (4.0 * t)).exp())
                 .collect()
         });
-        let plan = LatticeTransform::plan(&coords, &tables).unwrap();
         let q: Vec<f64> = (0..count).map(|i| ((i * 7 % 13) as f64) - 6.0).collect();
-        let fast = plan.transform(&q);
-        let mut worst = 0.0f64;
-        for i in 0..count {
-            let direct: f64 = (0..count)
-                .map(|j| {
-                    let d = |a: usize| (coords[a][i] - coords[a][j]).unsigned_abs() as usize;
-                    tables[0][d(0)] * tables[1][d(1)] * tables[2][d(2)] * q[j]
-                })
-                .sum();
-            let scale: f64 = q.iter().map(|v| v.abs()).sum();
-            worst = worst.max((fast[i] - direct).abs() / scale);
+        let scale: f64 = q.iter().map(|v| v.abs()).sum();
+        let direct: Vec<f64> = (0..count)
+            .map(|i| {
+                (0..count)
+                    .map(|j| {
+                        let d = |a: usize| (coords[a][i] - coords[a][j]).unsigned_abs() as usize;
+                        tables[0][d(0)] * tables[1][d(1)] * tables[2][d(2)] * q[j]
+                    })
+                    .sum()
+            })
+            .collect();
+        // Every axis order (each has its own sparse supports), and the planned one.
+        let best = LatticeTransform::plan(&coords, &tables).unwrap();
+        for plan in AXIS_ORDERS
+            .iter()
+            .map(|&o| LatticeTransform::plan_order(&coords, &tables, o).unwrap())
+            .chain([best])
+        {
+            let fast = plan.transform(&q);
+            let worst = (0..count).fold(0.0f64, |m, i| m.max((fast[i] - direct[i]).abs() / scale));
+            assert!(worst < 1e-14, "t = {t}, reach {:?}: {worst:e}", plan.reach);
         }
-        assert!(worst < 1e-14, "t = {t}: {worst:e}");
     }
 
     #[test]
@@ -362,6 +609,10 @@ mod tests {
         // Anisotropic steps: each pass uses its own axis' table (whatever the axis order).
         check(0.5, [0.05, 0.1, 0.2], 700, 40);
         check(0.004, [0.1, 0.03, 0.07], 700, 40);
+        // A sparse shell: a narrow kernel in a wide box, where most columns are inactive at a
+        // level and rows need several disjoint x intervals.
+        check(0.01, [0.1; 3], 1500, 240);
+        check(0.01, [0.1, 0.2, 0.05], 1500, 240);
         let table: Vec<f64> = (0..=60).map(|d| (-(d as f64).powi(2)).exp()).collect();
         let narrow = LatticeTransform::plan(
             &[vec![0, 50], vec![0, 0], vec![0, 0]],

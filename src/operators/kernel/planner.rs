@@ -66,9 +66,7 @@ pub(crate) fn plan_transform(
         Geometry::Lattice { coords, .. } => LatticeTransform::plan(coords, &data.tables),
         Geometry::Points { .. } => None,
     };
-    let separable = lattice
-        .as_ref()
-        .map_or(f64::INFINITY, |l| l.multiply_adds());
+    let separable = lattice.as_ref().map_or(f64::INFINITY, |l| l.cost());
     let direct = 2.0 * (n as f64) * (n as f64);
     let truncated = 4.0 * n as f64 * estimated_neighbours(data, delta);
     let summed = direct.min(truncated);
