@@ -1048,3 +1048,87 @@ fn grey_images_place_surfels_at_crossings_for_the_heat_operators() {
     ]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn gradient_normals_from_the_command_line_are_the_library_ones() {
+    use digilap::{Adjacency, DigitalSurface, Image, Selection, SurfelMeasures};
+    let ramp = format!("{}/data/images/ramp-f32.nii", env!("CARGO_MANIFEST_DIR"));
+    let out = json(&[
+        "normals",
+        "--input",
+        &ramp,
+        "--threshold",
+        "50,",
+        "--estimator",
+        "gradient",
+        "--json",
+    ]);
+    assert_eq!(out["estimator"], "gradient");
+    // The same surface and estimator through the library.
+    let (_, image) = Image::read(&ramp).unwrap();
+    let selection = Selection::parse_threshold("50,").unwrap();
+    let (volume, _) = image.to_volume(&selection).unwrap();
+    let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+    let field = digilap::subvoxel::gradient_normals(&surface, &image).unwrap();
+    let area = SurfelMeasures::new(&surface, &field).unwrap().total_area();
+    assert_eq!(out["n"], surface.len());
+    let cli_area = out["area"].as_f64().unwrap();
+    assert!(
+        (cli_area - area).abs() <= 1e-12 * area,
+        "{cli_area} vs {area}"
+    );
+    // The ramp i + 6j + 30k is linear: every gradient normal is the same, so μ differs from
+    // the trivial measure (which is the full face area).
+    let trivial = json(&["normals", "--input", &ramp, "--threshold", "50,", "--json"]);
+    assert!(cli_area < trivial["area"].as_f64().unwrap());
+    // As the heat operators' measure, on eval.
+    let eval = json(&[
+        "eval",
+        "--input",
+        &ramp,
+        "--threshold",
+        "50,",
+        "--operator",
+        "heat",
+        "--t",
+        "1",
+        "--function",
+        "x",
+        "--measure",
+        "gradient",
+        "--json",
+    ]);
+    assert_eq!(eval["measure"], "gradient");
+    // Without a grey image there is no gradient.
+    for bad in [
+        &["normals", "--shape", "sphere", "--estimator", "gradient"][..],
+        &[
+            "normals",
+            "--input",
+            &ramp,
+            "--label",
+            "60",
+            "--estimator",
+            "gradient",
+        ],
+        &[
+            "eval",
+            "--shape",
+            "sphere",
+            "--operator",
+            "heat",
+            "--function",
+            "x",
+            "--measure",
+            "gradient",
+        ],
+        &["convergence", "--measure", "gradient", "--steps", "0.2"],
+    ] {
+        let out = digilap(bad);
+        assert!(!out.status.success(), "{bad:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("grey"),
+            "{bad:?}"
+        );
+    }
+}

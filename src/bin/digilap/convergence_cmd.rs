@@ -103,6 +103,13 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                 Measure::Trivial => MeasureSource::Trivial,
                 Measure::Exact => MeasureSource::Exact,
                 Measure::Ii => MeasureSource::IntegralInvariant,
+                Measure::Gradient => {
+                    return Err(Error::InvalidArgument(
+                        "convergence runs on implicit shapes, which have no grey levels: \
+                         --measure gradient needs a grey image"
+                            .into(),
+                    ))
+                }
             },
         ),
     };

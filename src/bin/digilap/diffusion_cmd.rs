@@ -54,6 +54,7 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let input = args.input.load_with(DEFAULTS, args.input.h)?;
     let shape = input.shape.as_deref();
+    let known = input.placement.known(shape);
     let surface = input.placement.place(
         DigitalSurface::extract(input.volume, input.adjacency)?,
         Some(digilap::operators::OperatorKind::Heat),
@@ -78,7 +79,7 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     };
     let options = args.operator_args.options();
     let measure = args.operator_args.measure();
-    let mu = args.operator_args.measures(measure, &surface, shape)?;
+    let mu = args.operator_args.measures(measure, &surface, known)?;
     let t = options.t.at(h)?;
     // Ring on the source's face: equal distance, same normal as the source (the exact normals
     // of a shape, else the estimated ones of the measures).
@@ -86,11 +87,11 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
         Some(_) => args
             .operator_args
             .normal_args
-            .normals(Measure::Exact, &surface, shape)?,
+            .normals(Measure::Exact, &surface, known)?,
         None => args
             .operator_args
             .normal_args
-            .normals(measure, &surface, shape)?,
+            .normals(measure, &surface, known)?,
     };
     let n0 = normals.as_slice()[source];
     let (r1, r2) = (args.ring[0], args.ring[1]);

@@ -49,7 +49,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     let needs_measures = kind.needs_measures();
     let mu = if needs_measures {
         let a = &args.operator_args;
-        Some(a.measures(a.measure(), &surface, shape)?)
+        Some(a.measures(a.measure(), &surface, input.placement.known(shape))?)
     } else {
         None
     };

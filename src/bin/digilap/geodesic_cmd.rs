@@ -105,7 +105,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
         let normals = args.operator_args.normal_args.normals(
             args.operator_args.measure(),
             &surface,
-            shape.as_deref(),
+            input.placement.known(shape.as_deref()),
         )?;
         let mu = SurfelMeasures::new(&surface, &normals)?;
         let t = args.operator_args.t.at(h)?;

@@ -1,7 +1,7 @@
 //! The input of every command that builds a digital surface: an implicit shape or a volume
 //! file, the grid step and the adjacency; and the helpers that pick surfels by position.
 
-use crate::operator_args::AdjacencyArg;
+use crate::operator_args::{AdjacencyArg, Known};
 use clap::{Args, ValueEnum};
 use digilap::image::SelectionReport;
 use digilap::operators::OperatorKind;
@@ -276,6 +276,19 @@ impl Placement {
             ));
         }
         Ok(Placement { grey, mode })
+    }
+
+    /// The grey image a threshold selected (`None` for masks, label maps and shapes).
+    pub fn grey_image(&self) -> Option<&Image> {
+        self.grey.as_ref().map(|(image, _)| image)
+    }
+
+    /// What estimators may read: `shape` and this placement's grey image.
+    pub fn known<'a>(&'a self, shape: Option<&'a dyn ImplicitShape>) -> Known<'a> {
+        Known {
+            shape,
+            grey: self.grey_image(),
+        }
     }
 
     /// The mode for an operator kind (`None`: no operator, e.g. surface statistics).

@@ -33,18 +33,21 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let mut ii_radius = None;
     let field = match args.estimator {
-        Measure::Trivial => NormalField::trivial(&surface),
-        Measure::Exact => {
-            let shape = input.shape.as_deref().ok_or_else(|| {
-                Error::InvalidArgument("--estimator exact needs an implicit --shape".into())
-            })?;
-            NormalField::exact(&surface, shape)
+        Measure::Exact if input.shape.is_none() => {
+            return Err(Error::InvalidArgument(
+                "--estimator exact needs an implicit --shape".into(),
+            ))
         }
         Measure::Ii => {
             let ii = args.normal_args.integral_invariant(h)?;
             ii_radius = Some(ii.radius);
             NormalField::integral_invariant(&surface, &ii)?
         }
+        kind => args.normal_args.normals(
+            kind,
+            &surface,
+            input.placement.known(input.shape.as_deref()),
+        )?,
     };
     let measures = SurfelMeasures::new(&surface, &field)?;
     let seconds = start.elapsed().as_secs_f64();

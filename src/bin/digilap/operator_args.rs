@@ -8,8 +8,8 @@ use clap::{Args, ValueEnum};
 use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
 use digilap::operators::{KernelEvaluation, KernelTime, OperatorKind, OperatorOptions, VertexArea};
 use digilap::{
-    BallCentering, DigitalSurface, Error, ImplicitShape, IntegralInvariant, NormalField, Result,
-    SurfelMeasures,
+    subvoxel, BallCentering, DigitalSurface, Error, Image, ImplicitShape, IntegralInvariant,
+    NormalField, Result, SurfelMeasures,
 };
 use std::sync::LazyLock;
 
@@ -22,6 +22,16 @@ pub enum Measure {
     Exact,
     /// Integral-invariant covariance estimator
     Ii,
+    /// Gradient of the grey levels at the surfel (needs a grey --input selected by --threshold)
+    Gradient,
+}
+
+/// What a normal estimator may read besides the surface: the implicit shape (exact normals)
+/// and the thresholded grey image the surface came from (gradient normals).
+#[derive(Clone, Copy, Default)]
+pub struct Known<'a> {
+    pub shape: Option<&'a dyn ImplicitShape>,
+    pub grey: Option<&'a Image>,
 }
 
 impl Measure {
@@ -31,6 +41,7 @@ impl Measure {
             Measure::Trivial => "trivial",
             Measure::Exact => "exact",
             Measure::Ii => "ii",
+            Measure::Gradient => "gradient",
         }
     }
 }
@@ -142,22 +153,32 @@ impl NormalArgs {
         Ok(ii)
     }
 
-    /// Surfel normals of kind `kind` (`exact` needs the shape).
+    /// Surfel normals of kind `kind` (`exact` needs the shape, `gradient` the grey image).
     pub fn normals(
         &self,
         kind: Measure,
         surface: &DigitalSurface,
-        shape: Option<&dyn ImplicitShape>,
+        known: Known<'_>,
     ) -> Result<NormalField> {
         Ok(match kind {
             Measure::Trivial => NormalField::trivial(surface),
             Measure::Exact => NormalField::exact(
                 surface,
-                shape.ok_or_else(|| Error::InvalidArgument("exact normals need --shape".into()))?,
+                known
+                    .shape
+                    .ok_or_else(|| Error::InvalidArgument("exact normals need --shape".into()))?,
             ),
             Measure::Ii => {
                 NormalField::integral_invariant(surface, &self.integral_invariant(surface.h())?)?
             }
+            Measure::Gradient => subvoxel::gradient_normals(
+                surface,
+                known.grey.ok_or_else(|| {
+                    Error::InvalidArgument(
+                        "gradient normals need a grey --input selected by --threshold".into(),
+                    )
+                })?,
+            )?,
         })
     }
 }
@@ -212,9 +233,9 @@ impl OperatorArgs {
         &self,
         kind: Measure,
         surface: &DigitalSurface,
-        shape: Option<&dyn ImplicitShape>,
+        known: Known<'_>,
     ) -> Result<SurfelMeasures> {
-        SurfelMeasures::new(surface, &self.normal_args.normals(kind, surface, shape)?)
+        SurfelMeasures::new(surface, &self.normal_args.normals(kind, surface, known)?)
     }
 }
 

@@ -1,7 +1,7 @@
 //! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
 
 use crate::input::InputArgs;
-use crate::operator_args::{Measure, OperatorArg, OperatorArgs};
+use crate::operator_args::{Known, Measure, OperatorArg, OperatorArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
 use digilap::operators::{build_operator, OperatorInputs, OperatorKind};
@@ -95,14 +95,21 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
     } else {
         Measure::Ii
     });
-    let mu = oa.measures(kind, &surface, shape)?;
+    let mu = oa.measures(kind, &surface, input.placement.known(shape))?;
     let neighbours = neighbourhoods(&surface, &mesh);
     let options = oa.options();
 
     // Linear precision on a digital plane.
     let (plane, plane_shape, interior) = digital_plane()?;
     let plane_mesh = DualMesh::from_surface(&plane)?;
-    let plane_mu = oa.measures(Measure::Exact, &plane, Some(&plane_shape))?;
+    let plane_mu = oa.measures(
+        Measure::Exact,
+        &plane,
+        Known {
+            shape: Some(&plane_shape),
+            grey: None,
+        },
+    )?;
     let xi: Vec<[f64; 3]> = (0..plane.len())
         .map(|i| plane_shape.project(plane.position(i)))
         .collect();
@@ -202,9 +209,11 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         Some(kind),
     )?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let mu = args
-        .operator_args
-        .measures(args.operator_args.measure(), &surface, shape)?;
+    let mu = args.operator_args.measures(
+        args.operator_args.measure(),
+        &surface,
+        input.placement.known(shape),
+    )?;
     let op = build_operator(
         kind,
         &operator_inputs(&surface, &mesh, &mu, shape),

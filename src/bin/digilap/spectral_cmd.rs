@@ -157,7 +157,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         Some(args.operator_args.measures(
             args.operator_args.measure(),
             &surface,
-            shape.as_deref(),
+            input.placement.known(shape.as_deref()),
         )?)
     } else {
         None

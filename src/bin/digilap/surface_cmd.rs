@@ -1,7 +1,7 @@
 //! `digilap surface` and `digilap export`.
 
 use crate::input::InputArgs;
-use crate::operator_args::{Measure, OperatorArg, OperatorArgs};
+use crate::operator_args::{Known, Measure, OperatorArg, OperatorArgs};
 use crate::render::{color_range, vertex_colors, Colormap};
 use clap::{Args, ValueEnum};
 use digilap::diffusion::implicit_step;
@@ -217,13 +217,14 @@ struct ScalarContext<'a> {
     surface: &'a DigitalSurface,
     mesh: &'a DualMesh,
     shape: Option<&'a dyn ImplicitShape>,
+    known: Known<'a>,
     normals: &'a [[f64; 3]],
 }
 
 impl ScalarContext<'_> {
     fn measures(&self) -> Result<SurfelMeasures> {
         let a = &self.args.operator_args;
-        a.measures(a.measure(), self.surface, self.shape)
+        a.measures(a.measure(), self.surface, self.known)
     }
 
     fn source(&self) -> Result<usize> {
@@ -331,16 +332,18 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         None,
     )?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let normal_field = args
-        .operator_args
-        .normal_args
-        .normals(args.normals, &surface, shape)?;
+    let normal_field = args.operator_args.normal_args.normals(
+        args.normals,
+        &surface,
+        input.placement.known(shape),
+    )?;
     let normals = normal_field.as_slice();
     let context = ScalarContext {
         args,
         surface: &surface,
         mesh: &mesh,
         shape,
+        known: input.placement.known(shape),
         normals,
     };
     let mut scalars: Vec<(&str, Vec<f64>)> = Vec::new();
