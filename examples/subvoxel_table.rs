@@ -1,7 +1,7 @@
 //! Sub-voxel positions, measured: a sphere and a torus sampled as grey images (a signed distance
 //! stored as `f32`, and an 8-bit partial-volume image `u8 = clamp(128 − 64·d/h)`), thresholded at
 //! the surface, with surfels at their centroids or at the interpolated iso-surface crossings.
-//! For each operator, the l2 and l∞ errors of `L(cos z)` against the exact Laplace–Beltrami
+//! For every operator, the l2 and l∞ errors of `L(cos z)` against the exact Laplace–Beltrami
 //! operator (II normals and measures, the paper's `t`; II radius `3·h^0.33`, `0.6·h^0.33` on the
 //! torus), and the mean angle errors of the II normals and of the grey levels' gradient
 //! (`subvoxel::gradient_normals`) against the exact normal at the surfel's position.
@@ -66,12 +66,8 @@ fn image(shape: &str, spec: &str, h: f64, bytes: bool) -> (Image, Selection) {
     }
 }
 
-const OPERATORS: [OperatorKind; 4] = [
-    OperatorKind::Cotan,
-    OperatorKind::Mesh,
-    OperatorKind::Heat,
-    OperatorKind::HeatExtrapolated,
-];
+/// Every operator kind (`mesh-projected` projects onto the exact shape, which is known here).
+const OPERATORS: &[OperatorKind] = &OperatorKind::ALL;
 
 fn main() {
     let function = digilap::expr::Expr::parse("cos(z)").unwrap();
@@ -86,7 +82,7 @@ fn main() {
         }
     );
     println!(
-        "|---|---|---|---:|---|---:|{}",
+        "|---|---|---|---:|---|---:|---:|{}",
         "---:|".repeat(OPERATORS.len())
     );
     for (shape, spec) in [("sphere", "sphere"), ("torus", "torus:R=1,r=0.4")] {
@@ -115,7 +111,7 @@ fn main() {
                         surface: &s,
                         mesh: None,
                         measures: Some(&mu),
-                        shape: None,
+                        shape: Some(exact_shape.as_ref()),
                     };
                     let errors: Vec<String> = OPERATORS
                         .iter()
