@@ -4,6 +4,10 @@
  * Every function returns a digilap_status; digilap_last_error() gives the thread's message.
  * Arrays are pointer + length; lengths are checked exactly. Handles are immutable after
  * creation and may be shared between threads; free each with its digilap_*_free (NULL ok).
+ * Options structs grow without breaking callers: each starts with `size_t struct_size`, set by
+ * its _default(&s, sizeof s); the library reads only the bytes that size covers (later fields
+ * take their defaults) and refuses non-zero bytes past what it knows. Fields are only appended.
+ * digilap_last_error_copy() copies the message for hosts that read it on another thread.
  */
 
 #ifndef DIGILAP_H
@@ -164,37 +168,45 @@ typedef struct digilap_surface digilap_surface;
 // A binary volume with its grid step. Immutable; shareable across threads.
 typedef struct digilap_volume digilap_volume;
 
-// Which voxels of an image are inside; `digilap_selection_default` fills "non-zero". NaN
-// voxels are never inside.
+// Which voxels of an image are inside; `digilap_selection_default(&s, sizeof s)` fills
+// "non-zero". NaN voxels are never inside. Grows by appending fields (`struct_size` first; see
+// the header's preamble).
 typedef struct {
-  // A `digilap_selection_kind` value.
-  int kind;
+  // `sizeof` of this struct as the caller compiled it (set by the `_default` function).
+  size_t struct_size;
   // Lower end of a threshold (`-INFINITY`: none).
   double lo;
   // Upper end of a threshold (`INFINITY`: none).
   double hi;
-  // Non-zero: `lo` itself is inside (`[lo`); 0: DGtal's `]lo`.
-  int lo_closed;
-  // Non-zero: `hi` itself is inside (`hi]`, DGtal's); 0: `hi[`.
-  int hi_closed;
   // Labels of `DIGILAP_SELECT_LABELS` (may be NULL when `label_count` is 0).
   const int64_t *labels;
   // Number of labels.
   size_t label_count;
+  // A `digilap_selection_kind` value.
+  int kind;
+  // Non-zero: `lo` itself is inside (`[lo`); 0: DGtal's `]lo`.
+  int lo_closed;
+  // Non-zero: `hi` itself is inside (`hi]`, DGtal's); 0: `hi[`.
+  int hi_closed;
+  // 0 (keeps the struct free of padding; a later field may take its place).
+  int reserved;
 } digilap_selection;
 
-// Operator parameters; `digilap_operator_params_default` fills the defaults.
+// Operator parameters; `digilap_operator_params_default(&p, sizeof p)` fills the defaults.
+// Grows by appending fields (`struct_size` first; see the header's preamble).
 typedef struct {
+  // `sizeof` of this struct as the caller compiled it (set by the `_default` function).
+  size_t struct_size;
+  // `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
+  double time_value;
+  // Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
+  double tolerance;
   // Which operator (a `digilap_operator_kind` value).
   int kind;
   // Kernel time preset (a `digilap_time` value).
   int time;
-  // `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
-  double time_value;
   // Kernel-sum evaluation (a `digilap_evaluation` value).
   int evaluation;
-  // Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
-  double tolerance;
   // Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
   int mixed_voronoi;
 } digilap_operator_params;
@@ -210,6 +222,14 @@ extern "C" {
 // The message of the last failed call on this thread ("" after a success). The pointer stays
 // valid until the next digilap call on the same thread. Never NULL.
 const char *digilap_last_error(void);
+
+// Copies the message of the last failed call on this thread to `buf[len]`, NUL-terminated
+// (truncated to `len − 1` bytes if longer; nothing is written when `buf` is NULL or `len` is 0),
+// and its length including the NUL to `*needed` (may be NULL). A host that reads errors later,
+// from another thread, copies them right after the failed call. Returns `DIGILAP_OK` when the
+// whole message fit, `DIGILAP_BUFFER_TOO_SMALL` when it did not (query with `len = 0` first).
+// Leaves the thread's message as it is (unlike every other call).
+digilap_status digilap_last_error_copy(char *buf, size_t len, size_t *needed);
 
 // The library version, e.g. `"0.1.0"` (static storage, never NULL).
 const char *digilap_version(void);
@@ -243,9 +263,11 @@ digilap_status digilap_geodesic_distance(const digilap_operator *op,
                                          double *distance,
                                          size_t len);
 
-// Fills `*selection` with the default rule: non-zero voxels are inside; threshold ends
-// `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels.
-digilap_status digilap_selection_default(digilap_selection *selection);
+// Fills `*selection`, a struct of `struct_size` bytes (the caller's
+// `sizeof(digilap_selection)`), with the default rule: non-zero voxels are inside; threshold
+// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size no
+// version of the struct has is `DIGILAP_INVALID_ARGUMENT`; on failure nothing is written.
+digilap_status digilap_selection_default(digilap_selection *selection, size_t struct_size);
 
 // Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
 // `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
@@ -367,9 +389,11 @@ void digilap_measures_free(digilap_measures *measures);
 // On failure the outputs are left untouched.
 digilap_status digilap_measures_copy(const digilap_measures *measures, double *mu, size_t len);
 
-// The defaults: heat operator, paper's t, fast evaluation, ε = 1e-9, barycentric areas.
-// On failure the outputs are left untouched.
-digilap_status digilap_operator_params_default(digilap_operator_params *params);
+// Fills `*params`, a struct of `struct_size` bytes (the caller's
+// `sizeof(digilap_operator_params)`), with the defaults: heat operator, paper's t, fast
+// evaluation, ε = 1e-9, barycentric areas. A size no version of the struct has is
+// `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
+digilap_status digilap_operator_params_default(digilap_operator_params *params, size_t struct_size);
 
 // What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel
 // measures (`*needs_measures`: the heat kinds), the implicit shape (`*needs_shape`:

@@ -81,7 +81,7 @@ private:
 class Selection {
 public:
     /// Non-zero voxels are inside.
-    Selection() { detail::check(digilap_selection_default(&c_)); }
+    Selection() { detail::check(digilap_selection_default(&c_, sizeof c_)); }
     /// lo < v ≤ hi by default (±infinity for one side); the ends' closedness as given.
     static Selection threshold(double lo, double hi, bool lo_closed = false, bool hi_closed = true) {
         Selection s;
@@ -423,7 +423,7 @@ private:
 /// Operator parameters, initialised to the library defaults (heat, paper t, fast, ε = 1e-9).
 struct OperatorParams : digilap_operator_params {
     OperatorParams() : digilap_operator_params() {
-        detail::check(digilap_operator_params_default(this));
+        detail::check(digilap_operator_params_default(this, sizeof(digilap_operator_params)));
     }
     explicit OperatorParams(digilap_operator_kind k) : OperatorParams() { kind = k; }
 };

@@ -268,3 +268,69 @@ fn python_tables_match_the_header_enumerations() {
         .collect();
     assert_eq!(sorted(python_table("_SELECTIONS")), sorted(selections));
 }
+
+/// `(C type, name)` of the fields of the header's `typedef struct { … } name;`.
+fn header_struct(name: &str) -> Vec<(String, String)> {
+    let header = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
+    let end = header
+        .find(&format!("}} {name};"))
+        .unwrap_or_else(|| panic!("struct {name} not in the header"));
+    let start = header[..end].rfind("typedef struct {").unwrap();
+    header[start + "typedef struct {".len()..end]
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("//"))
+        .map(|l| {
+            let l = l.trim_end_matches(';');
+            let split = l.rfind([' ', '*']).unwrap() + 1;
+            (l[..split].trim().to_string(), l[split..].to_string())
+        })
+        .collect()
+}
+
+/// `(ctypes type, name)` of the Python binding's `class {class}(_c.Structure)`.
+fn python_struct(class: &str) -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(root().join("bindings/python/digilap/__init__.py")).unwrap();
+    let start = text
+        .find(&format!("class {class}(_c.Structure):"))
+        .unwrap_or_else(|| panic!("{class} not in the Python binding"));
+    let body = &text[start..];
+    let body = &body[body.find("_fields_ = [").unwrap() + 12..];
+    let body = &body[..body.find(']').unwrap() + 1];
+    body.split("),")
+        .filter_map(|item| {
+            let item = item
+                .trim()
+                .trim_start_matches(',')
+                .trim()
+                .trim_start_matches('(');
+            let (name, ty) = item.split_once(',')?;
+            let ty = ty.trim().trim_end_matches(']').trim_end_matches(')').trim();
+            Some((ty.to_string(), name.trim().trim_matches('"').to_string()))
+        })
+        .collect()
+}
+
+#[test]
+fn python_structs_match_the_header_structs() {
+    let ctypes = |c: &str| -> String {
+        match c {
+            "size_t" => "_c.c_size_t".into(),
+            "double" => "_c.c_double".into(),
+            "int" => "_c.c_int".into(),
+            "const int64_t *" => "_c.POINTER(_c.c_int64".into(),
+            other => panic!("no ctypes mapping for {other}"),
+        }
+    };
+    for (c_name, class) in [
+        ("digilap_operator_params", "_OperatorParams"),
+        ("digilap_selection", "_Selection"),
+    ] {
+        let header: Vec<(String, String)> = header_struct(c_name)
+            .into_iter()
+            .map(|(ty, name)| (ctypes(&ty), name))
+            .collect();
+        assert_eq!(header[0].1, "struct_size", "{c_name} starts with its size");
+        assert_eq!(python_struct(class), header, "{class} vs {c_name}");
+    }
+}

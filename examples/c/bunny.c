@@ -30,7 +30,7 @@ int main(int argc, char **argv) {
     TRY(digilap_normals_estimate(surface, DIGILAP_NORMALS_II, 6.0, NULL, &normals));
     TRY(digilap_measures_new(surface, normals, &measures));
     digilap_operator_params params;
-    TRY(digilap_operator_params_default(&params));
+    TRY(digilap_operator_params_default(&params, sizeof params));
     params.time = DIGILAP_TIME_VALUE;
     params.time_value = 3.0;
     TRY(digilap_operator_new(surface, NULL, measures, NULL, &params, &op));

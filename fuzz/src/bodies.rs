@@ -334,6 +334,7 @@ pub fn c_abi(data: &[u8]) {
                 digilap_operator_free(op);
                 op = null_mut();
                 let mut params = digilap_operator_params {
+                    struct_size: 0,
                     kind: 0,
                     time: 0,
                     time_value: 0.0,
@@ -341,7 +342,13 @@ pub fn c_abi(data: &[u8]) {
                     tolerance: 0.0,
                     mixed_voronoi: 0,
                 };
-                check(digilap_operator_params_default(&mut params));
+                let size = std::mem::size_of::<digilap_operator_params>();
+                check(digilap_operator_params_default(&mut params, size));
+                if b.u8() % 8 == 0 {
+                    // Honest sizes only (a caller lying about its struct's size is undefined
+                    // behaviour, as a wrong array length is): unset, too short, exact.
+                    params.struct_size = [0, 4, size][b.u8() as usize % 3];
+                }
                 if b.u8() % 2 == 0 {
                     params.kind = b.int();
                     params.time = b.int();

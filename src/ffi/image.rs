@@ -6,8 +6,8 @@ use super::surface::digilap_surface;
 use super::volume::digilap_volume;
 use super::voxel_dims;
 use super::{
-    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, read_grid, release,
-    write_grid, write_out, FfiError,
+    digilap_status, emit, guard, handle, input_slice, input_str, output_slice, read_grid,
+    read_options, release, write_defaults, write_grid, write_out, FfiError, SizedOptions,
 };
 use crate::image::{Bound, ImageData, NiftiOptions};
 use crate::subvoxel::PositionMode;
@@ -20,29 +20,60 @@ pub struct digilap_image {
     pub(crate) inner: Image,
 }
 
-/// Which voxels of an image are inside; `digilap_selection_default` fills "non-zero". NaN
-/// voxels are never inside.
+/// Which voxels of an image are inside; `digilap_selection_default(&s, sizeof s)` fills
+/// "non-zero". NaN voxels are never inside. Grows by appending fields (`struct_size` first; see
+/// the header's preamble).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct digilap_selection {
-    /// A `digilap_selection_kind` value.
-    pub kind: c_int,
+    /// `sizeof` of this struct as the caller compiled it (set by the `_default` function).
+    pub struct_size: usize,
     /// Lower end of a threshold (`-INFINITY`: none).
     pub lo: f64,
     /// Upper end of a threshold (`INFINITY`: none).
     pub hi: f64,
-    /// Non-zero: `lo` itself is inside (`[lo`); 0: DGtal's `]lo`.
-    pub lo_closed: c_int,
-    /// Non-zero: `hi` itself is inside (`hi]`, DGtal's); 0: `hi[`.
-    pub hi_closed: c_int,
     /// Labels of `DIGILAP_SELECT_LABELS` (may be NULL when `label_count` is 0).
     pub labels: *const i64,
     /// Number of labels.
     pub label_count: usize,
+    /// A `digilap_selection_kind` value.
+    pub kind: c_int,
+    /// Non-zero: `lo` itself is inside (`[lo`); 0: DGtal's `]lo`.
+    pub lo_closed: c_int,
+    /// Non-zero: `hi` itself is inside (`hi]`, DGtal's); 0: `hi[`.
+    pub hi_closed: c_int,
+    /// 0 (keeps the struct free of padding; a later field may take its place).
+    pub reserved: c_int,
 }
 
-/// The library's rule for a C selection (the labels are copied).
-fn selection_of(s: &digilap_selection) -> super::FfiResult<Selection> {
+// SAFETY: repr(C), `struct_size` first, no padding (5 × 8 + 4 × 4 bytes), plain fields.
+unsafe impl SizedOptions for digilap_selection {
+    const NAME: &'static str = "digilap_selection";
+    const FIRST_RELEASE_SIZE: usize = std::mem::size_of::<digilap_selection>();
+    fn defaults() -> Self {
+        digilap_selection {
+            struct_size: std::mem::size_of::<Self>(),
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+            labels: std::ptr::null(),
+            label_count: 0,
+            kind: digilap_selection_kind::DIGILAP_SELECT_NONZERO as c_int,
+            lo_closed: 0,
+            hi_closed: 1,
+            reserved: 0,
+        }
+    }
+}
+
+/// The library's rule for a C selection, NULL meaning non-zero (the labels are copied).
+fn selection_of(ptr: *const digilap_selection) -> super::FfiResult<Selection> {
+    if ptr.is_null() {
+        return Ok(Selection::NonZero);
+    }
+    let s = read_options(ptr)?;
+    if s.reserved != 0 {
+        return Err(FfiError::invalid("digilap_selection: reserved must be 0"));
+    }
     let bound = |v: f64, closed: c_int, infinite: f64| -> super::FfiResult<Bound> {
         if v.is_nan() {
             return Err(FfiError::invalid("a threshold end is NaN"));
@@ -70,25 +101,16 @@ fn selection_of(s: &digilap_selection) -> super::FfiResult<Selection> {
     Ok(selection)
 }
 
-/// Fills `*selection` with the default rule: non-zero voxels are inside; threshold ends
-/// `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels.
+/// Fills `*selection`, a struct of `struct_size` bytes (the caller's
+/// `sizeof(digilap_selection)`), with the default rule: non-zero voxels are inside; threshold
+/// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size no
+/// version of the struct has is `DIGILAP_INVALID_ARGUMENT`; on failure nothing is written.
 #[no_mangle]
-pub extern "C" fn digilap_selection_default(selection: *mut digilap_selection) -> digilap_status {
-    guard(|| {
-        write_out(
-            selection,
-            digilap_selection {
-                kind: digilap_selection_kind::DIGILAP_SELECT_NONZERO as c_int,
-                lo: f64::NEG_INFINITY,
-                hi: f64::INFINITY,
-                lo_closed: 0,
-                hi_closed: 1,
-                labels: std::ptr::null(),
-                label_count: 0,
-            },
-            "selection",
-        )
-    })
+pub extern "C" fn digilap_selection_default(
+    selection: *mut digilap_selection,
+    struct_size: usize,
+) -> digilap_status {
+    guard(|| write_defaults(selection, struct_size))
 }
 
 /// Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
@@ -234,10 +256,7 @@ pub extern "C" fn digilap_volume_from_image(
 ) -> digilap_status {
     guard(|| {
         let i = &handle(image, "image")?.inner;
-        let rule = match super::optional_handle(selection) {
-            None => Selection::NonZero,
-            Some(s) => selection_of(s)?,
-        };
+        let rule = selection_of(selection)?;
         let (inner, report) = i.to_volume(&rule)?;
         if out.is_null() {
             return Err(FfiError::new(
@@ -270,10 +289,7 @@ pub extern "C" fn digilap_surface_at_crossings(
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
         let i = &handle(image, "image")?.inner;
-        let rule = match super::optional_handle(selection) {
-            None => Selection::NonZero,
-            Some(sel) => selection_of(sel)?,
-        };
+        let rule = selection_of(selection)?;
         let inner = crate::subvoxel::place(s.clone(), i, &rule, PositionMode::Interpolated)?;
         emit(out, digilap_surface { inner }, "out")
     })

@@ -160,6 +160,50 @@ pub extern "C" fn digilap_last_error() -> *const c_char {
     LAST_ERROR.with(|e| e.borrow().as_ptr())
 }
 
+/// Copies the message of the last failed call on this thread to `buf[len]`, NUL-terminated
+/// (truncated to `len − 1` bytes if longer; nothing is written when `buf` is NULL or `len` is 0),
+/// and its length including the NUL to `*needed` (may be NULL). A host that reads errors later,
+/// from another thread, copies them right after the failed call. Returns `DIGILAP_OK` when the
+/// whole message fit, `DIGILAP_BUFFER_TOO_SMALL` when it did not (query with `len = 0` first).
+/// Leaves the thread's message as it is (unlike every other call).
+#[no_mangle]
+pub extern "C" fn digilap_last_error_copy(
+    buf: *mut c_char,
+    len: usize,
+    needed: *mut usize,
+) -> digilap_status {
+    let copy = || {
+        LAST_ERROR.with(|e| {
+            let message = e.borrow();
+            let bytes = message.as_bytes_with_nul();
+            if !needed.is_null() {
+                let _ = write_out(needed, bytes.len(), "needed");
+            }
+            if copy_truncated(bytes, buf, len) {
+                digilap_status::DIGILAP_OK
+            } else {
+                digilap_status::DIGILAP_BUFFER_TOO_SMALL
+            }
+        })
+    };
+    catch_unwind(copy).unwrap_or(digilap_status::DIGILAP_PANIC)
+}
+
+/// Copies the NUL-terminated `bytes` to `buf[len]`, truncated to `len − 1` bytes and
+/// NUL-terminated (nothing when `buf` is NULL or `len` is 0). Whether all of it fit.
+fn copy_truncated(bytes: &[u8], buf: *mut c_char, len: usize) -> bool {
+    if buf.is_null() || len == 0 {
+        return bytes.len() <= len;
+    }
+    let kept = (bytes.len() - 1).min(len - 1);
+    // SAFETY: the caller's buffer has `len > kept` bytes.
+    unsafe {
+        std::ptr::copy_nonoverlapping(bytes.as_ptr().cast::<c_char>(), buf, kept);
+        buf.add(kept).write(0);
+    }
+    kept + 1 == bytes.len()
+}
+
 /// The library version, e.g. `"0.1.0"` (static storage, never NULL).
 #[no_mangle]
 pub extern "C" fn digilap_version() -> *const c_char {
@@ -256,6 +300,91 @@ pub(crate) fn write_out<T>(ptr: *mut T, value: T, name: &str) -> FfiResult<()> {
     }
     // SAFETY: non-NULL out-pointer from the caller.
     unsafe { ptr.write(value) };
+    Ok(())
+}
+
+/// An options struct that can grow (the ABI rule of `docs/design.md`, "C ABI"): its first field
+/// is `struct_size`, the caller's `sizeof` of it, and the library reads only the bytes that size
+/// covers. Fields are only ever appended, at offsets at or past every earlier release's size,
+/// and no struct has padding (a test checks it), so every byte is a field.
+///
+/// # Safety
+/// Implementors are `#[repr(C)]`, start with `struct_size: usize`, have no padding, and every
+/// byte pattern a caller may write is a valid value (integers, floats, raw pointers).
+pub(crate) unsafe trait SizedOptions: Copy {
+    /// Name in messages, e.g. `"digilap_operator_params"`.
+    const NAME: &'static str;
+    /// Bytes of the first release (the smallest `struct_size` accepted).
+    const FIRST_RELEASE_SIZE: usize;
+    /// The library's defaults, `struct_size = size_of::<Self>()`.
+    fn defaults() -> Self;
+}
+
+/// Fills a caller's options struct of `size` bytes (its `sizeof`) with the defaults: the fields
+/// the size covers, `struct_size = size`, and zeros in a larger caller's fields this library does
+/// not know. On failure nothing is written.
+pub(crate) fn write_defaults<T: SizedOptions>(ptr: *mut T, size: usize) -> FfiResult<()> {
+    if ptr.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{} is NULL", T::NAME),
+        ));
+    }
+    check_options_size::<T>(size)?;
+    let mut defaults = T::defaults();
+    let known = size.min(std::mem::size_of::<T>());
+    // SAFETY: the caller's struct has `size` bytes (its own sizeof); `T` starts with a usize.
+    unsafe {
+        (&mut defaults as *mut T).cast::<usize>().write(size);
+        std::ptr::copy_nonoverlapping((&defaults as *const T).cast::<u8>(), ptr.cast(), known);
+        std::ptr::write_bytes(ptr.cast::<u8>().add(known), 0, size - known);
+    }
+    Ok(())
+}
+
+/// Reads a caller's options struct: fields past its `struct_size` (an older header) take the
+/// defaults; a larger struct (a newer header) is accepted when every field this library does not
+/// know is zero, refused otherwise (the caller asks for something this library cannot do).
+pub(crate) fn read_options<T: SizedOptions>(ptr: *const T) -> FfiResult<T> {
+    if ptr.is_null() {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{} is NULL", T::NAME),
+        ));
+    }
+    // SAFETY: non-NULL; every version of the struct starts with its usize size.
+    let size = unsafe { ptr.cast::<usize>().read_unaligned() };
+    check_options_size::<T>(size)?;
+    let mut value = T::defaults();
+    let known = size.min(std::mem::size_of::<T>());
+    // SAFETY: the caller's struct has `size` bytes; `T` accepts any bytes in its fields.
+    let unknown = unsafe {
+        std::ptr::copy_nonoverlapping(ptr.cast::<u8>(), (&mut value as *mut T).cast(), known);
+        std::slice::from_raw_parts(ptr.cast::<u8>().add(known), size - known)
+    };
+    if let Some(at) = unknown.iter().position(|&b| b != 0) {
+        return Err(FfiError::invalid(format!(
+            "{}: byte {} is set, past the {} bytes this library knows (a newer header asks for \
+             an option this library does not have)",
+            T::NAME,
+            known + at,
+            known
+        )));
+    }
+    Ok(value)
+}
+
+/// `size` is a plausible `struct_size` of `T`: at least its first release, at most 64 KiB.
+fn check_options_size<T: SizedOptions>(size: usize) -> FfiResult<()> {
+    if size < T::FIRST_RELEASE_SIZE || size > 1 << 16 {
+        return Err(FfiError::invalid(format!(
+            "{}: struct_size {size} is not the size of any version of it (this library's is {}, \
+             the first release's {}); initialise it with its _default function and sizeof",
+            T::NAME,
+            std::mem::size_of::<T>(),
+            T::FIRST_RELEASE_SIZE
+        )));
+    }
     Ok(())
 }
 
@@ -372,4 +501,129 @@ pub(crate) fn voxel_dims(dims: *const usize, len: usize, what: &str) -> FfiResul
         ));
     }
     Ok(d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::c_int;
+
+    /// A "second release" of an options struct: `b` appended after the first release's `a`.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    struct Grown {
+        struct_size: usize,
+        a: f64,
+        b: f64,
+    }
+
+    // SAFETY: repr(C), `struct_size` first, no padding, plain fields.
+    unsafe impl SizedOptions for Grown {
+        const NAME: &'static str = "grown";
+        const FIRST_RELEASE_SIZE: usize = 16;
+        fn defaults() -> Self {
+            Grown {
+                struct_size: 24,
+                a: 1.0,
+                b: 2.0,
+            }
+        }
+    }
+
+    /// Word `i` of a test buffer, through its raw pointer (the calls under test alias it).
+    fn word(base: *mut f64, i: usize) -> f64 {
+        // SAFETY: tests index within their buffers.
+        unsafe { base.add(i).read() }
+    }
+
+    fn set_word(base: *mut f64, i: usize, value: f64) {
+        // SAFETY: as above.
+        unsafe { base.add(i).write(value) }
+    }
+
+    #[test]
+    fn an_older_caller_gets_defaults_for_the_fields_it_lacks() {
+        // The caller's first-release struct {struct_size, a}, then bytes that are not its own.
+        let mut memory = [7.0f64; 4];
+        let base = memory.as_mut_ptr();
+        write_defaults(base.cast::<Grown>(), 16).unwrap();
+        assert_eq!(
+            word(base, 0).to_bits(),
+            16,
+            "struct_size = the caller's sizeof"
+        );
+        assert_eq!(word(base, 1), 1.0);
+        assert_eq!(
+            [word(base, 2), word(base, 3)],
+            [7.0, 7.0],
+            "nothing written past it"
+        );
+        set_word(base, 1, 5.0);
+        let read = read_options(base.cast::<Grown>().cast_const()).unwrap();
+        assert_eq!((read.a, read.b), (5.0, 2.0), "b takes its default");
+    }
+
+    #[test]
+    fn a_newer_caller_is_read_while_its_unknown_fields_are_zero() {
+        let mut memory = [7.0f64; 5]; // {struct_size, a, b, c (unknown here)}, one spare
+        let base = memory.as_mut_ptr();
+        let newer = base.cast::<Grown>();
+        write_defaults(newer, 32).unwrap();
+        assert_eq!(word(base, 0).to_bits(), 32);
+        assert_eq!(
+            [1, 2, 3].map(|i| word(base, i)),
+            [1.0, 2.0, 0.0],
+            "unknown zeroed"
+        );
+        assert_eq!(word(base, 4), 7.0);
+        assert_eq!(read_options(newer.cast_const()).unwrap().b, 2.0);
+        set_word(base, 3, 3.0);
+        let refused = read_options(newer.cast_const()).unwrap_err();
+        assert_eq!(refused.status, digilap_status::DIGILAP_INVALID_ARGUMENT);
+        assert!(
+            refused.message.contains("past the 24 bytes"),
+            "{}",
+            refused.message
+        );
+    }
+
+    #[test]
+    fn sizes_no_release_has_are_refused() {
+        let mut memory = [0.0f64; 3];
+        let base = memory.as_mut_ptr();
+        let ptr = base.cast::<Grown>();
+        for size in [0, 8, 15, 1 << 20] {
+            assert!(write_defaults(ptr, size).is_err(), "{size}");
+            set_word(base, 0, f64::from_bits(size as u64));
+            assert!(read_options(ptr.cast_const()).is_err(), "{size}");
+        }
+        assert_eq!(word(base, 1), 0.0, "nothing written on failure");
+        let null = write_defaults(std::ptr::null_mut::<Grown>(), 24).unwrap_err();
+        assert_eq!(null.status, digilap_status::DIGILAP_NULL_POINTER);
+    }
+
+    #[test]
+    fn options_structs_have_no_padding() {
+        // Every byte belongs to a field, so bytes copied by size are whole fields.
+        use std::mem::size_of;
+        assert_eq!(
+            size_of::<digilap_operator_params>(),
+            size_of::<usize>() + 2 * size_of::<f64>() + 4 * size_of::<c_int>()
+        );
+        assert_eq!(
+            size_of::<digilap_selection>(),
+            2 * size_of::<usize>()
+                + 2 * size_of::<f64>()
+                + size_of::<*const i64>()
+                + 4 * size_of::<c_int>()
+        );
+        assert_eq!(
+            digilap_operator_params::defaults().struct_size,
+            size_of::<digilap_operator_params>()
+        );
+        assert_eq!(
+            digilap_selection::defaults().struct_size,
+            size_of::<digilap_selection>()
+        );
+    }
 }

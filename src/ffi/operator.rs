@@ -9,7 +9,7 @@ use super::surface::{digilap_mesh, digilap_surface};
 use super::volume::digilap_shape;
 use super::{
     digilap_status, emit, finite, guard, handle, input_slice, optional_handle, output_slice,
-    release, write_out, FfiError,
+    read_options, release, write_defaults, write_out, FfiError, SizedOptions,
 };
 use crate::operators::{
     build_operator, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions, VertexArea,
@@ -22,44 +22,54 @@ pub struct digilap_operator {
     pub(crate) inner: Box<dyn LaplaceOperator>,
 }
 
-/// Operator parameters; `digilap_operator_params_default` fills the defaults.
+/// Operator parameters; `digilap_operator_params_default(&p, sizeof p)` fills the defaults.
+/// Grows by appending fields (`struct_size` first; see the header's preamble).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct digilap_operator_params {
+    /// `sizeof` of this struct as the caller compiled it (set by the `_default` function).
+    pub struct_size: usize,
+    /// `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
+    pub time_value: f64,
+    /// Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
+    pub tolerance: f64,
     /// Which operator (a `digilap_operator_kind` value).
     pub kind: c_int,
     /// Kernel time preset (a `digilap_time` value).
     pub time: c_int,
-    /// `t` when `time == DIGILAP_TIME_VALUE` (length², finite, > 0).
-    pub time_value: f64,
     /// Kernel-sum evaluation (a `digilap_evaluation` value).
     pub evaluation: c_int,
-    /// Relative tolerance ε of fast and truncated sums (0 < ε < 1; default 1e-9).
-    pub tolerance: f64,
     /// Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
     pub mixed_voronoi: c_int,
 }
 
-/// The defaults: heat operator, paper's t, fast evaluation, ε = 1e-9, barycentric areas.
-/// On failure the outputs are left untouched.
+// SAFETY: repr(C), `struct_size` first, no padding (3 × 8 + 4 × 4 bytes), plain fields.
+unsafe impl SizedOptions for digilap_operator_params {
+    const NAME: &'static str = "digilap_operator_params";
+    const FIRST_RELEASE_SIZE: usize = std::mem::size_of::<digilap_operator_params>();
+    fn defaults() -> Self {
+        digilap_operator_params {
+            struct_size: std::mem::size_of::<Self>(),
+            time_value: 0.0,
+            tolerance: 1e-9,
+            kind: digilap_operator_kind::DIGILAP_OP_HEAT as c_int,
+            time: digilap_time::DIGILAP_TIME_PAPER as c_int,
+            evaluation: digilap_evaluation::DIGILAP_EVAL_FAST as c_int,
+            mixed_voronoi: 0,
+        }
+    }
+}
+
+/// Fills `*params`, a struct of `struct_size` bytes (the caller's
+/// `sizeof(digilap_operator_params)`), with the defaults: heat operator, paper's t, fast
+/// evaluation, ε = 1e-9, barycentric areas. A size no version of the struct has is
+/// `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_params_default(
     params: *mut digilap_operator_params,
+    struct_size: usize,
 ) -> digilap_status {
-    guard(|| {
-        write_out(
-            params,
-            digilap_operator_params {
-                kind: digilap_operator_kind::DIGILAP_OP_HEAT as c_int,
-                time: digilap_time::DIGILAP_TIME_PAPER as c_int,
-                time_value: 0.0,
-                evaluation: digilap_evaluation::DIGILAP_EVAL_FAST as c_int,
-                tolerance: 1e-9,
-                mixed_voronoi: 0,
-            },
-            "params",
-        )
-    })
+    guard(|| write_defaults(params, struct_size))
 }
 
 /// What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel
@@ -109,7 +119,7 @@ pub extern "C" fn digilap_operator_new(
 ) -> digilap_status {
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
-        let p = *handle(params, "params")?;
+        let p = read_options(params)?;
         let tolerance = finite(p.tolerance, "tolerance")?;
         let t = kernel_time(digilap_time::try_from(p.time)?, p.time_value)?;
         let evaluation = kernel_evaluation(digilap_evaluation::try_from(p.evaluation)?, tolerance);

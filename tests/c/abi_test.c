@@ -89,8 +89,22 @@ int main(void) {
     EXPECT(digilap_measures_new(NULL, NULL, &measures), DIGILAP_NULL_POINTER);
     EXPECT(digilap_measures_copy(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     digilap_operator_params params;
-    EXPECT(digilap_operator_params_default(NULL), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_operator_params_default(&params), DIGILAP_OK);
+    EXPECT(digilap_operator_params_default(NULL, sizeof params), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_params_default(&params, sizeof params), DIGILAP_OK);
+    CHECK(params.struct_size == sizeof params && params.kind == DIGILAP_OP_HEAT);
+    EXPECT(digilap_operator_params_default(&params, 4), DIGILAP_INVALID_ARGUMENT);
+    CHECK(params.struct_size == sizeof params); /* untouched on failure */
+    /* The thread's message, copied (hosts that read it on another thread). */
+    {
+        size_t needed = 0;
+        char small[8], big[512];
+        EXPECT(digilap_last_error_copy(NULL, 0, &needed), DIGILAP_BUFFER_TOO_SMALL);
+        CHECK(needed == strlen(digilap_last_error()) + 1 && needed > 8);
+        EXPECT(digilap_last_error_copy(small, sizeof small, NULL), DIGILAP_BUFFER_TOO_SMALL);
+        CHECK(strlen(small) == 7 && strncmp(small, digilap_last_error(), 7) == 0);
+        EXPECT(digilap_last_error_copy(big, sizeof big, &needed), DIGILAP_OK);
+        CHECK(strcmp(big, digilap_last_error()) == 0 && strstr(big, "struct_size") != NULL);
+    }
     digilap_operator *op = NULL;
     EXPECT(digilap_operator_new(NULL, NULL, NULL, NULL, &params, &op), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_size(NULL, &n), DIGILAP_NULL_POINTER);
@@ -173,11 +187,37 @@ int main(void) {
     params.tolerance = nan;
     EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_operator_params_default(&params), DIGILAP_OK);
+    EXPECT(digilap_operator_params_default(&params, sizeof params), DIGILAP_OK);
     params.kind = 17;
     EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     params.kind = DIGILAP_OP_HEAT;
+    /* Options structs grow: a caller compiled against a newer header (a longer struct) is
+     * accepted while the fields this library does not know are zero, refused otherwise; an
+     * uninitialised size is refused. */
+    {
+        struct {
+            digilap_operator_params known;
+            double later_field;
+        } newer;
+        memset(&newer, 0xff, sizeof newer);
+        EXPECT(digilap_operator_params_default(&newer.known, sizeof newer), DIGILAP_OK);
+        CHECK(newer.known.struct_size == sizeof newer && newer.later_field == 0.0);
+        CHECK(newer.known.tolerance == 1e-9);
+        digilap_operator *grown = NULL;
+        EXPECT(digilap_operator_new(surface, mesh, measures, shape, &newer.known, &grown),
+               DIGILAP_OK);
+        digilap_operator_free(grown);
+        grown = NULL;
+        newer.later_field = 1.0;
+        EXPECT(digilap_operator_new(surface, mesh, measures, shape, &newer.known, &grown),
+               DIGILAP_INVALID_ARGUMENT);
+        CHECK(grown == NULL && strstr(digilap_last_error(), "newer header") != NULL);
+        digilap_operator_params unset = params;
+        unset.struct_size = 0;
+        EXPECT(digilap_operator_new(surface, mesh, measures, shape, &unset, &grown),
+               DIGILAP_INVALID_ARGUMENT);
+    }
     params.time = 9;
     EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
@@ -336,8 +376,9 @@ int main(void) {
     EXPECT(digilap_image_range(image, &vmin, &vmax, &nans), DIGILAP_OK);
     CHECK(vmin == 0.0 && vmax == 23.0 && nans == 0);
     digilap_selection selection;
-    EXPECT(digilap_selection_default(NULL), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_selection_default(&selection), DIGILAP_OK);
+    EXPECT(digilap_selection_default(NULL, sizeof selection), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_selection_default(&selection, sizeof selection), DIGILAP_OK);
+    CHECK(selection.struct_size == sizeof selection && selection.hi_closed == 1);
     selection.kind = DIGILAP_SELECT_THRESHOLD; /* DGtal's ]10, 20]: 11 … 20 */
     selection.lo = 10;
     selection.hi = 20;
@@ -374,7 +415,7 @@ int main(void) {
                                          &grey),
                DIGILAP_OK);
         digilap_selection above;
-        EXPECT(digilap_selection_default(&above), DIGILAP_OK);
+        EXPECT(digilap_selection_default(&above, sizeof above), DIGILAP_OK);
         above.kind = DIGILAP_SELECT_THRESHOLD;
         above.lo = 10.5; /* ]10.5, +inf[ */
         digilap_volume *upper = NULL;

@@ -13,7 +13,7 @@ int main(void) {
     if (digilap_shape_from_spec("sphere", &shape) != DIGILAP_OK) return 1;
     if (digilap_volume_from_shape(shape, 0.2, &volume) != DIGILAP_OK) return 1;
     if (digilap_surface_extract(volume, DIGILAP_ADJACENCY_INTERIOR, &surface) != DIGILAP_OK) return 1;
-    digilap_operator_params_default(&params);
+    digilap_operator_params_default(&params, sizeof params);
     params.kind = DIGILAP_OP_COMBI;
     if (digilap_operator_new(surface, NULL, NULL, NULL, &params, &op) != DIGILAP_OK) return 1;
     size_t n = 0;

@@ -53,15 +53,17 @@ _SZ = _c.POINTER(_c.c_size_t)
 
 
 class _OperatorParams(_c.Structure):
-    _fields_ = [("kind", _c.c_int), ("time", _c.c_int), ("time_value", _c.c_double),
-                ("evaluation", _c.c_int), ("tolerance", _c.c_double),
-                ("mixed_voronoi", _c.c_int)]
+    # The header's layout (tests/abi.rs compares them); struct_size is set by the _default call.
+    _fields_ = [("struct_size", _c.c_size_t), ("time_value", _c.c_double),
+                ("tolerance", _c.c_double), ("kind", _c.c_int), ("time", _c.c_int),
+                ("evaluation", _c.c_int), ("mixed_voronoi", _c.c_int)]
 
 
 class _Selection(_c.Structure):
-    _fields_ = [("kind", _c.c_int), ("lo", _c.c_double), ("hi", _c.c_double),
-                ("lo_closed", _c.c_int), ("hi_closed", _c.c_int),
-                ("labels", _c.POINTER(_c.c_int64)), ("label_count", _c.c_size_t)]
+    _fields_ = [("struct_size", _c.c_size_t), ("lo", _c.c_double), ("hi", _c.c_double),
+                ("labels", _c.POINTER(_c.c_int64)), ("label_count", _c.c_size_t),
+                ("kind", _c.c_int), ("lo_closed", _c.c_int), ("hi_closed", _c.c_int),
+                ("reserved", _c.c_int)]
 
 
 def _sig(name, *args):
@@ -89,7 +91,8 @@ _F = {
                               _SZ, _D, _D, _D, _c.POINTER(_P)),
     "image_info": _sig("digilap_image_info", _P, _SZ, _c.POINTER(_c.c_int), _D, _D, _D),
     "image_range": _sig("digilap_image_range", _P, _D, _D, _SZ),
-    "selection_default": _sig("digilap_selection_default", _c.POINTER(_Selection)),
+    "selection_default": _sig("digilap_selection_default", _c.POINTER(_Selection),
+                              _c.c_size_t),
     "volume_from_image": _sig("digilap_volume_from_image", _P, _c.POINTER(_Selection),
                               _c.POINTER(_P), _SZ),
     "surface_extract": _sig("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
@@ -113,7 +116,7 @@ _F = {
     "measures_new": _sig("digilap_measures_new", _P, _P, _c.POINTER(_P)),
     "measures_copy": _sig("digilap_measures_copy", _P, _D, _c.c_size_t),
     "operator_params_default": _sig("digilap_operator_params_default",
-                                    _c.POINTER(_OperatorParams)),
+                                    _c.POINTER(_OperatorParams), _c.c_size_t),
     "operator_new": _sig("digilap_operator_new", _P, _P, _P, _P, _c.POINTER(_OperatorParams),
                          _c.POINTER(_P)),
     "operator_size": _sig("digilap_operator_size", _P, _SZ),
@@ -251,7 +254,7 @@ class Image(_Handle):
 def _selection(threshold, labels):
     """A C selection (and the label array it points to, to keep alive)."""
     sel = _Selection()
-    _check(_F["selection_default"](_c.byref(sel)))
+    _check(_F["selection_default"](_c.byref(sel), _c.sizeof(sel)))
     keep = None
     if threshold is not None and labels is not None:
         raise DigilapError(1, "give threshold or labels, not both")
@@ -464,7 +467,7 @@ class Operator(_Handle):
     def __init__(self, surface, kind="heat", t="paper", evaluation="fast", tolerance=1e-9,
                  mesh=None, measures=None, shape=None, mixed_voronoi=False):
         p = _OperatorParams()
-        _check(_F["operator_params_default"](_c.byref(p)))
+        _check(_F["operator_params_default"](_c.byref(p), _c.sizeof(p)))
         p.kind = _KINDS[kind]
         if isinstance(t, str):
             if t not in ("paper", "dgtal"):
