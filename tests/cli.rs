@@ -1132,3 +1132,35 @@ fn gradient_normals_from_the_command_line_are_the_library_ones() {
         );
     }
 }
+
+#[test]
+fn threads_sizes_the_pool_the_work_runs_in() {
+    let run = |threads: &str| {
+        json(&[
+            "--threads",
+            threads,
+            "eval",
+            "--shape",
+            "sphere",
+            "--h",
+            "0.2",
+            "--operator",
+            "heat",
+            "--function",
+            "z",
+            "--json",
+        ])
+    };
+    assert_eq!(run("1")["threads"], 1);
+    assert_eq!(run("3")["threads"], 3);
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    assert_eq!(run("0")["threads"], all);
+    // The same operator whatever the thread count (up to the order of parallel sums).
+    let (one, three) = (
+        run("1")["l2"].as_f64().unwrap(),
+        run("3")["l2"].as_f64().unwrap(),
+    );
+    assert!((one - three).abs() <= 1e-12 * one, "{one} vs {three}");
+    let out = digilap(&["--threads", "x", "surface", "--shape", "sphere"]);
+    assert!(!out.status.success());
+}

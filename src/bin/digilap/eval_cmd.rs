@@ -73,6 +73,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
         "h": surface.h(),
         "positions": if surface.crossings().is_some() { "interpolated" } else { "centroid" },
         "parameters": op.parameters(),
+        "threads": rayon::current_num_threads(),
     });
     if let Some(g) = &truth {
         let (l2, linf) = g.errors(&lu)?;

@@ -39,6 +39,27 @@ struct Cli {
     /// Print exactly one JSON object on stdout (human-readable text otherwise)
     #[arg(long, global = true)]
     json: bool,
+    /// Worker threads of the whole run (0: all cores; 1: one core)
+    #[arg(long, global = true, value_name = "N", default_value_t = 0)]
+    threads: usize,
+}
+
+/// Sizes the thread pools the library works in (rayon's, and faer's dense kernels) to
+/// `threads` (0 keeps all cores).
+fn set_threads(threads: usize) -> Result<(), String> {
+    if threads == 0 {
+        return Ok(());
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .map_err(|e| format!("--threads {threads}: {e}"))?;
+    faer::set_global_parallelism(if threads == 1 {
+        faer::Par::Seq
+    } else {
+        faer::Par::rayon(threads)
+    });
+    Ok(())
 }
 
 #[derive(Subcommand)]
@@ -72,6 +93,10 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let json = cli.json;
+    if let Err(e) = set_threads(cli.threads) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     let result = match cli.command {
         Command::Info(a) => info_cmd::info(&a, json),
         Command::Surface(a) => surface_cmd::surface(&a, json),
