@@ -265,8 +265,9 @@ digilap_status digilap_geodesic_distance(const digilap_operator *op,
 
 // Fills `*selection`, a struct of `struct_size` bytes (the caller's
 // `sizeof(digilap_selection)`), with the default rule: non-zero voxels are inside; threshold
-// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size no
-// version of the struct has is `DIGILAP_INVALID_ARGUMENT`; on failure nothing is written.
+// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size below
+// the first release's (e.g. 0) or above 64 KiB is `DIGILAP_INVALID_ARGUMENT`; on failure
+// nothing is written.
 digilap_status digilap_selection_default(digilap_selection *selection, size_t struct_size);
 
 // Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
@@ -391,8 +392,8 @@ digilap_status digilap_measures_copy(const digilap_measures *measures, double *m
 
 // Fills `*params`, a struct of `struct_size` bytes (the caller's
 // `sizeof(digilap_operator_params)`), with the defaults: heat operator, paper's t, fast
-// evaluation, ε = 1e-9, barycentric areas. A size no version of the struct has is
-// `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
+// evaluation, ε = 1e-9, barycentric areas. A size below the first release's (e.g. 0) or above
+// 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
 digilap_status digilap_operator_params_default(digilap_operator_params *params, size_t struct_size);
 
 // What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel

@@ -103,8 +103,9 @@ fn selection_of(ptr: *const digilap_selection) -> super::FfiResult<Selection> {
 
 /// Fills `*selection`, a struct of `struct_size` bytes (the caller's
 /// `sizeof(digilap_selection)`), with the default rule: non-zero voxels are inside; threshold
-/// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size no
-/// version of the struct has is `DIGILAP_INVALID_ARGUMENT`; on failure nothing is written.
+/// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size below
+/// the first release's (e.g. 0) or above 64 KiB is `DIGILAP_INVALID_ARGUMENT`; on failure
+/// nothing is written.
 #[no_mangle]
 pub extern "C" fn digilap_selection_default(
     selection: *mut digilap_selection,

@@ -374,15 +374,15 @@ pub(crate) fn read_options<T: SizedOptions>(ptr: *const T) -> FfiResult<T> {
     Ok(value)
 }
 
-/// `size` is a plausible `struct_size` of `T`: at least its first release, at most 64 KiB.
+/// `size` is a plausible `struct_size` of `T`: at least its first release's, at most 64 KiB.
 fn check_options_size<T: SizedOptions>(size: usize) -> FfiResult<()> {
     if size < T::FIRST_RELEASE_SIZE || size > 1 << 16 {
         return Err(FfiError::invalid(format!(
-            "{}: struct_size {size} is not the size of any version of it (this library's is {}, \
-             the first release's {}); initialise it with its _default function and sizeof",
+            "{}: struct_size {size} is below the first release's {} bytes or above 64 KiB (this \
+             library's is {}); initialise it with its _default function and sizeof",
             T::NAME,
-            std::mem::size_of::<T>(),
-            T::FIRST_RELEASE_SIZE
+            T::FIRST_RELEASE_SIZE,
+            std::mem::size_of::<T>()
         )));
     }
     Ok(())

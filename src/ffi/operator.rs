@@ -62,8 +62,8 @@ unsafe impl SizedOptions for digilap_operator_params {
 
 /// Fills `*params`, a struct of `struct_size` bytes (the caller's
 /// `sizeof(digilap_operator_params)`), with the defaults: heat operator, paper's t, fast
-/// evaluation, ε = 1e-9, barycentric areas. A size no version of the struct has is
-/// `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
+/// evaluation, ε = 1e-9, barycentric areas. A size below the first release's (e.g. 0) or above
+/// 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_params_default(
     params: *mut digilap_operator_params,
