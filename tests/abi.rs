@@ -179,14 +179,20 @@ fn c_program_gets_statuses_for_bad_calls_and_runs_the_pipeline() {
     assert!(stdout.contains("all checks passed"), "{stdout}");
 }
 
-/// `NAME = value` pairs of the header's `typedef enum { … } name;` block.
-fn header_enum(name: &str) -> Vec<(String, i64)> {
+/// The body of the header's `typedef {keyword} { … } name;` block (`keyword`: enum, struct).
+fn header_typedef(keyword: &str, name: &str) -> String {
     let text = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
     let end = text
         .find(&format!("}} {name};"))
-        .unwrap_or_else(|| panic!("enum {name} not in the header"));
-    let start = text[..end].rfind("typedef enum {").unwrap();
-    text[start..end]
+        .unwrap_or_else(|| panic!("{keyword} {name} not in the header"));
+    let open = format!("typedef {keyword} {{");
+    let start = text[..end].rfind(&open).unwrap() + open.len();
+    text[start..end].to_string()
+}
+
+/// `NAME = value` pairs of the header's `typedef enum { … } name;` block.
+fn header_enum(name: &str) -> Vec<(String, i64)> {
+    header_typedef("enum", name)
         .lines()
         .filter_map(|l| {
             let (k, v) = l.trim().trim_end_matches(',').split_once(" = ")?;
@@ -271,12 +277,7 @@ fn python_tables_match_the_header_enumerations() {
 
 /// `(C type, name)` of the fields of the header's `typedef struct { … } name;`.
 fn header_struct(name: &str) -> Vec<(String, String)> {
-    let header = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
-    let end = header
-        .find(&format!("}} {name};"))
-        .unwrap_or_else(|| panic!("struct {name} not in the header"));
-    let start = header[..end].rfind("typedef struct {").unwrap();
-    header[start + "typedef struct {".len()..end]
+    header_typedef("struct", name)
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with("//"))

@@ -260,10 +260,7 @@ pub extern "C" fn digilap_volume_from_image(
         let rule = selection_of(selection)?;
         let (inner, report) = i.to_volume(&rule)?;
         if out.is_null() {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_NULL_POINTER,
-                "out is NULL",
-            ));
+            return Err(FfiError::null_pointer("out"));
         }
         if !selected.is_null() {
             write_out(selected, report.inside, "selected")?;

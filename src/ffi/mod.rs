@@ -115,6 +115,14 @@ impl FfiError {
     pub(crate) fn invalid(message: impl Into<String>) -> FfiError {
         FfiError::new(digilap_status::DIGILAP_INVALID_ARGUMENT, message)
     }
+
+    /// `DIGILAP_NULL_POINTER`: "`name` is NULL".
+    pub(crate) fn null_pointer(name: &str) -> FfiError {
+        FfiError::new(
+            digilap_status::DIGILAP_NULL_POINTER,
+            format!("{name} is NULL"),
+        )
+    }
 }
 
 /// A result at the boundary.
@@ -218,12 +226,7 @@ pub extern "C" fn digilap_version() -> *const c_char {
 /// A `&T` from a handle pointer, or `DIGILAP_NULL_POINTER`.
 pub(crate) fn handle<'a, T>(ptr: *const T, name: &str) -> FfiResult<&'a T> {
     // SAFETY: the caller passes a pointer obtained from this library (or NULL, checked here).
-    unsafe { ptr.as_ref() }.ok_or_else(|| {
-        FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{name} is NULL"),
-        )
-    })
+    unsafe { ptr.as_ref() }.ok_or_else(|| FfiError::null_pointer(name))
 }
 
 /// An optional handle (NULL → `None`).
@@ -238,10 +241,7 @@ pub(crate) fn input_slice<'a, T>(ptr: *const T, len: usize, name: &str) -> FfiRe
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{name} is NULL"),
-        ));
+        return Err(FfiError::null_pointer(name));
     }
     if len > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
         return Err(FfiError::invalid(format!("{name}: length {len} is absurd")));
@@ -267,10 +267,7 @@ pub(crate) fn output_slice<'a, T>(
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{name} is NULL"),
-        ));
+        return Err(FfiError::null_pointer(name));
     }
     // SAFETY: non-NULL, and the caller promises `len` writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, len) })
@@ -293,10 +290,7 @@ pub(crate) fn copy_rows<T: Copy, const K: usize>(
 /// Writes `value` through an out-pointer, or `DIGILAP_NULL_POINTER`.
 pub(crate) fn write_out<T>(ptr: *mut T, value: T, name: &str) -> FfiResult<()> {
     if ptr.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{name} is NULL"),
-        ));
+        return Err(FfiError::null_pointer(name));
     }
     // SAFETY: non-NULL out-pointer from the caller.
     unsafe { ptr.write(value) };
@@ -325,10 +319,7 @@ pub(crate) unsafe trait SizedOptions: Copy {
 /// not know. On failure nothing is written.
 pub(crate) fn write_defaults<T: SizedOptions>(ptr: *mut T, size: usize) -> FfiResult<()> {
     if ptr.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{} is NULL", T::NAME),
-        ));
+        return Err(FfiError::null_pointer(T::NAME));
     }
     check_options_size::<T>(size)?;
     let mut defaults = T::defaults();
@@ -347,10 +338,7 @@ pub(crate) fn write_defaults<T: SizedOptions>(ptr: *mut T, size: usize) -> FfiRe
 /// know is zero, refused otherwise (the caller asks for something this library cannot do).
 pub(crate) fn read_options<T: SizedOptions>(ptr: *const T) -> FfiResult<T> {
     if ptr.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{} is NULL", T::NAME),
-        ));
+        return Err(FfiError::null_pointer(T::NAME));
     }
     // SAFETY: non-NULL; every version of the struct starts with its usize size.
     let size = unsafe { ptr.cast::<usize>().read_unaligned() };
@@ -391,10 +379,7 @@ fn check_options_size<T: SizedOptions>(size: usize) -> FfiResult<()> {
 /// A UTF-8 string from a C string.
 pub(crate) fn input_str<'a>(ptr: *const c_char, name: &str) -> FfiResult<&'a str> {
     if ptr.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{name} is NULL"),
-        ));
+        return Err(FfiError::null_pointer(name));
     }
     // SAFETY: the caller passes a NUL-terminated string.
     unsafe { CStr::from_ptr(ptr) }
@@ -416,10 +401,7 @@ pub(crate) fn finite(value: f64, name: &str) -> FfiResult<f64> {
 /// Boxes a handle into an out-pointer (after checking it is not NULL).
 pub(crate) fn emit<T>(out: *mut *mut T, value: T, name: &str) -> FfiResult<()> {
     if out.is_null() {
-        return Err(FfiError::new(
-            digilap_status::DIGILAP_NULL_POINTER,
-            format!("{name} is NULL"),
-        ));
+        return Err(FfiError::null_pointer(name));
     }
     // SAFETY: non-NULL out-pointer from the caller.
     unsafe { out.write(Box::into_raw(Box::new(value))) };

@@ -74,9 +74,7 @@ pub extern "C" fn digilap_volume_from_function(
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
     guard(|| {
-        let f = function.ok_or_else(|| {
-            FfiError::new(digilap_status::DIGILAP_NULL_POINTER, "function is NULL")
-        })?;
+        let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
         let lo = input_slice(lo, 3, "lo")?;
         let hi = input_slice(hi, 3, "hi")?;
         let bounds = Aabb {

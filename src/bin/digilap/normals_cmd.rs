@@ -4,7 +4,7 @@ use crate::input::InputArgs;
 use crate::operator_args::{Measure, NormalArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::{DigitalSurface, DualMesh, Error, NormalField, Result, SurfelMeasures};
+use digilap::{DigitalSurface, DualMesh, NormalField, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -33,11 +33,6 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let mut ii_radius = None;
     let field = match args.estimator {
-        Measure::Exact if input.shape.is_none() => {
-            return Err(Error::InvalidArgument(
-                "--estimator exact needs an implicit --shape".into(),
-            ))
-        }
         Measure::Ii => {
             let ii = args.normal_args.integral_invariant(h)?;
             ii_radius = Some(ii.radius);

@@ -164,9 +164,9 @@ impl NormalArgs {
             Measure::Trivial => NormalField::trivial(surface),
             Measure::Exact => NormalField::exact(
                 surface,
-                known
-                    .shape
-                    .ok_or_else(|| Error::InvalidArgument("exact normals need --shape".into()))?,
+                known.shape.ok_or_else(|| {
+                    Error::InvalidArgument("exact normals need an implicit --shape".into())
+                })?,
             ),
             Measure::Ii => {
                 NormalField::integral_invariant(surface, &self.integral_invariant(surface.h())?)?

@@ -9,7 +9,6 @@ use digilap::expr::Expr;
 use digilap::geodesic::{heat_method, GeodesicOptions};
 use digilap::mesh_io::{write_mesh, MeshFormat, PlyEncoding, VertexAttributes};
 use digilap::operators::{apply_to_vec, build_operator, KernelOperator, OperatorInputs};
-use digilap::shape::ImplicitShape;
 use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
@@ -216,7 +215,7 @@ struct ScalarContext<'a> {
     args: &'a ExportArgs,
     surface: &'a DigitalSurface,
     mesh: &'a DualMesh,
-    shape: Option<&'a dyn ImplicitShape>,
+    /// The shape (exact normals, mesh-projected) and grey image the estimators may read.
     known: Known<'a>,
     normals: &'a [[f64; 3]],
 }
@@ -237,7 +236,7 @@ impl ScalarContext<'_> {
             surface: self.surface,
             mesh: Some(self.mesh),
             measures: Some(mu),
-            shape: self.shape,
+            shape: self.known.shape,
         };
         build_operator(kind, &inputs, &self.args.operator_args.options())
     }
@@ -326,24 +325,22 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         }
     };
     let input = args.input.load()?;
-    let shape = input.shape.as_deref();
+    let known = input.placement.known(input.shape.as_deref());
     let surface = input.placement.place(
         DigitalSurface::extract(input.volume, input.adjacency)?,
         None,
     )?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let normal_field = args.operator_args.normal_args.normals(
-        args.normals,
-        &surface,
-        input.placement.known(shape),
-    )?;
+    let normal_field = args
+        .operator_args
+        .normal_args
+        .normals(args.normals, &surface, known)?;
     let normals = normal_field.as_slice();
     let context = ScalarContext {
         args,
         surface: &surface,
         mesh: &mesh,
-        shape,
-        known: input.placement.known(shape),
+        known,
         normals,
     };
     let mut scalars: Vec<(&str, Vec<f64>)> = Vec::new();

@@ -76,12 +76,13 @@ pub(crate) struct LatticeTransform {
     active_column: Vec<u32>,
     active_y: Vec<i32>,
     block_start: Vec<u32>,
-    /// Rows `(z level index, y)` of the points sorted by level, `level_rows[zi]..[zi + 1]` those
-    /// of level `zi`; per row the x-level intervals the last pass reads,
+    /// Rows `(z level, y)` of the points sorted by level then y: `row_y[r]`, with
+    /// `level_rows[zi]..[zi + 1]` the rows of level `zi`; per row the x-level intervals the last
+    /// pass reads,
     /// `intervals[row_intervals[r]..row_intervals[r + 1]]` as `(first, end, offset)` with
     /// `offset` the position of `first` in the row's second pass output, and the row's points
     /// `row_order[row_points[r]..row_points[r + 1]]`.
-    rows: Vec<(u32, i32)>,
+    row_y: Vec<i32>,
     level_rows: Vec<u32>,
     row_intervals: Vec<u32>,
     intervals: Vec<(u32, u32, u32)>,
@@ -92,7 +93,7 @@ pub(crate) struct LatticeTransform {
     ordered_x: Vec<i32>,
     ordered_x_range: Vec<(u32, u32)>,
     ordered_offset: Vec<u32>,
-    /// The cost model, in multiply-adds (see [`cost`](Self::cost)).
+    /// The cost model, in the planner's unit (see [`cost`](Self::cost)).
     cost: f64,
 }
 
@@ -145,6 +146,7 @@ impl LatticeTransform {
     /// The plan's memory (bytes, its arrays' lengths).
     fn bytes(&self) -> usize {
         4 * (self.column_start.len()
+            + self.row_y.len()
             + self.active_start.len()
             + self.active_column.len()
             + self.active_y.len()
@@ -155,7 +157,7 @@ impl LatticeTransform {
             + self.row_order.len()
             + self.ordered_x.len()
             + self.ordered_offset.len())
-            + 8 * (self.column_points.len() + self.rows.len() + self.ordered_x_range.len())
+            + 8 * (self.column_points.len() + self.ordered_x_range.len())
             + 12 * self.intervals.len()
     }
 
@@ -274,7 +276,7 @@ impl LatticeTransform {
             .map(|p| (z_index(p), coords[1][p], coords[0][p], p as u32))
             .collect();
         by_row.par_sort_unstable();
-        let mut rows = Vec::new();
+        let mut row_y = Vec::new();
         let mut level_rows = vec![0u32; nz + 1];
         let mut row_intervals = vec![0u32];
         let mut intervals = Vec::new();
@@ -303,7 +305,7 @@ impl LatticeTransform {
                 ordered_x_range.push((a, b));
                 ordered_offset.push(mine[j].2 + (a - mine[j].0));
             }
-            rows.push((zi, y));
+            row_y.push(y);
             row_points.push(end as u32);
             level_rows[zi as usize + 1] += 1;
             row_intervals.push(intervals.len() as u32);
@@ -330,7 +332,7 @@ impl LatticeTransform {
                 .collect(),
             active_column,
             block_start,
-            rows,
+            row_y,
             level_rows,
             row_intervals,
             intervals,
@@ -381,7 +383,7 @@ impl LatticeTransform {
         let mut hi = lo.clone();
         let reach = self.reach[1];
         for r in self.level_rows[zi] as usize..self.level_rows[zi + 1] as usize {
-            let row_y = self.rows[r].1;
+            let row_y = self.row_y[r];
             let y = i64::from(row_y);
             let spans =
                 &self.intervals[self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize];
