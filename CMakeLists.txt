@@ -77,6 +77,15 @@ if(DIGILAP_BUILD_EXAMPLES AND BUILD_TESTING)
     set_target_properties(example_cpp_${_example} PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
     add_test(NAME example_cpp_${_example} COMMAND example_cpp_${_example} "${_data}/bunny-32.vol")
   endforeach()
+  # Progress bar and cancellation: the whole run, and the eigenpairs cancelled after 0.2 s
+  # (fails unless the library stops within 0.5 s of the request).
+  add_executable(example_c_progress examples/c/progress.c)
+  target_link_libraries(example_c_progress PRIVATE digilap::digilap)
+  set_target_properties(example_c_progress PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON)
+  target_compile_options(example_c_progress PRIVATE -Wall -Wextra -Werror)
+  add_test(NAME example_c_progress COMMAND example_c_progress "${_data}/bunny-64.vol")
+  add_test(NAME example_c_progress_cancel
+    COMMAND example_c_progress "${_data}/bunny-64.vol" 0.2)
 endif()
 
 if(DIGILAP_BUILD_TESTS AND BUILD_TESTING)

@@ -47,6 +47,9 @@ typedef enum {
   // An iterative solver (conjugate gradient, Krylov eigensolver) did not converge within its
   // iteration budget.
   DIGILAP_NOT_CONVERGED = 10,
+  // The context's progress callback asked to stop: the call returned early, leaving its
+  // outputs untouched (see each function for caller buffers).
+  DIGILAP_CANCELLED = 11,
   // An internal error (a caught panic): a bug, please report it.
   DIGILAP_PANIC = 99,
 } digilap_status;
@@ -139,6 +142,12 @@ typedef enum {
 // The scalar type of an image's voxels.
 typedef struct ScalarType ScalarType;
 
+// A context: its own thread pool, a progress callback and a memory budget, and the message of
+// its last call. Every long-running function takes one as its first argument (NULL: the
+// defaults — rayon's global pool, no progress, no budget). One call at a time per context: a
+// call on a context that is running another one returns `DIGILAP_INVALID_ARGUMENT`.
+typedef struct digilap_context digilap_context;
+
 // Eigenpairs of `(−M·L)x = λMx`. Immutable; shareable across threads.
 typedef struct digilap_eigenpairs digilap_eigenpairs;
 
@@ -167,6 +176,31 @@ typedef struct digilap_surface digilap_surface;
 
 // A binary volume with its grid step. Immutable; shareable across threads.
 typedef struct digilap_volume digilap_volume;
+
+// A host's progress callback: `fraction` in [0, 1] (monotone within a call, 1 on success) and
+// `stage`, the phase's name (e.g. `"normals"`, `"eigenpairs: reduction to band"`; valid during
+// the call only). Return 0 to go on, non-zero to cancel the call (it then returns
+// `DIGILAP_CANCELLED` within about 0.1 s of work). Invoked from the thread that made the
+// digilap call only, at its start, about every 40 ms while it works, and at its end; it must
+// not call digilap functions with the same context, nor unwind (throw) into digilap.
+typedef int (*digilap_progress_fn)(void *user, double fraction, const char *stage);
+
+// Context options; `digilap_context_options_default(&o, sizeof o)` fills the defaults.
+// Grows by appending fields (`struct_size` first; see the header's preamble).
+typedef struct {
+  // `sizeof` of this struct as the caller compiled it (set by the `_default` function).
+  size_t struct_size;
+  // Worker threads of the context's pool (0: one per core; default 0). The calling thread
+  // waits while they work and runs the progress callback.
+  size_t threads;
+  // Bytes a large allocation may take (0: no budget; default 0): above it a call returns
+  // `DIGILAP_TOO_LARGE`, with the size needed in the message, before allocating.
+  uint64_t memory_budget;
+  // Progress callback (NULL: none; default NULL).
+  digilap_progress_fn progress;
+  // Passed to `progress` as its first argument.
+  void *progress_user;
+} digilap_context_options;
 
 // Which voxels of an image are inside; `digilap_selection_default(&s, sizeof s)` fills
 // "non-zero". NaN voxels are never inside. Grows by appending fields (`struct_size` first; see
@@ -234,11 +268,42 @@ digilap_status digilap_last_error_copy(char *buf, size_t len, size_t *needed);
 // The library version, e.g. `"0.1.0"` (static storage, never NULL).
 const char *digilap_version(void);
 
+// Fills `*options`, a struct of `struct_size` bytes (the caller's
+// `sizeof(digilap_context_options)`), with the defaults: all cores, no budget, no callback.
+// A size below the first release's or above 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure
+// the outputs are left untouched.
+digilap_status digilap_context_options_default(digilap_context_options *options,
+                                               size_t struct_size);
+
+// Creates a context from `options` (NULL: the defaults); its threads start now. At most 4096
+// threads. On failure `*out` is left untouched.
+digilap_status digilap_context_new(const digilap_context_options *options, digilap_context **out);
+
+// Frees a context (NULL allowed) once its threads have exited. Not while a call runs on it.
+// Runs inside the panic boundary.
+void digilap_context_free(digilap_context *ctx);
+
+// The number of worker threads of the context's pool (`*threads`).
+// On failure the outputs are left untouched.
+digilap_status digilap_context_threads(const digilap_context *ctx, size_t *threads);
+
+// Copies the message of the last call made with `ctx` ("" if it succeeded) to `buf[len]`,
+// NUL-terminated (truncated to `len − 1` bytes if longer; nothing written when `buf` is NULL
+// or `len` is 0), and its length including the NUL to `*needed` (may be NULL). Unlike
+// `digilap_last_error`, any thread may read it, at any later time. Returns `DIGILAP_OK` when
+// the whole message fit, `DIGILAP_BUFFER_TOO_SMALL` when it did not. Leaves the calling
+// thread's message as it is.
+digilap_status digilap_context_last_error(const digilap_context *ctx,
+                                          char *buf,
+                                          size_t len,
+                                          size_t *needed);
+
 // One implicit diffusion step `(I − τL) g = g0` by CG on `(M − τML)` to relative residual
 // `tolerance`; `g[n]` receives the result, `*iterations` the CG iterations (may be NULL).
 // A wrong `g0_len` is `DIGILAP_WRONG_LENGTH`; CG without convergence in `max_iterations` is
 // `DIGILAP_NOT_CONVERGED`. On failure `g` and `*iterations` are untouched.
-digilap_status digilap_diffusion_step(const digilap_operator *op,
+digilap_status digilap_diffusion_step(digilap_context *ctx,
+                                      const digilap_operator *op,
                                       const double *g0,
                                       size_t g0_len,
                                       double tau,
@@ -255,7 +320,8 @@ digilap_status digilap_diffusion_step(const digilap_operator *op,
 // method needs the kernel's own gradient and divergence). Other kinds:
 // `DIGILAP_INVALID_ARGUMENT`. Non-convergence of the Poisson solve: `DIGILAP_NOT_CONVERGED`.
 // On failure `distance` is untouched.
-digilap_status digilap_geodesic_distance(const digilap_operator *op,
+digilap_status digilap_geodesic_distance(digilap_context *ctx,
+                                         const digilap_operator *op,
                                          const digilap_normals *normals,
                                          const uint32_t *sources,
                                          size_t count,
@@ -276,7 +342,8 @@ digilap_status digilap_selection_default(digilap_selection *selection, size_t st
 // the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_image_read(const char *path,
+digilap_status digilap_image_read(digilap_context *ctx,
+                                  const char *path,
                                   int apply_scaling,
                                   digilap_image **out);
 
@@ -322,7 +389,8 @@ digilap_status digilap_image_range(const digilap_image *image,
 // receives the inside count.
 // On failure `*out` and `*selected` are left untouched. The volume owns its voxels: the
 // image may be freed first.
-digilap_status digilap_volume_from_image(const digilap_image *image,
+digilap_status digilap_volume_from_image(digilap_context *ctx,
+                                         const digilap_image *image,
                                          const digilap_selection *selection,
                                          digilap_volume **out,
                                          size_t *selected);
@@ -335,7 +403,8 @@ digilap_status digilap_volume_from_image(const digilap_image *image,
 // the crossings (measured in the README: better for the heat operators, worse for cotan).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_surface_at_crossings(const digilap_surface *surface,
+digilap_status digilap_surface_at_crossings(digilap_context *ctx,
+                                            const digilap_surface *surface,
                                             const digilap_image *image,
                                             const digilap_selection *selection,
                                             digilap_surface **out);
@@ -345,7 +414,8 @@ digilap_status digilap_surface_at_crossings(const digilap_surface *surface,
 // of `image`. Most accurate on float images (see the README).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_normals_from_image_gradient(const digilap_surface *surface,
+digilap_status digilap_normals_from_image_gradient(digilap_context *ctx,
+                                                   const digilap_surface *surface,
                                                    const digilap_image *image,
                                                    digilap_normals **out);
 
@@ -353,7 +423,8 @@ digilap_status digilap_normals_from_image_gradient(const digilap_surface *surfac
 // `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_normals_estimate(const digilap_surface *surface,
+digilap_status digilap_normals_estimate(digilap_context *ctx,
+                                        const digilap_surface *surface,
                                         int estimator,
                                         double radius,
                                         const digilap_shape *shape,
@@ -378,7 +449,8 @@ digilap_status digilap_normals_copy(const digilap_normals *normals, double *xyz,
 // Surfel measures `μ = h²·|n·n_trivial|` from normals.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_measures_new(const digilap_surface *surface,
+digilap_status digilap_measures_new(digilap_context *ctx,
+                                    const digilap_surface *surface,
                                     const digilap_normals *normals,
                                     digilap_measures **out);
 
@@ -412,7 +484,8 @@ digilap_status digilap_operator_kind_info(int kind,
 // (`cotan`/`mesh` build the dual mesh themselves when `mesh` is NULL).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_operator_new(const digilap_surface *surface,
+digilap_status digilap_operator_new(digilap_context *ctx,
+                                    const digilap_surface *surface,
                                     const digilap_mesh *mesh,
                                     const digilap_measures *measures,
                                     const digilap_shape *shape,
@@ -439,7 +512,8 @@ digilap_status digilap_operator_weights(const digilap_operator *op, double *w, s
 // `out[n] = L·u[n]` (sign `Δ = div ∇`; `u` finite). Thread-safe.
 // On failure the contents of `out` are unspecified (a kernel operator may have written a
 // first, rejected approximation); `u` is never modified.
-digilap_status digilap_operator_apply(const digilap_operator *op,
+digilap_status digilap_operator_apply(digilap_context *ctx,
+                                      const digilap_operator *op,
                                       const double *u,
                                       size_t u_len,
                                       double *out,
@@ -450,7 +524,8 @@ digilap_status digilap_operator_apply(const digilap_operator *op,
 // `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
 // `row_ptr_len != n + 1` or `capacity < nnz`.
 // On failure the outputs are left untouched.
-digilap_status digilap_operator_csr(const digilap_operator *op,
+digilap_status digilap_operator_csr(digilap_context *ctx,
+                                    const digilap_operator *op,
                                     double drop_tolerance,
                                     size_t *nnz,
                                     size_t *row_ptr,
@@ -463,7 +538,8 @@ digilap_status digilap_operator_csr(const digilap_operator *op,
 // diagonalisation), relative residual `tolerance` (Krylov only; 1e-10 is a good default).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_eigenpairs_compute(const digilap_operator *op,
+digilap_status digilap_eigenpairs_compute(digilap_context *ctx,
+                                          const digilap_operator *op,
                                           size_t k,
                                           int dense,
                                           double tolerance,
@@ -496,7 +572,8 @@ digilap_status digilap_eigenpairs_vector(const digilap_eigenpairs *pairs,
 // Extracts the digital surface (boundary surfels) of a volume.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_surface_extract(const digilap_volume *volume,
+digilap_status digilap_surface_extract(digilap_context *ctx,
+                                       const digilap_volume *volume,
                                        int adjacency,
                                        digilap_surface **out);
 
@@ -538,7 +615,9 @@ digilap_status digilap_surface_adjacency(const digilap_surface *surface, uint32_
 // The dual mesh of a surface (vertex i = centroid of surfel i).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_mesh_from_surface(const digilap_surface *surface, digilap_mesh **out);
+digilap_status digilap_mesh_from_surface(digilap_context *ctx,
+                                         const digilap_surface *surface,
+                                         digilap_mesh **out);
 
 // Frees a mesh (NULL allowed).
 // Runs inside the panic boundary.
@@ -568,7 +647,8 @@ void digilap_shape_free(digilap_shape *shape);
 // Gauss digitization of a shape at grid step `h` (> 0).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_volume_from_shape(const digilap_shape *shape,
+digilap_status digilap_volume_from_shape(digilap_context *ctx,
+                                         const digilap_shape *shape,
                                          double h,
                                          digilap_volume **out);
 
@@ -622,7 +702,9 @@ digilap_status digilap_volume_grid(const digilap_volume *volume,
 // `digilap_volume_from_mask` for others).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
-digilap_status digilap_volume_read_vol(const char *path, digilap_volume **out);
+digilap_status digilap_volume_read_vol(digilap_context *ctx,
+                                       const char *path,
+                                       digilap_volume **out);
 
 // Frees a volume (NULL allowed).
 // Runs inside the panic boundary.

@@ -50,6 +50,120 @@ template <class T, void (*Free)(T *)> struct Deleter {
 template <class T, void (*Free)(T *)> using Owned = std::unique_ptr<T, Deleter<T, Free>>;
 }  // namespace detail
 
+/// Where calls run: a thread pool of its own (`threads`, 0: one per core; 1: one core), a
+/// progress callback and a memory budget in bytes (0: none). Calls made on a thread while a
+/// `Context::Use` for it lives there run in it; others use the library's defaults.
+///
+/// The callback receives `(fraction, stage)` on the calling thread (at the start with 0, about
+/// every 40 ms, with 1 on success) and returns false to cancel: the call then throws
+/// digilap::Error with DIGILAP_CANCELLED within about 0.1 s of work. An exception thrown by
+/// the callback cancels the call too, and the call rethrows it. One call at a time per context.
+class Context {
+public:
+    using Progress = std::function<bool(double fraction, const std::string &stage)>;
+
+    explicit Context(std::size_t threads = 0, Progress progress = {},
+                     std::uint64_t memory_budget = 0)
+        : state_(new State{std::move(progress), nullptr}) {
+        digilap_context_options o;
+        check_status(digilap_context_options_default(&o, sizeof o));
+        o.threads = threads;
+        o.memory_budget = memory_budget;
+        if (state_->progress) {
+            o.progress = &Context::trampoline;
+            o.progress_user = state_.get();
+        }
+        digilap_context *p = nullptr;
+        check_status(digilap_context_new(&o, &p));
+        handle_.reset(p);
+    }
+
+    /// Worker threads of the context's pool.
+    std::size_t threads() const {
+        std::size_t n = 0;
+        check_status(digilap_context_threads(get(), &n));
+        return n;
+    }
+
+    /// The message of the last call made with this context ("" if it succeeded).
+    std::string last_error() const {
+        std::size_t needed = 0;
+        digilap_context_last_error(get(), nullptr, 0, &needed);
+        std::string text(needed, '\0');
+        digilap_context_last_error(get(), &text[0], text.size(), nullptr);
+        text.resize(needed > 0 ? needed - 1 : 0);
+        return text;
+    }
+
+    digilap_context *get() const noexcept { return handle_.get(); }
+
+    /// Makes `context` the calling thread's current one while this object lives (scopes nest).
+    class Use {
+    public:
+        explicit Use(Context &context) : previous_(current()) { current() = &context; }
+        ~Use() { current() = previous_; }
+        Use(const Use &) = delete;
+        Use &operator=(const Use &) = delete;
+
+    private:
+        Context *previous_;
+    };
+
+    /// The calling thread's current context (nullptr: none).
+    static Context *&current() noexcept {
+        thread_local Context *context = nullptr;
+        return context;
+    }
+
+    /// Rethrows (once) an exception the callback threw during the last call.
+    void rethrow_callback_exception() {
+        if (state_->error) {
+            std::exception_ptr e = state_->error;
+            state_->error = nullptr;
+            std::rethrow_exception(e);
+        }
+    }
+
+private:
+    struct State {
+        Progress progress;
+        std::exception_ptr error;
+    };
+
+    static void check_status(digilap_status status) {
+        if (status != DIGILAP_OK) {
+            throw Error(status, digilap_last_error());
+        }
+    }
+
+    static int trampoline(void *user, double fraction, const char *stage) noexcept {
+        State *state = static_cast<State *>(user);
+        try {
+            return state->progress(fraction, stage) ? 0 : 1;
+        } catch (...) {
+            if (!state->error) state->error = std::current_exception();
+            return 1;
+        }
+    }
+
+    std::unique_ptr<State> state_;  // a stable address for the C callback's user pointer
+    detail::Owned<digilap_context, digilap_context_free> handle_;
+};
+
+namespace detail {
+/// The current context's C handle (NULL: the library's defaults).
+inline digilap_context *context() noexcept {
+    Context *c = Context::current();
+    return c ? c->get() : nullptr;
+}
+
+/// check() for a call made with context(): first rethrows the callback's exception, if any.
+inline void check_in(digilap_status status) {
+    if (Context *c = Context::current()) c->rethrow_callback_exception();
+    check(status);
+}
+}  // namespace detail
+
 /// A read-only view of contiguous elements (a minimal std::span for C++17).
 template <class T> struct View {
     const T *data = nullptr;
@@ -118,7 +232,7 @@ public:
     /// Reads .vol, .nii/.nii.gz/.hdr/.img, .nrrd/.nhdr or .mha/.mhd (by extension).
     static Image read(const std::string &path, bool apply_scaling = false) {
         digilap_image *p = nullptr;
-        detail::check(digilap_image_read(path.c_str(), apply_scaling ? 1 : 0, &p));
+        detail::check_in(digilap_image_read(detail::context(), path.c_str(), apply_scaling ? 1 : 0, &p));
         return Image(p);
     }
     /// An image from `len` voxels of `dtype` at `data` (x fastest; copied).
@@ -181,7 +295,7 @@ public:
     /// Gauss digitization of a shape at grid step h.
     static Volume from_shape(const Shape &shape, double h) {
         digilap_volume *p = nullptr;
-        detail::check(digilap_volume_from_shape(shape.get(), h, &p));
+        detail::check_in(digilap_volume_from_shape(detail::context(), shape.get(), h, &p));
         return Volume(p);
     }
     /// Gauss digitization of f (inside where f ≤ 0) over [lo, hi] (padded by 2 voxels). f is
@@ -218,13 +332,13 @@ public:
     static Volume from_image(const Image &image, const Selection &selection = Selection(),
                              std::size_t *selected = nullptr) {
         digilap_volume *p = nullptr;
-        detail::check(digilap_volume_from_image(image.get(), selection.get(), &p, selected));
+        detail::check_in(digilap_volume_from_image(detail::context(), image.get(), selection.get(), &p, selected));
         return Volume(p);
     }
     /// Reads a DGtal .vol file (grid step 1).
     static Volume read_vol(const std::string &path) {
         digilap_volume *p = nullptr;
-        detail::check(digilap_volume_read_vol(path.c_str(), &p));
+        detail::check_in(digilap_volume_read_vol(detail::context(), path.c_str(), &p));
         return Volume(p);
     }
     /// Dimensions of the voxel box.
@@ -281,7 +395,7 @@ public:
     explicit Surface(const Volume &volume,
                      digilap_adjacency adjacency = DIGILAP_ADJACENCY_INTERIOR) {
         digilap_surface *p = nullptr;
-        detail::check(digilap_surface_extract(volume.get(), adjacency, &p));
+        detail::check_in(digilap_surface_extract(detail::context(), volume.get(), adjacency, &p));
         handle_.reset(p);
     }
     /// Number of surfels n.
@@ -320,7 +434,7 @@ public:
     /// and operators use the crossings.
     Surface at_crossings(const Image &image, const Selection &selection) const {
         digilap_surface *p = nullptr;
-        detail::check(digilap_surface_at_crossings(get(), image.get(), selection.get(), &p));
+        detail::check_in(digilap_surface_at_crossings(detail::context(), get(), image.get(), selection.get(), &p));
         return Surface(p);
     }
     const digilap_surface *get() const noexcept { return handle_.get(); }
@@ -335,7 +449,7 @@ class Mesh {
 public:
     explicit Mesh(const Surface &surface) {
         digilap_mesh *p = nullptr;
-        detail::check(digilap_mesh_from_surface(surface.get(), &p));
+        detail::check_in(digilap_mesh_from_surface(detail::context(), surface.get(), &p));
         handle_.reset(p);
     }
     std::size_t vertex_count() const { return sizes().first; }
@@ -371,14 +485,14 @@ public:
     static Normals estimate(const Surface &surface, digilap_estimator estimator,
                             double radius = 0.0, const Shape *shape = nullptr) {
         digilap_normals *p = nullptr;
-        detail::check(digilap_normals_estimate(surface.get(), estimator, radius,
+        detail::check_in(digilap_normals_estimate(detail::context(), surface.get(), estimator, radius,
                                                shape ? shape->get() : nullptr, &p));
         return Normals(p);
     }
     /// Normals from `image`'s grey-level gradient (the surface must come from a volume of it).
     static Normals from_image_gradient(const Surface &surface, const Image &image) {
         digilap_normals *p = nullptr;
-        detail::check(digilap_normals_from_image_gradient(surface.get(), image.get(), &p));
+        detail::check_in(digilap_normals_from_image_gradient(detail::context(), surface.get(), image.get(), &p));
         return Normals(p);
     }
     /// Caller-supplied normals, 3n values.
@@ -405,7 +519,7 @@ class Measures {
 public:
     Measures(const Surface &surface, const Normals &normals) {
         digilap_measures *p = nullptr;
-        detail::check(digilap_measures_new(surface.get(), normals.get(), &p));
+        detail::check_in(digilap_measures_new(detail::context(), surface.get(), normals.get(), &p));
         handle_.reset(p);
     }
     /// μ per surfel (area units).
@@ -441,7 +555,7 @@ public:
     Operator(const Surface &surface, const OperatorParams &params, const Mesh *mesh = nullptr,
              const Measures *measures = nullptr, const Shape *shape = nullptr) {
         digilap_operator *p = nullptr;
-        detail::check(digilap_operator_new(surface.get(), mesh ? mesh->get() : nullptr,
+        detail::check_in(digilap_operator_new(detail::context(), surface.get(), mesh ? mesh->get() : nullptr,
                                            measures ? measures->get() : nullptr,
                                            shape ? shape->get() : nullptr, &params, &p));
         handle_.reset(p);
@@ -468,19 +582,19 @@ public:
     /// L·u.
     std::vector<double> apply(View<double> u) const {
         std::vector<double> out(size());
-        detail::check(digilap_operator_apply(get(), u.data, u.size, out.data(), out.size()));
+        detail::check_in(digilap_operator_apply(detail::context(), get(), u.data, u.size, out.data(), out.size()));
         return out;
     }
     /// The matrix (kernel operators: entries with kernel factor ≥ drop_tolerance).
     Csr csr(double drop_tolerance = 0.0) const {
         std::size_t nnz = 0;
-        detail::check(
-            digilap_operator_csr(get(), drop_tolerance, &nnz, nullptr, 0, nullptr, nullptr, 0));
+        detail::check_in(
+            digilap_operator_csr(detail::context(), get(), drop_tolerance, &nnz, nullptr, 0, nullptr, nullptr, 0));
         Csr m;
         m.row_ptr.resize(size() + 1);
         m.cols.resize(nnz);
         m.vals.resize(nnz);
-        detail::check(digilap_operator_csr(get(), drop_tolerance, &nnz, m.row_ptr.data(), m.row_ptr.size(),
+        detail::check_in(digilap_operator_csr(detail::context(), get(), drop_tolerance, &nnz, m.row_ptr.data(), m.row_ptr.size(),
                                            m.cols.data(), m.vals.data(), nnz));
         return m;
     }
@@ -489,7 +603,7 @@ public:
                                        std::size_t max_iterations = 10000,
                                        std::size_t *iterations = nullptr) const {
         std::vector<double> g(size());
-        detail::check(digilap_diffusion_step(get(), g0.data, g0.size, tau, tolerance,
+        detail::check_in(digilap_diffusion_step(detail::context(), get(), g0.data, g0.size, tau, tolerance,
                                              max_iterations, g.data(), g.size(), iterations));
         return g;
     }
@@ -497,7 +611,7 @@ public:
     std::vector<double> geodesic(const Normals &normals, View<std::uint32_t> sources,
                                  double tau = 0.0) const {
         std::vector<double> d(size());
-        detail::check(digilap_geodesic_distance(get(), normals.get(), sources.data,
+        detail::check_in(digilap_geodesic_distance(detail::context(), get(), normals.get(), sources.data,
                                                 sources.size, tau, d.data(), d.size()));
         return d;
     }
@@ -512,7 +626,7 @@ class Eigenpairs {
 public:
     Eigenpairs(const Operator &op, std::size_t k, bool dense = false, double tolerance = 1e-10) {
         digilap_eigenpairs *p = nullptr;
-        detail::check(digilap_eigenpairs_compute(op.get(), k, dense ? 1 : 0, tolerance, &p));
+        detail::check_in(digilap_eigenpairs_compute(detail::context(), op.get(), k, dense ? 1 : 0, tolerance, &p));
         handle_.reset(p);
         detail::check(digilap_eigenpairs_info(handle_.get(), &k_, &n_, &residual_max_));
     }

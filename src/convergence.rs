@@ -214,6 +214,7 @@ pub fn run(
         let options = &setup.operators;
         let t = options.t.at(h)?;
         for variant in variants {
+            crate::context::check()?;
             let start = Instant::now();
             let measures = match variant.measure {
                 MeasureSource::None => None,

@@ -29,6 +29,7 @@
 //! `2n²` doubles (the matrix, whose free upper triangle holds the bulge-chasing reflectors,
 //! and the eigenvectors) plus `O(n·BAND)`.
 
+use crate::context::stage;
 use crate::error::{try_zeroed_f64, Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
@@ -70,6 +71,11 @@ pub fn tridiagonalize(a: &mut [f64], n: usize, taus: &mut [f64], par: Par) {
     let mut coef = [0.0; 2 * PANEL];
     let mut k0 = 0;
     while k0 + 1 < n {
+        // Cancelled: the rest is skipped (the caller then returns the error).
+        if crate::context::cancelled() {
+            return;
+        }
+        crate::context::report(1.0 - (1.0 - k0 as f64 / n as f64).powi(3));
         let nb = PANEL.min(n - 1 - k0);
         for i in 0..nb {
             let j = k0 + i;
@@ -363,6 +369,9 @@ pub fn symmetric_eigen(a: Vec<f64>, n: usize) -> Result<SymmetricEigen> {
     symmetric_eigen_with(a, n, reduction)
 }
 
+/// Columns of the eigenvector matrix `Q` is applied to at a time (between checkpoints).
+const Q_COLUMNS: usize = 512;
+
 /// How [`symmetric_eigen_with`] reaches tridiagonal form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Reduction {
@@ -393,23 +402,30 @@ pub fn symmetric_eigen_with(
             a.len()
         )));
     }
-    let par = faer::get_global_parallelism();
+    let par = crate::context::faer_parallelism();
     let band = band.filter(|&b| b >= 2 && b < n);
     let mut clock = crate::numeric::timing::PhaseClock::start();
     // Q's reflectors: basis a[offset.., 0..n−offset], one τ each.
     let (offset, taus, diag, sub, scales) = if let Some(b) = band {
         let mut taus = vec![0.0; n - b];
-        band::reduce_to_band(&mut a, n, b, &mut taus, par)?;
+        stage("eigenpairs: reduction to band", 0.0, 0.45, || {
+            band::reduce_to_band(&mut a, n, b, &mut taus, par)
+        })?;
         clock.lap("dense to band");
         let mut diag = vec![0.0; n];
         let mut sub = vec![0.0; n];
         let mut scales = try_zeroed_f64(n * band::slots_per_sweep(n, b))?;
-        band::band_to_tridiagonal(&mut a, n, b, &mut diag, &mut sub, &mut scales)?;
+        stage("eigenpairs: band to tridiagonal", 0.45, 0.6, || {
+            band::band_to_tridiagonal(&mut a, n, b, &mut diag, &mut sub, &mut scales)
+        })?;
         clock.lap("band to tridiagonal");
         (b, taus, diag, sub, scales)
     } else {
         let mut taus = vec![0.0; n.saturating_sub(1)];
-        tridiagonalize(&mut a, n, &mut taus, par);
+        stage("eigenpairs: tridiagonalisation", 0.0, 0.6, || {
+            tridiagonalize(&mut a, n, &mut taus, par)
+        });
+        crate::context::check()?;
         let diag: Vec<f64> = (0..n).map(|k| a[k * n + k]).collect();
         let sub: Vec<f64> = (0..n)
             .map(|k| if k + 1 < n { a[k * n + k + 1] } else { 0.0 })
@@ -435,23 +451,31 @@ pub fn symmetric_eigen_with(
         );
     let mut mem = MemBuffer::try_new(scratch)
         .map_err(|_| Error::TooLarge(format!("eigensolver workspace for n = {n}")))?;
-    evd::tridiagonal_self_adjoint_evd(
-        ColRef::from_slice(&diag).as_diagonal(),
-        ColRef::from_slice(&sub).as_diagonal(),
-        ColMut::from_slice_mut(&mut values).as_diagonal_mut(),
-        Some(MatMut::from_column_major_slice_with_stride_mut(u, n, n, ld)),
-        par,
-        MemStack::new(&mut mem),
-        params.into(),
-    )
-    .map_err(|e| Error::InvalidArgument(format!("tridiagonal eigensolver failed: {e:?}")))?;
+    // faer's divide and conquer has no checkpoint: one stage, checked at both ends.
+    crate::context::check()?;
+    stage("eigenpairs: divide and conquer", 0.6, 0.75, || {
+        evd::tridiagonal_self_adjoint_evd(
+            ColRef::from_slice(&diag).as_diagonal(),
+            ColRef::from_slice(&sub).as_diagonal(),
+            ColMut::from_slice_mut(&mut values).as_diagonal_mut(),
+            Some(MatMut::from_column_major_slice_with_stride_mut(u, n, n, ld)),
+            par,
+            MemStack::new(&mut mem),
+            params.into(),
+        )
+        .map_err(|e| Error::InvalidArgument(format!("tridiagonal eigensolver failed: {e:?}")))
+    })?;
     clock.lap("divide and conquer");
+    crate::context::check()?;
     if let Some(b) = band {
         // Q₂'s kernels want rows of Z contiguous (Zᵀ), faer wants columns: transpose there
         // and back (0.3 s each at n = 13 236). faer 0.24.4's tridiagonal solver, given a
         // row-major view, wrote Uᵀ into it (seen at n = 5), so it cannot produce Zᵀ directly.
         band::transpose_in_place(u, n, ld);
-        band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, n, par);
+        stage("eigenpairs: back-transformation", 0.75, 0.9, || {
+            band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, n, par)
+        });
+        crate::context::check()?;
         band::transpose_in_place(u, n, ld);
         clock.lap("band back-transformation");
     }
@@ -478,14 +502,26 @@ pub fn symmetric_eigen_with(
             j += b;
         }
         let mut uu = MatMut::from_column_major_slice_with_stride_mut(&mut *u, n, n, ld);
-        householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
-            reflectors,
-            factor.rb(),
-            Conj::No,
-            uu.rb_mut().subrows_mut(offset, m),
-            par,
-            MemStack::new(&mut mem),
-        );
+        // Q on blocks of columns (each one an independent product), with a checkpoint between
+        // them: the largest uninterruptible piece is 2·n²·512 flops.
+        stage("eigenpairs: back-transformation", 0.9, 1.0, || {
+            let mut c0 = 0;
+            while c0 < n {
+                crate::context::check()?;
+                crate::context::report(c0 as f64 / n as f64);
+                let width = Q_COLUMNS.min(n - c0);
+                householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
+                    reflectors,
+                    factor.rb(),
+                    Conj::No,
+                    uu.rb_mut().subrows_mut(offset, m).subcols_mut(c0, width),
+                    par,
+                    MemStack::new(&mut mem),
+                );
+                c0 += width;
+            }
+            Ok(())
+        })?;
     }
     // Stride ld → n in place (each column moves towards the front, so in increasing order).
     for c in 0..n {

@@ -107,7 +107,10 @@ pub(crate) fn conjugate_gradient(
     let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
     let mut ap = vec![0.0; n];
     for it in 0..max_iterations {
+        crate::context::check()?;
         let rnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        // Progress: the residual's way down to the tolerance, on a log scale.
+        crate::context::report((rnorm / bnorm).ln() / tolerance.ln());
         if rnorm <= tolerance * bnorm {
             return Ok((
                 x,

@@ -153,10 +153,15 @@ pub fn digitize_on<S: ImplicitShape + ?Sized>(
     let [nx, ny, nz] = vol.dims();
     let origin = vol.origin();
     let slab_len = nx * ny * SLAB;
+    let progress = crate::context::Counter::new(nz.div_ceil(SLAB));
     vol.data_mut()
         .par_chunks_mut(slab_len)
         .enumerate()
         .for_each(|(s, slab)| {
+            // Cancelled: the remaining slabs are skipped (the error is returned below).
+            if !progress.add(1) {
+                return;
+            }
             let z0 = s * SLAB;
             let z1 = (z0 + SLAB).min(nz);
             let ctx = Fill {
@@ -169,6 +174,7 @@ pub fn digitize_on<S: ImplicitShape + ?Sized>(
             };
             ctx.fill(slab, [0, 0, z0], [nx, ny, z1]);
         });
+    crate::context::check()?;
     Ok(vol)
 }
 
@@ -319,12 +325,16 @@ pub fn digitize_brute_force_on<S: ImplicitShape + ?Sized>(
 ) -> Result<Volume> {
     let mut vol = domain_volume(shape, grid, domain)?;
     let grid = *vol.grid();
-    let [nx, ny, _] = vol.dims();
+    let [nx, ny, nz] = vol.dims();
     let origin = vol.origin();
+    let progress = crate::context::Counter::new(nz);
     vol.data_mut()
         .par_chunks_mut(nx * ny)
         .enumerate()
         .for_each(|(k, layer)| {
+            if !progress.add(1) {
+                return;
+            }
             for j in 0..ny {
                 for i in 0..nx {
                     let p = [
@@ -336,6 +346,7 @@ pub fn digitize_brute_force_on<S: ImplicitShape + ?Sized>(
                 }
             }
         });
+    crate::context::check()?;
     Ok(vol)
 }
 

@@ -25,6 +25,9 @@ pub enum Error {
     /// iteration budget (the message gives the budget and the residual reached).
     #[error("not converged: {0}")]
     NotConverged(String),
+    /// The host asked the running call to stop (its progress callback returned "stop").
+    #[error("cancelled by the caller")]
+    Cancelled,
     /// An operating-system I/O error, with the path or operation concerned.
     #[error("i/o error ({context}): {source}")]
     Io {
@@ -71,8 +74,10 @@ pub(crate) fn ensure_positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
-/// A zeroed f64 buffer, or [`Error::OutOfMemory`] instead of an allocation abort.
+/// A zeroed f64 buffer, or [`Error::OutOfMemory`] instead of an allocation abort
+/// ([`Error::TooLarge`] above the running context's memory budget, before allocating).
 pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
+    crate::context::reserve(len.saturating_mul(8) as u64, "an array")?;
     let mut v = Vec::new();
     v.try_reserve_exact(len)
         .map_err(|_| Error::OutOfMemory(len.saturating_mul(8)))?;
@@ -80,8 +85,10 @@ pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
     Ok(v)
 }
 
-/// Allocates a zero-filled byte vector, reporting failure instead of aborting.
+/// Allocates a zero-filled byte vector, reporting failure instead of aborting (and refusing,
+/// before allocating, a size above the running context's memory budget).
 pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
+    crate::context::reserve(len as u64, "a byte array")?;
     let mut v = Vec::new();
     v.try_reserve_exact(len)
         .map_err(|_| Error::OutOfMemory(len))?;

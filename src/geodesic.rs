@@ -111,7 +111,9 @@ pub fn heat_method(
     for &s in sources {
         g0[s] += 1.0 / (w[s] * sources.len() as f64);
     }
-    let (u, heat) = implicit_step(op, &g0, tau, options.tolerance, options.max_iterations)?;
+    let (u, heat) = crate::context::stage("geodesic: heat flow", 0.0, 0.4, || {
+        implicit_step(op, &g0, tau, options.tolerance, options.max_iterations)
+    })?;
     let x = op.points();
     let sums = |q: &[f64]| op.gaussian_sums(q);
     let scale = 1.0 / (2.0 * t * 4.0 * PI * t);
@@ -177,14 +179,16 @@ pub fn heat_method(
         }
         Ok(())
     };
-    let (mut phi, poisson) = conjugate_gradient(
-        &mut apply,
-        &b,
-        &precond,
-        vec![0.0; n],
-        options.tolerance,
-        options.max_iterations,
-    )?;
+    let (mut phi, poisson) = crate::context::stage("geodesic: Poisson equation", 0.5, 1.0, || {
+        conjugate_gradient(
+            &mut apply,
+            &b,
+            &precond,
+            vec![0.0; n],
+            options.tolerance,
+            options.max_iterations,
+        )
+    })?;
     let at_sources = sources.iter().map(|&s| phi[s]).sum::<f64>() / sources.len() as f64;
     let tip = SOURCE_VALUE_FACTOR * t.sqrt();
     phi.iter_mut().for_each(|v| *v += tip - at_sources);

@@ -24,6 +24,7 @@
 // Index loops over 3-vectors and small matrices read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod context;
 pub mod convergence;
 // The dense eigensolver's internals (panel and band sizes, the reductions, the bulge kernels)
 // are crate-private; `--features internals` exposes them to the phase example and the bench.
@@ -54,6 +55,7 @@ pub mod subvoxel;
 pub mod surface;
 pub mod volume;
 
+pub use context::Context;
 pub use digitize::{digitize, digitize_brute_force, digitize_function, digitize_on, LatticeBox};
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};

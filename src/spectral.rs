@@ -21,6 +21,7 @@
 //! Kernel operators are applied matrix-free; their spectrum saturates near `1/t`, which
 //! clusters the unwanted end and keeps the unaccelerated Krylov method efficient.
 
+use crate::context::stage;
 use crate::error::{ensure_positive, Error, Result};
 use crate::operators::LaplaceOperator;
 use faer::linalg::solvers::SolveCore;
@@ -260,9 +261,18 @@ pub fn dense_eigenpairs(
     }
     let mut clock = crate::numeric::timing::PhaseClock::start();
     let sqrt_w = sqrt_weights(op)?;
-    let s = op.symmetric_dense_lower(drop_tolerance)?;
+    crate::context::reserve(
+        2 * 8 * (n as u64).pow(2),
+        "the dense eigenproblem (two n × n matrices)",
+    )?;
+    let s = stage("eigenpairs: assembly", 0.0, 0.1, || {
+        op.symmetric_dense_lower(drop_tolerance)
+    })?;
+    crate::context::check()?;
     clock.lap("dense assembly");
-    let eig = crate::dense_eigen::symmetric_eigen(s, n)?;
+    let eig = stage("eigenpairs", 0.1, 0.95, || {
+        crate::dense_eigen::symmetric_eigen(s, n)
+    })?;
     clock.extend(&eig.phases);
     let values = eig.values[..k].to_vec();
     let mut vectors = eig.vectors;
@@ -391,28 +401,37 @@ pub fn smallest_eigenpairs(
         SpectralTransform::ShiftInvert { shift } => Some(shift),
         SpectralTransform::Auto => op.is_sparse().then_some(None),
     };
-    let (y, values, applications, method) = match shift_invert {
-        None => {
-            let mut scratch = vec![0.0; n];
-            let mut apply = |x: &[f64], out: &mut [f64]| -> Result<()> {
-                for (xc, oc) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
-                    apply_symmetric(op, &sqrt_w, xc, &mut scratch, oc)?;
-                    oc.iter_mut().for_each(|v| *v = -*v);
-                }
-                Ok(())
-            };
-            let (y, theta, apps) = largest_eigenpairs(n, k, block, tolerance, options, &mut apply)?;
-            let values: Vec<f64> = theta.iter().map(|t| -t).collect();
-            (y, values, apps, "krylov")
-        }
-        Some(shift) => {
-            let inverse = ShiftedInverse::new(op, &sqrt_w, shift)?;
-            let mut apply = |x: &[f64], out: &mut [f64]| inverse.apply(x, out);
-            let (y, theta, apps) = largest_eigenpairs(n, k, block, tolerance, options, &mut apply)?;
-            let values: Vec<f64> = theta.iter().map(|t| 1.0 / t - inverse.shift).collect();
-            (y, values, apps, "krylov-shift-invert")
-        }
-    };
+    crate::context::reserve(
+        2 * 8 * n as u64 * max_basis(n, k, block) as u64,
+        "the Krylov basis and its image",
+    )?;
+    let (y, values, applications, method) =
+        stage("eigenpairs", 0.0, 0.95, || match shift_invert {
+            None => {
+                let mut scratch = vec![0.0; n];
+                let mut apply = |x: &[f64], out: &mut [f64]| -> Result<()> {
+                    for (xc, oc) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
+                        apply_symmetric(op, &sqrt_w, xc, &mut scratch, oc)?;
+                        oc.iter_mut().for_each(|v| *v = -*v);
+                    }
+                    Ok(())
+                };
+                let (y, theta, apps) =
+                    largest_eigenpairs(n, k, block, tolerance, options, &mut apply)?;
+                let values: Vec<f64> = theta.iter().map(|t| -t).collect();
+                Ok((y, values, apps, "krylov"))
+            }
+            Some(shift) => {
+                let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {
+                    ShiftedInverse::new(op, &sqrt_w, shift)
+                })?;
+                let mut apply = |x: &[f64], out: &mut [f64]| inverse.apply(x, out);
+                let (y, theta, apps) =
+                    largest_eigenpairs(n, k, block, tolerance, options, &mut apply)?;
+                let values: Vec<f64> = theta.iter().map(|t| 1.0 / t - inverse.shift).collect();
+                Ok((y, values, apps, "krylov-shift-invert"))
+            }
+        })?;
     finish(op, &sqrt_w, y, &values, k, applications, method)
 }
 
@@ -556,6 +575,14 @@ fn norm2(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
+/// The Krylov basis size for `k` pairs in blocks of `block` on an operator of size `n`.
+fn max_basis(n: usize, k: usize, block: usize) -> usize {
+    (2 * (k + block))
+        .max((4 * (k + block)).min(600))
+        .max(k + 5 * block)
+        .min(n)
+}
+
 /// The `k` largest eigenpairs of the symmetric operator `apply` (on column-major blocks) by
 /// thick-restart block Davidson / block Krylov. Returns the Ritz vectors (`n × k`,
 /// orthonormal), their Ritz values (decreasing) and the number of single-vector applications.
@@ -573,10 +600,7 @@ fn largest_eigenpairs(
     // A larger basis means fewer restarts and applications (bunny-64, k = 100: 1372
     // applications with 2(k + block), 1096 with 4(k + block)); the Rayleigh–Ritz step grows
     // like m³, so the extra room stops at 600 vectors.
-    let max_basis = (2 * (k + block))
-        .max((4 * (k + block)).min(600))
-        .max(k + 5 * block)
-        .min(n);
+    let max_basis = max_basis(n, k, block);
     let mut v: Vec<f64> = Vec::with_capacity(n * max_basis);
     let mut w: Vec<f64> = Vec::with_capacity(n * max_basis);
     let mut h = Mat::<f64>::zeros(0, 0);
@@ -586,6 +610,8 @@ fn largest_eigenpairs(
     let mut converged = 0usize;
     let mut expansion: Vec<f64> = (0..n * block.min(n)).map(|_| rng.next_f64()).collect();
     loop {
+        crate::context::check()?;
+        crate::context::report(converged as f64 / k as f64);
         // Expand the basis with the new (orthonormalised) block and its image.
         orthonormalize(n, &v, &mut expansion, &mut rng);
         let b = expansion.len() / n;

@@ -172,10 +172,15 @@ impl DigitalSurface {
         let data = volume.data();
         let layer = nx * ny;
         let zero_row = vec![0u8; nx];
+        let progress = crate::context::Counter::new(2 * nz);
         let layers: Vec<Vec<u64>> = (0..nz)
             .into_par_iter()
             .map(|k| {
                 let mut out = Vec::new();
+                // Cancelled: the remaining layers are skipped (the error is returned below).
+                if !progress.add(1) {
+                    return out;
+                }
                 let row_at = |j: usize, k: usize| &data[nx * (j + ny * k)..nx * (j + ny * k) + nx];
                 for j in 0..ny {
                     let row = row_at(j, k);
@@ -277,9 +282,16 @@ impl DigitalSurface {
     }
 
     fn compute_neighbors(&self) -> Result<Vec<[u32; 4]>> {
+        crate::context::check()?;
+        // The second half of the extraction's progress (the first: the voxel layers).
+        let progress = crate::context::Counter::new(2 * self.keys.len());
+        progress.add(self.keys.len());
         let found: Vec<Option<[u32; 4]>> = (0..self.keys.len())
             .into_par_iter()
             .map(|id| {
+                if id % 1024 == 0 && !progress.add(1024) {
+                    return None;
+                }
                 let s = self.surfel(id);
                 let n = s.normal();
                 let mut out = [0u32; 4];
@@ -303,6 +315,7 @@ impl DigitalSurface {
                 Some(out)
             })
             .collect();
+        crate::context::check()?;
         found
             .into_iter()
             .collect::<Option<Vec<_>>>()

@@ -320,12 +320,16 @@ fn python_structs_match_the_header_structs() {
             "double" => "_c.c_double".into(),
             "int" => "_c.c_int".into(),
             "const int64_t *" => "_c.POINTER(_c.c_int64".into(),
+            "uint64_t" => "_c.c_uint64".into(),
+            "digilap_progress_fn" => "_PROGRESS".into(),
+            "void *" => "_c.c_void_p".into(),
             other => panic!("no ctypes mapping for {other}"),
         }
     };
     for (c_name, class) in [
         ("digilap_operator_params", "_OperatorParams"),
         ("digilap_selection", "_Selection"),
+        ("digilap_context_options", "_ContextOptions"),
     ] {
         let header: Vec<(String, String)> = header_struct(c_name)
             .into_iter()

@@ -1164,3 +1164,40 @@ fn threads_sizes_the_pool_the_work_runs_in() {
     let out = digilap(&["--threads", "x", "surface", "--shape", "sphere"]);
     assert!(!out.status.success());
 }
+
+#[test]
+fn ctrl_c_cancels_a_long_command_cleanly_with_exit_code_130() {
+    // 100 eigenpairs of bunny-64 take about 17 s: interrupted 1.5 s in.
+    let vol = format!("{}/data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
+    let child = Command::new(env!("CARGO_BIN_EXE_digilap"))
+        .args(["spectral", "--vol", &vol, "--k", "100", "--json"])
+        .args([
+            "--out",
+            std::env::temp_dir()
+                .join("digilap-ctrl-c")
+                .to_str()
+                .unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let sent = std::time::Instant::now();
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let latency = sent.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!(
+        "exit {:?} {latency:?} after SIGINT: {stderr}",
+        out.status.code()
+    );
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    assert!(out.stdout.is_empty(), "no JSON for a cancelled command");
+    assert!(latency < std::time::Duration::from_secs(2), "{latency:?}");
+}

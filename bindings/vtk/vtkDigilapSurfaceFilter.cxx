@@ -17,7 +17,9 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
+#include <vtkSMPTools.h>
 #include <vtkSmartPointer.h>
+#include <vtkVersionMacros.h>
 
 #include <array>
 #include <cmath>
@@ -121,7 +123,38 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
         vtkErrorMacro("vtkDigilapSurfaceFilter needs a vtkImageData input");
         return 0;
     }
+    // Progress: each digilap call covers the part [lo, hi] of the filter's progress (kept
+    // monotone across calls); an abort request cancels the running call, or the next one.
+    double lo = 0.0, hi = 0.05, reported = 0.0;
+    const auto aborted = [this] {
+#if defined(VTK_VERSION_NUMBER) && VTK_VERSION_NUMBER >= VTK_VERSION_CHECK(9, 3, 0)
+        return this->CheckAbort();
+#else
+        return this->GetAbortExecute() != 0;
+#endif
+    };
+    const auto progress = [&](double value) {
+        if (value > reported) {
+            reported = value;
+            this->UpdateProgress(value);
+        }
+    };
+    const auto phase = [&](double from, double to) {
+        progress(from);
+        lo = from;
+        hi = to;
+        if (aborted()) throw digilap::Error(DIGILAP_CANCELLED, "aborted");
+    };
     try {
+        const std::size_t threads =
+            this->NumberOfThreads > 0
+                ? static_cast<std::size_t>(this->NumberOfThreads)
+                : static_cast<std::size_t>(vtkSMPTools::GetEstimatedNumberOfThreads());
+        digilap::Context context(threads, [&](double fraction, const std::string &) {
+            progress(lo + (hi - lo) * fraction);
+            return !aborted();
+        });
+        const digilap::Context::Use in_context(context);
         const Frame frame = image_frame(image);
         int dims[3];
         image->GetDimensions(dims);
@@ -144,7 +177,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
                                                       scalars.size(), {nx, ny, nz},
                                                       frame.spacing, frame.first,
                                                       frame.direction);
-        this->UpdateProgress(0.05);
+        phase(0.05, 0.2);
 
         const auto volume = digilap::Volume::from_image(
             grey,
@@ -158,7 +191,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
                               std::to_string(this->UpperThreshold) + "]");
         }
         const digilap::Mesh mesh(surface);
-        this->UpdateProgress(0.2);
+        phase(0.2, 0.5);
         if (this->NormalEstimator != TRIVIAL && this->NormalEstimator != INTEGRAL_INVARIANT) {
             throw FilterError("NormalEstimator must be TRIVIAL or INTEGRAL_INVARIANT");
         }
@@ -166,7 +199,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
             surface, static_cast<digilap_estimator>(this->NormalEstimator),
             this->IntegralInvariantRadius);
         const digilap::Measures measures(surface, normals);
-        this->UpdateProgress(0.5);
+        phase(0.5, 0.6);
 
         // Geometry, physical from the library: points, normals, triangles counter-clockwise
         // from outside (also under a reflecting direction matrix).
@@ -230,7 +263,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
         if (laplacian || this->ComputeHeatDiffusion) {
             op.emplace(surface, params_for(this->Operator), &mesh, &measures);
         }
-        this->UpdateProgress(0.6);
+        phase(0.6, 0.7);
         if (laplacian) {
             std::vector<double> u(n);
             if (this->LaplacianInput == COORDINATE) {
@@ -263,7 +296,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
             }
             pd->AddArray(point_array("Laplacian", 1, op->apply(u)));
         }
-        this->UpdateProgress(0.7);
+        phase(0.7, 0.8);
         if (this->ComputeHeatDiffusion) {
             double tau = this->DiffusionTime;
             if (std::isnan(tau)) throw FilterError("DiffusionTime must not be NaN");
@@ -280,7 +313,7 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
             g0[s] = 1.0 / w[s];
             pd->AddArray(point_array("HeatDiffusion", 1, op->diffusion_step(g0, tau)));
         }
-        this->UpdateProgress(0.8);
+        phase(0.8, 1.0);
         std::optional<digilap::Operator> heat;
         if (this->ComputeGeodesicDistance) {
             const digilap::Operator *kernel = nullptr;
@@ -303,9 +336,14 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
             result->GetFieldData()->AddArray(t);
         }
         output->ShallowCopy(result);
-        this->UpdateProgress(1.0);
+        progress(1.0);
         return 1;
     } catch (const digilap::Error &e) {
+        if (e.status() == DIGILAP_CANCELLED) {
+            // Aborted by the host: an empty output, not an error (VTK's convention).
+            output->Initialize();
+            return 1;
+        }
         vtkErrorMacro("digilap: " << e.what() << " (status " << e.status() << ")");
     } catch (const FilterError &e) {
         vtkErrorMacro(<< e.what());
@@ -329,5 +367,6 @@ void vtkDigilapSurfaceFilter::PrintSelf(ostream &os, vtkIndent indent) {
        << this->LaplacianCoordinate << ", array '" << this->LaplacianArrayName << "')\n"
        << indent << "SourcePointId: " << this->SourcePointId << " (diffusion "
        << this->ComputeHeatDiffusion << ", τ " << this->DiffusionTime << "; geodesic "
-       << this->ComputeGeodesicDistance << ")\n";
+       << this->ComputeGeodesicDistance << ")\n"
+       << indent << "NumberOfThreads: " << this->NumberOfThreads << "\n";
 }

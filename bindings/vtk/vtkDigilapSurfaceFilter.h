@@ -108,6 +108,13 @@ public:
     vtkGetMacro(ComputeGeodesicDistance, bool);
     vtkBooleanMacro(ComputeGeodesicDistance, bool);
 
+    /// Worker threads of digilap's calls (0, the default: VTK's SMP setting,
+    /// vtkSMPTools::GetEstimatedNumberOfThreads()). Progress is reported through
+    /// UpdateProgress (ProgressEvent); AbortExecute (CheckAbort() from VTK 9.3) cancels a run
+    /// within about 0.1 s of work, leaving an empty output and no error.
+    vtkSetClampMacro(NumberOfThreads, int, 0, 4096);
+    vtkGetMacro(NumberOfThreads, int);
+
 protected:
     vtkDigilapSurfaceFilter();
     ~vtkDigilapSurfaceFilter() override = default;
@@ -130,6 +137,7 @@ protected:
     vtkIdType SourcePointId = -1;
     bool ComputeHeatDiffusion = false;
     double DiffusionTime = 0.0;
+    int NumberOfThreads = 0;
     bool ComputeGeodesicDistance = false;
 
 private:

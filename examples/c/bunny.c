@@ -23,35 +23,35 @@ int main(int argc, char **argv) {
     digilap_measures *measures;
     digilap_operator *op;
     digilap_eigenpairs *pairs;
-    TRY(digilap_volume_read_vol(path, &volume));
-    TRY(digilap_surface_extract(volume, DIGILAP_ADJACENCY_INTERIOR, &surface));
+    TRY(digilap_volume_read_vol(NULL, path, &volume));
+    TRY(digilap_surface_extract(NULL, volume, DIGILAP_ADJACENCY_INTERIOR, &surface));
     size_t n;
     TRY(digilap_surface_size(surface, &n));
-    TRY(digilap_normals_estimate(surface, DIGILAP_NORMALS_II, 6.0, NULL, &normals));
-    TRY(digilap_measures_new(surface, normals, &measures));
+    TRY(digilap_normals_estimate(NULL, surface, DIGILAP_NORMALS_II, 6.0, NULL, &normals));
+    TRY(digilap_measures_new(NULL, surface, normals, &measures));
     digilap_operator_params params;
     TRY(digilap_operator_params_default(&params, sizeof params));
     params.time = DIGILAP_TIME_VALUE;
     params.time_value = 3.0;
-    TRY(digilap_operator_new(surface, NULL, measures, NULL, &params, &op));
+    TRY(digilap_operator_new(NULL, surface, NULL, measures, NULL, &params, &op));
 
     double *mu = malloc(n * sizeof *mu), *g = calloc(n, sizeof *g), *out = malloc(n * sizeof *out);
     TRY(digilap_measures_copy(measures, mu, n));
     g[0] = 1.0 / mu[0]; /* a unit mass on surfel 0 */
     size_t iterations = 0;
-    TRY(digilap_diffusion_step(op, g, n, 30.0, 1e-10, 1000, out, n, &iterations));
+    TRY(digilap_diffusion_step(NULL, op, g, n, 30.0, 1e-10, 1000, out, n, &iterations));
     double mass = 0;
     for (size_t i = 0; i < n; i++) mass += mu[i] * out[i];
     printf("%s: %zu surfels; diffusion step: %zu CG iterations, mass %.12f\n", path, n,
            iterations, mass);
 
     uint32_t source = 0;
-    TRY(digilap_geodesic_distance(op, normals, &source, 1, 0.0, out, n));
+    TRY(digilap_geodesic_distance(NULL, op, normals, &source, 1, 0.0, out, n));
     double far = 0;
     for (size_t i = 0; i < n; i++) far = out[i] > far ? out[i] : far;
     printf("geodesic distance from surfel 0: farthest surfel at %.2f voxels\n", far);
 
-    TRY(digilap_eigenpairs_compute(op, 10, 0, 1e-10, &pairs));
+    TRY(digilap_eigenpairs_compute(NULL, op, 10, 0, 1e-10, &pairs));
     double values[10], residual;
     size_t k, dim;
     TRY(digilap_eigenpairs_values(pairs, values, 10));

@@ -24,12 +24,12 @@ static double heat_error(const digilap_shape *sphere, double h, size_t *count) {
     digilap_measures *measures;
     digilap_operator *op;
     digilap_operator_params params;
-    TRY(digilap_volume_from_shape(sphere, h, &volume));
-    TRY(digilap_surface_extract(volume, DIGILAP_ADJACENCY_INTERIOR, &surface));
-    TRY(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0.0, sphere, &normals));
-    TRY(digilap_measures_new(surface, normals, &measures));
+    TRY(digilap_volume_from_shape(NULL, sphere, h, &volume));
+    TRY(digilap_surface_extract(NULL, volume, DIGILAP_ADJACENCY_INTERIOR, &surface));
+    TRY(digilap_normals_estimate(NULL, surface, DIGILAP_NORMALS_EXACT, 0.0, sphere, &normals));
+    TRY(digilap_measures_new(NULL, surface, normals, &measures));
     TRY(digilap_operator_params_default(&params, sizeof params)); /* heat, t = 0.1·h^(1/3), fast, ε = 1e-9 */
-    TRY(digilap_operator_new(surface, NULL, measures, sphere, &params, &op));
+    TRY(digilap_operator_new(NULL, surface, NULL, measures, sphere, &params, &op));
     size_t n;
     TRY(digilap_surface_size(surface, &n));
     double *xyz = malloc(3 * n * sizeof *xyz), *u = malloc(n * sizeof *u),
@@ -40,7 +40,7 @@ static double heat_error(const digilap_shape *sphere, double h, size_t *count) {
                         xyz[3 * i + 2] * xyz[3 * i + 2]);
         u[i] = xyz[3 * i + 2] / r; /* z of the projection on the sphere */
     }
-    TRY(digilap_operator_apply(op, u, n, lu, n));
+    TRY(digilap_operator_apply(NULL, op, u, n, lu, n));
     double err = 0, ref = 0;
     for (size_t i = 0; i < n; i++) {
         err += (lu[i] + 2 * u[i]) * (lu[i] + 2 * u[i]);

@@ -223,6 +223,12 @@ pub fn c_abi(data: &[u8]) {
         }
         status
     };
+    // A third of the inputs (chosen by length, so that the corpus keeps its meaning) run in a
+    // context of their own, the others without one (NULL).
+    let mut ctx: *mut digilap_context = null_mut();
+    if data.len() % 3 == 1 {
+        check(digilap_context_new(null(), &mut ctx));
+    }
     // A volume: from a mask (small dims) or from a shape spec taken from the input.
     let mut shape: *mut digilap_shape = null_mut();
     let mut volume: *mut digilap_volume = null_mut();
@@ -259,12 +265,12 @@ pub fn c_abi(data: &[u8]) {
             });
             // Invalid steps (NaN, ≤ 0) must be refused whatever the shape.
             if small || h.is_nan() || h <= 0.0 {
-                check(digilap_volume_from_shape(shape, h, &mut volume));
+                check(digilap_volume_from_shape(ctx, shape, h, &mut volume));
             }
         }
     }
     let mut surface: *mut digilap_surface = null_mut();
-    check(digilap_surface_extract(volume, b.int(), &mut surface));
+    check(digilap_surface_extract(ctx, volume, b.int(), &mut surface));
     let mut n = 0usize;
     check(digilap_surface_size(
         surface,
@@ -290,7 +296,7 @@ pub fn c_abi(data: &[u8]) {
             3 => {
                 digilap_mesh_free(mesh);
                 mesh = null_mut();
-                check(digilap_mesh_from_surface(surface, &mut mesh));
+                check(digilap_mesh_from_surface(ctx, surface, &mut mesh));
                 let (mut v, mut t) = (0, 0);
                 check(digilap_mesh_size(mesh, &mut v, &mut t));
                 with_buffer::<u32, _>(b.len(3 * t), true, |p, l| {
@@ -307,6 +313,7 @@ pub fn c_abi(data: &[u8]) {
                 let radius = if radius > 8.0 { 8.0 } else { radius };
                 let s = if b.u8() % 2 == 0 { shape } else { null_mut() };
                 check(digilap_normals_estimate(
+                    ctx,
                     surface,
                     estimator,
                     radius,
@@ -325,7 +332,7 @@ pub fn c_abi(data: &[u8]) {
             6 => {
                 digilap_measures_free(measures);
                 measures = null_mut();
-                check(digilap_measures_new(surface, normals, &mut measures));
+                check(digilap_measures_new(ctx, surface, normals, &mut measures));
                 with_buffer::<f64, _>(b.len(n), true, |p, l| {
                     check(digilap_measures_copy(measures, p, l));
                 });
@@ -375,7 +382,7 @@ pub fn c_abi(data: &[u8]) {
                 let s = if b.u8() % 2 == 0 { shape } else { null_mut() };
                 let m = if b.u8() % 2 == 0 { mesh } else { null_mut() };
                 check(digilap_operator_new(
-                    surface, m, measures, s, &params, &mut op,
+                    ctx, surface, m, measures, s, &params, &mut op,
                 ));
             }
             8 => {
@@ -391,13 +398,14 @@ pub fn c_abi(data: &[u8]) {
                 ));
                 let u: Vec<f64> = (0..b.len(size)).map(|_| b.f64()).collect();
                 with_buffer::<f64, _>(b.len(size), true, |p, l| {
-                    check(digilap_operator_apply(op, u.as_ptr(), u.len(), p, l));
+                    check(digilap_operator_apply(ctx, op, u.as_ptr(), u.len(), p, l));
                 });
             }
             9 => {
                 let mut nnz = 0;
                 let drop = b.f64();
                 check(digilap_operator_csr(
+                    ctx,
                     op,
                     drop,
                     &mut nnz,
@@ -415,6 +423,7 @@ pub fn c_abi(data: &[u8]) {
                     let mut cols = vec![0u32; capacity];
                     let mut vals = vec![0f64; capacity];
                     check(digilap_operator_csr(
+                        ctx,
                         op,
                         drop,
                         &mut nnz,
@@ -434,6 +443,7 @@ pub fn c_abi(data: &[u8]) {
                 let mut done = 0;
                 with_buffer::<f64, _>(b.len(size), true, |p, l| {
                     check(digilap_diffusion_step(
+                        ctx,
                         op,
                         g0.as_ptr(),
                         g0.len(),
@@ -458,6 +468,7 @@ pub fn c_abi(data: &[u8]) {
                         sources.as_ptr()
                     };
                     check(digilap_geodesic_distance(
+                        ctx,
                         op,
                         normals,
                         src,
@@ -473,6 +484,7 @@ pub fn c_abi(data: &[u8]) {
                 pairs = null_mut();
                 let k = usize::from(b.u8() % 6);
                 check(digilap_eigenpairs_compute(
+                    ctx,
                     op,
                     k,
                     b.int(),
@@ -518,4 +530,5 @@ pub fn c_abi(data: &[u8]) {
     digilap_surface_free(surface);
     digilap_volume_free(volume);
     digilap_shape_free(shape);
+    digilap_context_free(ctx);
 }

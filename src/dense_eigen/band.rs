@@ -62,6 +62,9 @@ pub fn reduce_to_band(a: &mut [f64], n: usize, b: usize, taus: &mut [f64], par: 
         .map_err(|_| Error::TooLarge(format!("QR workspace for n = {n}")))?;
     let mut c0 = 0;
     while c0 + b < n {
+        crate::context::check()?;
+        // The trailing matrix shrinks: panel c0 leaves (1 − c0/n)³ of the work.
+        crate::context::report(1.0 - (1.0 - c0 as f64 / n as f64).powi(3));
         let r0 = c0 + b;
         let m = n - r0;
         let kb = b.min(m);
@@ -213,6 +216,10 @@ pub fn band_to_tridiagonal(
     let mut v = vec![0.0; b];
     let mut vnext = vec![0.0; b];
     for i in 0..n.saturating_sub(2) {
+        if i % 64 == 0 {
+            crate::context::check()?;
+            crate::context::report(i as f64 / n as f64);
+        }
         let mut s = i + 1;
         let mut e = (i + b).min(n - 1);
         let seg = sweep_offset(n, i);
@@ -607,6 +614,10 @@ fn apply_bulge_reflectors_with(
     let slots = slots_per_sweep(n, b);
     let shared = SharedRows(z.as_mut_ptr());
     let chunk_job = |c0: usize| {
+        // Cancelled: the remaining chunks are skipped (the caller then returns the error).
+        if crate::context::cancelled() {
+            return;
+        }
         let width = CHUNK_COLUMNS.min(ncols - c0);
         let blocks_per_group = b.div_ceil(BLOCK);
         let mut blocks: Vec<WyBlock> = (0..blocks_per_group).map(|_| WyBlock::new(b)).collect();

@@ -1,10 +1,9 @@
 //! Diffusion and geodesic distance over an operator.
 
+use super::context::{digilap_context, guard_in, run};
 use super::normals::digilap_normals;
 use super::operator::digilap_operator;
-use super::{
-    digilap_status, finite, guard, handle, input_slice, output_slice, write_out, FfiError,
-};
+use super::{digilap_status, finite, handle, input_slice, output_slice, write_out, FfiError};
 use crate::diffusion::implicit_step;
 use crate::geodesic::{heat_method, GeodesicOptions};
 use crate::operators::LaplaceOperator;
@@ -15,6 +14,7 @@ use crate::operators::LaplaceOperator;
 /// `DIGILAP_NOT_CONVERGED`. On failure `g` and `*iterations` are untouched.
 #[no_mangle]
 pub extern "C" fn digilap_diffusion_step(
+    ctx: *mut digilap_context,
     op: *const digilap_operator,
     g0: *const f64,
     g0_len: usize,
@@ -25,7 +25,7 @@ pub extern "C" fn digilap_diffusion_step(
     g_len: usize,
     iterations: *mut usize,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
         let n = o.len();
         if g0_len != n {
@@ -39,7 +39,9 @@ pub extern "C" fn digilap_diffusion_step(
             return Err(FfiError::invalid("g0 must be finite"));
         }
         let out = output_slice(g, g_len, n, "g")?;
-        let (result, report) = implicit_step(o.as_ref(), g0, tau, tolerance, max_iterations)?;
+        let (result, report) = run(ctx, "diffusion", || {
+            implicit_step(o.as_ref(), g0, tau, tolerance, max_iterations)
+        })?;
         out.copy_from_slice(&result);
         if !iterations.is_null() {
             write_out(iterations, report.iterations, "iterations")?;
@@ -57,6 +59,7 @@ pub extern "C" fn digilap_diffusion_step(
 /// On failure `distance` is untouched.
 #[no_mangle]
 pub extern "C" fn digilap_geodesic_distance(
+    ctx: *mut digilap_context,
     op: *const digilap_operator,
     normals: *const digilap_normals,
     sources: *const u32,
@@ -65,7 +68,7 @@ pub extern "C" fn digilap_geodesic_distance(
     distance: *mut f64,
     len: usize,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let o = handle(op, "op")?;
         let kernel = o.inner.heat_kernel().ok_or_else(|| {
             FfiError::invalid(
@@ -82,7 +85,9 @@ pub extern "C" fn digilap_geodesic_distance(
             tau: (finite(tau, "tau")? > 0.0).then_some(tau),
             ..GeodesicOptions::default()
         };
-        let result = heat_method(kernel, normals.as_slice(), &sources, &options)?;
+        let result = run(ctx, "geodesic", || {
+            heat_method(kernel, normals.as_slice(), &sources, &options)
+        })?;
         out.copy_from_slice(&result.distance);
         Ok(())
     })

@@ -1,5 +1,6 @@
 //! Images and selections: `digilap_image`, `digilap_selection`, `digilap_volume_from_image`.
 
+use super::context::{digilap_context, guard_in, run};
 use super::enums::{digilap_dtype, digilap_selection_kind};
 use super::normals::digilap_normals;
 use super::surface::digilap_surface;
@@ -122,21 +123,24 @@ pub extern "C" fn digilap_selection_default(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_image_read(
+    ctx: *mut digilap_context,
     path: *const c_char,
     apply_scaling: c_int,
     out: *mut *mut digilap_image,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let path = std::path::Path::new(input_str(path, "path")?);
-        let inner = match crate::image::ImageFormat::of(path) {
-            Some(crate::image::ImageFormat::Nifti) => crate::image::read_nifti(
-                path,
-                NiftiOptions {
-                    apply_scaling: apply_scaling != 0,
-                },
-            )?,
-            _ => Image::read(path)?.1,
-        };
+        let inner = run(ctx, "reading", || {
+            match crate::image::ImageFormat::of(path) {
+                Some(crate::image::ImageFormat::Nifti) => crate::image::read_nifti(
+                    path,
+                    NiftiOptions {
+                        apply_scaling: apply_scaling != 0,
+                    },
+                ),
+                _ => Ok(Image::read(path)?.1),
+            }
+        })?;
         emit(out, digilap_image { inner }, "out")
     })
 }
@@ -250,15 +254,16 @@ pub extern "C" fn digilap_image_range(
 /// image may be freed first.
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_image(
+    ctx: *mut digilap_context,
     image: *const digilap_image,
     selection: *const digilap_selection,
     out: *mut *mut digilap_volume,
     selected: *mut usize,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let i = &handle(image, "image")?.inner;
         let rule = selection_of(selection)?;
-        let (inner, report) = i.to_volume(&rule)?;
+        let (inner, report) = run(ctx, "selection", || i.to_volume(&rule))?;
         if out.is_null() {
             return Err(FfiError::null_pointer("out"));
         }
@@ -279,16 +284,19 @@ pub extern "C" fn digilap_volume_from_image(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_surface_at_crossings(
+    ctx: *mut digilap_context,
     surface: *const digilap_surface,
     image: *const digilap_image,
     selection: *const digilap_selection,
     out: *mut *mut digilap_surface,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let s = &handle(surface, "surface")?.inner;
         let i = &handle(image, "image")?.inner;
         let rule = selection_of(selection)?;
-        let inner = crate::subvoxel::place(s.clone(), i, &rule, PositionMode::Interpolated)?;
+        let inner = run(ctx, "crossings", || {
+            crate::subvoxel::place(s.clone(), i, &rule, PositionMode::Interpolated)
+        })?;
         emit(out, digilap_surface { inner }, "out")
     })
 }
@@ -300,14 +308,15 @@ pub extern "C" fn digilap_surface_at_crossings(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_normals_from_image_gradient(
+    ctx: *mut digilap_context,
     surface: *const digilap_surface,
     image: *const digilap_image,
     out: *mut *mut digilap_normals,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let s = &handle(surface, "surface")?.inner;
         let i = &handle(image, "image")?.inner;
-        let inner = crate::subvoxel::gradient_normals(s, i)?;
+        let inner = run(ctx, "normals", || crate::subvoxel::gradient_normals(s, i))?;
         emit(out, digilap_normals { inner }, "out")
     })
 }

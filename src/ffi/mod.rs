@@ -25,6 +25,7 @@
 
 #![allow(non_camel_case_types)]
 
+mod context;
 mod enums;
 mod geodesic;
 mod image;
@@ -34,6 +35,7 @@ mod spectral;
 mod surface;
 mod volume;
 
+pub use context::*;
 pub use enums::*;
 pub use geodesic::*;
 pub use image::*;
@@ -75,6 +77,9 @@ pub enum digilap_status {
     /// An iterative solver (conjugate gradient, Krylov eigensolver) did not converge within its
     /// iteration budget.
     DIGILAP_NOT_CONVERGED = 10,
+    /// The context's progress callback asked to stop: the call returned early, leaving its
+    /// outputs untouched (see each function for caller buffers).
+    DIGILAP_CANCELLED = 11,
     /// An internal error (a caught panic): a bug, please report it.
     DIGILAP_PANIC = 99,
 }
@@ -96,6 +101,7 @@ impl From<Error> for FfiError {
             Error::OutOfMemory(_) => digilap_status::DIGILAP_OUT_OF_MEMORY,
             Error::Io { .. } => digilap_status::DIGILAP_IO_ERROR,
             Error::NotConverged(_) => digilap_status::DIGILAP_NOT_CONVERGED,
+            Error::Cancelled => digilap_status::DIGILAP_CANCELLED,
         };
         FfiError {
             status,
@@ -598,6 +604,14 @@ mod tests {
                 + 2 * size_of::<f64>()
                 + size_of::<*const i64>()
                 + 4 * size_of::<c_int>()
+        );
+        assert_eq!(
+            size_of::<digilap_context_options>(),
+            3 * size_of::<usize>() + size_of::<u64>() + size_of::<*mut std::ffi::c_void>()
+        );
+        assert_eq!(
+            digilap_context_options::defaults().struct_size,
+            size_of::<digilap_context_options>()
         );
         assert_eq!(
             digilap_operator_params::defaults().struct_size,

@@ -1,5 +1,6 @@
 //! Normals and measures: `digilap_normals`, `digilap_measures`.
 
+use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_estimator;
 use super::surface::digilap_surface;
 use super::volume::digilap_shape;
@@ -26,26 +27,28 @@ pub struct digilap_measures {
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_normals_estimate(
+    ctx: *mut digilap_context,
     surface: *const digilap_surface,
     estimator: c_int,
     radius: f64,
     shape: *const digilap_shape,
     out: *mut *mut digilap_normals,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let s = &handle(surface, "surface")?.inner;
         use digilap_estimator as E;
         let inner = match E::try_from(estimator)? {
             E::DIGILAP_NORMALS_TRIVIAL => NormalField::trivial(s),
             E::DIGILAP_NORMALS_EXACT => {
-                NormalField::exact(s, handle(shape, "shape")?.inner.as_ref())
+                let shape = handle(shape, "shape")?.inner.as_ref();
+                run(ctx, "normals", || Ok(NormalField::exact(s, shape)))?
             }
             E::DIGILAP_NORMALS_II => {
                 let mut ii = IntegralInvariant::dgtal(s.h())?;
                 if finite(radius, "radius")? > 0.0 {
                     ii.radius = radius;
                 }
-                NormalField::integral_invariant(s, &ii)?
+                run(ctx, "normals", || NormalField::integral_invariant(s, &ii))?
             }
         };
         emit(out, digilap_normals { inner }, "out")
@@ -107,13 +110,15 @@ pub extern "C" fn digilap_normals_copy(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_measures_new(
+    ctx: *mut digilap_context,
     surface: *const digilap_surface,
     normals: *const digilap_normals,
     out: *mut *mut digilap_measures,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let s = &handle(surface, "surface")?.inner;
-        let inner = SurfelMeasures::new(s, &handle(normals, "normals")?.inner)?;
+        let normals = &handle(normals, "normals")?.inner;
+        let inner = run(ctx, "measures", || SurfelMeasures::new(s, normals))?;
         emit(out, digilap_measures { inner }, "out")
     })
 }

@@ -1,5 +1,6 @@
 //! Operators: `digilap_operator_params`, `digilap_operator` (build, apply, CSR).
 
+use super::context::{digilap_context, guard_in, run};
 use super::enums::{
     digilap_evaluation, digilap_operator_kind, digilap_time, kernel_evaluation, kernel_time,
     operator_name,
@@ -110,6 +111,7 @@ pub extern "C" fn digilap_operator_kind_info(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_operator_new(
+    ctx: *mut digilap_context,
     surface: *const digilap_surface,
     mesh: *const digilap_mesh,
     measures: *const digilap_measures,
@@ -117,7 +119,7 @@ pub extern "C" fn digilap_operator_new(
     params: *const digilap_operator_params,
     out: *mut *mut digilap_operator,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let s = &handle(surface, "surface")?.inner;
         let p = read_options(params)?;
         let tolerance = finite(p.tolerance, "tolerance")?;
@@ -142,7 +144,7 @@ pub extern "C" fn digilap_operator_new(
             measures,
             shape,
         };
-        let inner = build_operator(kind, &inputs, &options)?;
+        let inner = run(ctx, "operator", || build_operator(kind, &inputs, &options))?;
         emit(out, digilap_operator { inner }, "out")
     })
 }
@@ -202,13 +204,14 @@ pub extern "C" fn digilap_operator_weights(
 /// first, rejected approximation); `u` is never modified.
 #[no_mangle]
 pub extern "C" fn digilap_operator_apply(
+    ctx: *mut digilap_context,
     op: *const digilap_operator,
     u: *const f64,
     u_len: usize,
     out: *mut f64,
     out_len: usize,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
         let n = o.len();
         if u_len != n {
@@ -219,8 +222,7 @@ pub extern "C" fn digilap_operator_apply(
         }
         let u = input_slice(u, u_len, "u")?;
         let out = output_slice(out, out_len, n, "out")?;
-        o.apply(u, out)?;
-        Ok(())
+        run(ctx, "apply", || o.apply(u, out))
     })
 }
 
@@ -231,6 +233,7 @@ pub extern "C" fn digilap_operator_apply(
 /// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_operator_csr(
+    ctx: *mut digilap_context,
     op: *const digilap_operator,
     drop_tolerance: f64,
     nnz: *mut usize,
@@ -240,9 +243,10 @@ pub extern "C" fn digilap_operator_csr(
     vals: *mut f64,
     capacity: usize,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
-        let csr = o.to_csr(finite(drop_tolerance, "drop_tolerance")?)?;
+        let drop_tolerance = finite(drop_tolerance, "drop_tolerance")?;
+        let csr = run(ctx, "matrix", || o.to_csr(drop_tolerance))?;
         write_out(nnz, csr.nnz(), "nnz")?;
         if row_ptr.is_null()
             && cols.is_null()

@@ -1,5 +1,6 @@
 //! Eigenpairs: `digilap_eigenpairs`.
 
+use super::context::{digilap_context, guard_in, run};
 use super::operator::digilap_operator;
 use super::{
     digilap_status, emit, finite, guard, handle, output_slice, release, write_out, FfiError,
@@ -18,22 +19,27 @@ pub struct digilap_eigenpairs {
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_compute(
+    ctx: *mut digilap_context,
     op: *const digilap_operator,
     k: usize,
     dense: c_int,
     tolerance: f64,
     out: *mut *mut digilap_eigenpairs,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
         let inner = if dense != 0 {
-            dense_eigenpairs(o.as_ref(), Some(k), 0.0, k.min(512))?
+            run(ctx, "eigenpairs", || {
+                dense_eigenpairs(o.as_ref(), Some(k), 0.0, k.min(512))
+            })?
         } else {
             let options = EigenOptions {
                 tolerance: finite(tolerance, "tolerance")?,
                 ..EigenOptions::default()
             };
-            smallest_eigenpairs(o.as_ref(), k, &options)?
+            run(ctx, "eigenpairs", || {
+                smallest_eigenpairs(o.as_ref(), k, &options)
+            })?
         };
         emit(out, digilap_eigenpairs { inner }, "out")
     })

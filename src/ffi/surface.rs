@@ -1,5 +1,6 @@
 //! Digital surfaces and their dual meshes: `digilap_surface`, `digilap_mesh`.
 
+use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_adjacency;
 use super::volume::digilap_volume;
 use super::{
@@ -23,14 +24,17 @@ pub struct digilap_mesh {
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_surface_extract(
+    ctx: *mut digilap_context,
     volume: *const digilap_volume,
     adjacency: c_int,
     out: *mut *mut digilap_surface,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let v = &handle(volume, "volume")?.inner;
         let adjacency = digilap_adjacency::try_from(adjacency)?.into();
-        let inner = DigitalSurface::extract(v.clone(), adjacency)?;
+        let inner = run(ctx, "surface", || {
+            DigitalSurface::extract(v.clone(), adjacency)
+        })?;
         emit(out, digilap_surface { inner }, "out")
     })
 }
@@ -143,11 +147,13 @@ pub extern "C" fn digilap_surface_adjacency(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_mesh_from_surface(
+    ctx: *mut digilap_context,
     surface: *const digilap_surface,
     out: *mut *mut digilap_mesh,
 ) -> digilap_status {
-    guard(|| {
-        let inner = DualMesh::from_surface(&handle(surface, "surface")?.inner)?;
+    guard_in(ctx, || {
+        let s = &handle(surface, "surface")?.inner;
+        let inner = run(ctx, "dual mesh", || DualMesh::from_surface(s))?;
         emit(out, digilap_mesh { inner }, "out")
     })
 }

@@ -1,5 +1,6 @@
 //! Shapes and volumes: `digilap_shape`, `digilap_volume`.
 
+use super::context::{digilap_context, guard_in, run};
 use super::voxel_dims;
 use super::{
     digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice, read_grid,
@@ -50,13 +51,17 @@ pub extern "C" fn digilap_shape_free(shape: *mut digilap_shape) {
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_shape(
+    ctx: *mut digilap_context,
     shape: *const digilap_shape,
     h: f64,
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
-    guard(|| {
+    guard_in(ctx, || {
         let shape = handle(shape, "shape")?;
-        let inner = digitize(shape.inner.as_ref(), finite(h, "h")?, None)?;
+        let h = finite(h, "h")?;
+        let inner = run(ctx, "digitization", || {
+            digitize(shape.inner.as_ref(), h, None)
+        })?;
         emit(out, digilap_volume { inner }, "out")
     })
 }
@@ -196,11 +201,13 @@ pub extern "C" fn digilap_volume_grid(
 /// be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_volume_read_vol(
+    ctx: *mut digilap_context,
     path: *const c_char,
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
-    guard(|| {
-        let inner = Volume::read_vol(input_str(path, "path")?)?;
+    guard_in(ctx, || {
+        let path = input_str(path, "path")?;
+        let inner = run(ctx, "reading", || Volume::read_vol(path))?;
         emit(out, digilap_volume { inner }, "out")
     })
 }

@@ -34,7 +34,7 @@ impl Image {
     /// origin from `Center-X/Y/Z`.
     pub fn read_longvol(path: impl AsRef<Path>) -> Result<Image> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+        let bytes = crate::context::read_file(path)?;
         Image::parse_longvol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
     }
 
@@ -142,7 +142,7 @@ impl Image {
     /// maxval, unit spacing, origin 0.
     pub fn read_pgm3d(path: impl AsRef<Path>) -> Result<Image> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+        let bytes = crate::context::read_file(path)?;
         Image::parse_pgm3d(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
     }
 

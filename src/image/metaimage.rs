@@ -12,7 +12,7 @@ use std::path::Path;
 /// Reads `.mha` or `.mhd` (the detached data file relative to the header's folder).
 pub fn read_metaimage(path: impl AsRef<Path>) -> Result<Image> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+    let bytes = crate::context::read_file(path)?;
     let folder = path.parent().unwrap_or(Path::new("."));
     parse(&bytes, Some(folder)).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
 }
@@ -133,7 +133,7 @@ fn parse(bytes: &[u8], folder: Option<&Path>) -> Result<Image> {
             )));
         }
         let p = folder.join(file);
-        let payload = std::fs::read(&p).map_err(|e| Error::io(p.display(), e))?;
+        let payload = crate::context::read_file(&p)?;
         decode(&payload, encoding, t, count, big_endian)?
     };
     Image::new(dims, data, geometry)

@@ -638,7 +638,7 @@ impl Image {
     /// `Center-X/Y/Z` as [`Volume::read_vol`] places it.
     pub fn read_vol(path: impl AsRef<std::path::Path>) -> Result<Image> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+        let bytes = crate::context::read_file(path)?;
         Image::parse_vol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
     }
 
@@ -677,7 +677,7 @@ impl Image {
                 need.map_or("more than 2^64".to_string(), |b| b.to_string())
             )));
         }
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+        let bytes = crate::context::read_file(path)?;
         Image::new(
             dims,
             ImageData::from_bytes(t, &bytes, big_endian)?,

@@ -73,7 +73,7 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
     };
     let open = |p: &Path| -> Result<Box<dyn Read>> {
         let f = std::fs::File::open(p).map_err(|e| Error::io(p.display(), e))?;
-        let f = std::io::BufReader::new(f);
+        let f = std::io::BufReader::new(crate::context::CancellableRead(f));
         Ok(if is_gz(p) || starts_gzipped(p) {
             Box::new(MultiGzDecoder::new(f))
         } else {

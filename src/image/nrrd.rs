@@ -34,7 +34,7 @@ fn scalar_type(text: &str) -> Result<ScalarType> {
 /// Reads `.nrrd` or `.nhdr` (the detached data file relative to the header's folder).
 pub fn read_nrrd(path: impl AsRef<Path>) -> Result<Image> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+    let bytes = crate::context::read_file(path)?;
     let name = path.display().to_string();
     let folder = path.parent().unwrap_or(Path::new("."));
     parse(&bytes, Some(folder)).map_err(|e| Error::Parse(format!("{name}: {e}")))
@@ -140,7 +140,7 @@ fn parse(bytes: &[u8], folder: Option<&Path>) -> Result<Image> {
                 )));
             }
             let p = folder.join(file);
-            let payload = std::fs::read(&p).map_err(|e| Error::io(p.display(), e))?;
+            let payload = crate::context::read_file(&p)?;
             decode(&payload, encoding, t, count, big_endian)?
         }
         (Some(_), None) => return Err(Error::Parse("a detached data file needs a path".into())),

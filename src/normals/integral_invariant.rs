@@ -458,9 +458,14 @@ impl IntegralInvariant {
             .collect();
         centres.par_sort_unstable();
         centres.dedup();
+        let progress = crate::context::Counter::new(centres.len());
         let computed: Vec<Moments> = centres
             .par_iter()
             .map(|zyx| {
+                // Cancelled: the remaining balls are skipped (the error is returned below).
+                if !progress.add(1) {
+                    return Moments::default();
+                }
                 let c2 = [zyx[2], zyx[1], zyx[0]];
                 let parity = c2.map(|v| v.rem_euclid(2));
                 let o = c2.map(|v| v.div_euclid(2));
@@ -468,6 +473,7 @@ impl IntegralInvariant {
                 runs.ball(t, o)
             })
             .collect();
+        crate::context::check()?;
         let ball = |c2: [i64; 3], inner: [i64; 3]| {
             let i = centres
                 .binary_search(&[c2[2], c2[1], c2[0]])

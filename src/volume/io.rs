@@ -180,7 +180,7 @@ impl Volume {
     /// Reads a DGtal `.vol` file (grid step 1; see [`Volume::set_h`]).
     pub fn read_vol(path: impl AsRef<Path>) -> Result<Volume> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+        let bytes = crate::context::read_file(path)?;
         Volume::parse_vol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
     }
 
@@ -249,7 +249,7 @@ impl Volume {
                 path.display()
             )));
         }
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+        let bytes = crate::context::read_file(path)?;
         Volume::from_bytes(dims, origin, h, bytes)
     }
 }

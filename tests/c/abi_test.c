@@ -35,6 +35,25 @@ static int failing_fn(void *user, const double *p, double *value) {
     return 7;
 }
 
+/* Progress callbacks: record what the library reports; cancel at the k-th report (0: never). */
+typedef struct {
+    int calls;
+    int cancel_at;
+    double first, last;
+    int monotone;
+    char stage[64];
+} progress_log;
+
+static int record_progress(void *user, double fraction, const char *stage) {
+    progress_log *log = (progress_log *)user;
+    if (log->calls == 0) log->first = fraction;
+    if (fraction < log->last) log->monotone = 0;
+    log->last = fraction;
+    snprintf(log->stage, sizeof log->stage, "%s", stage);
+    log->calls++;
+    return log->cancel_at != 0 && log->calls >= log->cancel_at;
+}
+
 int main(void) {
     const double nan = NAN;
     CHECK(strcmp(digilap_version(), DIGILAP_VERSION_STRING) == 0);
@@ -48,9 +67,9 @@ int main(void) {
     EXPECT(digilap_shape_from_spec("blob:x=1", &shape), DIGILAP_PARSE_ERROR);
     EXPECT(digilap_shape_from_spec("sphere:radius=-1", &shape), DIGILAP_INVALID_ARGUMENT);
     digilap_volume *volume = NULL;
-    EXPECT(digilap_volume_from_shape(NULL, 0.1, &volume), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_volume_read_vol(NULL, &volume), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_volume_read_vol("/nonexistent.vol", &volume), DIGILAP_IO_ERROR);
+    EXPECT(digilap_volume_from_shape(NULL, NULL, 0.1, &volume), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_read_vol(NULL, NULL, &volume), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_read_vol(NULL, "/nonexistent.vol", &volume), DIGILAP_IO_ERROR);
     double lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
     EXPECT(digilap_volume_from_function(NULL, NULL, lo, hi, 0.1, &volume), DIGILAP_NULL_POINTER);
     EXPECT(digilap_volume_from_function(sphere_fn, NULL, NULL, hi, 0.1, &volume),
@@ -69,24 +88,24 @@ int main(void) {
     size_t dims[3], inside = 0, n = 0;
     EXPECT(digilap_volume_info(NULL, dims, &inside), DIGILAP_NULL_POINTER);
     digilap_surface *surface = NULL;
-    EXPECT(digilap_surface_extract(NULL, DIGILAP_ADJACENCY_INTERIOR, &surface),
+    EXPECT(digilap_surface_extract(NULL, NULL, DIGILAP_ADJACENCY_INTERIOR, &surface),
            DIGILAP_NULL_POINTER);
     EXPECT(digilap_surface_size(NULL, &n), DIGILAP_NULL_POINTER);
     EXPECT(digilap_surface_centroids(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_surface_trivial_normals(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_surface_adjacency(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     digilap_mesh *mesh = NULL;
-    EXPECT(digilap_mesh_from_surface(NULL, &mesh), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_mesh_from_surface(NULL, NULL, &mesh), DIGILAP_NULL_POINTER);
     EXPECT(digilap_mesh_size(NULL, &n, &n), DIGILAP_NULL_POINTER);
     EXPECT(digilap_mesh_vertices(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_mesh_triangles(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     digilap_normals *normals = NULL;
-    EXPECT(digilap_normals_estimate(NULL, DIGILAP_NORMALS_TRIVIAL, 0, NULL, &normals),
+    EXPECT(digilap_normals_estimate(NULL, NULL, DIGILAP_NORMALS_TRIVIAL, 0, NULL, &normals),
            DIGILAP_NULL_POINTER);
     EXPECT(digilap_normals_from_array(NULL, NULL, 0, &normals), DIGILAP_NULL_POINTER);
     EXPECT(digilap_normals_copy(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     digilap_measures *measures = NULL;
-    EXPECT(digilap_measures_new(NULL, NULL, &measures), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_measures_new(NULL, NULL, NULL, &measures), DIGILAP_NULL_POINTER);
     EXPECT(digilap_measures_copy(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     digilap_operator_params params;
     EXPECT(digilap_operator_params_default(NULL, sizeof params), DIGILAP_NULL_POINTER);
@@ -106,17 +125,17 @@ int main(void) {
         CHECK(strcmp(big, digilap_last_error()) == 0 && strstr(big, "struct_size") != NULL);
     }
     digilap_operator *op = NULL;
-    EXPECT(digilap_operator_new(NULL, NULL, NULL, NULL, &params, &op), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_new(NULL, NULL, NULL, NULL, NULL, &params, &op), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_size(NULL, &n), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_weights(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_time(NULL, NULL), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_operator_apply(NULL, NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_operator_csr(NULL, 0, &n, NULL, 0, NULL, NULL, 0), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_diffusion_step(NULL, NULL, 0, 0.1, 1e-10, 10, NULL, 0, NULL),
+    EXPECT(digilap_operator_apply(NULL, NULL, NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_operator_csr(NULL, NULL, 0, &n, NULL, 0, NULL, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_diffusion_step(NULL, NULL, NULL, 0, 0.1, 1e-10, 10, NULL, 0, NULL),
            DIGILAP_NULL_POINTER);
-    EXPECT(digilap_geodesic_distance(NULL, NULL, NULL, 0, 0, NULL, 0), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_geodesic_distance(NULL, NULL, NULL, NULL, 0, 0, NULL, 0), DIGILAP_NULL_POINTER);
     digilap_eigenpairs *pairs = NULL;
-    EXPECT(digilap_eigenpairs_compute(NULL, 3, 0, 1e-10, &pairs), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_eigenpairs_compute(NULL, NULL, 3, 0, 1e-10, &pairs), DIGILAP_NULL_POINTER);
     EXPECT(digilap_eigenpairs_info(NULL, &n, &n, NULL), DIGILAP_NULL_POINTER);
     EXPECT(digilap_eigenpairs_values(NULL, NULL, 0), DIGILAP_NULL_POINTER);
     EXPECT(digilap_eigenpairs_vector(NULL, 0, NULL, 0), DIGILAP_NULL_POINTER);
@@ -133,8 +152,8 @@ int main(void) {
 
     /* ---- the pipeline on the unit sphere ---- */
     EXPECT(digilap_shape_from_spec("sphere", &shape), DIGILAP_OK);
-    EXPECT(digilap_volume_from_shape(shape, nan, &volume), DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_volume_from_shape(shape, 0.2, &volume), DIGILAP_OK);
+    EXPECT(digilap_volume_from_shape(NULL, shape, nan, &volume), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_volume_from_shape(NULL, shape, 0.2, &volume), DIGILAP_OK);
     EXPECT(digilap_volume_info(volume, dims, &inside), DIGILAP_OK);
     /* The callback digitization gives the same voxels. */
     digilap_volume *by_callback = NULL;
@@ -147,8 +166,8 @@ int main(void) {
     digilap_volume_free(by_callback);
 
     /* Enumerations are ints: unknown values are rejected, not undefined behaviour. */
-    EXPECT(digilap_surface_extract(volume, 42, &surface), DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_surface_extract(volume, DIGILAP_ADJACENCY_INTERIOR, &surface), DIGILAP_OK);
+    EXPECT(digilap_surface_extract(NULL, volume, 42, &surface), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_surface_extract(NULL, volume, DIGILAP_ADJACENCY_INTERIOR, &surface), DIGILAP_OK);
     EXPECT(digilap_surface_size(surface, &n), DIGILAP_OK);
     CHECK(n == 438); /* the README's count at h = 0.2 */
     double *xyz = calloc(3 * n, sizeof(double));
@@ -162,7 +181,7 @@ int main(void) {
     EXPECT(digilap_surface_adjacency(surface, adjacency, 4 * n), DIGILAP_OK);
     for (size_t i = 0; i < 4 * n; i++) CHECK(adjacency[i] < n);
 
-    EXPECT(digilap_mesh_from_surface(surface, &mesh), DIGILAP_OK);
+    EXPECT(digilap_mesh_from_surface(NULL, surface, &mesh), DIGILAP_OK);
     size_t vertices = 0, triangles = 0;
     EXPECT(digilap_mesh_size(mesh, &vertices, &triangles), DIGILAP_OK);
     CHECK(vertices == n && triangles == 872);
@@ -170,14 +189,14 @@ int main(void) {
     EXPECT(digilap_mesh_triangles(mesh, tri, 3 * triangles), DIGILAP_OK);
     free(tri);
 
-    EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0, NULL, &normals),
+    EXPECT(digilap_normals_estimate(NULL, surface, DIGILAP_NORMALS_EXACT, 0, NULL, &normals),
            DIGILAP_NULL_POINTER);
-    EXPECT(digilap_normals_estimate(surface, -1, 0, NULL, &normals), DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_II, nan, NULL, &normals),
+    EXPECT(digilap_normals_estimate(NULL, surface, -1, 0, NULL, &normals), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_normals_estimate(NULL, surface, DIGILAP_NORMALS_II, nan, NULL, &normals),
            DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_normals_estimate(surface, DIGILAP_NORMALS_EXACT, 0, shape, &normals),
+    EXPECT(digilap_normals_estimate(NULL, surface, DIGILAP_NORMALS_EXACT, 0, shape, &normals),
            DIGILAP_OK);
-    EXPECT(digilap_measures_new(surface, normals, &measures), DIGILAP_OK);
+    EXPECT(digilap_measures_new(NULL, surface, normals, &measures), DIGILAP_OK);
     EXPECT(digilap_measures_copy(measures, mu, n), DIGILAP_OK);
     double area = 0;
     for (size_t i = 0; i < n; i++) area += mu[i];
@@ -185,11 +204,11 @@ int main(void) {
 
     /* Heat operator: L z ≈ −2 z on the unit sphere. */
     params.tolerance = nan;
-    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+    EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_operator_params_default(&params, sizeof params), DIGILAP_OK);
     params.kind = 17;
-    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+    EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     params.kind = DIGILAP_OP_HEAT;
     /* Options structs grow: a caller compiled against a newer header (a longer struct) is
@@ -205,41 +224,41 @@ int main(void) {
         CHECK(newer.known.struct_size == sizeof newer && newer.later_field == 0.0);
         CHECK(newer.known.tolerance == 1e-9);
         digilap_operator *grown = NULL;
-        EXPECT(digilap_operator_new(surface, mesh, measures, shape, &newer.known, &grown),
+        EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &newer.known, &grown),
                DIGILAP_OK);
         digilap_operator_free(grown);
         grown = NULL;
         newer.later_field = 1.0;
-        EXPECT(digilap_operator_new(surface, mesh, measures, shape, &newer.known, &grown),
+        EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &newer.known, &grown),
                DIGILAP_INVALID_ARGUMENT);
         CHECK(grown == NULL && strstr(digilap_last_error(), "newer header") != NULL);
         digilap_operator_params unset = params;
         unset.struct_size = 0;
-        EXPECT(digilap_operator_new(surface, mesh, measures, shape, &unset, &grown),
+        EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &unset, &grown),
                DIGILAP_INVALID_ARGUMENT);
     }
     params.time = 9;
-    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+    EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     params.time = DIGILAP_TIME_PAPER;
     params.evaluation = -3;
-    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op),
+    EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
     params.evaluation = DIGILAP_EVAL_FAST;
-    EXPECT(digilap_operator_new(surface, mesh, NULL, shape, &params, &op),
+    EXPECT(digilap_operator_new(NULL, surface, mesh, NULL, shape, &params, &op),
            DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_operator_new(surface, mesh, measures, shape, &params, &op), DIGILAP_OK);
+    EXPECT(digilap_operator_new(NULL, surface, mesh, measures, shape, &params, &op), DIGILAP_OK);
     double t = 0;
     EXPECT(digilap_operator_time(op, NULL), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_time(op, &t), DIGILAP_OK);
     CHECK(fabs(t - 0.1 * cbrt(0.2)) < 1e-15); /* the paper's t = 0.1·h^(1/3) */
     for (size_t i = 0; i < n; i++) u[i] = xyz[3 * i + 2];
-    EXPECT(digilap_operator_apply(op, u, n - 1, lu, n), DIGILAP_WRONG_LENGTH);
-    EXPECT(digilap_operator_apply(op, u, n, lu, n + 1), DIGILAP_BUFFER_TOO_SMALL);
+    EXPECT(digilap_operator_apply(NULL, op, u, n - 1, lu, n), DIGILAP_WRONG_LENGTH);
+    EXPECT(digilap_operator_apply(NULL, op, u, n, lu, n + 1), DIGILAP_BUFFER_TOO_SMALL);
     u[0] = nan;
-    EXPECT(digilap_operator_apply(op, u, n, lu, n), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_operator_apply(NULL, op, u, n, lu, n), DIGILAP_INVALID_ARGUMENT);
     u[0] = xyz[2];
-    EXPECT(digilap_operator_apply(op, u, n, lu, n), DIGILAP_OK);
+    EXPECT(digilap_operator_apply(NULL, op, u, n, lu, n), DIGILAP_OK);
     double err = 0, ref = 0;
     for (size_t i = 0; i < n; i++) {
         err += (lu[i] + 2 * u[i]) * (lu[i] + 2 * u[i]);
@@ -249,25 +268,25 @@ int main(void) {
     CHECK(sqrt(err / ref) < 0.25); /* 0.20 measured: the O(t) bias at h = 0.2 */
 
     size_t nnz = 0;
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, NULL, 0, NULL, NULL, 0), DIGILAP_OK);
+    EXPECT(digilap_operator_csr(NULL, op, 1e-12, &nnz, NULL, 0, NULL, NULL, 0), DIGILAP_OK);
     CHECK(nnz > n);
     size_t *row_ptr = calloc(n + 1, sizeof(size_t));
     uint32_t *cols = calloc(nnz, sizeof(uint32_t));
     double *vals = calloc(nnz, sizeof(double));
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, n + 1, cols, vals, nnz - 1),
+    EXPECT(digilap_operator_csr(NULL, op, 1e-12, &nnz, row_ptr, n + 1, cols, vals, nnz - 1),
            DIGILAP_BUFFER_TOO_SMALL);
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, n, cols, vals, nnz),
+    EXPECT(digilap_operator_csr(NULL, op, 1e-12, &nnz, row_ptr, n, cols, vals, nnz),
            DIGILAP_BUFFER_TOO_SMALL); /* row_ptr one short (found by fuzzing) */
-    EXPECT(digilap_operator_csr(op, 1e-12, &nnz, row_ptr, n + 1, cols, vals, nnz), DIGILAP_OK);
+    EXPECT(digilap_operator_csr(NULL, op, 1e-12, &nnz, row_ptr, n + 1, cols, vals, nnz), DIGILAP_OK);
     CHECK(row_ptr[n] == nnz);
     free(row_ptr);
     free(cols);
     free(vals);
 
     /* Eigenpairs: λ0 = 0, then the l = 1 triple. */
-    EXPECT(digilap_eigenpairs_compute(op, n + 1, 0, 1e-10, &pairs), DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_eigenpairs_compute(op, 4, 0, nan, &pairs), DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_eigenpairs_compute(op, 4, 0, 1e-10, &pairs), DIGILAP_OK);
+    EXPECT(digilap_eigenpairs_compute(NULL, op, n + 1, 0, 1e-10, &pairs), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_eigenpairs_compute(NULL, op, 4, 0, nan, &pairs), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_eigenpairs_compute(NULL, op, 4, 0, 1e-10, &pairs), DIGILAP_OK);
     size_t k = 0, dim = 0;
     double residual = 1;
     EXPECT(digilap_eigenpairs_info(pairs, &k, &dim, &residual), DIGILAP_OK);
@@ -283,14 +302,14 @@ int main(void) {
     memset(u, 0, n * sizeof(double));
     u[0] = 1.0 / mu[0];
     size_t iterations = 0;
-    EXPECT(digilap_diffusion_step(op, u, n, nan, 1e-10, 500, lu, n, &iterations),
+    EXPECT(digilap_diffusion_step(NULL, op, u, n, nan, 1e-10, 500, lu, n, &iterations),
            DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_diffusion_step(op, u, n - 1, 0.01, 1e-10, 500, lu, n, &iterations),
+    EXPECT(digilap_diffusion_step(NULL, op, u, n - 1, 0.01, 1e-10, 500, lu, n, &iterations),
            DIGILAP_WRONG_LENGTH);
     /* One CG iteration cannot reach 1e-14: its own status, not INVALID_ARGUMENT. */
-    EXPECT(digilap_diffusion_step(op, u, n, 0.01, 1e-14, 1, lu, n, &iterations),
+    EXPECT(digilap_diffusion_step(NULL, op, u, n, 0.01, 1e-14, 1, lu, n, &iterations),
            DIGILAP_NOT_CONVERGED);
-    EXPECT(digilap_diffusion_step(op, u, n, 0.01, 1e-10, 500, lu, n, &iterations), DIGILAP_OK);
+    EXPECT(digilap_diffusion_step(NULL, op, u, n, 0.01, 1e-10, 500, lu, n, &iterations), DIGILAP_OK);
     double mass = 0;
     for (size_t i = 0; i < n; i++) mass += mu[i] * lu[i];
     CHECK(fabs(mass - 1.0) < 1e-8 && iterations > 0);
@@ -299,11 +318,11 @@ int main(void) {
     uint32_t top = 0;
     for (uint32_t i = 0; i < n; i++)
         if (xyz[3 * i + 2] > xyz[3 * top + 2]) top = i;
-    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n - 1),
+    EXPECT(digilap_geodesic_distance(NULL, op, normals, &top, 1, 0, lu, n - 1),
            DIGILAP_BUFFER_TOO_SMALL);
     uint32_t bad = (uint32_t)n;
-    EXPECT(digilap_geodesic_distance(op, normals, &bad, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n), DIGILAP_OK);
+    EXPECT(digilap_geodesic_distance(NULL, op, normals, &bad, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_geodesic_distance(NULL, op, normals, &top, 1, 0, lu, n), DIGILAP_OK);
     double far = 0;
     for (size_t i = 0; i < n; i++) far = lu[i] > far ? lu[i] : far;
     CHECK(fabs(far - PI) < 0.5);
@@ -311,9 +330,9 @@ int main(void) {
 
     /* The heat-extrapolated operator runs the heat method on its heat operator at time t. */
     params.kind = DIGILAP_OP_HEAT_EXTRAPOLATED;
-    EXPECT(digilap_operator_new(surface, NULL, measures, NULL, &params, &op), DIGILAP_OK);
+    EXPECT(digilap_operator_new(NULL, surface, NULL, measures, NULL, &params, &op), DIGILAP_OK);
     double *extrapolated = calloc(n, sizeof(double));
-    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, extrapolated, n), DIGILAP_OK);
+    EXPECT(digilap_geodesic_distance(NULL, op, normals, &top, 1, 0, extrapolated, n), DIGILAP_OK);
     double same = 0;
     for (size_t i = 0; i < n; i++) same = fmax(same, fabs(extrapolated[i] - lu[i]));
     CHECK(same < 1e-9); /* the same heat operator as the DIGILAP_OP_HEAT run above */
@@ -340,8 +359,8 @@ int main(void) {
 
     /* COMBI has no measures; the heat method refuses it. */
     params.kind = DIGILAP_OP_COMBI;
-    EXPECT(digilap_operator_new(surface, NULL, NULL, NULL, &params, &op), DIGILAP_OK);
-    EXPECT(digilap_geodesic_distance(op, normals, &top, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_operator_new(NULL, surface, NULL, NULL, NULL, &params, &op), DIGILAP_OK);
+    EXPECT(digilap_geodesic_distance(NULL, op, normals, &top, 1, 0, lu, n), DIGILAP_INVALID_ARGUMENT);
     EXPECT(digilap_operator_weights(op, mu, n), DIGILAP_OK);
     CHECK(mu[0] == 1.0);
     EXPECT(digilap_operator_time(op, &t), DIGILAP_INVALID_ARGUMENT);
@@ -384,7 +403,7 @@ int main(void) {
     selection.hi = 20;
     size_t selected = 0, in_volume = 0, vdims[3];
     digilap_volume *from_image = NULL;
-    EXPECT(digilap_volume_from_image(image, &selection, &from_image, &selected), DIGILAP_OK);
+    EXPECT(digilap_volume_from_image(NULL, image, &selection, &from_image, &selected), DIGILAP_OK);
     EXPECT(digilap_volume_info(from_image, vdims, &in_volume), DIGILAP_OK);
     CHECK(selected == 10 && in_volume == 10 && vdims[0] == 4);
     digilap_volume_free(from_image);
@@ -392,19 +411,19 @@ int main(void) {
     selection.kind = DIGILAP_SELECT_LABELS;
     selection.labels = labels;
     selection.label_count = 2;
-    EXPECT(digilap_volume_from_image(image, &selection, &from_image, &selected), DIGILAP_OK);
+    EXPECT(digilap_volume_from_image(NULL, image, &selection, &from_image, &selected), DIGILAP_OK);
     CHECK(selected == 2);
     digilap_volume_free(from_image);
     selection.labels = NULL;
-    EXPECT(digilap_volume_from_image(image, &selection, &from_image, NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_volume_from_image(NULL, image, &selection, &from_image, NULL), DIGILAP_NULL_POINTER);
     selection.kind = DIGILAP_SELECT_THRESHOLD;
     selection.lo = nan;
-    EXPECT(digilap_volume_from_image(image, &selection, &from_image, NULL),
+    EXPECT(digilap_volume_from_image(NULL, image, &selection, &from_image, NULL),
            DIGILAP_INVALID_ARGUMENT);
     selection.kind = 9;
-    EXPECT(digilap_volume_from_image(image, &selection, &from_image, NULL),
+    EXPECT(digilap_volume_from_image(NULL, image, &selection, &from_image, NULL),
            DIGILAP_INVALID_ARGUMENT);
-    EXPECT(digilap_volume_from_image(image, NULL, &from_image, &selected), DIGILAP_OK);
+    EXPECT(digilap_volume_from_image(NULL, image, NULL, &from_image, &selected), DIGILAP_OK);
     CHECK(selected == 23); /* non-zero */
     digilap_volume_free(from_image);
     digilap_image_free(image);
@@ -419,11 +438,11 @@ int main(void) {
         above.kind = DIGILAP_SELECT_THRESHOLD;
         above.lo = 10.5; /* ]10.5, +inf[ */
         digilap_volume *upper = NULL;
-        EXPECT(digilap_volume_from_image(grey, &above, &upper, NULL), DIGILAP_OK);
+        EXPECT(digilap_volume_from_image(NULL, grey, &above, &upper, NULL), DIGILAP_OK);
         digilap_surface *plain = NULL, *placed = NULL;
-        EXPECT(digilap_surface_extract(upper, DIGILAP_ADJACENCY_INTERIOR, &plain), DIGILAP_OK);
-        EXPECT(digilap_surface_at_crossings(NULL, grey, &above, &placed), DIGILAP_NULL_POINTER);
-        EXPECT(digilap_surface_at_crossings(plain, grey, &above, &placed), DIGILAP_OK);
+        EXPECT(digilap_surface_extract(NULL, upper, DIGILAP_ADJACENCY_INTERIOR, &plain), DIGILAP_OK);
+        EXPECT(digilap_surface_at_crossings(NULL, NULL, grey, &above, &placed), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_surface_at_crossings(NULL, plain, grey, &above, &placed), DIGILAP_OK);
         size_t np = 0, nq = 0;
         EXPECT(digilap_surface_size(plain, &np), DIGILAP_OK);
         EXPECT(digilap_surface_size(placed, &nq), DIGILAP_OK);
@@ -431,8 +450,8 @@ int main(void) {
         /* Positions are the dual mesh's vertices (centroids stay the faces' centres). */
         double *cp = malloc(3 * np * sizeof(double)), *cq = malloc(3 * np * sizeof(double));
         digilap_mesh *mp = NULL, *mq = NULL;
-        EXPECT(digilap_mesh_from_surface(plain, &mp), DIGILAP_OK);
-        EXPECT(digilap_mesh_from_surface(placed, &mq), DIGILAP_OK);
+        EXPECT(digilap_mesh_from_surface(NULL, plain, &mp), DIGILAP_OK);
+        EXPECT(digilap_mesh_from_surface(NULL, placed, &mq), DIGILAP_OK);
         EXPECT(digilap_mesh_vertices(mp, cp, 3 * np), DIGILAP_OK);
         EXPECT(digilap_mesh_vertices(mq, cq, 3 * np), DIGILAP_OK);
         digilap_mesh_free(mp);
@@ -448,8 +467,8 @@ int main(void) {
         free(cp);
         free(cq);
         digilap_normals *grad = NULL;
-        EXPECT(digilap_normals_from_image_gradient(plain, NULL, &grad), DIGILAP_NULL_POINTER);
-        EXPECT(digilap_normals_from_image_gradient(plain, grey, &grad), DIGILAP_OK);
+        EXPECT(digilap_normals_from_image_gradient(NULL, plain, NULL, &grad), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_normals_from_image_gradient(NULL, plain, grey, &grad), DIGILAP_OK);
         digilap_normals_free(grad);
         digilap_surface_free(placed);
         digilap_surface_free(plain);
@@ -463,7 +482,7 @@ int main(void) {
     EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_U16, ramp, 24, idims, anisotropic, shift, turn,
                                      &image),
            DIGILAP_OK);
-    EXPECT(digilap_volume_from_image(image, NULL, &from_image, &selected), DIGILAP_OK);
+    EXPECT(digilap_volume_from_image(NULL, image, NULL, &from_image, &selected), DIGILAP_OK);
     CHECK(selected == 23);
     double grid_spacing[3], grid_origin[3], grid_direction[9];
     EXPECT(digilap_volume_grid(NULL, grid_spacing, NULL, NULL), DIGILAP_NULL_POINTER);
@@ -489,7 +508,7 @@ int main(void) {
                                             &on_grid),
            DIGILAP_OK);
     digilap_surface *cube = NULL;
-    EXPECT(digilap_surface_extract(on_grid, DIGILAP_ADJACENCY_INTERIOR, &cube), DIGILAP_OK);
+    EXPECT(digilap_surface_extract(NULL, on_grid, DIGILAP_ADJACENCY_INTERIOR, &cube), DIGILAP_OK);
     double cube_xyz[18];
     EXPECT(digilap_surface_centroids(cube, cube_xyz, 18), DIGILAP_OK);
     /* Surfel 0 is the -x face: grid-frame centroid (-0.25, 0, 0), world (1 + 0.25, -2, 0.5). */
@@ -505,9 +524,9 @@ int main(void) {
           outer_voxels[17] == 1);
     digilap_surface_free(cube);
     digilap_volume_free(on_grid);
-    EXPECT(digilap_image_read(NULL, 0, &image), DIGILAP_NULL_POINTER);
-    EXPECT(digilap_image_read("/nonexistent.nii", 0, &image), DIGILAP_IO_ERROR);
-    EXPECT(digilap_image_read("/nonexistent.xyz", 0, &image), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_image_read(NULL, NULL, 0, &image), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_image_read(NULL, "/nonexistent.nii", 0, &image), DIGILAP_IO_ERROR);
+    EXPECT(digilap_image_read(NULL, "/nonexistent.xyz", 0, &image), DIGILAP_INVALID_ARGUMENT);
 
     /* Files of the repository's data/ (DIGILAP_DATA): a .vol and a NIfTI label map. */
     const char *data = getenv("DIGILAP_DATA");
@@ -515,24 +534,99 @@ int main(void) {
         char path[4096];
         snprintf(path, sizeof path, "%s/bunny-32.vol", data);
         digilap_volume *bunny = NULL;
-        EXPECT(digilap_volume_read_vol(path, &bunny), DIGILAP_OK);
+        EXPECT(digilap_volume_read_vol(NULL, path, &bunny), DIGILAP_OK);
         digilap_surface *s = NULL;
-        EXPECT(digilap_surface_extract(bunny, DIGILAP_ADJACENCY_INTERIOR, &s), DIGILAP_OK);
+        EXPECT(digilap_surface_extract(NULL, bunny, DIGILAP_ADJACENCY_INTERIOR, &s), DIGILAP_OK);
         size_t count = 0;
         EXPECT(digilap_surface_size(s, &count), DIGILAP_OK);
         CHECK(count == 3496);
         digilap_surface_free(s);
         digilap_volume_free(bunny);
         snprintf(path, sizeof path, "%s/images/spheres-u8.nii.gz", data);
-        EXPECT(digilap_image_read(path, 0, &image), DIGILAP_OK);
+        EXPECT(digilap_image_read(NULL, path, 0, &image), DIGILAP_OK);
         const int64_t two = 2;
         selection.kind = DIGILAP_SELECT_LABELS;
         selection.labels = &two;
         selection.label_count = 1;
-        EXPECT(digilap_volume_from_image(image, &selection, &from_image, &selected), DIGILAP_OK);
+        EXPECT(digilap_volume_from_image(NULL, image, &selection, &from_image, &selected), DIGILAP_OK);
         CHECK(selected == 257);
         digilap_volume_free(from_image);
         digilap_image_free(image);
+    }
+
+    /* ---- Contexts: options, threads, progress, cancellation, budget, last error ---- */
+    {
+        digilap_context_options options;
+        EXPECT(digilap_context_options_default(NULL, sizeof options), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_context_options_default(&options, 3), DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_context_options_default(&options, sizeof options), DIGILAP_OK);
+        CHECK(options.struct_size == sizeof options && options.threads == 0);
+        CHECK(options.memory_budget == 0 && options.progress == NULL);
+        digilap_context *ctx = NULL;
+        EXPECT(digilap_context_new(&options, NULL), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_context_threads(NULL, NULL), DIGILAP_NULL_POINTER);
+        progress_log log = {0, 0, -1.0, 0.0, 1, ""};
+        options.threads = 1;
+        options.progress = record_progress;
+        options.progress_user = &log;
+        EXPECT(digilap_context_new(&options, &ctx), DIGILAP_OK);
+        size_t threads = 0;
+        EXPECT(digilap_context_threads(ctx, &threads), DIGILAP_OK);
+        CHECK(threads == 1);
+        /* A call reports 0 first and 1 last, monotonically, naming its stage. */
+        params.kind = DIGILAP_OP_HEAT;
+        digilap_operator *in_ctx = NULL;
+        EXPECT(digilap_operator_new(ctx, surface, NULL, measures, NULL, &params, &in_ctx),
+               DIGILAP_OK);
+        CHECK(log.calls >= 2 && log.first == 0.0 && log.last == 1.0 && log.monotone);
+        CHECK(strcmp(log.stage, "operator") == 0);
+        /* The same operator as without a context (one thread or all: the same sums). */
+        double *a = calloc(n, sizeof(double)), *b = calloc(n, sizeof(double));
+        EXPECT(digilap_operator_apply(ctx, in_ctx, u, n, a, n), DIGILAP_OK);
+        EXPECT(digilap_operator_apply(NULL, in_ctx, u, n, b, n), DIGILAP_OK);
+        CHECK(memcmp(a, b, n * sizeof(double)) == 0);
+        /* Cancelled at the first report: DIGILAP_CANCELLED, *out untouched, on the context. */
+        log = (progress_log){0, 1, -1.0, 0.0, 1, ""};
+        digilap_eigenpairs *cancelled = (digilap_eigenpairs *)&log;
+        EXPECT(digilap_eigenpairs_compute(ctx, in_ctx, 4, 0, 1e-8, &cancelled),
+               DIGILAP_CANCELLED);
+        CHECK(cancelled == (digilap_eigenpairs *)&log && log.calls == 1);
+        char message[512];
+        size_t needed = 0;
+        EXPECT(digilap_context_last_error(ctx, message, sizeof message, &needed), DIGILAP_OK);
+        CHECK(strstr(message, "cancelled") != NULL && needed == strlen(message) + 1);
+        EXPECT(digilap_context_last_error(ctx, message, 4, NULL), DIGILAP_BUFFER_TOO_SMALL);
+        CHECK(strlen(message) == 3);
+        EXPECT(digilap_context_last_error(NULL, message, sizeof message, NULL),
+               DIGILAP_NULL_POINTER);
+        /* The context stays usable: the next call runs to the end. */
+        log.cancel_at = 0;
+        digilap_eigenpairs *pairs_in_ctx = NULL;
+        EXPECT(digilap_eigenpairs_compute(ctx, in_ctx, 4, 0, 1e-8, &pairs_in_ctx), DIGILAP_OK);
+        CHECK(pairs_in_ctx != NULL && log.last == 1.0);
+        EXPECT(digilap_context_last_error(ctx, message, sizeof message, &needed), DIGILAP_OK);
+        CHECK(needed == 1 && message[0] == 0);
+        digilap_eigenpairs_free(pairs_in_ctx);
+        digilap_context_free(ctx);
+        /* A memory budget refuses the dense problem (2·8·n² bytes) before allocating. */
+        EXPECT(digilap_context_options_default(&options, sizeof options), DIGILAP_OK);
+        options.memory_budget = 1 << 20;
+        options.threads = 2;
+        EXPECT(digilap_context_new(&options, &ctx), DIGILAP_OK);
+        EXPECT(digilap_context_threads(ctx, &threads), DIGILAP_OK);
+        CHECK(threads == 2);
+        EXPECT(digilap_eigenpairs_compute(ctx, in_ctx, 4, 1, 0, &pairs_in_ctx),
+               DIGILAP_TOO_LARGE);
+        EXPECT(digilap_context_last_error(ctx, message, sizeof message, NULL), DIGILAP_OK);
+        CHECK(strstr(message, "budget") != NULL);
+        digilap_context_free(ctx);
+        digilap_context_free(NULL);
+        /* NULL options: the defaults. */
+        EXPECT(digilap_context_new(NULL, &ctx), DIGILAP_OK);
+        digilap_context_free(ctx);
+        free(a);
+        free(b);
+        digilap_operator_free(in_ctx);
     }
 
     free(xyz);

@@ -48,6 +48,9 @@ for example in "${examples[@]}"; do
     "${vg[@]}" "$b/example_c_$example" "$data/bunny-32.vol" >/dev/null
     "${vg[@]}" "$b/example_cpp_$example" "$data/bunny-32.vol" >/dev/null
 done
+# Cancellation frees everything: the bunny-32 eigenpairs cancelled 0.5 s in (valgrind is slow;
+# the latency check is for the plain CTest run, so the status is not checked here).
+"${vg[@]}" "$b/example_c_progress" "$data/bunny-32.vol" 0.5 >/dev/null 2>&1 || [ $? -ne 99 ]
 if [ "$validation" = ON ]; then
     "${vg[@]}" "$b/validation/validate_cotan" sphere 0.15 >/dev/null
 fi

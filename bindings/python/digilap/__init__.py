@@ -7,6 +7,7 @@ Conventions are the library's: Laplacians ``Δ = div ∇`` (``L·1 = 0``), eigen
 increasing, eigenvectors M-orthonormal (``xᵀ diag(w) x = 1``).
 """
 
+import contextvars as _contextvars
 import ctypes as _c
 import os as _os
 from pathlib import Path as _Path
@@ -15,13 +16,13 @@ import numpy as _np
 
 __all__ = [
     "DigilapError", "version", "Shape", "Image", "Volume", "Surface", "Mesh", "Normals",
-    "Measures", "Operator", "eigenpairs",
+    "Measures", "Operator", "eigenpairs", "Context",
 ]
 
 _STATUS = {
     0: "OK", 1: "INVALID_ARGUMENT", 2: "NULL_POINTER", 3: "BUFFER_TOO_SMALL", 4: "PARSE_ERROR",
     5: "IO_ERROR", 6: "TOO_LARGE", 7: "OUT_OF_MEMORY", 8: "CALLBACK_FAILED", 9: "WRONG_LENGTH",
-    10: "NOT_CONVERGED", 99: "PANIC",
+    10: "NOT_CONVERGED", 11: "CANCELLED", 99: "PANIC",
 }
 
 
@@ -73,71 +74,104 @@ def _sig(name, *args):
     return f
 
 
+# The context of the calls in a ``with Context(...):`` block (None: the library's defaults).
+_CURRENT = _contextvars.ContextVar("digilap_context", default=None)
+
+
+def _sig_ctx(name, *args):
+    """A function whose C signature starts with a ``digilap_context *``: the current context
+    is passed first, and an exception its progress callback raised is re-raised here."""
+    f = _sig(name, _P, *args)
+
+    def call(*a):
+        ctx = _CURRENT.get()
+        status = f(ctx.handle if ctx is not None else None, *a)
+        if ctx is not None and ctx._raised is not None:
+            raised, ctx._raised = ctx._raised, None
+            raise raised
+        return status
+
+    return call
+
+
+_PROGRESS = _c.CFUNCTYPE(_c.c_int, _c.c_void_p, _c.c_double, _c.c_char_p)
+
+
+class _ContextOptions(_c.Structure):
+    _fields_ = [("struct_size", _c.c_size_t), ("threads", _c.c_size_t),
+                ("memory_budget", _c.c_uint64), ("progress", _PROGRESS),
+                ("progress_user", _c.c_void_p)]
+
+
 _lib.digilap_last_error.restype = _c.c_char_p
 _lib.digilap_version.restype = _c.c_char_p
 _F = {
     "shape_from_spec": _sig("digilap_shape_from_spec", _c.c_char_p, _c.POINTER(_P)),
-    "volume_from_shape": _sig("digilap_volume_from_shape", _P, _c.c_double, _c.POINTER(_P)),
+    "volume_from_shape": _sig_ctx("digilap_volume_from_shape", _P, _c.c_double, _c.POINTER(_P)),
     "volume_from_mask": _sig("digilap_volume_from_mask", _c.POINTER(_c.c_uint8), _c.c_size_t,
                              _c.c_size_t, _c.c_size_t, _c.c_size_t, _c.c_double, _c.POINTER(_P)),
     "volume_from_mask_on_grid": _sig("digilap_volume_from_mask_on_grid",
                                      _c.POINTER(_c.c_uint8), _c.c_size_t, _SZ, _D, _D, _D,
                                      _c.POINTER(_P)),
     "volume_grid": _sig("digilap_volume_grid", _P, _D, _D, _D),
-    "volume_read_vol": _sig("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
+    "volume_read_vol": _sig_ctx("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
     "volume_info": _sig("digilap_volume_info", _P, _SZ, _SZ),
-    "image_read": _sig("digilap_image_read", _c.c_char_p, _c.c_int, _c.POINTER(_P)),
+    "image_read": _sig_ctx("digilap_image_read", _c.c_char_p, _c.c_int, _c.POINTER(_P)),
     "image_from_buffer": _sig("digilap_image_from_buffer", _c.c_int, _c.c_void_p, _c.c_size_t,
                               _SZ, _D, _D, _D, _c.POINTER(_P)),
     "image_info": _sig("digilap_image_info", _P, _SZ, _c.POINTER(_c.c_int), _D, _D, _D),
     "image_range": _sig("digilap_image_range", _P, _D, _D, _SZ),
     "selection_default": _sig("digilap_selection_default", _c.POINTER(_Selection),
                               _c.c_size_t),
-    "volume_from_image": _sig("digilap_volume_from_image", _P, _c.POINTER(_Selection),
+    "volume_from_image": _sig_ctx("digilap_volume_from_image", _P, _c.POINTER(_Selection),
                               _c.POINTER(_P), _SZ),
-    "surface_extract": _sig("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
-    "surface_at_crossings": _sig("digilap_surface_at_crossings", _P, _P, _c.POINTER(_Selection),
+    "surface_extract": _sig_ctx("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
+    "surface_at_crossings": _sig_ctx("digilap_surface_at_crossings", _P, _P, _c.POINTER(_Selection),
                                  _c.POINTER(_P)),
-    "normals_from_image_gradient": _sig("digilap_normals_from_image_gradient", _P, _P,
+    "normals_from_image_gradient": _sig_ctx("digilap_normals_from_image_gradient", _P, _P,
                                         _c.POINTER(_P)),
     "surface_size": _sig("digilap_surface_size", _P, _SZ),
     "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
     "surface_trivial_normals": _sig("digilap_surface_trivial_normals", _P, _D, _c.c_size_t),
     "surface_adjacency": _sig("digilap_surface_adjacency", _P, _U32, _c.c_size_t),
-    "mesh_from_surface": _sig("digilap_mesh_from_surface", _P, _c.POINTER(_P)),
+    "mesh_from_surface": _sig_ctx("digilap_mesh_from_surface", _P, _c.POINTER(_P)),
     "mesh_size": _sig("digilap_mesh_size", _P, _SZ, _SZ),
     "mesh_vertices": _sig("digilap_mesh_vertices", _P, _D, _c.c_size_t),
     "mesh_triangles": _sig("digilap_mesh_triangles", _P, _U32, _c.c_size_t),
-    "normals_estimate": _sig("digilap_normals_estimate", _P, _c.c_int, _c.c_double, _P,
+    "normals_estimate": _sig_ctx("digilap_normals_estimate", _P, _c.c_int, _c.c_double, _P,
                              _c.POINTER(_P)),
     "normals_from_array": _sig("digilap_normals_from_array", _P, _D, _c.c_size_t,
                                _c.POINTER(_P)),
     "normals_copy": _sig("digilap_normals_copy", _P, _D, _c.c_size_t),
-    "measures_new": _sig("digilap_measures_new", _P, _P, _c.POINTER(_P)),
+    "measures_new": _sig_ctx("digilap_measures_new", _P, _P, _c.POINTER(_P)),
     "measures_copy": _sig("digilap_measures_copy", _P, _D, _c.c_size_t),
     "operator_params_default": _sig("digilap_operator_params_default",
                                     _c.POINTER(_OperatorParams), _c.c_size_t),
-    "operator_new": _sig("digilap_operator_new", _P, _P, _P, _P, _c.POINTER(_OperatorParams),
+    "operator_new": _sig_ctx("digilap_operator_new", _P, _P, _P, _P, _c.POINTER(_OperatorParams),
                          _c.POINTER(_P)),
     "operator_size": _sig("digilap_operator_size", _P, _SZ),
     "operator_weights": _sig("digilap_operator_weights", _P, _D, _c.c_size_t),
     "operator_time": _sig("digilap_operator_time", _P, _D),
-    "operator_apply": _sig("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
-    "operator_csr": _sig("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _c.c_size_t, _U32,
+    "operator_apply": _sig_ctx("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
+    "operator_csr": _sig_ctx("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _c.c_size_t, _U32,
                          _D, _c.c_size_t),
-    "diffusion_step": _sig("digilap_diffusion_step", _P, _D, _c.c_size_t, _c.c_double,
+    "diffusion_step": _sig_ctx("digilap_diffusion_step", _P, _D, _c.c_size_t, _c.c_double,
                            _c.c_double, _c.c_size_t, _D, _c.c_size_t, _SZ),
-    "geodesic_distance": _sig("digilap_geodesic_distance", _P, _P, _U32, _c.c_size_t,
+    "geodesic_distance": _sig_ctx("digilap_geodesic_distance", _P, _P, _U32, _c.c_size_t,
                               _c.c_double, _D, _c.c_size_t),
-    "eigenpairs_compute": _sig("digilap_eigenpairs_compute", _P, _c.c_size_t, _c.c_int,
+    "eigenpairs_compute": _sig_ctx("digilap_eigenpairs_compute", _P, _c.c_size_t, _c.c_int,
                                _c.c_double, _c.POINTER(_P)),
+    "context_options_default": _sig("digilap_context_options_default",
+                                    _c.POINTER(_ContextOptions), _c.c_size_t),
+    "context_new": _sig("digilap_context_new", _c.POINTER(_ContextOptions), _c.POINTER(_P)),
+    "context_threads": _sig("digilap_context_threads", _P, _SZ),
     "eigenpairs_info": _sig("digilap_eigenpairs_info", _P, _SZ, _SZ, _D),
     "eigenpairs_values": _sig("digilap_eigenpairs_values", _P, _D, _c.c_size_t),
     "eigenpairs_vector": _sig("digilap_eigenpairs_vector", _P, _c.c_size_t, _D, _c.c_size_t),
 }
 _FREE = {}
 for _name in ["shape", "image", "volume", "surface", "mesh", "normals", "measures",
-              "operator", "eigenpairs"]:
+              "operator", "eigenpairs", "context"]:
     _f = getattr(_lib, f"digilap_{_name}_free")
     _f.argtypes = [_P]
     _f.restype = None
@@ -185,6 +219,59 @@ def _new(fn, *args):
     out = _P()
     _check(fn(*args, _c.byref(out)))
     return out
+
+
+class Context(_Handle):
+    """Where calls run: ``threads`` worker threads (0: one per core; 1: one core), a
+    ``progress(fraction, stage)`` callable and a ``memory_budget`` in bytes (0: none).
+
+    Calls made inside ``with ctx:`` run on the context's threads; ``progress`` is called from
+    the calling thread (at the start with 0, about every 40 ms, and with 1 on success).
+    Returning ``False`` from it cancels the call (``DigilapError`` ``CANCELLED``); an exception
+    it raises (``KeyboardInterrupt`` included) cancels the call and is re-raised by it. A
+    large allocation above the budget raises ``TOO_LARGE`` before anything is allocated. One
+    call at a time per context; contexts nest (the innermost applies).
+    """
+
+    _kind = "context"
+
+    def __init__(self, threads=0, progress=None, memory_budget=0):
+        options = _ContextOptions()
+        _check(_F["context_options_default"](_c.byref(options), _c.sizeof(options)))
+        options.threads = int(threads)
+        options.memory_budget = int(memory_budget)
+        self._raised = None
+        self._tokens = []
+        if progress is not None:
+            self._callback = progress
+            # Kept alive as long as the C context, which calls it.
+            self._trampoline = _PROGRESS(self._report)
+            options.progress = self._trampoline
+        super().__init__(_new(_F["context_new"], _c.byref(options)))
+
+    def _report(self, _user, fraction, stage):
+        try:
+            go_on = self._callback(fraction, stage.decode("utf-8", "replace"))
+        except BaseException as e:  # noqa: B036 — KeyboardInterrupt must cancel too
+            if self._raised is None:
+                self._raised = e
+            return 1
+        return 1 if go_on is False else 0
+
+    @property
+    def threads(self):
+        """The number of worker threads of the context's pool."""
+        n = _c.c_size_t()
+        _check(_F["context_threads"](self.handle, _c.byref(n)))
+        return n.value
+
+    def __enter__(self):
+        self._tokens.append(_CURRENT.set(self))
+        return self
+
+    def __exit__(self, *exc):
+        _CURRENT.reset(self._tokens.pop())
+        return False
 
 
 class Shape(_Handle):

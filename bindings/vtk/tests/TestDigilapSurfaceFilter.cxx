@@ -115,6 +115,21 @@ double enclosed_volume(vtkPolyData *mesh) {
     return volume;
 }
 
+/// Records the ProgressEvent values of an algorithm; sets AbortExecute at the `abort_at`-th
+/// event (0: never).
+class ProgressRecorder : public vtkCommand {
+public:
+    static ProgressRecorder *New() { return new ProgressRecorder; }
+    void Execute(vtkObject *caller, unsigned long, void *data) override {
+        values.push_back(*static_cast<double *>(data));
+        if (abort_at > 0 && static_cast<int>(values.size()) == abort_at) {
+            static_cast<vtkAlgorithm *>(caller)->SetAbortExecute(1);
+        }
+    }
+    std::vector<double> values;
+    int abort_at = 0;
+};
+
 vtkSmartPointer<vtkPolyData> run(vtkDigilapSurfaceFilter *filter, vtkImageData *image) {
     filter->SetInputData(image);
     filter->Update();
@@ -446,6 +461,79 @@ int main() {
     bad->SetLaplacianInput(vtkDigilapSurfaceFilter::NONE);
     bad->Update();  // and it recovers
     CHECK(static_cast<std::size_t>(bad->GetOutput()->GetNumberOfPoints()) == surface.size());
+
+    // --- Progress, abort and threads.
+    {
+        vtkNew<vtkDigilapSurfaceFilter> f;
+        f->SetLaplacianInput(vtkDigilapSurfaceFilter::COORDINATE);
+        f->SetComputeGeodesicDistance(true);
+        f->SetSourcePointId(0);
+        vtkNew<ProgressRecorder> progress;
+        vtkNew<ErrorCounter> errors;
+        f->AddObserver(vtkCommand::ProgressEvent, progress);
+        f->AddObserver(vtkCommand::ErrorEvent, errors);
+        f->SetNumberOfThreads(1);
+        const auto one = run(f, image);
+        const auto &v = progress->values;
+        CHECK(v.size() >= 7 && v.back() == 1.0);
+        CHECK(std::is_sorted(v.begin(), v.end()));
+        const std::size_t events = v.size();
+        std::printf("progress: %zu events, last %g\n", events, v.back());
+        // Aborted at several points of the run: an empty output, no error, and a re-run works.
+        for (int at : {2, 4, 6}) {
+            progress->values.clear();
+            progress->abort_at = at;
+            f->Modified();
+            const auto aborted = run(f, image);
+            CHECK(aborted->GetNumberOfPoints() == 0);
+            CHECK(errors->count == 0);
+            CHECK(progress->values.size() < events);
+            progress->abort_at = 0;
+            f->Modified();  // VTK < 9.3 does not mark an aborted output for re-execution
+            const auto again = run(f, image);
+            CHECK(again->GetNumberOfPoints() == n);
+        }
+        f->SetNumberOfThreads(2);
+        const auto two = run(f, image);
+        CHECK(values(two, "Laplacian") == values(one, "Laplacian"));
+        CHECK(values(two, "GeodesicDistance") == values(one, "GeodesicDistance"));
+    }
+
+    // --- digilap::Context from C++: threads, progress, cancellation, a throwing callback.
+    {
+        std::vector<double> seen;
+        digilap::Context context(2, [&](double fraction, const std::string &) {
+            seen.push_back(fraction);
+            return true;
+        });
+        CHECK(context.threads() == 2);
+        {
+            const digilap::Context::Use use(context);
+            const digilap::Operator in_context(surface, digilap::OperatorParams(DIGILAP_OP_HEAT),
+                                               &mesh, &measures);
+            CHECK(in_context.apply(z) == lz_abi);
+        }
+        CHECK(seen.size() >= 2 && seen.front() == 0.0 && seen.back() == 1.0);
+        digilap::Context cancelling(1, [](double, const std::string &) { return false; });
+        const digilap::Context::Use use(cancelling);
+        try {
+            digilap::Eigenpairs pairs(heat, 4);
+            CHECK(false);
+        } catch (const digilap::Error &e) {
+            CHECK(e.status() == DIGILAP_CANCELLED);
+            CHECK(cancelling.last_error().find("cancelled") != std::string::npos);
+        }
+        struct Stop {};
+        digilap::Context throwing(1, [](double, const std::string &) -> bool { throw Stop(); });
+        const digilap::Context::Use inner(throwing);
+        bool rethrown = false;
+        try {
+            digilap::Eigenpairs pairs(heat, 4);
+        } catch (const Stop &) {
+            rethrown = true;
+        }
+        CHECK(rethrown);
+    }
 
     if (failures) {
         std::printf("%d checks failed\n", failures);

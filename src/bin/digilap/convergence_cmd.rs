@@ -10,7 +10,6 @@ use digilap::convergence::{
 };
 use digilap::expr::Expr;
 use digilap::{BallCentering, Error, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -115,25 +114,16 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
     };
     create_dir(&args.out)?;
 
-    let total = (steps.len() * variants.len() * functions.len()) as u64;
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}")
-            .map_err(|e| Error::InvalidArgument(e.to_string()))?
-            .progress_chars("=> "),
-    );
+    // Progress on the command's bar (the context's), one step per (h, operator, function).
+    let total = (steps.len() * variants.len() * functions.len()) as f64;
     let records = run(
         shape.as_ref(),
         &functions,
         &variants,
         &steps,
         &setup,
-        |done, _, msg| {
-            bar.set_position(done as u64);
-            bar.set_message(msg.to_string());
-        },
+        |done, _, _| digilap::context::report(done as f64 / total),
     )?;
-    bar.finish_and_clear();
 
     // CSV.
     let mut csv = String::from("operator,measure,function,h,n,t,l2,linf,seconds\n");

@@ -1,7 +1,11 @@
 //! `digilap`: the command-line front end of the library.
 //!
 //! Every command accepts `--json` and then prints exactly one JSON object on stdout; otherwise it
-//! prints human-readable text. Logs go to stderr; errors are a message on stderr and exit code 1.
+//! prints human-readable text. Logs and the progress bar go to stderr; errors are a message on
+//! stderr and exit code 1; Ctrl-C cancels the running command cleanly (exit code 130).
+//!
+//! The whole command runs in one [`digilap::Context`] of `--threads` threads, whose progress
+//! callback draws the bar (when stderr is a terminal) and reports Ctrl-C as a cancellation.
 
 // Index loops over fixed-size coordinate arrays read better than zipped iterators (as in the
 // library).
@@ -23,7 +27,11 @@ mod spectral_cmd;
 mod surface_cmd;
 
 use clap::{Parser, Subcommand};
+use digilap::{Context, Error};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 #[derive(Parser)]
 #[command(
@@ -44,22 +52,33 @@ struct Cli {
     threads: usize,
 }
 
-/// Sizes the thread pools the library works in (rayon's, and faer's dense kernels) to
-/// `threads` (0 keeps all cores).
-fn set_threads(threads: usize) -> Result<(), String> {
-    if threads == 0 {
-        return Ok(());
+/// The exit code of a command cancelled by Ctrl-C (128 + SIGINT, as shells report it).
+const INTERRUPTED: u8 = 130;
+
+/// A progress bar on stderr (drawn only when stderr is a terminal), in thousandths.
+fn progress_bar() -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {percent:>3}% {msg}")
+    {
+        bar.set_style(style.progress_chars("=> "));
     }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build_global()
-        .map_err(|e| format!("--threads {threads}: {e}"))?;
-    faer::set_global_parallelism(if threads == 1 {
-        faer::Par::Seq
-    } else {
-        faer::Par::rayon(threads)
+    bar
+}
+
+/// A flag raised by the first Ctrl-C (the second one exits at once).
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let raised = flag.clone();
+    let installed = ctrlc::set_handler(move || {
+        if raised.swap(true, Ordering::SeqCst) {
+            std::process::exit(i32::from(INTERRUPTED));
+        }
     });
-    Ok(())
+    if let Err(e) = installed {
+        eprintln!("warning: Ctrl-C will not cancel cleanly: {e}");
+    }
+    flag
 }
 
 #[derive(Subcommand)]
@@ -92,12 +111,64 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let json = cli.json;
-    if let Err(e) = set_threads(cli.threads) {
-        eprintln!("error: {e}");
-        return ExitCode::FAILURE;
+    let context = match Context::new(cli.threads) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: --threads {}: {e}", cli.threads);
+            return ExitCode::FAILURE;
+        }
+    };
+    if cli.threads == 1 {
+        // faer's dense kernels outside digilap's own (the Krylov solver's small products).
+        faer::set_global_parallelism(faer::Par::Seq);
     }
-    let result = match cli.command {
+    let interrupted = interrupt_flag();
+    let bar = progress_bar();
+    let name = command_name(&cli.command);
+    let result = context.run(
+        name,
+        &mut |fraction, stage| {
+            bar.set_position((fraction * 1000.0) as u64);
+            bar.set_message(stage.to_string());
+            !interrupted.load(Ordering::SeqCst)
+        },
+        || run(cli.command, cli.json),
+    );
+    bar.finish_and_clear();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Error::Cancelled) => {
+            eprintln!("interrupted: {name} cancelled");
+            ExitCode::from(INTERRUPTED)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The command's name (as typed), the progress bar's first stage.
+fn command_name(command: &Command) -> &'static str {
+    match command {
+        Command::Info(_) => "info",
+        Command::Surface(_) => "surface",
+        Command::Export(_) => "export",
+        Command::Normals(_) => "normals",
+        Command::Eval(_) => "eval",
+        Command::Convergence(_) => "convergence",
+        Command::Render(_) => "render",
+        Command::Spectral(_) => "spectral",
+        Command::Geodesic(_) => "geodesic",
+        Command::Diffusion(_) => "diffusion",
+        Command::Properties(_) => "properties",
+        Command::Matrix(_) => "matrix",
+    }
+}
+
+/// Runs one command (on the context's pool).
+fn run(command: Command, json: bool) -> digilap::Result<()> {
+    match command {
         Command::Info(a) => info_cmd::info(&a, json),
         Command::Surface(a) => surface_cmd::surface(&a, json),
         Command::Export(a) => surface_cmd::export(&a, json),
@@ -110,12 +181,5 @@ fn main() -> ExitCode {
         Command::Diffusion(a) => diffusion_cmd::diffusion(&a, json),
         Command::Properties(a) => operator_cmds::properties(&a, json),
         Command::Matrix(a) => operator_cmds::matrix(&a, json),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
     }
 }

@@ -12,14 +12,22 @@ impl KernelSum for AllPairs {
         let n = data.len();
         (0..n)
             .into_par_iter()
-            .map(|i| (0..n).map(|j| data.kernel(i, j) * q[j]).sum())
+            .map(|i| {
+                // Cancelled: the remaining rows are skipped (the caller then returns the error).
+                if crate::context::cancelled() {
+                    return 0.0;
+                }
+                (0..n).map(|j| data.kernel(i, j) * q[j]).sum()
+            })
             .collect()
     }
 
     fn laplacian(&self, data: &KernelData, u: &[f64], out: &mut [f64]) -> f64 {
-        out.par_iter_mut()
-            .enumerate()
-            .for_each(|(i, o)| *o = data.c * data.row_sum(i, u));
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            if !crate::context::cancelled() {
+                *o = data.c * data.row_sum(i, u);
+            }
+        });
         0.0
     }
 
@@ -28,6 +36,9 @@ impl KernelSum for AllPairs {
         (0..n)
             .into_par_iter()
             .map(|i| {
+                if crate::context::cancelled() {
+                    return 0.0;
+                }
                 let s: f64 = (0..n)
                     .filter(|&j| j != i)
                     .map(|j| data.kernel(i, j) * data.weights[j])

@@ -185,6 +185,10 @@ impl Truncated {
     fn apply_cells(&self, data: &KernelData, u: &[f64], out: &mut [f64], radius: f64) -> f64 {
         let cc = self.cells(data, radius);
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            // Cancelled: the remaining rows are skipped (the caller then returns the error).
+            if crate::context::cancelled() {
+                return;
+            }
             let mut acc = 0.0;
             cc.for_each_neighbour(i, |j| {
                 acc += data.kernel(i, j) * data.weights[j] * (u[j] - u[i])
@@ -208,6 +212,9 @@ impl KernelSum for Truncated {
             .into_par_iter()
             .map(|i| {
                 let mut acc = 0.0;
+                if crate::context::cancelled() {
+                    return acc;
+                }
                 cc.for_each_neighbour(i, |j| acc += data.kernel(i, j) * q[j]);
                 acc
             })
@@ -225,7 +232,10 @@ impl KernelSum for Truncated {
             }
             let bound = self.apply_cells(data, u, out, r);
             let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if bound * (1.0 + tolerance) <= tolerance * max_out || bound == 0.0 {
+            if bound * (1.0 + tolerance) <= tolerance * max_out
+                || bound == 0.0
+                || crate::context::cancelled()
+            {
                 return bound;
             }
             exponent += 7.0;
@@ -243,6 +253,9 @@ impl KernelSum for Truncated {
             .into_par_iter()
             .map(|i| {
                 let mut acc = 0.0;
+                if crate::context::cancelled() {
+                    return acc;
+                }
                 cc.for_each_neighbour(i, |j| {
                     if j != i {
                         acc += data.kernel(i, j) * data.weights[j];

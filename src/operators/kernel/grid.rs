@@ -125,11 +125,18 @@ impl GridTransform {
                 .collect()
         };
         let (kx, ky, kz) = (axis(0), axis(1), axis(2));
+        // The kernel's spectrum, and during a transform a grid per worker and charge vector.
+        let workers = rayon::current_num_threads().max(1) as u64;
+        crate::context::reserve(
+            total as u64 * (16 + 8 * workers),
+            "the Gauss transform's grids",
+        )?;
         let mut kernel: Vec<Complex<f64>> = Vec::new();
         kernel
             .try_reserve_exact(total)
             .map_err(|_| Error::OutOfMemory(total * 16))?;
         for z in 0..dims[2] {
+            crate::context::check()?;
             for y in 0..dims[1] {
                 for x in 0..dims[0] {
                     kernel.push(Complex::new(kx[x] * ky[y] * kz[z] * scale, 0.0));
@@ -170,10 +177,18 @@ impl GridTransform {
         } else {
             &self.inverse
         };
-        data.par_chunks_mut(nx)
-            .for_each(|row| plans[0].process(row));
+        // Cancelled: the remaining lines are skipped (the caller then returns the error).
+        let cancelled = crate::context::cancelled;
+        data.par_chunks_mut(nx).for_each(|row| {
+            if !cancelled() {
+                plans[0].process(row)
+            }
+        });
         // y lines, one z plane at a time.
         data.par_chunks_mut(nx * ny).for_each(|plane| {
+            if cancelled() {
+                return;
+            }
             let mut line = vec![Complex::new(0.0, 0.0); ny];
             for x in 0..nx {
                 for y in 0..ny {
@@ -190,14 +205,17 @@ impl GridTransform {
         let columns: Vec<Vec<Complex<f64>>> = (0..layer)
             .into_par_iter()
             .map(|c| {
+                if cancelled() {
+                    return Vec::new();
+                }
                 let mut line: Vec<Complex<f64>> = (0..nz).map(|z| data[c + layer * z]).collect();
                 plans[2].process(&mut line);
                 line
             })
             .collect();
         for (c, line) in columns.iter().enumerate() {
-            for z in 0..nz {
-                data[c + layer * z] = line[z];
+            for (z, &v) in line.iter().enumerate() {
+                data[c + layer * z] = v;
             }
         }
     }
@@ -230,6 +248,10 @@ impl GridTransform {
                 let mut grid = vec![0.0f64; total * k];
                 let (mut wx, mut wy, mut wz) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
                 for (jj, p) in pts.iter().enumerate() {
+                    // Cancelled: the remaining points are skipped (the caller returns the error).
+                    if jj % 1024 == 0 && crate::context::cancelled() {
+                        break;
+                    }
                     let j = ci * chunk + jj;
                     let x0 = self.weights(p[0], 0, &mut wx);
                     let y0 = self.weights(p[1], 1, &mut wy);

@@ -126,7 +126,11 @@ impl LatticeTransform {
     /// have one plan alive at a time (a plan's arrays are their peak memory).
     pub(crate) fn plan(coords: &[Vec<i32>; 3], tables: &[Vec<f64>; 3]) -> Option<LatticeTransform> {
         let mut best: Option<(f64, [usize; 3], Option<LatticeTransform>)> = None;
-        for order in AXIS_ORDERS {
+        for (k, order) in AXIS_ORDERS.into_iter().enumerate() {
+            crate::context::report(k as f64 / AXIS_ORDERS.len() as f64);
+            if crate::context::cancelled() {
+                return None;
+            }
             let Some(plan) = Self::plan_order(coords, tables, order) else {
                 continue;
             };
@@ -195,6 +199,9 @@ impl LatticeTransform {
             .map(|p| (coords[0][p], coords[1][p], p as u32))
             .collect();
         by_column.par_sort_unstable();
+        if crate::context::cancelled() {
+            return None;
+        }
         let mut column_xi = Vec::new();
         let mut column_y = Vec::new();
         let mut column_start = Vec::new();
@@ -259,6 +266,9 @@ impl LatticeTransform {
             }
         }
         drop(column_ranges);
+        if crate::context::cancelled() {
+            return None;
+        }
         let column_xi = &column_xi;
         let block_start: Vec<u32> = (0..nz)
             .into_par_iter()
@@ -276,6 +286,9 @@ impl LatticeTransform {
             .map(|p| (z_index(p), coords[1][p], coords[0][p], p as u32))
             .collect();
         by_row.par_sort_unstable();
+        if crate::context::cancelled() {
+            return None;
+        }
         let mut row_y = Vec::new();
         let mut level_rows = vec![0u32; nz + 1];
         let mut row_intervals = vec![0u32];
@@ -314,6 +327,9 @@ impl LatticeTransform {
         for zi in 0..nz {
             level_rows[zi + 1] += level_rows[zi];
         }
+        if crate::context::cancelled() {
+            return None;
+        }
         let row_order: Vec<u32> = by_row.iter().map(|r| r.3).collect();
         let ordered_x: Vec<i32> = by_row.iter().map(|r| r.2).collect();
         drop(by_row);
@@ -343,6 +359,9 @@ impl LatticeTransform {
             ordered_offset,
             cost: 0.0,
         };
+        if crate::context::cancelled() {
+            return None;
+        }
         let second_pass_adds: usize = (0..nz)
             .into_par_iter()
             .map(|zi| {
@@ -439,6 +458,13 @@ impl LatticeTransform {
         let ordered: Vec<f64> = (0..nz)
             .into_par_iter()
             .flat_map_iter(|zi| {
+                if crate::context::cancelled() {
+                    // The remaining levels are skipped (the caller then returns the error).
+                    let rows = &self.row_points[self.level_rows[zi] as usize..];
+                    let points =
+                        rows[(self.level_rows[zi + 1] - self.level_rows[zi]) as usize] - rows[0];
+                    return vec![0.0; points as usize];
+                }
                 // Pass 1 (z): the level's active columns.
                 let z = i64::from(self.z_levels[zi]);
                 let level = &self.active_column

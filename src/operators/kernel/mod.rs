@@ -226,6 +226,8 @@ impl KernelOperator {
         }
         let data = KernelData::new(geometry, weights, t);
         let plan = planner::plan(&data, evaluation)?;
+        // A cancelled plan may have fallen back to another strategy: drop it.
+        crate::context::check()?;
         Ok(KernelOperator {
             name: name.to_string(),
             evaluation,
@@ -247,7 +249,9 @@ impl KernelOperator {
     /// `O(N)`–`O(N²)` by evaluation.
     pub fn gaussian_sums(&self, q: &[f64]) -> Result<Vec<f64>> {
         check_apply(self.len(), q, q)?;
-        Ok(self.plan.sums(&self.data, q))
+        let sums = self.plan.sums(&self.data, q);
+        crate::context::check()?;
+        Ok(sums)
     }
 
     /// The kernel time `t` (length²).
@@ -362,6 +366,7 @@ impl LaplaceOperator for KernelOperator {
         check_apply(self.len(), u, out)?;
         let data = &*self.data;
         let bound = self.plan.laplacian(data, u, out);
+        crate::context::check()?;
         let (KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }) =
             self.evaluation
         else {
@@ -452,10 +457,16 @@ impl LaplaceOperator for KernelOperator {
         let data = &*self.data;
         let n = self.len();
         let total = AtomicUsize::new(0);
+        // Entries (a column and a value, 12 bytes) the context's memory budget allows.
+        let limit = match crate::context::memory_budget() {
+            0 => MAX_NNZ,
+            bytes => MAX_NNZ.min((bytes / 12).min(usize::MAX as u64) as usize),
+        };
+        let progress = crate::context::Counter::new(n);
         let rows: Option<Vec<(Vec<u32>, Vec<f64>)>> = (0..n)
             .into_par_iter()
             .map(|i| {
-                if total.load(Ordering::Relaxed) > MAX_NNZ {
+                if total.load(Ordering::Relaxed) > limit || !progress.add(1) {
                     return None;
                 }
                 let mut cols = Vec::new();
@@ -480,12 +491,14 @@ impl LaplaceOperator for KernelOperator {
                 // The diagonal balances the kept entries: rows sum to zero.
                 vals[diagonal] = -kept_sum;
                 let before = total.fetch_add(cols.len(), Ordering::Relaxed);
-                (before + cols.len() <= MAX_NNZ).then_some((cols, vals))
+                (before + cols.len() <= limit).then_some((cols, vals))
             })
             .collect();
+        crate::context::check()?;
         let Some(rows) = rows else {
             return Err(Error::TooLarge(format!(
-                "more than {MAX_NNZ} entries at drop tolerance {drop_tolerance}; raise the tolerance"
+                "more than {limit} entries at drop tolerance {drop_tolerance} (the limit, or the \
+                 context's memory budget at 12 bytes per entry); raise the tolerance"
             )));
         };
         let kept = rows.iter().map(|(c, _)| c.len()).sum();

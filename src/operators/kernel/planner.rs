@@ -50,6 +50,7 @@ pub(crate) fn plan_transform(
     }
     let (lo, hi) = bounding_box(&data.points());
     let grid = GridTransform::plan(n, lo, hi, data.t, delta)?;
+    crate::context::check()?;
     // Cost model in units of one grid-stencil multiply-add: a direct pair ≈ 2, a truncated
     // candidate pair ≈ 4 (distance test, cell traversal). Measured on the unit sphere
     // (h = 0.025 … 0.01, 2 cores): a lattice pass step (gathers through the table) costs
