@@ -150,3 +150,46 @@ def test_images_and_selections():
     assert digilap.Volume.from_image(longvol, threshold=(50, 100))[1] == 50
     pgm = digilap.Image.read(DATA / "images" / "ramp-u16.pgm3d")
     assert pgm.info()["dtype"] == "u16" and pgm.range() == (0.0, 59500.0, 0)
+
+
+def test_context_threads_progress_and_cancellation(sphere):
+    shape, surface, _, measures = sphere
+    reports = []
+
+    def record(fraction, stage):
+        reports.append((fraction, stage))
+
+    ctx = digilap.Context(threads=1, progress=record)
+    assert ctx.threads == 1
+    plain = digilap.Operator(surface, "heat", measures=measures, shape=shape)
+    with ctx:
+        heat = digilap.Operator(surface, "heat", measures=measures, shape=shape)
+    fractions = [f for f, _ in reports]
+    assert fractions[0] == 0.0 and fractions[-1] == 1.0
+    assert fractions == sorted(fractions)
+    assert reports[-1][1] == "operator"
+    z = surface.centroids()[:, 2]
+    assert np.array_equal(heat.apply(z), plain.apply(z))
+
+    # False from the callback cancels; the context stays usable.
+    with digilap.Context(progress=lambda f, s: False):
+        with pytest.raises(digilap.DigilapError) as cancelled:
+            digilap.eigenpairs(heat, 4)
+    assert cancelled.value.name == "CANCELLED"
+
+    # An exception in the callback (KeyboardInterrupt included) cancels and is re-raised.
+    def interrupt(fraction, stage):
+        raise KeyboardInterrupt
+
+    with digilap.Context(progress=interrupt):
+        with pytest.raises(KeyboardInterrupt):
+            digilap.eigenpairs(heat, 4)
+    with ctx:
+        values, _, _ = digilap.eigenpairs(heat, 4)
+    assert values[0] == pytest.approx(0.0, abs=1e-8)
+
+    # A memory budget refuses the dense problem before allocating.
+    with digilap.Context(memory_budget=1 << 20):
+        with pytest.raises(digilap.DigilapError) as refused:
+            digilap.eigenpairs(heat, 4, dense=True)
+    assert refused.value.name == "TOO_LARGE" and "budget" in str(refused.value)
