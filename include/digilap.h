@@ -8,6 +8,9 @@
  * its _default(&s, sizeof s); the library reads only the bytes that size covers (later fields
  * take their defaults) and refuses non-zero bytes past what it knows. Fields are only appended.
  * digilap_last_error_copy() copies the message for hosts that read it on another thread.
+ * Long-running functions take a digilap_context * first (NULL: the defaults): its own thread
+ * pool, a progress callback (called on the calling thread; non-zero cancels the call, which
+ * returns DIGILAP_CANCELLED) and a memory budget. See docs/design.md, section 10.
  */
 
 #ifndef DIGILAP_H
