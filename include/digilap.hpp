@@ -6,6 +6,8 @@
 //   implicitly built from std::vector) — the C ABI checks every length.
 // * Thread safety: handles are immutable after construction; const member functions may be
 //   called from several threads at once (as in the C ABI).
+// * Long calls run in the calling thread's current digilap::Context (see Context::Use), or
+//   with the library's defaults when there is none.
 #ifndef DIGILAP_HPP
 #define DIGILAP_HPP
 
@@ -66,7 +68,7 @@ public:
                      std::uint64_t memory_budget = 0)
         : state_(new State{std::move(progress), nullptr}) {
         digilap_context_options o;
-        check_status(digilap_context_options_default(&o, sizeof o));
+        detail::check(digilap_context_options_default(&o, sizeof o));
         o.threads = threads;
         o.memory_budget = memory_budget;
         if (state_->progress) {
@@ -74,14 +76,14 @@ public:
             o.progress_user = state_.get();
         }
         digilap_context *p = nullptr;
-        check_status(digilap_context_new(&o, &p));
+        detail::check(digilap_context_new(&o, &p));
         handle_.reset(p);
     }
 
     /// Worker threads of the context's pool.
     std::size_t threads() const {
         std::size_t n = 0;
-        check_status(digilap_context_threads(get(), &n));
+        detail::check(digilap_context_threads(get(), &n));
         return n;
     }
 
@@ -129,12 +131,6 @@ private:
         Progress progress;
         std::exception_ptr error;
     };
-
-    static void check_status(digilap_status status) {
-        if (status != DIGILAP_OK) {
-            throw Error(status, digilap_last_error());
-        }
-    }
 
     static int trampoline(void *user, double fraction, const char *stage) noexcept {
         State *state = static_cast<State *>(user);
