@@ -1,7 +1,7 @@
 //! Contexts: `digilap_context` (threads, progress, cancellation, memory budget, last error).
 
 use super::{
-    copy_truncated, digilap_status, emit, guard, optional_handle, read_options, release,
+    copy_message, digilap_status, emit, guard, optional_handle, read_options, release,
     write_defaults, write_out, FfiError, FfiResult, SizedOptions, LAST_ERROR,
 };
 use crate::context::Context;
@@ -150,15 +150,7 @@ pub extern "C" fn digilap_context_last_error(
             return digilap_status::DIGILAP_NULL_POINTER;
         };
         let message = c.last_error.lock().unwrap_or_else(PoisonError::into_inner);
-        let bytes = message.as_bytes_with_nul();
-        if !needed.is_null() {
-            let _ = write_out(needed, bytes.len(), "needed");
-        }
-        if copy_truncated(bytes, buf, len) {
-            digilap_status::DIGILAP_OK
-        } else {
-            digilap_status::DIGILAP_BUFFER_TOO_SMALL
-        }
+        copy_message(&message, buf, len, needed)
     };
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(copy))
         .unwrap_or(digilap_status::DIGILAP_PANIC)

@@ -186,21 +186,27 @@ pub extern "C" fn digilap_last_error_copy(
     len: usize,
     needed: *mut usize,
 ) -> digilap_status {
-    let copy = || {
-        LAST_ERROR.with(|e| {
-            let message = e.borrow();
-            let bytes = message.as_bytes_with_nul();
-            if !needed.is_null() {
-                let _ = write_out(needed, bytes.len(), "needed");
-            }
-            if copy_truncated(bytes, buf, len) {
-                digilap_status::DIGILAP_OK
-            } else {
-                digilap_status::DIGILAP_BUFFER_TOO_SMALL
-            }
-        })
-    };
+    let copy = || LAST_ERROR.with(|e| copy_message(&e.borrow(), buf, len, needed));
     catch_unwind(copy).unwrap_or(digilap_status::DIGILAP_PANIC)
+}
+
+/// The body of the `_last_error` copies: `message` to `buf[len]` (truncated, NUL-terminated),
+/// its length with the NUL to `*needed` (may be NULL); whether it all fit, as a status.
+fn copy_message(
+    message: &CStr,
+    buf: *mut c_char,
+    len: usize,
+    needed: *mut usize,
+) -> digilap_status {
+    let bytes = message.to_bytes_with_nul();
+    if !needed.is_null() {
+        let _ = write_out(needed, bytes.len(), "needed");
+    }
+    if copy_truncated(bytes, buf, len) {
+        digilap_status::DIGILAP_OK
+    } else {
+        digilap_status::DIGILAP_BUFFER_TOO_SMALL
+    }
 }
 
 /// Copies the NUL-terminated `bytes` to `buf[len]`, truncated to `len − 1` bytes and
