@@ -232,12 +232,16 @@ pub fn c_abi(data: &[u8]) {
     // A volume: from a mask (small dims) or from a shape spec taken from the input.
     let mut shape: *mut digilap_shape = null_mut();
     let mut volume: *mut digilap_volume = null_mut();
+    // The grid step, to keep II balls at most 64 voxels wide (the library allows 4096: a
+    // second of work per ball table, over the fuzzer's per-input timeout under ASan).
+    let mut step = 1.0f64;
     if b.u8() % 2 == 0 {
         let dims = [b.u8() % 10, b.u8() % 10, b.u8() % 10].map(usize::from);
         let n = dims[0] * dims[1] * dims[2];
         let mask: Vec<u8> = (0..n).map(|_| b.u8() % 3).collect();
         let len = b.len(n);
         let h = b.f64();
+        step = h.abs();
         let ptr = if len == 0 { null() } else { mask.as_ptr() };
         check(digilap_volume_from_mask(
             ptr,
@@ -254,6 +258,7 @@ pub fn c_abi(data: &[u8]) {
         let spec = CString::new(spec).expect("no NUL bytes");
         if check(digilap_shape_from_spec(spec.as_ptr(), &mut shape)) == digilap_status::DIGILAP_OK {
             let h = [0.5, 0.3, f64::NAN, -0.1, 0.0][usize::from(b.u8() % 5)];
+            step = h.abs();
             // Keep the grid small: bounds checked through the Rust API first.
             let parsed = digilap::parse_shape(spec.to_str().unwrap_or("")).ok();
             let small = parsed.is_some_and(|s| {
@@ -310,7 +315,8 @@ pub fn c_abi(data: &[u8]) {
                 digilap_normals_free(normals);
                 normals = null_mut();
                 let (estimator, radius) = (b.int(), b.f64());
-                let radius = if radius > 8.0 { 8.0 } else { radius };
+                let cap = (64.0 * step).min(8.0);
+                let radius = if radius > cap { cap } else { radius };
                 let s = if b.u8() % 2 == 0 { shape } else { null_mut() };
                 check(digilap_normals_estimate(
                     ctx,
