@@ -44,6 +44,7 @@ pub mod grid;
 pub mod ground_truth;
 pub mod image;
 pub mod measures;
+pub mod mesh;
 pub mod mesh_io;
 pub mod normals;
 pub mod numeric;
@@ -54,6 +55,7 @@ pub mod spectral;
 pub mod subvoxel;
 pub mod surface;
 pub mod volume;
+pub mod voxelize;
 
 pub use context::Context;
 pub use digitize::{digitize, digitize_brute_force, digitize_function, digitize_on, LatticeBox};

@@ -141,6 +141,17 @@ impl TriangleGeometry {
     }
 }
 
+/// Each corner's share of a triangle's vertex area (`p`: its corners, length units): ⅓ of the
+/// area (barycentric) or Meyer et al.'s mixed Voronoi share; zeros for a degenerate triangle.
+pub(crate) fn corner_areas(p: [[f64; 3]; 3], area: VertexArea) -> [f64; 3] {
+    let g = TriangleGeometry::of(p, area);
+    if g.is_valid() {
+        g.corner_areas
+    } else {
+        [0.0; 3]
+    }
+}
+
 fn degenerate(i: usize, triangles: &[[u32; 3]]) -> Error {
     Error::InvalidArgument(format!("triangle {i} {:?} is degenerate", triangles[i]))
 }

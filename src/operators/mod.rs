@@ -24,6 +24,7 @@ mod kernel;
 mod scaled;
 
 pub use combinatorial::Combinatorial;
+pub(crate) use cotan::corner_areas;
 pub use cotan::{Cotan, VertexArea};
 pub use csr::CsrMatrix;
 pub use extrapolated::Extrapolated;

@@ -132,6 +132,7 @@ fn write_normals_ply(
         normals: Some(field.as_slice()),
         colors: Some(&colors),
         scalars: vec![("mu", measures.values()), ("quality", &quality)],
+        comment: None,
     };
     write_mesh(path, format, mesh.positions(), mesh.triangles(), &attrs)
 }

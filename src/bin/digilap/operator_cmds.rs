@@ -230,6 +230,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
             normals: Some(&normals),
             colors: None,
             scalars: vec![("weight", op.weights())],
+            comment: None,
         };
         write_mesh(
             path,

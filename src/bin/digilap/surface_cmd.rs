@@ -369,6 +369,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         normals: Some(normals),
         colors: colors.as_deref(),
         scalars: named,
+        comment: None,
     };
     write_mesh(
         &args.out,

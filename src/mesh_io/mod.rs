@@ -1,5 +1,10 @@
-//! Mesh writers: PLY (binary little-endian or ASCII, with per-vertex normals, colours and named
-//! scalar properties that MeshLab and ParaView display), OBJ and OFF.
+//! Mesh files. Writers: PLY (binary little-endian or ASCII, with per-vertex normals, colours
+//! and named scalar properties that MeshLab and ParaView display), OBJ and OFF. Readers
+//! ([`read_mesh`]): PLY, OBJ, OFF and STL, into a [`TriangleMesh`](crate::mesh::TriangleMesh).
+
+mod read;
+
+pub use read::{parse_mesh, read_mesh};
 
 use crate::error::{Error, Result};
 use std::io::Write;
@@ -15,6 +20,8 @@ pub struct VertexAttributes<'a> {
     /// Named scalar properties (`float` in PLY); MeshLab shows a property named `quality` as
     /// per-vertex quality.
     pub scalars: Vec<(&'a str, &'a [f64])>,
+    /// The PLY header's comment line (default: the dual mesh's).
+    pub comment: Option<&'a str>,
 }
 
 /// PLY encoding.
@@ -35,10 +42,13 @@ pub enum MeshFormat {
     Obj,
     /// Object File Format.
     Off,
+    /// STL, ASCII or binary (read only: it carries no per-vertex values).
+    Stl,
 }
 
 impl MeshFormat {
-    /// The format named by a path's extension (`.ply`, `.obj`, `.off`; PLY is binary).
+    /// The format named by a path's extension (`.ply`, `.obj`, `.off`, `.stl`; PLY is written
+    /// binary).
     pub fn from_path(path: &Path) -> Result<MeshFormat> {
         match path
             .extension()
@@ -49,8 +59,9 @@ impl MeshFormat {
             Some("ply") => Ok(MeshFormat::Ply(PlyEncoding::Binary)),
             Some("obj") => Ok(MeshFormat::Obj),
             Some("off") => Ok(MeshFormat::Off),
+            Some("stl") => Ok(MeshFormat::Stl),
             _ => Err(Error::InvalidArgument(format!(
-                "unknown mesh format for '{}' (use .ply, .obj or .off)",
+                "unknown mesh format for '{}' (use .ply, .obj, .off or .stl)",
                 path.display()
             ))),
         }
@@ -108,7 +119,13 @@ pub fn write_ply(
         PlyEncoding::Binary => "format binary_little_endian 1.0\n",
         PlyEncoding::Ascii => "format ascii 1.0\n",
     };
-    header += "comment digilap dual mesh: vertices are surfel centroids\n";
+    let comment = attrs
+        .comment
+        .unwrap_or("digilap dual mesh: vertices are surfel centroids");
+    if comment.contains(['\n', '\r']) {
+        return Err(Error::InvalidArgument("a PLY comment is one line".into()));
+    }
+    header += &format!("comment {comment}\n");
     header +=
         &format!("element vertex {n}\nproperty double x\nproperty double y\nproperty double z\n");
     if attrs.normals.is_some() {
@@ -243,12 +260,19 @@ pub fn write_mesh(
     triangles: &[[u32; 3]],
     attrs: &VertexAttributes,
 ) -> Result<()> {
+    if format == MeshFormat::Stl {
+        return Err(Error::InvalidArgument(format!(
+            "'{}': STL is read only (write .ply, .obj or .off)",
+            path.display()
+        )));
+    }
     let file = std::fs::File::create(path).map_err(|e| Error::io(path.display(), e))?;
     let mut w = std::io::BufWriter::new(file);
     match format {
         MeshFormat::Ply(enc) => write_ply(&mut w, positions, triangles, attrs, enc)?,
         MeshFormat::Obj => write_obj(&mut w, positions, triangles, attrs.normals)?,
         MeshFormat::Off => write_off(&mut w, positions, triangles)?,
+        MeshFormat::Stl => {} // refused above, before creating the file
     }
     w.flush().map_err(|e| Error::io(path.display(), e))
 }
@@ -268,6 +292,7 @@ mod tests {
             normals: None,
             colors: Some(&colors),
             scalars: vec![("quality", &q)],
+            comment: None,
         };
         write_ply(&mut out, &TRI, &[[0, 1, 2]], &attrs, PlyEncoding::Binary).unwrap();
         let end = b"end_header\n";

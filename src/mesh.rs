@@ -1,0 +1,470 @@
+//! A caller's triangle mesh: positions and index triples, as read from PLY/OBJ/OFF/STL or
+//! handed over through the C ABI, with the checks and measures the mesh routes need.
+//!
+//! The mesh is taken as it is: holes, duplicated or flipped faces, non-manifold edges and
+//! unreferenced vertices are allowed here (the voxelization route is made for them, see
+//! [`crate::voxelize`]); only what no route can use is refused at construction (non-finite
+//! coordinates, indices out of range). [`TriangleMesh::topology`] reports the defects, and
+//! [`TriangleMesh::check_manifold`] refuses them where an operator needs a manifold (cotan).
+
+use crate::error::{Error, Result};
+use crate::numeric::vec3::{cross, dot, norm, sub};
+use crate::operators::VertexArea;
+
+/// An indexed triangle mesh (world coordinates, length units). Vertex `i` is `positions[i]`;
+/// triangles are listed counter-clockwise seen from outside when the mesh is oriented (the
+/// voxelization does not rely on it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TriangleMesh {
+    positions: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+}
+
+/// What [`TriangleMesh::topology`] found. Counts, not errors: a broken mesh is still a mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeshTopology {
+    /// Vertices referenced by at least one triangle.
+    pub used_vertices: usize,
+    /// Distinct undirected edges.
+    pub edges: usize,
+    /// Edges in exactly one triangle (hole rims).
+    pub boundary_edges: usize,
+    /// Edges in more than two triangles (fins, duplicated faces).
+    pub non_manifold_edges: usize,
+    /// Edges in two triangles that traverse them in the same direction (a flipped neighbour).
+    pub inconsistent_edges: usize,
+    /// Vertices whose incident triangles form more than one fan (pinched vertices).
+    pub non_manifold_vertices: usize,
+    /// Triangles of zero area (repeated or collinear corners).
+    pub degenerate_triangles: usize,
+    /// `V − E + F` over the used vertices.
+    pub euler_characteristic: i64,
+}
+
+impl MeshTopology {
+    /// Whether every edge has one or two triangles, consistently oriented, every vertex one fan,
+    /// and no triangle is degenerate (an oriented 2-manifold, possibly with boundary).
+    pub fn is_manifold(&self) -> bool {
+        self.non_manifold_edges == 0
+            && self.inconsistent_edges == 0
+            && self.non_manifold_vertices == 0
+            && self.degenerate_triangles == 0
+    }
+
+    /// Whether the mesh is a manifold without boundary.
+    pub fn is_closed_manifold(&self) -> bool {
+        self.is_manifold() && self.boundary_edges == 0
+    }
+}
+
+impl TriangleMesh {
+    /// A mesh from positions and triangles; refuses non-finite coordinates, out-of-range
+    /// indices and more than `u32::MAX` vertices. `O(V + F)`.
+    pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Result<TriangleMesh> {
+        if positions.len() > u32::MAX as usize {
+            return Err(Error::TooLarge(format!(
+                "{} vertices exceed u32 indices",
+                positions.len()
+            )));
+        }
+        if let Some(i) = positions
+            .iter()
+            .position(|p| p.iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::InvalidArgument(format!(
+                "vertex {i} {:?} is not finite",
+                positions[i]
+            )));
+        }
+        let n = positions.len();
+        if let Some(i) = triangles
+            .iter()
+            .position(|t| t.iter().any(|&v| v as usize >= n))
+        {
+            return Err(Error::InvalidArgument(format!(
+                "triangle {i} {:?} is out of range for {n} vertices",
+                triangles[i]
+            )));
+        }
+        Ok(TriangleMesh {
+            positions,
+            triangles,
+        })
+    }
+
+    /// A mesh from flat arrays (`3·V` coordinates, `3·F` indices), as the C ABI passes them.
+    pub fn from_flat(coordinates: &[f64], indices: &[u32]) -> Result<TriangleMesh> {
+        if !coordinates.len().is_multiple_of(3) || !indices.len().is_multiple_of(3) {
+            return Err(Error::InvalidArgument(format!(
+                "{} coordinates and {} indices: both must be multiples of 3",
+                coordinates.len(),
+                indices.len()
+            )));
+        }
+        let positions = coordinates
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let triangles = indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        TriangleMesh::new(positions, triangles)
+    }
+
+    /// Vertex positions (length units).
+    pub fn positions(&self) -> &[[f64; 3]] {
+        &self.positions
+    }
+
+    /// Triangles (vertex indices).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Corners of triangle `f`.
+    #[inline]
+    pub fn corners(&self, f: usize) -> [[f64; 3]; 3] {
+        self.triangles[f].map(|v| self.positions[v as usize])
+    }
+
+    /// The bounding box `(min, max)` of the vertices used by triangles, `None` without
+    /// triangles.
+    pub fn bounds(&self) -> Option<([f64; 3], [f64; 3])> {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in self.triangles.iter().flatten() {
+            let p = self.positions[*p as usize];
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        (!self.triangles.is_empty()).then_some((lo, hi))
+    }
+
+    /// Total triangle area (length²).
+    pub fn area(&self) -> f64 {
+        (0..self.triangles.len())
+            .map(|f| {
+                let [a, b, c] = self.corners(f);
+                0.5 * norm(cross(sub(b, a), sub(c, a)))
+            })
+            .sum()
+    }
+
+    /// Signed enclosed volume `Σ v₀·(v₁ × v₂)/6` (positive for a closed outward mesh).
+    pub fn signed_volume(&self) -> f64 {
+        (0..self.triangles.len())
+            .map(|f| {
+                let [a, b, c] = self.corners(f);
+                dot(a, cross(b, c)) / 6.0
+            })
+            .sum()
+    }
+
+    /// The lumped mass: each vertex's area (length²), barycentric (⅓ of the incident triangle
+    /// areas) or mixed Voronoi (Meyer et al.). Degenerate triangles add nothing; unreferenced
+    /// vertices get 0. The areas sum to [`area`](Self::area). `O(V + F)`.
+    pub fn vertex_areas(&self, kind: VertexArea) -> Vec<f64> {
+        let mut areas = vec![0.0; self.positions.len()];
+        for (f, t) in self.triangles.iter().enumerate() {
+            let shares = crate::operators::corner_areas(self.corners(f), kind);
+            for k in 0..3 {
+                areas[t[k] as usize] += shares[k];
+            }
+        }
+        areas
+    }
+
+    /// Counts the mesh's defects and its Euler characteristic. `O(F log F)`.
+    pub fn topology(&self) -> MeshTopology {
+        let mut half: Vec<(u32, u32)> = Vec::with_capacity(3 * self.triangles.len());
+        let mut top = MeshTopology::default();
+        for (f, t) in self.triangles.iter().enumerate() {
+            let [a, b, c] = self.corners(f);
+            if norm(cross(sub(b, a), sub(c, a))) == 0.0 {
+                top.degenerate_triangles += 1;
+            }
+            for k in 0..3 {
+                half.push((t[k], t[(k + 1) % 3]));
+            }
+        }
+        // Group the half-edges by undirected edge.
+        let mut undirected: Vec<(u32, u32, bool)> = half
+            .iter()
+            .map(|&(a, b)| (a.min(b), a.max(b), a < b))
+            .collect();
+        undirected.sort_unstable();
+        let mut i = 0;
+        while i < undirected.len() {
+            let mut j = i;
+            while j < undirected.len()
+                && undirected[j].0 == undirected[i].0
+                && undirected[j].1 == undirected[i].1
+            {
+                j += 1;
+            }
+            top.edges += 1;
+            match j - i {
+                1 => top.boundary_edges += 1,
+                2 if undirected[i].2 == undirected[i + 1].2 => top.inconsistent_edges += 1,
+                2 => {}
+                _ => top.non_manifold_edges += 1,
+            }
+            i = j;
+        }
+        // Vertex fans: union the triangles around each vertex through shared edges (a,b): the
+        // triangles at vertex v are one fan when they are connected through edges at v.
+        let n = self.positions.len();
+        let mut used = vec![false; n];
+        for t in &self.triangles {
+            for &v in t {
+                used[v as usize] = true;
+            }
+        }
+        top.used_vertices = used.iter().filter(|&&u| u).count();
+        // corner list per vertex (counting sort)
+        let mut start = vec![0u32; n + 1];
+        for t in &self.triangles {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut corners = vec![0u32; 3 * self.triangles.len()];
+        for (f, t) in self.triangles.iter().enumerate() {
+            for &v in t {
+                corners[fill[v as usize] as usize] = f as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        let mut parent: Vec<usize> = Vec::new();
+        let mut link: Vec<(u32, usize)> = Vec::new();
+        for v in 0..n {
+            let fan = &corners[start[v] as usize..start[v + 1] as usize];
+            if fan.len() < 2 {
+                continue;
+            }
+            parent.clear();
+            parent.extend(0..fan.len());
+            // Each triangle at v has two other vertices; triangles sharing one are joined.
+            link.clear();
+            for (k, &f) in fan.iter().enumerate() {
+                for &w in &self.triangles[f as usize] {
+                    if w as usize != v {
+                        link.push((w, k));
+                    }
+                }
+            }
+            link.sort_unstable();
+            for pair in link.windows(2) {
+                if pair[0].0 == pair[1].0 {
+                    let (ra, rb) = (find(&mut parent, pair[0].1), find(&mut parent, pair[1].1));
+                    parent[ra] = rb;
+                }
+            }
+            let roots = (0..fan.len())
+                .filter(|&k| find(&mut parent, k) == k)
+                .count();
+            if roots > 1 {
+                top.non_manifold_vertices += 1;
+            }
+        }
+        top.euler_characteristic =
+            top.used_vertices as i64 - top.edges as i64 + self.triangles.len() as i64;
+        top
+    }
+
+    /// Refuses a mesh that is not an oriented 2-manifold (boundaries allowed), naming the
+    /// defects and pointing to the voxelization route, which accepts any mesh.
+    pub fn check_manifold(&self) -> Result<MeshTopology> {
+        let top = self.topology();
+        if top.is_manifold() {
+            return Ok(top);
+        }
+        Err(Error::InvalidArgument(format!(
+            "the mesh is not an oriented manifold ({} edges in more than two triangles, {} \
+             inconsistently oriented edges, {} pinched vertices, {} degenerate triangles): \
+             voxelize it instead (Volume::from_mesh, digilap_volume_from_mesh, `--mesh`), \
+             which accepts any triangle soup",
+            top.non_manifold_edges,
+            top.inconsistent_edges,
+            top.non_manifold_vertices,
+            top.degenerate_triangles
+        )))
+    }
+}
+
+impl TriangleMesh {
+    /// The icosphere of `radius` centred at the origin: the icosahedron with every triangle
+    /// split in four `subdivisions` times, vertices pushed onto the sphere (`20·4^s` triangles,
+    /// `10·4^s + 2` vertices, outward). Test and benchmark input with a known surface.
+    pub fn icosphere(radius: f64, subdivisions: u32) -> Result<TriangleMesh> {
+        if subdivisions > 10 {
+            return Err(Error::TooLarge(format!(
+                "icosphere of {subdivisions} subdivisions (at most 10)"
+            )));
+        }
+        let phi = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut positions: Vec<[f64; 3]> = [
+            [-1.0, phi, 0.0],
+            [1.0, phi, 0.0],
+            [-1.0, -phi, 0.0],
+            [1.0, -phi, 0.0],
+            [0.0, -1.0, phi],
+            [0.0, 1.0, phi],
+            [0.0, -1.0, -phi],
+            [0.0, 1.0, -phi],
+            [phi, 0.0, -1.0],
+            [phi, 0.0, 1.0],
+            [-phi, 0.0, -1.0],
+            [-phi, 0.0, 1.0],
+        ]
+        .to_vec();
+        let mut triangles: Vec<[u32; 3]> = vec![
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        for _ in 0..subdivisions {
+            let mut midpoint: std::collections::HashMap<(u32, u32), u32> = Default::default();
+            let mut next = Vec::with_capacity(4 * triangles.len());
+            for t in &triangles {
+                let mut mid = [0u32; 3];
+                for k in 0..3 {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    mid[k] = *midpoint.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                        let (p, q) = (positions[a as usize], positions[b as usize]);
+                        positions.push([0, 1, 2].map(|i| 0.5 * (p[i] + q[i])));
+                        positions.len() as u32 - 1
+                    });
+                }
+                next.push([t[0], mid[0], mid[2]]);
+                next.push([t[1], mid[1], mid[0]]);
+                next.push([t[2], mid[2], mid[1]]);
+                next.push(mid);
+            }
+            triangles = next;
+        }
+        for p in &mut positions {
+            let n = norm(*p);
+            *p = p.map(|v| radius * v / n);
+        }
+        TriangleMesh::new(positions, triangles)
+    }
+}
+
+fn find(parent: &mut [usize], mut k: usize) -> usize {
+    while parent[k] != k {
+        parent[k] = parent[parent[k]];
+        k = parent[k];
+    }
+    k
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tetrahedron() -> TriangleMesh {
+        let p = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let t = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        TriangleMesh::new(p, t).unwrap()
+    }
+
+    #[test]
+    fn a_tetrahedron_is_a_closed_manifold_sphere() {
+        let m = tetrahedron();
+        let top = m.check_manifold().unwrap();
+        assert!(top.is_closed_manifold());
+        assert_eq!((top.edges, top.euler_characteristic), (6, 2));
+        assert!((m.signed_volume() - 1.0 / 6.0).abs() < 1e-15);
+        let areas = m.vertex_areas(VertexArea::Barycentric);
+        assert!((areas.iter().sum::<f64>() - m.area()).abs() < 1e-14);
+        let voronoi = m.vertex_areas(VertexArea::MixedVoronoi);
+        assert!((voronoi.iter().sum::<f64>() - m.area()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn defects_are_counted_and_refused_with_the_way_out() {
+        let mut m = tetrahedron();
+        // A fin on edge (0, 1), a flipped face, a hole.
+        m.positions.push([0.5, -1.0, 0.0]);
+        m.triangles.push([0, 1, 4]);
+        let top = m.topology();
+        assert_eq!(top.non_manifold_edges, 1);
+        let err = m.check_manifold().unwrap_err().to_string();
+        assert!(err.contains("voxelize"), "{err}");
+        let mut flipped = tetrahedron();
+        flipped.triangles[3] = [1, 3, 2];
+        assert_eq!(flipped.topology().inconsistent_edges, 3);
+        let mut open = tetrahedron();
+        open.triangles.pop();
+        let top = open.check_manifold().unwrap();
+        assert_eq!((top.boundary_edges, top.euler_characteristic), (3, 1));
+        // Two tetrahedra sharing one vertex: a pinched vertex.
+        let mut pinched = tetrahedron();
+        pinched
+            .positions
+            .extend([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]);
+        pinched
+            .triangles
+            .extend([[0, 4, 5], [0, 5, 6], [0, 6, 4], [4, 6, 5]]);
+        assert_eq!(pinched.topology().non_manifold_vertices, 1);
+    }
+
+    #[test]
+    fn icospheres_are_closed_outward_spheres() {
+        let m = TriangleMesh::icosphere(2.0, 3).unwrap();
+        assert_eq!((m.vertex_count(), m.triangle_count()), (642, 1280));
+        let top = m.check_manifold().unwrap();
+        assert!(top.is_closed_manifold());
+        assert_eq!(top.euler_characteristic, 2);
+        let v = m.signed_volume();
+        assert!(v > 0.0 && v < 4.0 / 3.0 * std::f64::consts::PI * 8.0);
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        assert!(TriangleMesh::new(vec![[f64::NAN, 0.0, 0.0]], vec![]).is_err());
+        assert!(TriangleMesh::new(vec![[0.0; 3]], vec![[0, 0, 1]]).is_err());
+        assert!(TriangleMesh::from_flat(&[0.0; 4], &[]).is_err());
+        assert!(TriangleMesh::from_flat(&[0.0; 9], &[0, 1, 2]).is_ok());
+    }
+}
