@@ -54,6 +54,7 @@ pub mod shape;
 pub mod spectral;
 pub mod subvoxel;
 pub mod surface;
+pub mod transfer;
 pub mod volume;
 pub mod voxelize;
 

@@ -394,6 +394,77 @@ pub fn build_operator(
     })
 }
 
+/// The length scale `h` of a caller's mesh for the kernel-time rules (`t = 0.1·h^{1/3}` …): its
+/// mean edge length (each triangle's three edges, so interior edges count twice, like a
+/// digital surface's spacing counts every face).
+pub fn mesh_length_scale(mesh: &crate::mesh::TriangleMesh) -> Result<f64> {
+    let mut sum = 0.0;
+    for f in 0..mesh.triangle_count() {
+        let p = mesh.corners(f);
+        for k in 0..3 {
+            sum += crate::numeric::vec3::norm(crate::numeric::vec3::sub(p[(k + 1) % 3], p[k]));
+        }
+    }
+    let h = sum / (3 * mesh.triangle_count()) as f64;
+    if h.is_finite() && h > 0.0 {
+        Ok(h)
+    } else {
+        Err(Error::InvalidArgument(
+            "the mesh has no edge of positive length".into(),
+        ))
+    }
+}
+
+/// Builds the operator `kind` on a caller's triangle mesh: vertices are the mesh's vertices,
+/// the weights their areas. `cotan`: the cotan Laplacian with the [`VertexArea`] of `options`;
+/// refused, with the voxelization route named, unless the mesh is an oriented manifold
+/// (boundaries allowed). `mesh`: Belkin et al.'s kernel Laplacian with barycentric areas (eq. 9).
+/// `heat`, `heat-extrapolated`: the kernel operator on the vertices with the `options` vertex
+/// areas as measures (equal to `mesh` with barycentric areas). `t` follows `options.t` at
+/// `h` = [`mesh_length_scale`]. `combi` and `mesh-projected` need a digital surface or a shape
+/// and are refused. Unreferenced vertices get weight 0 (kernel kinds) or are refused (cotan).
+pub fn build_mesh_operator(
+    kind: OperatorKind,
+    mesh: &crate::mesh::TriangleMesh,
+    options: &OperatorOptions,
+) -> Result<Box<dyn LaplaceOperator>> {
+    if mesh.triangle_count() == 0 {
+        return Err(Error::InvalidArgument("the mesh has no triangles".into()));
+    }
+    let t = || options.t.at(mesh_length_scale(mesh)?);
+    let kernel = |name: &str, area: VertexArea| {
+        KernelOperator::named_points(
+            name,
+            mesh.positions(),
+            mesh.vertex_areas(area),
+            t()?,
+            options.evaluation,
+        )
+    };
+    Ok(match kind {
+        OperatorKind::Cotan => {
+            mesh.check_manifold()?;
+            Box::new(Cotan::new(
+                mesh.positions(),
+                mesh.triangles(),
+                options.vertex_area,
+            )?)
+        }
+        OperatorKind::Mesh => Box::new(kernel("mesh", VertexArea::Barycentric)?),
+        OperatorKind::Heat => Box::new(kernel("heat", options.vertex_area)?),
+        OperatorKind::HeatExtrapolated => {
+            Box::new(Extrapolated::new(kernel("heat", options.vertex_area)?)?)
+        }
+        OperatorKind::Combi | OperatorKind::MeshProjected => {
+            return Err(Error::InvalidArgument(format!(
+                "operator '{}' acts on a digital surface, not on a caller's mesh \
+                 (voxelize the mesh first, or use cotan, mesh, heat or heat-extrapolated)",
+                kind.name()
+            )))
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::OperatorKind;

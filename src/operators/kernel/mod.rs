@@ -189,6 +189,18 @@ impl KernelOperator {
         t: f64,
         evaluation: KernelEvaluation,
     ) -> Result<KernelOperator> {
+        KernelOperator::named_points("kernel", points, weights, t, evaluation)
+    }
+
+    /// [`from_points`](Self::from_points) under another operator name (`mesh`, `heat` on a
+    /// caller's mesh).
+    pub(crate) fn named_points(
+        name: &str,
+        points: &[[f64; 3]],
+        weights: Vec<f64>,
+        t: f64,
+        evaluation: KernelEvaluation,
+    ) -> Result<KernelOperator> {
         if weights.len() != points.len() {
             return Err(Error::InvalidArgument(format!(
                 "{} weights for {} points",
@@ -200,13 +212,7 @@ impl KernelOperator {
             return Err(Error::InvalidArgument("points must be finite".into()));
         }
         let coords = [0, 1, 2].map(|a| points.iter().map(|p| p[a]).collect());
-        KernelOperator::build(
-            "kernel",
-            Geometry::Points { coords },
-            weights,
-            t,
-            evaluation,
-        )
+        KernelOperator::build(name, Geometry::Points { coords }, weights, t, evaluation)
     }
 
     fn build(

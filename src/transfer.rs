@@ -1,0 +1,424 @@
+//! Values on surfels carried to arbitrary points — a caller's mesh vertices first.
+//!
+//! **Interpolation.** The value at a query point `x` is the normalized Gaussian average of the
+//! surfel values around it:
+//!
+//! ```text
+//! f(x) = Σ_s μ_s g_s(x) f_s / Σ_s μ_s g_s(x),   g_s(x) = exp(−(|x − x_s|² − d₀²) / 2σ²),
+//! ```
+//!
+//! over the surfels `s` (world positions `x_s`: centroids or sub-voxel positions, measures `μ_s`)
+//! with `|x − x_s|² ≤ d₀² + 18σ²`, where `d₀` is the distance from `x` to its nearest surfel.
+//! The shift by `d₀²` cancels in the ratio: near the surface (`d₀ ≲ h`) this is the plain
+//! Gaussian of width `σ` truncated where it falls below `e⁻⁹ ≈ 1.2·10⁻⁴`; far from it (a stray
+//! vertex of a broken mesh) the average is still defined, over the surfels nearest the point.
+//! The weights `T` are smooth in `x`, positive and sum to one. Averaging smooths: on an
+//! eigenfunction of eigenvalue `λ` it scales values by about `a = 1 − λσ²/2`. The transfer
+//! removes that first-order bias by one Richardson step, `f(x) = 2·(T f)(x) − (T S f)(x)`, with
+//! `S` the same average from surfels to surfels (`2a − a² = 1 − O(λ²σ⁴)`): constants are still
+//! reproduced exactly, values may overshoot the surfel range by `O(σ²)` where the field bends.
+//! Default width `σ = h/√2` (`h`: the largest grid spacing). Measured on the unit sphere at
+//! h = 0.05 (25 eigenvectors, l ≤ 4, carried to an 81 920-face icosphere's vertices): the plain
+//! average is M-orthonormal to 2.3·10⁻², the corrected transfer to 4.5·10⁻³, of which 3.0·10⁻³
+//! is the digital measures' own area error at that h (`Σμ` against the mesh's area).
+//!
+//! Built once per point set (`O((N + P)·k)` for `k` surfels within reach), applied to any number
+//! of per-surfel fields in `O((N + P)·k)`.
+
+use crate::error::{Error, Result};
+use crate::measures::SurfelMeasures;
+use crate::numeric::vec3::{dot, sub};
+use crate::surface::DigitalSurface;
+use rayon::prelude::*;
+
+/// Truncation: surfels with `|x − x_s|² − d₀² ≤ REACH·σ²` are kept (`e^{−REACH/2}`).
+const REACH: f64 = 18.0;
+
+/// Interpolation weights from the surfels of a surface to a set of query points.
+#[derive(Clone, Debug)]
+pub struct Transfer {
+    surfels: usize,
+    /// `T`: surfels to points.
+    to_points: Weights,
+    /// `S`: surfels to surfels, the same average.
+    smoothing: Weights,
+    width: f64,
+}
+
+/// Normalized Gaussian weights, one row per target point.
+#[derive(Clone, Debug)]
+struct Weights {
+    row_ptr: Vec<usize>,
+    cols: Vec<u32>,
+    weights: Vec<f64>,
+}
+
+impl Weights {
+    fn row(&self, p: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.row_ptr[p]..self.row_ptr[p + 1];
+        self.cols[r.clone()]
+            .iter()
+            .zip(&self.weights[r])
+            .map(|(&c, &w)| (c as usize, w))
+    }
+
+    fn len(&self) -> usize {
+        self.row_ptr.len() - 1
+    }
+
+    fn apply(&self, values: &[f64]) -> Vec<f64> {
+        (0..self.len())
+            .into_par_iter()
+            .map(|p| self.row(p).map(|(s, w)| w * values[s]).sum())
+            .collect()
+    }
+
+    /// The normalized Gaussian rows of `points` (module documentation).
+    fn new(
+        buckets: &Buckets,
+        positions: &[[f64; 3]],
+        mass: &[f64],
+        points: &[[f64; 3]],
+        sigma: f64,
+    ) -> Result<Weights> {
+        let progress = crate::context::Counter::new(points.len().div_ceil(1024));
+        let rows: Vec<Vec<(u32, f64)>> = points
+            .par_chunks(1024)
+            .flat_map_iter(|chunk| {
+                let go = progress.add(1);
+                chunk.iter().map(move |&p| {
+                    if !go {
+                        return Vec::new();
+                    }
+                    let d0 = buckets.nearest2(positions, p);
+                    let limit = d0 + REACH * sigma * sigma;
+                    let rings = (limit.sqrt() / buckets.cell).ceil() as i64;
+                    let mut row = Vec::new();
+                    let mut total = 0.0;
+                    buckets.visit(p, rings, |i| {
+                        let d = sub(positions[i as usize], p);
+                        let d2 = dot(d, d);
+                        if d2 <= limit {
+                            let w = mass[i as usize] * (-(d2 - d0) / (2.0 * sigma * sigma)).exp();
+                            total += w;
+                            row.push((i, w));
+                        }
+                    });
+                    if total > 0.0 {
+                        for e in &mut row {
+                            e.1 /= total;
+                        }
+                    } else {
+                        // Zero measures everywhere in reach: the nearest surfel alone.
+                        row.retain(|e| {
+                            let d = sub(positions[e.0 as usize], p);
+                            dot(d, d) <= d0
+                        });
+                        row.truncate(1);
+                        if let Some(e) = row.first_mut() {
+                            e.1 = 1.0;
+                        }
+                    }
+                    row.sort_unstable_by_key(|e| e.0);
+                    row
+                })
+            })
+            .collect();
+        crate::context::check()?;
+        let mut row_ptr = Vec::with_capacity(points.len() + 1);
+        row_ptr.push(0);
+        let total: usize = rows.iter().map(Vec::len).sum();
+        let mut cols = Vec::with_capacity(total);
+        let mut weights = Vec::with_capacity(total);
+        for row in rows {
+            for (c, w) in row {
+                cols.push(c);
+                weights.push(w);
+            }
+            row_ptr.push(cols.len());
+        }
+        Ok(Weights {
+            row_ptr,
+            cols,
+            weights,
+        })
+    }
+}
+
+/// A bucket grid of surfel positions (cubic cells of edge `cell`).
+struct Buckets {
+    cell: f64,
+    keys: Vec<[i64; 3]>,
+    starts: Vec<usize>,
+    ids: Vec<u32>,
+}
+
+impl Buckets {
+    fn new(positions: &[[f64; 3]], cell: f64) -> Buckets {
+        let key = |p: &[f64; 3]| p.map(|v| (v / cell).floor() as i64);
+        let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+        order.par_sort_unstable_by_key(|&i| key(&positions[i as usize]));
+        let mut keys = Vec::new();
+        let mut starts = Vec::new();
+        for (k, &i) in order.iter().enumerate() {
+            let c = key(&positions[i as usize]);
+            if keys.last() != Some(&c) {
+                keys.push(c);
+                starts.push(k);
+            }
+        }
+        starts.push(order.len());
+        Buckets {
+            cell,
+            keys,
+            starts,
+            ids: order,
+        }
+    }
+
+    fn cell_ids(&self, c: [i64; 3]) -> &[u32] {
+        match self.keys.binary_search(&c) {
+            Ok(b) => &self.ids[self.starts[b]..self.starts[b + 1]],
+            Err(_) => &[],
+        }
+    }
+
+    fn key(&self, p: [f64; 3]) -> [i64; 3] {
+        p.map(|v| (v / self.cell).floor() as i64)
+    }
+
+    /// Calls `f` on every surfel in the cells within `rings` of `p`'s cell.
+    fn visit(&self, p: [f64; 3], rings: i64, mut f: impl FnMut(u32)) {
+        let c = self.key(p);
+        for dz in -rings..=rings {
+            for dy in -rings..=rings {
+                for dx in -rings..=rings {
+                    for &i in self.cell_ids([c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        f(i);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Squared distance from `p` to its nearest surfel: cells are searched ring by ring until
+    /// the next ring (at least `ring·cell` away) cannot hold a nearer one; a full scan beyond
+    /// 64 rings.
+    fn nearest2(&self, positions: &[[f64; 3]], p: [f64; 3]) -> f64 {
+        let c = self.key(p);
+        let mut best = f64::INFINITY;
+        for ring in 0..=64i64 {
+            for dz in -ring..=ring {
+                for dy in -ring..=ring {
+                    for dx in -ring..=ring {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) != ring {
+                            continue;
+                        }
+                        for &i in self.cell_ids([c[0] + dx, c[1] + dy, c[2] + dz]) {
+                            let d = sub(positions[i as usize], p);
+                            best = best.min(dot(d, d));
+                        }
+                    }
+                }
+            }
+            let next = ring as f64 * self.cell;
+            if best.is_finite() && next * next >= best {
+                return best;
+            }
+        }
+        positions
+            .iter()
+            .map(|&x| {
+                let d = sub(x, p);
+                dot(d, d)
+            })
+            .fold(best, f64::min)
+    }
+}
+
+impl Transfer {
+    /// The weights carrying values from `surface`'s surfels (weighted by `measures`, or by
+    /// their face areas without) to `points` (world coordinates), with Gaussian width `width`
+    /// (length units; `None`: `h/√2`). Fails on non-finite points, a non-positive width or an
+    /// empty surface. Parallel, cancellable.
+    pub fn new(
+        surface: &DigitalSurface,
+        measures: Option<&SurfelMeasures>,
+        points: &[[f64; 3]],
+        width: Option<f64>,
+    ) -> Result<Transfer> {
+        if surface.is_empty() {
+            return Err(Error::InvalidArgument("the surface has no surfel".into()));
+        }
+        if let Some(m) = measures.filter(|m| m.values().len() != surface.len()) {
+            return Err(Error::InvalidArgument(format!(
+                "{} measures for {} surfels",
+                m.values().len(),
+                surface.len()
+            )));
+        }
+        if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+            return Err(Error::InvalidArgument(format!(
+                "query point {i} {:?} is not finite",
+                points[i]
+            )));
+        }
+        let sigma = match width {
+            Some(w) => crate::error::ensure_positive("transfer width", w)?,
+            None => surface.grid().h_max() / std::f64::consts::SQRT_2,
+        };
+        let positions = surface.positions();
+        let grid = surface.grid();
+        let mass: Vec<f64> = match measures {
+            Some(m) => m.values().to_vec(),
+            None => (0..surface.len())
+                .map(|i| grid.face_area(surface.surfel(i).axis))
+                .collect(),
+        };
+        let reach = (REACH * sigma * sigma).sqrt();
+        let buckets = Buckets::new(&positions, reach);
+        let to_points = Weights::new(&buckets, &positions, &mass, points, sigma)?;
+        let smoothing = Weights::new(&buckets, &positions, &mass, &positions, sigma)?;
+        Ok(Transfer {
+            surfels: surface.len(),
+            to_points,
+            smoothing,
+            width: sigma,
+        })
+    }
+
+    /// Number of query points.
+    pub fn len(&self) -> usize {
+        self.to_points.len()
+    }
+
+    /// Whether there is no query point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The Gaussian width σ (length units).
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
+    /// The Gaussian average's weights `T` at point `p`: `(surfel, weight)` pairs, positive and
+    /// summing to 1 (before the bias correction of [`apply`](Self::apply)).
+    pub fn weights_of(&self, p: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.to_points.row(p)
+    }
+
+    /// The values of a per-surfel field at the query points (`values.len()` = surfels):
+    /// `2·T f − T S f` (module documentation). `O((N + P)·k)`.
+    pub fn apply(&self, values: &[f64]) -> Result<Vec<f64>> {
+        if values.len() != self.surfels {
+            return Err(Error::InvalidArgument(format!(
+                "{} values for {} surfels",
+                values.len(),
+                self.surfels
+            )));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::InvalidArgument(format!(
+                "value {i} is {} (not finite)",
+                values[i]
+            )));
+        }
+        let smoothed = self.smoothing.apply(values);
+        let twice_smoothed = self.to_points.apply(&smoothed);
+        let mut out = self.to_points.apply(values);
+        for (o, s) in out.iter_mut().zip(&twice_smoothed) {
+            *o = 2.0 * *o - s;
+        }
+        Ok(out)
+    }
+
+    /// Several fields at once: `fields` holds `k` fields of `surfels` values each, one after
+    /// the other (field-major, as eigenvectors come); returns `k` fields of points.
+    pub fn apply_many(&self, fields: &[f64]) -> Result<Vec<f64>> {
+        if self.surfels == 0 || !fields.len().is_multiple_of(self.surfels) {
+            return Err(Error::InvalidArgument(format!(
+                "{} values are not a whole number of fields of {} surfels",
+                fields.len(),
+                self.surfels
+            )));
+        }
+        let mut out = Vec::with_capacity(fields.len() / self.surfels * self.len());
+        for field in fields.chunks_exact(self.surfels) {
+            out.extend(self.apply(field)?);
+        }
+        Ok(out)
+    }
+
+    /// Unit vectors (normals) at the query points: the Gaussian average `T`, normalised.
+    pub fn apply_unit_vectors(&self, vectors: &[[f64; 3]]) -> Result<Vec<[f64; 3]>> {
+        if vectors.len() != self.surfels {
+            return Err(Error::InvalidArgument(format!(
+                "{} vectors for {} surfels",
+                vectors.len(),
+                self.surfels
+            )));
+        }
+        (0..self.len())
+            .into_par_iter()
+            .map(|p| {
+                let mut v = [0.0; 3];
+                for (s, w) in self.weights_of(p) {
+                    for a in 0..3 {
+                        v[a] += w * vectors[s][a];
+                    }
+                }
+                let n = dot(v, v).sqrt();
+                if n.is_finite() && n > 0.0 {
+                    Ok(v.map(|c| c / n))
+                } else {
+                    Err(Error::InvalidArgument(format!(
+                        "the vectors around point {p} cancel out"
+                    )))
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::Sphere;
+    use crate::surface::Adjacency;
+
+    #[test]
+    fn constants_and_linear_fields_are_carried_to_points_near_and_far() {
+        let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
+        let volume = crate::digitize(&sphere, 0.1, None).unwrap();
+        let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+        let points = [
+            [0.0, 0.0, 1.0],
+            [0.6, 0.0, 0.8],
+            [5.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0],
+        ];
+        let t = Transfer::new(&surface, None, &points, None).unwrap();
+        for p in 0..points.len() {
+            let sum: f64 = t.weights_of(p).map(|(_, w)| w).sum();
+            assert!((sum - 1.0).abs() < 1e-12);
+            assert!(t.weights_of(p).all(|(_, w)| w > 0.0));
+        }
+        let ones = vec![2.5; surface.len()];
+        assert!(t
+            .apply(&ones)
+            .unwrap()
+            .iter()
+            .all(|v| (v - 2.5).abs() < 1e-12));
+        // z at the pole: the Gaussian average of nearby centroids' z (within a voxel).
+        let z: Vec<f64> = surface.positions().iter().map(|p| p[2]).collect();
+        let at = t.apply(&z).unwrap();
+        assert!((at[0] - 1.0).abs() < 0.1, "{}", at[0]);
+        assert!((at[1] - 0.8).abs() < 0.1, "{}", at[1]);
+        // Far from the surface: the nearest surfels (those at x ≈ 1).
+        assert!(t.weights_of(2).count() >= 1);
+        assert!(t.apply(&vec![1.0; 3]).is_err());
+        assert!(Transfer::new(&surface, None, &[[f64::NAN; 3]], None).is_err());
+        assert!(Transfer::new(&surface, None, &points, Some(0.0)).is_err());
+    }
+}
