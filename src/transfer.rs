@@ -417,7 +417,7 @@ mod tests {
         assert!((at[1] - 0.8).abs() < 0.1, "{}", at[1]);
         // Far from the surface: the nearest surfels (those at x ≈ 1).
         assert!(t.weights_of(2).count() >= 1);
-        assert!(t.apply(&vec![1.0; 3]).is_err());
+        assert!(t.apply(&[1.0; 3]).is_err());
         assert!(Transfer::new(&surface, None, &[[f64::NAN; 3]], None).is_err());
         assert!(Transfer::new(&surface, None, &points, Some(0.0)).is_err());
     }
