@@ -1201,3 +1201,91 @@ fn ctrl_c_cancels_a_long_command_cleanly_with_exit_code_130() {
     assert!(out.stdout.is_empty(), "no JSON for a cancelled command");
     assert!(latency < std::time::Duration::from_secs(2), "{latency:?}");
 }
+
+#[test]
+fn meshes_go_in_and_values_come_back_on_their_vertices() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    // A caller's mesh: the dual mesh of the unit sphere, as OBJ and binary PLY.
+    for name in ["input.obj", "input.ply"] {
+        json(&[
+            "export",
+            "--shape",
+            "sphere",
+            "--h",
+            "0.1",
+            "--out",
+            &path(name),
+            "--json",
+        ]);
+    }
+    let surface = json(&[
+        "surface",
+        "--mesh",
+        &path("input.obj"),
+        "--resolution",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(surface["euler"], 2);
+    assert_eq!(surface["components"], 1);
+    // --h gives the voxel size instead; both files hold the same mesh.
+    let by_h = json(&[
+        "surface",
+        "--mesh",
+        &path("input.ply"),
+        "--h",
+        "0.1",
+        "--json",
+    ]);
+    let obj_h = json(&[
+        "surface",
+        "--mesh",
+        &path("input.obj"),
+        "--h",
+        "0.1",
+        "--json",
+    ]);
+    assert_eq!(by_h["surfels"], obj_h["surfels"]);
+    assert_eq!(by_h["euler"], 2);
+    let v = json(&[
+        "export",
+        "--mesh",
+        &path("input.ply"),
+        "--resolution",
+        "24",
+        "--scalar",
+        "f:z",
+        "--on-input",
+        &path("back.ply"),
+        "--out",
+        &path("digital.ply"),
+        "--json",
+    ]);
+    assert_eq!(v["on_input"]["vertices"], 1854);
+    let back = digilap::mesh_io::read_mesh(std::path::Path::new(&path("back.ply"))).unwrap();
+    let input = digilap::mesh_io::read_mesh(std::path::Path::new(&path("input.ply"))).unwrap();
+    assert_eq!(back, input);
+    let header = std::fs::read(path("back.ply")).unwrap();
+    let text = String::from_utf8_lossy(&header[..600.min(header.len())]);
+    assert!(text.contains("property float quality"), "{text}");
+    // Errors: --on-input without a mesh, a malformed mesh, --resolution without a mesh.
+    std::fs::write(path("bad.off"), "OFF\n3 1 0\n0 0 0\n").unwrap();
+    for args in [
+        vec![
+            "export",
+            "--shape",
+            "sphere",
+            "--on-input",
+            "x.ply",
+            "--out",
+            "y.ply",
+        ],
+        vec!["surface", "--mesh", &path("bad.off")],
+        vec!["surface", "--shape", "sphere", "--resolution", "8"],
+    ] {
+        let out = digilap(&args);
+        assert!(!out.status.success(), "{args:?}");
+        assert!(!out.stderr.is_empty());
+    }
+}

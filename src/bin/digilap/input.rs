@@ -4,9 +4,11 @@
 use crate::operator_args::{AdjacencyArg, Known};
 use clap::{Args, ValueEnum};
 use digilap::image::SelectionReport;
+use digilap::mesh::TriangleMesh;
 use digilap::operators::OperatorKind;
 use digilap::shape::ImplicitShape;
 use digilap::subvoxel::{self, PositionMode};
+use digilap::voxelize::MeshGrid;
 use digilap::{
     digitize_on, parse_shape, Adjacency, DigitalSurface, Error, Grid, Image, Result, ScalarType,
     Selection, Volume,
@@ -31,6 +33,10 @@ pub struct Source {
     /// Headerless .raw volume of one byte per voxel (x fastest); needs --dims
     #[arg(long, value_name = "FILE", requires = "dims")]
     pub raw: Option<PathBuf>,
+    /// A triangle mesh (.ply, .obj, .off, .stl), voxelized by its generalized winding number
+    /// (holes, flipped or duplicated faces allowed) at --resolution or --h
+    #[arg(long, value_name = "FILE")]
+    pub mesh: Option<PathBuf>,
 }
 
 /// Options common to every command that builds a digital surface.
@@ -51,6 +57,10 @@ pub struct InputArgs {
         allow_negative_numbers = true
     )]
     pub rotate: Option<Vec<f64>>,
+    /// Voxels along the longest side of a --mesh's bounding box (default 256; --h gives the
+    /// voxel size instead)
+    #[arg(long, value_name = "N", conflicts_with = "h")]
+    pub resolution: Option<usize>,
     #[command(flatten)]
     pub raw: RawArgs,
     #[command(flatten)]
@@ -246,6 +256,8 @@ pub struct Input {
     pub selection: Option<SelectionReport>,
     /// Where the surfels go (grey images thresholded: centroids or iso-surface crossings).
     pub placement: Placement,
+    /// The caller's mesh a `--mesh` volume was voxelized from.
+    pub mesh: Option<TriangleMesh>,
 }
 
 /// `--positions`: where surfels sit.
@@ -344,7 +356,10 @@ impl InputArgs {
 
     /// Whether a volume file is given (--input, --vol or --raw).
     fn has_file(&self) -> bool {
-        self.source.input.is_some() || self.source.vol.is_some() || self.source.raw.is_some()
+        self.source.input.is_some()
+            || self.source.vol.is_some()
+            || self.source.raw.is_some()
+            || self.source.mesh.is_some()
     }
 
     /// Digitizes or reads the input (a source is required).
@@ -356,6 +371,11 @@ impl InputArgs {
     /// defaults).
     pub fn load_with(&self, defaults: InputDefaults, h: Option<Spacing>) -> Result<Input> {
         let adjacency = self.adjacency.into();
+        if self.resolution.is_some() && self.source.mesh.is_none() {
+            return Err(Error::InvalidArgument(
+                "--resolution sets the voxels of a --mesh".into(),
+            ));
+        }
         let spec = self.source.shape.as_deref().or(if self.has_file() {
             None
         } else {
@@ -395,6 +415,34 @@ impl InputArgs {
                 adjacency,
                 selection: None,
                 placement,
+                mesh: None,
+            });
+        }
+        if let Some(path) = &self.source.mesh {
+            if self.selection.threshold.is_some() || self.selection.label.is_some() {
+                return Err(Error::InvalidArgument(
+                    "--threshold and --label select voxels of an image, not of a --mesh".into(),
+                ));
+            }
+            if self.rotate.is_some() {
+                return Err(Error::InvalidArgument(
+                    "--rotate places the grid of a --shape, not of a --mesh".into(),
+                ));
+            }
+            let mesh = digilap::mesh_io::read_mesh(path)?;
+            let grid = match (h, self.resolution) {
+                (Some(spacing), _) => MeshGrid::Step(spacing.isotropic()?),
+                (None, Some(n)) => MeshGrid::Resolution(n),
+                (None, None) => MeshGrid::default(),
+            };
+            let volume = Volume::from_mesh(&mesh, grid)?;
+            return Ok(Input {
+                volume,
+                shape: None,
+                adjacency,
+                selection: None,
+                placement: Placement::new(None, self.positions)?,
+                mesh: Some(mesh),
             });
         }
         let image = match (&self.source.input, &self.source.vol, &self.source.raw) {
@@ -403,7 +451,7 @@ impl InputArgs {
             (None, None, Some(path)) => self.raw.read_raw(path)?,
             (None, None, None) => {
                 return Err(Error::InvalidArgument(
-                    "give --shape, --input, --vol or --raw".into(),
+                    "give --shape, --input, --vol, --raw or --mesh".into(),
                 ))
             }
         };
@@ -434,6 +482,7 @@ impl InputArgs {
             adjacency,
             selection: Some(report),
             placement,
+            mesh: None,
         })
     }
 }

@@ -9,6 +9,7 @@ use digilap::expr::Expr;
 use digilap::geodesic::{heat_method, GeodesicOptions};
 use digilap::mesh_io::{write_mesh, MeshFormat, PlyEncoding, VertexAttributes};
 use digilap::operators::{apply_to_vec, build_operator, KernelOperator, OperatorInputs};
+use digilap::transfer::Transfer;
 use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
@@ -64,6 +65,11 @@ pub struct ExportArgs {
     /// Time τ of heat and of the geodesic's heat step (default: the kernel time t)
     #[arg(long)]
     pub tau: Option<f64>,
+    /// Also write the --mesh input itself, its vertices carrying the scalars, normals and
+    /// quality transferred from the surfels (Gaussian transfer of width h/√2), to FILE (.ply,
+    /// .obj or .off)
+    #[arg(long, value_name = "FILE")]
+    pub on_input: Option<PathBuf>,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
 }
@@ -324,7 +330,23 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
             ))
         }
     };
+    let on_input_format = match &args.on_input {
+        Some(path) => {
+            if args.input.source.mesh.is_none() {
+                return Err(Error::InvalidArgument(
+                    "--on-input writes the --mesh input: give --mesh".into(),
+                ));
+            }
+            let mut f = MeshFormat::from_path(path)?;
+            if let (true, MeshFormat::Ply(_)) = (args.ascii, f) {
+                f = MeshFormat::Ply(PlyEncoding::Ascii);
+            }
+            Some(f)
+        }
+        None => None,
+    };
     let input = args.input.load()?;
+    let input_mesh = input.mesh;
     let known = input.placement.known(input.shape.as_deref());
     let surface = input.placement.place(
         DigitalSurface::extract(input.volume, input.adjacency)?,
@@ -378,6 +400,50 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         mesh.triangles(),
         &attrs,
     )?;
+    let on_input = match (&args.on_input, on_input_format, &input_mesh) {
+        (Some(path), Some(format), Some(input_mesh)) => {
+            let mu = context.measures()?;
+            let transfer = Transfer::new(&surface, Some(&mu), input_mesh.positions(), None)?;
+            let moved: Vec<(&str, Vec<f64>)> = scalars
+                .iter()
+                .map(|(n, v)| Ok((*n, transfer.apply(v)?)))
+                .collect::<Result<_>>()?;
+            let moved_quality = match &quality {
+                Some((_, q)) => Some(transfer.apply(q)?),
+                None => None,
+            };
+            let moved_normals = transfer.apply_unit_vectors(normals)?;
+            let colors = match (&moved_quality, colormap) {
+                (Some(q), Some(c)) => Some(vertex_colors(q, c, range)),
+                _ => None,
+            };
+            let mut named: Vec<(&str, &[f64])> =
+                moved.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+            if let Some(q) = &moved_quality {
+                named.push(("quality", q.as_slice()));
+            }
+            let attrs = VertexAttributes {
+                normals: Some(&moved_normals),
+                colors: colors.as_deref(),
+                scalars: named,
+                comment: Some("digilap: the input mesh, values transferred from the surfels"),
+            };
+            write_mesh(
+                path,
+                format,
+                input_mesh.positions(),
+                input_mesh.triangles(),
+                &attrs,
+            )?;
+            Some((
+                path,
+                input_mesh.vertex_count(),
+                input_mesh.triangle_count(),
+                transfer.width(),
+            ))
+        }
+        _ => None,
+    };
     let seconds = start.elapsed().as_secs_f64();
     let summary: serde_json::Map<String, serde_json::Value> = scalars
         .iter()
@@ -400,6 +466,12 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
             "quality": quality.as_ref().map(|(n, _)| *n),
             "colormap": color_span.map(|_| args.colormap.to_possible_value().map(|v| v.get_name().to_string())),
             "color_range": color_span.map(|(a, b)| [a, b]),
+            "on_input": on_input.map(|(p, v, f, w)| json!({
+                "path": p.display().to_string(),
+                "vertices": v,
+                "faces": f,
+                "transfer_width": w,
+            })),
             "seconds": seconds,
         });
         println!("{out}");
@@ -413,6 +485,13 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         for (name, v) in &scalars {
             let (lo, hi) = color_range(Some(v), Colormap::Viridis, None);
             println!("  {name:<10} [{lo:.6}, {hi:.6}]");
+        }
+        if let Some((p, v, f, w)) = &on_input {
+            println!(
+                "wrote {} (the input mesh: {v} vertices, {f} triangles; values transferred \
+                 with width {w:.6})",
+                p.display()
+            );
         }
         if let Some((name, _)) = &quality {
             match color_span {
