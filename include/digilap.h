@@ -495,6 +495,23 @@ digilap_status digilap_operator_new(digilap_context *ctx,
                                     const digilap_operator_params *params,
                                     digilap_operator **out);
 
+// Builds an operator on a caller's triangle mesh: `vertices[3·vertex_count]` (x, y, z per
+// vertex, length units) and `triangles[3·triangle_count]` (vertex indices). Kinds:
+// `DIGILAP_OP_COTAN` (refused with `DIGILAP_INVALID_ARGUMENT` unless the mesh is an oriented
+// manifold, boundaries allowed: broken meshes go through `digilap_volume_from_mesh`),
+// `DIGILAP_OP_MESH` (Belkin, barycentric areas), `DIGILAP_OP_HEAT` and
+// `DIGILAP_OP_HEAT_EXTRAPOLATED` (vertex areas as measures, `params->mixed_voronoi` choosing
+// them); the kernel-time presets use `h` = the mean edge length. The operator's vertex `i` is
+// the caller's vertex `i`. On failure `*out` is left untouched. The new handle owns
+// everything it needs: handles may be freed in any order.
+digilap_status digilap_operator_from_mesh(digilap_context *ctx,
+                                          const double *vertices,
+                                          size_t vertex_count,
+                                          const uint32_t *triangles,
+                                          size_t triangle_count,
+                                          const digilap_operator_params *params,
+                                          digilap_operator **out);
+
 // Frees an operator (NULL allowed).
 // Runs inside the panic boundary.
 void digilap_operator_free(digilap_operator *op);
@@ -638,6 +655,26 @@ digilap_status digilap_mesh_vertices(const digilap_mesh *mesh, double *xyz, size
 // On failure the outputs are left untouched.
 digilap_status digilap_mesh_triangles(const digilap_mesh *mesh, uint32_t *ids, size_t len);
 
+// Carries `field_count` per-surfel fields to `point_count` points (a caller's mesh vertices,
+// world coordinates): `values[field_count · n]` holds the fields one after the other (`n` =
+// surfels; eigenvectors come this way), `out[field_count · point_count]` receives them in the
+// same layout. The interpolation is the normalized Gaussian average of width `width` (length
+// units; ≤ 0: `h/√2`) over nearby surfels weighted by `measures` (NULL: face areas), with one
+// Richardson step against its smoothing bias (docs/design.md, "Meshes in"); constants are
+// reproduced exactly. `out_len` other than `field_count · point_count` is
+// `DIGILAP_BUFFER_TOO_SMALL`; non-finite points or values, or an empty surface, are
+// `DIGILAP_INVALID_ARGUMENT`. On failure `out` is left untouched.
+digilap_status digilap_transfer_to_points(digilap_context *ctx,
+                                          const digilap_surface *surface,
+                                          const digilap_measures *measures,
+                                          const double *points,
+                                          size_t point_count,
+                                          double width,
+                                          const double *values,
+                                          size_t field_count,
+                                          double *out,
+                                          size_t out_len);
+
 // Parses a built-in shape spec (`"sphere"`, `"torus:R=1,r=0.4"`, `"poly:x^2+y^2+z^2-1"`, …).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
@@ -654,6 +691,25 @@ digilap_status digilap_volume_from_shape(digilap_context *ctx,
                                          const digilap_shape *shape,
                                          double h,
                                          digilap_volume **out);
+
+// Voxelizes a caller's triangle mesh by its generalized winding number: a voxel is inside when
+// the winding number at its centre is ≥ ½ (sign taken so that an inward-oriented mesh gives
+// the same solid), so that holes, flipped or duplicated faces and self-intersections still give
+// a sensible solid; a closed, consistently oriented mesh gives its exact inside.
+// `vertices[3·vertex_count]` (x, y, z, length units), `triangles[3·triangle_count]` (indices).
+// The voxel size is `h` when `h > 0`; with `h == 0` it is the bounding box's longest side over
+// `resolution` (0: 256). Voxel `p` is centred at `h·p`; the box is the mesh's bounding box
+// plus 2 voxels. Negative or non-finite `h`, a mesh without triangles, or one enclosing no
+// voxel centre is `DIGILAP_INVALID_ARGUMENT`. On failure `*out` is left untouched. The new
+// handle owns everything it needs: handles may be freed in any order.
+digilap_status digilap_volume_from_mesh(digilap_context *ctx,
+                                        const double *vertices,
+                                        size_t vertex_count,
+                                        const uint32_t *triangles,
+                                        size_t triangle_count,
+                                        size_t resolution,
+                                        double h,
+                                        digilap_volume **out);
 
 // Gauss digitization of a caller's function over the box `lo[3]..hi[3]` (padded by 2 voxels).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may

@@ -3,7 +3,9 @@
 //! One file per handle family: `volume` (shapes, volumes), `image` (images, selections),
 //! `surface` (surfaces, dual meshes),
 //! `normals` (normals, measures), `operator` (parameters, operators, apply, CSR), `geodesic`
-//! (diffusion, geodesic distance), `spectral` (eigenpairs); `enums` holds every C enumeration
+//! (diffusion, geodesic distance), `spectral` (eigenpairs), `transfer` (values to a caller's
+//! points); meshes come in through `volume` (voxelization) and `operator` (operators on a
+//! caller's mesh); `enums` holds every C enumeration
 //! and its one conversion from `int`.
 //!
 //! * Opaque handles, created through out-parameters by `digilap_*_new` / `_from_*` /
@@ -33,6 +35,7 @@ mod normals;
 mod operator;
 mod spectral;
 mod surface;
+mod transfer;
 mod volume;
 
 pub use context::*;
@@ -43,6 +46,7 @@ pub use normals::*;
 pub use operator::*;
 pub use spectral::*;
 pub use surface::*;
+pub use transfer::*;
 pub use volume::*;
 
 use crate::error::Error;
@@ -481,6 +485,22 @@ pub(crate) fn write_grid(
 
 /// `dims[3]` of a voxel buffer of `len` elements named `what`: the dimensions are checked
 /// against the volume limits and `len` against their product (`DIGILAP_WRONG_LENGTH`).
+/// A caller's mesh from flat arrays: `vertices[3·vertex_count]`, `triangles[3·triangle_count]`.
+pub(crate) fn caller_mesh(
+    vertices: *const f64,
+    vertex_count: usize,
+    triangles: *const u32,
+    triangle_count: usize,
+) -> FfiResult<crate::mesh::TriangleMesh> {
+    let three = |n: usize, what: &str| {
+        n.checked_mul(3)
+            .ok_or_else(|| FfiError::invalid(format!("{what}: count {n} is absurd")))
+    };
+    let v = input_slice(vertices, three(vertex_count, "vertices")?, "vertices")?;
+    let t = input_slice(triangles, three(triangle_count, "triangles")?, "triangles")?;
+    Ok(crate::mesh::TriangleMesh::from_flat(v, t)?)
+}
+
 pub(crate) fn voxel_dims(dims: *const usize, len: usize, what: &str) -> FfiResult<[usize; 3]> {
     let d = input_slice(dims, 3, "dims")?;
     let d = [d[0], d[1], d[2]];

@@ -121,20 +121,7 @@ pub extern "C" fn digilap_operator_new(
 ) -> digilap_status {
     guard_in(ctx, || {
         let s = &handle(surface, "surface")?.inner;
-        let p = read_options(params)?;
-        let tolerance = finite(p.tolerance, "tolerance")?;
-        let t = kernel_time(digilap_time::try_from(p.time)?, p.time_value)?;
-        let evaluation = kernel_evaluation(digilap_evaluation::try_from(p.evaluation)?, tolerance);
-        let options = OperatorOptions {
-            t,
-            evaluation,
-            vertex_area: if p.mixed_voronoi != 0 {
-                VertexArea::MixedVoronoi
-            } else {
-                VertexArea::Barycentric
-            },
-        };
-        let kind = OperatorKind::from(digilap_operator_kind::try_from(p.kind)?);
+        let (kind, options) = operator_options(params)?;
         let mesh = optional_handle(mesh).map(|m| &m.inner);
         let measures = optional_handle(measures).map(|m| &m.inner);
         let shape = optional_handle(shape).map(|s| s.inner.as_ref());
@@ -145,6 +132,56 @@ pub extern "C" fn digilap_operator_new(
             shape,
         };
         let inner = run(ctx, "operator", || build_operator(kind, &inputs, &options))?;
+        emit(out, digilap_operator { inner }, "out")
+    })
+}
+
+/// The kind and options a caller's params (NULL: the defaults) ask for.
+fn operator_options(
+    params: *const digilap_operator_params,
+) -> Result<(OperatorKind, OperatorOptions), FfiError> {
+    let p = read_options(params)?;
+    let tolerance = finite(p.tolerance, "tolerance")?;
+    let t = kernel_time(digilap_time::try_from(p.time)?, p.time_value)?;
+    let evaluation = kernel_evaluation(digilap_evaluation::try_from(p.evaluation)?, tolerance);
+    let options = OperatorOptions {
+        t,
+        evaluation,
+        vertex_area: if p.mixed_voronoi != 0 {
+            VertexArea::MixedVoronoi
+        } else {
+            VertexArea::Barycentric
+        },
+    };
+    let kind = OperatorKind::from(digilap_operator_kind::try_from(p.kind)?);
+    Ok((kind, options))
+}
+
+/// Builds an operator on a caller's triangle mesh: `vertices[3·vertex_count]` (x, y, z per
+/// vertex, length units) and `triangles[3·triangle_count]` (vertex indices). Kinds:
+/// `DIGILAP_OP_COTAN` (refused with `DIGILAP_INVALID_ARGUMENT` unless the mesh is an oriented
+/// manifold, boundaries allowed: broken meshes go through `digilap_volume_from_mesh`),
+/// `DIGILAP_OP_MESH` (Belkin, barycentric areas), `DIGILAP_OP_HEAT` and
+/// `DIGILAP_OP_HEAT_EXTRAPOLATED` (vertex areas as measures, `params->mixed_voronoi` choosing
+/// them); the kernel-time presets use `h` = the mean edge length. The operator's vertex `i` is
+/// the caller's vertex `i`. On failure `*out` is left untouched. The new handle owns
+/// everything it needs: handles may be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_operator_from_mesh(
+    ctx: *mut digilap_context,
+    vertices: *const f64,
+    vertex_count: usize,
+    triangles: *const u32,
+    triangle_count: usize,
+    params: *const digilap_operator_params,
+    out: *mut *mut digilap_operator,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let mesh = super::caller_mesh(vertices, vertex_count, triangles, triangle_count)?;
+        let (kind, options) = operator_options(params)?;
+        let inner = run(ctx, "operator", || {
+            crate::operators::build_mesh_operator(kind, &mesh, &options)
+        })?;
         emit(out, digilap_operator { inner }, "out")
     })
 }

@@ -7,6 +7,7 @@ use super::{
     release, write_grid, write_out, FfiError,
 };
 use crate::shape::{Aabb, ImplicitShape};
+use crate::voxelize::MeshGrid;
 use crate::{digitize, digitize_function, parse_shape, Error, Volume};
 use std::ffi::{c_char, c_int, c_void};
 
@@ -62,6 +63,42 @@ pub extern "C" fn digilap_volume_from_shape(
         let inner = run(ctx, "digitization", || {
             digitize(shape.inner.as_ref(), h, None)
         })?;
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// Voxelizes a caller's triangle mesh by its generalized winding number: a voxel is inside when
+/// the winding number at its centre is ≥ ½ (sign taken so that an inward-oriented mesh gives
+/// the same solid), so that holes, flipped or duplicated faces and self-intersections still give
+/// a sensible solid; a closed, consistently oriented mesh gives its exact inside.
+/// `vertices[3·vertex_count]` (x, y, z, length units), `triangles[3·triangle_count]` (indices).
+/// The voxel size is `h` when `h > 0`; with `h == 0` it is the bounding box's longest side over
+/// `resolution` (0: 256). Voxel `p` is centred at `h·p`; the box is the mesh's bounding box
+/// plus 2 voxels. Negative or non-finite `h`, a mesh without triangles, or one enclosing no
+/// voxel centre is `DIGILAP_INVALID_ARGUMENT`. On failure `*out` is left untouched. The new
+/// handle owns everything it needs: handles may be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_mesh(
+    ctx: *mut digilap_context,
+    vertices: *const f64,
+    vertex_count: usize,
+    triangles: *const u32,
+    triangle_count: usize,
+    resolution: usize,
+    h: f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let mesh = super::caller_mesh(vertices, vertex_count, triangles, triangle_count)?;
+        let h = finite(h, "h")?;
+        let grid = if h > 0.0 {
+            MeshGrid::Step(h)
+        } else if h == 0.0 {
+            MeshGrid::Resolution(if resolution == 0 { 256 } else { resolution })
+        } else {
+            return Err(FfiError::invalid(format!("h = {h} must be ≥ 0")));
+        };
+        let inner = run(ctx, "voxelization", || Volume::from_mesh(&mesh, grid))?;
         emit(out, digilap_volume { inner }, "out")
     })
 }

@@ -629,6 +629,90 @@ int main(void) {
         digilap_operator_free(in_ctx);
     }
 
+    /* Meshes in: voxelization of a caller's mesh, operators on it, values back on points. */
+    {
+        const double oct[18] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+        const uint32_t faces[24] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
+                                    2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+        digilap_volume *solid = NULL;
+        EXPECT(digilap_volume_from_mesh(NULL, oct, 6, faces, 8, 0, -0.1, &solid),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_volume_from_mesh(NULL, NULL, 6, faces, 8, 0, 0.1, &solid),
+               DIGILAP_NULL_POINTER);
+        const uint32_t bad[3] = {0, 1, 6};
+        EXPECT(digilap_volume_from_mesh(NULL, oct, 6, bad, 1, 0, 0.1, &solid),
+               DIGILAP_INVALID_ARGUMENT);
+        CHECK(solid == NULL);
+        EXPECT(digilap_volume_from_mesh(NULL, oct, 6, faces, 8, 0, 0.1, &solid), DIGILAP_OK);
+        size_t mdims[3] = {0, 0, 0}, minside = 0;
+        EXPECT(digilap_volume_info(solid, mdims, &minside), DIGILAP_OK);
+        /* |x|+|y|+|z| < 1 at 0.1·p: 1 + Σ_{m=1..9} (4m² + 2) lattice points strictly inside
+         * (the 4·10² + 2 on the faces may go either way). */
+        CHECK(mdims[0] == 25 && minside >= 1159 && minside <= 1159 + 402);
+        digilap_volume *by_resolution = NULL;
+        EXPECT(digilap_volume_from_mesh(NULL, oct, 6, faces, 8, 20, 0, &by_resolution),
+               DIGILAP_OK);
+        size_t rdims[3] = {0, 0, 0}, rinside = 0;
+        EXPECT(digilap_volume_info(by_resolution, rdims, &rinside), DIGILAP_OK);
+        CHECK(rdims[0] == 25 && rinside == minside);
+        digilap_volume_free(by_resolution);
+        digilap_volume_free(solid);
+
+        /* The dual mesh passed back as a caller's mesh: the same cotan operator. */
+        double *dual_xyz = calloc(3 * vertices, sizeof(double));
+        uint32_t *dual_tri = calloc(3 * triangles, sizeof(uint32_t));
+        EXPECT(digilap_mesh_vertices(mesh, dual_xyz, 3 * vertices), DIGILAP_OK);
+        EXPECT(digilap_mesh_triangles(mesh, dual_tri, 3 * triangles), DIGILAP_OK);
+        digilap_operator_params cot;
+        EXPECT(digilap_operator_params_default(&cot, sizeof cot), DIGILAP_OK);
+        cot.kind = DIGILAP_OP_COTAN;
+        digilap_operator *ours = NULL, *theirs = NULL;
+        EXPECT(digilap_operator_from_mesh(NULL, dual_xyz, vertices, dual_tri, triangles, &cot,
+                                          &ours),
+               DIGILAP_OK);
+        EXPECT(digilap_operator_new(NULL, surface, mesh, NULL, NULL, &cot, &theirs), DIGILAP_OK);
+        double *wa = calloc(vertices, sizeof(double)), *wb = calloc(vertices, sizeof(double));
+        EXPECT(digilap_operator_weights(ours, wa, vertices), DIGILAP_OK);
+        EXPECT(digilap_operator_weights(theirs, wb, vertices), DIGILAP_OK);
+        CHECK(memcmp(wa, wb, vertices * sizeof(double)) == 0);
+        /* A non-manifold fin: cotan refused, pointing to the voxelization. */
+        const double fin_xyz[21] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1,
+                                    0.7, 0.7, 0.5};
+        uint32_t fin_faces[27];
+        memcpy(fin_faces, faces, sizeof faces);
+        fin_faces[24] = 0;
+        fin_faces[25] = 2;
+        fin_faces[26] = 6;
+        digilap_operator *refused = NULL;
+        EXPECT(digilap_operator_from_mesh(NULL, fin_xyz, 7, fin_faces, 9, &cot, &refused),
+               DIGILAP_INVALID_ARGUMENT);
+        CHECK(refused == NULL && strstr(digilap_last_error(), "voxelize") != NULL);
+        cot.kind = DIGILAP_OP_MESH;
+        EXPECT(digilap_operator_from_mesh(NULL, fin_xyz, 7, fin_faces, 9, &cot, &refused),
+               DIGILAP_OK);
+        digilap_operator_free(refused);
+
+        /* Values back on points: constants exactly, wrong lengths refused. */
+        double *ones = calloc(2 * n, sizeof(double));
+        for (size_t i = 0; i < 2 * n; i++) ones[i] = i < n ? 1.0 : 3.0;
+        double back[20];
+        EXPECT(digilap_transfer_to_points(NULL, surface, measures, xyz, 10, 0, ones, 2, back, 19),
+               DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_transfer_to_points(NULL, surface, measures, xyz, 10, nan, ones, 2, back,
+                                          20),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_transfer_to_points(NULL, surface, measures, xyz, 10, 0, ones, 2, back, 20),
+               DIGILAP_OK);
+        for (int i = 0; i < 20; i++) CHECK(fabs(back[i] - (i < 10 ? 1.0 : 3.0)) < 1e-12);
+        free(ones);
+        free(wa);
+        free(wb);
+        free(dual_xyz);
+        free(dual_tri);
+        digilap_operator_free(ours);
+        digilap_operator_free(theirs);
+    }
+
     free(xyz);
     free(mu);
     free(u);
