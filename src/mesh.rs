@@ -385,6 +385,43 @@ impl TriangleMesh {
     }
 }
 
+impl TriangleMesh {
+    /// The torus of radii `major` > `minor` > 0 about the z axis, as a closed grid of
+    /// `around × tube` quads split into two triangles each (`2·around·tube` triangles,
+    /// outward). Test and benchmark input of genus 1.
+    pub fn torus(major: f64, minor: f64, around: u32, tube: u32) -> Result<TriangleMesh> {
+        if !(minor > 0.0 && major > minor && major.is_finite()) {
+            return Err(Error::InvalidArgument(format!(
+                "torus radii {major} > {minor} > 0 required"
+            )));
+        }
+        if around < 3 || tube < 3 || (around as u64) * (tube as u64) > 1 << 26 {
+            return Err(Error::InvalidArgument(format!(
+                "torus grid {around} × {tube}: each at least 3, at most 2^26 quads"
+            )));
+        }
+        let mut positions = Vec::with_capacity((around * tube) as usize);
+        for i in 0..around {
+            for j in 0..tube {
+                let u = std::f64::consts::TAU * i as f64 / around as f64;
+                let v = std::f64::consts::TAU * j as f64 / tube as f64;
+                let r = major + minor * v.cos();
+                positions.push([r * u.cos(), r * u.sin(), minor * v.sin()]);
+            }
+        }
+        let id = |i: u32, j: u32| (i % around) * tube + (j % tube);
+        let mut triangles = Vec::with_capacity(2 * (around * tube) as usize);
+        for i in 0..around {
+            for j in 0..tube {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+        TriangleMesh::new(positions, triangles)
+    }
+}
+
 fn find(parent: &mut [usize], mut k: usize) -> usize {
     while parent[k] != k {
         parent[k] = parent[parent[k]];

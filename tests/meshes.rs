@@ -200,34 +200,9 @@ fn fast_voxelization_equals_the_brute_force_winding_number() {
     );
 }
 
-/// A torus of radii (1, 0.4) as a closed quad grid split into triangles.
-fn torus_mesh(nu: u32, nv: u32) -> TriangleMesh {
-    let mut positions = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            let (u, v) = (
-                std::f64::consts::TAU * i as f64 / nu as f64,
-                std::f64::consts::TAU * j as f64 / nv as f64,
-            );
-            let r = 1.0 + 0.4 * v.cos();
-            positions.push([r * u.cos(), r * u.sin(), 0.4 * v.sin()]);
-        }
-    }
-    let id = |i: u32, j: u32| (i % nu) * nv + (j % nv);
-    let mut triangles = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            triangles.push([a, b, c]);
-            triangles.push([a, c, d]);
-        }
-    }
-    TriangleMesh::new(positions, triangles).unwrap()
-}
-
 #[test]
 fn a_torus_mesh_voxelizes_to_a_genus_one_surface() {
-    let mesh = torus_mesh(96, 48);
+    let mesh = TriangleMesh::torus(1.0, 0.4, 96, 48).unwrap();
     let top = mesh.check_manifold().unwrap();
     assert!(top.is_closed_manifold());
     assert_eq!(top.euler_characteristic, 0);
