@@ -24,7 +24,7 @@ RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
 bin="$here/target/$host/release"
 # The targets side by side (libFuzzer is single-threaded; 2 cores share the runs).
 pids=()
-targets="vol_reader longvol_reader pgm3d_reader nifti_reader nrrd_reader metaimage_reader shape_spec c_abi"
+targets="vol_reader longvol_reader pgm3d_reader nifti_reader nrrd_reader metaimage_reader mesh_reader shape_spec c_abi"
 for target in $targets; do mkdir -p "artifacts/$target"; done
 for target in $targets; do
     mkdir -p "$scratch/$target"

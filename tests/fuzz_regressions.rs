@@ -54,6 +54,11 @@ fn nrrd_reader_corpus() {
 }
 
 #[test]
+fn mesh_reader_corpus() {
+    replay("mesh_reader", bodies::mesh_reader);
+}
+
+#[test]
 fn metaimage_reader_corpus() {
     replay("metaimage_reader", bodies::metaimage_reader);
 }

@@ -538,3 +538,24 @@ pub fn c_abi(data: &[u8]) {
     digilap_shape_free(shape);
     digilap_context_free(ctx);
 }
+
+/// Mesh bytes: the first byte picks the format (PLY, OBJ, OFF, STL), the rest is the file; a
+/// parsed mesh of at most 2000 triangles is checked and voxelized on a tiny grid.
+pub fn mesh_reader(data: &[u8]) {
+    use digilap::mesh_io::{parse_mesh, MeshFormat, PlyEncoding};
+    let Some((&which, bytes)) = data.split_first() else {
+        return;
+    };
+    let format = match which % 4 {
+        0 => MeshFormat::Ply(PlyEncoding::Binary),
+        1 => MeshFormat::Obj,
+        2 => MeshFormat::Off,
+        _ => MeshFormat::Stl,
+    };
+    if let Ok(mesh) = parse_mesh(bytes, format) {
+        if mesh.triangle_count() <= 2000 {
+            let _ = mesh.topology();
+            let _ = digilap::voxelize::voxelize(&mesh, digilap::voxelize::MeshGrid::Resolution(8));
+        }
+    }
+}
