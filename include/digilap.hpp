@@ -169,6 +169,18 @@ template <class T> struct View {
     View(const std::vector<T> &v) : data(v.data()), size(v.size()) {}  // NOLINT: implicit
 };
 
+namespace detail {
+/// The number of triples in a flat array (x, y, z or i, j, k), refusing a remainder.
+template <class T> std::size_t triples(View<T> v, const char *what) {
+    if (v.size % 3 != 0) {
+        throw Error(DIGILAP_WRONG_LENGTH,
+                    std::string(what) + ": length " + std::to_string(v.size) +
+                        " is not a multiple of 3");
+    }
+    return v.size / 3;
+}
+}  // namespace detail
+
 /// The library version string ("major.minor.patch").
 inline std::string version() { return digilap_version(); }
 
@@ -292,6 +304,18 @@ public:
     static Volume from_shape(const Shape &shape, double h) {
         digilap_volume *p = nullptr;
         detail::check_in(digilap_volume_from_shape(detail::context(), shape.get(), h, &p));
+        return Volume(p);
+    }
+    /// Voxelization of a caller's triangle mesh by its generalized winding number (≥ ½ inside;
+    /// holes, flipped or duplicated faces allowed): `vertices` x, y, z per vertex, `triangles`
+    /// three indices each. Voxel size `h` when > 0, else the longest side over `resolution`
+    /// (0: 256).
+    static Volume from_mesh(View<double> vertices, View<std::uint32_t> triangles, double h = 0.0,
+                            std::size_t resolution = 0) {
+        digilap_volume *p = nullptr;
+        detail::check_in(digilap_volume_from_mesh(
+            detail::context(), vertices.data, detail::triples(vertices, "vertices"),
+            triangles.data, detail::triples(triangles, "triangles"), resolution, h, &p));
         return Volume(p);
     }
     /// Gauss digitization of f (inside where f ≤ 0) over [lo, hi] (padded by 2 voxels). f is
@@ -556,6 +580,16 @@ public:
                                            shape ? shape->get() : nullptr, &params, &p));
         handle_.reset(p);
     }
+    /// An operator on a caller's own triangle mesh (cotan — manifold meshes only —, mesh,
+    /// heat, heat-extrapolated by params.kind); vertex i is the caller's vertex i.
+    static Operator from_mesh(View<double> vertices, View<std::uint32_t> triangles,
+                              const OperatorParams &params) {
+        digilap_operator *p = nullptr;
+        detail::check_in(digilap_operator_from_mesh(
+            detail::context(), vertices.data, detail::triples(vertices, "vertices"),
+            triangles.data, detail::triples(triangles, "triangles"), &params, &p));
+        return Operator(p);
+    }
     /// Size n.
     std::size_t size() const {
         std::size_t n = 0;
@@ -614,8 +648,30 @@ public:
     const digilap_operator *get() const noexcept { return handle_.get(); }
 
 private:
+    explicit Operator(digilap_operator *p) { handle_.reset(p); }
     detail::Owned<digilap_operator, digilap_operator_free> handle_;
 };
+
+/// Per-surfel fields carried to arbitrary points (x, y, z each; e.g. the input mesh's
+/// vertices): `values` holds `fields` fields of surface.size() values one after the other;
+/// the result holds them at the points in the same layout. Gaussian transfer of width `width`
+/// (≤ 0: h/√2) weighted by `measures` (nullptr: face areas).
+inline std::vector<double> transfer_to_points(const Surface &surface, const Measures *measures,
+                                              View<double> points, View<double> values,
+                                              std::size_t fields = 1, double width = 0.0) {
+    std::size_t count = detail::triples(points, "points");
+    if (values.size != fields * surface.size()) {
+        throw Error(DIGILAP_WRONG_LENGTH, "values: length " + std::to_string(values.size) +
+                                              ", fields × surfels = " +
+                                              std::to_string(fields * surface.size()));
+    }
+    std::vector<double> out(fields * count);
+    detail::check_in(digilap_transfer_to_points(detail::context(), surface.get(),
+                                                measures ? measures->get() : nullptr,
+                                                points.data, count, width, values.data, fields,
+                                                out.data(), out.size()));
+    return out;
+}
 
 /// Eigenpairs of (−M·L) x = λ M x: increasing λ ≥ 0, M-orthonormal vectors.
 class Eigenpairs {

@@ -66,6 +66,28 @@ int main(int argc, char **argv) try {
         if (std::abs(gradient[3 * i] * gradient[3 * i] + gradient[3 * i + 1] * gradient[3 * i + 1] +
                      gradient[3 * i + 2] * gradient[3 * i + 2] - 1.0) > 1e-12)
             return 1;
+    // Meshes in: the bunny's dual mesh handed back as a caller's mesh — voxelized again at the
+    // voxel size (one voxel per lattice point: the same solid up to the staircase's corners),
+    // cotan on it equal to the dual-mesh cotan, and values carried to its vertices.
+    const digilap::Mesh dual(surface);
+    const auto dual_xyz = dual.vertices();
+    const auto dual_tri = dual.triangles();
+    const digilap::Surface again(digilap::Volume::from_mesh(dual_xyz, dual_tri, 1.0));
+    if (again.size() < n / 2 || again.size() > 2 * n) return 1;
+    digilap::OperatorParams cot(DIGILAP_OP_COTAN);
+    if (digilap::Operator::from_mesh(dual_xyz, dual_tri, cot).weights() !=
+        digilap::Operator(surface, cot, &dual).weights())
+        return 1;
+    const auto back = digilap::transfer_to_points(surface, &measures, dual_xyz,
+                                                  std::vector<double>(2 * n, 1.0), 2);
+    for (double v : back)
+        if (std::abs(v - 1.0) > 1e-12) return 1;
+    try {
+        digilap::transfer_to_points(surface, nullptr, dual_xyz, std::vector<double>(n + 1, 0.0));
+        return 1;  // a wrong length must throw
+    } catch (const digilap::Error &e) {
+        if (e.status() != DIGILAP_WRONG_LENGTH) return 1;
+    }
     try {
         heat.apply(std::vector<double>(n + 1, 0.0));
         return 1;  // a wrong length must throw

@@ -16,7 +16,7 @@ import numpy as _np
 
 __all__ = [
     "DigilapError", "version", "Shape", "Image", "Volume", "Surface", "Mesh", "Normals",
-    "Measures", "Operator", "eigenpairs", "Context",
+    "Measures", "Operator", "eigenpairs", "Context", "transfer_to_points",
 ]
 
 _STATUS = {
@@ -116,6 +116,12 @@ _F = {
     "volume_grid": _sig("digilap_volume_grid", _P, _D, _D, _D),
     "volume_read_vol": _sig_ctx("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
     "volume_info": _sig("digilap_volume_info", _P, _SZ, _SZ),
+    "volume_from_mesh": _sig_ctx("digilap_volume_from_mesh", _D, _c.c_size_t, _U32, _c.c_size_t,
+                                 _c.c_size_t, _c.c_double, _c.POINTER(_P)),
+    "operator_from_mesh": _sig_ctx("digilap_operator_from_mesh", _D, _c.c_size_t, _U32,
+                                   _c.c_size_t, _c.POINTER(_OperatorParams), _c.POINTER(_P)),
+    "transfer_to_points": _sig_ctx("digilap_transfer_to_points", _P, _P, _D, _c.c_size_t,
+                                   _c.c_double, _D, _c.c_size_t, _D, _c.c_size_t),
     "image_read": _sig_ctx("digilap_image_read", _c.c_char_p, _c.c_int, _c.POINTER(_P)),
     "image_from_buffer": _sig("digilap_image_from_buffer", _c.c_int, _c.c_void_p, _c.c_size_t,
                               _SZ, _D, _D, _D, _c.POINTER(_P)),
@@ -358,6 +364,17 @@ def _selection(threshold, labels):
     return sel, keep
 
 
+def _mesh_arrays(V, F):
+    """``V`` as C-contiguous ``(n, 3)`` float64, ``F`` as ``(m, 3)`` uint32 (checked)."""
+    v = _np.ascontiguousarray(V, dtype=_np.float64)
+    f_in = _np.asarray(F)
+    if v.ndim != 2 or v.shape[1] != 3 or f_in.ndim != 2 or f_in.shape[1] != 3:
+        raise DigilapError(9, "V must be (n, 3) and F (m, 3)")
+    if f_in.size and (f_in.min() < 0 or f_in.max() >= 2**32):
+        raise DigilapError(1, "F holds indices outside 0 … 2^32 − 1")
+    return v, _np.ascontiguousarray(f_in, dtype=_np.uint32)
+
+
 class Volume(_Handle):
     """A binary volume with its grid step."""
 
@@ -402,6 +419,16 @@ class Volume(_Handle):
         _check(_F["volume_from_image"](image.handle, _c.byref(sel), _c.byref(out),
                                        _c.byref(selected)))
         return cls(out), selected.value
+
+    @classmethod
+    def from_mesh(cls, V, F, h=0.0, resolution=0):
+        """Voxelizes the triangle mesh ``V`` (``(n, 3)`` floats) / ``F`` (``(m, 3)`` vertex
+        indices) by its generalized winding number (≥ ½ inside; holes, flipped or duplicated
+        faces allowed): voxel size ``h`` when > 0, else the longest side over ``resolution``
+        (0: 256)."""
+        v, f = _mesh_arrays(V, F)
+        return cls(_new(_F["volume_from_mesh"], _dptr(v), v.shape[0],
+                        f.ctypes.data_as(_U32), f.shape[0], int(resolution), float(h)))
 
     @classmethod
     def read_vol(cls, path):
@@ -545,6 +572,22 @@ _TIMES = {"paper": 0, "dgtal": 1, "value": 2}
 _EVALUATIONS = {"fast": 0, "truncated": 1, "exact": 2}
 
 
+def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi):
+    p = _OperatorParams()
+    _check(_F["operator_params_default"](_c.byref(p), _c.sizeof(p)))
+    p.kind = _KINDS[kind]
+    if isinstance(t, str):
+        if t not in ("paper", "dgtal"):
+            raise ValueError(f"t must be 'paper', 'dgtal' or a number, got {t!r}")
+        p.time = _TIMES[t]
+    else:
+        p.time, p.time_value = _TIMES["value"], float(t)
+    p.evaluation = _EVALUATIONS[evaluation]
+    p.tolerance = float(tolerance)
+    p.mixed_voronoi = int(bool(mixed_voronoi))
+    return p
+
+
 class Operator(_Handle):
     """A Laplace–Beltrami operator: ``kind`` in combi, cotan, mesh, mesh-projected, heat,
     heat-extrapolated; ``t`` = ``"paper"``, ``"dgtal"`` or a value (length²)."""
@@ -553,21 +596,27 @@ class Operator(_Handle):
 
     def __init__(self, surface, kind="heat", t="paper", evaluation="fast", tolerance=1e-9,
                  mesh=None, measures=None, shape=None, mixed_voronoi=False):
-        p = _OperatorParams()
-        _check(_F["operator_params_default"](_c.byref(p), _c.sizeof(p)))
-        p.kind = _KINDS[kind]
-        if isinstance(t, str):
-            if t not in ("paper", "dgtal"):
-                raise ValueError(f"t must be 'paper', 'dgtal' or a number, got {t!r}")
-            p.time = _TIMES[t]
-        else:
-            p.time, p.time_value = _TIMES["value"], float(t)
-        p.evaluation = _EVALUATIONS[evaluation]
-        p.tolerance = float(tolerance)
-        p.mixed_voronoi = int(bool(mixed_voronoi))
+        p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi)
         h = lambda x: x.handle if x is not None else None  # noqa: E731
         super().__init__(_new(_F["operator_new"], surface.handle, h(mesh), h(measures),
                               h(shape), _c.byref(p)))
+        self._sized()
+
+    @classmethod
+    def from_mesh(cls, V, F, kind="cotan", t="paper", evaluation="fast", tolerance=1e-9,
+                  mixed_voronoi=False):
+        """An operator on the caller's own mesh ``V`` (``(n, 3)``), ``F`` (``(m, 3)``):
+        ``cotan`` (oriented manifolds only; broken meshes go through ``Volume.from_mesh``),
+        ``mesh``, ``heat``, ``heat-extrapolated``; vertex ``i`` is ``V[i]``."""
+        v, f = _mesh_arrays(V, F)
+        p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi)
+        op = cls.__new__(cls)
+        _Handle.__init__(op, _new(_F["operator_from_mesh"], _dptr(v), v.shape[0],
+                                  f.ctypes.data_as(_U32), f.shape[0], _c.byref(p)))
+        op._sized()
+        return op
+
+    def _sized(self):
         n = _c.c_size_t()
         _check(_F["operator_size"](self.handle, _c.byref(n)))
         self.size = n.value
@@ -620,6 +669,30 @@ class Operator(_Handle):
         _check(_F["geodesic_distance"](self.handle, normals.handle, s.ctypes.data_as(_U32),
                                        s.size, float(tau), _dptr(out), out.size))
         return out
+
+
+def transfer_to_points(surface, points, values, measures=None, width=0.0):
+    """Per-surfel ``values`` (``(n,)`` or ``(n, k)``: ``k`` fields, e.g. eigenvectors) carried to
+    ``points`` (``(p, 3)``, e.g. the input mesh's vertices): a normalized Gaussian of width
+    ``width`` (≤ 0: ``h/√2``) over nearby surfels weighted by ``measures``, with one Richardson
+    step against its smoothing; returns ``(p,)`` or ``(p, k)``."""
+    pts = _np.ascontiguousarray(points, dtype=_np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise DigilapError(9, "points must be (p, 3)")
+    vals = _np.asarray(values, dtype=_np.float64)
+    single = vals.ndim == 1
+    if vals.ndim not in (1, 2) or vals.shape[0] != surface.size:
+        raise DigilapError(9, f"values must be ({surface.size},) or ({surface.size}, k), "
+                              f"got {vals.shape}")
+    fields = vals.reshape(surface.size, -1)
+    k = fields.shape[1]
+    flat = _np.ascontiguousarray(fields.T).ravel()  # field-major, as the C ABI takes them
+    out = _np.empty(k * pts.shape[0])
+    _check(_F["transfer_to_points"](surface.handle, measures.handle if measures else None,
+                                    _dptr(pts), pts.shape[0], float(width), _dptr(flat), k,
+                                    _dptr(out), out.size))
+    result = out.reshape(k, pts.shape[0]).T
+    return result[:, 0].copy() if single else result.copy()
 
 
 def eigenpairs(op, k, dense=False, tolerance=1e-10):

@@ -193,3 +193,52 @@ def test_context_threads_progress_and_cancellation(sphere):
         with pytest.raises(digilap.DigilapError) as refused:
             digilap.eigenpairs(heat, 4, dense=True)
     assert refused.value.name == "TOO_LARGE" and "budget" in str(refused.value)
+
+
+def _octahedron():
+    V = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    F = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+                  [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+    return V, F
+
+
+def test_meshes_in_and_values_back(sphere):
+    _, surface, _, measures = sphere
+    V, F = _octahedron()
+    volume = digilap.Volume.from_mesh(V, F, h=0.1)
+    dims, inside = volume.info()
+    assert dims == (25, 25, 25) and 1159 <= inside <= 1159 + 402
+    # An inward-oriented copy and one with a hole give the same solid away from the faces.
+    flipped = digilap.Volume.from_mesh(V, F[:, ::-1], h=0.1)
+    assert flipped.info()[0] == dims
+    holed = digilap.Surface(digilap.Volume.from_mesh(V, F[1:], resolution=20))
+    assert holed.size > 0
+    with pytest.raises(digilap.DigilapError) as e:
+        digilap.Volume.from_mesh(V, F, h=-1)
+    assert e.value.name == "INVALID_ARGUMENT"
+    with pytest.raises(digilap.DigilapError):
+        digilap.Volume.from_mesh(V[:, :2], F)
+    # The dual mesh as a caller's mesh: the same cotan operator.
+    dual = digilap.Mesh(surface)
+    ours = digilap.Operator.from_mesh(dual.vertices(), dual.triangles(), kind="cotan")
+    theirs = digilap.Operator(surface, kind="cotan", mesh=dual)
+    assert np.array_equal(ours.weights(), theirs.weights())
+    # A fin on edge (0, 2): cotan refused, the kernel operator accepted.
+    Vf = np.vstack([V, [0.7, 0.7, 0.5]])
+    Ff = np.vstack([F, [0, 2, 6]])
+    with pytest.raises(digilap.DigilapError) as e:
+        digilap.Operator.from_mesh(Vf, Ff, kind="cotan")
+    assert "voxelize" in str(e.value)
+    assert digilap.Operator.from_mesh(Vf, Ff, kind="mesh", t=0.05).size == 7
+    # Values back: constants exactly, two fields at once, a smooth field closely.
+    points = dual.vertices()[:50]
+    z = surface.centroids()[:, 2]
+    fields = np.stack([np.ones(surface.size), z], axis=1)
+    back = digilap.transfer_to_points(surface, points, fields, measures=measures)
+    assert back.shape == (50, 2)
+    assert np.allclose(back[:, 0], 1.0, atol=1e-12)
+    assert np.max(np.abs(back[:, 1] - points[:, 2])) < 0.05
+    single = digilap.transfer_to_points(surface, points, z)
+    assert single.shape == (50,)
+    with pytest.raises(digilap.DigilapError):
+        digilap.transfer_to_points(surface, points, z[:-1])
