@@ -773,6 +773,12 @@ void digilap_volume_free(digilap_volume *volume);
 // On failure the outputs are left untouched.
 digilap_status digilap_volume_info(const digilap_volume *volume, size_t *dims, size_t *inside);
 
+// The voxels as bytes, 1 inside and 0 outside, x fastest (`mask[nx·ny·nz]`, dims from
+// `digilap_volume_info`): e.g. the solid `digilap_volume_from_mesh` made of a caller's mesh.
+// Local voxel `(i, j, k)` is the lattice point `origin + (i, j, k)` (`digilap_volume_grid`).
+// On failure the outputs are left untouched.
+digilap_status digilap_volume_mask(const digilap_volume *volume, uint8_t *mask, size_t len);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

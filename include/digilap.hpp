@@ -393,6 +393,13 @@ public:
         detail::check(digilap_volume_grid(get(), nullptr, nullptr, v.data()));
         return v;
     }
+    /// The voxels as bytes (1 inside, 0 outside), x fastest; dims() gives the box.
+    std::vector<std::uint8_t> mask() const {
+        const auto d = dims();
+        std::vector<std::uint8_t> m(d[0] * d[1] * d[2]);
+        detail::check(digilap_volume_mask(get(), m.data(), m.size()));
+        return m;
+    }
     const digilap_volume *get() const noexcept { return handle_.get(); }
 
 private:

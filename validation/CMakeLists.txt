@@ -19,3 +19,19 @@ set(_data "${CMAKE_CURRENT_SOURCE_DIR}/../data")
 add_test(NAME validate_cotan_sphere COMMAND validate_cotan sphere 0.05)
 add_test(NAME validate_cotan_torus COMMAND validate_cotan "torus:R=1,r=0.4" 0.04)
 add_test(NAME validate_cotan_bunny64 COMMAND validate_cotan "${_data}/bunny-64.vol")
+
+# Real marching-cubes surfaces (vtkMarchingCubes, interpolated vertices) as a caller's mesh.
+find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel FiltersCore ImagingGeneral)
+if(VTK_FOUND)
+  add_executable(validate_marching_cubes validate_marching_cubes.cpp)
+  target_link_libraries(validate_marching_cubes PRIVATE digilap_reference digilap::digilap
+                                                        ${VTK_LIBRARIES})
+  set_target_properties(validate_marching_cubes PROPERTIES CXX_STANDARD 17
+                                                           CXX_STANDARD_REQUIRED ON)
+  vtk_module_autoinit(TARGETS validate_marching_cubes MODULES ${VTK_LIBRARIES})
+  add_test(NAME validate_marching_cubes_sphere COMMAND validate_marching_cubes sphere)
+  add_test(NAME validate_marching_cubes_bunny64
+           COMMAND validate_marching_cubes "${_data}/bunny-64.vol")
+else()
+  message(STATUS "VTK not found: the marching-cubes validation is not built")
+endif()

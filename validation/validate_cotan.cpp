@@ -7,80 +7,17 @@
 //
 // Usage: validate_cotan <shape spec> <h> | validate_cotan <file.vol>
 #include "digilap.hpp"
+#include "compare.hpp"
 #include "reference.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <map>
+
 #include <string>
 
-namespace {
 
-constexpr double kTolerance = 1e-12;
-
-struct Comparison {
-    double entry = 0.0;  // max |a − b| / |b| over entries not dominated by cancellation
-    double row = 0.0;    // max |a − b| / |L_ii|: every entry, relative to its row's scale
-    double area = 0.0;   // max |a − b| / |b| over vertex areas
-};
-
-// digilap's L (CSR from the C ABI) against a reference stiffness W and areas A:
-// L_ij = W_ij / A_i, L_ii = −Σ_j W_ij / A_i.
-Comparison compare(const digilap::Csr &l, const std::vector<double> &weights,
-                   const digilap_validation::CotanMatrix &matrix) {
-    struct {
-        std::vector<std::size_t> row_ptr;
-        std::vector<std::uint32_t> cols;
-        std::vector<double> vals, areas;
-    } ref{matrix.row_ptr(), matrix.cols(), matrix.vals(), matrix.areas()};
-    Comparison c;
-    const std::size_t n = weights.size();
-    for (std::size_t i = 0; i < n; ++i) {
-        c.area = std::max(c.area, std::abs(weights[i] - ref.areas[i]) / ref.areas[i]);
-        std::map<std::uint32_t, double> expected;
-        double diagonal = 0.0;
-        for (std::size_t k = ref.row_ptr[i]; k < ref.row_ptr[i + 1]; ++k) {
-            expected[ref.cols[k]] += ref.vals[k] / ref.areas[i];
-            diagonal -= ref.vals[k];
-        }
-        expected[static_cast<std::uint32_t>(i)] += diagonal / ref.areas[i];
-        std::map<std::uint32_t, double> got;
-        for (std::size_t k = l.row_ptr[i]; k < l.row_ptr[i + 1]; ++k) got[l.cols[k]] += l.vals[k];
-        const double scale = std::abs(expected[static_cast<std::uint32_t>(i)]);
-        for (const auto &[j, b] : expected) {
-            const double a = got.count(j) ? got[j] : 0.0;
-            c.row = std::max(c.row, std::abs(a - b) / scale);
-            if (std::abs(b) > 1e-6 * scale) c.entry = std::max(c.entry, std::abs(a - b) / std::abs(b));
-        }
-        for (const auto &[j, a] : got) {
-            if (!expected.count(j)) c.row = std::max(c.row, std::abs(a) / scale);
-        }
-    }
-    return c;
-}
-
-bool report(const char *what, const Comparison &c) {
-    const bool ok = c.entry <= kTolerance && c.row <= kTolerance && c.area <= kTolerance;
-    std::printf("  %-28s entries %.2e  rows %.2e  areas %.2e  %s\n", what, c.entry, c.row,
-                c.area, ok ? "ok" : "FAIL");
-    return ok;
-}
-
-double mean(const std::vector<double> &v) {
-    double s = 0.0;
-    for (double x : v) s += x;
-    return s / static_cast<double>(v.size());
-}
-
-// Mean |a − b| over the mean of b.
-double mean_relative_difference(const std::vector<double> &a, const std::vector<double> &b) {
-    double s = 0.0;
-    for (std::size_t i = 0; i < a.size(); ++i) s += std::abs(a[i] - b[i]);
-    return s / (static_cast<double>(a.size()) * mean(b));
-}
-
-}  // namespace
+using namespace digilap_validation;
 
 int main(int argc, char **argv) try {
     if (argc < 2) {

@@ -270,3 +270,20 @@ pub extern "C" fn digilap_volume_info(
         write_out(inside, v.inside_count(), "inside")
     })
 }
+
+/// The voxels as bytes, 1 inside and 0 outside, x fastest (`mask[nx·ny·nz]`, dims from
+/// `digilap_volume_info`): e.g. the solid `digilap_volume_from_mesh` made of a caller's mesh.
+/// Local voxel `(i, j, k)` is the lattice point `origin + (i, j, k)` (`digilap_volume_grid`).
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_volume_mask(
+    volume: *const digilap_volume,
+    mask: *mut u8,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let v = &handle(volume, "volume")?.inner;
+        output_slice(mask, len, v.len(), "mask")?.copy_from_slice(v.data());
+        Ok(())
+    })
+}

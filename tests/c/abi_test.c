@@ -649,6 +649,13 @@ int main(void) {
         /* |x|+|y|+|z| < 1 at 0.1·p: 1 + Σ_{m=1..9} (4m² + 2) lattice points strictly inside
          * (the 4·10² + 2 on the faces may go either way). */
         CHECK(mdims[0] == 25 && minside >= 1159 && minside <= 1159 + 402);
+        uint8_t *bytes = calloc(25 * 25 * 25, 1);
+        EXPECT(digilap_volume_mask(solid, bytes, 25 * 25 * 25 - 1), DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_volume_mask(solid, bytes, 25 * 25 * 25), DIGILAP_OK);
+        size_t set = 0;
+        for (size_t i = 0; i < 25 * 25 * 25; i++) set += bytes[i];
+        CHECK(set == minside && bytes[12 + 25 * (12 + 25 * 12)] == 1 && bytes[0] == 0);
+        free(bytes);
         digilap_volume *by_resolution = NULL;
         EXPECT(digilap_volume_from_mesh(NULL, oct, 6, faces, 8, 20, 0, &by_resolution),
                DIGILAP_OK);

@@ -116,6 +116,7 @@ _F = {
     "volume_grid": _sig("digilap_volume_grid", _P, _D, _D, _D),
     "volume_read_vol": _sig_ctx("digilap_volume_read_vol", _c.c_char_p, _c.POINTER(_P)),
     "volume_info": _sig("digilap_volume_info", _P, _SZ, _SZ),
+    "volume_mask": _sig("digilap_volume_mask", _P, _c.POINTER(_c.c_uint8), _c.c_size_t),
     "volume_from_mesh": _sig_ctx("digilap_volume_from_mesh", _D, _c.c_size_t, _U32, _c.c_size_t,
                                  _c.c_size_t, _c.c_double, _c.POINTER(_P)),
     "operator_from_mesh": _sig_ctx("digilap_operator_from_mesh", _D, _c.c_size_t, _U32,
@@ -441,6 +442,14 @@ class Volume(_Handle):
         inside = _c.c_size_t()
         _check(_F["volume_info"](self.handle, dims, _c.byref(inside)))
         return tuple(dims), inside.value
+
+    def mask(self):
+        """The voxels as a ``uint8`` array indexed ``[x, y, z]`` (1 inside)."""
+        (nx, ny, nz), _ = self.info()
+        flat = _np.empty(nx * ny * nz, dtype=_np.uint8)
+        _check(_F["volume_mask"](self.handle, flat.ctypes.data_as(_c.POINTER(_c.c_uint8)),
+                                 flat.size))
+        return flat.reshape(nz, ny, nx).transpose(2, 1, 0).copy()
 
     def grid(self):
         """``dict(spacing, origin, direction)`` (direction 3 × 3): where the voxels are."""

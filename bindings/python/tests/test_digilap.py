@@ -208,6 +208,8 @@ def test_meshes_in_and_values_back(sphere):
     volume = digilap.Volume.from_mesh(V, F, h=0.1)
     dims, inside = volume.info()
     assert dims == (25, 25, 25) and 1159 <= inside <= 1159 + 402
+    mask = volume.mask()
+    assert mask.shape == dims and mask.sum() == inside and mask[12, 12, 12] == 1
     # An inward-oriented copy and one with a hole give the same solid away from the faces.
     flipped = digilap.Volume.from_mesh(V, F[:, ::-1], h=0.1)
     assert flipped.info()[0] == dims
