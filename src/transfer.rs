@@ -20,7 +20,8 @@
 //! Default width `σ = h/√2` (`h`: the largest grid spacing). Measured on the unit sphere at
 //! h = 0.05 (25 eigenvectors, l ≤ 4, carried to an 81 920-face icosphere's vertices): the plain
 //! average is M-orthonormal to 2.3·10⁻², the corrected transfer to 4.5·10⁻³, of which 3.0·10⁻³
-//! is the digital measures' own area error at that h (`Σμ` against the mesh's area).
+//! is the digital measures' own area error at that h (`Σμ` against the mesh's area); at
+//! h = 0.025, 1.7·10⁻³ (area error 0.9·10⁻³).
 //!
 //! Built once per point set (`O((N + P)·k)` for `k` surfels within reach), applied to any number
 //! of per-surfel fields in `O((N + P)·k)`.

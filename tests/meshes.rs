@@ -135,13 +135,18 @@ fn an_icosphere_voxelizes_like_the_digitized_sphere_and_has_its_spectrum() {
     let on_mesh: Vec<Vec<f64>> = (0..25)
         .map(|i| transfer.apply(pairs.vector(i)).unwrap())
         .collect();
-    let mut defect = 0.0f64;
+    // The same with the mesh's mass rescaled to the digital area (Σμ): what the transfer
+    // itself adds.
+    let area_ratio = mu.total_area() / mesh.area();
+    let (mut defect, mut rescaled) = (0.0f64, 0.0f64);
     for i in 0..25 {
         for j in 0..=i {
             let d: f64 = (0..mesh.vertex_count())
                 .map(|v| mass[v] * on_mesh[i][v] * on_mesh[j][v])
                 .sum();
-            defect = defect.max((d - if i == j { 1.0 } else { 0.0 }).abs());
+            let delta = if i == j { 1.0 } else { 0.0 };
+            defect = defect.max((d - delta).abs());
+            rescaled = rescaled.max((d * area_ratio - delta).abs());
         }
     }
     // The digital measures' own area error bounds what any transfer can reach (the constant
@@ -149,9 +154,11 @@ fn an_icosphere_voxelizes_like_the_digitized_sphere_and_has_its_spectrum() {
     let area_error = (mu.total_area() / mesh.area() - 1.0).abs();
     println!(
         "M-orthonormality defect of 25 transferred eigenvectors: {defect:.2e} (area error of \
-         the digital measures {area_error:.2e})"
+         the digital measures {area_error:.2e}; {rescaled:.2e} with the mesh's mass rescaled to \
+         the digital area)"
     );
     assert!(defect < area_error + 2e-3, "{defect}");
+    assert!(rescaled < 2e-3, "{rescaled}");
 
     // The damaged icosphere: the same solid, hence the same spectrum.
     let broken = damaged(&mesh);
