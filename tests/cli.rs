@@ -518,7 +518,7 @@ fn properties_and_matrix_commands() {
         "combi",
         "--out",
         mtx.to_str().unwrap(),
-        "--mesh",
+        "--dual-mesh",
         ply.to_str().unwrap(),
         "--json",
     ]);

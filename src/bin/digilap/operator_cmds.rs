@@ -36,9 +36,9 @@ pub struct MatrixArgs {
     /// Output Matrix Market file
     #[arg(long, value_name = "FILE.mtx")]
     pub out: PathBuf,
-    /// Also write the dual mesh whose vertex order the matrix uses
+    /// Also write the dual mesh whose vertex order the matrix uses (--mesh is an input)
     #[arg(long, value_name = "FILE.ply")]
-    pub mesh: Option<PathBuf>,
+    pub dual_mesh: Option<PathBuf>,
 }
 
 /// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2: its tilted
@@ -224,7 +224,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
     let mut w = std::io::BufWriter::new(file);
     csr.write_matrix_market(&mut w)?;
     std::io::Write::flush(&mut w).map_err(|e| Error::io(args.out.display(), e))?;
-    if let Some(path) = &args.mesh {
+    if let Some(path) = &args.dual_mesh {
         let normals = surface.trivial_normals();
         let attrs = VertexAttributes {
             normals: Some(&normals),
@@ -245,7 +245,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         println!(
             "{}",
             json!({"n": csr.n, "nnz": csr.nnz(), "operator": kind.name(), "out": args.out.display().to_string(),
-                   "mesh": args.mesh.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
+                   "dual_mesh": args.dual_mesh.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
         );
     } else {
         println!(
