@@ -9,7 +9,7 @@ use digilap::mesh::TriangleMesh;
 use digilap::operators::{
     build_operator, KernelTime, OperatorInputs, OperatorKind, OperatorOptions, VertexArea,
 };
-use digilap::spectral::{smallest_eigenpairs, EigenOptions};
+use digilap::spectral::{orthonormality_defect, smallest_eigenpairs, EigenOptions};
 use digilap::transfer::Transfer;
 use digilap::voxelize::MeshGrid;
 use digilap::{Adjacency, DigitalSurface, IntegralInvariant, NormalField, SurfelMeasures, Volume};
@@ -52,17 +52,10 @@ fn main() -> digilap::Result<()> {
         .map(|i| transfer.apply(pairs.vector(i)))
         .collect::<digilap::Result<_>>()?;
     let ratio = mu.total_area() / mesh.area();
-    let (mut defect, mut rescaled) = (0.0f64, 0.0f64);
-    for i in 0..25 {
-        for j in 0..=i {
-            let d: f64 = (0..mesh.vertex_count())
-                .map(|v| mass[v] * moved[i][v] * moved[j][v])
-                .sum();
-            let delta = if i == j { 1.0 } else { 0.0 };
-            defect = defect.max((d - delta).abs());
-            rescaled = rescaled.max((d * ratio - delta).abs());
-        }
-    }
+    let vectors: Vec<&[f64]> = moved.iter().map(Vec::as_slice).collect();
+    let defect = orthonormality_defect(&vectors, &mass)?;
+    let scaled: Vec<f64> = mass.iter().map(|m| m * ratio).collect();
+    let rescaled = orthonormality_defect(&vectors, &scaled)?;
     println!(
         "h = {h}: {} surfels; eigenvalues l ≤ 4 within {:.2} % of l(l+1); transferred \
          eigenvectors M-orthonormal to {defect:.2e} (digital area error {:.2e}; {rescaled:.2e} \

@@ -232,6 +232,32 @@ fn apply_symmetric(
     Ok(())
 }
 
+/// `max_{i ≥ j} |Σ_s w_s x_i[s] x_j[s] − δ_ij|`: how far `vectors` are from orthonormal under
+/// the lumped mass `weights` (e.g. eigenvectors carried to another discretisation and checked
+/// under its own mass). `O(k²·n)` for `k` vectors of length `n`; every vector must have
+/// `weights.len()` entries.
+pub fn orthonormality_defect(vectors: &[&[f64]], weights: &[f64]) -> Result<f64> {
+    if let Some(v) = vectors.iter().find(|v| v.len() != weights.len()) {
+        return Err(Error::InvalidArgument(format!(
+            "a vector of length {} for {} weights",
+            v.len(),
+            weights.len()
+        )));
+    }
+    let mut worst = 0.0f64;
+    for (i, x) in vectors.iter().enumerate() {
+        for (j, y) in vectors[..=i].iter().enumerate() {
+            let d: f64 = weights
+                .iter()
+                .zip(x.iter().zip(y.iter()))
+                .map(|(w, (a, b))| w * a * b)
+                .sum();
+            worst = worst.max((d - if i == j { 1.0 } else { 0.0 }).abs());
+        }
+    }
+    Ok(worst)
+}
+
 /// All eigenpairs (or the first `k`) by dense diagonalisation of `S` ([`crate::dense_eigen`]:
 /// blocked tridiagonalisation, faer's divide and conquer and back-transformation).
 ///

@@ -1230,22 +1230,8 @@ fn meshes_go_in_and_values_come_back_on_their_vertices() {
     assert_eq!(surface["euler"], 2);
     assert_eq!(surface["components"], 1);
     // --h gives the voxel size instead; both files hold the same mesh.
-    let by_h = json(&[
-        "surface",
-        "--mesh",
-        &path("input.ply"),
-        "--h",
-        "0.1",
-        "--json",
-    ]);
-    let obj_h = json(&[
-        "surface",
-        "--mesh",
-        &path("input.obj"),
-        "--h",
-        "0.1",
-        "--json",
-    ]);
+    let [by_h, obj_h] = ["input.ply", "input.obj"]
+        .map(|f| json(&["surface", "--mesh", &path(f), "--h", "0.1", "--json"]));
     assert_eq!(by_h["surfels"], obj_h["surfels"]);
     assert_eq!(by_h["euler"], 2);
     let v = json(&[

@@ -8,7 +8,7 @@ use digilap::operators::{
     OperatorKind, OperatorOptions, VertexArea,
 };
 use digilap::shape::Sphere;
-use digilap::spectral::{smallest_eigenpairs, EigenOptions, Eigenpairs};
+use digilap::spectral::{orthonormality_defect, smallest_eigenpairs, EigenOptions, Eigenpairs};
 use digilap::transfer::Transfer;
 use digilap::voxelize::{voxelize, voxelize_brute_force, MeshGrid};
 use digilap::{
@@ -137,18 +137,11 @@ fn an_icosphere_voxelizes_like_the_digitized_sphere_and_has_its_spectrum() {
         .collect();
     // The same with the mesh's mass rescaled to the digital area (Σμ): what the transfer
     // itself adds.
+    let vectors: Vec<&[f64]> = on_mesh.iter().map(Vec::as_slice).collect();
+    let defect = orthonormality_defect(&vectors, &mass).unwrap();
     let area_ratio = mu.total_area() / mesh.area();
-    let (mut defect, mut rescaled) = (0.0f64, 0.0f64);
-    for i in 0..25 {
-        for j in 0..=i {
-            let d: f64 = (0..mesh.vertex_count())
-                .map(|v| mass[v] * on_mesh[i][v] * on_mesh[j][v])
-                .sum();
-            let delta = if i == j { 1.0 } else { 0.0 };
-            defect = defect.max((d - delta).abs());
-            rescaled = rescaled.max((d * area_ratio - delta).abs());
-        }
-    }
+    let scaled: Vec<f64> = mass.iter().map(|m| m * area_ratio).collect();
+    let rescaled = orthonormality_defect(&vectors, &scaled).unwrap();
     // The digital measures' own area error bounds what any transfer can reach (the constant
     // mode's norm is the area ratio); the transfer may add at most 2e-3 to it.
     let area_error = (mu.total_area() / mesh.area() - 1.0).abs();

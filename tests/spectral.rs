@@ -20,16 +20,8 @@ fn sphere_surface(h: f64) -> (DigitalSurface, SurfelMeasures) {
 
 /// `max |⟨x_i, x_j⟩_M − δ_ij|` over the first `k` pairs.
 fn orthonormality_defect(p: &Eigenpairs, k: usize) -> f64 {
-    let mut worst = 0.0f64;
-    for i in 0..k {
-        for j in 0..=i {
-            let d: f64 = (0..p.dimension())
-                .map(|s| p.weights()[s] * p.vector(i)[s] * p.vector(j)[s])
-                .sum();
-            worst = worst.max((d - if i == j { 1.0 } else { 0.0 }).abs());
-        }
-    }
-    worst
+    let vectors: Vec<&[f64]> = (0..k).map(|i| p.vector(i)).collect();
+    digilap::spectral::orthonormality_defect(&vectors, p.weights()).unwrap()
 }
 
 /// Legendre polynomial `P_l(s)`.
