@@ -177,14 +177,7 @@ impl TriangleMesh {
     /// areas) or mixed Voronoi (Meyer et al.). Degenerate triangles add nothing; unreferenced
     /// vertices get 0. The areas sum to [`area`](Self::area). `O(V + F)`.
     pub fn vertex_areas(&self, kind: VertexArea) -> Vec<f64> {
-        let mut areas = vec![0.0; self.positions.len()];
-        for (f, t) in self.triangles.iter().enumerate() {
-            let shares = crate::operators::corner_areas(self.corners(f), kind);
-            for k in 0..3 {
-                areas[t[k] as usize] += shares[k];
-            }
-        }
-        areas
+        crate::operators::vertex_areas(&self.positions, &self.triangles, kind)
     }
 
     /// Counts the mesh's defects and its Euler characteristic. `O(F log F)`.

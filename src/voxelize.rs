@@ -27,6 +27,7 @@
 //! [`voxelize_brute_force`] evaluates the exact sum over all triangles at every voxel: the
 //! reference the fast path is tested and benchmarked against.
 
+use crate::digitize::lattice_point;
 use crate::error::{Error, Result};
 use crate::mesh::TriangleMesh;
 use crate::numeric::vec3::{cross, dot, norm, sub};
@@ -374,11 +375,14 @@ pub fn voxelize(mesh: &TriangleMesh, grid: MeshGrid) -> Result<Volume> {
     // Winding numbers at block corners (local voxel (BLOCK·i, BLOCK·j, BLOCK·k)).
     let (cx, cy) = (bx + 1, by + 1);
     let position = |i: usize, j: usize, k: usize| {
-        [
-            h * (origin[0] + i as i64) as f64,
-            h * (origin[1] + j as i64) as f64,
-            h * (origin[2] + k as i64) as f64,
-        ]
+        lattice_point(
+            h,
+            [
+                origin[0] + i as i64,
+                origin[1] + j as i64,
+                origin[2] + k as i64,
+            ],
+        )
     };
     let winding = &winding;
     let corners: Vec<f64> = crate::context::stage("voxelize: block corners", 0.05, 0.15, || {
@@ -584,11 +588,14 @@ pub fn voxelize_brute_force(mesh: &TriangleMesh, grid: MeshGrid) -> Result<Volum
         .for_each(|(k, slab)| {
             for (ij, v) in slab.iter_mut().enumerate() {
                 let (i, j) = (ij % nx, ij / nx);
-                let q = [
-                    h * (origin[0] + i as i64) as f64,
-                    h * (origin[1] + j as i64) as f64,
-                    h * (origin[2] + k as i64) as f64,
-                ];
+                let q = lattice_point(
+                    h,
+                    [
+                        origin[0] + i as i64,
+                        origin[1] + j as i64,
+                        origin[2] + k as i64,
+                    ],
+                );
                 *v = u8::from(sign * winding.exact(q) >= 0.5);
             }
         });

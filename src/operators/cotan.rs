@@ -152,6 +152,24 @@ pub(crate) fn corner_areas(p: [[f64; 3]; 3], area: VertexArea) -> [f64; 3] {
     }
 }
 
+/// Per-vertex areas (the lumped mass): the corner shares of [`corner_areas`] summed over the
+/// triangles (indices must be in range). Degenerate triangles add nothing; vertices without a
+/// triangle get 0. `O(V + F)`.
+pub(crate) fn vertex_areas(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    area: VertexArea,
+) -> Vec<f64> {
+    let mut areas = vec![0.0; positions.len()];
+    for t in triangles {
+        let shares = corner_areas(t.map(|v| positions[v as usize]), area);
+        for k in 0..3 {
+            areas[t[k] as usize] += shares[k];
+        }
+    }
+    areas
+}
+
 fn degenerate(i: usize, triangles: &[[u32; 3]]) -> Error {
     Error::InvalidArgument(format!("triangle {i} {:?} is degenerate", triangles[i]))
 }

@@ -24,7 +24,7 @@ mod kernel;
 mod scaled;
 
 pub use combinatorial::Combinatorial;
-pub(crate) use cotan::corner_areas;
+pub(crate) use cotan::vertex_areas;
 pub use cotan::{Cotan, VertexArea};
 pub use csr::CsrMatrix;
 pub use extrapolated::Extrapolated;

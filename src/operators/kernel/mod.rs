@@ -18,7 +18,6 @@ use super::{check_apply, CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{ensure_positive, Error, Result};
 use crate::measures::SurfelMeasures;
-use crate::numeric::vec3::{cross, norm, sub};
 use crate::shape::ImplicitShape;
 use crate::surface::DigitalSurface;
 use all_pairs::AllPairs;
@@ -325,15 +324,7 @@ fn centroid_lattice(surface: &DigitalSurface) -> Geometry {
 
 /// One third of the incident triangle areas per vertex.
 pub(crate) fn barycentric_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<f64> {
-    let mut areas = vec![0.0; positions.len()];
-    for t in triangles {
-        let [a, b, c] = t.map(|v| positions[v as usize]);
-        let area = 0.5 * norm(cross(sub(b, a), sub(c, a)));
-        for &v in t {
-            areas[v as usize] += area / 3.0;
-        }
-    }
-    areas
+    super::vertex_areas(positions, triangles, super::VertexArea::Barycentric)
 }
 
 /// Largest number of CSR entries `to_csr` builds.
