@@ -93,10 +93,9 @@ impl Weights {
                     }
                     let d0 = buckets.nearest2(positions, p);
                     let limit = d0 + REACH * sigma * sigma;
-                    let rings = (limit.sqrt() / buckets.cell).ceil() as i64;
                     let mut row = Vec::new();
                     let mut total = 0.0;
-                    buckets.visit(p, rings, |i| {
+                    buckets.visit_within(p, limit, |i| {
                         let d = sub(positions[i as usize], p);
                         let d2 = dot(d, d);
                         if d2 <= limit {
@@ -188,8 +187,39 @@ impl Buckets {
         p.map(|v| (v / self.cell).floor() as i64)
     }
 
-    /// Calls `f` on every surfel in the cells within `rings` of `p`'s cell.
-    fn visit(&self, p: [f64; 3], rings: i64, mut f: impl FnMut(u32)) {
+    /// Squared distance from `p` to the box of cell `c` (0 inside).
+    fn box_distance2(&self, p: [f64; 3], c: [i64; 3]) -> f64 {
+        (0..3)
+            .map(|a| {
+                let lo = c[a] as f64 * self.cell;
+                let d = (lo - p[a]).max(p[a] - (lo + self.cell)).max(0.0);
+                d * d
+            })
+            .sum()
+    }
+
+    /// Whether a cube of `rings` cells around a point has more cells than the grid has
+    /// occupied ones: then scanning the occupied cells is cheaper, and bounded by `O(N)`
+    /// whatever the point's distance (a stray vertex far from the surface).
+    fn scan_is_cheaper(&self, rings: i64) -> bool {
+        let side = 2 * rings.min(1 << 20) + 1;
+        side.saturating_mul(side).saturating_mul(side) > self.keys.len() as i64
+    }
+
+    /// Calls `f` on every surfel of the cells within distance `√limit2` of `p` (a superset of
+    /// the surfels within that distance). `O(min(r³, cells) + visited)` for `r = √limit2/cell`.
+    fn visit_within(&self, p: [f64; 3], limit2: f64, mut f: impl FnMut(u32)) {
+        let rings = (limit2.sqrt() / self.cell).ceil() as i64;
+        if self.scan_is_cheaper(rings) {
+            for (b, &c) in self.keys.iter().enumerate() {
+                if self.box_distance2(p, c) <= limit2 {
+                    self.ids[self.starts[b]..self.starts[b + 1]]
+                        .iter()
+                        .for_each(|&i| f(i));
+                }
+            }
+            return;
+        }
         let c = self.key(p);
         for dz in -rings..=rings {
             for dy in -rings..=rings {
@@ -202,23 +232,29 @@ impl Buckets {
         }
     }
 
-    /// Squared distance from `p` to its nearest surfel: cells are searched ring by ring until
-    /// the next ring (at least `ring·cell` away) cannot hold a nearer one; a full scan beyond
-    /// 64 rings.
+    /// Squared distance from `p` to its nearest surfel: the cells are searched shell by shell
+    /// until the next shell (at least `ring·cell` away) cannot hold a nearer one; once a shell's
+    /// cube would have more cells than are occupied, the occupied cells are scanned instead
+    /// (skipping those whose box is farther than the best so far).
     fn nearest2(&self, positions: &[[f64; 3]], p: [f64; 3]) -> f64 {
         let c = self.key(p);
         let mut best = f64::INFINITY;
-        for ring in 0..=64i64 {
+        let mut consider = |i: u32, best: &mut f64| {
+            let d = sub(positions[i as usize], p);
+            *best = best.min(dot(d, d));
+        };
+        let mut ring = 0i64;
+        while !self.scan_is_cheaper(ring) {
             for dz in -ring..=ring {
                 for dy in -ring..=ring {
-                    for dx in -ring..=ring {
-                        if dx.abs().max(dy.abs()).max(dz.abs()) != ring {
-                            continue;
-                        }
+                    let on_face = dz.abs() == ring || dy.abs() == ring;
+                    let step = if on_face { 1 } else { (2 * ring).max(1) };
+                    let mut dx = -ring;
+                    while dx <= ring {
                         for &i in self.cell_ids([c[0] + dx, c[1] + dy, c[2] + dz]) {
-                            let d = sub(positions[i as usize], p);
-                            best = best.min(dot(d, d));
+                            consider(i, &mut best);
                         }
+                        dx += step;
                     }
                 }
             }
@@ -226,14 +262,16 @@ impl Buckets {
             if best.is_finite() && next * next >= best {
                 return best;
             }
+            ring += 1;
         }
-        positions
-            .iter()
-            .map(|&x| {
-                let d = sub(x, p);
-                dot(d, d)
-            })
-            .fold(best, f64::min)
+        for (b, &k) in self.keys.iter().enumerate() {
+            if self.box_distance2(p, k) < best {
+                for &i in &self.ids[self.starts[b]..self.starts[b + 1]] {
+                    consider(i, &mut best);
+                }
+            }
+        }
+        best
     }
 }
 
@@ -420,6 +458,27 @@ mod tests {
         assert!(t.weights_of(2).count() >= 1);
         assert!(t.apply(&[1.0; 3]).is_err());
         assert!(Transfer::new(&surface, None, &[[f64::NAN; 3]], None).is_err());
+    }
+
+    #[test]
+    fn stray_points_far_away_take_their_nearest_surfels_in_bounded_time() {
+        // 10⁴ voxels away a cube search would visit ~10¹² cells; the occupied-cell scan
+        // visits a few hundred per point. The far side of the sphere gets no weight.
+        let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
+        let volume = crate::digitize(&sphere, 0.1, None).unwrap();
+        let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+        let points = vec![[1000.0, 0.0, 0.0]; 64];
+        let t = Transfer::new(&surface, None, &points, None).unwrap();
+        let x: Vec<f64> = surface.positions().iter().map(|p| p[0]).collect();
+        let nearest = x.iter().cloned().fold(f64::MIN, f64::max);
+        for v in t.apply(&x).unwrap() {
+            assert!((v - nearest).abs() < 0.15, "{v} against {nearest}");
+        }
+        for p in 0..points.len() {
+            let sum: f64 = t.weights_of(p).map(|(_, w)| w).sum();
+            assert!((sum - 1.0).abs() < 1e-12);
+            assert!(t.weights_of(p).all(|(s, _)| x[s] > 0.5));
+        }
         assert!(Transfer::new(&surface, None, &points, Some(0.0)).is_err());
     }
 }
