@@ -3,7 +3,9 @@
 //! eigenvectors carried back to the icosphere's vertices, under its own lumped mass (and with
 //! that mass rescaled to the digital area, which isolates the transfer's own error).
 //!
-//! `cargo run --release --example mesh_transfer -- 0.025` (voxel size h, default 0.05)
+//! `cargo run --release --example mesh_transfer -- 0.025` (voxel size h, default 0.05).
+//! Measured on 2 cores: h = 0.05 in a few seconds (4.5e-3), h = 0.025 in 1 min (1.7e-3),
+//! h = 0.0125 in 20 min (120 414 surfels, 3.6e-4).
 
 use digilap::mesh::TriangleMesh;
 use digilap::operators::{

@@ -17,11 +17,12 @@
 //! removes that first-order bias by one Richardson step, `f(x) = 2·(T f)(x) − (T S f)(x)`, with
 //! `S` the same average from surfels to surfels (`2a − a² = 1 − O(λ²σ⁴)`): constants are still
 //! reproduced exactly, values may overshoot the surfel range by `O(σ²)` where the field bends.
-//! Default width `σ = h/√2` (`h`: the largest grid spacing). Measured on the unit sphere at
-//! h = 0.05 (25 eigenvectors, l ≤ 4, carried to an 81 920-face icosphere's vertices): the plain
-//! average is M-orthonormal to 2.3·10⁻², the corrected transfer to 4.5·10⁻³, of which 3.0·10⁻³
-//! is the digital measures' own area error at that h (`Σμ` against the mesh's area); at
-//! h = 0.025, 1.7·10⁻³ (area error 0.9·10⁻³).
+//! Default width `σ = h/√2` (`h`: the largest grid spacing). Measured on the unit sphere
+//! (25 eigenvectors, l ≤ 4, carried to an 81 920-face icosphere's vertices, M-orthonormality
+//! under its lumped mass): the plain average reaches 2.3·10⁻² at h = 0.05, the corrected
+//! transfer 4.5·10⁻³ at h = 0.05, 1.7·10⁻³ at h = 0.025 and 3.6·10⁻⁴ at h = 0.0125. Most of it is
+//! the digital measures' own `O(h²)` area-density error (their total area is off by 3.0·10⁻³,
+//! 0.9·10⁻³ and 2.8·10⁻⁴), not the transfer (`docs/design.md` §11).
 //!
 //! Built once per point set (`O((N + P)·k)` for `k` surfels within reach), applied to any number
 //! of per-surfel fields in `O((N + P)·k)`.
