@@ -367,6 +367,14 @@ pub fn voxelize(mesh: &TriangleMesh, grid: MeshGrid) -> Result<Volume> {
     let [nx, ny, nz] = dims;
     let blocks = [nx, ny, nz].map(|d| d.div_ceil(BLOCK));
     let [bx, by, bz] = blocks;
+    // The whole working set, refused at once against the memory budget: the voxels, the block
+    // and sub-block flags and the block-corner winding numbers (about 1.3 bytes per voxel).
+    let block_count = (bx * by * bz) as u64;
+    let corner_count = ((bx + 1) * (by + 1) * (bz + 1)) as u64;
+    crate::context::reserve(
+        (nx * ny * nz) as u64 + 9 * block_count + 8 * corner_count,
+        "the voxelization (voxels, block flags, corner winding numbers)",
+    )?;
     let touched = touched_blocks(&winding, h, origin, BLOCK, blocks);
     // Sub-blocks of 2³ voxels (two per block edge, so indices stay in range at the far side).
     let [tx, ty, tz] = blocks.map(|b| 2 * b);
@@ -696,5 +704,27 @@ mod tests {
             Error::TooLarge(_)
         ));
         assert!(voxelize(&TriangleMesh::default(), MeshGrid::Resolution(8)).is_err());
+    }
+
+    #[test]
+    fn the_memory_budget_covers_the_whole_working_set() {
+        // 25³ = 15 625 voxels take 15 625 bytes; the flags and corner values push the working
+        // set past a budget of 16 000, which the voxel array alone would fit.
+        let m = octahedron();
+        let ctx = crate::Context::with_memory_budget(1, 16_000).unwrap();
+        let e = ctx
+            .run("test", &mut |_, _| true, || {
+                voxelize(&m, MeshGrid::Resolution(20))
+            })
+            .unwrap_err();
+        assert!(matches!(e, Error::TooLarge(_)), "{e}");
+        assert!(e.to_string().contains("voxelization"), "{e}");
+        let ctx = crate::Context::with_memory_budget(1, 40_000).unwrap();
+        let v = ctx
+            .run("test", &mut |_, _| true, || {
+                voxelize(&m, MeshGrid::Resolution(20))
+            })
+            .unwrap();
+        assert_eq!(v.dims(), [25, 25, 25]);
     }
 }
