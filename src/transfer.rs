@@ -240,7 +240,7 @@ impl Buckets {
     fn nearest2(&self, positions: &[[f64; 3]], p: [f64; 3]) -> f64 {
         let c = self.key(p);
         let mut best = f64::INFINITY;
-        let mut consider = |i: u32, best: &mut f64| {
+        let consider = |i: u32, best: &mut f64| {
             let d = sub(positions[i as usize], p);
             *best = best.min(dot(d, d));
         };
