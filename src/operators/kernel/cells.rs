@@ -24,7 +24,23 @@ pub(crate) struct CellIndex {
 }
 
 impl CellIndex {
+    /// The cells of side ≥ `radius` holding `points`, without the far-field bound (for
+    /// neighbour queries only, e.g. a truncated sparse matrix).
+    pub(crate) fn neighbours(points: &[[f64; 3]], radius: f64) -> CellIndex {
+        CellIndex::build(points, &[], radius, 1.0, false)
+    }
+
     fn new(points: &[[f64; 3]], weights: &[f64], radius: f64, t: f64) -> CellIndex {
+        CellIndex::build(points, weights, radius, t, true)
+    }
+
+    fn build(
+        points: &[[f64; 3]],
+        weights: &[f64],
+        radius: f64,
+        t: f64,
+        far_field: bool,
+    ) -> CellIndex {
         let n = points.len();
         let (lo, hi) = bounding_box(points);
         // Bound the cell array by ~8 cells per point: larger cells stay correct, just slower.
@@ -59,7 +75,7 @@ impl CellIndex {
         let reach = (radius / cell).ceil() as i64;
         // Far-field weight: per-axis factors E[k] = exp(−(cell·max(0, k − 1))²/4t).
         let mut occupied: Vec<([i64; 3], f64)> = Vec::new();
-        for c in 0..ncells {
+        for c in (0..ncells).filter(|_| far_field) {
             let (a, b) = (start[c] as usize, start[c + 1] as usize);
             if a < b {
                 let w: f64 = order[a..b].iter().map(|&j| weights[j as usize]).sum();
@@ -75,7 +91,9 @@ impl CellIndex {
         let e: Vec<f64> = (0..=span)
             .map(|k| (-(cell * (k.max(1) - 1) as f64).powi(2) / (4.0 * t)).exp())
             .collect();
-        let worst_tail = if occupied.len() > 20000 {
+        let worst_tail = if !far_field {
+            0.0
+        } else if occupied.len() > 20000 {
             // Too many cells to pair up: the crude bound with all the weight at distance R.
             weights.iter().sum::<f64>() * (-radius * radius / (4.0 * t)).exp()
         } else {
@@ -109,8 +127,9 @@ impl CellIndex {
         c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
     }
 
-    /// Calls `f(j)` for every point `j` in the cells neighbouring point `i`'s (within `reach`).
-    fn for_each_neighbour(&self, i: usize, mut f: impl FnMut(usize)) {
+    /// Calls `f(j)` for every point `j` in the cells neighbouring point `i`'s (within `reach`):
+    /// every point closer to `i` than the radius, and some farther ones.
+    pub(crate) fn for_each_neighbour(&self, i: usize, mut f: impl FnMut(usize)) {
         let (c, dims, reach) = (self.cell_of[i], self.dims, self.reach);
         for z in (c[2] - reach).max(0)..=(c[2] + reach).min(dims[2] as i64 - 1) {
             for y in (c[1] - reach).max(0)..=(c[1] + reach).min(dims[1] as i64 - 1) {

@@ -447,9 +447,19 @@ impl LaplaceOperator for KernelOperator {
         Ok(s)
     }
 
-    /// One pass over the pairs: each kept kernel entry is evaluated once. Rows are built in
+    /// The pairs within the drop tolerance's radius `√(−4t·ln drop)` of each point, found by a
+    /// cell index (`O(N·neighbours)`); all pairs when nothing is dropped or the radius covers
+    /// the points (`O(N²)`). Each kept kernel entry is evaluated once. Rows are built in
     /// parallel; a shared count stops every row as soon as the total would pass the limit.
     fn to_csr(&self, drop_tolerance: f64) -> Result<CsrMatrix> {
+        self.truncated_csr(drop_tolerance, true)
+    }
+}
+
+impl KernelOperator {
+    /// [`LaplaceOperator::to_csr`], with the cell index (`cells`) or over all pairs (the
+    /// reference it must equal bit for bit).
+    fn truncated_csr(&self, drop_tolerance: f64, cells: bool) -> Result<CsrMatrix> {
         let drop = crate::error::ensure_finite("drop tolerance", drop_tolerance)?.max(0.0);
         let data = &*self.data;
         let n = self.len();
@@ -459,6 +469,11 @@ impl LaplaceOperator for KernelOperator {
             0 => MAX_NNZ,
             bytes => MAX_NNZ.min((bytes / 12).min(usize::MAX as u64) as usize),
         };
+        // K ≥ drop ⇔ d ≤ √(−4t ln drop); a relative margin covers rounding in K.
+        let index = (cells && drop > 0.0)
+            .then(|| (-4.0 * data.t * drop.ln()).max(0.0).sqrt() * (1.0 + 1e-9))
+            .filter(|&r| r < data.diameter)
+            .map(|r| cells::CellIndex::neighbours(&data.points(), r.max(f64::MIN_POSITIVE)));
         let progress = crate::context::Counter::new(n);
         let rows: Option<Vec<(Vec<u32>, Vec<f64>)>> = (0..n)
             .into_par_iter()
@@ -470,12 +485,12 @@ impl LaplaceOperator for KernelOperator {
                 let mut vals = Vec::new();
                 let mut kept_sum = 0.0;
                 let mut diagonal = 0;
-                for j in 0..n {
+                let mut consider = |j: usize| {
                     if j == i {
                         diagonal = cols.len();
                         cols.push(j as u32);
                         vals.push(0.0);
-                        continue;
+                        return;
                     }
                     let k = data.kernel(i, j);
                     if k >= drop {
@@ -484,6 +499,16 @@ impl LaplaceOperator for KernelOperator {
                         vals.push(v);
                         kept_sum += v;
                     }
+                };
+                match &index {
+                    Some(index) => {
+                        let mut candidates = Vec::new();
+                        index.for_each_neighbour(i, |j| candidates.push(j as u32));
+                        // Ascending columns: the same entries and sums as over all pairs.
+                        candidates.sort_unstable();
+                        candidates.into_iter().for_each(|j| consider(j as usize));
+                    }
+                    None => (0..n).for_each(&mut consider),
                 }
                 // The diagonal balances the kept entries: rows sum to zero.
                 vals[diagonal] = -kept_sum;
@@ -671,5 +696,44 @@ mod tests {
         assert!(dropped.nnz() < csr.nnz());
         dropped.mul_vec(&ones, &mut by_csr).unwrap();
         assert!(sum::max_abs(&by_csr) < 1e-9);
+    }
+
+    #[test]
+    fn the_cell_indexed_csr_equals_the_all_pairs_one_bit_for_bit() {
+        // Lattice and general points, drop tolerances from keeping most pairs to keeping none
+        // (drop > 1 leaves the zero diagonal alone).
+        for geometry in ["lattice", "points"] {
+            let (mut data, _) = sphere_data(0.01);
+            if geometry == "points" {
+                let p = data.points();
+                data.geometry = Geometry::Points {
+                    coords: [0, 1, 2].map(|a| p.iter().map(|x| x[a]).collect()),
+                };
+            }
+            let op = KernelOperator {
+                name: "heat".into(),
+                evaluation: KernelEvaluation::Exact,
+                plan: Arc::new(AllPairs),
+                data: Arc::new(data),
+            };
+            for drop in [1e-300, 1e-12, 1e-3, 0.5, 2.0] {
+                let fast = op.truncated_csr(drop, true).unwrap();
+                let reference = op.truncated_csr(drop, false).unwrap();
+                assert_eq!(fast.row_ptr, reference.row_ptr, "{geometry} {drop}");
+                assert_eq!(fast.cols, reference.cols, "{geometry} {drop}");
+                assert_eq!(
+                    fast.vals.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    reference
+                        .vals
+                        .iter()
+                        .map(|v| v.to_bits())
+                        .collect::<Vec<_>>(),
+                    "{geometry} {drop}"
+                );
+                if drop == 2.0 {
+                    assert_eq!(fast.nnz(), op.len());
+                }
+            }
+        }
     }
 }
