@@ -24,8 +24,9 @@
 //! the digital measures' own `O(h²)` area-density error (their total area is off by 3.0·10⁻³,
 //! 0.9·10⁻³ and 2.8·10⁻⁴), not the transfer (`docs/design.md` §11).
 //!
-//! Built once per point set (`O((N + P)·k)` for `k` surfels within reach), applied to any number
-//! of per-surfel fields in `O((N + P)·k)`.
+//! Built once per point set (`O((N + P)·k)` for `k` surfels within reach; a stray point far
+//! from the surface costs at most one scan of the occupied cells), applied to any number of
+//! per-surfel fields in `O((N + P)·k)`.
 
 use crate::error::{Error, Result};
 use crate::measures::SurfelMeasures;
