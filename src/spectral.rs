@@ -543,8 +543,9 @@ impl SplitMix {
 }
 
 /// Orthonormalises the columns of `z` (`n × b`) against the `m` columns of `v` and among
-/// themselves (two passes of block classical Gram–Schmidt, then modified Gram–Schmidt with
-/// reorthogonalisation). Columns that vanish are replaced by random ones.
+/// themselves (block classical Gram–Schmidt, repeated once when a column lost much of its norm,
+/// then modified Gram–Schmidt with reorthogonalisation). Columns that vanish are replaced by
+/// random ones.
 fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
     let m = v.len() / n;
     let b = z.len() / n;
@@ -553,11 +554,27 @@ fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
             return;
         }
         let vm = MatRef::from_column_major_slice(v, n, m);
-        for _ in 0..2 {
-            let zm = MatRef::from_column_major_slice(z, n, z.len() / n);
+        let cols = z.len() / n;
+        let norms = |z: &[f64]| -> Vec<f64> { z.chunks_exact(n).map(norm2).collect() };
+        let before = norms(z);
+        for pass in 0..2 {
+            if pass == 1 {
+                // "Twice is enough" (Kahan–Parlett, DGKS): a second pass only when a column lost
+                // more than 1 − 1/√2 of its norm to the first one; otherwise the first pass
+                // has already made it orthogonal to working precision.
+                let after = norms(z);
+                if after
+                    .iter()
+                    .zip(&before)
+                    .all(|(a, b)| *a > std::f64::consts::FRAC_1_SQRT_2 * b)
+                {
+                    break;
+                }
+            }
+            let zm = MatRef::from_column_major_slice(z, n, cols);
             let coef: Mat<f64> = vm.transpose() * zm;
             let correction: Mat<f64> = vm * &coef;
-            for c in 0..z.len() / n {
+            for c in 0..cols {
                 for r in 0..n {
                     z[c * n + r] -= correction[(r, c)];
                 }
