@@ -556,29 +556,26 @@ fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
         let vm = MatRef::from_column_major_slice(v, n, m);
         let cols = z.len() / n;
         let norms = |z: &[f64]| -> Vec<f64> { z.chunks_exact(n).map(norm2).collect() };
-        let before = norms(z);
-        for pass in 0..2 {
-            if pass == 1 {
-                // "Twice is enough" (Kahan–Parlett, DGKS): a second pass only when a column lost
-                // more than 1 − 1/√2 of its norm to the first one; otherwise the first pass
-                // has already made it orthogonal to working precision.
-                let after = norms(z);
-                if after
-                    .iter()
-                    .zip(&before)
-                    .all(|(a, b)| *a > std::f64::consts::FRAC_1_SQRT_2 * b)
-                {
-                    break;
-                }
-            }
-            let zm = MatRef::from_column_major_slice(z, n, cols);
-            let coef: Mat<f64> = vm.transpose() * zm;
+        let one_pass = |z: &mut [f64]| {
+            let coef: Mat<f64> = vm.transpose() * MatRef::from_column_major_slice(z, n, cols);
             let correction: Mat<f64> = vm * &coef;
             for c in 0..cols {
                 for r in 0..n {
                     z[c * n + r] -= correction[(r, c)];
                 }
             }
+        };
+        let before = norms(z);
+        one_pass(z);
+        // "Twice is enough" (Kahan–Parlett, DGKS): a second pass only when a column lost more
+        // than 1 − 1/√2 of its norm to the first one; otherwise the first pass has already made
+        // it orthogonal to working precision.
+        let kept = norms(z)
+            .iter()
+            .zip(&before)
+            .all(|(a, b)| *a > std::f64::consts::FRAC_1_SQRT_2 * b);
+        if !kept {
+            one_pass(z);
         }
     };
     project_out_basis(z);

@@ -178,9 +178,14 @@ impl Buckets {
         }
     }
 
+    /// The surfels of occupied cell number `b` (in `keys` order).
+    fn bucket(&self, b: usize) -> &[u32] {
+        &self.ids[self.starts[b]..self.starts[b + 1]]
+    }
+
     fn cell_ids(&self, c: [i64; 3]) -> &[u32] {
         match self.keys.binary_search(&c) {
-            Ok(b) => &self.ids[self.starts[b]..self.starts[b + 1]],
+            Ok(b) => self.bucket(b),
             Err(_) => &[],
         }
     }
@@ -215,9 +220,7 @@ impl Buckets {
         if self.scan_is_cheaper(rings) {
             for (b, &c) in self.keys.iter().enumerate() {
                 if self.box_distance2(p, c) <= limit2 {
-                    self.ids[self.starts[b]..self.starts[b + 1]]
-                        .iter()
-                        .for_each(|&i| f(i));
+                    self.bucket(b).iter().for_each(|&i| f(i));
                 }
             }
             return;
@@ -268,7 +271,7 @@ impl Buckets {
         }
         for (b, &k) in self.keys.iter().enumerate() {
             if self.box_distance2(p, k) < best {
-                for &i in &self.ids[self.starts[b]..self.starts[b + 1]] {
+                for &i in self.bucket(b) {
                     consider(i, &mut best);
                 }
             }

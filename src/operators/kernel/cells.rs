@@ -13,6 +13,8 @@ use std::sync::{Arc, Mutex};
 #[derive(Debug)]
 pub(crate) struct CellIndex {
     radius: f64,
+    /// Cell side (≥ radius).
+    cell: f64,
     dims: [usize; 3],
     reach: i64,
     /// Point ids sorted by cell.
@@ -27,20 +29,6 @@ impl CellIndex {
     /// The cells of side ≥ `radius` holding `points`, without the far-field bound (for
     /// neighbour queries only, e.g. a truncated sparse matrix).
     pub(crate) fn neighbours(points: &[[f64; 3]], radius: f64) -> CellIndex {
-        CellIndex::build(points, &[], radius, 1.0, false)
-    }
-
-    fn new(points: &[[f64; 3]], weights: &[f64], radius: f64, t: f64) -> CellIndex {
-        CellIndex::build(points, weights, radius, t, true)
-    }
-
-    fn build(
-        points: &[[f64; 3]],
-        weights: &[f64],
-        radius: f64,
-        t: f64,
-        far_field: bool,
-    ) -> CellIndex {
         let n = points.len();
         let (lo, hi) = bounding_box(points);
         // Bound the cell array by ~8 cells per point: larger cells stay correct, just slower.
@@ -72,13 +60,34 @@ impl CellIndex {
             start[c + 1] += start[c];
         }
         let order: Vec<u32> = keyed.iter().map(|&(_, j)| j).collect();
-        let reach = (radius / cell).ceil() as i64;
-        // Far-field weight: per-axis factors E[k] = exp(−(cell·max(0, k − 1))²/4t).
+        CellIndex {
+            radius,
+            cell,
+            dims,
+            reach: (radius / cell).ceil() as i64,
+            order,
+            start,
+            cell_of,
+            worst_tail: 0.0,
+        }
+    }
+
+    /// The index with its far-field bound for `weights` at time `t`.
+    fn new(points: &[[f64; 3]], weights: &[f64], radius: f64, t: f64) -> CellIndex {
+        let mut index = CellIndex::neighbours(points, radius);
+        index.worst_tail = index.far_field_bound(weights, t);
+        index
+    }
+
+    /// `max_C Σ_{far C'} w(C')·exp(−d_min(C, C')²/4t)`, with per-axis factors
+    /// `E[k] = exp(−(cell·max(0, k − 1))²/4t)`.
+    fn far_field_bound(&self, weights: &[f64], t: f64) -> f64 {
+        let (dims, cell, reach) = (self.dims, self.cell, self.reach);
         let mut occupied: Vec<([i64; 3], f64)> = Vec::new();
-        for c in (0..ncells).filter(|_| far_field) {
-            let (a, b) = (start[c] as usize, start[c + 1] as usize);
+        for c in 0..dims[0] * dims[1] * dims[2] {
+            let (a, b) = (self.start[c] as usize, self.start[c + 1] as usize);
             if a < b {
-                let w: f64 = order[a..b].iter().map(|&j| weights[j as usize]).sum();
+                let w: f64 = self.order[a..b].iter().map(|&j| weights[j as usize]).sum();
                 let ci = [
                     c % dims[0],
                     (c / dims[0]) % dims[1],
@@ -91,11 +100,9 @@ impl CellIndex {
         let e: Vec<f64> = (0..=span)
             .map(|k| (-(cell * (k.max(1) - 1) as f64).powi(2) / (4.0 * t)).exp())
             .collect();
-        let worst_tail = if !far_field {
-            0.0
-        } else if occupied.len() > 20000 {
+        if occupied.len() > 20000 {
             // Too many cells to pair up: the crude bound with all the weight at distance R.
-            weights.iter().sum::<f64>() * (-radius * radius / (4.0 * t)).exp()
+            weights.iter().sum::<f64>() * (-self.radius * self.radius / (4.0 * t)).exp()
         } else {
             occupied
                 .par_iter()
@@ -111,15 +118,6 @@ impl CellIndex {
                 })
                 .fold(|| 0.0f64, f64::max)
                 .reduce(|| 0.0, f64::max)
-        };
-        CellIndex {
-            radius,
-            dims,
-            reach,
-            order,
-            start,
-            cell_of,
-            worst_tail,
         }
     }
 
