@@ -11,22 +11,25 @@
 //!
 //! **Methods.** [`dense_eigenpairs`] assembles `S` and diagonalises it with faer
 //! (`O(n³)` time, `O(n²)` memory; all pairs). [`smallest_eigenpairs`] is a thick-restart block
-//! Krylov method (block Davidson without preconditioner, Rayleigh–Ritz on an explicit basis
-//! with two-pass block Gram–Schmidt). The block size bounds the multiplicity it resolves in
-//! one sweep — a single-vector Lanczos process sees one direction per eigenspace in exact
-//! arithmetic and misses repeated eigenvalues; with `block ≥ multiplicity` every copy is in
-//! the starting block. Sparse operators (`combi`, `cotan`) are shift-inverted by default:
-//! the solver then runs on `(S + σI)^{−1}` through a sparse Cholesky factorisation of
-//! `−M·L + σM` (faer), whose largest eigenvalues are the wanted smallest ones, well separated.
-//! Kernel operators are applied matrix-free; their spectrum saturates near `1/t`, which
-//! clusters the unwanted end and keeps the unaccelerated Krylov method efficient.
+//! Lanczos method with full reorthogonalisation: Rayleigh–Ritz on the explicit basis, residual
+//! norms read off the projected problem (no Ritz vector is formed until a restart or the end),
+//! the Gram–Schmidt pass over the basis done once after the three-term part is removed. The
+//! block size bounds the multiplicity it resolves in one sweep — a single-vector Lanczos
+//! process sees one direction per eigenspace in exact arithmetic and misses repeated
+//! eigenvalues; with `block ≥ multiplicity` every copy is in the starting block. Sparse
+//! operators (`combi`, `cotan`) are shift-inverted by default: the solver then runs on
+//! `(S + σI)^{−1}` through a sparse Cholesky factorisation of `−M·L + σM` (faer), whose largest
+//! eigenvalues are the wanted smallest ones, well separated. Kernel operators are applied
+//! matrix-free; their spectrum saturates near `1/t`, which clusters the unwanted end and keeps
+//! the unaccelerated Krylov method efficient.
 
 use crate::context::stage;
 use crate::error::{ensure_positive, Error, Result};
 use crate::operators::LaplaceOperator;
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, MatMut, MatRef, Side};
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
 /// Largest problem [`dense_eigenpairs`] accepts (three `n × n` matrices of f64: 9.8 GB at the
 /// limit).
@@ -156,6 +159,14 @@ impl Eigenpairs {
     }
 }
 
+/// The default shift of [`SpectralTransform::ShiftInvert`] relative to the mean diagonal of
+/// `S`, `σ = 10⁻⁶·trace(S)/n`. The smaller σ, the better `1/(λ + σ)` separates the smallest
+/// eigenvalues (the first nonzero one of a surface of `N` voxels across is about `trace(S)/n`
+/// over `4N²`, so this stays below it up to `N ≈ 500`): on cotan bunny-128, k = 100, 0.01 (the
+/// first default) needed 760 solves, 10⁻⁴ to 10⁻⁸ all need 520. It stays large enough that
+/// `−ML + σM` is safely positive definite in floating point (condition about `10⁶·λ_max/mean`).
+pub const DEFAULT_SHIFT_FACTOR: f64 = 1e-6;
+
 /// Spectral transformation of [`smallest_eigenpairs`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SpectralTransform {
@@ -164,7 +175,7 @@ pub enum SpectralTransform {
     /// The Krylov method on `S` itself, matrix-free.
     None,
     /// The Krylov method on `(S + σI)^{−1}` (sparse Cholesky of `−ML + σM`). `σ > 0`
-    /// (length⁻²); `None` picks `σ = 0.01·trace(S)/n`.
+    /// (length⁻²); `None` picks `σ =` [`DEFAULT_SHIFT_FACTOR`]`·trace(S)/n`.
     ShiftInvert {
         /// The shift σ.
         shift: Option<f64>,
@@ -178,7 +189,9 @@ pub struct EigenOptions {
     /// `None`: `clamp(k/8, 4, 32)`.
     pub block: Option<usize>,
     /// A pair is converged when its residual on the transformed operator is ≤
-    /// `tolerance · ‖operator‖` (estimated by the extreme Ritz value).
+    /// `tolerance · ‖operator‖` (estimated by the extreme Ritz value) without a transform, or
+    /// ≤ `tolerance · θ` with shift-invert (θ its Ritz value, as ARPACK; both bound the
+    /// residual of `S` by about `tolerance · ‖S‖`).
     pub tolerance: f64,
     /// Give up (with an error) after this many operator applications.
     pub max_applications: usize,
@@ -401,8 +414,10 @@ fn finish(
 /// The first `k` eigenpairs (smallest `λ`) by the block Krylov method (see the module doc).
 ///
 /// Cost per iteration: `block` applications (or sparse solves) plus `O(n·m·block)` for the
-/// orthogonalisation and a dense `m × m` eigenproblem, with the basis size
-/// `m ≤ max(2(k + block), min(4(k + block), 600), k + 5·block)`. Memory `2·8·n·m` bytes.
+/// orthogonalisation (one pass over the basis, the three-term part known) and a dense
+/// `m × m` eigenproblem, with the basis size
+/// `m ≤ max(2(k + block), min(4(k + block), 600), k + 5·block)`; each thick restart forms
+/// `keep ≈ m/2` Ritz vectors (`O(n·m·keep)`). Memory `8·n·(m + keep)` bytes.
 /// Errors when the weights are not positive, `k > n`, or it does not converge within
 /// `max_applications`.
 pub fn smallest_eigenpairs(
@@ -427,38 +442,55 @@ pub fn smallest_eigenpairs(
         SpectralTransform::ShiftInvert { shift } => Some(shift),
         SpectralTransform::Auto => op.is_sparse().then_some(None),
     };
+    let tracked = (k + block).min(n);
+    let basis = max_basis(n, k, block);
     crate::context::reserve(
-        2 * 8 * n as u64 * max_basis(n, k, block) as u64,
-        "the Krylov basis and its image",
+        8 * n as u64 * (basis + restart_keep(tracked, block, basis)) as u64,
+        "the Krylov basis and its thick restart",
     )?;
-    let (y, values, applications, method) =
-        stage("eigenpairs", 0.0, 0.95, || match shift_invert {
-            None => {
-                let mut scratch = vec![0.0; n];
-                let mut apply = |x: &[f64], out: &mut [f64]| -> Result<()> {
-                    for (xc, oc) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
-                        apply_symmetric(op, &sqrt_w, xc, &mut scratch, oc)?;
-                        oc.iter_mut().for_each(|v| *v = -*v);
-                    }
-                    Ok(())
-                };
-                let (y, theta, apps) =
-                    largest_eigenpairs(n, k, block, tolerance, options, &mut apply)?;
-                let values: Vec<f64> = theta.iter().map(|t| -t).collect();
-                Ok((y, values, apps, "krylov"))
-            }
-            Some(shift) => {
-                let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {
-                    ShiftedInverse::new(op, &sqrt_w, shift)
-                })?;
-                let mut apply = |x: &[f64], out: &mut [f64]| inverse.apply(x, out);
-                let (y, theta, apps) =
-                    largest_eigenpairs(n, k, block, tolerance, options, &mut apply)?;
-                let values: Vec<f64> = theta.iter().map(|t| 1.0 / t - inverse.shift).collect();
-                Ok((y, values, apps, "krylov-shift-invert"))
-            }
-        })?;
-    finish(op, &sqrt_w, y, &values, k, applications, method)
+    let mut clock = crate::numeric::timing::PhaseClock::start();
+    let (found, values, method) = stage("eigenpairs", 0.0, 0.95, || match shift_invert {
+        None => {
+            let mut scratch = vec![0.0; n];
+            let mut apply = |x: &[f64], out: &mut [f64]| -> Result<()> {
+                for (xc, oc) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
+                    apply_symmetric(op, &sqrt_w, xc, &mut scratch, oc)?;
+                    oc.iter_mut().for_each(|v| *v = -*v);
+                }
+                Ok(())
+            };
+            let found = largest_eigenpairs(n, k, block, tolerance, options, false, &mut apply)?;
+            let values: Vec<f64> = found.values.iter().map(|t| -t).collect();
+            Ok((found, values, "krylov"))
+        }
+        Some(shift) => {
+            let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {
+                ShiftedInverse::new(op, &sqrt_w, shift)
+            })?;
+            clock.lap("eigenpairs: factorisation");
+            let mut apply = |x: &[f64], out: &mut [f64]| inverse.apply(x, out);
+            let found = largest_eigenpairs(n, k, block, tolerance, options, true, &mut apply)?;
+            let values: Vec<f64> = found
+                .values
+                .iter()
+                .map(|t| 1.0 / t - inverse.shift)
+                .collect();
+            Ok((found, values, "krylov-shift-invert"))
+        }
+    })?;
+    clock.extend(&found.phases);
+    let mut pairs = finish(
+        op,
+        &sqrt_w,
+        found.vectors,
+        &values,
+        k,
+        found.applications,
+        method,
+    )?;
+    clock.lap("normalisation and checks");
+    pairs.phases = clock.into_phases();
+    Ok(pairs)
 }
 
 /// `T = (S + σI)^{−1} = M^{1/2}(A + σM)^{−1}M^{1/2}` with `A = −M·L`, by sparse Cholesky.
@@ -477,7 +509,7 @@ impl ShiftedInverse {
         let trace_s: f64 = (0..n).map(|i| -csr.get(i, i)).sum();
         let shift = match shift {
             Some(s) => ensure_positive("shift", s)?,
-            None => (0.01 * trace_s / n as f64).max(f64::MIN_POSITIVE),
+            None => (DEFAULT_SHIFT_FACTOR * trace_s / n as f64).max(f64::MIN_POSITIVE),
         };
         let mut triplets = Vec::with_capacity(csr.nnz());
         for i in 0..n {
@@ -542,55 +574,64 @@ impl SplitMix {
     }
 }
 
-/// Orthonormalises the columns of `z` (`n × b`) against the `m` columns of `v` and among
-/// themselves (block classical Gram–Schmidt, repeated once when a column lost much of its norm,
-/// then modified Gram–Schmidt with reorthogonalisation). Columns that vanish are replaced by
-/// random ones.
-fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
+/// Projects the columns of `z` (`n × cols`) out of the span of the `m` orthonormal columns of
+/// `v` (block classical Gram–Schmidt, repeated once when a column lost much of its norm) and
+/// returns the coefficients `C = Vᵀ z` (`m × cols`, both passes summed), so that
+/// `z_before = V·C + z_after`. `O(n·m·cols)` per pass.
+fn project_out(n: usize, v: &[f64], z: &mut [f64]) -> Mat<f64> {
     let m = v.len() / n;
-    let b = z.len() / n;
-    let project_out_basis = |z: &mut [f64]| {
-        if m == 0 {
-            return;
-        }
-        let vm = MatRef::from_column_major_slice(v, n, m);
-        let cols = z.len() / n;
-        let norms = |z: &[f64]| -> Vec<f64> { z.chunks_exact(n).map(norm2).collect() };
-        let one_pass = |z: &mut [f64]| {
-            let coef: Mat<f64> = vm.transpose() * MatRef::from_column_major_slice(z, n, cols);
-            let correction: Mat<f64> = vm * &coef;
-            for c in 0..cols {
-                for r in 0..n {
-                    z[c * n + r] -= correction[(r, c)];
-                }
-            }
-        };
-        let before = norms(z);
-        one_pass(z);
-        // "Twice is enough" (Kahan–Parlett, DGKS): a second pass only when a column lost more
-        // than 1 − 1/√2 of its norm to the first one; otherwise the first pass has already made
-        // it orthogonal to working precision.
-        let kept = norms(z)
-            .iter()
-            .zip(&before)
-            .all(|(a, b)| *a > std::f64::consts::FRAC_1_SQRT_2 * b);
-        if !kept {
-            one_pass(z);
-        }
+    let cols = z.len() / n;
+    if m == 0 {
+        return Mat::zeros(0, cols);
+    }
+    let vm = MatRef::from_column_major_slice(v, n, m);
+    let norms = |z: &[f64]| -> Vec<f64> { z.chunks_exact(n).map(norm2).collect() };
+    let one_pass = |z: &mut [f64]| -> Mat<f64> {
+        let coef: Mat<f64> = vm.transpose() * MatRef::from_column_major_slice(z, n, cols);
+        let zm = MatMut::from_column_major_slice_mut(z, n, cols);
+        matmul(
+            zm,
+            Accum::Add,
+            vm,
+            &coef,
+            -1.0,
+            faer::get_global_parallelism(),
+        );
+        coef
     };
-    project_out_basis(z);
+    let before = norms(z);
+    let mut coef = one_pass(z);
+    // "Twice is enough" (Kahan–Parlett, DGKS): a second pass only when a column lost more than
+    // 1 − 1/√2 of its norm to the first one; otherwise the first pass has already made it
+    // orthogonal to working precision.
+    let kept = norms(z)
+        .iter()
+        .zip(&before)
+        .all(|(a, b)| *a > std::f64::consts::FRAC_1_SQRT_2 * b);
+    if !kept {
+        coef += one_pass(z);
+    }
+    coef
+}
+
+/// Orthonormalises the columns of `z` (`n × b`), already orthogonal to the `m` columns of `v`,
+/// among themselves (modified Gram–Schmidt with reorthogonalisation). Columns that vanish are
+/// replaced by random ones, projected out of `v` and the previous columns.
+fn orthonormalize_within(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
+    let b = z.len() / n;
     for c in 0..b {
         let mut attempts = 0;
         loop {
             let before = norm2(&z[c * n..(c + 1) * n]);
+            // Classical Gram–Schmidt against the previous columns, twice (vectorised
+            // matrix–vector products; one thread, as the block is small).
+            let (head, tail) = z.split_at_mut(c * n);
+            let previous = MatRef::from_column_major_slice(head, n, c);
             for _ in 0..2 {
-                for p in 0..c {
-                    let (head, tail) = z.split_at_mut(c * n);
-                    let zp = &head[p * n..(p + 1) * n];
-                    let zc = &mut tail[..n];
-                    let d: f64 = zp.iter().zip(zc.iter()).map(|(a, b)| a * b).sum();
-                    zc.iter_mut().zip(zp).for_each(|(x, y)| *x -= d * y);
-                }
+                let coef: Mat<f64> =
+                    previous.transpose() * MatRef::from_column_major_slice(&tail[..n], n, 1);
+                let zc = MatMut::from_column_major_slice_mut(&mut tail[..n], n, 1);
+                matmul(zc, Accum::Add, previous, &coef, -1.0, Par::Seq);
             }
             let after = norm2(&z[c * n..(c + 1) * n]);
             if after > 1e-10 * before && after > 0.0 && attempts < 8 {
@@ -601,7 +642,7 @@ fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
             attempts += 1;
             let col = &mut z[c * n..(c + 1) * n];
             col.iter_mut().for_each(|x| *x = rng.next_f64());
-            project_out_basis(col);
+            project_out(n, v, col);
             if attempts >= 8 {
                 let nrm = norm2(col);
                 col.iter_mut().for_each(|x| *x /= nrm);
@@ -611,8 +652,30 @@ fn orthonormalize(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix) {
     }
 }
 
+/// `z −= part` for a column-major `n × b` block `z`.
+fn subtract(z: &mut [f64], part: &Mat<f64>) {
+    let n = part.nrows();
+    for (c, col) in z.chunks_exact_mut(n).enumerate() {
+        for (x, p) in col.iter_mut().zip(part.col_as_slice(c)) {
+            *x -= p;
+        }
+    }
+}
+
 fn norm2(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// What [`largest_eigenpairs`] found.
+struct KrylovResult {
+    /// Ritz vectors, column-major `n × k`, orthonormal.
+    vectors: Vec<f64>,
+    /// Their Ritz values, decreasing.
+    values: Vec<f64>,
+    /// Single-vector applications.
+    applications: usize,
+    /// Seconds per phase (with the `timing` feature).
+    phases: Vec<(&'static str, f64)>,
 }
 
 /// The Krylov basis size for `k` pairs in blocks of `block` on an operator of size `n`.
@@ -623,17 +686,34 @@ fn max_basis(n: usize, k: usize, block: usize) -> usize {
         .min(n)
 }
 
+/// Vectors a thick restart keeps out of a full basis of `max_basis`, leaving room for a block.
+fn restart_keep(tracked: usize, block: usize, max_basis: usize) -> usize {
+    (tracked + block)
+        .max(max_basis / 2)
+        .min(max_basis.saturating_sub(block))
+}
+
 /// The `k` largest eigenpairs of the symmetric operator `apply` (on column-major blocks) by
-/// thick-restart block Davidson / block Krylov. Returns the Ritz vectors (`n × k`,
-/// orthonormal), their Ritz values (decreasing) and the number of single-vector applications.
+/// thick-restart block Lanczos with full reorthogonalisation. Returns the Ritz vectors
+/// (`n × k`, orthonormal), their Ritz values (decreasing) and the number of single-vector
+/// applications.
+///
+/// The process keeps `A·V = V·H + Q·B·E_lastᵀ`: `V` the orthonormal basis (`n × m`),
+/// `H = Vᵀ A V` its projection, `Q` the next block and `B` its coupling to the last block of
+/// `V`. A Ritz pair `(θ, V·y)` therefore has the residual norm `‖B·y_last‖` (the last block's
+/// rows of `y`), which costs `O(b²·m)` instead of forming `V·y` and `A·V·y`; the Ritz vectors
+/// are formed only at a thick restart (the leading ones become the new basis, `H` their Ritz
+/// values) and at the end. The image `A·V` is never stored.
 fn largest_eigenpairs(
     n: usize,
     k: usize,
     block: usize,
     tolerance: f64,
     options: &EigenOptions,
+    per_value: bool,
     apply: &mut BlockApply,
-) -> Result<(Vec<f64>, Vec<f64>, usize)> {
+) -> Result<KrylovResult> {
+    let mut clock = crate::numeric::timing::PhaseClock::start();
     let mut rng = SplitMix(options.seed);
     // Tracked pairs: the wanted ones and a guard block, whose convergence speeds up theirs.
     let tracked = (k + block).min(n);
@@ -642,53 +722,85 @@ fn largest_eigenpairs(
     // like m³, so the extra room stops at 600 vectors.
     let max_basis = max_basis(n, k, block);
     let mut v: Vec<f64> = Vec::with_capacity(n * max_basis);
-    let mut w: Vec<f64> = Vec::with_capacity(n * max_basis);
     let mut h = Mat::<f64>::zeros(0, 0);
     let mut applications = 0;
     let mut norm_estimate = 0.0f64;
-    // Leading pairs known converged.
-    let mut converged = 0usize;
-    let mut expansion: Vec<f64> = (0..n * block.min(n)).map(|_| rng.next_f64()).collect();
+    let mut q: Vec<f64> = (0..n * block.min(n)).map(|_| rng.next_f64()).collect();
+    project_out(n, &v, &mut q);
+    orthonormalize_within(n, &v, &mut q, &mut rng);
+    // The known part of the next step's coefficients: `Vᵀ A Q` is `known` on the columns
+    // `start..start + known.nrows()` of V (up to rounding) and is otherwise found by the
+    // orthogonalisation.
+    let mut known: (usize, Mat<f64>) = (0, Mat::zeros(0, block.min(n)));
     loop {
         crate::context::check()?;
-        crate::context::report(converged as f64 / k as f64);
-        // Expand the basis with the new (orthonormalised) block and its image.
-        orthonormalize(n, &v, &mut expansion, &mut rng);
-        let b = expansion.len() / n;
-        let mut image = vec![0.0; n * b];
-        apply(&expansion, &mut image)?;
+        // One Lanczos step: Z = A·Q, appended Q, Z orthogonalised against the basis.
+        let b = q.len() / n;
+        let mut z = vec![0.0; n * b];
+        apply(&q, &mut z)?;
         applications += b;
-        if image.iter().any(|x| !x.is_finite()) {
+        clock.accumulate("eigenpairs: applications");
+        if z.iter().any(|x| !x.is_finite()) {
             return Err(Error::InvalidArgument(
                 "the operator produced non-finite values".into(),
             ));
         }
         let m_old = v.len() / n;
-        v.extend_from_slice(&expansion);
-        w.extend_from_slice(&image);
+        v.extend_from_slice(&q);
         let m = m_old + b;
-        // H = Vᵀ W, new columns only (the old block is unchanged); symmetrised.
-        let vm = MatRef::from_column_major_slice(&v, n, m);
-        let new_cols: Mat<f64> = vm.transpose() * MatRef::from_column_major_slice(&image, n, b);
-        let mut h_new = Mat::<f64>::zeros(m, m);
-        for c in 0..m_old {
-            for r in 0..m_old {
-                h_new[(r, c)] = h[(r, c)];
+        // H's new columns C = Vᵀ A Q. The coupling to the previous block (or, after a restart,
+        // to the kept Ritz vectors) is known, `known`, and so is most of Z's norm once the
+        // three-term part is removed: the full pass over the basis then only meets rounding
+        // errors and one pass (two reads of V) suffices, not two.
+        let mut coef = Mat::<f64>::zeros(m, b);
+        let (start, known_coef) = (known.0, &known.1);
+        let rows = known_coef.nrows();
+        if rows > 0 {
+            let vk = MatRef::from_column_major_slice(&v[start * n..(start + rows) * n], n, rows);
+            let part: Mat<f64> = vk * known_coef;
+            subtract(&mut z, &part);
+            coef.as_mut()
+                .submatrix_mut(start, 0, rows, b)
+                .copy_from(known_coef.as_ref());
+        }
+        let qm = MatRef::from_column_major_slice(&q, n, b);
+        let diagonal: Mat<f64> = qm.transpose() * MatRef::from_column_major_slice(&z, n, b);
+        let part: Mat<f64> = qm * &diagonal;
+        subtract(&mut z, &part);
+        coef += project_out(n, &v, &mut z);
+        for c in 0..b {
+            for r in 0..b {
+                coef[(m_old + r, c)] += diagonal[(r, c)];
             }
         }
+        let mut h_new = Mat::<f64>::zeros(m, m);
+        h_new
+            .as_mut()
+            .submatrix_mut(0, 0, m_old, m_old)
+            .copy_from(h.as_ref());
         for c in 0..b {
+            let cc = m_old + c;
             for r in 0..m {
-                let cc = m_old + c;
                 let val = if r >= m_old {
-                    0.5 * (new_cols[(r, c)] + new_cols[(cc, r - m_old)])
+                    0.5 * (coef[(r, c)] + coef[(cc, r - m_old)])
                 } else {
-                    new_cols[(r, c)]
+                    coef[(r, c)]
                 };
                 h_new[(r, cc)] = val;
                 h_new[(cc, r)] = val;
             }
         }
         h = h_new;
+        // The next block and its coupling B = Q_nextᵀ Z. Near the end of a small problem the
+        // block shrinks to what is left of the space; the residual estimate then no longer
+        // holds, and the next (final, exact) step decides.
+        let b_next = block.min(n - m);
+        let exact_relation = b_next == b;
+        let mut q_next = z[..n * b_next].to_vec();
+        orthonormalize_within(n, &v, &mut q_next, &mut rng);
+        let coupling: Mat<f64> = MatRef::from_column_major_slice(&q_next, n, b_next).transpose()
+            * MatRef::from_column_major_slice(&z, n, b);
+        clock.accumulate("eigenpairs: orthogonalisation");
         // Rayleigh–Ritz: eigenpairs of H in decreasing order.
         let eig = h
             .self_adjoint_eigen(Side::Lower)
@@ -696,60 +808,40 @@ fn largest_eigenpairs(
         let theta: Vec<f64> = (0..m).rev().map(|i| eig.S().column_vector()[i]).collect();
         let y = Mat::<f64>::from_fn(m, m, |r, c| eig.U()[(r, m - 1 - c)]);
         norm_estimate = theta.iter().fold(norm_estimate, |acc, t| acc.max(t.abs()));
-        let want = tracked.min(m);
-        // Residuals of a window of unconverged pairs: R = W y − θ V y.
-        let window_start = converged.min(want);
-        let window = (window_start..(window_start + block).min(want)).collect::<Vec<_>>();
-        let yw = Mat::<f64>::from_fn(m, window.len(), |r, c| y[(r, window[c])]);
-        let x: Mat<f64> = vm * &yw;
-        let wy: Mat<f64> = MatRef::from_column_major_slice(&w, n, m) * &yw;
-        let mut residual_block = Vec::with_capacity(n * window.len());
-        let mut all_converged_so_far = true;
-        for (c, &idx) in window.iter().enumerate() {
-            let mut col: Vec<f64> = (0..n)
-                .map(|r| wy[(r, c)] - theta[idx] * x[(r, c)])
-                .collect();
-            let rn = norm2(&col);
-            let ok = rn <= tolerance * norm_estimate;
-            if ok && all_converged_so_far && idx < k {
-                converged = idx + 1;
-            } else {
-                all_converged_so_far = false;
-            }
-            if !ok {
-                residual_block.append(&mut col);
-            }
-        }
-        if converged >= k || m == n {
-            // Final Ritz vectors of the wanted pairs, all residuals re-checked: a pair whose
-            // Ritz value moved (a newly found copy of a repeated eigenvalue) resumes the loop.
-            let yk = Mat::<f64>::from_fn(m, k, |r, c| y[(r, c)]);
-            let xk: Mat<f64> = vm * &yk;
-            let wk: Mat<f64> = MatRef::from_column_major_slice(&w, n, m) * &yk;
-            let first_bad = (0..k).find(|&c| {
-                let rn = (0..n)
-                    .map(|r| (wk[(r, c)] - theta[c] * xk[(r, c)]).powi(2))
+        // Residual norms ‖B·y_last‖ of the wanted pairs.
+        let want = k.min(m);
+        let last_rows = y.as_ref().submatrix(m_old, 0, b, want);
+        let residual_rows: Mat<f64> = &coupling * last_rows;
+        let converged = (0..want)
+            .take_while(|&c| {
+                let rn = (0..b_next)
+                    .map(|r| residual_rows[(r, c)].powi(2))
                     .sum::<f64>()
                     .sqrt();
-                rn > tolerance * norm_estimate
-            });
-            match first_bad {
-                Some(c) if m < n => {
-                    converged = c;
-                    residual_block.clear();
-                    for col in c..(c + block).min(k) {
-                        residual_block
-                            .extend((0..n).map(|r| wk[(r, col)] - theta[col] * xk[(r, col)]));
+                rn <= tolerance
+                    * if per_value {
+                        theta[c].abs()
+                    } else {
+                        norm_estimate
                     }
-                }
-                _ => {
-                    let mut out = Vec::with_capacity(n * k);
-                    for c in 0..k {
-                        out.extend((0..n).map(|r| xk[(r, c)]));
-                    }
-                    return Ok((out, theta[..k].to_vec(), applications));
-                }
+            })
+            .count();
+        crate::context::report(converged as f64 / k as f64);
+        clock.accumulate("eigenpairs: Rayleigh–Ritz");
+        let vm = MatRef::from_column_major_slice(&v, n, m);
+        if (converged >= k && exact_relation) || m == n {
+            let xk: Mat<f64> = vm * y.as_ref().submatrix(0, 0, m, k);
+            let mut vectors = Vec::with_capacity(n * k);
+            for c in 0..k {
+                vectors.extend_from_slice(xk.col_as_slice(c));
             }
+            clock.accumulate("eigenpairs: restarts and Ritz vectors");
+            return Ok(KrylovResult {
+                vectors,
+                values: theta[..k].to_vec(),
+                applications,
+                phases: clock.into_phases(),
+            });
         }
         if applications >= options.max_applications {
             return Err(Error::NotConverged(format!(
@@ -757,26 +849,24 @@ fn largest_eigenpairs(
                  ({converged} of {k} pairs converged)"
             )));
         }
-        // The next block: residuals of the unconverged window, topped up with random vectors.
-        let b_next = block.min(n - m.min(n)).max(1);
-        residual_block.truncate(n * b_next);
-        while residual_block.len() < n * b_next {
-            residual_block.extend((0..n).map(|_| rng.next_f64()));
-        }
-        // Thick restart: keep the leading Ritz vectors when the basis is full.
+        // Thick restart: the leading Ritz vectors become the basis when it is full; their
+        // projection is diagonal and the next block's coupling is B·y_last.
         if m + b_next > max_basis {
-            let keep = (tracked + block).max(max_basis / 2).min(m - b_next.min(m));
-            let yk = Mat::<f64>::from_fn(m, keep, |r, c| y[(r, c)]);
-            let vk: Mat<f64> = vm * &yk;
-            let wk: Mat<f64> = MatRef::from_column_major_slice(&w, n, m) * &yk;
+            let keep = restart_keep(tracked, block, max_basis).min(m);
+            let vk: Mat<f64> = vm * y.as_ref().submatrix(0, 0, m, keep);
             v.clear();
-            w.clear();
             for c in 0..keep {
-                v.extend((0..n).map(|r| vk[(r, c)]));
-                w.extend((0..n).map(|r| wk[(r, c)]));
+                v.extend_from_slice(vk.col_as_slice(c));
             }
             h = Mat::<f64>::from_fn(keep, keep, |r, c| if r == c { theta[r] } else { 0.0 });
+            // Qᵀ_next A V_keep = B·y_last.
+            let b_y: Mat<f64> = &coupling * y.as_ref().submatrix(m_old, 0, b, keep);
+            known = (0, b_y.transpose().to_owned());
+            clock.accumulate("eigenpairs: restarts and Ritz vectors");
+        } else {
+            // Q_nextᵀ A Q = B.
+            known = (m_old, coupling.transpose().to_owned());
         }
-        expansion = residual_block;
+        q = q_next;
     }
 }

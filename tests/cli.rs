@@ -508,6 +508,7 @@ fn properties_and_matrix_commands() {
     let dir = tempfile::tempdir().unwrap();
     let mtx = dir.path().join("l.mtx");
     let ply = dir.path().join("l.ply");
+    let mass = dir.path().join("m.mtx");
     let m = json(&[
         "matrix",
         "--shape",
@@ -520,9 +521,17 @@ fn properties_and_matrix_commands() {
         mtx.to_str().unwrap(),
         "--dual-mesh",
         ply.to_str().unwrap(),
+        "--mass",
+        mass.to_str().unwrap(),
         "--json",
     ]);
     assert_eq!(m["n"], 438);
+    // combi's M is the identity: n diagonal ones.
+    let text = std::fs::read_to_string(&mass).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('%'));
+    assert_eq!(lines.next().unwrap(), "438 438 438");
+    assert_eq!(lines.next().unwrap(), "1 1 1e0");
+    assert_eq!(lines.next_back().unwrap(), "438 438 1e0");
     assert_eq!(m["nnz"], 438 * 5);
     let text = std::fs::read_to_string(&mtx).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('%'));

@@ -224,6 +224,44 @@ fn full_reconstruction_is_exact_and_errors_decrease_with_k() {
 }
 
 #[test]
+fn krylov_finds_every_pair_when_the_basis_fills_the_space() {
+    // n = 30 with blocks of 4: the basis reaches the whole space with a shrunken last block
+    // (the residuals read off the projected problem do not hold there; the final step is exact).
+    let pts: Vec<[f64; 3]> = (0..30)
+        .map(|i| {
+            let a = i as f64 * 0.7;
+            [a.cos(), a.sin(), 0.1 * i as f64]
+        })
+        .collect();
+    let w: Vec<f64> = (0..30).map(|i| 1.0 + 0.01 * i as f64).collect();
+    let op = KernelOperator::from_points(&pts, w, 0.3, KernelEvaluation::Exact).unwrap();
+    let n = op.len();
+    let dense = dense_eigenpairs(&op, None, 0.0, n).unwrap();
+    let lmax = dense.values()[n - 1];
+    for k in [n - 3, n] {
+        let krylov = smallest_eigenpairs(
+            &op,
+            k,
+            &EigenOptions {
+                block: Some(4),
+                ..EigenOptions::default()
+            },
+        )
+        .unwrap();
+        for i in 0..k {
+            assert!(
+                (krylov.values()[i] - dense.values()[i]).abs() < 1e-10 * lmax,
+                "k = {k}, λ_{i}: {} against {}",
+                krylov.values()[i],
+                dense.values()[i]
+            );
+        }
+        assert!(krylov.residual_max() < 1e-9 * lmax, "k = {k}");
+        assert!(orthonormality_defect(&krylov, k) < 1e-10);
+    }
+}
+
+#[test]
 fn bad_requests_are_errors() {
     let (s, mu) = sphere_surface(0.3);
     let op = KernelOperator::heat(&s, &mu, 0.05, KernelEvaluation::Exact).unwrap();

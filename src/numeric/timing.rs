@@ -33,6 +33,23 @@ impl PhaseClock {
         let _ = name;
     }
 
+    /// Adds the time since the previous lap to the phase `name` (created at its first lap),
+    /// and restarts: phases that recur in a loop are summed.
+    pub(crate) fn accumulate(&mut self, name: &'static str) {
+        #[cfg(feature = "timing")]
+        {
+            let now = std::time::Instant::now();
+            let seconds = self.last.map_or(0.0, |t| (now - t).as_secs_f64());
+            match self.phases.iter_mut().find(|p| p.0 == name) {
+                Some(p) => p.1 += seconds,
+                None => self.phases.push((name, seconds)),
+            }
+            self.last = Some(now);
+        }
+        #[cfg(not(feature = "timing"))]
+        let _ = name;
+    }
+
     /// Appends phases measured elsewhere (they keep their own times), and restarts.
     pub(crate) fn extend(&mut self, phases: &[(&'static str, f64)]) {
         self.phases.extend_from_slice(phases);

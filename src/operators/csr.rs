@@ -106,3 +106,22 @@ impl CsrMatrix {
         Ok(())
     }
 }
+
+/// Writes the mass matrix `M = diag(weights)` of the generalized problem `(−M·L) x = λ M x`
+/// as a Matrix Market coordinate file (symmetric, `n` diagonal entries, shortest round-trip
+/// decimal form), so that a reader gets the same `M` as digilap bit for bit. `O(n)`.
+pub fn write_mass_matrix_market(weights: &[f64], out: &mut impl Write) -> Result<()> {
+    let io = |e| Error::io("writing Matrix Market", e);
+    writeln!(out, "%%MatrixMarket matrix coordinate real symmetric").map_err(io)?;
+    writeln!(
+        out,
+        "% digilap mass matrix M = diag(weights): (-M*L) x = lambda M x"
+    )
+    .map_err(io)?;
+    let n = weights.len();
+    writeln!(out, "{n} {n} {n}").map_err(io)?;
+    for (i, w) in weights.iter().enumerate() {
+        writeln!(out, "{} {} {w:e}", i + 1, i + 1).map_err(io)?;
+    }
+    Ok(())
+}

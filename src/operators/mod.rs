@@ -26,7 +26,7 @@ mod scaled;
 pub use combinatorial::Combinatorial;
 pub(crate) use cotan::vertex_areas;
 pub use cotan::{Cotan, VertexArea};
-pub use csr::CsrMatrix;
+pub use csr::{write_mass_matrix_market, CsrMatrix};
 pub use extrapolated::Extrapolated;
 pub use kernel::{KernelEvaluation, KernelOperator};
 pub use scaled::Scaled;

@@ -4,7 +4,7 @@ use crate::input::InputArgs;
 use crate::operator_args::{Known, Measure, OperatorArg, OperatorArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::operators::{build_operator, OperatorInputs, OperatorKind};
+use digilap::operators::{build_operator, write_mass_matrix_market, OperatorInputs, OperatorKind};
 use digilap::properties::{linear_precision, measure, neighbourhoods, Properties};
 use digilap::shape::{Aabb, ExpressionShape, ImplicitShape};
 use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, Error, Result};
@@ -39,6 +39,9 @@ pub struct MatrixArgs {
     /// Also write the dual mesh whose vertex order the matrix uses (--mesh is an input)
     #[arg(long, value_name = "FILE.ply")]
     pub dual_mesh: Option<PathBuf>,
+    /// Also write the mass matrix M = diag(weights) of (−M·L)x = λMx (Matrix Market, exact)
+    #[arg(long, value_name = "FILE.mtx")]
+    pub mass: Option<PathBuf>,
 }
 
 /// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2: its tilted
@@ -224,6 +227,12 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
     let mut w = std::io::BufWriter::new(file);
     csr.write_matrix_market(&mut w)?;
     std::io::Write::flush(&mut w).map_err(|e| Error::io(args.out.display(), e))?;
+    if let Some(path) = &args.mass {
+        let file = std::fs::File::create(path).map_err(|e| Error::io(path.display(), e))?;
+        let mut w = std::io::BufWriter::new(file);
+        write_mass_matrix_market(op.weights(), &mut w)?;
+        std::io::Write::flush(&mut w).map_err(|e| Error::io(path.display(), e))?;
+    }
     if let Some(path) = &args.dual_mesh {
         let normals = surface.trivial_normals();
         let attrs = VertexAttributes {
@@ -245,7 +254,8 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         println!(
             "{}",
             json!({"n": csr.n, "nnz": csr.nnz(), "operator": kind.name(), "out": args.out.display().to_string(),
-                   "dual_mesh": args.dual_mesh.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
+                   "dual_mesh": args.dual_mesh.as_ref().map(|p| p.display().to_string()),
+                   "mass": args.mass.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
         );
     } else {
         println!(
