@@ -6,7 +6,11 @@ For each volume and k, digilap writes the operator `L` and the mass `M` (`digila
 --operator cotan --mass`), SciPy solves `(−M·L) x = λ M x` with `eigsh(A, k, M, sigma=−σ)`
 (SuperLU factorisation of `A + σM` included in its time), digilap solves the same problem with
 `digilap spectral --operator cotan --k K --json` (operator construction, factorisation and the
-final residual check included in its time). σ is digilap's default shift, `0.01·trace(S)/n`.
+final residual check included in its time). σ is digilap's default shift, `1e-6·trace(S)/n`, and
+both stop at the same criterion: a Ritz pair of the shift-inverted operator is converged when its
+residual is ≤ 1e-10 times its Ritz value (ARPACK's `tol`, digilap's `--eig-tolerance`). ARPACK's
+final residuals come out far below its criterion (its last restart overshoots), so digilap is also
+run at `--eig-tolerance 1e-14`, which reaches the same residuals: both ratios are reported.
 
 Prints one line per case and, with --json, one JSON object. Usage:
     python3 benches/eigsh_baseline.py [--digilap target/release/digilap] [--cases bunny-64:100,...]
@@ -47,9 +51,9 @@ def case(digilap, volume, k, tmp):
     # A = −M·L, symmetric up to rounding: symmetrised as digilap does.
     A = -(sp.diags(w) @ L)
     A = (0.5 * (A + A.T)).tocsc()
-    shift = 0.01 * float(A.diagonal().dot(1.0 / w)) / n
+    shift = 1e-6 * float(A.diagonal().dot(1.0 / w)) / n
     start = time.perf_counter()
-    values, vectors = eigsh(A, k=k, M=M, sigma=-shift, which="LM")
+    values, vectors = eigsh(A, k=k, M=M, sigma=-shift, which="LM", tol=1e-10)
     scipy_seconds = time.perf_counter() - start
     order = np.argsort(values)
     values, vectors = values[order], vectors[:, order]
@@ -60,11 +64,14 @@ def case(digilap, volume, k, tmp):
     scipy_residual = float(np.sqrt((r * r * w[:, None]).sum(axis=0)).max())
 
     out = os.path.join(tmp, "spectral")
-    start = time.perf_counter()
-    d = run([digilap, "spectral", "--vol", vol, "--operator", "cotan", "--k", str(k),
-             "--out", out, "--json"])
-    digilap_wall = time.perf_counter() - start
-    o = d["operators"][0]
+
+    def digilap_run(tolerance):
+        d = run([digilap, "spectral", "--vol", vol, "--operator", "cotan", "--k", str(k),
+                 "--eig-tolerance", str(tolerance), "--out", out, "--json"])
+        return d["operators"][0]
+
+    o = digilap_run(1e-10)
+    tight = digilap_run(1e-14)
     ours = np.array(o["eigenvalues"])
     scale = max(abs(values).max(), 1e-300)
     return {
@@ -74,10 +81,13 @@ def case(digilap, volume, k, tmp):
         "scipy_seconds": scipy_seconds,
         "scipy_residual_max": scipy_residual,
         "digilap_seconds": o["seconds"],
-        "digilap_wall_seconds": digilap_wall,
         "digilap_applications": o["applications"],
         "digilap_residual_max": o["residual_max"],
         "ratio_scipy_over_digilap": scipy_seconds / o["seconds"],
+        "digilap_tight_seconds": tight["seconds"],
+        "digilap_tight_applications": tight["applications"],
+        "digilap_tight_residual_max": tight["residual_max"],
+        "ratio_scipy_over_digilap_tight": scipy_seconds / tight["seconds"],
         "eigenvalue_difference_relative": float(abs(ours - values).max() / scale),
     }
 
@@ -97,7 +107,10 @@ def main():
             print(f"{r['volume']} (n = {r['n']}), k = {r['k']}: digilap {r['digilap_seconds']:.2f} s "
                   f"({r['digilap_applications']} solves, residual {r['digilap_residual_max']:.1e}), "
                   f"SciPy eigsh {r['scipy_seconds']:.2f} s (residual {r['scipy_residual_max']:.1e}), "
-                  f"SciPy/digilap {r['ratio_scipy_over_digilap']:.2f}, eigenvalues agree to "
+                  f"SciPy/digilap {r['ratio_scipy_over_digilap']:.2f}; digilap at 1e-14 "
+                  f"{r['digilap_tight_seconds']:.2f} s ({r['digilap_tight_applications']} solves, "
+                  f"residual {r['digilap_tight_residual_max']:.1e}), SciPy/digilap "
+                  f"{r['ratio_scipy_over_digilap_tight']:.2f}; eigenvalues agree to "
                   f"{r['eigenvalue_difference_relative']:.1e}", file=sys.stderr)
     if args.json:
         print(json.dumps({"cpu_count": os.cpu_count(), "scipy": scipy.__version__,

@@ -159,13 +159,24 @@ impl Eigenpairs {
     }
 }
 
-/// The default shift of [`SpectralTransform::ShiftInvert`] relative to the mean diagonal of
-/// `S`, `σ = 10⁻⁶·trace(S)/n`. The smaller σ, the better `1/(λ + σ)` separates the smallest
-/// eigenvalues (the first nonzero one of a surface of `N` voxels across is about `trace(S)/n`
-/// over `4N²`, so this stays below it up to `N ≈ 500`): on cotan bunny-128, k = 100, 0.01 (the
-/// first default) needed 760 solves, 10⁻⁴ to 10⁻⁸ all need 520. It stays large enough that
-/// `−ML + σM` is safely positive definite in floating point (condition about `10⁶·λ_max/mean`).
-pub const DEFAULT_SHIFT_FACTOR: f64 = 1e-6;
+/// The default shift of [`SpectralTransform::ShiftInvert`] as a fraction of Weyl's estimate
+/// of the `k`-th eigenvalue, `λ_k ≈ 4πk / area` (the area `Σ w`): `σ = 0.01·4πk/Σw`
+/// (length⁻²).
+///
+/// Why: the transformed eigenvalues `1/(λ + σ)` separate the wanted ones best when `σ` is
+/// small against `λ_k`, but rounding in each solve is of order `ε/σ` along the null space
+/// (the constants), which pollutes a pair at `λ` to about `ε·λ/σ`; a hundredth of `λ_k` keeps
+/// both near their best. Measured on cotan bunny-128, k = 100 (`λ_100 = 0.030`): σ = 0.062
+/// (the first default, 0.01·trace(S)/n) took 760 solves, σ from 6e-4 down to 6e-8 all 520,
+/// and the residual floor rises from 1e-14 to 2e-12 as σ falls to 6e-6.
+pub const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
+
+/// `σ =` [`DEFAULT_SHIFT_FRACTION`]`·4π·max(k, 1)/Σw`.
+fn default_shift(op: &dyn LaplaceOperator, k: usize) -> f64 {
+    let area: f64 = op.weights().iter().sum();
+    (DEFAULT_SHIFT_FRACTION * 4.0 * std::f64::consts::PI * k.max(1) as f64 / area)
+        .max(f64::MIN_POSITIVE)
+}
 
 /// Spectral transformation of [`smallest_eigenpairs`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,7 +186,8 @@ pub enum SpectralTransform {
     /// The Krylov method on `S` itself, matrix-free.
     None,
     /// The Krylov method on `(S + σI)^{−1}` (sparse Cholesky of `−ML + σM`). `σ > 0`
-    /// (length⁻²); `None` picks `σ =` [`DEFAULT_SHIFT_FACTOR`]`·trace(S)/n`.
+    /// (length⁻²); `None` picks a hundredth of Weyl's estimate of `λ_k`
+    /// ([`DEFAULT_SHIFT_FRACTION`]).
     ShiftInvert {
         /// The shift σ.
         shift: Option<f64>,
@@ -227,22 +239,34 @@ fn sqrt_weights(op: &dyn LaplaceOperator) -> Result<Vec<f64>> {
     Ok(w.iter().map(|v| v.sqrt()).collect())
 }
 
-/// `out = S y = −M^{1/2} L M^{−1/2} y`.
-fn apply_symmetric(
+/// `out = −S y = M^{1/2} L M^{−1/2} y` for a column-major block `y` (one block application).
+fn apply_negated_symmetric(
     op: &dyn LaplaceOperator,
     sqrt_w: &[f64],
     y: &[f64],
-    scratch: &mut [f64],
     out: &mut [f64],
 ) -> Result<()> {
-    for ((s, y), r) in scratch.iter_mut().zip(y).zip(sqrt_w) {
-        *s = y / r;
-    }
-    op.apply(scratch, out)?;
-    for (o, r) in out.iter_mut().zip(sqrt_w) {
-        *o *= -r;
-    }
+    let mut scratch = y.to_vec();
+    scale_columns(&mut scratch, sqrt_w, |v, r| v / r);
+    op.apply_block(&scratch, out)?;
+    scale_columns(out, sqrt_w, |v, r| v * r);
     Ok(())
+}
+
+/// Columns per block application in the final residual checks.
+const CHECK_BLOCK: usize = 16;
+
+/// `x[j·n + i] = f(x[j·n + i], r[i])` for every column `j` of a column-major block.
+fn scale_columns(x: &mut [f64], r: &[f64], f: impl Fn(f64, f64) -> f64 + Sync) {
+    use rayon::prelude::*;
+    if r.is_empty() {
+        return;
+    }
+    x.par_chunks_mut(r.len()).for_each(|col| {
+        for (v, r) in col.iter_mut().zip(r) {
+            *v = f(*v, *r);
+        }
+    });
 }
 
 /// `max_{i ≥ j} |Σ_s w_s x_i[s] x_j[s] − δ_ij|`: how far `vectors` are from orthonormal under
@@ -350,25 +374,26 @@ fn finish(
             col.iter_mut().for_each(|v| *v *= scale);
         });
     }
-    let mut scratch = vec![0.0; n];
-    let mut sy = vec![0.0; n];
+    // Rayleigh quotients and residuals of the checked pairs, by blocks of applications.
     let mut pairs = Vec::with_capacity(k);
-    for i in 0..k {
-        if i < check {
-            let col = &y[i * n..(i + 1) * n];
-            apply_symmetric(op, sqrt_w, col, &mut scratch, &mut sy)?;
-            let lambda: f64 = col.iter().zip(&sy).map(|(a, b)| a * b).sum();
+    let mut image = vec![0.0; n * CHECK_BLOCK.min(check.max(1))];
+    for first in (0..check).step_by(CHECK_BLOCK) {
+        let cols = CHECK_BLOCK.min(check - first);
+        let block = &y[first * n..(first + cols) * n];
+        let image = &mut image[..cols * n];
+        apply_negated_symmetric(op, sqrt_w, block, image)?;
+        for (c, (col, minus_sy)) in block.chunks_exact(n).zip(image.chunks_exact(n)).enumerate() {
+            let lambda: f64 = -col.iter().zip(minus_sy).map(|(a, b)| a * b).sum::<f64>();
             let residual = col
                 .iter()
-                .zip(&sy)
-                .map(|(a, b)| (b - lambda * a).powi(2))
+                .zip(minus_sy)
+                .map(|(a, b)| (b + lambda * a).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            pairs.push((lambda, Some(residual), i));
-        } else {
-            pairs.push((values[i], None, i));
+            pairs.push((lambda, Some(residual), first + c));
         }
     }
+    pairs.extend((check..k).map(|i| (values[i], None, i)));
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     // x = W^{-1/2} y, then the columns into sorted order (cycle by cycle, one spare column).
     if n > 0 {
@@ -378,6 +403,7 @@ fn finish(
             }
         });
     }
+    let mut scratch = vec![0.0; n];
     let mut placed = vec![false; k];
     for start in 0..k {
         if placed[start] || pairs[start].2 == start {
@@ -451,21 +477,15 @@ pub fn smallest_eigenpairs(
     let mut clock = crate::numeric::timing::PhaseClock::start();
     let (found, values, method) = stage("eigenpairs", 0.0, 0.95, || match shift_invert {
         None => {
-            let mut scratch = vec![0.0; n];
-            let mut apply = |x: &[f64], out: &mut [f64]| -> Result<()> {
-                for (xc, oc) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
-                    apply_symmetric(op, &sqrt_w, xc, &mut scratch, oc)?;
-                    oc.iter_mut().for_each(|v| *v = -*v);
-                }
-                Ok(())
-            };
+            let mut apply =
+                |x: &[f64], out: &mut [f64]| apply_negated_symmetric(op, &sqrt_w, x, out);
             let found = largest_eigenpairs(n, k, block, tolerance, options, false, &mut apply)?;
             let values: Vec<f64> = found.values.iter().map(|t| -t).collect();
             Ok((found, values, "krylov"))
         }
         Some(shift) => {
             let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {
-                ShiftedInverse::new(op, &sqrt_w, shift)
+                ShiftedInverse::new(op, &sqrt_w, shift.unwrap_or_else(|| default_shift(op, k)))
             })?;
             clock.lap("eigenpairs: factorisation");
             let mut apply = |x: &[f64], out: &mut [f64]| inverse.apply(x, out);
@@ -502,15 +522,11 @@ struct ShiftedInverse {
 }
 
 impl ShiftedInverse {
-    fn new(op: &dyn LaplaceOperator, sqrt_w: &[f64], shift: Option<f64>) -> Result<Self> {
+    fn new(op: &dyn LaplaceOperator, sqrt_w: &[f64], shift: f64) -> Result<Self> {
         let n = op.len();
         let csr = op.to_csr(0.0)?;
         let w = op.weights();
-        let trace_s: f64 = (0..n).map(|i| -csr.get(i, i)).sum();
-        let shift = match shift {
-            Some(s) => ensure_positive("shift", s)?,
-            None => (DEFAULT_SHIFT_FACTOR * trace_s / n as f64).max(f64::MIN_POSITIVE),
-        };
+        let shift = ensure_positive("shift", shift)?;
         let mut triplets = Vec::with_capacity(csr.nnz());
         for i in 0..n {
             for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {

@@ -677,3 +677,56 @@ fn symmetric_dense_form_matches_the_csr() {
         }
     }
 }
+
+#[test]
+fn block_application_equals_single_applications() {
+    // Every operator kind (the kernel ones on their lattice passes or grid, the sparse ones by
+    // the default loop): a block of three vectors gives each vector's single application.
+    let sphere = Sphere::unit();
+    let s = surface(&sphere, 0.2);
+    let mu = exact_measures(&s, &sphere);
+    let n = s.len();
+    let columns: Vec<Vec<f64>> = (0..3)
+        .map(|j| {
+            (0..n)
+                .map(|i| {
+                    let p = s.position(i);
+                    (p[0] * (j + 1) as f64).sin() + p[1] * p[2] - 0.1 * j as f64
+                })
+                .collect()
+        })
+        .collect();
+    let block: Vec<f64> = columns.concat();
+    let operators = all_operators(&s, &sphere, &mu);
+    assert!(
+        operators
+            .iter()
+            .any(|op| op.parameters().contains("separable-lattice")),
+        "the lattice passes' block path is exercised"
+    );
+    for op in operators {
+        let mut out = vec![0.0; 3 * n];
+        op.apply_block(&block, &mut out).unwrap();
+        for (j, u) in columns.iter().enumerate() {
+            let single = apply_to_vec(op.as_ref(), u).unwrap();
+            let got = &out[j * n..(j + 1) * n];
+            assert!(
+                single
+                    .iter()
+                    .zip(got)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{}: vector {j} differs from its single application",
+                op.name()
+            );
+        }
+        // A length that is not a multiple of n, mismatched outputs and NaN are errors.
+        assert!(op
+            .apply_block(&block[..3 * n - 1], &mut out[..3 * n - 1])
+            .is_err());
+        assert!(op.apply_block(&block, &mut out[..2 * n]).is_err());
+        let mut bad = block.clone();
+        bad[n + 5] = f64::NAN;
+        let err = op.apply_block(&bad, &mut out).unwrap_err().to_string();
+        assert!(err.contains("vector 1"), "{err}");
+    }
+}

@@ -55,6 +55,17 @@ impl LaplaceOperator for Extrapolated {
         Ok(())
     }
 
+    fn apply_block(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
+        super::check_block(self.len(), u, out)?;
+        let mut tmp = vec![0.0; u.len()];
+        self.half.apply_block(u, out)?;
+        self.full.apply_block(u, &mut tmp)?;
+        for (o, t) in out.iter_mut().zip(&tmp) {
+            *o = 2.0 * *o - t;
+        }
+        Ok(())
+    }
+
     fn diagonal(&self) -> Vec<f64> {
         let (a, b) = (self.half.diagonal(), self.full.diagonal());
         a.iter().zip(&b).map(|(x, y)| 2.0 * x - y).collect()

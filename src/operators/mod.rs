@@ -52,6 +52,23 @@ pub trait LaplaceOperator: Send + Sync {
     /// `out = L·u`. Both slices must have length `n` and `u` must be finite. Parallel.
     fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()>;
 
+    /// [`apply`](Self::apply) to several vectors at once: `u` and `out` hold `count` vectors
+    /// column-major (vector `j` at `j·n..(j + 1)·n`), `count = u.len()/n`. Each result equals
+    /// its single application (same tolerance; for the lattice passes the same bits). The
+    /// default applies them one by one; the kernel operators' separable lattice passes share
+    /// their walk across the vectors (a block of 12 costs a fraction of 12 applications).
+    fn apply_block(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
+        let n = self.len();
+        check_block(n, u, out)?;
+        if n == 0 {
+            return Ok(());
+        }
+        for (u, out) in u.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
+            self.apply(u, out)?;
+        }
+        Ok(())
+    }
+
     /// The diagonal of `L` (≤ 0 for positive-weight operators).
     fn diagonal(&self) -> Vec<f64>;
 
@@ -120,6 +137,27 @@ pub(crate) fn check_apply(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
     if let Some(i) = u.iter().position(|v| !v.is_finite()) {
         return Err(Error::InvalidArgument(format!(
             "input value {i} is {} (not finite)",
+            u[i]
+        )));
+    }
+    Ok(())
+}
+
+/// The checks of [`check_apply`] for a column-major block: equal lengths, a multiple of `n`,
+/// finite values.
+pub(crate) fn check_block(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
+    if u.len() != out.len() || !u.len().is_multiple_of(n) {
+        return Err(Error::InvalidArgument(format!(
+            "operator of size {n} applied to a block of length {} into one of length {}",
+            u.len(),
+            out.len()
+        )));
+    }
+    if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+        return Err(Error::InvalidArgument(format!(
+            "input value {} of vector {} is {} (not finite)",
+            i % n.max(1),
+            i / n.max(1),
             u[i]
         )));
     }

@@ -39,6 +39,11 @@ impl<O: LaplaceOperator> LaplaceOperator for Scaled<O> {
         out.iter_mut().for_each(|v| *v *= self.factor);
         Ok(())
     }
+    fn apply_block(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
+        self.inner.apply_block(u, out)?;
+        out.iter_mut().for_each(|v| *v *= self.factor);
+        Ok(())
+    }
     fn diagonal(&self) -> Vec<f64> {
         self.inner
             .diagonal()

@@ -524,6 +524,87 @@ impl LatticeTransform {
     }
 }
 
+impl LatticeTransform {
+    /// [`transform`](Self::transform) of `count` vectors at once, point-major: `q[p·count + j]`
+    /// is vector `j` at point `p`, and so is the result. Each sum adds the same terms in the
+    /// same order as the single transform (the result is the same bit for bit); the plan's
+    /// walk, index loads and table lookups are shared by the vectors, and the multiply-adds
+    /// run across them (SIMD), so a vector costs a fraction of a single transform.
+    pub(crate) fn transform_block(&self, q: &[f64], count: usize) -> Vec<f64> {
+        debug_assert_eq!(q.len(), self.n * count);
+        let b = count;
+        let nz = self.z_levels.len();
+        let [tx, ty, tz] = &self.tables;
+        let ordered: Vec<f64> = (0..nz)
+            .into_par_iter()
+            .flat_map_iter(|zi| {
+                let rows = &self.row_points[self.level_rows[zi] as usize..];
+                let points = (rows[(self.level_rows[zi + 1] - self.level_rows[zi]) as usize]
+                    - rows[0]) as usize;
+                if crate::context::cancelled() {
+                    return vec![0.0; points * b];
+                }
+                // Pass 1 (z): the level's active columns.
+                let z = i64::from(self.z_levels[zi]);
+                let level = &self.active_column
+                    [self.active_start[zi] as usize..self.active_start[zi + 1] as usize];
+                let mut g1 = vec![0.0; level.len() * b];
+                for (acc, &c) in g1.chunks_exact_mut(b).zip(level) {
+                    let (lo, hi) = (
+                        self.column_start[c as usize] as usize,
+                        self.column_start[c as usize + 1] as usize,
+                    );
+                    for &(p, zp) in &self.column_points[lo..hi] {
+                        let d = (i64::from(zp) - z).abs();
+                        if d <= self.reach[2] {
+                            let f = tz[d as usize];
+                            let qp = &q[p as usize * b..][..b];
+                            acc.iter_mut().zip(qp).for_each(|(a, v)| *a += f * v);
+                        }
+                    }
+                }
+                // Pass 2 (y) per row, then pass 3 (x) for the row's points.
+                let mut g2: Vec<f64> = Vec::new();
+                let mut out = Vec::with_capacity(points * b);
+                self.walk_level(zi, |step| match step {
+                    Step::Entry { y, window, first } => {
+                        let start = g2.len();
+                        g2.resize(start + b, 0.0);
+                        let acc = &mut g2[start..];
+                        for (&cy, v) in window.iter().zip(g1[first * b..].chunks_exact(b)) {
+                            let f = ty[(cy - y).unsigned_abs() as usize];
+                            acc.iter_mut().zip(v).for_each(|(a, v)| *a += f * v);
+                        }
+                    }
+                    Step::RowEnd(r) => {
+                        for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
+                            let x = self.ordered_x[k];
+                            let (a, e) = self.ordered_x_range[k];
+                            let row =
+                                &g2[self.ordered_offset[k] as usize * b..][..(e - a) as usize * b];
+                            let start = out.len();
+                            // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
+                            out.resize(start + b, -0.0);
+                            let acc = &mut out[start..];
+                            for (xi, v) in (a as usize..e as usize).zip(row.chunks_exact(b)) {
+                                let f = tx[(self.x_levels[xi] - x).unsigned_abs() as usize];
+                                acc.iter_mut().zip(v).for_each(|(a, v)| *a += f * v);
+                            }
+                        }
+                        g2.clear();
+                    }
+                });
+                out
+            })
+            .collect();
+        let mut sums = vec![0.0; self.n * b];
+        for (&p, v) in self.row_order.iter().zip(ordered.chunks_exact(b)) {
+            sums[p as usize * b..][..b].copy_from_slice(v);
+        }
+        sums
+    }
+}
+
 /// One step of [`LatticeTransform::walk_level`].
 enum Step<'a> {
     /// A second pass entry of the current row at `y`: the first pass sums to combine are the
@@ -564,6 +645,29 @@ impl super::sum::KernelSum for LatticeSum {
         data.c
             * osc
             * (3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree))
+    }
+
+    /// The same arithmetic and bound per vector as [`laplacian`](Self::laplacian), through
+    /// one block transform.
+    fn laplacian_block(
+        &self,
+        data: &super::points::KernelData,
+        u: &[f64],
+        out: &mut [f64],
+        count: usize,
+    ) -> Vec<f64> {
+        let osc = super::sum::shifted_laplacian_block(
+            data,
+            |q, count| self.transform.transform_block(q, count),
+            &self.degree,
+            u,
+            out,
+            count,
+        );
+        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
+        let per_osc = data.c
+            * (3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree));
+        osc.iter().map(|o| o * per_osc).collect()
     }
 
     fn diagonal(&self, data: &super::points::KernelData) -> Vec<f64> {
@@ -626,6 +730,30 @@ mod tests {
             let fast = plan.transform(&q);
             let worst = (0..count).fold(0.0f64, |m, i| m.max((fast[i] - direct[i]).abs() / scale));
             assert!(worst < 1e-14, "t = {t}, reach {:?}: {worst:e}", plan.reach);
+            // A block of three vectors (q, its reverse, q²) is three single transforms, bit for
+            // bit.
+            let vectors: [Vec<f64>; 3] = [
+                q.clone(),
+                q.iter().rev().copied().collect(),
+                q.iter().map(|v| v * v).collect(),
+            ];
+            let mut interleaved = vec![0.0; 3 * count];
+            for (j, v) in vectors.iter().enumerate() {
+                for (i, x) in v.iter().enumerate() {
+                    interleaved[3 * i + j] = *x;
+                }
+            }
+            let block = plan.transform_block(&interleaved, 3);
+            for (j, v) in vectors.iter().enumerate() {
+                let single = plan.transform(v);
+                for (i, x) in single.iter().enumerate() {
+                    assert_eq!(
+                        block[3 * i + j].to_bits(),
+                        x.to_bits(),
+                        "vector {j}, point {i}"
+                    );
+                }
+            }
         }
     }
 

@@ -330,6 +330,14 @@ pub(crate) fn barycentric_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) 
 /// Largest number of CSR entries `to_csr` builds.
 const MAX_NNZ: usize = 1 << 28;
 
+/// Whether a transform's result `out`, with the a-posteriori error `bound`, meets the relative
+/// tolerance `max |out − L_exact u| ≤ tolerance·max |L_exact u|` (the bound also covers the
+/// difference between `max |out|` and `max |L_exact u|`).
+fn meets_tolerance(bound: f64, out: &[f64], tolerance: f64) -> bool {
+    let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    bound * (1.0 + tolerance) <= tolerance * max_out
+}
+
 impl LaplaceOperator for KernelOperator {
     fn name(&self) -> &str {
         &self.name
@@ -373,10 +381,7 @@ impl LaplaceOperator for KernelOperator {
         if !self.plan.is_transform() {
             return Ok(());
         }
-        let accept = |bound: f64, out: &[f64]| {
-            let max_out = out.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            bound * (1.0 + tolerance) <= tolerance * max_out
-        };
+        let accept = |bound: f64, out: &[f64]| meets_tolerance(bound, out, tolerance);
         if accept(bound, out) {
             return Ok(());
         }
@@ -394,6 +399,35 @@ impl LaplaceOperator for KernelOperator {
             }
         }
         AllPairs.laplacian(data, u, out);
+        Ok(())
+    }
+
+    /// The lattice passes and the grid share their work across the block; a vector whose
+    /// result misses the tolerance (rare: a near-zero `Lu`) is redone by [`apply`](Self::apply),
+    /// which tightens or falls back to direct sums.
+    fn apply_block(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
+        let n = self.len();
+        super::check_block(n, u, out)?;
+        if n == 0 {
+            return Ok(());
+        }
+        let count = u.len() / n;
+        let data = &*self.data;
+        let bounds = self.plan.laplacian_block(data, u, out, count);
+        crate::context::check()?;
+        let (KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }) =
+            self.evaluation
+        else {
+            return Ok(());
+        };
+        if !self.plan.is_transform() {
+            return Ok(());
+        }
+        for ((u, out), bound) in u.chunks_exact(n).zip(out.chunks_exact_mut(n)).zip(bounds) {
+            if !meets_tolerance(bound, out, tolerance) {
+                self.apply(u, out)?;
+            }
+        }
         Ok(())
     }
 

@@ -16,6 +16,25 @@ pub(crate) trait KernelSum: Send + Sync {
     /// `max_i |out_i − (L_exact u)_i|` (0 for exact strategies).
     fn laplacian(&self, data: &KernelData, u: &[f64], out: &mut [f64]) -> f64;
 
+    /// [`laplacian`](Self::laplacian) of `count` vectors at once, column-major (`u[j·n + i]`),
+    /// into `out` likewise; returns the bound of each. The default applies them one by one;
+    /// transforms that share their work across vectors override it.
+    fn laplacian_block(
+        &self,
+        data: &KernelData,
+        u: &[f64],
+        out: &mut [f64],
+        count: usize,
+    ) -> Vec<f64> {
+        let n = data.len();
+        debug_assert_eq!(u.len(), n * count);
+        u.chunks_exact(n.max(1))
+            .zip(out.chunks_exact_mut(n.max(1)))
+            .take(count)
+            .map(|(u, out)| self.laplacian(data, u, out))
+            .collect()
+    }
+
     /// The diagonal `L_ii = −c Σ_{j≠i} K_ij w_j`.
     fn diagonal(&self, data: &KernelData) -> Vec<f64>;
 
@@ -72,6 +91,45 @@ pub(crate) fn shifted_laplacian(
         *o = data.c * (s[i] - v[i] * degree[i]);
     });
     hi - lo
+}
+
+/// [`shifted_laplacian`] of `count` column-major vectors through block sums (`sums` takes and
+/// returns point-major blocks, `q[p·count + j]`): the same arithmetic per vector, bit for bit.
+/// Returns each vector's `osc`.
+pub(crate) fn shifted_laplacian_block(
+    data: &KernelData,
+    sums: impl Fn(&[f64], usize) -> Vec<f64>,
+    degree: &[f64],
+    u: &[f64],
+    out: &mut [f64],
+    count: usize,
+) -> Vec<f64> {
+    let n = data.len();
+    let ranges: Vec<(f64, f64)> = u
+        .chunks_exact(n.max(1))
+        .take(count)
+        .map(value_range)
+        .collect();
+    let mids: Vec<f64> = ranges.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
+    let mut q = vec![0.0; n * count];
+    q.par_chunks_mut(count.max(1))
+        .enumerate()
+        .for_each(|(i, qi)| {
+            for (j, x) in qi.iter_mut().enumerate() {
+                *x = (u[j * n + i] - mids[j]) * data.weights[i];
+            }
+        });
+    let s = sums(&q, count);
+    out.par_chunks_mut(n.max(1))
+        .take(count)
+        .enumerate()
+        .for_each(|(j, col)| {
+            for (i, o) in col.iter_mut().enumerate() {
+                let v = u[j * n + i] - mids[j];
+                *o = data.c * (s[i * count + j] - v * degree[i]);
+            }
+        });
+    ranges.iter().map(|(lo, hi)| hi - lo).collect()
 }
 
 /// `max_i |d_i|`.
