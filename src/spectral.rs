@@ -35,6 +35,22 @@ use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 /// limit).
 pub const MAX_DENSE: usize = 20_000;
 
+/// Above this fraction `k/n` of the spectrum, [`prefers_dense`] picks the dense path.
+///
+/// Measured with the heat operator (t = 3, II r = 6; the Krylov cost at large `k` is its
+/// orthogonalisation and Rayleigh–Ritz, about `n·k²`, whatever the operator), 2 cores: at
+/// n = 3 496 (bunny-32) the dense path takes 5.8 s, Krylov 13.8 s for k = 500 and 103 s for
+/// k = 1000; at n = 13 236 (bunny-64) dense 210–280 s, Krylov 5.9 s for k = 100, 14.4 s for 300,
+/// 32 s for 500. Fitting Krylov ≈ 1.5·10⁻⁸·n·k² s (its upper range) against dense
+/// ≈ 1.2·10⁻¹⁰·n³ s puts the crossover at `k ≈ 0.09·n`.
+pub const DENSE_FRACTION: f64 = 0.09;
+
+/// Whether the dense path is expected to be faster than the Krylov method for the first `k`
+/// of `n` pairs: `k > `[`DENSE_FRACTION`]`·n` and `n ≤ `[`MAX_DENSE`].
+pub fn prefers_dense(n: usize, k: usize) -> bool {
+    n <= MAX_DENSE && k as f64 > DENSE_FRACTION * n as f64
+}
+
 /// Eigenpairs of `(−M·L) x = λ M x`: increasing `λ ≥ 0`, M-orthonormal vectors.
 #[derive(Clone, Debug)]
 pub struct Eigenpairs {

@@ -725,6 +725,7 @@ fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
     assert!((l1 - 2.0).abs() < 0.3, "{l1}");
     assert!(v["residual_max"].as_f64().unwrap() < 1e-7);
     let ops = v["operators"].as_array().unwrap();
+    assert_eq!(ops[0]["method"], "krylov");
     assert_eq!(ops[1]["method"], "krylov-shift-invert");
     // Reconstruction errors decrease with k; k = 4 holds the sphere's l ≤ 1 modes.
     let rec = ops[0]["reconstruction"].as_array().unwrap();
@@ -757,6 +758,37 @@ fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
         all["eigenvalues"].as_array().unwrap().len() as u64,
         all["n"].as_u64().unwrap()
     );
+    // `--method auto` (the default) is dense above 9 % of the spectrum, Krylov below; both
+    // give the dense run's eigenvalues.
+    let n = all["n"].as_u64().unwrap();
+    let all_values = all["eigenvalues"].as_array().unwrap();
+    let lmax = all_values.last().unwrap().as_f64().unwrap();
+    for (k, method) in [(n / 2, "dense"), (n / 20, "krylov")] {
+        let k_text = k.to_string();
+        let run = json(&[
+            "spectral",
+            "--shape",
+            "sphere",
+            "--h",
+            "0.3",
+            "--measure",
+            "exact",
+            "--k",
+            &k_text,
+            "--out",
+            out,
+            "--json",
+        ]);
+        assert_eq!(run["operators"][0]["method"], method, "k = {k} of {n}");
+        for (a, b) in run["eigenvalues"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(all_values)
+        {
+            assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-9 * lmax);
+        }
+    }
     let bad = digilap(&[
         "spectral", "--shape", "sphere", "--h", "0.3", "--k", "100000",
     ]);

@@ -8,7 +8,8 @@ use crate::render::{mosaic, render_mesh_rgb, Colormap, View};
 use clap::{Args, ValueEnum};
 use digilap::operators::{build_operator, LaplaceOperator, OperatorInputs, OperatorKind};
 use digilap::spectral::{
-    dense_eigenpairs, smallest_eigenpairs, EigenOptions, Eigenpairs, SpectralTransform,
+    dense_eigenpairs, prefers_dense, smallest_eigenpairs, EigenOptions, Eigenpairs,
+    SpectralTransform,
 };
 use digilap::{DigitalSurface, DualMesh, Error, Result};
 use serde_json::json;
@@ -32,7 +33,7 @@ pub struct SpectralArgs {
     #[arg(long)]
     pub all: bool,
     /// Eigensolver
-    #[arg(long, value_enum, default_value = "krylov")]
+    #[arg(long, value_enum, default_value = "auto")]
     pub method: Method,
     /// Block size of the Krylov method (default: clamp(k/8, 4, 32))
     #[arg(long)]
@@ -60,6 +61,8 @@ pub struct SpectralArgs {
 /// Eigensolver of `digilap spectral`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Method {
+    /// Dense when k is more than 9 % of the spectrum (measured faster there), Krylov otherwise
+    Auto,
     /// Thick-restart block Krylov: the first k pairs
     Krylov,
     /// Dense diagonalisation: all pairs, keeps k
@@ -128,8 +131,10 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         (args.operator.len() == 1).then(|| args.operator[0].0),
     )?;
     let n = surface.len();
-    let dense = args.all || args.method == Method::Dense;
     let k = if args.all { n } else { args.k };
+    let dense = args.all
+        || args.method == Method::Dense
+        || (args.method == Method::Auto && prefers_dense(n, k));
     if k == 0 || k > n {
         return Err(Error::InvalidArgument(format!(
             "--k {k} must be within 1..{n} (the number of surfels)"

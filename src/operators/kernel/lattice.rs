@@ -554,14 +554,13 @@ impl LatticeTransform {
                         self.column_start[c as usize] as usize,
                         self.column_start[c as usize + 1] as usize,
                     );
-                    for &(p, zp) in &self.column_points[lo..hi] {
-                        let d = (i64::from(zp) - z).abs();
-                        if d <= self.reach[2] {
-                            let f = tz[d as usize];
-                            let qp = &q[p as usize * b..][..b];
-                            acc.iter_mut().zip(qp).for_each(|(a, v)| *a += f * v);
-                        }
-                    }
+                    let column = &self.column_points[lo..hi];
+                    multiply_add_block(acc, q, || {
+                        column.iter().filter_map(move |&(p, zp)| {
+                            let d = (i64::from(zp) - z).abs();
+                            (d <= self.reach[2]).then(|| (tz[d as usize], p as usize))
+                        })
+                    });
                 }
                 // Pass 2 (y) per row, then pass 3 (x) for the row's points.
                 let mut g2: Vec<f64> = Vec::new();
@@ -570,26 +569,28 @@ impl LatticeTransform {
                     Step::Entry { y, window, first } => {
                         let start = g2.len();
                         g2.resize(start + b, 0.0);
-                        let acc = &mut g2[start..];
-                        for (&cy, v) in window.iter().zip(g1[first * b..].chunks_exact(b)) {
-                            let f = ty[(cy - y).unsigned_abs() as usize];
-                            acc.iter_mut().zip(v).for_each(|(a, v)| *a += f * v);
-                        }
+                        multiply_add_block(&mut g2[start..], &g1, || {
+                            window.iter().enumerate().map(move |(k, &cy)| {
+                                (ty[(cy - y).unsigned_abs() as usize], first + k)
+                            })
+                        });
                     }
                     Step::RowEnd(r) => {
                         for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
                             let x = self.ordered_x[k];
                             let (a, e) = self.ordered_x_range[k];
-                            let row =
-                                &g2[self.ordered_offset[k] as usize * b..][..(e - a) as usize * b];
+                            let offset = self.ordered_offset[k] as usize;
                             let start = out.len();
                             // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
                             out.resize(start + b, -0.0);
-                            let acc = &mut out[start..];
-                            for (xi, v) in (a as usize..e as usize).zip(row.chunks_exact(b)) {
-                                let f = tx[(self.x_levels[xi] - x).unsigned_abs() as usize];
-                                acc.iter_mut().zip(v).for_each(|(a, v)| *a += f * v);
-                            }
+                            multiply_add_block(&mut out[start..], &g2, || {
+                                (a as usize..e as usize).enumerate().map(move |(i, xi)| {
+                                    (
+                                        tx[(self.x_levels[xi] - x).unsigned_abs() as usize],
+                                        offset + i,
+                                    )
+                                })
+                            });
                         }
                         g2.clear();
                     }
@@ -603,6 +604,52 @@ impl LatticeTransform {
         }
         sums
     }
+}
+
+/// `acc[j] += Σ f·data[e·b + j]` over the terms `(f, e)` of `terms()`, in their order, for
+/// each of the `b = acc.len()` interleaved vectors. The vectors go by groups of 8, 4, then 1
+/// held in registers across the terms (the terms are walked once per group): accumulating in
+/// memory would chain every multiply-add through a store and a load.
+#[inline(always)]
+fn multiply_add_block<I: Iterator<Item = (f64, usize)>>(
+    acc: &mut [f64],
+    data: &[f64],
+    terms: impl Fn() -> I,
+) {
+    let b = acc.len();
+    let mut j = 0;
+    while j + 8 <= b {
+        multiply_add_group::<8, I>(acc, j, b, data, terms());
+        j += 8;
+    }
+    while j + 4 <= b {
+        multiply_add_group::<4, I>(acc, j, b, data, terms());
+        j += 4;
+    }
+    while j < b {
+        multiply_add_group::<1, I>(acc, j, b, data, terms());
+        j += 1;
+    }
+}
+
+/// [`multiply_add_block`] for the vectors `j..j + W`.
+#[inline(always)]
+fn multiply_add_group<const W: usize, I: Iterator<Item = (f64, usize)>>(
+    acc: &mut [f64],
+    j: usize,
+    b: usize,
+    data: &[f64],
+    terms: I,
+) {
+    let mut r = [0.0f64; W];
+    r.copy_from_slice(&acc[j..j + W]);
+    for (f, e) in terms {
+        let v = &data[e * b + j..][..W];
+        for l in 0..W {
+            r[l] += f * v[l];
+        }
+    }
+    acc[j..j + W].copy_from_slice(&r);
 }
 
 /// One step of [`LatticeTransform::walk_level`].
