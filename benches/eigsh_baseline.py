@@ -6,7 +6,8 @@ For each volume and k, digilap writes the operator `L` and the mass `M` (`digila
 --operator cotan --mass`), SciPy solves `(−M·L) x = λ M x` with `eigsh(A, k, M, sigma=−σ)`
 (SuperLU factorisation of `A + σM` included in its time), digilap solves the same problem with
 `digilap spectral --operator cotan --k K --json` (operator construction, factorisation and the
-final residual check included in its time). σ is digilap's default shift, `1e-6·trace(S)/n`, and
+final residual check included in its time). σ is digilap's default shift, `0.01·π·k·trace(S)/n²`
+(a hundredth of Weyl's estimate of λ_k), and
 both stop at the same criterion: a Ritz pair of the shift-inverted operator is converged when its
 residual is ≤ 1e-10 times its Ritz value (ARPACK's `tol`, digilap's `--eig-tolerance`). ARPACK's
 final residuals come out far below its criterion (its last restart overshoots), so digilap is also
@@ -51,7 +52,7 @@ def case(digilap, volume, k, tmp):
     # A = −M·L, symmetric up to rounding: symmetrised as digilap does.
     A = -(sp.diags(w) @ L)
     A = (0.5 * (A + A.T)).tocsc()
-    shift = 1e-6 * float(A.diagonal().dot(1.0 / w)) / n
+    shift = 0.01 * np.pi * k * float(A.diagonal().dot(1.0 / w)) / n**2
     start = time.perf_counter()
     values, vectors = eigsh(A, k=k, M=M, sigma=-shift, which="LM", tol=1e-10)
     scipy_seconds = time.perf_counter() - start

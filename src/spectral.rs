@@ -175,24 +175,22 @@ impl Eigenpairs {
     }
 }
 
-/// The default shift of [`SpectralTransform::ShiftInvert`] as a fraction of Weyl's estimate
-/// of the `k`-th eigenvalue, `λ_k ≈ 4πk / area` (the area `Σ w`): `σ = 0.01·4πk/Σw`
-/// (length⁻²).
+/// The default shift of [`SpectralTransform::ShiftInvert`] as a fraction of an estimate of
+/// the `k`-th eigenvalue: `σ = 0.01·λ̂_k` with `λ̂_k = π·k·trace(S)/n²` (length⁻²).
 ///
-/// Why: the transformed eigenvalues `1/(λ + σ)` separate the wanted ones best when `σ` is
-/// small against `λ_k`, but rounding in each solve is of order `ε/σ` along the null space
-/// (the constants), which pollutes a pair at `λ` to about `ε·λ/σ`; a hundredth of `λ_k` keeps
-/// both near their best. Measured on cotan bunny-128, k = 100 (`λ_100 = 0.030`): σ = 0.062
-/// (the first default, 0.01·trace(S)/n) took 760 solves, σ from 6e-4 down to 6e-8 all 520,
-/// and the residual floor rises from 1e-14 to 2e-12 as σ falls to 6e-6.
+/// The estimate is Weyl's law `λ_k ≈ 4πk/area` with the area written through the operator
+/// itself: the mean diagonal `trace(S)/n` is about `4/h²` for a surface of `n ≈ area/h²`
+/// elements, so it holds whatever the units of the weights and of `L` (`combi` has unit
+/// weights and lattice units). On cotan bunny-128 it gives `λ̂_100 = 0.035` against
+/// `λ_100 = 0.030`, on `combi` of the unit sphere at h = 0.05 0.168 against 0.147.
+///
+/// Why a hundredth: the transformed eigenvalues `1/(λ + σ)` separate the wanted ones best when
+/// `σ` is small against `λ_k`, but rounding in each solve is of order `ε/σ` along the null
+/// space (the constants), which pollutes a pair at `λ` to about `ε·λ/σ`; a hundredth of `λ_k`
+/// keeps both near their best. Measured on cotan bunny-128, k = 100: σ = 0.062 (the first
+/// default, 0.01·trace(S)/n) took 760 solves, σ from 6e-4 down to 6e-8 all 520; at
+/// `tolerance = 1e-14` the residuals reach 3e-14 with σ = 3.1e-4 and only 2e-12 with σ = 6e-6.
 pub const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
-
-/// `σ =` [`DEFAULT_SHIFT_FRACTION`]`·4π·max(k, 1)/Σw`.
-fn default_shift(op: &dyn LaplaceOperator, k: usize) -> f64 {
-    let area: f64 = op.weights().iter().sum();
-    (DEFAULT_SHIFT_FRACTION * 4.0 * std::f64::consts::PI * k.max(1) as f64 / area)
-        .max(f64::MIN_POSITIVE)
-}
 
 /// Spectral transformation of [`smallest_eigenpairs`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,7 +200,7 @@ pub enum SpectralTransform {
     /// The Krylov method on `S` itself, matrix-free.
     None,
     /// The Krylov method on `(S + σI)^{−1}` (sparse Cholesky of `−ML + σM`). `σ > 0`
-    /// (length⁻²); `None` picks a hundredth of Weyl's estimate of `λ_k`
+    /// (length⁻²); `None` picks a hundredth of an estimate of `λ_k`
     /// ([`DEFAULT_SHIFT_FRACTION`]).
     ShiftInvert {
         /// The shift σ.
@@ -501,7 +499,7 @@ pub fn smallest_eigenpairs(
         }
         Some(shift) => {
             let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {
-                ShiftedInverse::new(op, &sqrt_w, shift.unwrap_or_else(|| default_shift(op, k)))
+                ShiftedInverse::new(op, &sqrt_w, shift, k)
             })?;
             clock.lap("eigenpairs: factorisation");
             let mut apply = |x: &[f64], out: &mut [f64]| inverse.apply(x, out);
@@ -538,11 +536,20 @@ struct ShiftedInverse {
 }
 
 impl ShiftedInverse {
-    fn new(op: &dyn LaplaceOperator, sqrt_w: &[f64], shift: f64) -> Result<Self> {
+    /// `shift`: σ, or `None` for the default of [`DEFAULT_SHIFT_FRACTION`] for `k` pairs.
+    fn new(op: &dyn LaplaceOperator, sqrt_w: &[f64], shift: Option<f64>, k: usize) -> Result<Self> {
         let n = op.len();
         let csr = op.to_csr(0.0)?;
         let w = op.weights();
-        let shift = ensure_positive("shift", shift)?;
+        let shift = match shift {
+            Some(s) => ensure_positive("shift", s)?,
+            None => {
+                let trace_s: f64 = (0..n).map(|i| -csr.get(i, i)).sum();
+                let estimate =
+                    std::f64::consts::PI * k.max(1) as f64 * trace_s / (n as f64).powi(2);
+                (DEFAULT_SHIFT_FRACTION * estimate).max(f64::MIN_POSITIVE)
+            }
+        };
         let mut triplets = Vec::with_capacity(csr.nnz());
         for i in 0..n {
             for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {

@@ -114,7 +114,6 @@ pub trait LaplaceOperator: Send + Sync {
     }
 }
 
-/// Checks the lengths and finiteness of an `apply` call.
 /// `√w` of positive, finite weights (an error names the first bad one).
 pub(crate) fn positive_sqrt_weights(w: &[f64]) -> Result<Vec<f64>> {
     match w.iter().position(|&v| !(v > 0.0 && v.is_finite())) {
@@ -126,6 +125,7 @@ pub(crate) fn positive_sqrt_weights(w: &[f64]) -> Result<Vec<f64>> {
     }
 }
 
+/// Checks the lengths and finiteness of an `apply` call.
 pub(crate) fn check_apply(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
     if u.len() != n || out.len() != n {
         return Err(Error::InvalidArgument(format!(
@@ -134,13 +134,7 @@ pub(crate) fn check_apply(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
             out.len()
         )));
     }
-    if let Some(i) = u.iter().position(|v| !v.is_finite()) {
-        return Err(Error::InvalidArgument(format!(
-            "input value {i} is {} (not finite)",
-            u[i]
-        )));
-    }
-    Ok(())
+    finite_input(n, u)
 }
 
 /// The checks of [`check_apply`] for a column-major block: equal lengths, a multiple of `n`,
@@ -153,15 +147,24 @@ pub(crate) fn check_block(n: usize, u: &[f64], out: &[f64]) -> Result<()> {
             out.len()
         )));
     }
-    if let Some(i) = u.iter().position(|v| !v.is_finite()) {
-        return Err(Error::InvalidArgument(format!(
-            "input value {} of vector {} is {} (not finite)",
-            i % n.max(1),
-            i / n.max(1),
+    finite_input(n, u)
+}
+
+/// An error naming the first non-finite input value (and its vector, in a block of several).
+fn finite_input(n: usize, u: &[f64]) -> Result<()> {
+    match u.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) if u.len() <= n => Err(Error::InvalidArgument(format!(
+            "input value {i} is {} (not finite)",
             u[i]
-        )));
+        ))),
+        Some(i) => Err(Error::InvalidArgument(format!(
+            "input value {} of vector {} is {} (not finite)",
+            i % n,
+            i / n,
+            u[i]
+        ))),
     }
-    Ok(())
 }
 
 /// `L·u` into a new vector.

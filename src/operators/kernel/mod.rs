@@ -330,6 +330,22 @@ pub(crate) fn barycentric_areas(positions: &[[f64; 3]], triangles: &[[u32; 3]]) 
 /// Largest number of CSR entries `to_csr` builds.
 const MAX_NNZ: usize = 1 << 28;
 
+impl KernelOperator {
+    /// The tolerance an application's result must be checked against: that of a fast or
+    /// gridded evaluation planned as a transform. Direct strategies meet it by construction
+    /// (`None`).
+    fn checked_tolerance(&self) -> Option<f64> {
+        match self.evaluation {
+            KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }
+                if self.plan.is_transform() =>
+            {
+                Some(tolerance)
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Whether a transform's result `out`, with the a-posteriori error `bound`, meets the relative
 /// tolerance `max |out − L_exact u| ≤ tolerance·max |L_exact u|` (the bound also covers the
 /// difference between `max |out|` and `max |L_exact u|`).
@@ -372,15 +388,9 @@ impl LaplaceOperator for KernelOperator {
         let data = &*self.data;
         let bound = self.plan.laplacian(data, u, out);
         crate::context::check()?;
-        let (KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }) =
-            self.evaluation
-        else {
+        let Some(tolerance) = self.checked_tolerance() else {
             return Ok(());
         };
-        // Direct strategies meet the tolerance by construction; transforms are checked here.
-        if !self.plan.is_transform() {
-            return Ok(());
-        }
         let accept = |bound: f64, out: &[f64]| meets_tolerance(bound, out, tolerance);
         if accept(bound, out) {
             return Ok(());
@@ -402,9 +412,9 @@ impl LaplaceOperator for KernelOperator {
         Ok(())
     }
 
-    /// The lattice passes and the grid share their work across the block; a vector whose
-    /// result misses the tolerance (rare: a near-zero `Lu`) is redone by [`apply`](Self::apply),
-    /// which tightens or falls back to direct sums.
+    /// The lattice passes share their work across the block (the other strategies go vector by
+    /// vector); a vector whose result misses the tolerance (rare: a near-zero `Lu`) is redone by
+    /// [`apply`](Self::apply), which tightens or falls back to direct sums.
     fn apply_block(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
         let n = self.len();
         super::check_block(n, u, out)?;
@@ -415,14 +425,9 @@ impl LaplaceOperator for KernelOperator {
         let data = &*self.data;
         let bounds = self.plan.laplacian_block(data, u, out, count);
         crate::context::check()?;
-        let (KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }) =
-            self.evaluation
-        else {
+        let Some(tolerance) = self.checked_tolerance() else {
             return Ok(());
         };
-        if !self.plan.is_transform() {
-            return Ok(());
-        }
         for ((u, out), bound) in u.chunks_exact(n).zip(out.chunks_exact_mut(n)).zip(bounds) {
             if !meets_tolerance(bound, out, tolerance) {
                 self.apply(u, out)?;
