@@ -539,6 +539,19 @@ digilap_status digilap_operator_apply(digilap_context *ctx,
                                       double *out,
                                       size_t out_len);
 
+// `out = L·u` for `count` vectors at once, column-major (vector `j` at `u[j·n .. (j+1)·n]`,
+// `u_len = out_len = n·count`; `u` finite). Each result equals its single
+// `digilap_operator_apply`; the kernel operators' lattice passes share their work across the
+// block (on bunny-128 at t = 3, a block of 12 costs 22 ms a vector against 83 ms one at a
+// time). Thread-safe. On failure the contents of `out` are unspecified; `u` is never modified.
+digilap_status digilap_operator_apply_block(digilap_context *ctx,
+                                            const digilap_operator *op,
+                                            size_t count,
+                                            const double *u,
+                                            size_t u_len,
+                                            double *out,
+                                            size_t out_len);
+
 // The operator as CSR (`row_ptr[row_ptr_len = n+1]`, `cols[nnz]`, `vals[nnz]`). Call with NULL
 // arrays and lengths 0 to get `*nnz`; kernel operators keep entries whose kernel factor is ≥
 // `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when

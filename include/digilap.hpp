@@ -622,6 +622,15 @@ public:
         detail::check_in(digilap_operator_apply(detail::context(), get(), u.data, u.size, out.data(), out.size()));
         return out;
     }
+    /// L·u for `count` vectors stored one after the other in `u` (`u.size == count·n`), in one
+    /// block application (the kernel operators' lattice passes share their work across it);
+    /// each result equals its single `apply`.
+    std::vector<double> apply_block(View<double> u, std::size_t count) const {
+        std::vector<double> out(u.size);
+        detail::check_in(digilap_operator_apply_block(detail::context(), get(), count, u.data, u.size, out.data(),
+                                                      out.size()));
+        return out;
+    }
     /// The matrix (kernel operators: entries with kernel factor ≥ drop_tolerance).
     Csr csr(double drop_tolerance = 0.0) const {
         std::size_t nnz = 0;

@@ -719,7 +719,9 @@ fn block_application_equals_single_applications() {
                 op.name()
             );
         }
-        // A length that is not a multiple of n, mismatched outputs and NaN are errors.
+        // An empty block is nothing to do; a length that is not a multiple of n, mismatched
+        // outputs and NaN are errors.
+        op.apply_block(&[], &mut []).unwrap();
         assert!(op
             .apply_block(&block[..3 * n - 1], &mut out[..3 * n - 1])
             .is_err());

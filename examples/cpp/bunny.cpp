@@ -88,6 +88,19 @@ int main(int argc, char **argv) try {
     } catch (const digilap::Error &e) {
         if (e.status() != DIGILAP_WRONG_LENGTH) return 1;
     }
+    {
+        // A block of two vectors equals their single applications, to the bit.
+        std::vector<double> two(2 * n);
+        for (std::size_t i = 0; i < n; ++i) {
+            two[i] = static_cast<double>(i % 7);
+            two[n + i] = static_cast<double>(i % 5) - 2.0;
+        }
+        const auto block = heat.apply_block(two, 2);
+        const auto first = heat.apply(std::vector<double>(two.begin(), two.begin() + n));
+        const auto second = heat.apply(std::vector<double>(two.begin() + n, two.end()));
+        for (std::size_t i = 0; i < n; ++i)
+            if (block[i] != first[i] || block[n + i] != second[i]) return 1;
+    }
     try {
         heat.apply(std::vector<double>(n + 1, 0.0));
         return 1;  // a wrong length must throw

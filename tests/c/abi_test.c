@@ -259,6 +259,34 @@ int main(void) {
     EXPECT(digilap_operator_apply(NULL, op, u, n, lu, n), DIGILAP_INVALID_ARGUMENT);
     u[0] = xyz[2];
     EXPECT(digilap_operator_apply(NULL, op, u, n, lu, n), DIGILAP_OK);
+    /* A block of two vectors (z, then 2z): each equals its single application, bit for bit. */
+    {
+        double *block = calloc(2 * n, sizeof(double));
+        double *lblock = calloc(2 * n, sizeof(double));
+        for (size_t i = 0; i < n; i++) {
+            block[i] = u[i];
+            block[n + i] = 2 * u[i];
+        }
+        EXPECT(digilap_operator_apply_block(NULL, op, 2, block, 2 * n - 1, lblock, 2 * n),
+               DIGILAP_WRONG_LENGTH);
+        EXPECT(digilap_operator_apply_block(NULL, op, SIZE_MAX, block, 2 * n, lblock, 2 * n),
+               DIGILAP_WRONG_LENGTH);
+        EXPECT(digilap_operator_apply_block(NULL, op, 2, block, 2 * n, lblock, 2 * n + 1),
+               DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_operator_apply_block(NULL, op, 2, NULL, 2 * n, lblock, 2 * n),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_operator_apply_block(NULL, op, 2, block, 2 * n, lblock, 2 * n), DIGILAP_OK);
+        double *l2 = calloc(n, sizeof(double));
+        EXPECT(digilap_operator_apply(NULL, op, block + n, n, l2, n), DIGILAP_OK);
+        for (size_t i = 0; i < n; i++) {
+            CHECK(memcmp(&lblock[i], &lu[i], sizeof(double)) == 0);
+            CHECK(memcmp(&lblock[n + i], &l2[i], sizeof(double)) == 0);
+        }
+        EXPECT(digilap_operator_apply_block(NULL, op, 0, block, 0, lblock, 0), DIGILAP_OK);
+        free(l2);
+        free(block);
+        free(lblock);
+    }
     double err = 0, ref = 0;
     for (size_t i = 0; i < n; i++) {
         err += (lu[i] + 2 * u[i]) * (lu[i] + 2 * u[i]);

@@ -160,6 +160,8 @@ _F = {
     "operator_weights": _sig("digilap_operator_weights", _P, _D, _c.c_size_t),
     "operator_time": _sig("digilap_operator_time", _P, _D),
     "operator_apply": _sig_ctx("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
+    "operator_apply_block": _sig_ctx("digilap_operator_apply_block", _P, _c.c_size_t, _D,
+                                     _c.c_size_t, _D, _c.c_size_t),
     "operator_csr": _sig_ctx("digilap_operator_csr", _P, _c.c_double, _SZ, _SZ, _c.c_size_t, _U32,
                          _D, _c.c_size_t),
     "diffusion_step": _sig_ctx("digilap_diffusion_step", _P, _D, _c.c_size_t, _c.c_double,
@@ -647,6 +649,18 @@ class Operator(_Handle):
         a = _vector(u, self.size, "u")
         out = _np.empty(self.size)
         _check(_F["operator_apply"](self.handle, _dptr(a), a.size, _dptr(out), out.size))
+        return out
+
+    def apply_block(self, u):
+        """``L·u`` for each row of the ``(count, n)`` array ``u``, in one block application
+        (the kernel operators' lattice passes share their work across the rows); the same
+        values as ``apply`` row by row."""
+        a = _np.ascontiguousarray(u, dtype=_np.float64)
+        if a.ndim != 2 or a.shape[1] != self.size:
+            raise DigilapError(9, f"u has shape {a.shape}, (count, {self.size}) required")
+        out = _np.empty_like(a)
+        _check(_F["operator_apply_block"](self.handle, a.shape[0], _dptr(a), a.size, _dptr(out),
+                                          out.size))
         return out
 
     def csr(self, drop_tolerance=0.0):

@@ -37,6 +37,12 @@ def test_heat_operator_on_the_sphere(sphere):
     lz = heat.apply(z)
     assert np.linalg.norm(lz + 2 * z) / np.linalg.norm(2 * z) < 0.15  # Δz = −2z
     assert np.abs(heat.apply(np.ones(surface.size))).max() < 1e-9  # L·1 = 0
+    # A block of rows is each row's single application, to the bit.
+    block = heat.apply_block(np.stack([z, 2 * z, x[:, 0]]))
+    assert np.array_equal(block[0], lz) and np.array_equal(block[2], heat.apply(x[:, 0]))
+    assert np.array_equal(block[1], heat.apply(2 * z))
+    with pytest.raises(digilap.DigilapError):
+        heat.apply_block(z)
     assert abs(heat.time - 0.1 * 0.1 ** (1 / 3)) < 1e-15  # the paper's t = 0.1·h^(1/3)
     with pytest.raises(digilap.DigilapError):
         digilap.Operator(surface, "combi").time

@@ -418,7 +418,7 @@ impl LaplaceOperator for KernelOperator {
     fn apply_block(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
         let n = self.len();
         super::check_block(n, u, out)?;
-        if n == 0 {
+        if u.is_empty() {
             return Ok(());
         }
         let count = u.len() / n;
