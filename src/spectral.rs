@@ -584,14 +584,11 @@ impl ShiftedInverse {
     fn apply(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
         let n = self.n;
         let b = x.len() / n;
-        for (o, (v, r)) in out.iter_mut().zip(x.iter().zip(self.sqrt_w.iter().cycle())) {
-            *o = v * r;
-        }
+        out.copy_from_slice(x);
+        scale_columns(out, &self.sqrt_w, |v, r| v * r);
         let mat = MatMut::from_column_major_slice_mut(out, n, b);
         self.factor.solve_in_place_with_conj(faer::Conj::No, mat);
-        for (o, r) in out.iter_mut().zip(self.sqrt_w.iter().cycle()) {
-            *o *= r;
-        }
+        scale_columns(out, &self.sqrt_w, |v, r| v * r);
         Ok(())
     }
 }

@@ -679,6 +679,15 @@ impl LatticeSum {
     }
 }
 
+impl LatticeSum {
+    /// The a-posteriori error of a Laplacian per unit of `c·osc(u)`: dropped factors
+    /// (`3·FACTOR_CUT·Σw`) and recursive-summation rounding (`2·len·ε_mach·max S[w]`).
+    fn error_per_oscillation(&self, data: &super::points::KernelData) -> f64 {
+        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
+        3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree)
+    }
+}
+
 impl super::sum::KernelSum for LatticeSum {
     fn sums(&self, _data: &super::points::KernelData, q: &[f64]) -> Vec<f64> {
         self.transform.transform(q)
@@ -688,10 +697,7 @@ impl super::sum::KernelSum for LatticeSum {
     /// `c·osc·(3·FACTOR_CUT·Σw + 2·len·ε_mach·max S[w])`.
     fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
         let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
-        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
-        data.c
-            * osc
-            * (3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree))
+        data.c * osc * self.error_per_oscillation(data)
     }
 
     /// The same arithmetic and bound per vector as [`laplacian`](Self::laplacian), through
@@ -711,10 +717,8 @@ impl super::sum::KernelSum for LatticeSum {
             out,
             count,
         );
-        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
-        let per_osc = data.c
-            * (3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree));
-        osc.iter().map(|o| o * per_osc).collect()
+        let per_osc = self.error_per_oscillation(data);
+        osc.iter().map(|o| data.c * o * per_osc).collect()
     }
 
     fn diagonal(&self, data: &super::points::KernelData) -> Vec<f64> {
