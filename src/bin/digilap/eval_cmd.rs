@@ -53,6 +53,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     } else {
         None
     };
+    let measures_seconds = start.elapsed().as_secs_f64();
     let inputs = OperatorInputs {
         surface: &surface,
         mesh: None,
@@ -60,13 +61,20 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
         shape,
     };
     let op = build_operator(kind, &inputs, &options)?;
+    let build_seconds = start.elapsed().as_secs_f64() - measures_seconds;
     let lu = apply_to_vec(op.as_ref(), &values)?;
     let seconds = start.elapsed().as_secs_f64();
+    let apply_seconds = seconds - measures_seconds - build_seconds;
     let t_value = options.t.at(surface.h())?;
     let mut out = json!({
         "n": surface.len(),
         "t": t_value,
         "seconds": seconds,
+        "phases": {
+            "measures": measures_seconds,
+            "build": build_seconds,
+            "apply": apply_seconds,
+        },
         "operator": kind.name(),
         "measure": needs_measures.then(|| args.operator_args.measure().name()),
         "function": function.text(),
@@ -93,6 +101,9 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
             println!("(no exact Laplacian for a volume file)");
         }
         println!("time            {seconds:.3} s (operator construction and one application)");
+        println!(
+            "                measures {measures_seconds:.3} s, build {build_seconds:.3} s, apply {apply_seconds:.3} s"
+        );
     }
     Ok(())
 }

@@ -60,13 +60,16 @@ fn smooth_size(x: usize) -> usize {
 impl GridTransform {
     /// Plans the transform for `n` points inside the box `[lo, hi]` at time `t` with per-pair
     /// relative error `delta`. The split `t = 2a + b` is chosen to minimise the estimated cost
-    /// `2n·(2m+1)³ + 40·G·log₂G`. `None` when the grid would exceed [`MAX_GRID_POINTS`].
+    /// [`cost`](Self::cost) (`lattice`: the points lie on a lattice and will be spread by
+    /// [`transform_lattice`](Self::transform_lattice)). `None` when the grid would exceed
+    /// [`MAX_GRID_POINTS`].
     pub(crate) fn plan(
         n: usize,
         lo: [f64; 3],
         hi: [f64; 3],
         t: f64,
         delta: f64,
+        lattice: bool,
     ) -> Result<Option<Self>> {
         let valid = delta > 0.0 && delta < 1.0 && t > 0.0 && t.is_finite();
         if !valid {
@@ -96,7 +99,7 @@ impl GridTransform {
             if g > MAX_GRID_POINTS as f64 {
                 continue;
             }
-            let cost = 2.0 * n as f64 * ((2 * half_width + 1) as f64).powi(3) + 10.0 * g * g.log2();
+            let cost = spreading_cost(n, 2 * half_width + 1, lattice) + 10.0 * g * g.log2();
             if best.as_ref().is_none_or(|bst| cost < bst.0) {
                 best = Some((cost, a, spacing, half_width, origin, dims));
             }
@@ -157,6 +160,13 @@ impl GridTransform {
         plan.fft3(&mut kernel, true);
         plan.kernel_hat = kernel;
         Ok(Some(plan))
+    }
+
+    /// The planner's cost estimate of one transform of `n` points (units of one stencil
+    /// multiply-add): spreading and gathering plus `40·G·log₂G` for the FFTs.
+    pub(crate) fn cost(&self, n: usize, lattice: bool) -> f64 {
+        let cells = self.grid_points() as f64;
+        spreading_cost(n, self.stencil(), lattice) + 40.0 * cells * cells.log2()
     }
 
     /// Stencil size per axis.
@@ -233,6 +243,10 @@ impl GridTransform {
     }
 
     /// `S_i = Σ_j q_j exp(−|x_i − x_j|²/4t)` for every point and every charge vector in `charges`.
+    ///
+    /// Each point spreads and gathers its own `(2m+1)³` stencil; on lattice points
+    /// [`transform_lattice`](Self::transform_lattice) computes the same sums in about
+    /// `(2m+1)²` operations per point.
     pub(crate) fn transform(&self, points: &[[f64; 3]], charges: &[&[f64]]) -> Vec<Vec<f64>> {
         let [nx, ny, _] = self.dims;
         let total = self.grid_points();
@@ -276,33 +290,7 @@ impl GridTransform {
                 grid
             })
             .collect();
-        let mut spread = vec![0.0f64; total * k];
-        spread
-            .par_chunks_mut(1 << 16)
-            .enumerate()
-            .for_each(|(b, out)| {
-                let (start, len) = (b << 16, out.len());
-                for g in &partial {
-                    for (o, v) in out.iter_mut().zip(&g[start..start + len]) {
-                        *o += v;
-                    }
-                }
-            });
-        // Convolve each grid with E_b.
-        let smoothed: Vec<Vec<f64>> = (0..k)
-            .map(|c| {
-                let mut buf: Vec<Complex<f64>> = spread[c * total..(c + 1) * total]
-                    .iter()
-                    .map(|&v| Complex::new(v, 0.0))
-                    .collect();
-                self.fft3(&mut buf, true);
-                buf.par_iter_mut()
-                    .zip(&self.kernel_hat)
-                    .for_each(|(v, kh)| *v *= kh);
-                self.fft3(&mut buf, false);
-                buf.into_iter().map(|v| v.re).collect()
-            })
-            .collect();
+        let smoothed = self.convolve(&sum_grids(&partial, total * k), k);
         // Gather.
         let per_point: Vec<Vec<f64>> = points
             .par_iter()
@@ -332,32 +320,395 @@ impl GridTransform {
             .map(|c| per_point.iter().map(|v| v[c]).collect())
             .collect()
     }
+
+    /// The `k` grids of `spread` (concatenated), each convolved with `E_b` by FFT.
+    fn convolve(&self, spread: &[f64], k: usize) -> Vec<Vec<f64>> {
+        let total = self.grid_points();
+        (0..k)
+            .map(|c| {
+                let mut buf: Vec<Complex<f64>> = spread[c * total..(c + 1) * total]
+                    .iter()
+                    .map(|&v| Complex::new(v, 0.0))
+                    .collect();
+                self.fft3(&mut buf, true);
+                buf.par_iter_mut()
+                    .zip(&self.kernel_hat)
+                    .for_each(|(v, kh)| *v *= kh);
+                self.fft3(&mut buf, false);
+                buf.into_iter().map(|v| v.re).collect()
+            })
+            .collect()
+    }
+
+    /// [`transform`](Self::transform) of one charge vector on lattice points, laid out by
+    /// [`LatticeSlabs`]: the same gridded sums (the same stencil weights, truncation and
+    /// grid; only the order of the additions differs), with the spreading and the gathering
+    /// factored along z.
+    ///
+    /// The points of one z level share their z weights, so each spreads its 2D stencil
+    /// `(2m+1)²` into the level's plane, and the plane goes to the `2m+1` grid planes of the
+    /// level's z stencil (only the rows the points touched, each over the span they touched);
+    /// the gathering is the transpose. On a surface that is `(2m+1)²` per point plus
+    /// `(2m+1)·(footprint of a level)` per level, against `2·(2m+1)³` per point.
+    pub(crate) fn transform_lattice(&self, slabs: &LatticeSlabs, q: &[f64]) -> Vec<f64> {
+        let total = self.grid_points();
+        let plane = self.dims[0] * self.dims[1];
+        let m = self.stencil();
+        // Spread: contiguous runs of levels with about equal point counts, one grid each.
+        let workers = rayon::current_num_threads().max(1);
+        let runs = slabs.runs(workers);
+        let partial: Vec<Vec<f64>> = runs
+            .par_iter()
+            .map(|run| {
+                let mut grid = vec![0.0f64; total];
+                for level in run.clone() {
+                    if crate::context::cancelled() {
+                        break;
+                    }
+                    let footprint = slabs.footprint(level);
+                    let mut level_plane = vec![0.0f64; footprint.len()];
+                    for &p in slabs.points(level) {
+                        let qp = q[p as usize];
+                        if qp == 0.0 {
+                            continue;
+                        }
+                        let (x0, wx) = slabs.stencil(0, p);
+                        let (y0, wy) = slabs.stencil(1, p);
+                        for (row, &vy) in footprint.stencil_rows(y0, x0, m).zip(wy) {
+                            let f = qp * vy;
+                            for (cell, &vx) in level_plane[row].iter_mut().zip(wx) {
+                                *cell += f * vx;
+                            }
+                        }
+                    }
+                    let (z0, wz) = slabs.level_stencil(level);
+                    for (dz, &vz) in wz.iter().enumerate() {
+                        let g = &mut grid[(z0 + dz) * plane..][..plane];
+                        footprint.for_each_span(|grid_start, span| {
+                            for (cell, v) in g[grid_start..][..span.len()]
+                                .iter_mut()
+                                .zip(&level_plane[span])
+                            {
+                                *cell += vz * v;
+                            }
+                        });
+                    }
+                }
+                grid
+            })
+            .collect();
+        let smoothed = self.convolve(&sum_grids(&partial, total), 1).remove(0);
+        // Gather, level by level (each level writes only its own points).
+        let mut sums = vec![0.0; slabs.len()];
+        let values: Vec<Vec<(u32, f64)>> = (0..slabs.levels())
+            .into_par_iter()
+            .map(|level| {
+                let footprint = slabs.footprint(level);
+                let mut level_plane = vec![0.0f64; footprint.len()];
+                let (z0, wz) = slabs.level_stencil(level);
+                for (dz, &vz) in wz.iter().enumerate() {
+                    let g = &smoothed[(z0 + dz) * plane..][..plane];
+                    footprint.for_each_span(|grid_start, span| {
+                        for (cell, v) in level_plane[span].iter_mut().zip(&g[grid_start..]) {
+                            *cell += vz * v;
+                        }
+                    });
+                }
+                slabs
+                    .points(level)
+                    .iter()
+                    .map(|&p| {
+                        let (x0, wx) = slabs.stencil(0, p);
+                        let (y0, wy) = slabs.stencil(1, p);
+                        let mut acc = 0.0;
+                        for (row, &vy) in footprint.stencil_rows(y0, x0, m).zip(wy) {
+                            let s: f64 = level_plane[row].iter().zip(wx).map(|(a, b)| a * b).sum();
+                            acc += vy * s;
+                        }
+                        (p, acc)
+                    })
+                    .collect()
+            })
+            .collect();
+        for (p, v) in values.into_iter().flatten() {
+            sums[p as usize] = v;
+        }
+        sums
+    }
+}
+
+/// The spreading and gathering cost of `n` points with a stencil of `m` per axis: `2n·m³` one
+/// stencil at a time, `6n·m²` by levels on a lattice (`2n·m²` for the points' planes, and
+/// about as much again twice for the planes' z stencils: measured 7.7× below the per-point
+/// stencils at m = 21 on the unit sphere, h = 1/256).
+fn spreading_cost(n: usize, m: usize, lattice: bool) -> f64 {
+    let m = m as f64;
+    if lattice {
+        6.0 * n as f64 * m * m
+    } else {
+        2.0 * n as f64 * m * m * m
+    }
+}
+
+/// The sum of per-worker grids of `len` values each.
+fn sum_grids(partial: &[Vec<f64>], len: usize) -> Vec<f64> {
+    let mut spread = vec![0.0f64; len];
+    spread
+        .par_chunks_mut(1 << 16)
+        .enumerate()
+        .for_each(|(b, out)| {
+            let (start, len) = (b << 16, out.len());
+            for g in partial {
+                for (o, v) in out.iter_mut().zip(&g[start..start + len]) {
+                    *o += v;
+                }
+            }
+        });
+    spread
+}
+
+/// Lattice points laid out for [`GridTransform::transform_lattice`]: grouped by z level, with
+/// each lattice level's stencil (first grid index and `2m+1` weights) computed once per axis
+/// instead of once per point, and per level the part of the grid plane its points touch.
+pub(crate) struct LatticeSlabs {
+    stencil: usize,
+    /// The grid's x dimension.
+    width: usize,
+    /// Per axis: per lattice level, the first grid index of its stencil; `weights[a]` holds the
+    /// stencil weights, level-major.
+    first: [Vec<usize>; 3],
+    weights: [Vec<f64>; 3],
+    /// Per point: its x, y and z level.
+    level_of: [Vec<u32>; 3],
+    /// Point ids sorted by z level; `level_start[l]..level_start[l + 1]` are level `l`'s.
+    order: Vec<u32>,
+    level_start: Vec<u32>,
+    /// Per z level, the touched rows of its plane: `rows[l]` = `(y, x_first, x_end)` sorted by
+    /// y (grid indices).
+    rows: Vec<Vec<(u32, u32, u32)>>,
+}
+
+impl LatticeSlabs {
+    /// The layout of lattice `coords` (steps `step`) on the grid of `plan`. `O(N·(2m+1))`.
+    pub(crate) fn new(plan: &GridTransform, coords: &[Vec<i32>; 3], step: [f64; 3]) -> Self {
+        let m = plan.stencil();
+        let mut first: [Vec<usize>; 3] = Default::default();
+        let mut weights: [Vec<f64>; 3] = Default::default();
+        let mut level_of: [Vec<u32>; 3] = Default::default();
+        for a in 0..3 {
+            let mut levels = coords[a].clone();
+            levels.par_sort_unstable();
+            levels.dedup();
+            let mut w = vec![0.0; levels.len() * m];
+            first[a] = levels
+                .iter()
+                .zip(w.chunks_exact_mut(m))
+                .map(|(&l, out)| plan.weights(f64::from(l) * step[a], a, out))
+                .collect();
+            weights[a] = w;
+            level_of[a] = coords[a]
+                .par_iter()
+                .map(|c| levels.binary_search(c).unwrap_or(0) as u32)
+                .collect();
+        }
+        let n = coords[0].len();
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        order.par_sort_unstable_by_key(|&p| (level_of[2][p as usize], level_of[1][p as usize]));
+        let levels = first[2].len();
+        let mut level_start = vec![0u32; levels + 1];
+        for &p in &order {
+            level_start[level_of[2][p as usize] as usize + 1] += 1;
+        }
+        for l in 0..levels {
+            level_start[l + 1] += level_start[l];
+        }
+        let mut slabs = LatticeSlabs {
+            stencil: m,
+            width: plan.dims[0],
+            first,
+            weights,
+            level_of,
+            order,
+            level_start,
+            rows: Vec::new(),
+        };
+        slabs.rows = (0..levels)
+            .into_par_iter()
+            .map(|l| {
+                // Per grid row of the level: the first and last touched x.
+                let points = slabs.points(l);
+                let stencil_of = |a: usize, p: u32| {
+                    slabs.first[a][slabs.level_of[a][p as usize] as usize] as u32
+                };
+                let y_lo = points.iter().map(|&p| stencil_of(1, p)).min().unwrap_or(0);
+                let y_hi = points.iter().map(|&p| stencil_of(1, p)).max().unwrap_or(0);
+                let mut spans = vec![(u32::MAX, 0u32); (y_hi - y_lo) as usize + m];
+                for &p in points {
+                    let (x0, y0) = (stencil_of(0, p), stencil_of(1, p));
+                    for span in &mut spans[(y0 - y_lo) as usize..][..m] {
+                        *span = (span.0.min(x0), span.1.max(x0 + m as u32));
+                    }
+                }
+                let rows: Vec<(u32, u32, u32)> = spans
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, s)| s.0 < s.1)
+                    .map(|(i, s)| (y_lo + i as u32, s.0, s.1))
+                    .collect();
+                rows
+            })
+            .collect();
+        slabs
+    }
+
+    /// Number of points.
+    fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// Number of z levels.
+    fn levels(&self) -> usize {
+        self.level_start.len() - 1
+    }
+
+    /// The points of z level `l`.
+    fn points(&self, l: usize) -> &[u32] {
+        &self.order[self.level_start[l] as usize..self.level_start[l + 1] as usize]
+    }
+
+    /// The stencil of point `p` along axis `a` (x or y): first grid index and weights.
+    #[inline]
+    fn stencil(&self, a: usize, p: u32) -> (usize, &[f64]) {
+        let l = self.level_of[a][p as usize] as usize;
+        let m = self.stencil;
+        (self.first[a][l], &self.weights[a][l * m..(l + 1) * m])
+    }
+
+    /// The z stencil of z level `l`.
+    fn level_stencil(&self, l: usize) -> (usize, &[f64]) {
+        let m = self.stencil;
+        (self.first[2][l], &self.weights[2][l * m..(l + 1) * m])
+    }
+
+    /// The touched part of level `l`'s plane.
+    fn footprint(&self, l: usize) -> Footprint<'_> {
+        Footprint::new(&self.rows[l], self.width)
+    }
+
+    /// `count` contiguous runs of z levels with about equal point counts.
+    fn runs(&self, count: usize) -> Vec<std::ops::Range<usize>> {
+        let levels = self.levels();
+        let per_run = self.len().div_ceil(count.max(1)).max(1);
+        let mut runs = Vec::new();
+        let mut start = 0;
+        for l in 0..levels {
+            let done = (self.level_start[l + 1] - self.level_start[start]) as usize;
+            if done >= per_run || l + 1 == levels {
+                runs.push(start..l + 1);
+                start = l + 1;
+            }
+        }
+        runs
+    }
+}
+
+/// The touched rows of one level's plane, stored packed: row `r` of `rows` (grid row `y`,
+/// columns `x_first..x_end`) at `offset[r]` in the level's buffer.
+struct Footprint<'a> {
+    rows: &'a [(u32, u32, u32)],
+    offset: Vec<usize>,
+    /// The grid's row length (x dimension).
+    width: usize,
+}
+
+impl<'a> Footprint<'a> {
+    fn new(rows: &'a [(u32, u32, u32)], width: usize) -> Self {
+        let mut offset = Vec::with_capacity(rows.len() + 1);
+        let mut total = 0;
+        for &(_, a, b) in rows {
+            offset.push(total);
+            total += (b - a) as usize;
+        }
+        offset.push(total);
+        Footprint {
+            rows,
+            offset,
+            width,
+        }
+    }
+
+    /// Values in the level's buffer.
+    fn len(&self) -> usize {
+        self.offset[self.rows.len()]
+    }
+
+    /// The buffer ranges of a point's stencil rows `y0..y0 + m`, columns `x0..x0 + m`: the
+    /// point touched all of them, so they are consecutive rows of the footprint.
+    #[inline]
+    fn stencil_rows(
+        &self,
+        y0: usize,
+        x0: usize,
+        m: usize,
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let r0 = self.rows.partition_point(|row| (row.0 as usize) < y0);
+        (r0..r0 + m).map(move |r| {
+            let start = self.offset[r] + (x0 - self.rows[r].1 as usize);
+            start..start + m
+        })
+    }
+
+    /// Calls `visit(offset in the grid plane, buffer range)` for each touched row.
+    fn for_each_span(&self, mut visit: impl FnMut(usize, std::ops::Range<usize>)) {
+        for (r, &(y, a, _)) in self.rows.iter().enumerate() {
+            visit(
+                y as usize * self.width + a as usize,
+                self.offset[r]..self.offset[r + 1],
+            );
+        }
+    }
 }
 
 /// The gridded transform as a kernel-sum strategy, with the degrees `S[w]` it computes.
 pub(crate) struct GridSum {
     plan: GridTransform,
     degree: Vec<f64>,
-    /// The points as coordinates (spread and gathered at every application).
-    points: Vec<[f64; 3]>,
+    points: GridPoints,
+}
+
+/// How [`GridSum`] spreads and gathers: lattice points by z level (see
+/// [`GridTransform::transform_lattice`]), other points one stencil each.
+enum GridPoints {
+    Lattice(Box<LatticeSlabs>),
+    /// Coordinates (length units), spread and gathered at every application.
+    Points(Vec<[f64; 3]>),
 }
 
 impl GridSum {
     /// The strategy of `plan` for `data` (computes the degrees: one transform).
     pub(crate) fn new(data: &super::points::KernelData, plan: GridTransform) -> GridSum {
-        let points = data.points();
-        let degree = plan.transform(&points, &[&data.weights]).remove(0);
-        GridSum {
+        let points = match &data.geometry {
+            super::points::Geometry::Lattice { coords, step } => {
+                GridPoints::Lattice(Box::new(LatticeSlabs::new(&plan, coords, *step)))
+            }
+            super::points::Geometry::Points { .. } => GridPoints::Points(data.points()),
+        };
+        let mut sum = GridSum {
             plan,
-            degree,
+            degree: Vec::new(),
             points,
-        }
+        };
+        sum.degree = super::sum::KernelSum::sums(&sum, data, &data.weights);
+        sum
     }
 }
 
 impl super::sum::KernelSum for GridSum {
     fn sums(&self, _data: &super::points::KernelData, q: &[f64]) -> Vec<f64> {
-        self.plan.transform(&self.points, &[q]).remove(0)
+        match &self.points {
+            GridPoints::Lattice(slabs) => self.plan.transform_lattice(slabs, q),
+            GridPoints::Points(points) => self.plan.transform(points, &[q]).remove(0),
+        }
     }
 
     /// Each of the two sums of `c·(S[wv] − v·S[w])` is within 4δ of the Gaussian mass (times
@@ -392,6 +743,52 @@ impl super::sum::KernelSum for GridSum {
 mod tests {
     use super::*;
 
+    /// The level-by-level spreading and gathering of lattice points computes the per-point
+    /// stencil sums (same weights, only the order of additions differs), on isotropic and
+    /// anisotropic steps, dense and sparse levels.
+    #[test]
+    fn lattice_slabs_match_per_point_stencils() {
+        let mut state = 0x9e37_79b9_u64;
+        let mut next = |m: i32| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) % m as u64) as i32 - m / 2
+        };
+        for (step, count, extent, t) in [
+            ([0.05; 3], 2000, 30, 0.02),
+            ([0.02, 0.05, 0.1], 2000, 40, 0.01),
+            ([0.05; 3], 300, 120, 0.005),
+        ] {
+            let coords: [Vec<i32>; 3] = {
+                let pts: Vec<[i32; 3]> = (0..count)
+                    .map(|_| [next(extent), next(extent), next(extent)])
+                    .collect();
+                [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).collect())
+            };
+            let points: Vec<[f64; 3]> = (0..count)
+                .map(|i| [0, 1, 2].map(|a| f64::from(coords[a][i]) * step[a]))
+                .collect();
+            let (lo, hi) = crate::numeric::vec3::bounding_box(&points);
+            let plan = GridTransform::plan(count, lo, hi, t, 1e-8, true)
+                .unwrap()
+                .unwrap();
+            let q: Vec<f64> = (0..count).map(|i| ((i * 7 % 13) as f64) - 6.0).collect();
+            let direct = plan.transform(&points, &[&q]).remove(0);
+            let slabs = LatticeSlabs::new(&plan, &coords, step);
+            let fast = plan.transform_lattice(&slabs, &q);
+            let scale = direct.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..count {
+                assert!(
+                    (fast[i] - direct[i]).abs() <= 1e-13 * scale,
+                    "step {step:?}, point {i}: {} vs {}",
+                    fast[i],
+                    direct[i]
+                );
+            }
+        }
+    }
+
     #[test]
     fn gridded_sums_match_direct_sums_to_delta() {
         let n = 500;
@@ -404,7 +801,7 @@ mod tests {
             .collect();
         let q: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * (i as f64).sin()).collect();
         for (t, delta) in [(0.03, 1e-12), (0.01, 1e-10), (0.1, 1e-8)] {
-            let plan = GridTransform::plan(n, [-1.0; 3], [1.0; 3], t, delta)
+            let plan = GridTransform::plan(n, [-1.0; 3], [1.0; 3], t, delta, false)
                 .unwrap()
                 .unwrap();
             let s = plan.transform(&pts, &[&q]);

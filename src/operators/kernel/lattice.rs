@@ -42,8 +42,10 @@ const MULTIPLY_ADD_COST: f64 = 0.2;
 const FIRST_PASS_ENTRY_COST: f64 = 11.0;
 const SECOND_PASS_ENTRY_COST: f64 = 13.0;
 
-/// Plans up to this size are kept while the other axis orders are planned.
-const KEPT_PLAN_BYTES: usize = 64 << 20;
+/// Mean fill of a second pass window: the share of the `2·reach + 1` lattice steps along the
+/// pass axis that hold a first pass sum (0.29–0.38 measured on bunny-128 and torus-knot-256 at
+/// t = 3 voxel²; the axis order estimate only needs it to weigh the pass's reach).
+const SECOND_PASS_FILL: f64 = 0.33;
 
 /// Largest intermediate array (entries) a transform may allocate.
 const MAX_ENTRIES: usize = 1 << 27;
@@ -52,9 +54,9 @@ const MAX_ENTRIES: usize = 1 << 27;
 ///
 /// Both intermediate arrays are sparse: the first pass is evaluated only where its result is
 /// not identically zero (z levels within reach of a column's points), the second only where the
-/// last pass reads it (x levels within reach of a row's points). Each stored sum adds the same
-/// terms in the same order as the dense passes, so the sparsity changes no bit of the result;
-/// it makes the cost follow the occupied shell rather than the box (a surface in a large box
+/// last pass reads it (x levels within reach of a row's points). Each stored sum adds the
+/// nonzero terms of the dense passes (by [`paired_sum`]), so the sparsity only drops zeros; it
+/// makes the cost follow the occupied shell rather than the box (a surface in a large box
 /// leaves most of the dense arrays zero or unread).
 pub(crate) struct LatticeTransform {
     n: usize,
@@ -116,53 +118,109 @@ fn merge_ranges(ranges: impl Iterator<Item = (u32, u32)>, out: &mut Vec<(u32, u3
     }
 }
 
-impl LatticeTransform {
-    /// Plans the transform for lattice `coords` (per axis), `tables` the full per-axis kernel
-    /// tables, with the cheapest of the six axis orders (every order gives the same sums up to
-    /// rounding). `None` when an intermediate array would exceed the memory cap.
-    ///
-    /// The best plan so far is kept while it is small; a large one (above
-    /// [`KEPT_PLAN_BYTES`]) is dropped and planned again at the end, so that large volumes
-    /// have one plan alive at a time (a plan's arrays are their peak memory).
-    pub(crate) fn plan(coords: &[Vec<i32>; 3], tables: &[Vec<f64>; 3]) -> Option<LatticeTransform> {
-        let mut best: Option<(f64, [usize; 3], Option<LatticeTransform>)> = None;
-        for (k, order) in AXIS_ORDERS.into_iter().enumerate() {
-            crate::context::report(k as f64 / AXIS_ORDERS.len() as f64);
-            if crate::context::cancelled() {
-                return None;
+/// The reach (lattice steps) of a kernel table: its last factor not below [`FACTOR_CUT`].
+fn reach_of(table: &[f64]) -> i64 {
+    table.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64
+}
+
+/// What a pass along one axis costs, whatever the order of the others: over the lines of
+/// points along the axis, the merged ranges of levels within reach of a line's points.
+///
+/// They give the exact entry counts of a plan (`entries` is its first pass output when the
+/// axis goes first, and its second pass output when it goes last) and its first and last pass
+/// multiply-adds; the second pass's are estimated from its reach (see [`SECOND_PASS_FILL`]).
+struct AxisCounts {
+    /// Σ over lines of the merged range lengths.
+    entries: f64,
+    /// Σ over lines of the merged range lengths times the line's point count (the first pass
+    /// walks a column's points for each of its sums).
+    column_adds: f64,
+    /// Σ over points of the levels within reach (the last pass's terms).
+    window_adds: f64,
+}
+
+impl AxisCounts {
+    /// The counts of `axis`, O(n log n) (one sort of the points by line).
+    fn new(coords: &[Vec<i32>; 3], axis: usize, reach: i64) -> AxisCounts {
+        let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
+        let mut levels = coords[axis].clone();
+        levels.sort_unstable();
+        levels.dedup();
+        let mut lines: Vec<(i32, i32, i32)> = (0..coords[axis].len())
+            .map(|p| (coords[b][p], coords[c][p], coords[axis][p]))
+            .collect();
+        lines.sort_unstable();
+        let (mut entries, mut column_adds, mut window_adds) = (0usize, 0usize, 0usize);
+        let mut start = 0;
+        while start < lines.len() {
+            let key = (lines[start].0, lines[start].1);
+            let end = start + lines[start..].partition_point(|l| (l.0, l.1) == key);
+            let mut merged = 0usize;
+            let mut current: Option<(u32, u32)> = None;
+            for l in &lines[start..end] {
+                let (a, e) = within(&levels, l.2, reach);
+                window_adds += (e - a) as usize;
+                current = match current {
+                    Some((ca, ce)) if a <= ce => Some((ca, ce.max(e))),
+                    Some((ca, ce)) => {
+                        merged += (ce - ca) as usize;
+                        Some((a, e))
+                    }
+                    None => Some((a, e)),
+                };
             }
-            let Some(plan) = Self::plan_order(coords, tables, order) else {
-                continue;
-            };
-            if best.as_ref().is_none_or(|b| plan.cost < b.0) {
-                let cost = plan.cost;
-                best = Some((
-                    cost,
-                    order,
-                    (plan.bytes() <= KEPT_PLAN_BYTES).then_some(plan),
-                ));
+            if let Some((ca, ce)) = current {
+                merged += (ce - ca) as usize;
             }
+            entries += merged;
+            column_adds += merged * (end - start);
+            start = end;
         }
-        let (_, order, kept) = best?;
-        kept.or_else(|| Self::plan_order(coords, tables, order))
+        AxisCounts {
+            entries: entries as f64,
+            column_adds: column_adds as f64,
+            window_adds: window_adds as f64,
+        }
     }
 
-    /// The plan's memory (bytes, its arrays' lengths).
-    fn bytes(&self) -> usize {
-        4 * (self.column_start.len()
-            + self.row_y.len()
-            + self.active_start.len()
-            + self.active_column.len()
-            + self.active_y.len()
-            + self.block_start.len()
-            + self.level_rows.len()
-            + self.row_intervals.len()
-            + self.row_points.len()
-            + self.row_order.len()
-            + self.ordered_x.len()
-            + self.ordered_offset.len())
-            + 8 * (self.column_points.len() + self.ordered_x_range.len())
-            + 12 * self.intervals.len()
+    /// The estimated cost of the passes along `order[2]`, `order[1]`, then `order[0]`, in the
+    /// cost model's unit (see [`MULTIPLY_ADD_COST`]).
+    fn order_cost(counts: &[AxisCounts], reach: &[i64; 3], order: [usize; 3]) -> f64 {
+        let [x, y, z] = order;
+        let second_adds = SECOND_PASS_FILL * counts[x].entries * (2 * reach[y] + 1) as f64;
+        MULTIPLY_ADD_COST * (counts[z].column_adds + second_adds + counts[x].window_adds)
+            + FIRST_PASS_ENTRY_COST * counts[z].entries
+            + SECOND_PASS_ENTRY_COST * counts[x].entries
+    }
+}
+
+impl LatticeTransform {
+    /// Plans the transform for lattice `coords` (per axis), `tables` the full per-axis kernel
+    /// tables, in the axis order of least estimated cost (every order gives the same sums up to
+    /// rounding). `None` when an intermediate array would exceed the memory cap.
+    ///
+    /// Only the chosen order is planned: a plan costs about half a transform, and the orders'
+    /// costs are estimated from per-axis counts (see [`AxisCounts`]) at the price of three
+    /// sorts of the points.
+    pub(crate) fn plan(coords: &[Vec<i32>; 3], tables: &[Vec<f64>; 3]) -> Option<LatticeTransform> {
+        let reach = tables.each_ref().map(|t| reach_of(t));
+        let counts: Vec<AxisCounts> = (0..3)
+            .into_par_iter()
+            .map(|axis| AxisCounts::new(coords, axis, reach[axis]))
+            .collect();
+        if crate::context::cancelled() {
+            return None;
+        }
+        let cost = |o: &[usize; 3]| AxisCounts::order_cost(&counts, &reach, *o);
+        let order = AXIS_ORDERS
+            .into_iter()
+            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+            .unwrap_or(AXIS_ORDERS[0]);
+        // The first pass output of that order, known before planning it.
+        if counts[order[2]].entries > MAX_ENTRIES as f64 {
+            return None;
+        }
+        Self::plan_order(coords, tables, order)
     }
 
     /// The plan whose passes run along axes `order[2]`, then `order[1]`, then `order[0]`.
@@ -178,7 +236,7 @@ impl LatticeTransform {
     /// [`plan`](Self::plan) for one axis order: passes along axis 2, then 1, then 0.
     fn plan_ordered(coords: &[Vec<i32>; 3], tables: [&Vec<f64>; 3]) -> Option<LatticeTransform> {
         let n = coords[0].len();
-        let reach = tables.map(|t| t.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64);
+        let reach = tables.map(|t| reach_of(t));
         let tables: [Vec<f64>; 3] = [0, 1, 2].map(|a| tables[a][..=reach[a] as usize].to_vec());
         let levels = |axis: usize| {
             let mut l = coords[axis].clone();
@@ -395,7 +453,7 @@ impl LatticeTransform {
     /// (increasing y), a [`Step::Entry`] per x level the row needs, then [`Step::RowEnd`]. The
     /// windows slide monotonically per x level, so the walk costs O(the rows' entries + the
     /// level's active columns) besides the visits.
-    fn walk_level(&self, zi: usize, mut visit: impl FnMut(Step<'_>)) {
+    fn walk_level<'a>(&'a self, zi: usize, mut visit: impl FnMut(Step<'a>)) {
         let nx = self.x_levels.len();
         let blocks = &self.block_start[zi * (nx + 1)..(zi + 1) * (nx + 1)];
         let mut lo: Vec<u32> = blocks[..nx].to_vec();
@@ -476,14 +534,14 @@ impl LatticeTransform {
                             self.column_start[c as usize],
                             self.column_start[c as usize + 1],
                         );
-                        let mut acc = 0.0;
-                        for &(p, zp) in &self.column_points[a as usize..b as usize] {
-                            let d = (i64::from(zp) - z).abs();
-                            if d <= self.reach[2] {
-                                acc += tz[d as usize] * q[p as usize];
-                            }
-                        }
-                        acc
+                        let column = &self.column_points[a as usize..b as usize];
+                        paired_sum(
+                            0.0,
+                            column.iter().filter_map(|&(p, zp)| {
+                                let d = (i64::from(zp) - z).abs();
+                                (d <= self.reach[2]).then(|| tz[d as usize] * q[p as usize])
+                            }),
+                        )
                     })
                     .collect();
                 // Pass 2 (y) per row, then pass 3 (x) for the row's points.
@@ -491,24 +549,27 @@ impl LatticeTransform {
                 let mut out = Vec::new();
                 self.walk_level(zi, |step| match step {
                     Step::Entry { y, window, first } => {
-                        let mut acc = 0.0;
-                        for (&cy, v) in window.iter().zip(&g1[first..]) {
-                            acc += ty[(cy - y).unsigned_abs() as usize] * v;
-                        }
-                        g2.push(acc);
+                        let values = &g1[first..][..window.len()];
+                        g2.push(paired_sum(
+                            0.0,
+                            window
+                                .iter()
+                                .zip(values)
+                                .map(|(&cy, v)| ty[(cy - y).unsigned_abs() as usize] * v),
+                        ));
                     }
                     Step::RowEnd(r) => {
                         for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
                             let x = self.ordered_x[k];
                             let (a, b) = self.ordered_x_range[k];
                             let row = &g2[self.ordered_offset[k] as usize..][..(b - a) as usize];
-                            let s: f64 = (a as usize..b as usize)
-                                .zip(row)
-                                .map(|(xi, v)| {
+                            // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
+                            out.push(paired_sum(
+                                -0.0,
+                                (a as usize..b as usize).zip(row).map(|(xi, v)| {
                                     tx[(self.x_levels[xi] - x).unsigned_abs() as usize] * v
-                                })
-                                .sum();
-                            out.push(s);
+                                }),
+                            ));
                         }
                         g2.clear();
                     }
@@ -626,30 +687,60 @@ fn multiply_add_block<I: Iterator<Item = (f64, usize)>>(
         multiply_add_group::<4, I>(acc, j, b, data, terms());
         j += 4;
     }
+    while j + 2 <= b {
+        multiply_add_group::<2, I>(acc, j, b, data, terms());
+        j += 2;
+    }
     while j < b {
         multiply_add_group::<1, I>(acc, j, b, data, terms());
         j += 1;
     }
 }
 
-/// [`multiply_add_block`] for the vectors `j..j + W`.
+/// [`multiply_add_block`] for the vectors `j..j + W`, each summed as [`paired_sum`] does
+/// (the same bits as a single transform).
 #[inline(always)]
 fn multiply_add_group<const W: usize, I: Iterator<Item = (f64, usize)>>(
     acc: &mut [f64],
     j: usize,
     b: usize,
     data: &[f64],
-    terms: I,
+    mut terms: I,
 ) {
-    let mut r = [0.0f64; W];
-    r.copy_from_slice(&acc[j..j + W]);
-    for (f, e) in terms {
-        let v = &data[e * b + j..][..W];
+    let mut even = [0.0f64; W];
+    even.copy_from_slice(&acc[j..j + W]);
+    let mut odd = [-0.0f64; W];
+    #[inline(always)]
+    fn add<const W: usize>(r: &mut [f64; W], f: f64, v: &[f64]) {
+        let v = &v[..W];
         for l in 0..W {
             r[l] += f * v[l];
         }
     }
-    acc[j..j + W].copy_from_slice(&r);
+    while let Some((f, e)) = terms.next() {
+        add(&mut even, f, &data[e * b + j..]);
+        let Some((f, e)) = terms.next() else { break };
+        add(&mut odd, f, &data[e * b + j..]);
+    }
+    for l in 0..W {
+        acc[j + l] = even[l] + odd[l];
+    }
+}
+
+/// `init + Σ terms` with the terms split by parity into two sums, `(init + t₀ + t₂ + …) +
+/// (−0.0 + t₁ + t₃ + …)`: two independent chains of additions, so that a sum waits half as
+/// long on the latency of each addition (a sum of ~40 terms is latency-bound). −0.0 is the
+/// additive identity: sums of one term, and signed zeros, come out as recursive summation's.
+/// The rounding bound is that of recursive summation over the same length.
+#[inline(always)]
+fn paired_sum(init: f64, mut terms: impl Iterator<Item = f64>) -> f64 {
+    let (mut even, mut odd) = (init, -0.0f64);
+    while let Some(t) = terms.next() {
+        even += t;
+        let Some(t) = terms.next() else { break };
+        odd += t;
+    }
+    even + odd
 }
 
 /// One step of [`LatticeTransform::walk_level`].
@@ -771,6 +862,22 @@ mod tests {
                     .sum()
             })
             .collect();
+        // The per-axis counts are the exact entry counts of every order's plan.
+        let reach = tables.each_ref().map(|t| reach_of(t));
+        for order in AXIS_ORDERS {
+            let plan = LatticeTransform::plan_order(&coords, &tables, order).unwrap();
+            let first = AxisCounts::new(&coords, order[2], reach[order[2]]);
+            let last = AxisCounts::new(&coords, order[0], reach[order[0]]);
+            assert_eq!(first.entries as usize, plan.active_y.len(), "{order:?}");
+            let second: usize = plan.intervals.iter().map(|&(a, b, _)| (b - a) as usize).sum();
+            assert_eq!(last.entries as usize, second, "{order:?}");
+            let last_adds: usize = plan
+                .ordered_x_range
+                .iter()
+                .map(|&(a, b)| (b - a) as usize)
+                .sum();
+            assert_eq!(last.window_adds as usize, last_adds, "{order:?}");
+        }
         // Every axis order (each has its own sparse supports), and the planned one.
         let best = LatticeTransform::plan(&coords, &tables).unwrap();
         for plan in AXIS_ORDERS

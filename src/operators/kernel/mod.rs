@@ -638,7 +638,9 @@ mod tests {
             let exact_sums = AllPairs.sums(&data, &data.weights);
             let exact_diagonal = AllPairs.diagonal(&data);
             let (lo, hi) = bounding_box(&data.points());
-            let grid = GridTransform::plan(n, lo, hi, t, 1e-13).unwrap().unwrap();
+            let grid = GridTransform::plan(n, lo, hi, t, 1e-13, true)
+                .unwrap()
+                .unwrap();
             let Geometry::Lattice { coords, .. } = &data.geometry else {
                 unreachable!()
             };

@@ -49,17 +49,16 @@ pub(crate) fn plan_transform(
         return Ok(None);
     }
     let (lo, hi) = bounding_box(&data.points());
-    let grid = GridTransform::plan(n, lo, hi, data.t, delta)?;
+    let on_lattice = matches!(data.geometry, Geometry::Lattice { .. });
+    let grid = GridTransform::plan(n, lo, hi, data.t, delta, on_lattice)?;
     crate::context::check()?;
     // Cost model in units of one grid-stencil multiply-add: a direct pair ≈ 2, a truncated
     // candidate pair ≈ 4 (distance test, cell traversal). Measured on the unit sphere
     // (h = 0.025 … 0.01, 2 cores): a lattice pass step (gathers through the table) costs
     // about 6 such units against the grid, and about the same as a direct pair.
-    let gridded = grid.as_ref().map_or(f64::INFINITY, |plan| {
-        let stencil = plan.stencil().pow(3) as f64;
-        let cells = plan.grid_points() as f64;
-        2.0 * n as f64 * stencil + 40.0 * cells * cells.log2()
-    });
+    let gridded = grid
+        .as_ref()
+        .map_or(f64::INFINITY, |plan| plan.cost(n, on_lattice));
     if gridded_only {
         return Ok(grid.map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>));
     }
