@@ -28,6 +28,9 @@ pub(crate) use cotan::vertex_areas;
 pub use cotan::{Cotan, VertexArea};
 pub use csr::{write_mass_matrix_market, CsrMatrix};
 pub use extrapolated::Extrapolated;
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub use kernel::StrategyTiming;
 pub use kernel::{KernelEvaluation, KernelOperator};
 pub use scaled::Scaled;
 

@@ -748,24 +748,12 @@ mod tests {
     /// anisotropic steps, dense and sparse levels.
     #[test]
     fn lattice_slabs_match_per_point_stencils() {
-        let mut state = 0x9e37_79b9_u64;
-        let mut next = |m: i32| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 33) % m as u64) as i32 - m / 2
-        };
         for (step, count, extent, t) in [
             ([0.05; 3], 2000, 30, 0.02),
             ([0.02, 0.05, 0.1], 2000, 40, 0.01),
             ([0.05; 3], 300, 120, 0.005),
         ] {
-            let coords: [Vec<i32>; 3] = {
-                let pts: Vec<[i32; 3]> = (0..count)
-                    .map(|_| [next(extent), next(extent), next(extent)])
-                    .collect();
-                [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).collect())
-            };
+            let coords = super::super::points::random_lattice(0x9e37_79b9, count, [extent; 3]);
             let points: Vec<[f64; 3]> = (0..count)
                 .map(|i| [0, 1, 2].map(|a| f64::from(coords[a][i]) * step[a]))
                 .collect();

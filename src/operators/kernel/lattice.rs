@@ -831,19 +831,11 @@ mod tests {
 
     /// Pseudo-random lattice points (with repeated columns and rows) against direct sums.
     fn check(t: f64, step: [f64; 3], count: usize, extent: i32) {
-        let mut state = 0x1234_5678_u64;
-        let mut next = |m: i32| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 33) % m as u64) as i32 - m / 2
-        };
-        let coords: [Vec<i32>; 3] = {
-            let pts: Vec<[i32; 3]> = (0..count)
-                .map(|_| [next(extent), next(extent), next(extent / 3 + 1)])
-                .collect();
-            [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).collect())
-        };
+        let coords = super::super::points::random_lattice(
+            0x1234_5678,
+            count,
+            [extent, extent, extent / 3 + 1],
+        );
         let span = extent as usize + 2;
         let tables: [Vec<f64>; 3] = step.map(|h| {
             (0..=span)
@@ -869,7 +861,11 @@ mod tests {
             let first = AxisCounts::new(&coords, order[2], reach[order[2]]);
             let last = AxisCounts::new(&coords, order[0], reach[order[0]]);
             assert_eq!(first.entries as usize, plan.active_y.len(), "{order:?}");
-            let second: usize = plan.intervals.iter().map(|&(a, b, _)| (b - a) as usize).sum();
+            let second: usize = plan
+                .intervals
+                .iter()
+                .map(|&(a, b, _)| (b - a) as usize)
+                .sum();
             assert_eq!(last.entries as usize, second, "{order:?}");
             let last_adds: usize = plan
                 .ordered_x_range

@@ -11,6 +11,8 @@ mod cells;
 mod grid;
 mod lattice;
 mod planner;
+#[cfg(feature = "internals")]
+pub use planner::StrategyTiming;
 mod points;
 mod sum;
 
@@ -297,6 +299,22 @@ impl KernelOperator {
             .par_iter()
             .map(|&i| self.data.c * self.data.row_sum(i, u))
             .collect())
+    }
+
+    /// (`internals`) Every fast strategy for this operator's points at its tolerance (ε = 1e-9
+    /// for exact and truncated evaluations), built and applied to `u` once, with the planner's
+    /// estimates and its choice (`describe()` text).
+    #[cfg(feature = "internals")]
+    #[doc(hidden)]
+    pub fn strategy_timings(&self, u: &[f64]) -> Result<(Vec<StrategyTiming>, String)> {
+        check_apply(self.len(), u, u)?;
+        let tolerance = match self.evaluation {
+            KernelEvaluation::Fast { tolerance }
+            | KernelEvaluation::Gridded { tolerance }
+            | KernelEvaluation::Truncated { tolerance } => tolerance,
+            KernelEvaluation::Exact => 1e-9,
+        };
+        planner::strategy_timings(&self.data, tolerance, u)
     }
 }
 

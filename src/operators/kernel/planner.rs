@@ -35,19 +35,24 @@ fn initial_delta(tolerance: f64, t: f64) -> f64 {
     (tolerance * t.min(1.0) / 20.0).max(1e-15)
 }
 
-/// Plans a fast transform for per-pair error `delta`: the cheapest of the gridded FFT and the
-/// separable lattice passes (lattice points only), or `None` where direct or truncated
-/// summation is cheaper (small N, narrow kernels on scattered points, grids that do not fit).
-/// `gridded_only` always takes the grid when it fits.
-pub(crate) fn plan_transform(
-    data: &KernelData,
-    gridded_only: bool,
-    delta: f64,
-) -> Result<Option<Box<dyn KernelSum>>> {
+/// The fast strategies the planner weighs for a per-pair error `delta`, with its cost
+/// estimates (in the unit of one grid-stencil multiply-add; `INFINITY` where a strategy does
+/// not apply or does not fit).
+struct Candidates {
+    grid: Option<GridTransform>,
+    lattice: Option<LatticeTransform>,
+    /// The gridded FFT transform.
+    gridded: f64,
+    /// The separable lattice passes, in their own unit (one table-driven pass step).
+    separable: f64,
+    /// The cheaper of all pairs and truncated cells.
+    summed: f64,
+}
+
+/// Plans the candidate strategies for per-pair error `delta` (the lattice passes and the
+/// direct sums' estimate only when `gridded_only` is false).
+fn candidates(data: &KernelData, gridded_only: bool, delta: f64) -> Result<Candidates> {
     let n = data.len();
-    if n == 0 {
-        return Ok(None);
-    }
     let (lo, hi) = bounding_box(&data.points());
     let on_lattice = matches!(data.geometry, Geometry::Lattice { .. });
     let grid = GridTransform::plan(n, lo, hi, data.t, delta, on_lattice)?;
@@ -60,7 +65,13 @@ pub(crate) fn plan_transform(
         .as_ref()
         .map_or(f64::INFINITY, |plan| plan.cost(n, on_lattice));
     if gridded_only {
-        return Ok(grid.map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>));
+        return Ok(Candidates {
+            grid,
+            lattice: None,
+            gridded,
+            separable: f64::INFINITY,
+            summed: f64::INFINITY,
+        });
     }
     let lattice = match &data.geometry {
         Geometry::Lattice { coords, .. } => LatticeTransform::plan(coords, &data.tables),
@@ -69,14 +80,126 @@ pub(crate) fn plan_transform(
     let separable = lattice.as_ref().map_or(f64::INFINITY, |l| l.cost());
     let direct = 2.0 * (n as f64) * (n as f64);
     let truncated = 4.0 * n as f64 * estimated_neighbours(data, delta);
-    let summed = direct.min(truncated);
-    Ok(if 6.0 * separable <= gridded && 1.2 * separable < summed {
-        lattice.map(|l| Box::new(LatticeSum::new(data, l)) as Box<dyn KernelSum>)
-    } else if gridded < summed {
-        grid.map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>)
-    } else {
-        None
+    Ok(Candidates {
+        grid,
+        lattice,
+        gridded,
+        separable,
+        summed: direct.min(truncated),
     })
+}
+
+/// Plans a fast transform for per-pair error `delta`: the cheapest of the gridded FFT and the
+/// separable lattice passes (lattice points only), or `None` where direct or truncated
+/// summation is cheaper (small N, narrow kernels on scattered points, grids that do not fit).
+/// `gridded_only` always takes the grid when it fits.
+pub(crate) fn plan_transform(
+    data: &KernelData,
+    gridded_only: bool,
+    delta: f64,
+) -> Result<Option<Box<dyn KernelSum>>> {
+    if data.len() == 0 {
+        return Ok(None);
+    }
+    let c = candidates(data, gridded_only, delta)?;
+    if gridded_only {
+        return Ok(c
+            .grid
+            .map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>));
+    }
+    Ok(
+        if 6.0 * c.separable <= c.gridded && 1.2 * c.separable < c.summed {
+            c.lattice
+                .map(|l| Box::new(LatticeSum::new(data, l)) as Box<dyn KernelSum>)
+        } else if c.gridded < c.summed {
+            c.grid
+                .map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>)
+        } else {
+            None
+        },
+    )
+}
+
+/// One strategy in [`strategy_timings`]: its name, the planner's estimate, and its measured
+/// build (plan and degrees) and one Laplacian application, in seconds. The planner takes the
+/// lattice passes when `6·lattice ≤ grid` and `1.2·lattice < cells`, else the grid when
+/// `grid < cells`, else truncated cells.
+#[cfg(feature = "internals")]
+#[derive(Clone, Debug)]
+pub struct StrategyTiming {
+    /// `lattice`, `grid` or `cells`.
+    pub name: &'static str,
+    /// The planner's cost estimate: grid-stencil multiply-adds for the grid and the cells,
+    /// table-driven pass steps for the lattice.
+    pub estimate: f64,
+    /// Planning (of every candidate) and the degrees `S[w]` (one transform), seconds.
+    pub build_seconds: f64,
+    /// One application `L u`, seconds.
+    pub apply_seconds: f64,
+    /// `max |L u − L_chosen u| / max |L_chosen u|` against the planner's choice.
+    pub deviation: f64,
+}
+
+/// Every fast strategy available for `data` at relative tolerance `tolerance`, built and
+/// applied to `u` once, with the planner's choice: the check that its cost model picks a
+/// strategy near the fastest (the `planner_strategies` example).
+#[cfg(feature = "internals")]
+pub(crate) fn strategy_timings(
+    data: &KernelData,
+    tolerance: f64,
+    u: &[f64],
+) -> Result<(Vec<StrategyTiming>, String)> {
+    use std::time::Instant;
+    let delta = initial_delta(tolerance, data.t);
+    let start = Instant::now();
+    let c = candidates(data, false, delta)?;
+    let planning = start.elapsed().as_secs_f64();
+    let chosen = plan_transform(data, false, delta)?;
+    let chosen_name = chosen
+        .as_ref()
+        .map_or("cells".to_string(), |s| s.describe());
+    let mut reference = vec![0.0; data.len()];
+    match &chosen {
+        Some(s) => s.laplacian(data, u, &mut reference),
+        None => Truncated::new(tolerance).laplacian(data, u, &mut reference),
+    };
+    let scale = super::sum::max_abs(&reference).max(f64::MIN_POSITIVE);
+    let mut out = Vec::new();
+    let mut measure =
+        |name: &'static str, estimate: f64, built: Instant, strategy: &dyn KernelSum| {
+            let build_seconds = built.elapsed().as_secs_f64() + planning;
+            let mut lu = vec![0.0; data.len()];
+            let start = Instant::now();
+            strategy.laplacian(data, u, &mut lu);
+            let apply_seconds = start.elapsed().as_secs_f64();
+            let deviation = lu
+                .iter()
+                .zip(&reference)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                / scale;
+            out.push(StrategyTiming {
+                name,
+                estimate,
+                build_seconds,
+                apply_seconds,
+                deviation,
+            });
+        };
+    if let Some(l) = c.lattice {
+        let start = Instant::now();
+        measure("lattice", c.separable, start, &LatticeSum::new(data, l));
+    }
+    if let Some(g) = c.grid {
+        let start = Instant::now();
+        measure("grid", c.gridded, start, &GridSum::new(data, g));
+    }
+    measure(
+        "cells",
+        c.summed,
+        Instant::now(),
+        &Truncated::new(tolerance),
+    );
+    Ok((out, chosen_name))
 }
 
 /// Average number of points within the first truncation radius of [`Truncated`] at the

@@ -161,3 +161,18 @@ impl KernelData {
         acc
     }
 }
+
+/// `count` pseudo-random lattice points (per axis coordinates in `−e/2..e/2` for the axis'
+/// extent `e`), reproducible from `seed`: repeated columns and rows for the transforms' tests.
+#[cfg(test)]
+pub(crate) fn random_lattice(seed: u64, count: usize, extent: [i32; 3]) -> [Vec<i32>; 3] {
+    let mut state = seed;
+    let mut next = |m: i32| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 33) % m as u64) as i32 - m / 2
+    };
+    let pts: Vec<[i32; 3]> = (0..count).map(|_| extent.map(&mut next)).collect();
+    [0, 1, 2].map(|a| pts.iter().map(|p| p[a]).collect())
+}
