@@ -11,8 +11,9 @@
 //!    (the only ones the last pass reads);
 //! 3. along x, onto the points themselves.
 //!
-//! No approximation is made but the cut of factors below [`FACTOR_CUT`] (each dropped term is
-//! below `FACTOR_CUT·q_j`, so the sum moves by at most `FACTOR_CUT·Σ|q|`, far below rounding).
+//! No approximation is made but the cut of per-axis factors below a `cut` (each dropped term is
+//! below `cut·|q_j|`, so the sum moves by at most `cut·Σ|q|`); [`factor_cut`] puts that below
+//! the rounding error the a-posteriori bound already admits.
 //! The work follows the occupied shell, not the bounding box: per point, about the kernel's
 //! reach in sums of each pass (e.g. t = 3 voxel² on bunny-64 or bunny-128: 1–2 µs per surfel
 //! on one core), where the all-pairs sum is `N²` and a gridded FFT needs a large grid with
@@ -31,8 +32,52 @@ const AXIS_ORDERS: [[usize; 3]; 6] = [
     [2, 1, 0],
 ];
 
-/// Per-axis kernel factors below this are dropped (the dropped mass is counted in the bound).
-pub(crate) const FACTOR_CUT: f64 = 1e-24;
+/// The smallest and the largest per-axis factor cut [`factor_cut`] returns (the dropped mass
+/// is counted in the bound either way).
+pub(crate) const FACTOR_CUT_FLOOR: f64 = 1e-24;
+const FACTOR_CUT_CEILING: f64 = 1e-14;
+
+/// The per-axis factor below which the passes drop terms for `data`: where the dropped mass
+/// `3·cut·Σw` of the bound equals the smallest rounding term it can have, `2·levels·ε·S_max`
+/// (`levels` the fewest distinct levels of an axis, below any order's summation length;
+/// `S_max` the largest exact `S[w]_i` of 16 sample points, below `max S[w]`). The cut thus at
+/// most doubles the a-posteriori bound of exact-to-rounding passes, and it shortens the reach
+/// (`√ln(1/cut)`: at t = 3 voxel² on bunny-128, 42 lattice steps instead of 51 at 1e-24).
+/// Clamped to `[1e-24, 1e-14]`. `O(16·N + N log N)`.
+pub(crate) fn factor_cut(data: &super::points::KernelData) -> f64 {
+    let super::points::Geometry::Lattice { coords, .. } = &data.geometry else {
+        return FACTOR_CUT_FLOOR;
+    };
+    let n = data.len();
+    let total = data.total_weight();
+    if n == 0 || !(total > 0.0 && total.is_finite()) {
+        return FACTOR_CUT_FLOOR;
+    }
+    let levels = coords
+        .iter()
+        .map(|c| {
+            let mut l = c.clone();
+            l.par_sort_unstable();
+            l.dedup();
+            l.len()
+        })
+        .min()
+        .unwrap_or(1);
+    let samples: Vec<usize> = (0..n).step_by((n / 16).max(1)).collect();
+    let s_max = samples
+        .par_iter()
+        .map(|&i| {
+            (0..n)
+                .map(|j| data.kernel(i, j) * data.weights[j])
+                .sum::<f64>()
+        })
+        .reduce(|| 0.0, f64::max);
+    let cut = 2.0 * levels as f64 * f64::EPSILON * s_max / (3.0 * total);
+    if cut.is_nan() {
+        return FACTOR_CUT_FLOOR;
+    }
+    cut.clamp(FACTOR_CUT_FLOOR, FACTOR_CUT_CEILING)
+}
 
 /// The cost model's weights, in the planner's unit (one step of a table-driven pass, ≈ 1.5 ns
 /// on one core): per multiply-add of a pass, and per stored first and second pass sum (a first
@@ -64,6 +109,8 @@ pub(crate) struct LatticeTransform {
     /// `tables[a][d] = exp(−(step_a·d)²/4t)` for `d ≤ reach[a]`.
     tables: [Vec<f64>; 3],
     reach: [i64; 3],
+    /// Factors below this were dropped (see [`factor_cut`]).
+    cut: f64,
     z_levels: Vec<i32>,
     x_levels: Vec<i32>,
     /// Columns sorted by `(x, y)`: their point range in `column_points`.
@@ -118,9 +165,9 @@ fn merge_ranges(ranges: impl Iterator<Item = (u32, u32)>, out: &mut Vec<(u32, u3
     }
 }
 
-/// The reach (lattice steps) of a kernel table: its last factor not below [`FACTOR_CUT`].
-fn reach_of(table: &[f64]) -> i64 {
-    table.iter().rposition(|&v| v >= FACTOR_CUT).unwrap_or(0) as i64
+/// The reach (lattice steps) of a kernel table: its last factor not below `cut`.
+fn reach_of(table: &[f64], cut: f64) -> i64 {
+    table.iter().rposition(|&v| v >= cut).unwrap_or(0) as i64
 }
 
 /// What a pass along one axis costs, whatever the order of the others: over the lines of
@@ -202,8 +249,12 @@ impl LatticeTransform {
     /// Only the chosen order is planned: a plan costs about half a transform, and the orders'
     /// costs are estimated from per-axis counts (see [`AxisCounts`]) at the price of three
     /// sorts of the points.
-    pub(crate) fn plan(coords: &[Vec<i32>; 3], tables: &[Vec<f64>; 3]) -> Option<LatticeTransform> {
-        let reach = tables.each_ref().map(|t| reach_of(t));
+    pub(crate) fn plan(
+        coords: &[Vec<i32>; 3],
+        tables: &[Vec<f64>; 3],
+        cut: f64,
+    ) -> Option<LatticeTransform> {
+        let reach = tables.each_ref().map(|t| reach_of(t, cut));
         let counts: Vec<AxisCounts> = (0..3)
             .into_par_iter()
             .map(|axis| AxisCounts::new(coords, axis, reach[axis]))
@@ -220,7 +271,7 @@ impl LatticeTransform {
         if counts[order[2]].entries > MAX_ENTRIES as f64 {
             return None;
         }
-        Self::plan_order(coords, tables, order)
+        Self::plan_order(coords, tables, order, cut)
     }
 
     /// The plan whose passes run along axes `order[2]`, then `order[1]`, then `order[0]`.
@@ -228,15 +279,20 @@ impl LatticeTransform {
         coords: &[Vec<i32>; 3],
         tables: &[Vec<f64>; 3],
         order: [usize; 3],
+        cut: f64,
     ) -> Option<LatticeTransform> {
         let permuted = order.map(|a| coords[a].clone());
-        Self::plan_ordered(&permuted, order.map(|a| &tables[a]))
+        Self::plan_ordered(&permuted, order.map(|a| &tables[a]), cut)
     }
 
     /// [`plan`](Self::plan) for one axis order: passes along axis 2, then 1, then 0.
-    fn plan_ordered(coords: &[Vec<i32>; 3], tables: [&Vec<f64>; 3]) -> Option<LatticeTransform> {
+    fn plan_ordered(
+        coords: &[Vec<i32>; 3],
+        tables: [&Vec<f64>; 3],
+        cut: f64,
+    ) -> Option<LatticeTransform> {
         let n = coords[0].len();
-        let reach = tables.map(|t| reach_of(t));
+        let reach = tables.map(|t| reach_of(t, cut));
         let tables: [Vec<f64>; 3] = [0, 1, 2].map(|a| tables[a][..=reach[a] as usize].to_vec());
         let levels = |axis: usize| {
             let mut l = coords[axis].clone();
@@ -395,6 +451,7 @@ impl LatticeTransform {
             n,
             tables,
             reach,
+            cut,
             z_levels,
             x_levels,
             column_start,
@@ -772,10 +829,10 @@ impl LatticeSum {
 
 impl LatticeSum {
     /// The a-posteriori error of a Laplacian per unit of `c·osc(u)`: dropped factors
-    /// (`3·FACTOR_CUT·Σw`) and recursive-summation rounding (`2·len·ε_mach·max S[w]`).
+    /// (`3·cut·Σw`) and recursive-summation rounding (`2·len·ε_mach·max S[w]`).
     fn error_per_oscillation(&self, data: &super::points::KernelData) -> f64 {
         let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
-        3.0 * FACTOR_CUT * data.total_weight() + gamma * super::sum::max_abs(&self.degree)
+        3.0 * self.transform.cut * data.total_weight() + gamma * super::sum::max_abs(&self.degree)
     }
 }
 
@@ -784,8 +841,8 @@ impl super::sum::KernelSum for LatticeSum {
         self.transform.transform(q)
     }
 
-    /// Dropped factors (< [`FACTOR_CUT`] on some axis) and recursive-summation rounding:
-    /// `c·osc·(3·FACTOR_CUT·Σw + 2·len·ε_mach·max S[w])`.
+    /// Dropped factors (< the plan's cut on some axis) and recursive-summation rounding:
+    /// `c·osc·(3·cut·Σw + 2·len·ε_mach·max S[w])`.
     fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
         let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
         data.c * osc * self.error_per_oscillation(data)
@@ -855,9 +912,10 @@ mod tests {
             })
             .collect();
         // The per-axis counts are the exact entry counts of every order's plan.
-        let reach = tables.each_ref().map(|t| reach_of(t));
+        let reach = tables.each_ref().map(|t| reach_of(t, FACTOR_CUT_FLOOR));
         for order in AXIS_ORDERS {
-            let plan = LatticeTransform::plan_order(&coords, &tables, order).unwrap();
+            let plan =
+                LatticeTransform::plan_order(&coords, &tables, order, FACTOR_CUT_FLOOR).unwrap();
             let first = AxisCounts::new(&coords, order[2], reach[order[2]]);
             let last = AxisCounts::new(&coords, order[0], reach[order[0]]);
             assert_eq!(first.entries as usize, plan.active_y.len(), "{order:?}");
@@ -875,10 +933,10 @@ mod tests {
             assert_eq!(last.window_adds as usize, last_adds, "{order:?}");
         }
         // Every axis order (each has its own sparse supports), and the planned one.
-        let best = LatticeTransform::plan(&coords, &tables).unwrap();
+        let best = LatticeTransform::plan(&coords, &tables, FACTOR_CUT_FLOOR).unwrap();
         for plan in AXIS_ORDERS
             .iter()
-            .map(|&o| LatticeTransform::plan_order(&coords, &tables, o).unwrap())
+            .map(|&o| LatticeTransform::plan_order(&coords, &tables, o, FACTOR_CUT_FLOOR).unwrap())
             .chain([best])
         {
             let fast = plan.transform(&q);
@@ -913,7 +971,7 @@ mod tests {
 
     #[test]
     fn separable_sums_equal_direct_sums() {
-        // Wide kernel (no cut) and a narrow one (the cut at FACTOR_CUT is active).
+        // Wide kernel (no cut) and a narrow one (the cut at FACTOR_CUT_FLOOR is active).
         check(0.5, [0.1; 3], 700, 40);
         check(0.002, [0.1; 3], 700, 40);
         // Anisotropic steps: each pass uses its own axis' table (whatever the axis order).
@@ -927,6 +985,7 @@ mod tests {
         let narrow = LatticeTransform::plan(
             &[vec![0, 50], vec![0, 0], vec![0, 0]],
             &[table.clone(), table.clone(), table],
+            FACTOR_CUT_FLOOR,
         )
         .unwrap();
         assert_eq!(narrow.reach(), 7, "exp(−49) ≥ 1e-24 > exp(−64)");

@@ -662,7 +662,8 @@ mod tests {
             let Geometry::Lattice { coords, .. } = &data.geometry else {
                 unreachable!()
             };
-            let lattice = LatticeTransform::plan(coords, &data.tables).unwrap();
+            let lattice =
+                LatticeTransform::plan(coords, &data.tables, lattice::factor_cut(&data)).unwrap();
             let strategies: Vec<(&str, Box<dyn KernelSum>)> = vec![
                 ("truncated", Box::new(Truncated::new(1e-10))),
                 ("grid", Box::new(GridSum::new(&data, grid))),
@@ -688,6 +689,39 @@ mod tests {
                     "{name} t {t}: diagonal"
                 );
             }
+        }
+    }
+
+    /// The tolerance-free factor cut of the lattice passes shortens their reach and at most
+    /// doubles their a-posteriori bound; both results agree within the bounds.
+    #[test]
+    fn the_factor_cut_at_most_doubles_the_lattice_bound() {
+        for t in [0.005, 0.02] {
+            let (data, u) = sphere_data(t);
+            let Geometry::Lattice { coords, .. } = &data.geometry else {
+                unreachable!("centroids are on the lattice")
+            };
+            let cut = lattice::factor_cut(&data);
+            assert!(
+                cut > lattice::FACTOR_CUT_FLOOR && cut <= 1e-14,
+                "cut {cut:e}"
+            );
+            let plan = |cut| LatticeTransform::plan(coords, &data.tables, cut).unwrap();
+            let (floor, derived) = (plan(lattice::FACTOR_CUT_FLOOR), plan(cut));
+            assert!(derived.reach() < floor.reach(), "t = {t}");
+            let (floor, derived) = (
+                LatticeSum::new(&data, floor),
+                LatticeSum::new(&data, derived),
+            );
+            let n = data.len();
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            let bound_floor = floor.laplacian(&data, &u, &mut a);
+            let bound_derived = derived.laplacian(&data, &u, &mut b);
+            assert!(
+                bound_derived <= 2.0 * bound_floor,
+                "{bound_derived:e} vs {bound_floor:e}"
+            );
+            assert!(max_diff(&a, &b) <= bound_floor + bound_derived, "t = {t}");
         }
     }
 

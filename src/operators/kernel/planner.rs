@@ -3,7 +3,7 @@
 use super::all_pairs::AllPairs;
 use super::cells::Truncated;
 use super::grid::{GridSum, GridTransform};
-use super::lattice::{LatticeSum, LatticeTransform};
+use super::lattice::{factor_cut, LatticeSum, LatticeTransform};
 use super::points::{Geometry, KernelData};
 use super::sum::{laplacian_exponent, KernelSum};
 use super::KernelEvaluation;
@@ -74,7 +74,9 @@ fn candidates(data: &KernelData, gridded_only: bool, delta: f64) -> Result<Candi
         });
     }
     let lattice = match &data.geometry {
-        Geometry::Lattice { coords, .. } => LatticeTransform::plan(coords, &data.tables),
+        Geometry::Lattice { coords, .. } => {
+            LatticeTransform::plan(coords, &data.tables, factor_cut(data))
+        }
         Geometry::Points { .. } => None,
     };
     let separable = lattice.as_ref().map_or(f64::INFINITY, |l| l.cost());
