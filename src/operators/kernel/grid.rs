@@ -496,9 +496,7 @@ impl LatticeSlabs {
         let mut weights: [Vec<f64>; 3] = Default::default();
         let mut level_of: [Vec<u32>; 3] = Default::default();
         for a in 0..3 {
-            let mut levels = coords[a].clone();
-            levels.par_sort_unstable();
-            levels.dedup();
+            let levels = super::points::sorted_levels(&coords[a]);
             let mut w = vec![0.0; levels.len() * m];
             first[a] = levels
                 .iter()
@@ -537,9 +535,7 @@ impl LatticeSlabs {
             .map(|l| {
                 // Per grid row of the level: the first and last touched x.
                 let points = slabs.points(l);
-                let stencil_of = |a: usize, p: u32| {
-                    slabs.first[a][slabs.level_of[a][p as usize] as usize] as u32
-                };
+                let stencil_of = |a: usize, p: u32| slabs.stencil(a, p).0 as u32;
                 let y_lo = points.iter().map(|&p| stencil_of(1, p)).min().unwrap_or(0);
                 let y_hi = points.iter().map(|&p| stencil_of(1, p)).max().unwrap_or(0);
                 let mut spans = vec![(u32::MAX, 0u32); (y_hi - y_lo) as usize + m];
@@ -576,18 +572,22 @@ impl LatticeSlabs {
         &self.order[self.level_start[l] as usize..self.level_start[l + 1] as usize]
     }
 
-    /// The stencil of point `p` along axis `a` (x or y): first grid index and weights.
+    /// The stencil of level `l` of axis `a`: first grid index and weights.
     #[inline]
-    fn stencil(&self, a: usize, p: u32) -> (usize, &[f64]) {
-        let l = self.level_of[a][p as usize] as usize;
+    fn axis_stencil(&self, a: usize, l: usize) -> (usize, &[f64]) {
         let m = self.stencil;
         (self.first[a][l], &self.weights[a][l * m..(l + 1) * m])
     }
 
+    /// The stencil of point `p` along axis `a` (x or y).
+    #[inline]
+    fn stencil(&self, a: usize, p: u32) -> (usize, &[f64]) {
+        self.axis_stencil(a, self.level_of[a][p as usize] as usize)
+    }
+
     /// The z stencil of z level `l`.
     fn level_stencil(&self, l: usize) -> (usize, &[f64]) {
-        let m = self.stencil;
-        (self.first[2][l], &self.weights[2][l * m..(l + 1) * m])
+        self.axis_stencil(2, l)
     }
 
     /// The touched part of level `l`'s plane.

@@ -20,6 +20,7 @@
 //! little locality. The passes run level by level (a row reads only its level's first pass, a
 //! point only its row's second pass), so a transform needs O(N) memory besides its plan.
 
+use super::points::sorted_levels;
 use rayon::prelude::*;
 
 /// The six axis orders of the passes.
@@ -55,12 +56,7 @@ pub(crate) fn factor_cut(data: &super::points::KernelData) -> f64 {
     }
     let levels = coords
         .iter()
-        .map(|c| {
-            let mut l = c.clone();
-            l.par_sort_unstable();
-            l.dedup();
-            l.len()
-        })
+        .map(|c| sorted_levels(c).len())
         .min()
         .unwrap_or(1);
     let samples: Vec<usize> = (0..n).step_by((n / 16).max(1)).collect();
@@ -190,35 +186,29 @@ impl AxisCounts {
     /// The counts of `axis`, O(n log n) (one sort of the points by line).
     fn new(coords: &[Vec<i32>; 3], axis: usize, reach: i64) -> AxisCounts {
         let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
-        let mut levels = coords[axis].clone();
-        levels.sort_unstable();
-        levels.dedup();
+        let levels = sorted_levels(&coords[axis]);
         let mut lines: Vec<(i32, i32, i32)> = (0..coords[axis].len())
             .map(|p| (coords[b][p], coords[c][p], coords[axis][p]))
             .collect();
         lines.sort_unstable();
         let (mut entries, mut column_adds, mut window_adds) = (0usize, 0usize, 0usize);
+        let (mut windows, mut ranges) = (Vec::new(), Vec::new());
         let mut start = 0;
         while start < lines.len() {
             let key = (lines[start].0, lines[start].1);
             let end = start + lines[start..].partition_point(|l| (l.0, l.1) == key);
-            let mut merged = 0usize;
-            let mut current: Option<(u32, u32)> = None;
-            for l in &lines[start..end] {
-                let (a, e) = within(&levels, l.2, reach);
-                window_adds += (e - a) as usize;
-                current = match current {
-                    Some((ca, ce)) if a <= ce => Some((ca, ce.max(e))),
-                    Some((ca, ce)) => {
-                        merged += (ce - ca) as usize;
-                        Some((a, e))
-                    }
-                    None => Some((a, e)),
-                };
-            }
-            if let Some((ca, ce)) = current {
-                merged += (ce - ca) as usize;
-            }
+            windows.clear();
+            windows.extend(
+                lines[start..end]
+                    .iter()
+                    .map(|l| within(&levels, l.2, reach)),
+            );
+            window_adds += windows
+                .iter()
+                .map(|&(a, e)| (e - a) as usize)
+                .sum::<usize>();
+            merge_ranges(windows.iter().copied(), &mut ranges);
+            let merged: usize = ranges.iter().map(|&(a, e)| (e - a) as usize).sum();
             entries += merged;
             column_adds += merged * (end - start);
             start = end;
@@ -294,12 +284,7 @@ impl LatticeTransform {
         let n = coords[0].len();
         let reach = tables.map(|t| reach_of(t, cut));
         let tables: [Vec<f64>; 3] = [0, 1, 2].map(|a| tables[a][..=reach[a] as usize].to_vec());
-        let levels = |axis: usize| {
-            let mut l = coords[axis].clone();
-            l.par_sort_unstable();
-            l.dedup();
-            l
-        };
+        let levels = |axis: usize| sorted_levels(&coords[axis]);
         let z_levels = levels(2);
         let x_levels = levels(0);
         let (nz, nx) = (z_levels.len(), x_levels.len());
@@ -825,9 +810,7 @@ impl LatticeSum {
         let degree = transform.transform(&data.weights);
         LatticeSum { transform, degree }
     }
-}
 
-impl LatticeSum {
     /// The a-posteriori error of a Laplacian per unit of `c·osc(u)`: dropped factors
     /// (`3·cut·Σw`) and recursive-summation rounding (`2·len·ε_mach·max S[w]`).
     fn error_per_oscillation(&self, data: &super::points::KernelData) -> f64 {

@@ -91,6 +91,32 @@ fn candidates(data: &KernelData, gridded_only: bool, delta: f64) -> Result<Candi
     })
 }
 
+/// The strategy the cost model picks among the candidates.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Choice {
+    Lattice,
+    Grid,
+    /// Direct or truncated sums (no transform).
+    Summed,
+}
+
+impl Candidates {
+    /// The lattice passes when `6·separable ≤ gridded` and `1.2·separable < summed`, else
+    /// the grid when it is cheaper than direct sums.
+    fn choice(&self) -> Choice {
+        if self.lattice.is_some()
+            && 6.0 * self.separable <= self.gridded
+            && 1.2 * self.separable < self.summed
+        {
+            Choice::Lattice
+        } else if self.grid.is_some() && self.gridded < self.summed {
+            Choice::Grid
+        } else {
+            Choice::Summed
+        }
+    }
+}
+
 /// Plans a fast transform for per-pair error `delta`: the cheapest of the gridded FFT and the
 /// separable lattice passes (lattice points only), or `None` where direct or truncated
 /// summation is cheaper (small N, narrow kernels on scattered points, grids that do not fit).
@@ -104,22 +130,20 @@ pub(crate) fn plan_transform(
         return Ok(None);
     }
     let c = candidates(data, gridded_only, delta)?;
-    if gridded_only {
-        return Ok(c
+    let choice = if gridded_only {
+        Choice::Grid
+    } else {
+        c.choice()
+    };
+    Ok(match choice {
+        Choice::Lattice => c
+            .lattice
+            .map(|l| Box::new(LatticeSum::new(data, l)) as Box<dyn KernelSum>),
+        Choice::Grid => c
             .grid
-            .map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>));
-    }
-    Ok(
-        if 6.0 * c.separable <= c.gridded && 1.2 * c.separable < c.summed {
-            c.lattice
-                .map(|l| Box::new(LatticeSum::new(data, l)) as Box<dyn KernelSum>)
-        } else if c.gridded < c.summed {
-            c.grid
-                .map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>)
-        } else {
-            None
-        },
-    )
+            .map(|plan| Box::new(GridSum::new(data, plan)) as Box<dyn KernelSum>),
+        Choice::Summed => None,
+    })
 }
 
 /// One strategy in [`strategy_timings`]: its name, the planner's estimate, and its measured
@@ -156,51 +180,56 @@ pub(crate) fn strategy_timings(
     let start = Instant::now();
     let c = candidates(data, false, delta)?;
     let planning = start.elapsed().as_secs_f64();
-    let chosen = plan_transform(data, false, delta)?;
-    let chosen_name = chosen
-        .as_ref()
-        .map_or("cells".to_string(), |s| s.describe());
-    let mut reference = vec![0.0; data.len()];
-    match &chosen {
-        Some(s) => s.laplacian(data, u, &mut reference),
-        None => Truncated::new(tolerance).laplacian(data, u, &mut reference),
+    let choice = c.choice();
+    // Each strategy's timing and `L u`; the deviations from the choice come last.
+    let mut out: Vec<StrategyTiming> = Vec::new();
+    let mut results: Vec<(Choice, Vec<f64>)> = Vec::new();
+    let mut measure = |name, kind, estimate, built: Instant, strategy: &dyn KernelSum| {
+        let build_seconds = built.elapsed().as_secs_f64() + planning;
+        let mut lu = vec![0.0; data.len()];
+        let start = Instant::now();
+        strategy.laplacian(data, u, &mut lu);
+        out.push(StrategyTiming {
+            name,
+            estimate,
+            build_seconds,
+            apply_seconds: start.elapsed().as_secs_f64(),
+            deviation: 0.0,
+        });
+        results.push((kind, lu));
     };
-    let scale = super::sum::max_abs(&reference).max(f64::MIN_POSITIVE);
-    let mut out = Vec::new();
-    let mut measure =
-        |name: &'static str, estimate: f64, built: Instant, strategy: &dyn KernelSum| {
-            let build_seconds = built.elapsed().as_secs_f64() + planning;
-            let mut lu = vec![0.0; data.len()];
-            let start = Instant::now();
-            strategy.laplacian(data, u, &mut lu);
-            let apply_seconds = start.elapsed().as_secs_f64();
-            let deviation = lu
-                .iter()
-                .zip(&reference)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-                / scale;
-            out.push(StrategyTiming {
-                name,
-                estimate,
-                build_seconds,
-                apply_seconds,
-                deviation,
-            });
-        };
+    let mut chosen_name = "cells".to_string();
     if let Some(l) = c.lattice {
         let start = Instant::now();
-        measure("lattice", c.separable, start, &LatticeSum::new(data, l));
+        let strategy = LatticeSum::new(data, l);
+        if choice == Choice::Lattice {
+            chosen_name = strategy.describe();
+        }
+        measure("lattice", Choice::Lattice, c.separable, start, &strategy);
     }
     if let Some(g) = c.grid {
         let start = Instant::now();
-        measure("grid", c.gridded, start, &GridSum::new(data, g));
+        let strategy = GridSum::new(data, g);
+        if choice == Choice::Grid {
+            chosen_name = strategy.describe();
+        }
+        measure("grid", Choice::Grid, c.gridded, start, &strategy);
     }
-    measure(
-        "cells",
-        c.summed,
-        Instant::now(),
-        &Truncated::new(tolerance),
-    );
+    let strategy = Truncated::new(tolerance);
+    measure("cells", Choice::Summed, c.summed, Instant::now(), &strategy);
+    let reference = results
+        .iter()
+        .find(|r| r.0 == choice)
+        .map(|r| r.1.clone())
+        .unwrap_or_default();
+    let scale = super::sum::max_abs(&reference).max(f64::MIN_POSITIVE);
+    for (timing, (_, lu)) in out.iter_mut().zip(&results) {
+        timing.deviation = lu
+            .iter()
+            .zip(&reference)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale;
+    }
     Ok((out, chosen_name))
 }
 

@@ -2,6 +2,7 @@
 //! the pairwise kernel every strategy evaluates.
 
 use crate::numeric::vec3::value_range;
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Point coordinates: integer lattice coordinates (points = step ⊙ coords, one step per axis) or
@@ -160,6 +161,15 @@ impl KernelData {
         }
         acc
     }
+}
+
+/// The distinct values of `coords` (one axis' lattice coordinates), sorted: the axis' levels.
+/// `O(N log N)`.
+pub(crate) fn sorted_levels(coords: &[i32]) -> Vec<i32> {
+    let mut levels = coords.to_vec();
+    levels.par_sort_unstable();
+    levels.dedup();
+    levels
 }
 
 /// `count` pseudo-random lattice points (per axis coordinates in `−e/2..e/2` for the axis'
