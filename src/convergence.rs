@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::expr::Expr;
 use crate::ground_truth::GroundTruth;
 use crate::measures::SurfelMeasures;
-use crate::normals::{BallCentering, IntegralInvariant, NormalField};
+use crate::normals::{BallCentering, IiMethod, IntegralInvariant, NormalField};
 use crate::operators::{
     apply_to_vec, build_operator, OperatorInputs, OperatorKind, OperatorOptions,
 };
@@ -56,6 +56,8 @@ pub struct Setup {
     pub ii_radius: Option<f64>,
     /// II ball centre.
     pub ii_centering: BallCentering,
+    /// How the II moments are computed (the same integers either way).
+    pub ii_method: IiMethod,
 }
 
 impl Default for Setup {
@@ -68,6 +70,7 @@ impl Default for Setup {
             ii_alpha: crate::normals::integral_invariant::DGTAL_ALPHA,
             ii_radius: None,
             ii_centering: BallCentering::default(),
+            ii_method: IiMethod::default(),
         }
     }
 }
@@ -80,6 +83,7 @@ impl Setup {
             ii.radius = r;
         }
         ii.centering = self.ii_centering;
+        ii.method = self.ii_method;
         Ok(ii)
     }
 }

@@ -74,24 +74,32 @@ pub(crate) fn ensure_positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
-/// A zeroed f64 buffer, or [`Error::OutOfMemory`] instead of an allocation abort
-/// ([`Error::TooLarge`] above the running context's memory budget, before allocating).
-pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
-    crate::context::reserve(len.saturating_mul(8) as u64, "an array")?;
+/// `len` copies of `value`: the one checked path of large allocations. Refuses, before
+/// allocating, a size above the running context's memory budget ([`Error::TooLarge`] naming
+/// `what` and both sizes), and reports [`Error::OutOfMemory`] instead of an allocation abort.
+pub(crate) fn try_filled<T: Clone + Send + Sync>(
+    len: usize,
+    value: T,
+    what: &str,
+) -> Result<Vec<T>> {
+    use rayon::prelude::*;
+    let bytes = len.saturating_mul(std::mem::size_of::<T>());
+    crate::context::reserve(bytes as u64, what)?;
     let mut v = Vec::new();
     v.try_reserve_exact(len)
-        .map_err(|_| Error::OutOfMemory(len.saturating_mul(8)))?;
-    v.resize(len, 0.0);
+        .map_err(|_| Error::OutOfMemory(bytes))?;
+    // Filled in parallel: first touching a large buffer (page faults) costs as much as
+    // writing it.
+    v.par_extend(rayon::iter::repeat_n(value, len));
     Ok(v)
 }
 
-/// Allocates a zero-filled byte vector, reporting failure instead of aborting (and refusing,
-/// before allocating, a size above the running context's memory budget).
+/// A zeroed f64 buffer through [`try_filled`].
+pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
+    try_filled(len, 0.0, "an array")
+}
+
+/// A zero-filled byte vector through [`try_filled`].
 pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
-    crate::context::reserve(len as u64, "a byte array")?;
-    let mut v = Vec::new();
-    v.try_reserve_exact(len)
-        .map_err(|_| Error::OutOfMemory(len))?;
-    v.resize(len, 0);
-    Ok(v)
+    try_filled(len, 0, "a byte array")
 }

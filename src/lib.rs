@@ -65,7 +65,7 @@ pub use error::{Error, Result};
 pub use grid::Grid;
 pub use image::{Image, ImageData, ScalarType, Selection};
 pub use measures::SurfelMeasures;
-pub use normals::{BallCentering, IntegralInvariant, NormalField};
+pub use normals::{BallCentering, IiMethod, IiPlan, IntegralInvariant, NormalField};
 pub use operators::LaplaceOperator;
 pub use shape::{parse_shape, ImplicitShape};
 pub use surface::{Adjacency, DigitalSurface};

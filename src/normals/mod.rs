@@ -12,7 +12,7 @@
 
 pub mod integral_invariant;
 
-pub use integral_invariant::{BallCentering, IntegralInvariant};
+pub use integral_invariant::{BallCentering, IiMethod, IiPlan, IntegralInvariant};
 
 use crate::error::{Error, Result};
 use crate::shape::ImplicitShape;

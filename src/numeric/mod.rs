@@ -1,6 +1,7 @@
 //! Number types shared by the expression evaluator and the shapes: plain `f64`, second-order
 //! jets ([`Jet`]: value, gradient, Hessian) and intervals ([`Interval`]) for certified bounds.
 
+pub(crate) mod fft3;
 mod interval;
 mod jet;
 pub(crate) mod timing;

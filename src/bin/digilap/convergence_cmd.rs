@@ -93,6 +93,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
             IiCenter::InnerOuter => BallCentering::InnerOuter,
             IiCenter::Centroid => BallCentering::Centroid,
         },
+        ii_method: oa.normal_args.ii_method.into(),
     };
     let variants = match oa.measure {
         None => Variant::paper_set(),

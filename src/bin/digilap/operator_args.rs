@@ -8,8 +8,8 @@ use clap::{Args, ValueEnum};
 use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
 use digilap::operators::{KernelEvaluation, KernelTime, OperatorKind, OperatorOptions, VertexArea};
 use digilap::{
-    subvoxel, BallCentering, DigitalSurface, Error, Image, ImplicitShape, IntegralInvariant,
-    NormalField, Result, SurfelMeasures,
+    subvoxel, BallCentering, DigitalSurface, Error, IiMethod, Image, ImplicitShape,
+    IntegralInvariant, NormalField, Result, SurfelMeasures,
 };
 use std::sync::LazyLock;
 
@@ -75,6 +75,27 @@ pub enum IiCenter {
     Centroid,
 }
 
+/// How the II moments are computed (the same integers either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum IiMethodArg {
+    /// The cheaper of the two by the measured cost model
+    Auto,
+    /// Row sums over the volume's runs, O((r/h)²) per ball
+    Exact,
+    /// Correlations by FFT over the padded box, rounded to the exact integers
+    Fft,
+}
+
+impl From<IiMethodArg> for IiMethod {
+    fn from(m: IiMethodArg) -> IiMethod {
+        match m {
+            IiMethodArg::Auto => IiMethod::Auto,
+            IiMethodArg::Exact => IiMethod::Exact,
+            IiMethodArg::Fft => IiMethod::Fft,
+        }
+    }
+}
+
 /// Surfel adjacency where two inside voxels share only an edge.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum AdjacencyArg {
@@ -137,6 +158,9 @@ pub struct NormalArgs {
     /// II ball centre
     #[arg(long, value_enum, default_value = "inner-outer")]
     pub ii_center: IiCenter,
+    /// How the II moments are computed
+    #[arg(long, value_enum, default_value = "auto")]
+    pub ii_method: IiMethodArg,
 }
 
 impl NormalArgs {
@@ -150,6 +174,7 @@ impl NormalArgs {
             IiCenter::InnerOuter => BallCentering::InnerOuter,
             IiCenter::Centroid => BallCentering::Centroid,
         };
+        ii.method = self.ii_method.into();
         Ok(ii)
     }
 

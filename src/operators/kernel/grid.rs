@@ -16,6 +16,7 @@
 //! Gaussian mass. `H` and `m` are chosen from the requested `δ`: `δ_q ≤ δ/2` and `δ_t ≤ δ/2`.
 
 use crate::error::{Error, Result};
+use crate::numeric::fft3::smooth_size;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
@@ -38,23 +39,6 @@ pub(crate) struct GridTransform {
     inverse: [Arc<dyn Fft<f64>>; 3],
     /// The relative error bound δ the transform was planned for.
     pub(crate) delta: f64,
-}
-
-/// Smallest `n ≥ x` of the form `2^i 3^j 5^k`.
-fn smooth_size(x: usize) -> usize {
-    let mut n = x.max(1);
-    loop {
-        let mut m = n;
-        for p in [2, 3, 5] {
-            while m.is_multiple_of(p) {
-                m /= p;
-            }
-        }
-        if m == 1 {
-            return n;
-        }
-        n += 1;
-    }
 }
 
 impl GridTransform {

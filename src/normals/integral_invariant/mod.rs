@@ -37,6 +37,19 @@ use crate::volume::Volume;
 use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 
+mod fft;
+
+/// Seconds per ball row of the exact path on 2 cores (measured: AMD EPYC, AVX2).
+pub const EXACT_ROW_SECONDS: f64 = 2.4e-9;
+/// Seconds per `N·log₂N` unit of the FFT path on 2 cores (same machine).
+pub const FFT_UNIT_SECONDS: f64 = 2.6e-10;
+/// The largest FFT working set [`IiMethod::Auto`] chooses (8 GiB): beyond it the exact path,
+/// which needs a few bytes per volume row, is taken whatever the estimated times, so that an
+/// automatic choice never leans on memory the machine may not have.
+const FFT_AUTO_MAX_BYTES: u64 = 8 << 30;
+/// Balls checked against the exact row sums after an FFT evaluation.
+const FFT_SPOT_CHECKS: usize = 32;
+
 /// Where the II ball of a surfel is centred.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BallCentering {
@@ -60,6 +73,55 @@ impl std::str::FromStr for BallCentering {
     }
 }
 
+/// How the balls' moments are computed. Both paths give the same integers, bit for bit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IiMethod {
+    /// The cheaper of the two by the measured cost model ([`IntegralInvariant::planned_method`]),
+    /// falling back to the exact path when the FFT's memory is refused by the context's budget.
+    #[default]
+    Auto,
+    /// Row sums over the volume's runs: `O((r/h)²)` per distinct ball centre.
+    Exact,
+    /// Correlations by FFT over the volume's box padded by the ball's reach, rounded to the
+    /// exact integers: `O(V log V)` for all balls, whatever their number.
+    Fft,
+}
+
+impl std::str::FromStr for IiMethod {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<IiMethod> {
+        match s {
+            "auto" => Ok(IiMethod::Auto),
+            "exact" => Ok(IiMethod::Exact),
+            "fft" => Ok(IiMethod::Fft),
+            _ => Err(Error::Parse(format!(
+                "unknown II method '{s}' (auto, exact or fft)"
+            ))),
+        }
+    }
+}
+
+/// How [`IntegralInvariant::moments`] computes a surface's moments, and why
+/// ([`IntegralInvariant::plan`]). The estimates are calibrated on 2 cores (AMD EPYC, AVX2):
+/// the exact path at [`EXACT_ROW_SECONDS`] per ball row, the FFT path at
+/// [`FFT_UNIT_SECONDS`] per `N·log₂N` unit of its grid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IiPlan {
+    /// The method used: the one asked for, or for [`IiMethod::Auto`] the faster estimate
+    /// (the exact path when the FFT would need more than 8 GiB).
+    pub method: IiMethod,
+    /// Distinct ball centres (inner and outer voxels, or centroids, shared between surfels).
+    pub balls: usize,
+    /// Estimated seconds of the exact path (distinct balls × rows per ball).
+    pub exact_seconds: f64,
+    /// Estimated seconds of the FFT path.
+    pub fft_seconds: f64,
+    /// The FFT path's periodic grid (points per axis).
+    pub fft_grid: [usize; 3],
+    /// The FFT path's working memory, bytes.
+    pub fft_bytes: u64,
+}
+
 /// Parameters of the II estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IntegralInvariant {
@@ -67,6 +129,8 @@ pub struct IntegralInvariant {
     pub radius: f64,
     /// Ball centre.
     pub centering: BallCentering,
+    /// How the moments are computed (same result either way).
+    pub method: IiMethod,
 }
 
 /// Zeroth, first and second moments of a voxel set relative to an integer origin (voxel units).
@@ -388,6 +452,7 @@ impl IntegralInvariant {
         Ok(IntegralInvariant {
             radius: k * h.powf(alpha),
             centering: BallCentering::default(),
+            method: IiMethod::default(),
         })
     }
 
@@ -444,35 +509,61 @@ impl IntegralInvariant {
         let volume = surface.volume();
         let shape = self.ball_shape(volume.grid())?;
         let runs = RowRuns::new(volume)?;
-        let tables: Vec<BallRows> = (0..8)
-            .map(|b| BallRows::new(&shape, [b & 1, (b >> 1) & 1, (b >> 2) & 1]))
-            .collect();
+        let tables = Self::row_tables(&shape);
         // Balls are shared: a voxel is the inner (or outer) voxel of several surfels. Distinct
         // centres are evaluated once, in (z, y, x) order for cache locality.
-        let mut centres: Vec<[i64; 3]> = (0..surface.len())
-            .flat_map(|id| {
-                let (c1, c2) = self.centres(surface, id);
-                std::iter::once(c1).chain(c2)
-            })
-            .map(|c| [c[2], c[1], c[0]])
-            .collect();
-        centres.par_sort_unstable();
-        centres.dedup();
-        let progress = crate::context::Counter::new(centres.len());
-        let computed: Vec<Moments> = centres
-            .par_iter()
-            .map(|zyx| {
-                // Cancelled: the remaining balls are skipped (the error is returned below).
-                if !progress.add(1) {
-                    return Moments::default();
+        let centres = self.distinct_centres(surface);
+        let evaluate = |zyx: &[i64; 3]| {
+            let c2 = [zyx[2], zyx[1], zyx[0]];
+            let parity = c2.map(|v| v.rem_euclid(2));
+            let o = c2.map(|v| v.div_euclid(2));
+            let t = &tables[(parity[0] + 2 * parity[1] + 4 * parity[2]) as usize];
+            runs.ball(t, o)
+        };
+        let mut computed = None;
+        if self.plan_for(volume, &shape, &tables, &centres).method == IiMethod::Fft {
+            computed = match fft::ball_moments(volume, &shape, &centres) {
+                Ok(Some(m)) => {
+                    // A sample of balls against the exact sums: a defect of the FFT path
+                    // must not pass unnoticed.
+                    let step = centres.len().div_ceil(FFT_SPOT_CHECKS).max(1);
+                    let agrees = (0..centres.len())
+                        .step_by(step)
+                        .all(|i| m[i] == evaluate(&centres[i]));
+                    agrees.then_some(m)
                 }
-                let c2 = [zyx[2], zyx[1], zyx[0]];
-                let parity = c2.map(|v| v.rem_euclid(2));
-                let o = c2.map(|v| v.div_euclid(2));
-                let t = &tables[(parity[0] + 2 * parity[1] + 4 * parity[2]) as usize];
-                runs.ball(t, o)
-            })
-            .collect();
+                Ok(None) => None,
+                // Auto falls back when the budget refuses the spectra; Fft reports it.
+                Err(Error::TooLarge(_) | Error::OutOfMemory(_))
+                    if self.method == IiMethod::Auto =>
+                {
+                    None
+                }
+                Err(e) => return Err(e),
+            };
+            if computed.is_none() && self.method == IiMethod::Fft {
+                return Err(Error::NotConverged(
+                    "II moments by FFT failed their exactness checks".into(),
+                ));
+            }
+        }
+        let computed: Vec<Moments> = match computed {
+            Some(m) => m,
+            None => {
+                let progress = crate::context::Counter::new(centres.len());
+                centres
+                    .par_iter()
+                    .map(|zyx| {
+                        // Cancelled: the remaining balls are skipped (the error is returned
+                        // below).
+                        if !progress.add(1) {
+                            return Moments::default();
+                        }
+                        evaluate(zyx)
+                    })
+                    .collect()
+            }
+        };
         crate::context::check()?;
         let ball = |c2: [i64; 3], inner: [i64; 3]| {
             let i = centres
@@ -485,6 +576,73 @@ impl IntegralInvariant {
             .into_par_iter()
             .map(|id| self.surfel_moments(surface, id, &ball))
             .collect())
+    }
+
+    /// How [`moments`](Self::moments) will compute `surface`'s moments, with both paths'
+    /// estimated times (2-core calibration, see [`IiPlan`]).
+    pub fn plan(&self, surface: &DigitalSurface) -> Result<IiPlan> {
+        let volume = surface.volume();
+        let shape = self.ball_shape(volume.grid())?;
+        let tables = Self::row_tables(&shape);
+        Ok(self.plan_for(volume, &shape, &tables, &self.distinct_centres(surface)))
+    }
+
+    fn plan_for(
+        &self,
+        volume: &Volume,
+        shape: &BallShape,
+        tables: &[BallRows],
+        centres: &[[i64; 3]],
+    ) -> IiPlan {
+        let mut parities = [false; 8];
+        let mut rows = 0.0;
+        for zyx in centres {
+            let p = fft::parity_index(zyx) as usize;
+            parities[p] = true;
+            rows += tables[p].rows.len() as f64;
+        }
+        let reach = shape.reach();
+        let fft_grid = fft::grid_dims(volume.dims(), reach);
+        let groups = parities.iter().filter(|&&p| p).count();
+        let fft_seconds = fft::cost_units(fft_grid, groups) * FFT_UNIT_SECONDS;
+        let exact_seconds = rows * EXACT_ROW_SECONDS;
+        let fft_bytes = fft::working_bytes(fft_grid, reach[2]);
+        let method = match self.method {
+            IiMethod::Auto if fft_seconds < exact_seconds && fft_bytes <= FFT_AUTO_MAX_BYTES => {
+                IiMethod::Fft
+            }
+            IiMethod::Auto => IiMethod::Exact,
+            chosen => chosen,
+        };
+        IiPlan {
+            method,
+            balls: centres.len(),
+            exact_seconds,
+            fft_seconds,
+            fft_grid,
+            fft_bytes,
+        }
+    }
+
+    /// The ball rows for each of the eight parities of a doubled centre.
+    fn row_tables(shape: &BallShape) -> Vec<BallRows> {
+        (0..8)
+            .map(|b| BallRows::new(shape, [b & 1, (b >> 1) & 1, (b >> 2) & 1]))
+            .collect()
+    }
+
+    /// The distinct doubled local centres of all balls, stored `[z, y, x]` and sorted.
+    fn distinct_centres(&self, surface: &DigitalSurface) -> Vec<[i64; 3]> {
+        let mut centres: Vec<[i64; 3]> = (0..surface.len())
+            .flat_map(|id| {
+                let (c1, c2) = self.centres(surface, id);
+                std::iter::once(c1).chain(c2)
+            })
+            .map(|c| [c[2], c[1], c[0]])
+            .collect();
+        centres.par_sort_unstable();
+        centres.dedup();
+        centres
     }
 
     fn surfel_moments(
@@ -664,6 +822,9 @@ mod tests {
         assert_eq!(BallRows::new(&three, [0, 0, 0]).voxel_count(), 123);
     }
 
+    /// The two explicit paths (Auto is one of them).
+    const METHODS: [IiMethod; 2] = [IiMethod::Exact, IiMethod::Fft];
+
     #[test]
     fn fast_moments_equal_the_naive_reference() {
         for (spec, h) in [
@@ -675,13 +836,22 @@ mod tests {
             let v = digitize(shape.as_ref(), h, None).unwrap();
             let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
             for centering in [BallCentering::InnerOuter, BallCentering::Centroid] {
-                let ii = IntegralInvariant {
+                let naive = IntegralInvariant {
                     radius: 3.0 * h.cbrt(),
                     centering,
-                };
-                let fast = ii.moments(&s).unwrap();
-                let naive = ii.moments_naive(&s).unwrap();
-                assert_eq!(fast, naive, "{spec} {centering:?}");
+                    method: IiMethod::Exact,
+                }
+                .moments_naive(&s)
+                .unwrap();
+                for method in METHODS {
+                    let ii = IntegralInvariant {
+                        radius: 3.0 * h.cbrt(),
+                        centering,
+                        method,
+                    };
+                    let fast = ii.moments(&s).unwrap();
+                    assert_eq!(fast, naive, "{spec} {centering:?} {method:?}");
+                }
             }
         }
     }
@@ -693,10 +863,14 @@ mod tests {
             let grid = crate::Grid::with_spacing(spacing).unwrap();
             let v = crate::digitize_on(shape.as_ref(), &grid, None).unwrap();
             let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
-            for centering in [BallCentering::InnerOuter, BallCentering::Centroid] {
+            for (centering, method) in [BallCentering::InnerOuter, BallCentering::Centroid]
+                .into_iter()
+                .flat_map(|c| METHODS.map(|m| (c, m)))
+            {
                 let ii = IntegralInvariant {
                     radius: 0.45,
                     centering,
+                    method,
                 };
                 let fast = ii.moments(&s).unwrap();
                 assert_eq!(fast, ii.moments_naive(&s).unwrap(), "{spacing:?}");
@@ -714,11 +888,19 @@ mod tests {
         // A full 6³ block touching every face: balls are clipped by the box, never read outside.
         let v = Volume::from_mask([6, 6, 6], [0; 3], 1.0, &[1; 216]).unwrap();
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+        for method in METHODS {
+            let ii = IntegralInvariant {
+                radius: 2.5,
+                centering: BallCentering::InnerOuter,
+                method,
+            };
+            assert_eq!(ii.moments(&s).unwrap(), ii.moments_naive(&s).unwrap());
+        }
         let ii = IntegralInvariant {
             radius: 2.5,
             centering: BallCentering::InnerOuter,
+            method: IiMethod::Auto,
         };
-        assert_eq!(ii.moments(&s).unwrap(), ii.moments_naive(&s).unwrap());
         // Normals at face centres are the face normals.
         let n = ii.normals(&s).unwrap();
         let id = s.find([3, 3, 5], [0, 0, 1]).unwrap() as usize;
@@ -730,11 +912,14 @@ mod tests {
         let v = digitize(&Sphere::unit(), 0.1, None).unwrap();
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
         for radius in [0.05, f64::NAN, -1.0, 1e6] {
-            let ii = IntegralInvariant {
-                radius,
-                centering: BallCentering::Centroid,
-            };
-            assert!(ii.moments(&s).is_err(), "{radius}");
+            for method in METHODS {
+                let ii = IntegralInvariant {
+                    radius,
+                    centering: BallCentering::Centroid,
+                    method,
+                };
+                assert!(ii.moments(&s).is_err(), "{radius}");
+            }
         }
     }
 }
