@@ -344,11 +344,10 @@ pub(crate) fn read_file(path: impl AsRef<std::path::Path>) -> Result<Vec<u8>> {
     let io = |e| Error::io(path.display(), e);
     let mut file = std::fs::File::open(path).map_err(io)?;
     let size = file.metadata().map_err(io)?.len();
-    reserve(size, &format!("reading {}", path.display()))?;
-    let mut bytes = Vec::new();
-    bytes
-        .try_reserve_exact(size.min(usize::MAX as u64) as usize)
-        .map_err(|_| Error::OutOfMemory(size.min(usize::MAX as u64) as usize))?;
+    let mut bytes = crate::error::try_with_capacity(
+        size.min(usize::MAX as u64) as usize,
+        &format!("reading {}", path.display()),
+    )?;
     let progress = Counter::new(size.div_ceil(CHUNK as u64) as usize);
     const CHUNK: usize = 8 << 20;
     loop {

@@ -19,7 +19,7 @@
 //! inside voxels touch along an edge only: interior adjacency keeps their surfaces apart, exterior
 //! adjacency joins them. Both relations are symmetric, so every linel pairs its surfels.
 
-use crate::error::{Error, Result};
+use crate::error::{try_filled, try_with_capacity, Error, Result};
 use crate::grid::Grid;
 use crate::volume::Volume;
 use rayon::prelude::*;
@@ -248,19 +248,13 @@ impl DigitalSurface {
                 "{total} surfels exceed the limit of 2^32 − 1"
             )));
         }
-        let mut keys = Vec::new();
-        keys.try_reserve_exact(total)
-            .map_err(|_| Error::OutOfMemory(total * 8))?;
+        let mut keys = try_with_capacity(total, "the surfel keys")?;
         for l in layers {
             keys.extend_from_slice(&l);
         }
 
         let rows = ny * nz;
-        let mut row_start = Vec::new();
-        row_start
-            .try_reserve_exact(rows + 1)
-            .map_err(|_| Error::OutOfMemory((rows + 1) * 4))?;
-        row_start.resize(rows + 1, 0u32);
+        let mut row_start = try_filled(rows + 1, 0u32, "the surfel index")?;
         for &key in &keys {
             let row = ((key >> 3) as usize) / nx;
             row_start[row + 1] += 1;

@@ -338,6 +338,29 @@ fn normals_json_reports_area_and_angles() {
     assert!(v["angle_mean_deg"].as_f64().unwrap() < 1.0);
     assert!(v["angle_max_deg"].as_f64().unwrap() < 2.0);
     assert_eq!(v["estimator"], "ii");
+    // Both II paths give the same normals; `auto` names the one it took.
+    assert!(["exact", "fft"].contains(&v["ii_method"].as_str().unwrap()));
+    for method in ["exact", "fft"] {
+        let m = json(&[
+            "normals",
+            "--shape",
+            "sphere",
+            "--h",
+            "0.1",
+            "--estimator",
+            "ii",
+            "--ii-method",
+            method,
+            "--json",
+        ]);
+        assert_eq!(m["ii_method"], method);
+        // Same normals; the means are parallel sums (last-bit differences allowed).
+        assert_eq!(m["angle_max_deg"], v["angle_max_deg"], "{method}");
+        for key in ["area", "angle_mean_deg"] {
+            let (a, b) = (m[key].as_f64().unwrap(), v[key].as_f64().unwrap());
+            assert!((a - b).abs() <= 1e-12 * b.abs(), "{method}: {key} {a} {b}");
+        }
+    }
     let r = v["ii_radius"].as_f64().unwrap();
     assert!(
         (r - 3.0 * 0.1f64.powf(0.33)).abs() < 1e-12,

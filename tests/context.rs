@@ -5,8 +5,8 @@
 use digilap::operators::{KernelEvaluation, KernelOperator};
 use digilap::spectral::{dense_eigenpairs, smallest_eigenpairs, EigenOptions};
 use digilap::{
-    Adjacency, Context, DigitalSurface, Error, IntegralInvariant, LaplaceOperator, NormalField,
-    SurfelMeasures, Volume,
+    Adjacency, Context, DigitalSurface, Error, IiMethod, IntegralInvariant, LaplaceOperator,
+    NormalField, SurfelMeasures, Volume,
 };
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -114,6 +114,14 @@ fn every_phase_of_the_bunny_128_pipeline_reports_and_cancels_within_half_a_secon
     let normals = phase(&ctx, "normals (II r = 6)", || {
         NormalField::integral_invariant(&surface, &ii)
     });
+    let by_fft = IntegralInvariant {
+        method: IiMethod::Fft,
+        ..ii
+    };
+    let fft_normals = phase(&ctx, "normals (II by FFT)", || {
+        NormalField::integral_invariant(&surface, &by_fft)
+    });
+    assert_eq!(fft_normals.as_slice(), normals.as_slice());
     let measures = phase(&ctx, "measures", || SurfelMeasures::new(&surface, &normals));
     let fast = KernelEvaluation::Fast { tolerance: 1e-9 };
     let op = phase(&ctx, "operator (t = 3)", || {
@@ -239,5 +247,41 @@ fn a_memory_budget_refuses_large_volumes_before_allocating() {
             println!("{message}");
         }
         other => panic!("{:?}", other.map(|v| v.dims())),
+    }
+}
+
+#[test]
+fn a_memory_budget_refuses_the_ii_fft_spectra_and_auto_falls_back_to_the_exact_path() {
+    // Serial: another test measures this process' CPU time.
+    let _serial = serial();
+    let ctx = Context::with_memory_budget(1, 1 << 20).unwrap();
+    let sphere = digilap::parse_shape("sphere").unwrap();
+    let volume = digilap::digitize(sphere.as_ref(), 0.05, None).unwrap();
+    let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+    let ii = IntegralInvariant::dgtal(0.05).unwrap();
+    let plan = ii.plan(&surface).unwrap();
+    assert!(plan.fft_bytes > 1 << 20, "{plan:?}");
+    let fft = IntegralInvariant {
+        method: IiMethod::Fft,
+        ..ii
+    };
+    let (result, _, _) = run(&ctx, 0, || NormalField::integral_invariant(&surface, &fft));
+    match result {
+        Err(Error::TooLarge(message)) => {
+            let needed = format!("needs {} bytes", plan.fft_bytes);
+            assert!(message.contains(&needed), "{message}");
+            assert!(message.contains("budget of 1048576 bytes"), "{message}");
+        }
+        other => panic!("{:?}", other.map(|n| n.len())),
+    }
+    for method in [IiMethod::Auto, IiMethod::Exact] {
+        let ii = IntegralInvariant { method, ..ii };
+        let (result, _, _) = run(&ctx, 0, || NormalField::integral_invariant(&surface, &ii));
+        let unlimited = NormalField::integral_invariant(&surface, &fft).unwrap();
+        assert_eq!(
+            result.unwrap().as_slice(),
+            unlimited.as_slice(),
+            "{method:?}"
+        );
     }
 }

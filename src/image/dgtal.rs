@@ -17,7 +17,7 @@
 //! Netpbm's readers do).
 
 use super::{Grid, Image, ImageData, ScalarType};
-use crate::error::{Error, Result};
+use crate::error::{try_with_capacity, Error, Result};
 use crate::volume::{checked_voxel_count, KeyValueHeader, VolVersion};
 use flate2::read::ZlibDecoder;
 use std::io::Read;
@@ -92,10 +92,7 @@ impl Image {
                 }
             )));
         }
-        let mut values: Vec<u32> = Vec::new();
-        values
-            .try_reserve_exact(n)
-            .map_err(|_| Error::OutOfMemory(n * 4))?;
+        let mut values: Vec<u32> = try_with_capacity(n, "the volume's values")?;
         match version {
             VolVersion::Raw2 => push_words(&payload[..need as usize], &mut values)?,
             VolVersion::Zlib3 => {
@@ -271,10 +268,7 @@ fn parse_ascii_voxels(
             cursor.bytes.len() - cursor.pos
         )));
     }
-    let mut values: Vec<u16> = Vec::new();
-    values
-        .try_reserve_exact(n)
-        .map_err(|_| Error::OutOfMemory(n * 2))?;
+    let mut values: Vec<u16> = try_with_capacity(n, "the image's values")?;
     for i in 0..n {
         let token = cursor.next(false).ok_or_else(|| {
             Error::Parse(format!("truncated .pgm3d data: {i} values for {n} voxels"))

@@ -150,13 +150,17 @@ impl RealFft3 {
 
     /// Full forward transform of the grid whose rows `fill` writes (see
     /// [`partial_transform`](Self::partial_transform)) into the slab-major `out`
-    /// (`spectrum_len` values); `work` is plane-major scratch of the same length.
+    /// (`spectrum_len` values); `work` is plane-major scratch of the same length. `tick` is
+    /// called once per output slab (`ny` times), likewise in the other passes (`ny` times in
+    /// [`correlate_along_z`](Self::correlate_along_z), once per plane holding a requested row
+    /// in [`inverse_rows`](Self::inverse_rows)).
     /// Cancellation leaves `out` unspecified (the caller checks the context).
     pub(crate) fn transform(
         &self,
         fill: impl Fn(usize, usize, &mut [f64]) -> bool + Sync,
         work: &mut [Complex<f64>],
         out: &mut [Complex<f64>],
+        tick: &(impl Fn() + Sync),
     ) {
         let [_, ny, nz] = self.dims;
         let all: Vec<usize> = (0..nz).collect();
@@ -168,6 +172,7 @@ impl RealFft3 {
                 if context::cancelled() {
                     return;
                 }
+                tick();
                 for x0 in (0..half).step_by(LINE_BLOCK) {
                     let b = LINE_BLOCK.min(half - x0);
                     let lines = &mut buffer[..b * nz];
@@ -200,16 +205,17 @@ impl RealFft3 {
     }
 
     /// For every column: completes the kernel along z from `partial` (plane `planes[i]` scaled
-    /// by `weights[i]`, other planes zero), forms `signal · conj(kernel) · scale` (`signal` a
-    /// slab-major full spectrum) and transforms it back along z into the slab-major `out`.
+    /// by `weights[i]`, other planes zero), forms `signal · conj(kernel)` (`signal` a
+    /// slab-major full spectrum; a normalisation goes into the weights) and transforms it back
+    /// along z into the slab-major `out`.
     pub(crate) fn correlate_along_z(
         &self,
         signal: &[Complex<f64>],
         partial: &[Complex<f64>],
         planes: &[usize],
         weights: &[f64],
-        scale: f64,
         out: &mut [Complex<f64>],
+        tick: &(impl Fn() + Sync),
     ) {
         let [_, ny, nz] = self.dims;
         let half = self.half;
@@ -224,6 +230,7 @@ impl RealFft3 {
                 if context::cancelled() {
                     return;
                 }
+                tick();
                 let spectrum = &signal[half * nz * ky..half * nz * (ky + 1)];
                 for x0 in (0..half).step_by(LINE_BLOCK) {
                     let b = LINE_BLOCK.min(half - x0);
@@ -239,7 +246,7 @@ impl RealFft3 {
                     for z in 0..nz {
                         for j in 0..b {
                             let k = &mut lines[j * nz + z];
-                            *k = spectrum[x0 + j + half * z] * k.conj() * scale;
+                            *k = spectrum[x0 + j + half * z] * k.conj();
                         }
                     }
                     inverse.process_with_scratch(lines, scratch);
@@ -261,6 +268,7 @@ impl RealFft3 {
         spectrum: &[Complex<f64>],
         rows: &[(usize, usize)],
         sample: impl Fn(usize, &[f64]) -> T + Sync,
+        tick: &(impl Fn() + Sync),
     ) -> Vec<T> {
         let [nx, ny, nz] = self.dims;
         let half = self.half;
@@ -283,6 +291,7 @@ impl RealFft3 {
                     if context::cancelled() {
                         return Vec::new();
                     }
+                    tick();
                     for x0 in (0..half).step_by(LINE_BLOCK) {
                         let b = LINE_BLOCK.min(half - x0);
                         let lines = &mut buffer[..b * ny];
@@ -380,7 +389,7 @@ mod tests {
             };
             let n = fft.spectrum_len();
             let (mut work, mut sa) = (vec![ZERO; n], vec![ZERO; n]);
-            fft.transform(fill(&a), &mut work, &mut sa);
+            fft.transform(fill(&a), &mut work, &mut sa, &|| ());
             // The kernel's planes, one of them weighted by 2 (the plane's values halved).
             let planes: Vec<usize> = (0..nz).filter(|&z| z != 2).collect();
             let weights: Vec<f64> = planes
@@ -399,9 +408,10 @@ mod tests {
             fft.partial_transform(halved, &planes, &mut partial);
             let mut product = vec![ZERO; n];
             let scale = 1.0 / (nx * ny * nz) as f64;
-            fft.correlate_along_z(&sa, &partial, &planes, &weights, scale, &mut product);
+            let weights: Vec<f64> = weights.iter().map(|w| w * scale).collect();
+            fft.correlate_along_z(&sa, &partial, &planes, &weights, &mut product, &|| ());
             let rows = [(0, 0), (ny - 1, nz - 1), (1, 2), (2, 1)];
-            let out = fft.inverse_rows(&product, &rows, |_, row| row.to_vec());
+            let out = fft.inverse_rows(&product, &rows, |_, row| row.to_vec(), &|| ());
             for (&(y, z), row) in rows.iter().zip(&out) {
                 for (x, &v) in row.iter().enumerate() {
                     let exact = correlate(&a, &b, dims, [x, y, z]);

@@ -4,7 +4,7 @@ use crate::input::InputArgs;
 use crate::operator_args::{Measure, NormalArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::{DigitalSurface, DualMesh, NormalField, Result, SurfelMeasures};
+use digilap::{DigitalSurface, DualMesh, IiMethod, NormalField, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -32,10 +32,12 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     )?;
     let start = Instant::now();
     let mut ii_radius = None;
+    let mut ii_plan = None;
     let field = match args.estimator {
         Measure::Ii => {
             let ii = args.normal_args.integral_invariant(h)?;
             ii_radius = Some(ii.radius);
+            ii_plan = Some(ii.plan(&surface)?);
             NormalField::integral_invariant(&surface, &ii)?
         }
         kind => args.normal_args.normals(
@@ -59,6 +61,15 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
         out["ii_radius"] = json!(r);
         out["ii_radius_voxels"] = json!(r / h);
     }
+    if let Some(plan) = &ii_plan {
+        out["ii_method"] = json!(method_name(plan.method));
+        out["ii_estimates"] = json!({
+            "exact_seconds": plan.exact_seconds,
+            "fft_seconds": plan.fft_seconds,
+            "fft_bytes": plan.fft_bytes,
+            "balls": plan.balls,
+        });
+    }
     if let Some(shape) = input.shape.as_deref() {
         if let Some(exact) = shape.area() {
             out["area_exact"] = json!(exact);
@@ -81,6 +92,15 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
         println!("estimator       {}", args.estimator.name());
         if let Some(r) = ii_radius {
             println!("II radius       {r:.6} ({:.2} voxels)", r / h);
+        }
+        if let Some(plan) = &ii_plan {
+            println!(
+                "II moments      {} (estimates: exact {:.2} s, FFT {:.2} s and {:.2} GB)",
+                method_name(plan.method),
+                plan.exact_seconds,
+                plan.fft_seconds,
+                plan.fft_bytes as f64 / 1e9
+            );
         }
         println!("area            {area:.10}");
         if let Some(e) = out.get("area_exact") {
@@ -135,4 +155,13 @@ fn write_normals_ply(
         comment: None,
     };
     write_mesh(path, format, mesh.positions(), mesh.triangles(), &attrs)
+}
+
+/// The CLI name of an II method.
+fn method_name(method: IiMethod) -> &'static str {
+    match method {
+        IiMethod::Auto => "auto",
+        IiMethod::Exact => "exact",
+        IiMethod::Fft => "fft",
+    }
 }

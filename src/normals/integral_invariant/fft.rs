@@ -123,6 +123,15 @@ pub(super) fn ball_moments(
     let mut indicator = try_filled(len, ZERO, what)?;
     let mut product = try_filled(len, ZERO, what)?;
     let mut partial = try_filled(fft.planes_len(planes.len()), ZERO, what)?;
+    // Progress per slab or plane of each pass: the indicator's z pass, then per parity ten
+    // correlations (z slabs, then the planes holding centres).
+    let groups = (0..8)
+        .filter(|&p| centres.iter().any(|c| parity_index(c) == p))
+        .count();
+    let progress = context::Counter::new(grid[1] * (1 + 10 * groups) + grid[2] * 10 * groups);
+    let tick = || {
+        progress.add(1);
+    };
     let voxels = volume.data();
     fft.transform(
         |y, z, row| {
@@ -141,16 +150,10 @@ pub(super) fn ball_moments(
         },
         &mut product,
         &mut indicator,
+        &tick,
     );
     context::check()?;
     let scale = 1.0 / grid.iter().map(|&g| g as f64).product::<f64>();
-    // Progress in steps of one pass group: the indicator, then per parity 6 partial
-    // transforms and 10 correlations.
-    let groups = (0..8)
-        .filter(|&p| centres.iter().any(|c| parity_index(c) == p))
-        .count();
-    let progress = context::Counter::new(1 + 16 * groups);
-    progress.add(1);
     let mut moments = vec![Moments::default(); centres.len()];
     for parity in 0..8i64 {
         let p = [parity & 1, (parity >> 1) & 1, (parity >> 2) & 1];
@@ -209,37 +212,42 @@ pub(super) fn ball_moments(
                 &plane_index,
                 &mut partial,
             );
-            progress.add(1);
             context::check()?;
             for &(c, channel) in channels {
-                let weights: Vec<f64> = planes.iter().map(|&(_, dz)| power(dz, c)).collect();
+                // dz^c times the inverse transform's normalisation 1/N.
+                let weights: Vec<f64> =
+                    planes.iter().map(|&(_, dz)| power(dz, c) * scale).collect();
                 fft.correlate_along_z(
                     &indicator,
                     &partial,
                     &plane_index,
                     &weights,
-                    scale,
                     &mut product,
+                    &tick,
                 );
                 context::check()?;
-                let samples = fft.inverse_rows(&product, &rows, |r, row| {
-                    let mut worst = 0.0f64;
-                    let values: Vec<i64> = members[bounds[r]..bounds[r + 1]]
-                        .iter()
-                        .map(|&i| {
-                            let v = row[origin(i)[0] as usize];
-                            let rounded = v.round();
-                            let miss = (v - rounded).abs();
-                            // A NaN is kept (f64::max would drop it).
-                            if miss.is_nan() || miss > worst {
-                                worst = miss;
-                            }
-                            rounded as i64
-                        })
-                        .collect();
-                    (values, worst)
-                });
-                progress.add(1);
+                let samples = fft.inverse_rows(
+                    &product,
+                    &rows,
+                    |r, row| {
+                        let mut worst = 0.0f64;
+                        let values: Vec<i64> = members[bounds[r]..bounds[r + 1]]
+                            .iter()
+                            .map(|&i| {
+                                let v = row[origin(i)[0] as usize];
+                                let rounded = v.round();
+                                let miss = (v - rounded).abs();
+                                // A NaN is kept (f64::max would drop it).
+                                if miss.is_nan() || miss > worst {
+                                    worst = miss;
+                                }
+                                rounded as i64
+                            })
+                            .collect();
+                        (values, worst)
+                    },
+                    &tick,
+                );
                 context::check()?;
                 let mut k = 0;
                 for (values, worst) in samples {

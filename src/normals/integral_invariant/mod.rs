@@ -40,7 +40,7 @@ use rayon::prelude::*;
 mod fft;
 
 /// Seconds per ball row of the exact path on 2 cores (measured: AMD EPYC, AVX2).
-pub const EXACT_ROW_SECONDS: f64 = 2.4e-9;
+pub const EXACT_ROW_SECONDS: f64 = 3.6e-9;
 /// Seconds per `N·log₂N` unit of the FFT path on 2 cores (same machine).
 pub const FFT_UNIT_SECONDS: f64 = 2.6e-10;
 /// The largest FFT working set [`IiMethod::Auto`] chooses (8 GiB): beyond it the exact path,

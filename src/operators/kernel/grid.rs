@@ -15,7 +15,7 @@
 //! Truncating `E_a` at `ρ = m·H` and the wrap-around of `E_b` add at most `δ_t` of the total
 //! Gaussian mass. `H` and `m` are chosen from the requested `δ`: `δ_q ≤ δ/2` and `δ_t ≤ δ/2`.
 
-use crate::error::{Error, Result};
+use crate::error::{try_with_capacity, Error, Result};
 use crate::numeric::fft3::smooth_size;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
@@ -118,10 +118,8 @@ impl GridTransform {
             total as u64 * (16 + 8 * workers),
             "the Gauss transform's grids",
         )?;
-        let mut kernel: Vec<Complex<f64>> = Vec::new();
-        kernel
-            .try_reserve_exact(total)
-            .map_err(|_| Error::OutOfMemory(total * 16))?;
+        let mut kernel: Vec<Complex<f64>> =
+            try_with_capacity(total, "the Gauss kernel's spectrum")?;
         for z in 0..dims[2] {
             crate::context::check()?;
             for y in 0..dims[1] {
