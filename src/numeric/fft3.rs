@@ -120,17 +120,9 @@ impl RealFft3 {
                 for x0 in (0..half).step_by(LINE_BLOCK) {
                     let b = LINE_BLOCK.min(half - x0);
                     let lines = &mut buffer[..b * ny];
-                    for y in 0..ny {
-                        for j in 0..b {
-                            lines[j * ny + y] = plane[x0 + j + half * y];
-                        }
-                    }
+                    gather(lines, ny, |y| &plane[x0 + half * y..][..b]);
                     fft.process_with_scratch(lines, scratch);
-                    for y in 0..ny {
-                        for j in 0..b {
-                            plane[x0 + j + half * y] = lines[j * ny + y];
-                        }
-                    }
+                    scatter(lines, ny, plane, x0, half);
                 }
             },
         );
@@ -176,18 +168,9 @@ impl RealFft3 {
                 for x0 in (0..half).step_by(LINE_BLOCK) {
                     let b = LINE_BLOCK.min(half - x0);
                     let lines = &mut buffer[..b * nz];
-                    for z in 0..nz {
-                        let src = &work[x0 + half * (ky + ny * z)..][..b];
-                        for (j, &v) in src.iter().enumerate() {
-                            lines[j * nz + z] = v;
-                        }
-                    }
+                    gather(lines, nz, |z| &work[x0 + half * (ky + ny * z)..][..b]);
                     fft.process_with_scratch(lines, scratch);
-                    for z in 0..nz {
-                        for j in 0..b {
-                            slab[x0 + j + half * z] = lines[j * nz + z];
-                        }
-                    }
+                    scatter(lines, nz, slab, x0, half);
                 }
             },
         );
@@ -250,11 +233,7 @@ impl RealFft3 {
                         }
                     }
                     inverse.process_with_scratch(lines, scratch);
-                    for z in 0..nz {
-                        for j in 0..b {
-                            slab[x0 + j + half * z] = lines[j * nz + z];
-                        }
-                    }
+                    scatter(lines, nz, slab, x0, half);
                 }
             },
         );
@@ -295,18 +274,9 @@ impl RealFft3 {
                     for x0 in (0..half).step_by(LINE_BLOCK) {
                         let b = LINE_BLOCK.min(half - x0);
                         let lines = &mut buffer[..b * ny];
-                        for y in 0..ny {
-                            let src = &spectrum[x0 + half * (z + nz * y)..][..b];
-                            for (j, &v) in src.iter().enumerate() {
-                                lines[j * ny + y] = v;
-                            }
-                        }
+                        gather(lines, ny, |y| &spectrum[x0 + half * (z + nz * y)..][..b]);
                         fft.process_with_scratch(lines, scratch);
-                        for y in 0..ny {
-                            for j in 0..b {
-                                plane[x0 + j + half * y] = lines[j * ny + y];
-                            }
-                        }
+                        scatter(lines, ny, plane, x0, half);
                     }
                     members
                         .iter()
@@ -330,6 +300,39 @@ impl RealFft3 {
             .collect();
         samples.sort_unstable_by_key(|s| s.0);
         samples.into_iter().map(|s| s.1).collect()
+    }
+}
+
+/// `lines[j·count + l] = source(l)[j]`: the block's `b = lines.len() / count` lines, line `l`
+/// of each read from one contiguous run.
+#[inline]
+fn gather<'a>(
+    lines: &mut [Complex<f64>],
+    count: usize,
+    source: impl Fn(usize) -> &'a [Complex<f64>],
+) {
+    for l in 0..count {
+        for (j, &v) in source(l).iter().enumerate() {
+            lines[j * count + l] = v;
+        }
+    }
+}
+
+/// `target[x0 + j + half·l] = lines[j·count + l]`: the block's lines written back across
+/// `target`'s rows of `half` values.
+#[inline]
+fn scatter(
+    lines: &[Complex<f64>],
+    count: usize,
+    target: &mut [Complex<f64>],
+    x0: usize,
+    half: usize,
+) {
+    let b = lines.len() / count;
+    for l in 0..count {
+        for (j, v) in target[x0 + half * l..][..b].iter_mut().enumerate() {
+            *v = lines[j * count + l];
+        }
     }
 }
 
