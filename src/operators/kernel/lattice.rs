@@ -96,7 +96,7 @@ const MAX_ENTRIES: usize = 1 << 27;
 /// Both intermediate arrays are sparse: the first pass is evaluated only where its result is
 /// not identically zero (z levels within reach of a column's points), the second only where the
 /// last pass reads it (x levels within reach of a row's points). Each stored sum adds the
-/// nonzero terms of the dense passes (by [`paired_sum`]), so the sparsity only drops zeros; it
+/// nonzero terms of the dense passes (by [`multiply_add_group`]), so the sparsity only drops zeros; it
 /// makes the cost follow the occupied shell rather than the box (a surface in a large box
 /// leaves most of the dense arrays zero or unread).
 pub(crate) struct LatticeTransform {
@@ -465,12 +465,17 @@ impl LatticeTransform {
         let second_pass_adds: usize = (0..nz)
             .into_par_iter()
             .map(|zi| {
+                let (starts, entries) = plan.level_entries(zi);
+                let nx = plan.x_levels.len();
+                let blocks = &plan.block_start[zi * (nx + 1)..(zi + 1) * (nx + 1)];
                 let mut adds = 0usize;
-                plan.walk_level(zi, |step| {
-                    if let Step::Entry { window, .. } = step {
-                        adds += window.len();
+                for xi in 0..nx {
+                    let mut window = (blocks[xi] as usize, blocks[xi] as usize);
+                    for &(_, r) in &entries[starts[xi]..starts[xi + 1]] {
+                        window = plan.slide(window, blocks[xi + 1] as usize, r as usize);
+                        adds += window.1 - window.0;
                     }
-                });
+                }
                 adds
             })
             .sum();
@@ -491,42 +496,62 @@ impl LatticeTransform {
         Some(plan)
     }
 
-    /// Walks the second pass of level `zi` in output order: for each row of the level
-    /// (increasing y), a [`Step::Entry`] per x level the row needs, then [`Step::RowEnd`]. The
-    /// windows slide monotonically per x level, so the walk costs O(the rows' entries + the
-    /// level's active columns) besides the visits.
-    fn walk_level<'a>(&'a self, zi: usize, mut visit: impl FnMut(Step<'a>)) {
+    /// The second pass entries of level `zi` bucketed by x level: `entries[starts[xi]..
+    /// starts[xi + 1]]` holds, for each row of the level that needs x level `xi` (increasing
+    /// y), the entry's position in the level's row-major second pass output and the row.
+    /// `O(rows' entries + nx)`.
+    #[inline(always)]
+    fn level_entries(&self, zi: usize) -> (Vec<usize>, Vec<(u32, u32)>) {
         let nx = self.x_levels.len();
-        let blocks = &self.block_start[zi * (nx + 1)..(zi + 1) * (nx + 1)];
-        let mut lo: Vec<u32> = blocks[..nx].to_vec();
-        let mut hi = lo.clone();
-        let reach = self.reach[1];
-        for r in self.level_rows[zi] as usize..self.level_rows[zi + 1] as usize {
-            let row_y = self.row_y[r];
-            let y = i64::from(row_y);
-            let spans =
-                &self.intervals[self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize];
-            for &(a, b, _) in spans {
-                for xi in a as usize..b as usize {
-                    let end = blocks[xi + 1] as usize;
-                    let (mut l, mut h) = (lo[xi] as usize, hi[xi] as usize);
-                    while l < end && i64::from(self.active_y[l]) < y - reach {
-                        l += 1;
-                    }
-                    h = h.max(l);
-                    while h < end && i64::from(self.active_y[h]) <= y + reach {
-                        h += 1;
-                    }
-                    (lo[xi], hi[xi]) = (l as u32, h as u32);
-                    visit(Step::Entry {
-                        y: row_y,
-                        window: &self.active_y[l..h],
-                        first: l - self.active_start[zi] as usize,
-                    });
+        let rows = self.level_rows[zi] as usize..self.level_rows[zi + 1] as usize;
+        let spans = |r: usize| {
+            &self.intervals[self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize]
+        };
+        // Rows covering each x level (a difference array), then the buckets' offsets.
+        let mut covering = vec![0i64; nx + 1];
+        for r in rows.clone() {
+            for &(a, e, _) in spans(r) {
+                covering[a as usize] += 1;
+                covering[e as usize] -= 1;
+            }
+        }
+        let mut starts = Vec::with_capacity(nx + 1);
+        let (mut count, mut offset) = (0i64, 0usize);
+        for d in covering {
+            starts.push(offset);
+            count += d;
+            offset += count as usize;
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![(0u32, 0u32); offset];
+        let mut position = 0u32;
+        for r in rows {
+            for &(a, e, _) in spans(r) {
+                for xi in a as usize..e as usize {
+                    entries[fill[xi]] = (position, r as u32);
+                    fill[xi] += 1;
+                    position += 1;
                 }
             }
-            visit(Step::RowEnd(r));
         }
+        (starts, entries)
+    }
+
+    /// Moves the window `[l, h)` over an x level's active columns (those before `end`, sorted by
+    /// y) to the columns within reach of row `r`'s y. Rows come in increasing y, so the window
+    /// only moves forward: an x level's walk costs O(its entries + its columns).
+    #[inline(always)]
+    fn slide(&self, (mut l, mut h): (usize, usize), end: usize, r: usize) -> (usize, usize) {
+        let y = i64::from(self.row_y[r]);
+        let reach = self.reach[1];
+        while l < end && i64::from(self.active_y[l]) < y - reach {
+            l += 1;
+        }
+        h = h.max(l);
+        while h < end && i64::from(self.active_y[h]) <= y + reach {
+            h += 1;
+        }
+        (l, h)
     }
 
     /// The cost model of one transform in the planner's unit (see [`MULTIPLY_ADD_COST`]): the
@@ -546,166 +571,163 @@ impl LatticeTransform {
         self.reach[0].max(self.reach[1]).max(self.reach[2])
     }
 
-    /// `s_i = Σ_j K_ij q_j` for all points (parallel over z levels).
-    ///
-    /// The three passes run level by level: a row of level `zi` reads only that level's first
-    /// pass sums, and a point only its row's second pass sums, so both stay in per-level
-    /// buffers (memory O(n) per transform besides the plan, and cache-local).
+    /// `s_i = Σ_j K_ij q_j` for all points: [`transform_block`](Self::transform_block) of one
+    /// vector.
     pub(crate) fn transform(&self, q: &[f64]) -> Vec<f64> {
-        debug_assert_eq!(q.len(), self.n);
-        let nz = self.z_levels.len();
-        let [tx, ty, tz] = &self.tables;
-        let ordered: Vec<f64> = (0..nz)
-            .into_par_iter()
-            .flat_map_iter(|zi| {
-                if crate::context::cancelled() {
-                    // The remaining levels are skipped (the caller then returns the error).
-                    let rows = &self.row_points[self.level_rows[zi] as usize..];
-                    let points =
-                        rows[(self.level_rows[zi + 1] - self.level_rows[zi]) as usize] - rows[0];
-                    return vec![0.0; points as usize];
-                }
-                // Pass 1 (z): the level's active columns.
-                let z = i64::from(self.z_levels[zi]);
-                let level = &self.active_column
-                    [self.active_start[zi] as usize..self.active_start[zi + 1] as usize];
-                let g1: Vec<f64> = level
-                    .iter()
-                    .map(|&c| {
-                        let (a, b) = (
-                            self.column_start[c as usize],
-                            self.column_start[c as usize + 1],
-                        );
-                        let column = &self.column_points[a as usize..b as usize];
-                        paired_sum(
-                            0.0,
-                            column.iter().filter_map(|&(p, zp)| {
-                                let d = (i64::from(zp) - z).abs();
-                                (d <= self.reach[2]).then(|| tz[d as usize] * q[p as usize])
-                            }),
-                        )
-                    })
-                    .collect();
-                // Pass 2 (y) per row, then pass 3 (x) for the row's points.
-                let mut g2 = Vec::new();
-                let mut out = Vec::new();
-                self.walk_level(zi, |step| match step {
-                    Step::Entry { y, window, first } => {
-                        let values = &g1[first..][..window.len()];
-                        g2.push(paired_sum(
-                            0.0,
-                            window
-                                .iter()
-                                .zip(values)
-                                .map(|(&cy, v)| ty[(cy - y).unsigned_abs() as usize] * v),
-                        ));
-                    }
-                    Step::RowEnd(r) => {
-                        for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
-                            let x = self.ordered_x[k];
-                            let (a, b) = self.ordered_x_range[k];
-                            let row = &g2[self.ordered_offset[k] as usize..][..(b - a) as usize];
-                            // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
-                            out.push(paired_sum(
-                                -0.0,
-                                (a as usize..b as usize).zip(row).map(|(xi, v)| {
-                                    tx[(self.x_levels[xi] - x).unsigned_abs() as usize] * v
-                                }),
-                            ));
-                        }
-                        g2.clear();
-                    }
-                });
-                out
-            })
-            .collect();
-        let mut sums = vec![0.0; self.n];
-        for (&p, v) in self.row_order.iter().zip(ordered) {
-            sums[p as usize] = v;
-        }
-        sums
+        self.transform_block(q, 1)
     }
 }
 
 impl LatticeTransform {
-    /// [`transform`](Self::transform) of `count` vectors at once, point-major: `q[p·count + j]`
-    /// is vector `j` at point `p`, and so is the result. Each sum adds the same terms in the
-    /// same order as the single transform (the result is the same bit for bit); the plan's
-    /// walk, index loads and table lookups are shared by the vectors, and the multiply-adds
-    /// run across them (SIMD), so a vector costs a fraction of a single transform.
+    /// `s_i = Σ_j K_ij q_j` for `count` vectors at once, point-major: `q[p·count + j]` is
+    /// vector `j` at point `p`, and so is the result. A vector's sums add the same terms in the
+    /// same order whatever the block it comes in (the result is the same bits as a transform
+    /// of it alone); the plan's walk, index loads and table lookups are shared by the vectors,
+    /// and the multiply-adds run across them (SIMD), so a vector costs a fraction of a
+    /// transform of one. Parallel over z levels; `O(n·count)` memory besides the plan.
     pub(crate) fn transform_block(&self, q: &[f64], count: usize) -> Vec<f64> {
         debug_assert_eq!(q.len(), self.n * count);
         let b = count;
         let nz = self.z_levels.len();
-        let [tx, ty, tz] = &self.tables;
+        // The vectors in column order, so that the first pass reads them in sequence.
+        let mut by_column = vec![0.0; self.n * b];
+        by_column
+            .par_chunks_mut(b.max(1) * 1024)
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                let first = chunk * 1024;
+                for (k, o) in out.chunks_exact_mut(b.max(1)).enumerate() {
+                    let p = self.column_points[first + k].0 as usize;
+                    o.copy_from_slice(&q[p * b..][..b]);
+                }
+            });
         let ordered: Vec<f64> = (0..nz)
             .into_par_iter()
-            .flat_map_iter(|zi| {
-                let rows = &self.row_points[self.level_rows[zi] as usize..];
-                let points = (rows[(self.level_rows[zi + 1] - self.level_rows[zi]) as usize]
-                    - rows[0]) as usize;
-                if crate::context::cancelled() {
-                    return vec![0.0; points * b];
-                }
-                // Pass 1 (z): the level's active columns.
-                let z = i64::from(self.z_levels[zi]);
-                let level = &self.active_column
-                    [self.active_start[zi] as usize..self.active_start[zi + 1] as usize];
-                let mut g1 = vec![0.0; level.len() * b];
-                for (acc, &c) in g1.chunks_exact_mut(b).zip(level) {
-                    let (lo, hi) = (
-                        self.column_start[c as usize] as usize,
-                        self.column_start[c as usize + 1] as usize,
-                    );
-                    let column = &self.column_points[lo..hi];
-                    multiply_add_block(acc, q, || {
-                        column.iter().filter_map(move |&(p, zp)| {
-                            let d = (i64::from(zp) - z).abs();
-                            (d <= self.reach[2]).then(|| (tz[d as usize], p as usize))
-                        })
-                    });
-                }
-                // Pass 2 (y) per row, then pass 3 (x) for the row's points.
-                let mut g2: Vec<f64> = Vec::new();
-                let mut out = Vec::with_capacity(points * b);
-                self.walk_level(zi, |step| match step {
-                    Step::Entry { y, window, first } => {
-                        let start = g2.len();
-                        g2.resize(start + b, 0.0);
-                        multiply_add_block(&mut g2[start..], &g1, || {
-                            window.iter().enumerate().map(move |(k, &cy)| {
-                                (ty[(cy - y).unsigned_abs() as usize], first + k)
-                            })
-                        });
-                    }
-                    Step::RowEnd(r) => {
-                        for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
-                            let x = self.ordered_x[k];
-                            let (a, e) = self.ordered_x_range[k];
-                            let offset = self.ordered_offset[k] as usize;
-                            let start = out.len();
-                            // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
-                            out.resize(start + b, -0.0);
-                            multiply_add_block(&mut out[start..], &g2, || {
-                                (a as usize..e as usize).enumerate().map(move |(i, xi)| {
-                                    (
-                                        tx[(self.x_levels[xi] - x).unsigned_abs() as usize],
-                                        offset + i,
-                                    )
-                                })
-                            });
-                        }
-                        g2.clear();
-                    }
-                });
-                out
-            })
+            .flat_map_iter(|zi| self.level_block_dispatched(zi, &by_column, b))
             .collect();
         let mut sums = vec![0.0; self.n * b];
-        for (&p, v) in self.row_order.iter().zip(ordered.chunks_exact(b)) {
+        for (&p, v) in self.row_order.iter().zip(ordered.chunks_exact(b.max(1))) {
             sums[p as usize * b..][..b].copy_from_slice(v);
         }
         sums
+    }
+
+    /// [`level_block`](Self::level_block) compiled for AVX2 when the processor has it (the
+    /// multiply-adds then run four lanes wide instead of two). The arithmetic is the same
+    /// sequence of separate multiplications and additions either way (Rust never contracts
+    /// them into fused multiply-adds), so the sums are the same bits on every x86-64 machine.
+    fn level_block_dispatched(&self, zi: usize, q: &[f64], b: usize) -> Vec<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { self.level_block_avx2(zi, q, b) };
+        }
+        self.level_block(zi, q, b)
+    }
+
+    /// [`level_block`](Self::level_block) with AVX2 enabled.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn level_block_avx2(&self, zi: usize, q: &[f64], b: usize) -> Vec<f64> {
+        self.level_block(zi, q, b)
+    }
+
+    /// The three passes of level `zi` for a block of `b` vectors given point-major in column
+    /// order (`q[k·b + j]`: vector `j` at the point `column_points[k]`): the sums of the level's
+    /// points in row order (`points × b`).
+    ///
+    /// The second pass is the bulk of the work (on bunny-128 at t = 3 voxel², 57 of the 69
+    /// million multiply-adds per vector). Its sums are laid out row by row, as the last pass
+    /// reads them, but computed x level by x level: the entries of one x level slide their
+    /// window along y over that level's first pass sums, which then stay in cache (row by row,
+    /// consecutive entries jump between x levels and sweep the whole level's first pass, about
+    /// 4 MB for a block of 12 there). Each entry still adds the same terms in the same order.
+    #[inline(always)]
+    fn level_block(&self, zi: usize, q: &[f64], b: usize) -> Vec<f64> {
+        let [tx, ty, tz] = &self.tables;
+        let (row_lo, row_hi) = (
+            self.level_rows[zi] as usize,
+            self.level_rows[zi + 1] as usize,
+        );
+        let points = (self.row_points[row_hi] - self.row_points[row_lo]) as usize;
+        if crate::context::cancelled() {
+            // The remaining levels are skipped (the caller then returns the error).
+            return vec![0.0; points * b];
+        }
+        // Pass 1 (z): the level's active columns.
+        let z = i64::from(self.z_levels[zi]);
+        let first_active = self.active_start[zi] as usize;
+        let level = &self.active_column[first_active..self.active_start[zi + 1] as usize];
+        let mut g1 = vec![0.0; level.len() * b];
+        for (acc, &c) in g1.chunks_exact_mut(b.max(1)).zip(level) {
+            let (lo, hi) = (
+                self.column_start[c as usize] as usize,
+                self.column_start[c as usize + 1] as usize,
+            );
+            let column = &self.column_points[lo..hi];
+            multiply_add_block(acc, q, || {
+                column.iter().enumerate().filter_map(move |(i, &(_, zp))| {
+                    let d = (i64::from(zp) - z).abs();
+                    (d <= self.reach[2]).then(|| (tz[d as usize], lo + i))
+                })
+            });
+        }
+        // Pass 2 (y), x level by x level.
+        let nx = self.x_levels.len();
+        let blocks = &self.block_start[zi * (nx + 1)..(zi + 1) * (nx + 1)];
+        let (starts, entries) = self.level_entries(zi);
+        let mut g2 = vec![0.0; entries.len() * b];
+        let mut factors: Vec<f64> = Vec::with_capacity(2 * self.reach[1] as usize + 1);
+        for xi in 0..nx {
+            let mut window = (blocks[xi] as usize, blocks[xi] as usize);
+            for &(position, r) in &entries[starts[xi]..starts[xi + 1]] {
+                window = self.slide(window, blocks[xi + 1] as usize, r as usize);
+                let row_y = self.row_y[r as usize];
+                factors.clear();
+                factors.extend(
+                    self.active_y[window.0..window.1]
+                        .iter()
+                        .map(|&cy| ty[(cy - row_y).unsigned_abs() as usize]),
+                );
+                let first = window.0 - first_active;
+                multiply_add_rows(
+                    &mut g2[position as usize * b..][..b],
+                    &g1[first * b..(first + factors.len()) * b],
+                    &factors,
+                );
+            }
+        }
+        // Pass 3 (x) for each row's points, from the row's second pass sums.
+        let mut out = vec![-0.0; points * b];
+        let mut row_base = 0usize;
+        let mut slot = 0usize;
+        for r in row_lo..row_hi {
+            let row = &g2[row_base * b..];
+            for k in self.row_points[r] as usize..self.row_points[r + 1] as usize {
+                let x = self.ordered_x[k];
+                let (a, e) = self.ordered_x_range[k];
+                let offset = self.ordered_offset[k] as usize;
+                factors.clear();
+                factors.extend(
+                    self.x_levels[a as usize..e as usize]
+                        .iter()
+                        .map(|&cx| tx[(cx - x).unsigned_abs() as usize]),
+                );
+                // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
+                multiply_add_rows(
+                    &mut out[slot * b..][..b],
+                    &row[offset * b..(offset + factors.len()) * b],
+                    &factors,
+                );
+                slot += 1;
+            }
+            row_base += self.intervals
+                [self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize]
+                .iter()
+                .map(|&(a, e, _)| (e - a) as usize)
+                .sum::<usize>();
+        }
+        out
     }
 }
 
@@ -739,8 +761,78 @@ fn multiply_add_block<I: Iterator<Item = (f64, usize)>>(
     }
 }
 
-/// [`multiply_add_block`] for the vectors `j..j + W`, each summed as [`paired_sum`] does
-/// (the same bits as a single transform).
+/// `acc[j] += Σ_k factors[k]·rows[k·b + j]` for each of the `b = acc.len()` interleaved
+/// vectors, the terms in order and split by parity as [`multiply_add_group`] does: what
+/// [`multiply_add_block`] computes for consecutive rows, with the factors gathered once for
+/// all the groups of vectors and the rows read as one contiguous stream.
+#[inline(always)]
+fn multiply_add_rows(acc: &mut [f64], rows: &[f64], factors: &[f64]) {
+    let b = acc.len();
+    debug_assert_eq!(rows.len(), factors.len() * b);
+    let mut j = 0;
+    while j + 8 <= b {
+        multiply_add_rows_group::<8>(acc, j, rows, factors);
+        j += 8;
+    }
+    while j + 4 <= b {
+        multiply_add_rows_group::<4>(acc, j, rows, factors);
+        j += 4;
+    }
+    while j + 2 <= b {
+        multiply_add_rows_group::<2>(acc, j, rows, factors);
+        j += 2;
+    }
+    while j < b {
+        multiply_add_rows_group::<1>(acc, j, rows, factors);
+        j += 1;
+    }
+}
+
+/// [`multiply_add_rows`] for the vectors `j..j + W`.
+#[inline(always)]
+fn multiply_add_rows_group<const W: usize>(
+    acc: &mut [f64],
+    j: usize,
+    rows: &[f64],
+    factors: &[f64],
+) {
+    let b = acc.len();
+    let mut even = [0.0f64; W];
+    even.copy_from_slice(&acc[j..j + W]);
+    let mut odd = [-0.0f64; W];
+    let pairs = factors.len() / 2;
+    for (f, v) in factors
+        .chunks_exact(2)
+        .zip(rows.chunks_exact(2 * b))
+        .take(pairs)
+    {
+        let (v0, v1) = (&v[j..j + W], &v[b + j..b + j + W]);
+        for l in 0..W {
+            even[l] += f[0] * v0[l];
+        }
+        for l in 0..W {
+            odd[l] += f[1] * v1[l];
+        }
+    }
+    if factors.len() % 2 == 1 {
+        let f = factors[factors.len() - 1];
+        let v = &rows[(factors.len() - 1) * b + j..][..W];
+        for l in 0..W {
+            even[l] += f * v[l];
+        }
+    }
+    for l in 0..W {
+        acc[j + l] = even[l] + odd[l];
+    }
+}
+
+/// [`multiply_add_block`] for the vectors `j..j + W`. Each vector's sum is split by parity
+/// into two, `(acc + t₀ + t₂ + …) + (−0.0 + t₁ + t₃ + …)`: two independent chains of
+/// additions, so that a sum waits half as long on the latency of each addition (a sum of ~40
+/// terms is latency-bound). −0.0 is the additive identity: sums of one term, and signed zeros,
+/// come out as recursive summation's, and the rounding bound is that of recursive summation
+/// over the same length. The split depends on the terms only, not on the group width, so a
+/// vector's sum is the same bits in any block.
 #[inline(always)]
 fn multiply_add_group<const W: usize, I: Iterator<Item = (f64, usize)>>(
     acc: &mut [f64],
@@ -767,35 +859,6 @@ fn multiply_add_group<const W: usize, I: Iterator<Item = (f64, usize)>>(
     for l in 0..W {
         acc[j + l] = even[l] + odd[l];
     }
-}
-
-/// `init + Σ terms` with the terms split by parity into two sums, `(init + t₀ + t₂ + …) +
-/// (−0.0 + t₁ + t₃ + …)`: two independent chains of additions, so that a sum waits half as
-/// long on the latency of each addition (a sum of ~40 terms is latency-bound). −0.0 is the
-/// additive identity: sums of one term, and signed zeros, come out as recursive summation's.
-/// The rounding bound is that of recursive summation over the same length.
-#[inline(always)]
-fn paired_sum(init: f64, mut terms: impl Iterator<Item = f64>) -> f64 {
-    let (mut even, mut odd) = (init, -0.0f64);
-    while let Some(t) = terms.next() {
-        even += t;
-        let Some(t) = terms.next() else { break };
-        odd += t;
-    }
-    even + odd
-}
-
-/// One step of [`LatticeTransform::walk_level`].
-enum Step<'a> {
-    /// A second pass entry of the current row at `y`: the first pass sums to combine are the
-    /// level's `first..first + window.len()`, whose y coordinates are `window`.
-    Entry {
-        y: i32,
-        window: &'a [i32],
-        first: usize,
-    },
-    /// The current row (index) is complete.
-    RowEnd(usize),
 }
 
 /// The separable lattice passes as a kernel-sum strategy, with the degrees `S[w]`.
@@ -925,25 +988,32 @@ mod tests {
             let fast = plan.transform(&q);
             let worst = (0..count).fold(0.0f64, |m, i| m.max((fast[i] - direct[i]).abs() / scale));
             assert!(worst < 1e-14, "t = {t}, reach {:?}: {worst:e}", plan.reach);
-            // A block of three vectors (q, its reverse, q²) is three single transforms, bit for
-            // bit.
-            let vectors: [Vec<f64>; 3] = [
-                q.clone(),
-                q.iter().rev().copied().collect(),
-                q.iter().map(|v| v * v).collect(),
-            ];
-            let mut interleaved = vec![0.0; 3 * count];
+            // A block of 15 vectors (groups of 8, 4, 2 and 1 lanes: q, its reverse, q², …) is
+            // 15 single transforms, bit for bit.
+            let vectors: Vec<Vec<f64>> = (0..15)
+                .map(|j| {
+                    (0..count)
+                        .map(|i| match j % 3 {
+                            0 => q[i] * (j + 1) as f64,
+                            1 => q[count - 1 - i] - j as f64,
+                            _ => q[i] * q[(i + j) % count],
+                        })
+                        .collect()
+                })
+                .collect();
+            let width = vectors.len();
+            let mut interleaved = vec![0.0; width * count];
             for (j, v) in vectors.iter().enumerate() {
                 for (i, x) in v.iter().enumerate() {
-                    interleaved[3 * i + j] = *x;
+                    interleaved[width * i + j] = *x;
                 }
             }
-            let block = plan.transform_block(&interleaved, 3);
+            let block = plan.transform_block(&interleaved, width);
             for (j, v) in vectors.iter().enumerate() {
                 let single = plan.transform(v);
                 for (i, x) in single.iter().enumerate() {
                     assert_eq!(
-                        block[3 * i + j].to_bits(),
+                        block[width * i + j].to_bits(),
                         x.to_bits(),
                         "vector {j}, point {i}"
                     );
