@@ -63,6 +63,7 @@ pub struct Eigenpairs {
     applications: usize,
     method: &'static str,
     phases: Vec<(&'static str, f64)>,
+    approximation: Option<String>,
 }
 
 impl Eigenpairs {
@@ -71,6 +72,13 @@ impl Eigenpairs {
     /// phases, then the normalisation and residual checks).
     pub fn phases(&self) -> &[(&'static str, f64)] {
         &self.phases
+    }
+
+    /// The parameters of the operator approximation the Krylov method ran on (see
+    /// [`APPROXIMATION_SHARE`]), when it used one; the values, vectors' checks and residuals
+    /// are those of the operator itself.
+    pub fn approximation(&self) -> Option<&str> {
+        self.approximation.as_deref()
     }
 
     /// Number of pairs `k`.
@@ -192,6 +200,30 @@ impl Eigenpairs {
 /// `tolerance = 1e-14` the residuals reach 3e-14 with σ = 3.1e-4 and only 2e-12 with σ = 6e-6.
 pub const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
 
+/// The share of the residual target that [`smallest_eigenpairs`] grants an operator's
+/// [`approximation`](LaplaceOperator::approximation) (matrix-free kernel operators): the Krylov
+/// method runs on `S̃` with `‖S̃ − S‖₂ ≤ share·tolerance·‖S‖₂`, so a pair it converges
+/// (residual ≤ `tolerance·‖S̃‖` on `S̃`) has a residual on `S` within `(1 + 2·share)` of the
+/// target, and its eigenvalue moves by at most `share·tolerance·‖S‖₂` (Weyl). The final
+/// Rayleigh quotients and residuals are those of `S`. On bunny-128 (heat, t = 3 voxel²,
+/// tolerance 1e-10) the lattice passes' reach drops from 42 to 36 lattice steps.
+pub const APPROXIMATION_SHARE: f64 = 0.1;
+
+/// The default block size of [`smallest_eigenpairs`] for `k` pairs: `clamp(k/8, 4, 32)`,
+/// rounded down to a multiple of 8 from 8 on. The kernel operators' lattice passes run the
+/// vectors of a block in SIMD groups of 8 (a block of 12 is a group of 8 and one of 4, and walks
+/// the plan twice), while a smaller block needs fewer applications in all. Measured on bunny-128,
+/// heat t = 3 voxel², k = 100, 2 cores: block 4: 1092 applications, 36.7 s; 8: 1260, 25.8 s;
+/// 12: 1384, 28.5 s; 16: 1540, 30.3 s (the shift-inverted cotan operator: 3.3 s with 8 or 12).
+pub fn default_block(k: usize) -> usize {
+    let block = (k / 8).clamp(4, 32);
+    if block >= 8 {
+        block / 8 * 8
+    } else {
+        block
+    }
+}
+
 /// Spectral transformation of [`smallest_eigenpairs`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SpectralTransform {
@@ -212,7 +244,7 @@ pub enum SpectralTransform {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EigenOptions {
     /// Vectors added per iteration; also the largest multiplicity resolved in one sweep.
-    /// `None`: `clamp(k/8, 4, 32)`.
+    /// `None`: [`default_block`]`(k)`.
     pub block: Option<usize>,
     /// A pair is converged when its residual on the transformed operator is ≤
     /// `tolerance · ‖operator‖` (estimated by the extreme Ritz value) without a transform, or
@@ -448,6 +480,7 @@ fn finish(
         applications: applications + check,
         method,
         phases: Vec::new(),
+        approximation: None,
     })
 }
 
@@ -476,7 +509,7 @@ pub fn smallest_eigenpairs(
     if k == 0 {
         return finish(op, &sqrt_w, Vec::new(), &[], 0, 0, "krylov");
     }
-    let block = options.block.unwrap_or((k / 8).clamp(4, 32)).clamp(1, n);
+    let block = options.block.unwrap_or(default_block(k)).clamp(1, n);
     let shift_invert = match options.transform {
         SpectralTransform::None => None,
         SpectralTransform::ShiftInvert { shift } => Some(shift),
@@ -489,12 +522,20 @@ pub fn smallest_eigenpairs(
         "the Krylov basis and its thick restart",
     )?;
     let mut clock = crate::numeric::timing::PhaseClock::start();
+    let mut used = None;
     let (found, values, method) = stage("eigenpairs", 0.0, 0.95, || match shift_invert {
         None => {
+            // A cheaper operator within a tenth of the residual target (see
+            // APPROXIMATION_SHARE); the residuals and Rayleigh quotients are then measured on
+            // the operator itself.
+            let approximation = op.approximation(APPROXIMATION_SHARE * tolerance)?;
+            clock.lap("eigenpairs: approximation");
+            let inner = approximation.as_deref().unwrap_or(op);
             let mut apply =
-                |x: &[f64], out: &mut [f64]| apply_negated_symmetric(op, &sqrt_w, x, out);
+                |x: &[f64], out: &mut [f64]| apply_negated_symmetric(inner, &sqrt_w, x, out);
             let found = largest_eigenpairs(n, k, block, tolerance, options, false, &mut apply)?;
             let values: Vec<f64> = found.values.iter().map(|t| -t).collect();
+            used = approximation.map(|a| a.parameters());
             Ok((found, values, "krylov"))
         }
         Some(shift) => {
@@ -524,6 +565,7 @@ pub fn smallest_eigenpairs(
     )?;
     clock.lap("normalisation and checks");
     pairs.phases = clock.into_phases();
+    pairs.approximation = used;
     Ok(pairs)
 }
 

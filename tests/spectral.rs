@@ -317,3 +317,85 @@ fn eigenvectors_of_a_surface_are_smooth_modes() {
         assert!(err < 0.05, "axis {a}: {err}");
     }
 }
+
+/// The value of `key=` in an operator's parameter text.
+fn parameter(text: &str, key: &str) -> f64 {
+    text.split(',')
+        .find_map(|p| p.strip_prefix(key))
+        .and_then(|v| v.strip_prefix('='))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no {key} in {text}"))
+}
+
+#[test]
+fn the_eigensolver_runs_on_a_verified_approximation_of_a_kernel_operator() {
+    let (s, mu) = sphere_surface(0.1);
+    let op = KernelOperator::heat(&s, &mu, 0.01, KernelEvaluation::DEFAULT).unwrap();
+    assert!(
+        op.parameters().contains("separable-lattice"),
+        "{}",
+        op.parameters()
+    );
+    let accuracy = 1e-8;
+    let approx = op
+        .approximation(accuracy)
+        .unwrap()
+        .expect("the lattice passes have a cheaper plan");
+    let bound = parameter(&approx.parameters(), "approximation");
+    assert!(bound > 0.0 && bound <= accuracy, "{bound}");
+    assert!(
+        parameter(&approx.parameters(), "reach") < parameter(&op.parameters(), "reach"),
+        "{} against {}",
+        approx.parameters(),
+        op.parameters()
+    );
+    assert_eq!(approx.weights(), op.weights());
+    assert!(approx.approximation(accuracy).unwrap().is_none());
+    assert!(op.approximation(f64::NAN).is_err() && op.approximation(-1.0).is_err());
+    // ‖(S̃ − S)y‖₂ ≤ β·max S_ii·‖y‖₂ (max S_ii ≤ ‖S‖₂) for any y, and S̃ ≠ S.
+    let n = op.len();
+    let sqrt_w: Vec<f64> = op.weights().iter().map(|w| w.sqrt()).collect();
+    let s_max = op.diagonal().iter().fold(0.0f64, |m, d| m.max(-d));
+    let mut largest_ratio = 0.0f64;
+    for seed in 1..=4u64 {
+        let y: Vec<f64> = (0..n)
+            .map(|i| (((i as u64 + 1) * seed * 2_654_435_761) % 1000) as f64 / 500.0 - 1.0)
+            .collect();
+        let u: Vec<f64> = y.iter().zip(&sqrt_w).map(|(a, r)| a / r).collect();
+        let (mut exact, mut cheap) = (vec![0.0; n], vec![0.0; n]);
+        op.apply(&u, &mut exact).unwrap();
+        approx.apply(&u, &mut cheap).unwrap();
+        let difference = exact
+            .iter()
+            .zip(&cheap)
+            .zip(&sqrt_w)
+            .map(|((a, b), r)| ((a - b) * r).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let ratio = difference / (s_max * norm);
+        assert!(ratio <= bound, "seed {seed}: {ratio:e} > {bound:e}");
+        largest_ratio = largest_ratio.max(ratio);
+    }
+    assert!(largest_ratio > 0.0, "the approximation drops pairs");
+    // The default solver uses it and still matches the dense eigenpairs of the operator.
+    let k = 16;
+    let dense = dense_eigenpairs(&op, Some(k + 4), 0.0, k).unwrap();
+    let krylov = smallest_eigenpairs(&op, k, &EigenOptions::default()).unwrap();
+    let used = krylov.approximation().expect("the Krylov method ran on it");
+    assert!(used.contains("approximation="), "{used}");
+    let lmax = dense.values()[k + 3];
+    for i in 0..k {
+        assert!(
+            (dense.values()[i] - krylov.values()[i]).abs() < 1e-9 * lmax,
+            "λ_{i}: dense {} krylov {}",
+            dense.values()[i],
+            krylov.values()[i]
+        );
+    }
+    assert!(krylov.residual_max() < 1e-8, "{}", krylov.residual_max());
+    assert!(orthonormality_defect(&krylov, k) < 1e-10);
+    // Sparse operators have none: they are shift-inverted, exactly.
+    let combi = Combinatorial::new(&s);
+    assert!(combi.approximation(accuracy).unwrap().is_none());
+}

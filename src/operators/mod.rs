@@ -110,6 +110,17 @@ pub trait LaplaceOperator: Send + Sync {
         false
     }
 
+    /// A cheaper operator `L̃` for iterative methods that tolerate a small operator error (the
+    /// eigensolver, whose residual target bounds the error it can absorb): same size and
+    /// weights, with `‖S̃ − S‖₂ ≤ accuracy·‖S‖₂` on the symmetric forms
+    /// `S = −W^{1/2} L W^{−1/2}`, verified when it is built (not estimated). `None` when the
+    /// operator has none that pays — the default; the kernel operators on the lattice passes
+    /// have one (a larger factor cut). Applying `L̃` skips the per-application tolerance check:
+    /// its bound holds for every vector.
+    fn approximation(&self, _accuracy: f64) -> Result<Option<Box<dyn LaplaceOperator>>> {
+        Ok(None)
+    }
+
     /// The heat operator `L_t` behind this operator, for the heat method: the `heat` operator
     /// itself, or the `t` operator of `heat-extrapolated`; `None` for the other kinds.
     fn heat_kernel(&self) -> Option<&KernelOperator> {

@@ -35,7 +35,7 @@ pub struct SpectralArgs {
     /// Eigensolver
     #[arg(long, value_enum, default_value = "auto")]
     pub method: Method,
-    /// Block size of the Krylov method (default: clamp(k/8, 4, 32))
+    /// Block size of the Krylov method (default: clamp(k/8, 4, 32), rounded down to a multiple of 8 from 8 on)
     #[arg(long)]
     pub block: Option<usize>,
     /// Convergence tolerance of the Krylov method (relative residual)
@@ -306,6 +306,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
             "residual_max": pairs.residual_max(),
             "residuals_checked": pairs.residuals().len(),
             "applications": pairs.applications(),
+            "approximation": pairs.approximation(),
             "seconds": seconds,
             "phases": pairs.phases().iter().map(|(name, s)| json!({"phase": name, "seconds": s})).collect::<Vec<_>>(),
             "reconstruction": recon_json,

@@ -496,6 +496,39 @@ impl LatticeTransform {
         Some(plan)
     }
 
+    /// The x-level intervals `(first, end, offset)` of row `r` (see the struct's fields).
+    #[inline(always)]
+    fn spans(&self, r: usize) -> &[(u32, u32, u32)] {
+        &self.intervals[self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize]
+    }
+
+    /// One second pass sum of a block (`acc`, `b` values): the first pass sums `g1` of the
+    /// level's active columns `window` (indices into `active_y`, the level's starting at
+    /// `first_active`) weighted by the y factors to row `r`.
+    #[inline(always)]
+    fn second_pass_sum(
+        &self,
+        acc: &mut [f64],
+        g1: &[f64],
+        first_active: usize,
+        (l, h): (usize, usize),
+        r: usize,
+        factors: &mut Vec<f64>,
+    ) {
+        let b = acc.len();
+        let ty = &self.tables[1];
+        let row_y = self.row_y[r];
+        let first = l - first_active;
+        multiply_add_terms(
+            acc,
+            &g1[first * b..(first + h - l) * b],
+            self.active_y[l..h]
+                .iter()
+                .map(|&cy| ty[(cy - row_y).unsigned_abs() as usize]),
+            factors,
+        );
+    }
+
     /// The second pass entries of level `zi` bucketed by x level: `entries[starts[xi]..
     /// starts[xi + 1]]` holds, for each row of the level that needs x level `xi` (increasing
     /// y), the entry's position in the level's row-major second pass output and the row.
@@ -504,9 +537,7 @@ impl LatticeTransform {
     fn level_entries(&self, zi: usize) -> (Vec<usize>, Vec<(u32, u32)>) {
         let nx = self.x_levels.len();
         let rows = self.level_rows[zi] as usize..self.level_rows[zi + 1] as usize;
-        let spans = |r: usize| {
-            &self.intervals[self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize]
-        };
+        let spans = |r: usize| self.spans(r);
         // Rows covering each x level (a difference array), then the buckets' offsets.
         let mut covering = vec![0i64; nx + 1];
         for r in rows.clone() {
@@ -644,7 +675,7 @@ impl LatticeTransform {
     /// 4 MB for a block of 12 there). Each entry still adds the same terms in the same order.
     #[inline(always)]
     fn level_block(&self, zi: usize, q: &[f64], b: usize) -> Vec<f64> {
-        let [tx, ty, tz] = &self.tables;
+        let [tx, _, tz] = &self.tables;
         let (row_lo, row_hi) = (
             self.level_rows[zi] as usize,
             self.level_rows[zi + 1] as usize,
@@ -672,29 +703,51 @@ impl LatticeTransform {
                 })
             });
         }
-        // Pass 2 (y), x level by x level.
+        // Pass 2 (y): x level by x level for a block; in output order for one vector, whose
+        // first pass sums stay in cache anyway (bucketing would only add work).
         let nx = self.x_levels.len();
         let blocks = &self.block_start[zi * (nx + 1)..(zi + 1) * (nx + 1)];
-        let (starts, entries) = self.level_entries(zi);
-        let mut g2 = vec![0.0; entries.len() * b];
         let mut factors: Vec<f64> = Vec::with_capacity(2 * self.reach[1] as usize + 1);
-        for xi in 0..nx {
-            let mut window = (blocks[xi] as usize, blocks[xi] as usize);
-            for &(position, r) in &entries[starts[xi]..starts[xi + 1]] {
-                window = self.slide(window, blocks[xi + 1] as usize, r as usize);
-                let row_y = self.row_y[r as usize];
-                factors.clear();
-                factors.extend(
-                    self.active_y[window.0..window.1]
-                        .iter()
-                        .map(|&cy| ty[(cy - row_y).unsigned_abs() as usize]),
-                );
-                let first = window.0 - first_active;
-                multiply_add_rows(
-                    &mut g2[position as usize * b..][..b],
-                    &g1[first * b..(first + factors.len()) * b],
-                    &factors,
-                );
+        let mut g2;
+        if b == 1 {
+            let mut windows: Vec<(usize, usize)> = blocks[..nx]
+                .iter()
+                .map(|&s| (s as usize, s as usize))
+                .collect();
+            g2 = Vec::new();
+            for r in row_lo..row_hi {
+                for &(a, e, _) in self.spans(r) {
+                    for xi in a as usize..e as usize {
+                        windows[xi] = self.slide(windows[xi], blocks[xi + 1] as usize, r);
+                        g2.push(0.0);
+                        let position = g2.len() - 1;
+                        self.second_pass_sum(
+                            &mut g2[position..],
+                            &g1,
+                            first_active,
+                            windows[xi],
+                            r,
+                            &mut factors,
+                        );
+                    }
+                }
+            }
+        } else {
+            let (starts, entries) = self.level_entries(zi);
+            g2 = vec![0.0; entries.len() * b];
+            for xi in 0..nx {
+                let mut window = (blocks[xi] as usize, blocks[xi] as usize);
+                for &(position, r) in &entries[starts[xi]..starts[xi + 1]] {
+                    window = self.slide(window, blocks[xi + 1] as usize, r as usize);
+                    self.second_pass_sum(
+                        &mut g2[position as usize * b..][..b],
+                        &g1,
+                        first_active,
+                        window,
+                        r as usize,
+                        &mut factors,
+                    );
+                }
             }
         }
         // Pass 3 (x) for each row's points, from the row's second pass sums.
@@ -707,22 +760,19 @@ impl LatticeTransform {
                 let x = self.ordered_x[k];
                 let (a, e) = self.ordered_x_range[k];
                 let offset = self.ordered_offset[k] as usize;
-                factors.clear();
-                factors.extend(
+                // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
+                multiply_add_terms(
+                    &mut out[slot * b..][..b],
+                    &row[offset * b..(offset + (e - a) as usize) * b],
                     self.x_levels[a as usize..e as usize]
                         .iter()
                         .map(|&cx| tx[(cx - x).unsigned_abs() as usize]),
-                );
-                // −0.0 as `Iterator::sum` starts (the same bits, signed zeros too).
-                multiply_add_rows(
-                    &mut out[slot * b..][..b],
-                    &row[offset * b..(offset + factors.len()) * b],
-                    &factors,
+                    &mut factors,
                 );
                 slot += 1;
             }
-            row_base += self.intervals
-                [self.row_intervals[r] as usize..self.row_intervals[r + 1] as usize]
+            row_base += self
+                .spans(r)
                 .iter()
                 .map(|&(a, e, _)| (e - a) as usize)
                 .sum::<usize>();
@@ -759,6 +809,32 @@ fn multiply_add_block<I: Iterator<Item = (f64, usize)>>(
         multiply_add_group::<1, I>(acc, j, b, data, terms());
         j += 1;
     }
+}
+
+/// [`multiply_add_rows`] with the factors given by an iterator: gathered into `buffer` once
+/// when the vectors go in several groups, summed straight from the iterator for a single
+/// vector (the same terms in the same order either way).
+#[inline(always)]
+fn multiply_add_terms(
+    acc: &mut [f64],
+    rows: &[f64],
+    factors: impl Iterator<Item = f64>,
+    buffer: &mut Vec<f64>,
+) {
+    if let [single] = acc {
+        let (mut even, mut odd) = (*single, -0.0f64);
+        let mut terms = factors.zip(rows);
+        while let Some((f, v)) = terms.next() {
+            even += f * v;
+            let Some((f, v)) = terms.next() else { break };
+            odd += f * v;
+        }
+        *single = even + odd;
+        return;
+    }
+    buffer.clear();
+    buffer.extend(factors);
+    multiply_add_rows(acc, rows, buffer);
 }
 
 /// `acc[j] += Σ_k factors[k]·rows[k·b + j]` for each of the `b = acc.len()` interleaved
@@ -882,6 +958,83 @@ impl LatticeSum {
     }
 }
 
+/// Plans [`LatticeSum::relaxed_plan`] tries before it gives up.
+const RELAXED_ATTEMPTS: usize = 4;
+
+impl LatticeSum {
+    /// A plan with a larger factor cut whose Laplacian `L̃` is within `accuracy·‖S‖₂` of this
+    /// one's on the symmetric form, with the verified bound `β` (`‖S̃ − S‖₂ ≤ β·‖S‖₂`, `β ≤
+    /// accuracy`); `None` when no plan within [`RELAXED_ATTEMPTS`] both verifies and drops
+    /// more than this plan does. The first cut is the accuracy itself; a plan that fails
+    /// scales the next cut by half the ratio of the accuracy to its bound (the bound is close
+    /// to proportional to the cut: on bunny-128 at t = 3 voxel², about 9·cut near 1e-13).
+    ///
+    /// Both plans keep the pairs whose three axis factors pass their cut and balance their
+    /// diagonal, so `S̃ − S` is the symmetric form of the weighted graph Laplacian of the pairs
+    /// `D` the relaxed plan drops: off the diagonal `c·K_ij·√(w_i w_j)`, on it
+    /// `−c·Σ_{j∈D} K_ij w_j`. Gershgorin bounds its norm by
+    /// `max_i c·[(S[w] − S̃[w])_i + √w_i·(S[√w] − S̃[√w])_i]`: two transforms of each plan
+    /// (the degrees `S[w]` are known), plus this plan's own dropped mass (`2·cut·Σw` per
+    /// vector) and the rounding of both (`2·len·ε_mach` of each sum). `‖S‖₂` is bounded below
+    /// by the largest diagonal entry `c·(S[w]_i − w_i)`.
+    pub(crate) fn relaxed_plan(
+        &self,
+        data: &super::points::KernelData,
+        accuracy: f64,
+    ) -> Option<(LatticeSum, f64)> {
+        let super::points::Geometry::Lattice { coords, .. } = &data.geometry else {
+            return None;
+        };
+        if !(accuracy.is_finite() && accuracy > 0.0) || data.len() == 0 {
+            return None;
+        }
+        let w = &data.weights;
+        let sqrt_w: Vec<f64> = w.iter().map(|v| v.sqrt()).collect();
+        let norm_lower = (0..data.len())
+            .map(|i| data.c * (self.degree[i] - w[i]))
+            .fold(0.0f64, f64::max);
+        if !(norm_lower > 0.0 && norm_lower.is_finite()) {
+            return None;
+        }
+        let tight_sqrt = self.transform.transform(&sqrt_w);
+        let sqrt_w_max = sqrt_w.iter().copied().fold(0.0f64, f64::max);
+        let total = data.total_weight();
+        let total_sqrt: f64 = sqrt_w.iter().sum();
+        let mut cut = accuracy;
+        for _ in 0..RELAXED_ATTEMPTS {
+            let candidate = LatticeTransform::plan(coords, &data.tables, cut)?;
+            if candidate.reach() >= self.transform.reach() {
+                return None;
+            }
+            let degree = candidate.transform(w);
+            let relaxed_sqrt = candidate.transform(&sqrt_w);
+            let gamma = 2.0
+                * (self.transform.summation_length() + candidate.summation_length()) as f64
+                * f64::EPSILON;
+            let dropped = (0..data.len())
+                .map(|i| {
+                    (self.degree[i] - degree[i]).abs()
+                        + sqrt_w[i] * (tight_sqrt[i] - relaxed_sqrt[i]).abs()
+                        + gamma * (self.degree[i] + sqrt_w[i] * tight_sqrt[i])
+                })
+                .fold(0.0f64, f64::max);
+            let own = 2.0 * self.transform.cut * (total + sqrt_w_max * total_sqrt);
+            let bound = data.c * (dropped + own) / norm_lower;
+            if bound <= accuracy {
+                return Some((
+                    LatticeSum {
+                        transform: candidate,
+                        degree,
+                    },
+                    bound,
+                ));
+            }
+            cut *= 0.5 * accuracy / bound;
+        }
+        None
+    }
+}
+
 impl super::sum::KernelSum for LatticeSum {
     fn sums(&self, _data: &super::points::KernelData, q: &[f64]) -> Vec<f64> {
         self.transform.transform(q)
@@ -921,6 +1074,15 @@ impl super::sum::KernelSum for LatticeSum {
 
     fn describe(&self) -> String {
         format!("fast,separable-lattice,reach={}", self.transform.reach())
+    }
+
+    fn relaxed(
+        &self,
+        data: &super::points::KernelData,
+        accuracy: f64,
+    ) -> Option<(Box<dyn super::sum::KernelSum>, f64)> {
+        self.relaxed_plan(data, accuracy)
+            .map(|(plan, bound)| (Box::new(plan) as Box<dyn super::sum::KernelSum>, bound))
     }
 
     fn is_transform(&self) -> bool {

@@ -111,6 +111,9 @@ pub struct KernelOperator {
     data: Arc<KernelData>,
     /// The planned strategy (shared by clones; the points never change).
     plan: Arc<dyn KernelSum>,
+    /// For an operator from [`LaplaceOperator::approximation`]: its verified bound
+    /// `‖S̃ − S‖₂ / ‖S‖₂`, which replaces the per-application tolerance check.
+    approximation: Option<f64>,
 }
 
 impl std::fmt::Debug for KernelOperator {
@@ -240,6 +243,7 @@ impl KernelOperator {
             evaluation,
             data: Arc::new(data),
             plan,
+            approximation: None,
         })
     }
 
@@ -353,6 +357,9 @@ impl KernelOperator {
     /// gridded evaluation planned as a transform. Direct strategies meet it by construction
     /// (`None`).
     fn checked_tolerance(&self) -> Option<f64> {
+        if self.approximation.is_some() {
+            return None;
+        }
         match self.evaluation {
             KernelEvaluation::Fast { tolerance } | KernelEvaluation::Gridded { tolerance }
                 if self.plan.is_transform() =>
@@ -379,6 +386,12 @@ impl LaplaceOperator for KernelOperator {
 
     fn parameters(&self) -> String {
         let t = self.data.t;
+        if let Some(bound) = self.approximation {
+            return format!(
+                "t={t},evaluation={},approximation={bound:.1e}",
+                self.plan.describe()
+            );
+        }
         match self.evaluation {
             KernelEvaluation::Exact => format!("t={t},evaluation=exact"),
             KernelEvaluation::Truncated { tolerance } => {
@@ -460,6 +473,27 @@ impl LaplaceOperator for KernelOperator {
 
     fn heat_kernel(&self) -> Option<&KernelOperator> {
         (self.name == "heat").then_some(self)
+    }
+
+    /// The separable lattice passes with a larger factor cut, verified against this
+    /// operator's (see the lattice strategy's `relaxed_plan`): on bunny-128 at t = 3 voxel²
+    /// and accuracy 1e-11, reach 42 → 36 lattice steps. Other strategies have none.
+    fn approximation(&self, accuracy: f64) -> Result<Option<Box<dyn LaplaceOperator>>> {
+        let accuracy = ensure_positive("approximation accuracy", accuracy)?;
+        if self.approximation.is_some() || !self.plan.is_transform() {
+            return Ok(None);
+        }
+        let relaxed = self.plan.relaxed(&self.data, accuracy);
+        crate::context::check()?;
+        Ok(relaxed.map(|(plan, bound)| {
+            Box::new(KernelOperator {
+                name: self.name.clone(),
+                evaluation: self.evaluation,
+                data: Arc::clone(&self.data),
+                plan: Arc::from(plan),
+                approximation: Some(bound),
+            }) as Box<dyn LaplaceOperator>
+        }))
     }
 
     fn weights(&self) -> &[f64] {
@@ -773,6 +807,7 @@ mod tests {
             evaluation: KernelEvaluation::Exact,
             plan: Arc::new(AllPairs),
             data: Arc::new(data),
+            approximation: None,
         };
         let csr = op.to_csr(0.0).unwrap();
         assert_eq!(csr.nnz(), op.len() * op.len());
@@ -808,6 +843,7 @@ mod tests {
                 evaluation: KernelEvaluation::Exact,
                 plan: Arc::new(AllPairs),
                 data: Arc::new(data),
+                approximation: None,
             };
             for drop in [1e-300, 1e-12, 1e-3, 0.5, 2.0] {
                 let fast = op.truncated_csr(drop, true).unwrap();

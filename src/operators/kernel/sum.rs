@@ -47,6 +47,14 @@ pub(crate) trait KernelSum: Send + Sync {
         false
     }
 
+    /// A cheaper plan of this strategy for iterative solvers: its Laplacian `L̃` differs from
+    /// this one's by at most `accuracy·‖S‖₂` on the symmetric form `S = −W^{1/2} L W^{−1/2}`
+    /// (verified on the plan, see [`super::lattice::LatticeSum`]), returned with the verified
+    /// bound as a fraction of `‖S‖₂`; `None` when the strategy has none that pays.
+    fn relaxed(&self, _data: &KernelData, _accuracy: f64) -> Option<(Box<dyn KernelSum>, f64)> {
+        None
+    }
+
     /// The per-pair error δ of a gridded transform (`None` for the others).
     fn grid_delta(&self) -> Option<f64> {
         None
