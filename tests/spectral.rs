@@ -18,6 +18,14 @@ fn sphere_surface(h: f64) -> (DigitalSurface, SurfelMeasures) {
     (s, mu)
 }
 
+/// The first `k` eigenvalues of `a` and `b` agree within `tolerance`.
+fn assert_same_values(a: &Eigenpairs, b: &Eigenpairs, k: usize, tolerance: f64) {
+    for i in 0..k {
+        let (x, y) = (a.values()[i], b.values()[i]);
+        assert!((x - y).abs() < tolerance, "λ_{i}: {} against {}", x, y);
+    }
+}
+
 /// `max |⟨x_i, x_j⟩_M − δ_ij|` over the first `k` pairs.
 fn orthonormality_defect(p: &Eigenpairs, k: usize) -> f64 {
     let vectors: Vec<&[f64]> = (0..k).map(|i| p.vector(i)).collect();
@@ -69,14 +77,7 @@ fn krylov_matches_dense_and_resolves_the_sphere_multiplicities() {
     let dense = dense_eigenpairs(&op, Some(40), 0.0, 40).unwrap();
     let krylov = smallest_eigenpairs(&op, k, &EigenOptions::default()).unwrap();
     let lmax = dense.values()[39];
-    for i in 0..k {
-        assert!(
-            (dense.values()[i] - krylov.values()[i]).abs() < 1e-9 * lmax,
-            "λ_{i}: dense {} krylov {}",
-            dense.values()[i],
-            krylov.values()[i]
-        );
-    }
+    assert_same_values(&dense, &krylov, k, 1e-9 * lmax);
     assert!(dense.residual_max() < 1e-11 && krylov.residual_max() < 1e-8);
     assert!(orthonormality_defect(&krylov, k) < 1e-10);
     assert!(orthonormality_defect(&dense, 40) < 1e-10);
@@ -385,14 +386,7 @@ fn the_eigensolver_runs_on_a_verified_approximation_of_a_kernel_operator() {
     let used = krylov.approximation().expect("the Krylov method ran on it");
     assert!(used.contains("approximation="), "{used}");
     let lmax = dense.values()[k + 3];
-    for i in 0..k {
-        assert!(
-            (dense.values()[i] - krylov.values()[i]).abs() < 1e-9 * lmax,
-            "λ_{i}: dense {} krylov {}",
-            dense.values()[i],
-            krylov.values()[i]
-        );
-    }
+    assert_same_values(&dense, &krylov, k, 1e-9 * lmax);
     assert!(krylov.residual_max() < 1e-8, "{}", krylov.residual_max());
     assert!(orthonormality_defect(&krylov, k) < 1e-10);
     // Sparse operators have none: they are shift-inverted, exactly.
