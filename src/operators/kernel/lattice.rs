@@ -96,9 +96,9 @@ const MAX_ENTRIES: usize = 1 << 27;
 /// Both intermediate arrays are sparse: the first pass is evaluated only where its result is
 /// not identically zero (z levels within reach of a column's points), the second only where the
 /// last pass reads it (x levels within reach of a row's points). Each stored sum adds the
-/// nonzero terms of the dense passes (by [`multiply_add_group`]), so the sparsity only drops zeros; it
-/// makes the cost follow the occupied shell rather than the box (a surface in a large box
-/// leaves most of the dense arrays zero or unread).
+/// nonzero terms of the dense passes (by [`multiply_add_group`]), so the sparsity only drops
+/// zeros; it makes the cost follow the occupied shell rather than the box (a surface in a
+/// large box leaves most of the dense arrays zero or unread).
 pub(crate) struct LatticeTransform {
     n: usize,
     /// Per pass axis (0: the x pass, 1: y, 2: z, after the axis permutation):
@@ -537,11 +537,10 @@ impl LatticeTransform {
     fn level_entries(&self, zi: usize) -> (Vec<usize>, Vec<(u32, u32)>) {
         let nx = self.x_levels.len();
         let rows = self.level_rows[zi] as usize..self.level_rows[zi + 1] as usize;
-        let spans = |r: usize| self.spans(r);
         // Rows covering each x level (a difference array), then the buckets' offsets.
         let mut covering = vec![0i64; nx + 1];
         for r in rows.clone() {
-            for &(a, e, _) in spans(r) {
+            for &(a, e, _) in self.spans(r) {
                 covering[a as usize] += 1;
                 covering[e as usize] -= 1;
             }
@@ -557,7 +556,7 @@ impl LatticeTransform {
         let mut entries = vec![(0u32, 0u32); offset];
         let mut position = 0u32;
         for r in rows {
-            for &(a, e, _) in spans(r) {
+            for &(a, e, _) in self.spans(r) {
                 for xi in a as usize..e as usize {
                     entries[fill[xi]] = (position, r as u32);
                     fill[xi] += 1;
