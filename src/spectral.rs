@@ -206,7 +206,7 @@ pub const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
 /// (residual ≤ `tolerance·‖S̃‖` on `S̃`) has a residual on `S` within `(1 + 2·share)` of the
 /// target, and its eigenvalue moves by at most `share·tolerance·‖S‖₂` (Weyl). The final
 /// Rayleigh quotients and residuals are those of `S`. On bunny-128 (heat, t = 3 voxel²,
-/// tolerance 1e-10) the lattice passes' reach drops from 42 to 36 lattice steps.
+/// tolerance 1e-10) the lattice passes' reach drops from 42 to 35 lattice steps.
 pub const APPROXIMATION_SHARE: f64 = 0.1;
 
 /// The default block size of [`smallest_eigenpairs`] for `k` pairs: `clamp(k/8, 4, 32)`,
@@ -522,8 +522,7 @@ pub fn smallest_eigenpairs(
         "the Krylov basis and its thick restart",
     )?;
     let mut clock = crate::numeric::timing::PhaseClock::start();
-    let mut used = None;
-    let (found, values, method) = stage("eigenpairs", 0.0, 0.95, || match shift_invert {
+    let (found, values, method, used) = stage("eigenpairs", 0.0, 0.95, || match shift_invert {
         None => {
             // A cheaper operator within a tenth of the residual target (see
             // APPROXIMATION_SHARE); the residuals and Rayleigh quotients are then measured on
@@ -535,8 +534,8 @@ pub fn smallest_eigenpairs(
                 |x: &[f64], out: &mut [f64]| apply_negated_symmetric(inner, &sqrt_w, x, out);
             let found = largest_eigenpairs(n, k, block, tolerance, options, false, &mut apply)?;
             let values: Vec<f64> = found.values.iter().map(|t| -t).collect();
-            used = approximation.map(|a| a.parameters());
-            Ok((found, values, "krylov"))
+            let used = approximation.map(|a| a.parameters());
+            Ok((found, values, "krylov", used))
         }
         Some(shift) => {
             let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {
@@ -550,7 +549,7 @@ pub fn smallest_eigenpairs(
                 .iter()
                 .map(|t| 1.0 / t - inverse.shift)
                 .collect();
-            Ok((found, values, "krylov-shift-invert"))
+            Ok((found, values, "krylov-shift-invert", None))
         }
     })?;
     clock.extend(&found.phases);

@@ -973,7 +973,7 @@ impl LatticeSum {
     /// `D` the relaxed plan drops: off the diagonal `c·K_ij·√(w_i w_j)`, on it
     /// `−c·Σ_{j∈D} K_ij w_j`. Gershgorin bounds its norm by
     /// `max_i c·[(S[w] − S̃[w])_i + √w_i·(S[√w] − S̃[√w])_i]`: two transforms of each plan
-    /// (the degrees `S[w]` are known), plus this plan's own dropped mass (`2·cut·Σw` per
+    /// (the degrees `S[w]` are known; the relaxed plan's two in one block), plus this plan's own dropped mass (`2·cut·Σw` per
     /// vector) and the rounding of both (`2·len·ε_mach` of each sum). `‖S‖₂` is bounded below
     /// by the largest diagonal entry `c·(S[w]_i − w_i)`.
     pub(crate) fn relaxed_plan(
@@ -996,6 +996,7 @@ impl LatticeSum {
             return None;
         }
         let tight_sqrt = self.transform.transform(&sqrt_w);
+        let interleaved: Vec<f64> = w.iter().zip(&sqrt_w).flat_map(|(a, r)| [*a, *r]).collect();
         let sqrt_w_max = sqrt_w.iter().copied().fold(0.0f64, f64::max);
         let total = data.total_weight();
         let total_sqrt: f64 = sqrt_w.iter().sum();
@@ -1005,8 +1006,10 @@ impl LatticeSum {
             if candidate.reach() >= self.transform.reach() {
                 return None;
             }
-            let degree = candidate.transform(w);
-            let relaxed_sqrt = candidate.transform(&sqrt_w);
+            // Both sums in one block transform (the same bits as two single ones).
+            let both = candidate.transform_block(&interleaved, 2);
+            let degree: Vec<f64> = both.iter().step_by(2).copied().collect();
+            let relaxed_sqrt: Vec<f64> = both.iter().skip(1).step_by(2).copied().collect();
             let gamma = 2.0
                 * (self.transform.summation_length() + candidate.summation_length()) as f64
                 * f64::EPSILON;

@@ -477,7 +477,7 @@ impl LaplaceOperator for KernelOperator {
 
     /// The separable lattice passes with a larger factor cut, verified against this
     /// operator's (see the lattice strategy's `relaxed_plan`): on bunny-128 at t = 3 voxel²
-    /// and accuracy 1e-11, reach 42 → 36 lattice steps. Other strategies have none.
+    /// and accuracy 1e-11, reach 42 → 35 lattice steps (bound 2.9e-12). Other strategies have none.
     fn approximation(&self, accuracy: f64) -> Result<Option<Box<dyn LaplaceOperator>>> {
         let accuracy = ensure_positive("approximation accuracy", accuracy)?;
         if self.approximation.is_some() || !self.plan.is_transform() {
