@@ -12,7 +12,7 @@
 use crate::error::{ensure_positive, Error, Result};
 use crate::grid::Grid;
 use crate::shape::{Aabb, ImplicitShape};
-use crate::volume::Volume;
+use crate::volume::{BrickBits, BrickContent, SparseVolume, Volume, BRICK, BRICK_ROWS};
 use rayon::prelude::*;
 
 /// Boxes of at most this many voxels that straddle the surface are evaluated point by point.
@@ -178,6 +178,163 @@ pub fn digitize_on<S: ImplicitShape + ?Sized>(
     Ok(vol)
 }
 
+/// Whether every lattice point of the box `[plo, phi]` (inclusive, global) is certainly inside
+/// (`Some(true)`) or certainly outside (`Some(false)`) by the shape's interval enclosure, with a
+/// relative safety margin of 1e-9; `None` when undecided.
+fn classify_box<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    grid: &Grid,
+    plo: [i64; 3],
+    phi: [i64; 3],
+) -> Option<bool> {
+    let (pmin, pmax) = if grid.is_canonical() {
+        (grid_point(grid, plo), grid_point(grid, phi))
+    } else {
+        // The world box of the block's corners encloses the rotated block.
+        corner_box(plo.map(|v| v as f64), phi.map(|v| v as f64), |corner| {
+            grid_point(grid, corner.map(|v| v as i64))
+        })
+    };
+    let range = shape.interval(pmin, pmax);
+    if range.is_undefined() {
+        return None;
+    }
+    let margin = 1e-9 * (1.0 + range.magnitude());
+    if range.hi < -margin {
+        Some(true)
+    } else if range.lo > margin {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// Gauss digitization of `shape` at grid step `h` straight into bricks ([`SparseVolume`]): the
+/// same voxels as [`digitize`], without the box's bytes. See [`digitize_sparse_on`].
+pub fn digitize_sparse<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    h: f64,
+    domain: Option<LatticeBox>,
+) -> Result<SparseVolume> {
+    let h = ensure_positive("grid step h", h)?;
+    digitize_sparse_on(shape, &Grid::isotropic(h)?, domain)
+}
+
+/// Gauss digitization of `shape` on `grid` in `domain` (default: as [`digitize_on`]) by bricks of
+/// [`BRICK`]³ voxels: exactly the voxels of [`digitize_on`], stored as a [`SparseVolume`] whose
+/// memory follows the bricks the surface crosses (boxes up to 2^60 voxels). Regions of bricks
+/// that the interval enclosure decides are filled or skipped whole; undecided bricks are
+/// digitized like [`digitize_on`]'s blocks. Parallel over regions; `O(area/h²·BRICK +
+/// bricks of the decided regions)` evaluations for a shape with a tight enclosure.
+pub fn digitize_sparse_on<S: ImplicitShape + ?Sized>(
+    shape: &S,
+    grid: &Grid,
+    domain: Option<LatticeBox>,
+) -> Result<SparseVolume> {
+    grid.check()?;
+    let domain = match domain {
+        Some(d) => d,
+        None => LatticeBox::covering_grid(shape.bounds(), grid, 2)?,
+    };
+    let dims = domain.dims()?;
+    // The box is checked before any work: the same checks as the assembly below.
+    SparseVolume::check_box(dims, domain.min)?;
+    let bricks = dims.map(|d| d.div_ceil(BRICK));
+    let fill = BrickFill {
+        shape,
+        grid: *grid,
+        origin: domain.min,
+        dims,
+        progress: crate::context::Counter::new(bricks.iter().product()),
+    };
+    let contents = fill.region([0; 3], bricks);
+    crate::context::check()?;
+    SparseVolume::from_bricks(dims, domain.min, *grid, contents)
+}
+
+/// The brick digitizer's shared state.
+struct BrickFill<'a, S: ?Sized> {
+    shape: &'a S,
+    grid: Grid,
+    origin: [i64; 3],
+    dims: [usize; 3],
+    progress: crate::context::Counter,
+}
+
+impl<S: ImplicitShape + ?Sized> BrickFill<'_, S> {
+    /// The contents of the bricks `[lo, hi)` (brick coordinates).
+    fn region(&self, lo: [usize; 3], hi: [usize; 3]) -> Vec<(usize, BrickContent)> {
+        let count: usize = (0..3).map(|a| hi[a] - lo[a]).product();
+        let vlo = lo.map(|b| b * BRICK);
+        let vhi = [0, 1, 2].map(|a| (hi[a] * BRICK).min(self.dims[a]));
+        let plo = [0, 1, 2].map(|a| self.origin[a] + vlo[a] as i64);
+        let phi = [0, 1, 2].map(|a| self.origin[a] + vhi[a] as i64 - 1);
+        let bricks = self.dims.map(|d| d.div_ceil(BRICK));
+        let index = |b: [usize; 3]| b[0] + bricks[0] * (b[1] + bricks[1] * b[2]);
+        match classify_box(self.shape, &self.grid, plo, phi) {
+            Some(true) => {
+                self.progress.add(count);
+                let mut out = Vec::with_capacity(count);
+                for bz in lo[2]..hi[2] {
+                    for by in lo[1]..hi[1] {
+                        for bx in lo[0]..hi[0] {
+                            out.push((index([bx, by, bz]), BrickContent::Full));
+                        }
+                    }
+                }
+                out
+            }
+            Some(false) => {
+                self.progress.add(count);
+                Vec::new()
+            }
+            None if count == 1 => {
+                // Cancelled: the remaining bricks are skipped (the error is returned above).
+                if !self.progress.add(1) {
+                    return Vec::new();
+                }
+                let bits = self.brick(plo, [0, 1, 2].map(|a| vhi[a] - vlo[a]));
+                vec![(index(lo), BrickContent::Mixed(Box::new(bits)))]
+            }
+            None => {
+                let axis = (0..3).max_by_key(|&a| hi[a] - lo[a]).unwrap_or(0);
+                let mid = (lo[axis] + hi[axis]) / 2;
+                let (mut hi1, mut lo2) = (hi, lo);
+                hi1[axis] = mid;
+                lo2[axis] = mid;
+                let (mut a, b) = if count >= 8 {
+                    rayon::join(|| self.region(lo, hi1), || self.region(lo2, hi))
+                } else {
+                    (self.region(lo, hi1), self.region(lo2, hi))
+                };
+                a.extend(b);
+                a
+            }
+        }
+    }
+
+    /// The bits of the brick whose first voxel is lattice point `p0`, `extent` voxels per axis.
+    fn brick(&self, p0: [i64; 3], extent: [usize; 3]) -> BrickBits {
+        let mut bytes = [0u8; BRICK * BRICK_ROWS];
+        let ctx = Fill {
+            shape: self.shape,
+            grid: self.grid,
+            origin: p0,
+            nx: BRICK,
+            ny: BRICK,
+            z0: 0,
+        };
+        ctx.fill(&mut bytes, [0; 3], extent);
+        let mut bits = [0u16; BRICK_ROWS];
+        for (r, row) in bits.iter_mut().enumerate() {
+            for x in 0..BRICK {
+                *row |= u16::from(bytes[x + BRICK * r]) << x;
+            }
+        }
+        bits
+    }
+}
+
 struct Fill<'a, S: ?Sized> {
     shape: &'a S,
     grid: Grid,
@@ -200,24 +357,10 @@ impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
         }
         let plo = [0, 1, 2].map(|a| self.global(lo[a], a));
         let phi = [0, 1, 2].map(|a| self.global(hi[a] - 1, a));
-        let (pmin, pmax) = if self.grid.is_canonical() {
-            (grid_point(&self.grid, plo), grid_point(&self.grid, phi))
-        } else {
-            // The world box of the block's corners encloses the rotated block.
-            corner_box(plo.map(|v| v as f64), phi.map(|v| v as f64), |corner| {
-                grid_point(&self.grid, corner.map(|v| v as i64))
-            })
-        };
-        let range = self.shape.interval(pmin, pmax);
-        if !range.is_undefined() {
-            let margin = 1e-9 * (1.0 + range.magnitude());
-            if range.hi < -margin {
-                self.set_block(slab, lo, hi);
-                return;
-            }
-            if range.lo > margin {
-                return;
-            }
+        match classify_box(self.shape, &self.grid, plo, phi) {
+            Some(true) => return self.set_block(slab, lo, hi),
+            Some(false) => return,
+            None => {}
         }
         if count <= LEAF_VOXELS {
             self.evaluate_block(slab, lo, hi);
@@ -418,6 +561,79 @@ mod tests {
                 assert!(a.inside_count() > 0);
             }
         }
+    }
+
+    #[test]
+    fn brick_digitization_holds_the_voxels_of_the_dense_one() {
+        let grids = [
+            Grid::isotropic(0.05).unwrap(),
+            Grid::isotropic(0.037).unwrap(),
+            Grid {
+                spacing: [0.1, 0.07, 0.12],
+                origin: [0.013, -0.02, 0.031],
+                direction: Grid::rotation_degrees(25.0, -40.0, 70.0),
+            },
+        ];
+        for s in [
+            "sphere",
+            "ellipsoid:a=1,b=0.8,c=0.6",
+            "torus:R=1,r=0.4",
+            "cube:a=1,rx=10,ry=20,rz=30",
+            "cube:a=0.7",
+            "poly:x^2+y^2+z^2-1",
+            "spheres:n=40,r=0.08,seed=4",
+        ] {
+            let shape = parse_shape(s).unwrap();
+            for grid in &grids {
+                let dense = digitize_on(shape.as_ref(), grid, None).unwrap();
+                let sparse = digitize_sparse_on(shape.as_ref(), grid, None).unwrap();
+                assert_eq!(sparse, SparseVolume::from_volume(&dense).unwrap(), "{s}");
+                assert_eq!(sparse.to_volume().unwrap(), dense, "{s}");
+                assert_eq!(sparse.inside_count(), dense.inside_count() as u64);
+            }
+        }
+        // A caller's domain, not aligned with the bricks.
+        let domain = LatticeBox {
+            min: [-7, -30, -3],
+            max: [25, 2, 40],
+        };
+        let dense = digitize(&Sphere::unit(), 0.05, Some(domain)).unwrap();
+        let sparse = digitize_sparse(&Sphere::unit(), 0.05, Some(domain)).unwrap();
+        assert_eq!(sparse.to_volume().unwrap(), dense);
+    }
+
+    #[test]
+    fn a_box_too_large_for_bytes_is_digitized_by_bricks() {
+        // 2048³ voxels (8 GiB of bytes) around a small ball: refused dense, 8 MiB of bricks.
+        let ball = Sphere::new([0.3, -0.2, 0.1], 0.012).unwrap();
+        let domain = LatticeBox {
+            min: [-1024; 3],
+            max: [1023; 3],
+        };
+        let h = 1.0 / 1024.0;
+        let e = digitize(&ball, h, Some(domain)).unwrap_err();
+        assert!(matches!(e, Error::TooLarge(_)), "{e}");
+        let sparse = digitize_sparse(&ball, h, Some(domain)).unwrap();
+        assert_eq!(sparse.dims(), [2048; 3]);
+        let own = digitize(&ball, h, None).unwrap();
+        assert_eq!(sparse.inside_count(), own.inside_count() as u64);
+        let o = own.origin();
+        let [nx, ny, nz] = own.dims();
+        for k in 0..nz as i64 {
+            for j in 0..ny as i64 {
+                for i in 0..nx as i64 {
+                    let p = [o[0] + i, o[1] + j, o[2] + k];
+                    assert_eq!(sparse.is_inside(p), own.is_inside(p), "{p:?}");
+                }
+            }
+        }
+        assert!(sparse.heap_bytes() < 9 << 20, "{}", sparse.heap_bytes());
+        // Beyond 2^60 voxels even bricks refuse, before any work.
+        let huge = LatticeBox {
+            min: [0; 3],
+            max: [1 << 20; 3],
+        };
+        assert!(digitize_sparse(&ball, h, Some(huge)).is_err());
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //!
 //! ```text
 //! shape (implicit) ──digitize(h)──▶ Volume ◀── .vol / .raw / caller's mask
-//! Volume ──extract──▶ DigitalSurface (surfels, centroids, trivial normals, adjacency, pointels)
+//! shape (implicit) ──digitize_sparse(h)──▶ SparseVolume (bricks of the shell, huge boxes)
+//! Volume | SparseVolume ──extract──▶ DigitalSurface (surfels, centroids, trivial normals, adjacency, pointels)
 //! DigitalSurface ──estimate──▶ NormalField (trivial | exact | integral invariant | caller's)
 //! NormalField ──▶ SurfelMeasures μ(s) = h²·|n(s)·n_trivial(s)|
 //! DigitalSurface ──▶ DualMesh (vertices = surfel centroids, faces = pointel rings)
@@ -59,7 +60,10 @@ pub mod volume;
 pub mod voxelize;
 
 pub use context::Context;
-pub use digitize::{digitize, digitize_brute_force, digitize_function, digitize_on, LatticeBox};
+pub use digitize::{
+    digitize, digitize_brute_force, digitize_function, digitize_on, digitize_sparse,
+    digitize_sparse_on, LatticeBox,
+};
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};
 pub use grid::Grid;
@@ -69,4 +73,4 @@ pub use normals::{BallCentering, IiMethod, IiPlan, IntegralInvariant, NormalFiel
 pub use operators::LaplaceOperator;
 pub use shape::{parse_shape, ImplicitShape};
 pub use surface::{Adjacency, DigitalSurface};
-pub use volume::Volume;
+pub use volume::{SparseVolume, Volume, Voxels};

@@ -112,10 +112,10 @@ pub fn iso_crossings(
 
 /// Whether `surface` comes from a volume of `image`'s dimensions (its voxels index the image).
 fn check_same_box(surface: &DigitalSurface, image: &Image) -> Result<()> {
-    if surface.volume().dims() != image.dims() {
+    if surface.voxels().dims() != image.dims() {
         return Err(Error::InvalidArgument(format!(
             "the surface's volume has dimensions {:?}, the image {:?}",
-            surface.volume().dims(),
+            surface.voxels().dims(),
             image.dims()
         )));
     }
@@ -125,7 +125,7 @@ fn check_same_box(surface: &DigitalSurface, image: &Image) -> Result<()> {
 /// The index of lattice voxel `p` in `image` (the surface's volume box), or `None` off the box.
 fn voxel_index(surface: &DigitalSurface, image: &Image, p: [i64; 3]) -> Option<usize> {
     let [nx, ny, nz] = image.dims();
-    let o = surface.volume().origin();
+    let o = surface.voxels().origin();
     let l = [0, 1, 2].map(|a| p[a] - o[a]);
     let inside_box = (0..3).all(|a| l[a] >= 0 && (l[a] as usize) < [nx, ny, nz][a]);
     inside_box.then(|| l[0] as usize + nx * (l[1] as usize + ny * l[2] as usize))

@@ -19,9 +19,10 @@
 //! inside voxels touch along an edge only: interior adjacency keeps their surfaces apart, exterior
 //! adjacency joins them. Both relations are symmetric, so every linel pairs its surfels.
 
+use crate::context::Counter;
 use crate::error::{try_filled, try_with_capacity, Error, Result};
 use crate::grid::Grid;
-use crate::volume::Volume;
+use crate::volume::{SparseVolume, Volume, Voxels, BRICK, BRICK_ROWS};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -139,10 +140,11 @@ impl CellCounts {
 /// The boundary of a volume's inside voxels, with indexed surfels and their adjacency.
 ///
 /// Immutable after construction; shareable across threads. Memory: 8 bytes per surfel for the
-/// surfel codes, 16 for the adjacency, 4 per row of the volume for the index.
+/// surfel codes, 16 for the adjacency, 4 per row of the box for the index, and the voxels it
+/// was extracted from (shared: a dense [`Volume`] or a [`SparseVolume`]).
 #[derive(Clone, Debug)]
 pub struct DigitalSurface {
-    volume: Arc<Volume>,
+    voxels: Voxels,
     adjacency: Adjacency,
     /// `(linear index of the inside voxel) << 3 | direction code`, strictly increasing.
     keys: Vec<u64>,
@@ -154,6 +156,189 @@ pub struct DigitalSurface {
     crossings: Option<Arc<Vec<f64>>>,
 }
 
+/// The surfel keys of a dense volume, in order: one pass over its voxels, parallel over z
+/// layers (the first half of the extraction's progress, `progress` counting `2·nz`).
+fn dense_keys(volume: &Volume) -> Result<Vec<u64>> {
+    let progress = Counter::new(2 * volume.dims()[2]);
+    let [nx, ny, nz] = volume.dims();
+    let data = volume.data();
+    let layer = nx * ny;
+    let zero_row = vec![0u8; nx];
+    let layers: Vec<Vec<u64>> = (0..nz)
+        .into_par_iter()
+        .map(|k| {
+            let mut out = Vec::new();
+            // Cancelled: the remaining layers are skipped (the error is returned below).
+            if !progress.add(1) {
+                return out;
+            }
+            let row_at = |j: usize, k: usize| &data[nx * (j + ny * k)..nx * (j + ny * k) + nx];
+            for j in 0..ny {
+                let row = row_at(j, k);
+                let ym = if j > 0 { row_at(j - 1, k) } else { &zero_row };
+                let yp = if j + 1 < ny {
+                    row_at(j + 1, k)
+                } else {
+                    &zero_row
+                };
+                let zm = if k > 0 { row_at(j, k - 1) } else { &zero_row };
+                let zp = if k + 1 < nz {
+                    row_at(j, k + 1)
+                } else {
+                    &zero_row
+                };
+                let base = (nx * j + layer * k) as u64;
+                let mut i = 0;
+                while i < nx {
+                    if i + 8 <= nx {
+                        let w = word(row, i);
+                        if w == 0 {
+                            i += 8;
+                            continue;
+                        }
+                        // Eight inside voxels whose 6 neighbours are all inside: no surfel.
+                        if w == ONES
+                            && i > 0
+                            && i + 8 < nx
+                            && row[i - 1] != 0
+                            && row[i + 8] != 0
+                            && word(ym, i) == ONES
+                            && word(yp, i) == ONES
+                            && word(zm, i) == ONES
+                            && word(zp, i) == ONES
+                        {
+                            i += 8;
+                            continue;
+                        }
+                    }
+                    if row[i] != 0 {
+                        let key = (base + i as u64) << 3;
+                        let outside = [
+                            i == 0 || row[i - 1] == 0,
+                            i + 1 == nx || row[i + 1] == 0,
+                            ym[i] == 0,
+                            yp[i] == 0,
+                            zm[i] == 0,
+                            zp[i] == 0,
+                        ];
+                        for (code, &o) in outside.iter().enumerate() {
+                            if o {
+                                out.push(key | code as u64);
+                            }
+                        }
+                    }
+                    i += 1;
+                }
+            }
+            out
+        })
+        .collect();
+    let total: usize = layers.iter().map(Vec::len).sum();
+    if total >= u32::MAX as usize {
+        return Err(Error::TooLarge(format!(
+            "{total} surfels exceed the limit of 2^32 − 1"
+        )));
+    }
+    let mut keys = try_with_capacity(total, "the surfel keys")?;
+    for l in layers {
+        keys.extend_from_slice(&l);
+    }
+
+    crate::context::check()?;
+    Ok(keys)
+}
+
+/// The surfel keys of a sparse volume, in order: the boundary faces of each occupied brick
+/// (16 voxels of a row at once, as bits), then one sort. A full brick among six full
+/// neighbours has none.
+fn sparse_keys(volume: &SparseVolume) -> Result<Vec<u64>> {
+    let [nx, ny, _] = volume.dims().map(|d| d as u64);
+    let bricks = volume.brick_dims();
+    let occupied = volume.occupied_bricks();
+    let progress = Counter::new(2 * occupied.len());
+    let per_brick: Vec<Vec<u64>> = occupied
+        .par_iter()
+        .map(|&b| {
+            let mut out = Vec::new();
+            // Cancelled: the remaining bricks are skipped (the error is returned below).
+            if !progress.add(1) {
+                return out;
+            }
+            let [bx, by, bz] = volume.brick_coords(b);
+            let inner = (0..3).all(|a| {
+                let c = [bx, by, bz][a];
+                c > 0 && c + 1 < bricks[a]
+            });
+            if inner
+                && volume.is_full_brick([bx, by, bz])
+                && [
+                    [bx - 1, by, bz],
+                    [bx + 1, by, bz],
+                    [bx, by - 1, bz],
+                    [bx, by + 1, bz],
+                    [bx, by, bz - 1],
+                    [bx, by, bz + 1],
+                ]
+                .iter()
+                .all(|&n| volume.is_full_brick(n))
+            {
+                return out;
+            }
+            for r in 0..BRICK_ROWS {
+                let (y, z) = (
+                    (by * BRICK + r % BRICK) as i64,
+                    (bz * BRICK + r / BRICK) as i64,
+                );
+                let row = volume.row_bits(bx, y, z);
+                if row == 0 {
+                    continue;
+                }
+                let left = if bx > 0 {
+                    volume.row_bits(bx - 1, y, z) >> (BRICK - 1)
+                } else {
+                    0
+                };
+                let right = volume.row_bits(bx + 1, y, z) & 1;
+                // Bit i of a face mask: voxel i is inside and its neighbour that way is not.
+                let faces = [
+                    row & !(row << 1 | left),
+                    row & !(row >> 1 | right << (BRICK - 1)),
+                    row & !volume.row_bits(bx, y - 1, z),
+                    row & !volume.row_bits(bx, y + 1, z),
+                    row & !volume.row_bits(bx, y, z - 1),
+                    row & !volume.row_bits(bx, y, z + 1),
+                ];
+                let mut any = faces.iter().fold(0, |a, &f| a | f);
+                let base = nx * (y as u64 + ny * z as u64) + (bx * BRICK) as u64;
+                while any != 0 {
+                    let i = any.trailing_zeros();
+                    any &= any - 1;
+                    let key = (base + u64::from(i)) << 3;
+                    for (code, f) in faces.iter().enumerate() {
+                        if f >> i & 1 == 1 {
+                            out.push(key | code as u64);
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    crate::context::check()?;
+    let total: usize = per_brick.iter().map(Vec::len).sum();
+    if total >= u32::MAX as usize {
+        return Err(Error::TooLarge(format!(
+            "{total} surfels exceed the limit of 2^32 − 1"
+        )));
+    }
+    let mut keys = try_with_capacity(total, "the surfel keys")?;
+    for k in per_brick {
+        keys.extend_from_slice(&k);
+    }
+    keys.par_sort_unstable();
+    Ok(keys)
+}
+
 const ONES: u64 = 0x0101_0101_0101_0101;
 
 fn word(row: &[u8], i: usize) -> u64 {
@@ -163,100 +348,25 @@ fn word(row: &[u8], i: usize) -> u64 {
 }
 
 impl DigitalSurface {
-    /// Extracts all surfels of `volume` (outside the box counts as outside) and their adjacency.
-    /// Cost: one pass over the voxels (parallel over z layers) plus `O(N log(N/rows))` for the
-    /// adjacency; surfel ids must fit in `u32`.
-    pub fn extract(volume: impl Into<Arc<Volume>>, adjacency: Adjacency) -> Result<DigitalSurface> {
-        let volume = volume.into();
-        let [nx, ny, nz] = volume.dims();
-        let data = volume.data();
-        let layer = nx * ny;
-        let zero_row = vec![0u8; nx];
-        let progress = crate::context::Counter::new(2 * nz);
-        let layers: Vec<Vec<u64>> = (0..nz)
-            .into_par_iter()
-            .map(|k| {
-                let mut out = Vec::new();
-                // Cancelled: the remaining layers are skipped (the error is returned below).
-                if !progress.add(1) {
-                    return out;
-                }
-                let row_at = |j: usize, k: usize| &data[nx * (j + ny * k)..nx * (j + ny * k) + nx];
-                for j in 0..ny {
-                    let row = row_at(j, k);
-                    let ym = if j > 0 { row_at(j - 1, k) } else { &zero_row };
-                    let yp = if j + 1 < ny {
-                        row_at(j + 1, k)
-                    } else {
-                        &zero_row
-                    };
-                    let zm = if k > 0 { row_at(j, k - 1) } else { &zero_row };
-                    let zp = if k + 1 < nz {
-                        row_at(j, k + 1)
-                    } else {
-                        &zero_row
-                    };
-                    let base = (nx * j + layer * k) as u64;
-                    let mut i = 0;
-                    while i < nx {
-                        if i + 8 <= nx {
-                            let w = word(row, i);
-                            if w == 0 {
-                                i += 8;
-                                continue;
-                            }
-                            // Eight inside voxels whose 6 neighbours are all inside: no surfel.
-                            if w == ONES
-                                && i > 0
-                                && i + 8 < nx
-                                && row[i - 1] != 0
-                                && row[i + 8] != 0
-                                && word(ym, i) == ONES
-                                && word(yp, i) == ONES
-                                && word(zm, i) == ONES
-                                && word(zp, i) == ONES
-                            {
-                                i += 8;
-                                continue;
-                            }
-                        }
-                        if row[i] != 0 {
-                            let key = (base + i as u64) << 3;
-                            let outside = [
-                                i == 0 || row[i - 1] == 0,
-                                i + 1 == nx || row[i + 1] == 0,
-                                ym[i] == 0,
-                                yp[i] == 0,
-                                zm[i] == 0,
-                                zp[i] == 0,
-                            ];
-                            for (code, &o) in outside.iter().enumerate() {
-                                if o {
-                                    out.push(key | code as u64);
-                                }
-                            }
-                        }
-                        i += 1;
-                    }
-                }
-                out
-            })
-            .collect();
-        let total: usize = layers.iter().map(Vec::len).sum();
-        if total >= u32::MAX as usize {
-            return Err(Error::TooLarge(format!(
-                "{total} surfels exceed the limit of 2^32 − 1"
-            )));
-        }
-        let mut keys = try_with_capacity(total, "the surfel keys")?;
-        for l in layers {
-            keys.extend_from_slice(&l);
-        }
-
-        let rows = ny * nz;
+    /// Extracts all surfels of `voxels` (a [`Volume`] or a [`SparseVolume`]; outside the box
+    /// counts as outside) and their adjacency. The same voxels give the same surface, ids and
+    /// adjacency whichever storage holds them. Cost: one pass over the voxels of a dense volume
+    /// (parallel over z layers) or over the occupied bricks of a sparse one, plus
+    /// `O(N log(N/rows))` for the adjacency; surfel ids must fit in `u32`.
+    pub fn extract(voxels: impl Into<Voxels>, adjacency: Adjacency) -> Result<DigitalSurface> {
+        let voxels = voxels.into();
+        let keys = match &voxels {
+            Voxels::Dense(v) => dense_keys(v)?,
+            Voxels::Sparse(v) => sparse_keys(v)?,
+        };
+        let [_, ny, nz] = voxels.dims();
+        let rows = ny
+            .checked_mul(nz)
+            .ok_or_else(|| Error::TooLarge("rows of the surfel index".into()))?;
+        let [nx, _, _] = voxels.dims();
         let mut row_start = try_filled(rows + 1, 0u32, "the surfel index")?;
         for &key in &keys {
-            let row = ((key >> 3) as usize) / nx;
+            let row = ((key >> 3) / nx as u64) as usize;
             row_start[row + 1] += 1;
         }
         for r in 0..rows {
@@ -264,7 +374,7 @@ impl DigitalSurface {
         }
 
         let mut surface = DigitalSurface {
-            volume,
+            voxels,
             adjacency,
             keys,
             row_start,
@@ -274,7 +384,6 @@ impl DigitalSurface {
         surface.neighbors = surface.compute_neighbors()?;
         Ok(surface)
     }
-
     fn compute_neighbors(&self) -> Result<Vec<[u32; 4]>> {
         crate::context::check()?;
         // The second half of the extraction's progress (the first: the voxel layers).
@@ -292,7 +401,7 @@ impl DigitalSurface {
                 for (m, d) in s.edge_directions().into_iter().enumerate() {
                     let a = add(s.inner, d);
                     let b = add(a, n);
-                    let (ain, bin) = (self.volume.is_inside(a), self.volume.is_inside(b));
+                    let (ain, bin) = (self.voxels.is_inside(a), self.voxels.is_inside(b));
                     let turn_inner = (s.inner, d);
                     let flat = (a, n);
                     let turn_outer = (b, d.map(|v| -v));
@@ -326,19 +435,24 @@ impl DigitalSurface {
         self.keys.is_empty()
     }
 
-    /// The volume the surface was extracted from.
-    pub fn volume(&self) -> &Arc<Volume> {
-        &self.volume
+    /// The voxels the surface was extracted from (dense or sparse).
+    pub fn voxels(&self) -> &Voxels {
+        &self.voxels
+    }
+
+    /// The dense volume the surface was extracted from (`None` for a [`SparseVolume`]).
+    pub fn volume(&self) -> Option<&Arc<Volume>> {
+        self.voxels.dense()
     }
 
     /// Grid step `h` (the largest spacing on an anisotropic grid).
     pub fn h(&self) -> f64 {
-        self.volume.h()
+        self.voxels.h()
     }
 
     /// The volume's grid (spacing, origin, direction).
     pub fn grid(&self) -> &Grid {
-        self.volume.grid()
+        self.voxels.grid()
     }
 
     /// The adjacency used for [`neighbors`](Self::neighbors).
@@ -351,8 +465,8 @@ impl DigitalSurface {
         let key = self.keys[id];
         let code = (key & 7) as usize;
         let lin = (key >> 3) as usize;
-        let [nx, ny, _] = self.volume.dims();
-        let o = self.volume.origin();
+        let [nx, ny, _] = self.voxels.dims();
+        let o = self.voxels.origin();
         let local = [lin % nx, (lin / nx) % ny, lin / (nx * ny)];
         Surfel {
             inner: [0, 1, 2].map(|a| o[a] + local[a] as i64),
@@ -485,8 +599,8 @@ impl DigitalSurface {
             return None;
         }
         let code = (axis as u64) * 2 + u64::from(normal[axis] > 0);
-        let [nx, ny, nz] = self.volume.dims();
-        let o = self.volume.origin();
+        let [nx, ny, nz] = self.voxels.dims();
+        let o = self.voxels.origin();
         let l = [0, 1, 2].map(|a| inner[a] - o[a]);
         if l[0] < 0 || l[1] < 0 || l[2] < 0 {
             return None;
@@ -522,7 +636,7 @@ impl DigitalSurface {
         let mut e = [0; 3];
         e[axis] = 1;
         let upper = add(base, e);
-        match (self.volume.is_inside(base), self.volume.is_inside(upper)) {
+        match (self.voxels.is_inside(base), self.voxels.is_inside(upper)) {
             (true, false) => self.find(base, e),
             (false, true) => self.find(upper, e.map(|v| -v)),
             _ => None,
@@ -535,7 +649,7 @@ impl DigitalSurface {
         let d = s.edge_directions()[m];
         let a = add(s.inner, d);
         let b = add(a, s.normal());
-        if !self.volume.is_inside(a) && self.volume.is_inside(b) {
+        if !self.voxels.is_inside(a) && self.voxels.is_inside(b) {
             4
         } else {
             2
@@ -553,7 +667,7 @@ impl DigitalSurface {
                 base[1] + ((bit >> 1) & 1),
                 base[2] + ((bit >> 2) & 1),
             ];
-            if self.volume.is_inside(v) {
+            if self.voxels.is_inside(v) {
                 config |= 1 << bit;
             }
         }

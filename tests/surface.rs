@@ -1,7 +1,10 @@
 //! Integration tests of the foundation: shape → voxels → surfels → dual mesh.
 
 use digilap::shape::{ImplicitShape, Sphere};
-use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, Volume};
+use digilap::{
+    digitize, digitize_sparse, parse_shape, Adjacency, DigitalSurface, DualMesh, SparseVolume,
+    Volume,
+};
 use proptest::prelude::*;
 
 fn data(name: &str) -> String {
@@ -110,7 +113,7 @@ fn check_dual_mesh(s: &DigitalSurface, what: &str) -> DualMesh {
         .unwrap_or_else(|e| panic!("{what}: {e}"));
     assert_eq!(chi, m.polygon_count() as i64 - s.len() as i64, "{what}");
     let h = s.h();
-    let voxel_volume = s.volume().inside_count() as f64 * h.powi(3);
+    let voxel_volume = s.voxels().inside_count() as f64 * h.powi(3);
     let v = m.enclosed_volume();
     // The dual mesh cuts the voxels' convex edges and corners: it loses at most a slab of
     // thickness h/2 over the boundary, i.e. about (N·h²)·h/2.
@@ -190,6 +193,62 @@ fn surfel_order_is_documented_order() {
     };
     for id in 1..s.len() {
         assert!(key(id - 1) < key(id));
+    }
+}
+
+/// Two surfaces with the same surfels in the same order and the same adjacency.
+fn assert_same_surface(a: &DigitalSurface, b: &DigitalSurface, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}");
+    for id in 0..a.len() {
+        assert_eq!(a.surfel(id), b.surfel(id), "{what}: surfel {id}");
+    }
+    assert_eq!(a.neighbor_table(), b.neighbor_table(), "{what}");
+    assert_eq!(a.cell_counts(), b.cell_counts(), "{what}");
+    assert_eq!(a.voxels().inside_count(), b.voxels().inside_count());
+}
+
+#[test]
+fn sparse_and_dense_volumes_give_the_same_surface() {
+    // Random voxel sets over several bricks (every local configuration, bricks cut by the box).
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    for (dims, density) in [
+        ([37, 19, 21], 0.5),
+        ([50, 33, 17], 0.1),
+        ([16, 32, 48], 0.9),
+    ] {
+        let mask: Vec<u8> = (0..dims[0] * dims[1] * dims[2])
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                u8::from(((state >> 11) as f64 / (1u64 << 53) as f64) < density)
+            })
+            .collect();
+        let dense = Volume::from_mask(dims, [-5, 3, 17], 0.5, &mask).unwrap();
+        let sparse = SparseVolume::from_volume(&dense).unwrap();
+        for adj in [Adjacency::Interior, Adjacency::Exterior] {
+            let a = DigitalSurface::extract(dense.clone(), adj).unwrap();
+            let b = DigitalSurface::extract(sparse.clone(), adj).unwrap();
+            assert_same_surface(&a, &b, &format!("{dims:?} at {density}"));
+            assert!(b.volume().is_none() && a.volume().is_some());
+        }
+    }
+    // Shapes digitized by bricks: full bricks inside, mixed ones on the shell.
+    for (spec, h) in [
+        ("sphere", 0.05),
+        ("cube:a=0.9", 0.02),
+        ("torus:R=1,r=0.4", 0.04),
+        ("spheres:n=50,r=0.05,seed=2", 0.01),
+    ] {
+        let shape = parse_shape(spec).unwrap();
+        let a = DigitalSurface::extract(
+            digitize(shape.as_ref(), h, None).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
+        let sparse = digitize_sparse(shape.as_ref(), h, None).unwrap();
+        let b = DigitalSurface::extract(sparse, Adjacency::Interior).unwrap();
+        assert_same_surface(&a, &b, spec);
     }
 }
 

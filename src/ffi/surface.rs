@@ -101,7 +101,7 @@ pub extern "C" fn digilap_surface_voxels(
 ) -> digilap_status {
     guard(|| {
         let s = &handle(surface, "surface")?.inner;
-        let o = s.volume().origin();
+        let o = s.voxels().origin();
         let local = |p: [i64; 3]| [0, 1, 2].map(|a| p[a] - o[a]);
         if inner.is_null() && outer.is_null() {
             return Err(FfiError::new(

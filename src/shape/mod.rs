@@ -11,6 +11,7 @@
 //! | `torus:R=..,r=..` | torus of axis z | `(√(x²+y²) − R)² + z² − r²` |
 //! | `cube:a=..,rx=..,ry=..,rz=..` | cube of half-side a, rotated (degrees) | `max_i |(Rᵀx)_i| − a` |
 //! | `superquadric:a=..` | `x⁴ + y⁴ + z⁴ ≤ a⁴` | `x⁴ + y⁴ + z⁴ − a⁴` |
+//! | `spheres:n=..,r=..,seed=..` | n disjoint balls of radius r (defaults 100, 0.02, 1) in `[−1, 1]³` | see [`SphereSet`] |
 //! | `poly:EXPR` or `goursat` | any expression (see [`crate::expr`]) | `EXPR` |
 //!
 //! Lengths are in the same (Euclidean) units as the grid step `h` of the digitization.
@@ -20,6 +21,7 @@ mod ellipsoid;
 mod expression;
 mod projection;
 mod sphere;
+mod sphere_set;
 mod superquadric;
 mod torus;
 
@@ -28,6 +30,7 @@ pub use ellipsoid::Ellipsoid;
 pub use expression::ExpressionShape;
 pub use projection::{project_newton, ProjectionReport};
 pub use sphere::Sphere;
+pub use sphere_set::{SphereSet, MAX_SPHERES};
 pub use superquadric::Superquadric;
 pub use torus::Torus;
 
@@ -158,10 +161,18 @@ pub fn parse_shape(spec: &str) -> Result<Box<dyn ImplicitShape>> {
             p.finish(name)?;
             Box::new(Superquadric::new(a)?)
         }
+        "spheres" => {
+            let mut p = params;
+            let n = p.integer("n", 100, MAX_SPHERES as u64)?;
+            let r = p.positive("r", 0.02)?;
+            let seed = p.integer("seed", 1, 1 << 53)?;
+            p.finish(name)?;
+            Box::new(SphereSet::new(n as usize, r, seed)?)
+        }
         _ => {
             return Err(Error::Parse(format!(
                 "unknown shape '{name}' (expected sphere, ellipsoid, torus, cube, superquadric, \
-                 goursat or poly:EXPR)"
+                 spheres, goursat or poly:EXPR)"
             )))
         }
     };
@@ -204,6 +215,17 @@ impl Params {
         ensure_positive(key, self.take(key).unwrap_or(default))
     }
 
+    /// A whole number in `[0, max]`.
+    fn integer(&mut self, key: &str, default: u64, max: u64) -> Result<u64> {
+        let v = self.take(key).unwrap_or(default as f64);
+        if !(v.fract() == 0.0 && (0.0..=max as f64).contains(&v)) {
+            return Err(Error::Parse(format!(
+                "'{key}' must be a whole number in [0, {max}], got {v}"
+            )));
+        }
+        Ok(v as u64)
+    }
+
     fn finish(self, shape: &str) -> Result<()> {
         match self.0.first() {
             None => Ok(()),
@@ -235,6 +257,7 @@ mod tests {
             "torus:R=1,r=0.4",
             "cube:a=1,rx=10,ry=20,rz=30",
             "superquadric:a=1",
+            "spheres:n=20,r=0.05,seed=7",
             "poly:x^2+y^2+z^2-1",
             "goursat",
         ] {
@@ -250,6 +273,11 @@ mod tests {
             "torus:R=1,r",
             "poly:",
             "poly:x^2+",
+            "spheres:n=0",
+            "spheres:n=2.5",
+            "spheres:seed=-1",
+            "spheres:r=0.5",
+            "spheres:n=100000,r=0.2",
         ] {
             assert!(parse_shape(bad).is_err(), "{bad}");
         }
@@ -303,6 +331,7 @@ mod tests {
             "cube:a=1,rx=10,ry=20,rz=30",
             "superquadric:a=1",
             "goursat",
+            "spheres:n=30,r=0.1,seed=3",
         ];
         let mut state = 12345u64;
         let mut rnd = move || {
@@ -366,17 +395,23 @@ mod tests {
             "cube:a=1,rx=10,ry=20,rz=30",
             "superquadric:a=1",
             "goursat",
+            "spheres:n=30,r=0.1,seed=3",
+            "spheres:n=3000,r=0.01,seed=5",
         ];
         for s in shapes {
             let shape = parse_shape(s).unwrap();
-            let (lo, hi) = ([-0.3, 0.2, -1.1], [0.4, 0.9, -0.2]);
-            let i = shape.interval(lo, hi);
-            for a in 0..=8 {
-                for b in 0..=8 {
-                    for c in 0..=8 {
-                        let t = |k: usize, q: i32| lo[k] + (hi[k] - lo[k]) * f64::from(q) / 8.0;
-                        let v = shape.value([t(0, a), t(1, b), t(2, c)]);
-                        assert!(v >= i.lo - 1e-12 && v <= i.hi + 1e-12, "{s}: {v} ∉ {i:?}");
+            for (lo, hi) in [
+                ([-0.3, 0.2, -1.1], [0.4, 0.9, -0.2]),
+                ([-0.05, 0.2, -0.6], [0.02, 0.23, -0.55]),
+            ] {
+                let i = shape.interval(lo, hi);
+                for a in 0..=8 {
+                    for b in 0..=8 {
+                        for c in 0..=8 {
+                            let t = |k: usize, q: i32| lo[k] + (hi[k] - lo[k]) * f64::from(q) / 8.0;
+                            let v = shape.value([t(0, a), t(1, b), t(2, c)]);
+                            assert!(v >= i.lo - 1e-12 && v <= i.hi + 1e-12, "{s}: {v} ∉ {i:?}");
+                        }
                     }
                 }
             }

@@ -7,13 +7,17 @@
 //! Everything outside the box is outside.
 
 mod io;
+mod sparse;
 
 pub(crate) use io::{parse_vol_voxels, KeyValueHeader};
+pub(crate) use sparse::{BrickBits, BrickContent, BRICK_ROWS};
 
 pub use io::{VolVersion, MAX_HEADER_BYTES};
+pub use sparse::{SparseVolume, BRICK, MAX_SPARSE_VOXELS};
 
 use crate::error::{ensure_positive, try_zeroed_bytes, Error, Result};
 use crate::grid::Grid;
+use std::sync::Arc;
 
 /// Largest number of voxels a volume may hold (4 GiB of bytes).
 pub const MAX_VOXELS: u64 = 1 << 32;
@@ -242,6 +246,113 @@ impl Volume {
     /// Number of inside voxels.
     pub fn inside_count(&self) -> usize {
         self.data.iter().map(|&b| usize::from(b)).sum()
+    }
+}
+
+/// The voxels a surface is made of: a dense [`Volume`] or a [`SparseVolume`] (same box model,
+/// same lattice coordinates; the surfaces extracted from either are identical).
+#[derive(Clone, Debug)]
+pub enum Voxels {
+    /// One byte per voxel of the box.
+    Dense(Arc<Volume>),
+    /// Bricks of the occupied shell.
+    Sparse(Arc<SparseVolume>),
+}
+
+impl From<Volume> for Voxels {
+    fn from(v: Volume) -> Voxels {
+        Voxels::Dense(Arc::new(v))
+    }
+}
+
+impl From<Arc<Volume>> for Voxels {
+    fn from(v: Arc<Volume>) -> Voxels {
+        Voxels::Dense(v)
+    }
+}
+
+impl From<SparseVolume> for Voxels {
+    fn from(v: SparseVolume) -> Voxels {
+        Voxels::Sparse(Arc::new(v))
+    }
+}
+
+impl From<Arc<SparseVolume>> for Voxels {
+    fn from(v: Arc<SparseVolume>) -> Voxels {
+        Voxels::Sparse(v)
+    }
+}
+
+impl Voxels {
+    /// Extent `(nx, ny, nz)` in voxels.
+    pub fn dims(&self) -> [usize; 3] {
+        match self {
+            Voxels::Dense(v) => v.dims(),
+            Voxels::Sparse(v) => v.dims(),
+        }
+    }
+
+    /// Lattice coordinates of local voxel `(0, 0, 0)`.
+    pub fn origin(&self) -> [i64; 3] {
+        match self {
+            Voxels::Dense(v) => v.origin(),
+            Voxels::Sparse(v) => v.origin(),
+        }
+    }
+
+    /// Where the lattice sits: spacing, origin and direction.
+    pub fn grid(&self) -> &Grid {
+        match self {
+            Voxels::Dense(v) => v.grid(),
+            Voxels::Sparse(v) => v.grid(),
+        }
+    }
+
+    /// Grid step `h`; on an anisotropic grid, the largest spacing.
+    pub fn h(&self) -> f64 {
+        self.grid().h_max()
+    }
+
+    /// Whether local voxel `(i, j, k)` is inside; anything outside the box is outside. `O(1)`.
+    #[inline]
+    pub fn is_inside_local(&self, i: i64, j: i64, k: i64) -> bool {
+        match self {
+            Voxels::Dense(v) => v.is_inside_local(i, j, k),
+            Voxels::Sparse(v) => v.is_inside_local(i, j, k),
+        }
+    }
+
+    /// Whether the lattice point `p` (global coordinates) is an inside voxel. `O(1)`.
+    #[inline]
+    pub fn is_inside(&self, p: [i64; 3]) -> bool {
+        match self {
+            Voxels::Dense(v) => v.is_inside(p),
+            Voxels::Sparse(v) => v.is_inside(p),
+        }
+    }
+
+    /// Number of inside voxels.
+    pub fn inside_count(&self) -> u64 {
+        match self {
+            Voxels::Dense(v) => v.inside_count() as u64,
+            Voxels::Sparse(v) => v.inside_count(),
+        }
+    }
+
+    /// The dense volume, when the voxels are one.
+    pub fn dense(&self) -> Option<&Arc<Volume>> {
+        match self {
+            Voxels::Dense(v) => Some(v),
+            Voxels::Sparse(_) => None,
+        }
+    }
+
+    /// Heap bytes held by the voxels.
+    pub fn heap_bytes(&self) -> usize {
+        match self {
+            Voxels::Dense(v) => v.len(),
+            Voxels::Sparse(v) => v.heap_bytes(),
+        }
     }
 }
 

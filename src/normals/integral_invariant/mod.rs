@@ -30,10 +30,10 @@
 //! (`i64`), so both paths give bit-identical covariance matrices. Surfels are processed in
 //! parallel; the run table takes a few bytes per row.
 
-use crate::error::{ensure_positive, Error, Result};
+use crate::error::{ensure_positive, try_with_capacity, Error, Result};
 use crate::grid::Grid;
 use crate::surface::DigitalSurface;
-use crate::volume::Volume;
+use crate::volume::{SparseVolume, Volume, Voxels, BRICK};
 use nalgebra::{Matrix3, SymmetricEigen};
 use rayon::prelude::*;
 
@@ -83,7 +83,8 @@ pub enum IiMethod {
     /// Row sums over the volume's runs: `O((r/h)²)` per distinct ball centre.
     Exact,
     /// Correlations by FFT over the volume's box padded by the ball's reach, rounded to the
-    /// exact integers: `O(V log V)` for all balls, whatever their number.
+    /// exact integers: `O(V log V)` for all balls, whatever their number. Dense volumes only
+    /// (a [`crate::SparseVolume`] is an error; `Auto` takes the exact path on one).
     Fft,
 }
 
@@ -323,7 +324,70 @@ struct RowRuns {
 }
 
 impl RowRuns {
-    fn new(volume: &Volume) -> Result<RowRuns> {
+    fn new(voxels: &Voxels) -> Result<RowRuns> {
+        match voxels {
+            Voxels::Dense(v) => RowRuns::dense(v),
+            Voxels::Sparse(v) => RowRuns::sparse(v),
+        }
+    }
+
+    /// The runs of a sparse volume: per row, its occupied bricks' bits, runs joined across
+    /// bricks. Empty brick rows are skipped as a whole.
+    fn sparse(volume: &SparseVolume) -> Result<RowRuns> {
+        let [nx, ny, nz] = volume.dims();
+        let bricks = volume.brick_dims();
+        let layers: Vec<(Vec<u32>, Vec<[u32; 2]>)> = (0..nz)
+            .into_par_iter()
+            .map(|z| {
+                let mut counts = vec![0u32; ny];
+                let mut runs = Vec::new();
+                for by in 0..bricks[1] {
+                    if volume.brick_row_is_empty(by, z / BRICK) {
+                        continue;
+                    }
+                    for y in by * BRICK..((by + 1) * BRICK).min(ny) {
+                        let before = runs.len();
+                        // The run being extended: its start, while its last voxel is inside.
+                        let mut open: Option<u32> = None;
+                        for bx in 0..bricks[0] {
+                            let bits = volume.row_bits(bx, y as i64, z as i64);
+                            let x0 = (bx * BRICK) as u32;
+                            if bits == 0 {
+                                if let Some(start) = open.take() {
+                                    runs.push([start, x0]);
+                                }
+                                continue;
+                            }
+                            let mut i = 0u32;
+                            while i < BRICK as u32 {
+                                let rest = u32::from(bits) >> i;
+                                if rest & 1 == 0 {
+                                    if let Some(start) = open.take() {
+                                        runs.push([start, x0 + i]);
+                                    }
+                                    if rest == 0 {
+                                        break;
+                                    }
+                                    i += rest.trailing_zeros();
+                                } else {
+                                    open.get_or_insert(x0 + i);
+                                    i += (!rest).trailing_zeros();
+                                }
+                            }
+                        }
+                        if let Some(start) = open {
+                            runs.push([start, nx as u32]);
+                        }
+                        counts[y] = (runs.len() - before) as u32;
+                    }
+                }
+                (counts, runs)
+            })
+            .collect();
+        RowRuns::assemble([nx, ny, nz], layers)
+    }
+
+    fn dense(volume: &Volume) -> Result<RowRuns> {
         let [nx, ny, nz] = volume.dims();
         let voxels = volume.data();
         let layers: Vec<(Vec<u32>, Vec<[u32; 2]>)> = (0..nz)
@@ -351,12 +415,20 @@ impl RowRuns {
                 (counts, runs)
             })
             .collect();
+        RowRuns::assemble([nx, ny, nz], layers)
+    }
+
+    /// The index of the runs of every z layer (row counts and runs, in y order).
+    fn assemble(
+        [nx, ny, nz]: [usize; 3],
+        layers: Vec<(Vec<u32>, Vec<[u32; 2]>)>,
+    ) -> Result<RowRuns> {
         let total: usize = layers.iter().map(|l| l.1.len()).sum();
         if total >= u32::MAX as usize {
             return Err(Error::TooLarge(format!("{total} voxel runs")));
         }
-        let mut row_start = Vec::with_capacity(ny * nz + 1);
-        let mut runs = Vec::with_capacity(total);
+        let mut row_start = try_with_capacity(ny * nz + 1, "the II row index")?;
+        let mut runs = try_with_capacity(total, "the II voxel runs")?;
         row_start.push(0u32);
         for (counts, r) in layers {
             for c in counts {
@@ -494,7 +566,7 @@ impl IntegralInvariant {
     /// The doubled local centres (voxel units) of the balls of surfel `id`.
     fn centres(&self, surface: &DigitalSurface, id: usize) -> ([i64; 3], Option<[i64; 3]>) {
         let s = surface.surfel(id);
-        let o = surface.volume().origin();
+        let o = surface.voxels().origin();
         let p = [0, 1, 2].map(|a| s.inner[a] - o[a]);
         let q = [0, 1, 2].map(|a| s.outer()[a] - o[a]);
         match self.centering {
@@ -506,9 +578,9 @@ impl IntegralInvariant {
     /// Moments of the balls of every surfel (the second is empty for [`BallCentering::Centroid`]),
     /// relative to its inner voxel (fast path).
     pub fn moments(&self, surface: &DigitalSurface) -> Result<Vec<[Moments; 2]>> {
-        let volume = surface.volume();
-        let shape = self.ball_shape(volume.grid())?;
-        let runs = RowRuns::new(volume)?;
+        let voxels = surface.voxels();
+        let shape = self.ball_shape(voxels.grid())?;
+        let runs = RowRuns::new(voxels)?;
         let tables = Self::row_tables(&shape);
         // Balls are shared: a voxel is the inner (or outer) voxel of several surfels. Distinct
         // centres are evaluated once, in (z, y, x) order for cache locality.
@@ -521,7 +593,13 @@ impl IntegralInvariant {
             runs.ball(t, o)
         };
         let mut computed = None;
-        if self.plan_for(volume, &shape, &tables, &centres).method == IiMethod::Fft {
+        if self.plan_for(voxels, &shape, &tables, &centres).method == IiMethod::Fft {
+            let Some(volume) = voxels.dense() else {
+                return Err(Error::InvalidArgument(
+                    "the II moments by FFT need a dense volume; a sparse one has the exact path"
+                        .into(),
+                ));
+            };
             computed = match fft::ball_moments(volume, &shape, &centres) {
                 Ok(Some(m)) => {
                     // A sample of balls against the exact sums: a defect of the FFT path
@@ -581,15 +659,15 @@ impl IntegralInvariant {
     /// How [`moments`](Self::moments) will compute `surface`'s moments, with both paths'
     /// estimated times (2-core calibration, see [`IiPlan`]).
     pub fn plan(&self, surface: &DigitalSurface) -> Result<IiPlan> {
-        let volume = surface.volume();
-        let shape = self.ball_shape(volume.grid())?;
+        let voxels = surface.voxels();
+        let shape = self.ball_shape(voxels.grid())?;
         let tables = Self::row_tables(&shape);
-        Ok(self.plan_for(volume, &shape, &tables, &self.distinct_centres(surface)))
+        Ok(self.plan_for(voxels, &shape, &tables, &self.distinct_centres(surface)))
     }
 
     fn plan_for(
         &self,
-        volume: &Volume,
+        voxels: &Voxels,
         shape: &BallShape,
         tables: &[BallRows],
         centres: &[[i64; 3]],
@@ -602,13 +680,18 @@ impl IntegralInvariant {
             rows += tables[p].rows.len() as f64;
         }
         let reach = shape.reach();
-        let fft_grid = fft::grid_dims(volume.dims(), reach);
+        let fft_grid = fft::grid_dims(voxels.dims(), reach);
         let groups = parities.iter().filter(|&&p| p).count();
         let fft_seconds = fft::cost_units(fft_grid, groups) * FFT_UNIT_SECONDS;
         let exact_seconds = rows * EXACT_ROW_SECONDS;
         let fft_bytes = fft::working_bytes(fft_grid, reach[2]);
         let method = match self.method {
-            IiMethod::Auto if fft_seconds < exact_seconds && fft_bytes <= FFT_AUTO_MAX_BYTES => {
+            // The FFT transforms the dense box; a sparse volume keeps the exact path.
+            IiMethod::Auto
+                if fft_seconds < exact_seconds
+                    && fft_bytes <= FFT_AUTO_MAX_BYTES
+                    && voxels.dense().is_some() =>
+            {
                 IiMethod::Fft
             }
             IiMethod::Auto => IiMethod::Exact,
@@ -651,7 +734,7 @@ impl IntegralInvariant {
         id: usize,
         ball: &impl Fn([i64; 3], [i64; 3]) -> Moments,
     ) -> [Moments; 2] {
-        let o = surface.volume().origin();
+        let o = surface.voxels().origin();
         let inner = [0, 1, 2].map(|a| surface.surfel(id).inner[a] - o[a]);
         let (c1, c2) = self.centres(surface, id);
         [
@@ -662,7 +745,7 @@ impl IntegralInvariant {
 
     /// The naive reference: every voxel of each ball's bounding cube is tested, `O((r/h)³)`.
     pub fn moments_naive(&self, surface: &DigitalSurface) -> Result<Vec<[Moments; 2]>> {
-        let volume = surface.volume();
+        let volume = surface.voxels();
         let shape = self.ball_shape(volume.grid())?;
         let reach = shape.reach();
         let ball = |c2: [i64; 3], inner: [i64; 3]| {
@@ -820,6 +903,45 @@ mod tests {
             reach: 4,
         };
         assert_eq!(BallRows::new(&three, [0, 0, 0]).voxel_count(), 123);
+    }
+
+    #[test]
+    fn sparse_volumes_give_the_moments_of_dense_ones_on_the_exact_path() {
+        for (spec, h, radius) in [
+            ("sphere", 0.05, 0.3),
+            ("torus:R=1,r=0.4", 0.04, 0.2),
+            ("spheres:n=40,r=0.06,seed=8", 0.01, 0.04),
+        ] {
+            let shape = parse_shape(spec).unwrap();
+            let dense = DigitalSurface::extract(
+                digitize(shape.as_ref(), h, None).unwrap(),
+                Adjacency::Interior,
+            )
+            .unwrap();
+            let sparse = DigitalSurface::extract(
+                crate::digitize_sparse(shape.as_ref(), h, None).unwrap(),
+                Adjacency::Interior,
+            )
+            .unwrap();
+            let ii = IntegralInvariant {
+                radius,
+                centering: BallCentering::InnerOuter,
+                method: IiMethod::Exact,
+            };
+            let m = ii.moments(&sparse).unwrap();
+            assert_eq!(m, ii.moments(&dense).unwrap(), "{spec}");
+            assert_eq!(m, ii.moments_naive(&sparse).unwrap(), "{spec}");
+            let auto = IntegralInvariant {
+                method: IiMethod::Auto,
+                ..ii
+            };
+            assert_eq!(auto.plan(&sparse).unwrap().method, IiMethod::Exact);
+            let fft = IntegralInvariant {
+                method: IiMethod::Fft,
+                ..ii
+            };
+            assert!(fft.moments(&sparse).is_err());
+        }
     }
 
     /// The two explicit paths (Auto is one of them).
