@@ -10,8 +10,8 @@ use digilap::shape::ImplicitShape;
 use digilap::subvoxel::{self, PositionMode};
 use digilap::voxelize::MeshGrid;
 use digilap::{
-    digitize_on, parse_shape, Adjacency, DigitalSurface, Error, Grid, Image, Result, ScalarType,
-    Selection, Volume,
+    digitize_on, digitize_sparse_on, parse_shape, Adjacency, DigitalSurface, Error, Grid, Image,
+    Result, ScalarType, Selection, Volume, Voxels,
 };
 use std::path::{Path, PathBuf};
 
@@ -20,6 +20,7 @@ use std::path::{Path, PathBuf};
 #[group(required = false, multiple = false, id = "source")]
 pub struct Source {
     /// Implicit shape: sphere, sphere:radius=2, ellipsoid:a=1,b=0.8,c=0.6, torus:R=1,r=0.4,
+    /// spheres:n=100,r=0.02,seed=1,
     /// cube:a=1,rx=10,ry=20,rz=30, superquadric:a=1, goursat, poly:EXPR
     #[arg(long, value_name = "SPEC")]
     pub shape: Option<String>,
@@ -72,7 +73,27 @@ pub struct InputArgs {
     /// iso-surface crossings (auto: crossings for the heat operators, measured better there)
     #[arg(long, value_enum, default_value = "auto")]
     pub positions: PositionsArg,
+    /// How the voxels are stored: one byte per voxel of the box, bricks of the occupied shell
+    /// (a --shape is digitized straight into them, even beyond the 4 GiB voxel limit; other
+    /// inputs are converted after reading), or auto (bricks for a --shape beyond 2^30 voxels)
+    #[arg(long, value_enum, default_value = "auto")]
+    pub storage: StorageArg,
 }
+
+/// `--storage`: dense bytes or sparse bricks for a digitized shape (the same surface either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StorageArg {
+    /// Bricks when the box exceeds 2^30 voxels, bytes otherwise
+    Auto,
+    /// One byte per voxel of the box (the II moments may use FFTs)
+    Dense,
+    /// Bricks of 16³ voxels, memory following the shell
+    Sparse,
+}
+
+/// Boxes of more voxels than this are digitized by bricks under `--storage auto` (1 GiB of bytes;
+/// below it the dense box keeps the FFT path of the II moments available).
+pub const SPARSE_SHAPE_VOXELS: u64 = 1 << 30;
 
 /// `--h`: one grid step, or one spacing per axis (length units, each finite and > 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -249,7 +270,7 @@ pub fn read_image(path: &Path, raw: &RawArgs) -> Result<(&'static str, Image)> {
 
 /// A loaded input: the volume and, for implicit shapes, the shape itself.
 pub struct Input {
-    pub volume: Volume,
+    pub volume: Voxels,
     pub shape: Option<Box<dyn ImplicitShape>>,
     pub adjacency: Adjacency,
     /// What the selection kept (volume files).
@@ -349,6 +370,14 @@ impl InputDefaults {
 }
 
 impl InputArgs {
+    /// A loaded volume in the storage `--storage` asks for (auto: as read).
+    fn stored(&self, volume: Volume) -> Result<Voxels> {
+        Ok(match self.storage {
+            StorageArg::Sparse => Voxels::from(digilap::SparseVolume::from_volume(&volume)?),
+            StorageArg::Auto | StorageArg::Dense => Voxels::from(volume),
+        })
+    }
+
     /// Whether the input is an implicit shape (given, or the default of a command that has one).
     pub fn is_shape(&self, defaults: InputDefaults) -> bool {
         self.source.shape.is_some() || (!self.has_file() && defaults.shape.is_some())
@@ -408,7 +437,21 @@ impl InputArgs {
             };
             // Checked before the digitization: a shape has no grey levels.
             let placement = Placement::new(None, self.positions)?;
-            let volume = digitize_on(shape.as_ref(), &grid, None)?;
+            let box_voxels = digilap::LatticeBox::covering_grid(shape.bounds(), &grid, 2)?
+                .dims()?
+                .iter()
+                .map(|&d| d as u64)
+                .product::<u64>();
+            let sparse = match self.storage {
+                StorageArg::Auto => box_voxels > SPARSE_SHAPE_VOXELS,
+                StorageArg::Dense => false,
+                StorageArg::Sparse => true,
+            };
+            let volume = if sparse {
+                Voxels::from(digitize_sparse_on(shape.as_ref(), &grid, None)?)
+            } else {
+                Voxels::from(digitize_on(shape.as_ref(), &grid, None)?)
+            };
             return Ok(Input {
                 volume,
                 shape: Some(shape),
@@ -435,7 +478,7 @@ impl InputArgs {
                 (None, Some(n)) => MeshGrid::Resolution(n),
                 (None, None) => MeshGrid::default(),
             };
-            let volume = Volume::from_mesh(&mesh, grid)?;
+            let volume = self.stored(Volume::from_mesh(&mesh, grid)?)?;
             return Ok(Input {
                 volume,
                 shape: None,
@@ -477,7 +520,7 @@ impl InputArgs {
         };
         let placement = Placement::new(grey, self.positions)?;
         Ok(Input {
-            volume,
+            volume: self.stored(volume)?,
             shape: None,
             adjacency,
             selection: Some(report),

@@ -92,6 +92,10 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
     let dims = input.volume.dims();
     let h = input.volume.h();
     let grid = *input.volume.grid();
+    let storage = json!({
+        "kind": if input.volume.dense().is_some() { "dense" } else { "sparse" },
+        "bytes": input.volume.heap_bytes(),
+    });
     let surface = input.placement.place(
         DigitalSurface::extract(input.volume, input.adjacency)?,
         None,
@@ -113,6 +117,7 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             "dual_polygons": mesh.polygon_count(),
             "inside_voxels": inside,
             "dims": dims,
+            "storage": storage,
             "h": h,
             "spacing": grid.spacing,
             "origin": grid.origin,
@@ -147,6 +152,11 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             );
         }
         println!("inside voxels   {inside}");
+        println!(
+            "storage         {} ({} bytes)",
+            storage["kind"].as_str().unwrap_or(""),
+            storage["bytes"]
+        );
         println!("surfels         {}", counts.surfels);
         println!("linels          {}", counts.linels);
         println!("pointels        {}", counts.pointels);

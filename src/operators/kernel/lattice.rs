@@ -72,6 +72,16 @@ pub(crate) fn factor_cut(data: &super::points::KernelData) -> f64 {
     if cut.is_nan() {
         return FACTOR_CUT_FLOOR;
     }
+    // Separate groups of points (at the floor's reach, the widest): their Laplacians are
+    // shifted per group, so the rounding follows each group's oscillation while the dropped
+    // mass still follows the whole surface's. The floor keeps that term negligible.
+    let widest = data
+        .tables
+        .each_ref()
+        .map(|t| reach_of(t, FACTOR_CUT_FLOOR));
+    if clusters(coords, widest).1 > 1 {
+        return FACTOR_CUT_FLOOR;
+    }
     cut.clamp(FACTOR_CUT_FLOOR, FACTOR_CUT_CEILING)
 }
 
@@ -940,20 +950,183 @@ fn multiply_add_group<const W: usize, I: Iterator<Item = (f64, usize)>>(
 pub(crate) struct LatticeSum {
     transform: LatticeTransform,
     degree: Vec<f64>,
+    /// The groups of points the passes never couple (see [`Clusters`]), when there are several.
+    clusters: Option<Clusters>,
+}
+
+/// Groups of points that the passes never couple: two points closer than the reach on every
+/// axis are in the same group (occupied cells of side `reach + 1`, joined with their 26
+/// neighbours). The transform's sums of a point only read its own group, so the Laplacian can
+/// be shifted per group: its rounding then follows each group's oscillation of `u`, not the
+/// whole surface's (a set of small separate surfaces, e.g. balls in a large box, has a global
+/// oscillation far above each ball's).
+#[derive(Clone, Debug)]
+pub(crate) struct Clusters {
+    /// The group of each point.
+    label: Vec<u32>,
+    /// Number of groups.
+    count: usize,
+    /// Per group, the largest degree `S[w]_i` of its points.
+    degree_max: Vec<f64>,
+}
+
+/// The groups of `coords` for per-axis `reach` (lattice steps). `O(N log N)`.
+pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, usize) {
+    let n = coords[0].len();
+    let side = reach.map(|r| r.max(0) + 1);
+    let cell_of = |i: usize| [0, 1, 2].map(|a| i64::from(coords[a][i]).div_euclid(side[a]));
+    let cells: Vec<[i64; 3]> = (0..n).into_par_iter().map(cell_of).collect();
+    let mut occupied = cells.clone();
+    occupied.par_sort_unstable();
+    occupied.dedup();
+    let mut parent: Vec<u32> = (0..occupied.len() as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    for (c, cell) in occupied.iter().enumerate() {
+        for d in 0..27 {
+            let offset = [d % 3, (d / 3) % 3, d / 9].map(|v| v as i64 - 1);
+            let other = [0, 1, 2].map(|a| cell[a] + offset[a]);
+            if other <= *cell {
+                continue;
+            }
+            if let Ok(o) = occupied.binary_search(&other) {
+                let (a, b) = (root(&mut parent, c as u32), root(&mut parent, o as u32));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut compact = vec![u32::MAX; occupied.len()];
+    let mut count = 0u32;
+    let mut cell_label = vec![0u32; occupied.len()];
+    for c in 0..occupied.len() {
+        let r = root(&mut parent, c as u32) as usize;
+        if compact[r] == u32::MAX {
+            compact[r] = count;
+            count += 1;
+        }
+        cell_label[c] = compact[r];
+    }
+    let label = cells
+        .par_iter()
+        .map(|c| cell_label[occupied.binary_search(c).unwrap_or(0)])
+        .collect();
+    (label, count as usize)
 }
 
 impl LatticeSum {
-    /// The strategy of `transform` for `data` (computes the degrees: one transform).
+    /// The strategy of `transform` for `data` (computes the degrees: one transform, and the
+    /// groups of points the passes never couple).
     pub(crate) fn new(data: &super::points::KernelData, transform: LatticeTransform) -> LatticeSum {
         let degree = transform.transform(&data.weights);
-        LatticeSum { transform, degree }
+        LatticeSum::with_degree(data, transform, degree)
+    }
+
+    /// The strategy of `transform` whose degrees `S[w]` are `degree`.
+    fn with_degree(
+        data: &super::points::KernelData,
+        transform: LatticeTransform,
+        degree: Vec<f64>,
+    ) -> LatticeSum {
+        let clusters = match &data.geometry {
+            super::points::Geometry::Lattice { coords, .. } => {
+                let (label, count) = clusters(coords, transform.reach);
+                (count > 1).then(|| {
+                    let mut degree_max = vec![0.0f64; count];
+                    for (i, &l) in label.iter().enumerate() {
+                        degree_max[l as usize] = degree_max[l as usize].max(degree[i].abs());
+                    }
+                    Clusters {
+                        label,
+                        count,
+                        degree_max,
+                    }
+                })
+            }
+            super::points::Geometry::Points { .. } => None,
+        };
+        LatticeSum {
+            transform,
+            degree,
+            clusters,
+        }
+    }
+
+    /// The rounding factor `γ = 2·len·ε_mach` of one sum.
+    fn gamma(&self) -> f64 {
+        2.0 * self.transform.summation_length() as f64 * f64::EPSILON
     }
 
     /// The a-posteriori error of a Laplacian per unit of `c·osc(u)`: dropped factors
     /// (`3·cut·Σw`) and recursive-summation rounding (`2·len·ε_mach·max S[w]`).
     fn error_per_oscillation(&self, data: &super::points::KernelData) -> f64 {
-        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
-        3.0 * self.transform.cut * data.total_weight() + gamma * super::sum::max_abs(&self.degree)
+        3.0 * self.transform.cut * data.total_weight()
+            + self.gamma() * super::sum::max_abs(&self.degree)
+    }
+
+    /// `out = L u` for `count` column-major vectors, each shifted by its mid-range on each
+    /// group (exact algebra: the passes couple no two groups), with per vector the bound
+    /// `c·(3·cut·Σw·osc(u) + γ·max_G osc_G(u)·max_G S[w])`.
+    fn clustered_laplacian_block(
+        &self,
+        data: &super::points::KernelData,
+        clusters: &Clusters,
+        u: &[f64],
+        out: &mut [f64],
+        count: usize,
+    ) -> Vec<f64> {
+        let n = data.len();
+        let groups = clusters.count;
+        // Per vector and group: the range of u.
+        let mut lo = vec![f64::INFINITY; groups * count];
+        let mut hi = vec![f64::NEG_INFINITY; groups * count];
+        for j in 0..count {
+            let col = &u[j * n..(j + 1) * n];
+            for (i, &l) in clusters.label.iter().enumerate() {
+                let g = j * groups + l as usize;
+                lo[g] = lo[g].min(col[i]);
+                hi[g] = hi[g].max(col[i]);
+            }
+        }
+        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
+        let mut q = vec![0.0; n * count];
+        q.par_chunks_mut(count.max(1))
+            .enumerate()
+            .for_each(|(i, qi)| {
+                let l = clusters.label[i] as usize;
+                for (j, x) in qi.iter_mut().enumerate() {
+                    *x = (u[j * n + i] - mid[j * groups + l]) * data.weights[i];
+                }
+            });
+        let s = self.transform.transform_block(&q, count);
+        out.par_chunks_mut(n.max(1))
+            .take(count)
+            .enumerate()
+            .for_each(|(j, col)| {
+                for (i, o) in col.iter_mut().enumerate() {
+                    let v = u[j * n + i] - mid[j * groups + clusters.label[i] as usize];
+                    *o = data.c * (s[i * count + j] - v * self.degree[i]);
+                }
+            });
+        let dropped = 3.0 * self.transform.cut * data.total_weight();
+        let gamma = self.gamma();
+        (0..count)
+            .map(|j| {
+                let (g0, g1) = (j * groups, (j + 1) * groups);
+                let global = hi[g0..g1].iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                    - lo[g0..g1].iter().copied().fold(f64::INFINITY, f64::min);
+                let rounding = (0..groups)
+                    .map(|g| (hi[g0 + g] - lo[g0 + g]) * clusters.degree_max[g])
+                    .fold(0.0f64, f64::max);
+                data.c * (dropped * global + gamma * rounding)
+            })
+            .collect()
     }
 }
 
@@ -1023,13 +1196,7 @@ impl LatticeSum {
             let own = 2.0 * self.transform.cut * (total + sqrt_w_max * total_sqrt);
             let bound = data.c * (dropped + own) / norm_lower;
             if bound <= accuracy {
-                return Some((
-                    LatticeSum {
-                        transform: candidate,
-                        degree,
-                    },
-                    bound,
-                ));
+                return Some((LatticeSum::with_degree(data, candidate, degree), bound));
             }
             cut *= 0.5 * accuracy / bound;
         }
@@ -1045,6 +1212,9 @@ impl super::sum::KernelSum for LatticeSum {
     /// Dropped factors (< the plan's cut on some axis) and recursive-summation rounding:
     /// `c·osc·(3·cut·Σw + 2·len·ε_mach·max S[w])`.
     fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
+        if let Some(clusters) = &self.clusters {
+            return self.clustered_laplacian_block(data, clusters, u, out, 1)[0];
+        }
         let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
         data.c * osc * self.error_per_oscillation(data)
     }
@@ -1058,6 +1228,9 @@ impl super::sum::KernelSum for LatticeSum {
         out: &mut [f64],
         count: usize,
     ) -> Vec<f64> {
+        if let Some(clusters) = &self.clusters {
+            return self.clustered_laplacian_block(data, clusters, u, out, count);
+        }
         let osc = super::sum::shifted_laplacian_block(
             data,
             |q, count| self.transform.transform_block(q, count),

@@ -673,6 +673,70 @@ mod tests {
     }
 
     #[test]
+    fn separate_surfaces_are_shifted_per_group_and_meet_the_tolerance() {
+        // 12 small balls far apart: u = x oscillates over [−1, 1] while each ball sees 0.1, so
+        // a global shift would put the passes' rounding bound above ε·max|Lu|.
+        let shape = parse_shape("spheres:n=12,r=0.05,seed=3").unwrap();
+        let h = 0.01;
+        let surface = DigitalSurface::extract(
+            crate::digitize_sparse(shape.as_ref(), h, None).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
+        assert_eq!(surface.components().0, 12);
+        let mu =
+            SurfelMeasures::new(&surface, &NormalField::exact(&surface, shape.as_ref())).unwrap();
+        let t = 3.0 * h * h;
+        let data = KernelData::new(centroid_lattice(&surface), mu.values().to_vec(), t);
+        let Geometry::Lattice { coords, .. } = &data.geometry else {
+            unreachable!()
+        };
+        // Separate groups put the cut at its floor; the groups are the balls.
+        assert_eq!(lattice::factor_cut(&data), lattice::FACTOR_CUT_FLOOR);
+        let plan = LatticeTransform::plan(coords, &data.tables, lattice::FACTOR_CUT_FLOOR).unwrap();
+        let (label, count) = lattice::clusters(coords, [plan.reach(); 3]);
+        // Balls closer than the reach share a group; each ball is in one group.
+        assert!((2..=12).contains(&count), "{count}");
+        let (_, components) = surface.components();
+        let mut group_of = [u32::MAX; 12];
+        for (c, l) in components.iter().zip(&label) {
+            let g = &mut group_of[*c as usize];
+            assert!(*g == u32::MAX || *g == *l);
+            *g = *l;
+        }
+        // Groups are separated by more than the reach on some axis.
+        for i in (0..surface.len()).step_by(97) {
+            for j in (0..surface.len()).step_by(89) {
+                if label[i] != label[j] {
+                    let far =
+                        (0..3).any(|a| (coords[a][i] - coords[a][j]).abs() > plan.reach() as i32);
+                    assert!(far, "{i} {j}");
+                }
+            }
+        }
+        let strategy = LatticeSum::new(&data, plan);
+        let u: Vec<f64> = surface.centroids().iter().map(|p| p[0]).collect();
+        let mut fast = vec![0.0; data.len()];
+        let bound = strategy.laplacian(&data, &u, &mut fast);
+        let mut exact = vec![0.0; data.len()];
+        AllPairs.laplacian(&data, &u, &mut exact);
+        let error = max_diff(&fast, &exact);
+        let tolerance = 1e-9;
+        assert!(error <= bound, "{error:e} > bound {bound:e}");
+        assert!(meets_tolerance(bound, &fast, tolerance), "{bound:e}");
+        // The same vector in a block of three (the others scaled) gives the same bound.
+        let block: Vec<f64> = [1.0, -2.0, 0.5]
+            .iter()
+            .flat_map(|s| u.iter().map(move |x| s * x))
+            .collect();
+        let mut out = vec![0.0; 3 * data.len()];
+        let bounds = strategy.laplacian_block(&data, &block, &mut out, 3);
+        assert_eq!(bounds[0], bound);
+        assert!((bounds[1] - 2.0 * bound).abs() <= 1e-12 * bound);
+        assert!(max_diff(&out[..data.len()], &fast) == 0.0);
+    }
+
+    #[test]
     fn every_strategy_matches_all_pairs_within_its_bound() {
         // A narrow kernel (truncation skips most pairs) and the paper's width.
         let anisotropic = crate::Grid::with_spacing([0.08, 0.1, 0.13]).unwrap();
