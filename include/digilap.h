@@ -610,6 +610,19 @@ digilap_status digilap_surface_extract(digilap_context *ctx,
                                        int adjacency,
                                        digilap_surface **out);
 
+// Gauss digitization of a shape at grid step `h` (> 0) straight into its digital surface, by
+// bricks of 16³ voxels: no byte per voxel of the box is ever allocated, so boxes beyond the
+// 4 GiB voxel limit of `digilap_volume_from_shape` work when the surface fits (e.g.
+// `"spheres:n=1000,r=0.01"` at h = 1/1024, a 2048³ box). The surface, its ids and adjacency
+// are those of `digilap_surface_extract` on `digilap_volume_from_shape`'s volume.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_surface_from_shape(digilap_context *ctx,
+                                          const digilap_shape *shape,
+                                          double h,
+                                          int adjacency,
+                                          digilap_surface **out);
+
 // Frees a surface (NULL allowed).
 // Runs inside the panic boundary.
 void digilap_surface_free(digilap_surface *surface);

@@ -425,6 +425,15 @@ public:
         detail::check_in(digilap_surface_extract(detail::context(), volume.get(), adjacency, &p));
         handle_.reset(p);
     }
+    /// The surface of a shape digitized at grid step h by bricks, without a byte per voxel of
+    /// the box (boxes beyond the 4 GiB voxel limit): the surfels of `Surface(Volume::from_shape)`.
+    static Surface from_shape(const Shape &shape, double h,
+                              digilap_adjacency adjacency = DIGILAP_ADJACENCY_INTERIOR) {
+        digilap_surface *p = nullptr;
+        detail::check_in(
+            digilap_surface_from_shape(detail::context(), shape.get(), h, adjacency, &p));
+        return Surface(p);
+    }
     /// Number of surfels n.
     std::size_t size() const {
         std::size_t n = 0;

@@ -2,9 +2,10 @@
 
 use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_adjacency;
-use super::volume::digilap_volume;
+use super::volume::{digilap_shape, digilap_volume};
 use super::{
-    copy_rows, digilap_status, emit, guard, handle, output_slice, release, write_out, FfiError,
+    copy_rows, digilap_status, emit, finite, guard, handle, output_slice, release, write_out,
+    FfiError,
 };
 use crate::{DigitalSurface, DualMesh};
 use std::ffi::c_int;
@@ -34,6 +35,33 @@ pub extern "C" fn digilap_surface_extract(
         let adjacency = digilap_adjacency::try_from(adjacency)?.into();
         let inner = run(ctx, "surface", || {
             DigitalSurface::extract(v.clone(), adjacency)
+        })?;
+        emit(out, digilap_surface { inner }, "out")
+    })
+}
+
+/// Gauss digitization of a shape at grid step `h` (> 0) straight into its digital surface, by
+/// bricks of 16³ voxels: no byte per voxel of the box is ever allocated, so boxes beyond the
+/// 4 GiB voxel limit of `digilap_volume_from_shape` work when the surface fits (e.g.
+/// `"spheres:n=1000,r=0.01"` at h = 1/1024, a 2048³ box). The surface, its ids and adjacency
+/// are those of `digilap_surface_extract` on `digilap_volume_from_shape`'s volume.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_from_shape(
+    ctx: *mut digilap_context,
+    shape: *const digilap_shape,
+    h: f64,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let shape = handle(shape, "shape")?;
+        let h = finite(h, "h")?;
+        let adjacency = digilap_adjacency::try_from(adjacency)?.into();
+        let inner = run(ctx, "surface", || {
+            let voxels = crate::digitize_sparse(shape.inner.as_ref(), h, None)?;
+            DigitalSurface::extract(voxels, adjacency)
         })?;
         emit(out, digilap_surface { inner }, "out")
     })

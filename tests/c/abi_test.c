@@ -170,6 +170,30 @@ int main(void) {
     EXPECT(digilap_surface_extract(NULL, volume, DIGILAP_ADJACENCY_INTERIOR, &surface), DIGILAP_OK);
     EXPECT(digilap_surface_size(surface, &n), DIGILAP_OK);
     CHECK(n == 438); /* the README's count at h = 0.2 */
+    /* Straight into bricks: the same surfels, in the same order. */
+    digilap_surface *bricked = NULL;
+    EXPECT(digilap_surface_from_shape(NULL, NULL, 0.2, DIGILAP_ADJACENCY_INTERIOR, &bricked),
+           DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_from_shape(NULL, shape, nan, DIGILAP_ADJACENCY_INTERIOR, &bricked),
+           DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_surface_from_shape(NULL, shape, 0.2, 42, &bricked), DIGILAP_INVALID_ARGUMENT);
+    EXPECT(digilap_surface_from_shape(NULL, shape, 0.2, DIGILAP_ADJACENCY_INTERIOR, NULL),
+           DIGILAP_NULL_POINTER);
+    CHECK(bricked == NULL);
+    EXPECT(digilap_surface_from_shape(NULL, shape, 0.2, DIGILAP_ADJACENCY_INTERIOR, &bricked),
+           DIGILAP_OK);
+    {
+        size_t nb = 0;
+        EXPECT(digilap_surface_size(bricked, &nb), DIGILAP_OK);
+        CHECK(nb == n);
+        double *a = calloc(3 * n, sizeof(double)), *b = calloc(3 * n, sizeof(double));
+        EXPECT(digilap_surface_centroids(surface, a, 3 * n), DIGILAP_OK);
+        EXPECT(digilap_surface_centroids(bricked, b, 3 * n), DIGILAP_OK);
+        CHECK(memcmp(a, b, 3 * n * sizeof(double)) == 0);
+        free(a);
+        free(b);
+    }
+    digilap_surface_free(bricked);
     double *xyz = calloc(3 * n, sizeof(double));
     double *mu = calloc(n, sizeof(double));
     double *u = calloc(n, sizeof(double));

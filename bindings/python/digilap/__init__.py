@@ -133,6 +133,8 @@ _F = {
     "volume_from_image": _sig_ctx("digilap_volume_from_image", _P, _c.POINTER(_Selection),
                               _c.POINTER(_P), _SZ),
     "surface_extract": _sig_ctx("digilap_surface_extract", _P, _c.c_int, _c.POINTER(_P)),
+    "surface_from_shape": _sig_ctx("digilap_surface_from_shape", _P, _c.c_double, _c.c_int,
+                                   _c.POINTER(_P)),
     "surface_at_crossings": _sig_ctx("digilap_surface_at_crossings", _P, _P, _c.POINTER(_Selection),
                                  _c.POINTER(_P)),
     "normals_from_image_gradient": _sig_ctx("digilap_normals_from_image_gradient", _P, _P,
@@ -465,12 +467,21 @@ class Surface(_Handle):
 
     _kind = "surface"
 
-    def __init__(self, volume, adjacency="interior"):
+    def __init__(self, volume, adjacency="interior", _ptr=None):
         code = {"interior": 0, "exterior": 1}[adjacency]
-        super().__init__(_new(_F["surface_extract"], volume.handle, code))
+        super().__init__(_ptr or _new(_F["surface_extract"], volume.handle, code))
         n = _c.c_size_t()
         _check(_F["surface_size"](self.handle, _c.byref(n)))
         self.size = n.value
+
+    @classmethod
+    def from_shape(cls, shape, h, adjacency="interior"):
+        """The surface of ``shape`` digitized at grid step ``h`` by bricks, without a byte per
+        voxel of the box (boxes beyond the 4 GiB voxel limit): the same surfels as
+        ``Surface(Volume.from_shape(shape, h))``."""
+        code = {"interior": 0, "exterior": 1}[adjacency]
+        ptr = _new(_F["surface_from_shape"], shape.handle, float(h), code)
+        return cls(None, adjacency, _ptr=ptr)
 
     def _copy3(self, fn, cols=3, dtype=_np.float64, ptr_type=_D):
         out = _np.empty((self.size, cols), dtype=dtype)

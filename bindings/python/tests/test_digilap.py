@@ -29,6 +29,17 @@ def test_version_and_counts(sphere):
     assert abs(area - 4 * np.pi) < 0.02 * 4 * np.pi
 
 
+def test_surface_from_shape_by_bricks(sphere):
+    shape, surface, _, _ = sphere
+    bricked = digilap.Surface.from_shape(shape, 0.1)
+    assert bricked.size == surface.size
+    assert np.array_equal(bricked.centroids(), surface.centroids())
+    assert np.array_equal(bricked.adjacency(), surface.adjacency())
+    # A 2048³ box (8 GiB of bytes) of 20 small balls, straight into bricks.
+    balls = digilap.Surface.from_shape(digilap.Shape("spheres:n=20,r=0.01,seed=1"), 1 / 1024)
+    assert 20 * 1500 < balls.size < 20 * 2500
+
+
 def test_heat_operator_on_the_sphere(sphere):
     shape, surface, _, measures = sphere
     heat = digilap.Operator(surface, "heat", measures=measures, shape=shape)
