@@ -252,6 +252,11 @@ typedef struct {
 // 0, or non-zero to abort. Called from the calling thread only.
 typedef int (*digilap_implicit_fn)(void *user, const double *point, double *value);
 
+// A caller's enclosure of its implicit function over a box: writes to `range[0..2]` a lower
+// and an upper bound of `f` over `lo[3]..hi[3]` and returns 0, or non-zero to abort. Bounds
+// that are not certain make the digitization wrong; ±∞ are fine.
+typedef int (*digilap_interval_fn)(void *user, const double *lo, const double *hi, double *range);
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -622,6 +627,26 @@ digilap_status digilap_surface_from_shape(digilap_context *ctx,
                                           double h,
                                           int adjacency,
                                           digilap_surface **out);
+
+// Gauss digitization of a caller's function over the box `lo[3]..hi[3]` (padded by 2 voxels)
+// straight into its digital surface, by bricks of 16³ voxels (no byte per voxel of the box):
+// inside where `function(h·p) ≤ 0`. `interval` (may be NULL) encloses the function over a
+// box; with it, boxes it proves inside or outside are decided whole and the calls follow the
+// surface, without it every voxel of the box is evaluated. The callbacks are called one at a
+// time (serialised by a lock), possibly from the context's worker threads, with `user`. A
+// callback's non-zero return is `DIGILAP_CALLBACK_FAILED`; a NaN value or an inverted
+// enclosure `DIGILAP_INVALID_ARGUMENT`.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+digilap_status digilap_surface_from_function(digilap_context *ctx,
+                                             digilap_implicit_fn function,
+                                             digilap_interval_fn interval,
+                                             void *user,
+                                             const double *lo,
+                                             const double *hi,
+                                             double h,
+                                             int adjacency,
+                                             digilap_surface **out);
 
 // Frees a surface (NULL allowed).
 // Runs inside the panic boundary.

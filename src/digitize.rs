@@ -11,6 +11,7 @@
 
 use crate::error::{ensure_positive, Error, Result};
 use crate::grid::Grid;
+use crate::numeric::Interval;
 use crate::shape::{Aabb, ImplicitShape};
 use crate::volume::{BrickBits, BrickContent, SparseVolume, Volume, BRICK, BRICK_ROWS};
 use rayon::prelude::*;
@@ -181,7 +182,7 @@ pub fn digitize_on<S: ImplicitShape + ?Sized>(
 /// Whether every lattice point of the box `[plo, phi]` (inclusive, global) is certainly inside
 /// (`Some(true)`) or certainly outside (`Some(false)`) by the shape's interval enclosure, with a
 /// relative safety margin of 1e-9; `None` when undecided.
-fn classify_box<S: ImplicitShape + ?Sized>(
+fn classify_box<S: Membership + ?Sized>(
     shape: &S,
     grid: &Grid,
     plo: [i64; 3],
@@ -236,6 +237,34 @@ pub fn digitize_sparse_on<S: ImplicitShape + ?Sized>(
         Some(d) => d,
         None => LatticeBox::covering_grid(shape.bounds(), grid, 2)?,
     };
+    digitize_bricks(shape, grid, domain)
+}
+
+/// What the digitizers need of a solid: the sign of `f` at a point and an enclosure of `f`
+/// over a box (every [`ImplicitShape`] is one; so is a caller's pair of callbacks).
+pub(crate) trait Membership: Sync {
+    /// `f(x)`; inside where `≤ 0`.
+    fn value(&self, x: [f64; 3]) -> f64;
+    /// An enclosure of `f` over the box `[lo, hi]` ([`Interval::ENTIRE`] when unknown).
+    fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval;
+}
+
+impl<S: ImplicitShape + ?Sized> Membership for S {
+    fn value(&self, x: [f64; 3]) -> f64 {
+        ImplicitShape::value(self, x)
+    }
+    fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
+        ImplicitShape::interval(self, lo, hi)
+    }
+}
+
+/// The brick digitization of `solid` on `grid` over `domain` (see [`digitize_sparse_on`]).
+pub(crate) fn digitize_bricks<S: Membership + ?Sized>(
+    shape: &S,
+    grid: &Grid,
+    domain: LatticeBox,
+) -> Result<SparseVolume> {
+    grid.check()?;
     let dims = domain.dims()?;
     // The box is checked before any work: the same checks as the assembly below.
     SparseVolume::check_box(dims, domain.min)?;
@@ -261,7 +290,7 @@ struct BrickFill<'a, S: ?Sized> {
     progress: crate::context::Counter,
 }
 
-impl<S: ImplicitShape + ?Sized> BrickFill<'_, S> {
+impl<S: Membership + ?Sized> BrickFill<'_, S> {
     /// The contents of the bricks `[lo, hi)` (brick coordinates).
     fn region(&self, lo: [usize; 3], hi: [usize; 3]) -> Vec<(usize, BrickContent)> {
         let count: usize = (0..3).map(|a| hi[a] - lo[a]).product();
@@ -344,7 +373,7 @@ struct Fill<'a, S: ?Sized> {
     z0: usize,
 }
 
-impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
+impl<S: Membership + ?Sized> Fill<'_, S> {
     fn global(&self, i: usize, a: usize) -> i64 {
         self.origin[a] + i as i64
     }
@@ -401,17 +430,47 @@ impl<S: ImplicitShape + ?Sized> Fill<'_, S> {
     }
 }
 
-/// Gauss digitization of a caller's implicit function `f` (inside where `f(h·p) ≤ 0`) over the
-/// lattice points covering `bounds` (padded by 2 voxels). `f` is called once per voxel, in
-/// storage order, from the calling thread only (for callbacks that are not thread-safe); an
-/// `Err` from `f` or a NaN value stops the digitization with an error (±∞ are fine).
-/// `O(voxels)` calls.
-pub fn digitize_function(
-    f: &mut dyn FnMut([f64; 3]) -> Result<f64>,
+/// A caller's implicit function: `f(x)` (inside where `≤ 0`) or an error that stops the work.
+pub type PointFunction<'a> = dyn FnMut([f64; 3]) -> Result<f64> + Send + 'a;
+/// A caller's enclosure of its function over the box `[lo, hi]`.
+pub type BoxEnclosure<'a> = dyn FnMut([f64; 3], [f64; 3]) -> Result<Interval> + Send + 'a;
+
+/// A caller's function `f` with the optional enclosure `bound` of `f` over a box, digitized by
+/// bricks straight into a [`SparseVolume`] (no byte per voxel of the box): the voxels `p` of
+/// the lattice box covering `bounds` (padded by 2 voxels) with `f(h·p) ≤ 0`. The two are called
+/// one at a time (a lock serialises them; calls may come from the context's worker threads).
+/// With `bound`, boxes it proves inside (`hi < 0`) or outside (`lo > 0`) are decided whole, so
+/// calls follow the surface; without it every voxel of the box is evaluated. An `Err` or a NaN
+/// value, or an enclosure with `lo > hi` or NaN bounds, stops the digitization with that error.
+pub fn digitize_sparse_function<'a>(
+    f: &'a mut PointFunction<'a>,
+    bound: Option<&'a mut BoxEnclosure<'a>>,
     bounds: Aabb,
     h: f64,
-) -> Result<Volume> {
+) -> Result<SparseVolume> {
     let h = ensure_positive("grid step h", h)?;
+    check_bounds(&bounds)?;
+    let domain = LatticeBox::covering(bounds, h, 2)?;
+    let solid = Serialized {
+        state: std::sync::Mutex::new(SerializedState {
+            f,
+            bound,
+            error: None,
+        }),
+    };
+    let volume = digitize_bricks(&solid, &Grid::isotropic(h)?, domain);
+    let error = solid
+        .state
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .error;
+    match error {
+        Some(e) => Err(e),
+        None => volume,
+    }
+}
+
+fn check_bounds(bounds: &Aabb) -> Result<()> {
     for a in 0..3 {
         if !(bounds.min[a].is_finite()
             && bounds.max[a].is_finite()
@@ -423,6 +482,81 @@ pub fn digitize_function(
             )));
         }
     }
+    Ok(())
+}
+
+/// A caller's callbacks behind one lock, with the first error they reported.
+struct Serialized<'a> {
+    state: std::sync::Mutex<SerializedState<'a>>,
+}
+
+struct SerializedState<'a> {
+    f: &'a mut PointFunction<'a>,
+    bound: Option<&'a mut BoxEnclosure<'a>>,
+    error: Option<Error>,
+}
+
+/// After an error everything is "certainly outside", which ends the recursion quickly.
+const AFTER_ERROR: Interval = Interval { lo: 1.0, hi: 1.0 };
+
+impl Membership for Serialized<'_> {
+    fn value(&self, x: [f64; 3]) -> f64 {
+        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if s.error.is_some() {
+            return 1.0;
+        }
+        match (s.f)(x) {
+            Ok(v) if !v.is_nan() => v,
+            Ok(_) => {
+                s.error = Some(Error::InvalidArgument(format!(
+                    "the implicit function is NaN at {x:?}"
+                )));
+                1.0
+            }
+            Err(e) => {
+                s.error = Some(e);
+                1.0
+            }
+        }
+    }
+
+    fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
+        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if s.error.is_some() {
+            return AFTER_ERROR;
+        }
+        let Some(bound) = s.bound.as_mut() else {
+            return Interval::ENTIRE;
+        };
+        match bound(lo, hi) {
+            Ok(i) if i.lo <= i.hi => i,
+            Ok(i) => {
+                s.error = Some(Error::InvalidArgument(format!(
+                    "the enclosure [{}, {}] over {lo:?}..{hi:?} is not an interval",
+                    i.lo, i.hi
+                )));
+                AFTER_ERROR
+            }
+            Err(e) => {
+                s.error = Some(e);
+                AFTER_ERROR
+            }
+        }
+    }
+}
+
+/// Gauss digitization of a caller's implicit function `f` (inside where `f(h·p) ≤ 0`) over the
+/// lattice points covering `bounds` (padded by 2 voxels). `f` is called once per voxel, in
+/// storage order, from the calling thread only (for callbacks that are not thread-safe); an
+/// `Err` from `f` or a NaN value stops the digitization with an error (±∞ are fine).
+/// `O(voxels)` calls.
+pub fn digitize_function(
+    f: &mut dyn FnMut([f64; 3]) -> Result<f64>,
+    bounds: Aabb,
+    h: f64,
+) -> Result<Volume> {
+    let h = ensure_positive("grid step h", h)?;
+    check_bounds(&bounds)?;
     let domain = LatticeBox::covering(bounds, h, 2)?;
     let mut vol = Volume::new(domain.dims()?, domain.min, h)?;
     let [nx, ny, nz] = vol.dims();
@@ -634,6 +768,50 @@ mod tests {
             max: [1 << 20; 3],
         };
         assert!(digitize_sparse(&ball, h, Some(huge)).is_err());
+    }
+
+    #[test]
+    fn callbacks_are_digitized_by_bricks_with_or_without_an_enclosure() {
+        let ball = Sphere::new([0.1, -0.05, 0.02], 0.7).unwrap();
+        let h = 0.03;
+        let reference = digitize_sparse(&ball, h, None).unwrap();
+        let (mut with, mut without) = (0usize, 0usize);
+        let mut f = |x: [f64; 3]| {
+            with += 1;
+            Ok(ImplicitShape::value(&ball, x))
+        };
+        let mut bound = |lo: [f64; 3], hi: [f64; 3]| Ok(ImplicitShape::interval(&ball, lo, hi));
+        let v = digitize_sparse_function(&mut f, Some(&mut bound), ball.bounds(), h).unwrap();
+        assert_eq!(v, reference);
+        let mut g = |x: [f64; 3]| {
+            without += 1;
+            Ok(ImplicitShape::value(&ball, x))
+        };
+        let w = digitize_sparse_function(&mut g, None, ball.bounds(), h).unwrap();
+        assert_eq!(w, reference);
+        // Without an enclosure every voxel of the box is evaluated; with it, about the shell.
+        assert_eq!(without as u64, w.voxel_count());
+        assert!(with * 4 < without, "{with} {without}");
+        // Errors, NaN values and inverted enclosures stop it with an error.
+        let mut failing = |x: [f64; 3]| {
+            if x[0] > 0.3 {
+                Err(Error::InvalidArgument("stop".into()))
+            } else {
+                Ok(-1.0)
+            }
+        };
+        let e = digitize_sparse_function(&mut failing, None, ball.bounds(), h).unwrap_err();
+        assert!(e.to_string().contains("stop"), "{e}");
+        let mut nan = |_: [f64; 3]| Ok(f64::NAN);
+        assert!(digitize_sparse_function(&mut nan, None, ball.bounds(), h).is_err());
+        let mut f = |x: [f64; 3]| Ok(ImplicitShape::value(&ball, x));
+        let mut inverted = |_: [f64; 3], _: [f64; 3]| Ok(Interval { lo: 1.0, hi: -1.0 });
+        assert!(digitize_sparse_function(&mut f, Some(&mut inverted), ball.bounds(), h).is_err());
+        let bad = Aabb {
+            min: [0.0, 0.0, f64::NAN],
+            max: [1.0; 3],
+        };
+        assert!(digitize_sparse_function(&mut f, None, bad, h).is_err());
     }
 
     #[test]

@@ -62,7 +62,7 @@ pub mod voxelize;
 pub use context::Context;
 pub use digitize::{
     digitize, digitize_brute_force, digitize_function, digitize_on, digitize_sparse,
-    digitize_sparse_on, LatticeBox,
+    digitize_sparse_function, digitize_sparse_on, LatticeBox,
 };
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};

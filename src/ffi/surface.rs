@@ -2,13 +2,17 @@
 
 use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_adjacency;
-use super::volume::{digilap_shape, digilap_volume};
-use super::{
-    copy_rows, digilap_status, emit, finite, guard, handle, output_slice, release, write_out,
-    FfiError,
+use super::volume::{
+    call_implicit, digilap_implicit_fn, digilap_interval_fn, digilap_shape, digilap_volume,
 };
-use crate::{DigitalSurface, DualMesh};
-use std::ffi::c_int;
+use super::{
+    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, output_slice, release,
+    write_out, FfiError,
+};
+use crate::numeric::Interval;
+use crate::shape::Aabb;
+use crate::{DigitalSurface, DualMesh, Error};
+use std::ffi::{c_int, c_void};
 
 /// A digital surface (surfels, centroids, adjacency). Immutable; shareable across threads.
 pub struct digilap_surface {
@@ -66,6 +70,97 @@ pub extern "C" fn digilap_surface_from_shape(
         emit(out, digilap_surface { inner }, "out")
     })
 }
+
+/// Gauss digitization of a caller's function over the box `lo[3]..hi[3]` (padded by 2 voxels)
+/// straight into its digital surface, by bricks of 16³ voxels (no byte per voxel of the box):
+/// inside where `function(h·p) ≤ 0`. `interval` (may be NULL) encloses the function over a
+/// box; with it, boxes it proves inside or outside are decided whole and the calls follow the
+/// surface, without it every voxel of the box is evaluated. The callbacks are called one at a
+/// time (serialised by a lock), possibly from the context's worker threads, with `user`. A
+/// callback's non-zero return is `DIGILAP_CALLBACK_FAILED`; a NaN value or an inverted
+/// enclosure `DIGILAP_INVALID_ARGUMENT`.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_from_function(
+    ctx: *mut digilap_context,
+    function: digilap_implicit_fn,
+    interval: digilap_interval_fn,
+    user: *mut c_void,
+    lo: *const f64,
+    hi: *const f64,
+    h: f64,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
+        let lo = input_slice(lo, 3, "lo")?;
+        let hi = input_slice(hi, 3, "hi")?;
+        let bounds = Aabb {
+            min: [lo[0], lo[1], lo[2]],
+            max: [hi[0], hi[1], hi[2]],
+        };
+        let h = finite(h, "h")?;
+        let adjacency = digilap_adjacency::try_from(adjacency)?.into();
+        let user = CallerPointer(user);
+        let failed = std::sync::atomic::AtomicBool::new(false);
+        let callback_error = |code: c_int, what: &str| {
+            failed.store(true, std::sync::atomic::Ordering::Relaxed);
+            Error::InvalidArgument(format!("the {what} callback returned {code}"))
+        };
+        let mut value = |p: [f64; 3]| -> crate::Result<f64> {
+            let user = &user;
+            match call_implicit(f, user.0, p) {
+                (0, v) => Ok(v),
+                (code, _) => Err(callback_error(code, "implicit function")),
+            }
+        };
+        let mut enclosure = interval.map(|g| {
+            let user = &user;
+            let callback_error = &callback_error;
+            move |a: [f64; 3], b: [f64; 3]| -> crate::Result<Interval> {
+                let mut range = [f64::NAN; 2];
+                // SAFETY: the caller's callback, given valid pointers to 3 + 3 bounds and 2
+                // outputs; serialised by the digitizer's lock.
+                let code = unsafe { g(user.0, a.as_ptr(), b.as_ptr(), range.as_mut_ptr()) };
+                if code != 0 {
+                    return Err(callback_error(code, "interval"));
+                }
+                if range.iter().any(|v| v.is_nan()) {
+                    return Err(Error::InvalidArgument(format!(
+                        "the interval callback gave NaN over {a:?}..{b:?}"
+                    )));
+                }
+                Ok(Interval {
+                    lo: range[0],
+                    hi: range[1],
+                })
+            }
+        });
+        let result = run(ctx, "surface", || {
+            let bound = enclosure.as_mut().map(|e| {
+                e as &mut (dyn FnMut([f64; 3], [f64; 3]) -> crate::Result<Interval> + Send)
+            });
+            let voxels = crate::digitize_sparse_function(&mut value, bound, bounds, h)?;
+            DigitalSurface::extract(voxels, adjacency)
+        });
+        match result {
+            Err(e) if failed.load(std::sync::atomic::Ordering::Relaxed) => Err(FfiError::new(
+                digilap_status::DIGILAP_CALLBACK_FAILED,
+                e.message,
+            )),
+            r => emit(out, digilap_surface { inner: r? }, "out"),
+        }
+    })
+}
+
+/// The caller's `user` pointer, sent to the worker thread that runs a serialised callback (the
+/// caller vouches for that by using the function).
+struct CallerPointer(*mut c_void);
+// SAFETY: only dereferenced by the caller's own callbacks, one call at a time.
+unsafe impl Send for CallerPointer {}
+unsafe impl Sync for CallerPointer {}
 
 /// Frees a surface (NULL allowed).
 /// Runs inside the panic boundary.

@@ -26,6 +26,18 @@ pub struct digilap_volume {
 pub type digilap_implicit_fn =
     Option<unsafe extern "C" fn(user: *mut c_void, point: *const f64, value: *mut f64) -> c_int>;
 
+/// A caller's enclosure of its implicit function over a box: writes to `range[0..2]` a lower
+/// and an upper bound of `f` over `lo[3]..hi[3]` and returns 0, or non-zero to abort. Bounds
+/// that are not certain make the digitization wrong; ±∞ are fine.
+pub type digilap_interval_fn = Option<
+    unsafe extern "C" fn(
+        user: *mut c_void,
+        lo: *const f64,
+        hi: *const f64,
+        range: *mut f64,
+    ) -> c_int,
+>;
+
 /// Parses a built-in shape spec (`"sphere"`, `"torus:R=1,r=0.4"`, `"poly:x^2+y^2+z^2-1"`, …).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
@@ -146,7 +158,7 @@ pub extern "C" fn digilap_volume_from_function(
 }
 
 /// Calls a caller's implicit function at `p`: `(return code, value)`.
-fn call_implicit(
+pub(crate) fn call_implicit(
     f: unsafe extern "C" fn(*mut c_void, *const f64, *mut f64) -> c_int,
     user: *mut c_void,
     p: [f64; 3],

@@ -35,6 +35,28 @@ static int failing_fn(void *user, const double *p, double *value) {
     return 7;
 }
 
+/* Range of t² for t in [a, b]. */
+static void square_range(double a, double b, double *lo, double *hi) {
+    double qa = a * a, qb = b * b;
+    *hi = qa > qb ? qa : qb;
+    *lo = (a <= 0.0 && b >= 0.0) ? 0.0 : (qa < qb ? qa : qb);
+}
+
+/* An enclosure of sphere_fn over the box lo..hi (counted in the same int). */
+static int sphere_interval(void *user, const double *lo, const double *hi, double *range) {
+    int *calls = (int *)user;
+    (*calls)++;
+    range[0] = -1.0;
+    range[1] = -1.0;
+    for (int a = 0; a < 3; a++) {
+        double l, h;
+        square_range(lo[a], hi[a], &l, &h);
+        range[0] += l;
+        range[1] += h;
+    }
+    return 0;
+}
+
 /* Progress callbacks: record what the library reports; cancel at the k-th report (0: never). */
 typedef struct {
     int calls;
@@ -194,6 +216,49 @@ int main(void) {
         free(b);
     }
     digilap_surface_free(bricked);
+    /* A caller's function by bricks, with and without its enclosure: the same surfels. */
+    {
+        digilap_surface *by_function = NULL;
+        const double one_lo[3] = {-1, -1, -1}, one_hi[3] = {1, 1, 1};
+        EXPECT(digilap_surface_from_function(NULL, NULL, NULL, NULL, one_lo, one_hi, 0.2,
+                                             DIGILAP_ADJACENCY_INTERIOR, &by_function),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_surface_from_function(NULL, failing_fn, NULL, NULL, one_lo, one_hi, 0.2,
+                                             DIGILAP_ADJACENCY_INTERIOR, &by_function),
+               DIGILAP_CALLBACK_FAILED);
+        EXPECT(digilap_surface_from_function(NULL, sphere_fn, sphere_interval, &calls, one_lo,
+                                             one_hi, nan, DIGILAP_ADJACENCY_INTERIOR,
+                                             &by_function),
+               DIGILAP_INVALID_ARGUMENT);
+        CHECK(by_function == NULL);
+        double *a = calloc(3 * n, sizeof(double)), *b = calloc(3 * n, sizeof(double));
+        EXPECT(digilap_surface_centroids(surface, a, 3 * n), DIGILAP_OK);
+        int with_enclosure = 0;
+        for (int pass = 0; pass < 2; pass++) {
+            calls = 0;
+            EXPECT(digilap_surface_from_function(NULL, sphere_fn,
+                                                 pass == 0 ? sphere_interval : NULL, &calls,
+                                                 one_lo, one_hi, 0.2,
+                                                 DIGILAP_ADJACENCY_INTERIOR, &by_function),
+                   DIGILAP_OK);
+            size_t nf = 0;
+            EXPECT(digilap_surface_size(by_function, &nf), DIGILAP_OK);
+            CHECK(nf == n);
+            EXPECT(digilap_surface_centroids(by_function, b, 3 * n), DIGILAP_OK);
+            CHECK(memcmp(a, b, 3 * n * sizeof(double)) == 0);
+            digilap_surface_free(by_function);
+            by_function = NULL;
+            if (pass == 0) {
+                with_enclosure = calls;
+            } else {
+                /* Without the enclosure every voxel of the box is evaluated. */
+                CHECK(calls == (int)(dims[0] * dims[1] * dims[2]));
+                CHECK(with_enclosure < calls);
+            }
+        }
+        free(a);
+        free(b);
+    }
     double *xyz = calloc(3 * n, sizeof(double));
     double *mu = calloc(n, sizeof(double));
     double *u = calloc(n, sizeof(double));
