@@ -25,6 +25,7 @@
 
 use crate::context::stage;
 use crate::error::{ensure_positive, Error, Result};
+use crate::numeric::SplitMix;
 use crate::operators::LaplaceOperator;
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::SolveCore;
@@ -637,20 +638,6 @@ impl ShiftedInverse {
 /// A symmetric operator applied to a column-major block: `out = B·x`.
 type BlockApply<'a> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'a;
 
-/// SplitMix64: the deterministic random starting vectors.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
-}
-
 /// Projects the columns of `z` (`n × cols`) out of the span of the `m` orthonormal columns of
 /// `v` (block classical Gram–Schmidt, repeated once when a column lost much of its norm) and
 /// returns the coefficients `C = Vᵀ z` (`m × cols`, both passes summed), so that
@@ -718,7 +705,7 @@ fn orthonormalize_within(n: usize, v: &[f64], z: &mut [f64], rng: &mut SplitMix)
             // Linearly dependent (or zero): a fresh random direction, projected again.
             attempts += 1;
             let col = &mut z[c * n..(c + 1) * n];
-            col.iter_mut().for_each(|x| *x = rng.next_f64());
+            col.iter_mut().for_each(|x| *x = rng.next_f64() - 0.5);
             project_out(n, v, col);
             if attempts >= 8 {
                 let nrm = norm2(col);
@@ -802,7 +789,9 @@ fn largest_eigenpairs(
     let mut h = Mat::<f64>::zeros(0, 0);
     let mut applications = 0;
     let mut norm_estimate = 0.0f64;
-    let mut q: Vec<f64> = (0..n * block.min(n)).map(|_| rng.next_f64()).collect();
+    let mut q: Vec<f64> = (0..n * block.min(n))
+        .map(|_| rng.next_f64() - 0.5)
+        .collect();
     project_out(n, &v, &mut q);
     orthonormalize_within(n, &v, &mut q, &mut rng);
     // The known part of the next step's coefficients: `Vᵀ A Q` is `known` on the columns

@@ -10,6 +10,22 @@ pub mod vec3;
 pub use interval::Interval;
 pub use jet::Jet;
 
+/// SplitMix64: a fixed, documented pseudo-random sequence for a seed (the eigensolver's
+/// starting vectors, the `spheres` shape's centres), the same on every machine.
+pub(crate) struct SplitMix(pub(crate) u64);
+
+impl SplitMix {
+    /// The next value, uniform in `[0, 1)` (53 bits).
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// The operations an expression needs, implemented by `f64`, [`Jet`] and [`Interval`], so that one

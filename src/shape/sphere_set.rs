@@ -3,7 +3,7 @@
 
 use super::{norm, square_range, sub, Aabb, ImplicitShape};
 use crate::error::{ensure_positive, Error, Result};
-use crate::numeric::Interval;
+use crate::numeric::{Interval, SplitMix};
 use std::collections::HashMap;
 
 /// Largest number of balls of a [`SphereSet`].
@@ -34,20 +34,6 @@ pub struct SphereSet {
     low: f64,
     cell_start: Vec<u32>,
     cell_balls: Vec<u32>,
-}
-
-/// A 64-bit SplitMix generator: a fixed, documented sequence for a seed.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 impl SphereSet {
