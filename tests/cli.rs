@@ -1339,3 +1339,47 @@ fn meshes_go_in_and_values_come_back_on_their_vertices() {
         assert!(!out.stderr.is_empty());
     }
 }
+
+#[test]
+fn storage_sparse_gives_the_same_surface_and_a_box_beyond_the_dense_limit_works() {
+    let args = [
+        "surface",
+        "--shape",
+        "spheres:n=5,r=0.1,seed=2",
+        "--h",
+        "0.02",
+    ];
+    let dense = json(&[&args[..], &["--storage", "dense", "--json"]].concat());
+    let sparse = json(&[&args[..], &["--storage", "sparse", "--json"]].concat());
+    assert_eq!(dense["storage"]["kind"], "dense");
+    assert_eq!(sparse["storage"]["kind"], "sparse");
+    assert!(sparse["storage"]["bytes"].as_u64() < dense["storage"]["bytes"].as_u64());
+    for key in [
+        "surfels",
+        "linels",
+        "pointels",
+        "components",
+        "euler",
+        "inside_voxels",
+    ] {
+        assert_eq!(dense[key], sparse[key], "{key}");
+    }
+    assert_eq!(dense["components"], 5);
+    assert_eq!(dense["area"], sparse["area"]);
+    // 2^33 voxels: refused as bytes, automatic bricks under the default storage.
+    let big = [
+        "surface",
+        "--shape",
+        "spheres:n=40,r=0.004,seed=1",
+        "--h",
+        "0.0009765625",
+    ];
+    let out = digilap(&[&big[..], &["--storage", "dense", "--json"]].concat());
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("exceeds the limit"));
+    let auto = json(&[&big[..], &["--json"]].concat());
+    assert_eq!(auto["storage"]["kind"], "sparse");
+    assert!(auto["dims"][0].as_u64() > Some(1800), "{}", auto["dims"]);
+    assert_eq!(auto["components"], 40);
+    assert_eq!(auto["euler"], 80);
+}

@@ -206,7 +206,7 @@ impl SparseVolume {
     /// The dense form (fails like [`Volume::new`] when the box is too large for bytes).
     pub fn to_volume(&self) -> Result<Volume> {
         let mut v = Volume::new(self.dims, self.origin, self.grid.h_max())?.with_grid(self.grid)?;
-        let [nx, ny, nz] = self.dims;
+        let [nx, ny, _] = self.dims;
         let data = v.data_mut();
         data.par_chunks_mut(nx * ny)
             .enumerate()
@@ -219,7 +219,6 @@ impl SparseVolume {
                         }
                     }
                 }
-                let _ = nz;
             });
         Ok(v)
     }

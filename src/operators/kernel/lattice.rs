@@ -970,15 +970,32 @@ pub(crate) struct Clusters {
     degree_max: Vec<f64>,
 }
 
-/// The groups of `coords` for per-axis `reach` (lattice steps). `O(N log N)`.
+/// The groups of `coords` for per-axis `reach` (lattice steps): a label per point and their
+/// number. `O(N log N)`, 20 bytes per point of working memory.
 pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, usize) {
     let n = coords[0].len();
-    let side = reach.map(|r| r.max(0) + 1);
-    let cell_of = |i: usize| [0, 1, 2].map(|a| i64::from(coords[a][i]).div_euclid(side[a]));
-    let cells: Vec<[i64; 3]> = (0..n).into_par_iter().map(cell_of).collect();
-    let mut occupied = cells.clone();
-    occupied.par_sort_unstable();
-    occupied.dedup();
+    // Cells of side reach + 1 (fits i32: the coordinates do).
+    let side = reach.map(|r| r.clamp(0, i64::from(i32::MAX) - 1) as i32 + 1);
+    let mut keyed: Vec<([i32; 3], u32)> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            (
+                [0, 1, 2].map(|a| coords[a][i].div_euclid(side[a])),
+                i as u32,
+            )
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    // The occupied cells in order, and each point's cell (reused as its label below).
+    let mut occupied: Vec<[i32; 3]> = Vec::new();
+    let mut label = vec![0u32; n];
+    for &(cell, i) in &keyed {
+        if occupied.last() != Some(&cell) {
+            occupied.push(cell);
+        }
+        label[i as usize] = (occupied.len() - 1) as u32;
+    }
+    drop(keyed);
     let mut parent: Vec<u32> = (0..occupied.len() as u32).collect();
     fn root(parent: &mut [u32], mut x: u32) -> u32 {
         while parent[x as usize] != x {
@@ -988,9 +1005,10 @@ pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, us
         x
     }
     for (c, cell) in occupied.iter().enumerate() {
+        // The 13 neighbours after this cell in the sorted order (the others see this one).
         for d in 0..27 {
-            let offset = [d % 3, (d / 3) % 3, d / 9].map(|v| v as i64 - 1);
-            let other = [0, 1, 2].map(|a| cell[a] + offset[a]);
+            let offset = [d / 9, (d / 3) % 3, d % 3].map(|v| v as i32 - 1);
+            let other = [0, 1, 2].map(|a| cell[a].saturating_add(offset[a]));
             if other <= *cell {
                 continue;
             }
@@ -1002,6 +1020,7 @@ pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, us
             }
         }
     }
+    // Groups numbered in the order of their first cell.
     let mut compact = vec![u32::MAX; occupied.len()];
     let mut count = 0u32;
     let mut cell_label = vec![0u32; occupied.len()];
@@ -1013,10 +1032,9 @@ pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, us
         }
         cell_label[c] = compact[r];
     }
-    let label = cells
-        .par_iter()
-        .map(|c| cell_label[occupied.binary_search(c).unwrap_or(0)])
-        .collect();
+    label
+        .par_iter_mut()
+        .for_each(|l| *l = cell_label[*l as usize]);
     (label, count as usize)
 }
 
