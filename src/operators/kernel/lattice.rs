@@ -1006,8 +1006,8 @@ pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, us
     }
     for (c, cell) in occupied.iter().enumerate() {
         // The 13 neighbours after this cell in the sorted order (the others see this one).
-        for d in 0..27 {
-            let offset = [d / 9, (d / 3) % 3, d % 3].map(|v| v as i32 - 1);
+        for d in 0..27i32 {
+            let offset = [d / 9, (d / 3) % 3, d % 3].map(|v| v - 1);
             let other = [0, 1, 2].map(|a| cell[a].saturating_add(offset[a]));
             if other <= *cell {
                 continue;
