@@ -21,7 +21,9 @@
 //! point only its row's second pass), so a transform needs O(N) memory besides its plan.
 
 use super::points::sorted_levels;
+use super::sum::PointGroups;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// The six axis orders of the passes.
 const AXIS_ORDERS: [[usize; 3]; 6] = [
@@ -72,14 +74,10 @@ pub(crate) fn factor_cut(data: &super::points::KernelData) -> f64 {
     if cut.is_nan() {
         return FACTOR_CUT_FLOOR;
     }
-    // Separate groups of points (at the floor's reach, the widest): their Laplacians are
-    // shifted per group, so the rounding follows each group's oscillation while the dropped
-    // mass still follows the whole surface's. The floor keeps that term negligible.
-    let widest = data
-        .tables
-        .each_ref()
-        .map(|t| reach_of(t, FACTOR_CUT_FLOOR));
-    if clusters(coords, widest).1 > 1 {
+    // Separate groups of points: their Laplacians are shifted per group, so the rounding
+    // follows each group's oscillation while the dropped mass still follows the whole
+    // surface's. The floor keeps that term negligible.
+    if separate_groups(data).is_some() {
         return FACTOR_CUT_FLOOR;
     }
     cut.clamp(FACTOR_CUT_FLOOR, FACTOR_CUT_CEILING)
@@ -950,29 +948,17 @@ fn multiply_add_group<const W: usize, I: Iterator<Item = (f64, usize)>>(
 pub(crate) struct LatticeSum {
     transform: LatticeTransform,
     degree: Vec<f64>,
-    /// The groups of points the passes never couple (see [`Clusters`]), when there are several.
-    clusters: Option<Clusters>,
-}
-
-/// Groups of points that the passes never couple: two points closer than the reach on every
-/// axis are in the same group (occupied cells of side `reach + 1`, joined with their 26
-/// neighbours). The transform's sums of a point only read its own group, so the Laplacian can
-/// be shifted per group: its rounding then follows each group's oscillation of `u`, not the
-/// whole surface's (a set of small separate surfaces, e.g. balls in a large box, has a global
-/// oscillation far above each ball's).
-#[derive(Clone, Debug)]
-pub(crate) struct Clusters {
-    /// The group of each point.
-    label: Vec<u32>,
-    /// Number of groups.
-    count: usize,
-    /// Per group, the largest degree `S[w]_i` of its points.
+    /// The groups of points no plan of the data couples ([`separate_groups`]), when several.
+    groups: Option<Arc<PointGroups>>,
+    /// Per group (one entry without groups), the largest `|S[w]_i|` of its points.
     degree_max: Vec<f64>,
 }
 
-/// The groups of `coords` for per-axis `reach` (lattice steps): a label per point and their
-/// number. `O(N log N)`, 20 bytes per point of working memory.
-pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, usize) {
+/// The groups of `coords` for per-axis `reach` (lattice steps): two points closer than the
+/// reach on every axis are in the same group (occupied cells of side `reach + 1`, joined with
+/// their 26 neighbours), so passes of that reach never couple two groups. Groups are numbered
+/// in the order of their first cell. `O(N log N)`, 20 bytes per point of working memory.
+pub(crate) fn point_groups(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> PointGroups {
     let n = coords[0].len();
     // Cells of side reach + 1 (fits i32: the coordinates do).
     let side = reach.map(|r| r.clamp(0, i64::from(i32::MAX) - 1) as i32 + 1);
@@ -1020,7 +1006,6 @@ pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, us
             }
         }
     }
-    // Groups numbered in the order of their first cell.
     let mut compact = vec![u32::MAX; occupied.len()];
     let mut count = 0u32;
     let mut cell_label = vec![0u32; occupied.len()];
@@ -1035,116 +1020,61 @@ pub(crate) fn clusters(coords: &[Vec<i32>; 3], reach: [i64; 3]) -> (Vec<u32>, us
     label
         .par_iter_mut()
         .for_each(|l| *l = cell_label[*l as usize]);
-    (label, count as usize)
+    PointGroups {
+        label,
+        count: count as usize,
+    }
+}
+
+/// The widest per-axis reach of any plan of `data`: that of the factor cut's floor.
+fn widest_reach(data: &super::points::KernelData) -> [i64; 3] {
+    data.tables
+        .each_ref()
+        .map(|t| reach_of(t, FACTOR_CUT_FLOOR))
+}
+
+/// The groups of `data`'s lattice points at the widest reach, when there are several: no plan
+/// of the data couples two of them. Computed once per data (the first call), then shared.
+pub(crate) fn separate_groups(data: &super::points::KernelData) -> Option<Arc<PointGroups>> {
+    data.groups
+        .get_or_init(|| {
+            let super::points::Geometry::Lattice { coords, .. } = &data.geometry else {
+                return None;
+            };
+            let groups = point_groups(coords, widest_reach(data));
+            (groups.count > 1).then(|| Arc::new(groups))
+        })
+        .clone()
 }
 
 impl LatticeSum {
-    /// The strategy of `transform` for `data` (computes the degrees: one transform, and the
-    /// groups of points the passes never couple).
+    /// The strategy of `transform` for `data` (computes the degrees: one transform).
     pub(crate) fn new(data: &super::points::KernelData, transform: LatticeTransform) -> LatticeSum {
         let degree = transform.transform(&data.weights);
         LatticeSum::with_degree(data, transform, degree)
     }
 
-    /// The strategy of `transform` whose degrees `S[w]` are `degree`.
+    /// The strategy of `transform` whose degrees `S[w]` are `degree`, with the data's groups
+    /// (valid for any reach up to the widest).
     fn with_degree(
         data: &super::points::KernelData,
         transform: LatticeTransform,
         degree: Vec<f64>,
     ) -> LatticeSum {
-        let clusters = match &data.geometry {
-            super::points::Geometry::Lattice { coords, .. } => {
-                let (label, count) = clusters(coords, transform.reach);
-                (count > 1).then(|| {
-                    let mut degree_max = vec![0.0f64; count];
-                    for (i, &l) in label.iter().enumerate() {
-                        degree_max[l as usize] = degree_max[l as usize].max(degree[i].abs());
-                    }
-                    Clusters {
-                        label,
-                        count,
-                        degree_max,
-                    }
-                })
-            }
-            super::points::Geometry::Points { .. } => None,
-        };
+        let widest = widest_reach(data);
+        let groups =
+            separate_groups(data).filter(|_| (0..3).all(|a| transform.reach[a] <= widest[a]));
+        let mut degree_max = vec![0.0f64; groups.as_ref().map_or(1, |g| g.count)];
+        for (i, d) in degree.iter().enumerate() {
+            let g = groups.as_ref().map_or(0, |g| g.label[i] as usize);
+            degree_max[g] = degree_max[g].max(d.abs());
+        }
         LatticeSum {
             transform,
             degree,
-            clusters,
+            groups,
+            degree_max,
         }
-    }
-
-    /// The rounding factor `γ = 2·len·ε_mach` of one sum.
-    fn gamma(&self) -> f64 {
-        2.0 * self.transform.summation_length() as f64 * f64::EPSILON
-    }
-
-    /// The a-posteriori error of a Laplacian per unit of `c·osc(u)`: dropped factors
-    /// (`3·cut·Σw`) and recursive-summation rounding (`2·len·ε_mach·max S[w]`).
-    fn error_per_oscillation(&self, data: &super::points::KernelData) -> f64 {
-        3.0 * self.transform.cut * data.total_weight()
-            + self.gamma() * super::sum::max_abs(&self.degree)
-    }
-
-    /// `out = L u` for `count` column-major vectors, each shifted by its mid-range on each
-    /// group (exact algebra: the passes couple no two groups), with per vector the bound
-    /// `c·(3·cut·Σw·osc(u) + γ·max_G osc_G(u)·max_G S[w])`.
-    fn clustered_laplacian_block(
-        &self,
-        data: &super::points::KernelData,
-        clusters: &Clusters,
-        u: &[f64],
-        out: &mut [f64],
-        count: usize,
-    ) -> Vec<f64> {
-        let n = data.len();
-        let groups = clusters.count;
-        // Per vector and group: the range of u.
-        let mut lo = vec![f64::INFINITY; groups * count];
-        let mut hi = vec![f64::NEG_INFINITY; groups * count];
-        for j in 0..count {
-            let col = &u[j * n..(j + 1) * n];
-            for (i, &l) in clusters.label.iter().enumerate() {
-                let g = j * groups + l as usize;
-                lo[g] = lo[g].min(col[i]);
-                hi[g] = hi[g].max(col[i]);
-            }
-        }
-        let mid: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| 0.5 * (a + b)).collect();
-        let mut q = vec![0.0; n * count];
-        q.par_chunks_mut(count.max(1))
-            .enumerate()
-            .for_each(|(i, qi)| {
-                let l = clusters.label[i] as usize;
-                for (j, x) in qi.iter_mut().enumerate() {
-                    *x = (u[j * n + i] - mid[j * groups + l]) * data.weights[i];
-                }
-            });
-        let s = self.transform.transform_block(&q, count);
-        out.par_chunks_mut(n.max(1))
-            .take(count)
-            .enumerate()
-            .for_each(|(j, col)| {
-                for (i, o) in col.iter_mut().enumerate() {
-                    let v = u[j * n + i] - mid[j * groups + clusters.label[i] as usize];
-                    *o = data.c * (s[i * count + j] - v * self.degree[i]);
-                }
-            });
-        let dropped = 3.0 * self.transform.cut * data.total_weight();
-        let gamma = self.gamma();
-        (0..count)
-            .map(|j| {
-                let (g0, g1) = (j * groups, (j + 1) * groups);
-                let global = hi[g0..g1].iter().copied().fold(f64::NEG_INFINITY, f64::max)
-                    - lo[g0..g1].iter().copied().fold(f64::INFINITY, f64::min);
-                let rounding = (0..groups)
-                    .map(|g| (hi[g0 + g] - lo[g0 + g]) * clusters.degree_max[g])
-                    .fold(0.0f64, f64::max);
-                data.c * (dropped * global + gamma * rounding)
-            })
-            .collect()
     }
 }
 
@@ -1227,18 +1157,15 @@ impl super::sum::KernelSum for LatticeSum {
         self.transform.transform(q)
     }
 
-    /// Dropped factors (< the plan's cut on some axis) and recursive-summation rounding:
-    /// `c·osc·(3·cut·Σw + 2·len·ε_mach·max S[w])`.
+    /// [`laplacian_block`](Self::laplacian_block) of one vector (the same bits).
     fn laplacian(&self, data: &super::points::KernelData, u: &[f64], out: &mut [f64]) -> f64 {
-        if let Some(clusters) = &self.clusters {
-            return self.clustered_laplacian_block(data, clusters, u, out, 1)[0];
-        }
-        let osc = super::sum::shifted_laplacian(data, |q| self.sums(data, q), &self.degree, u, out);
-        data.c * osc * self.error_per_oscillation(data)
+        self.laplacian_block(data, u, out, 1)[0]
     }
 
-    /// The same arithmetic and bound per vector as [`laplacian`](Self::laplacian), through
-    /// one block transform.
+    /// Through one block transform, each vector shifted per group of points. The bound per
+    /// vector: dropped factors (< the plan's cut on some axis) over the whole oscillation and
+    /// recursive-summation rounding over each group's,
+    /// `c·(3·cut·Σw·osc(u) + 2·len·ε_mach·max_G osc_G(u)·max_G |S[w]|)`.
     fn laplacian_block(
         &self,
         data: &super::points::KernelData,
@@ -1246,19 +1173,30 @@ impl super::sum::KernelSum for LatticeSum {
         out: &mut [f64],
         count: usize,
     ) -> Vec<f64> {
-        if let Some(clusters) = &self.clusters {
-            return self.clustered_laplacian_block(data, clusters, u, out, count);
-        }
-        let osc = super::sum::shifted_laplacian_block(
+        let ranges = super::sum::shifted_laplacian_block(
             data,
             |q, count| self.transform.transform_block(q, count),
             &self.degree,
             u,
             out,
             count,
+            self.groups.as_deref(),
         );
-        let per_osc = self.error_per_oscillation(data);
-        osc.iter().map(|o| data.c * o * per_osc).collect()
+        let dropped = 3.0 * self.transform.cut * data.total_weight();
+        let gamma = 2.0 * self.transform.summation_length() as f64 * f64::EPSILON;
+        ranges
+            .chunks_exact(self.degree_max.len())
+            .map(|per_group| {
+                let lo = per_group.iter().fold(f64::INFINITY, |m, r| m.min(r.0));
+                let hi = per_group.iter().fold(f64::NEG_INFINITY, |m, r| m.max(r.1));
+                let rounding = per_group
+                    .iter()
+                    .zip(&self.degree_max)
+                    .map(|(r, d)| (r.1 - r.0) * d)
+                    .fold(0.0f64, f64::max);
+                data.c * (dropped * (hi - lo) + gamma * rounding)
+            })
+            .collect()
     }
 
     fn diagonal(&self, data: &super::points::KernelData) -> Vec<f64> {

@@ -694,7 +694,8 @@ mod tests {
         // Separate groups put the cut at its floor; the groups are the balls.
         assert_eq!(lattice::factor_cut(&data), lattice::FACTOR_CUT_FLOOR);
         let plan = LatticeTransform::plan(coords, &data.tables, lattice::FACTOR_CUT_FLOOR).unwrap();
-        let (label, count) = lattice::clusters(coords, [plan.reach(); 3]);
+        let groups = lattice::point_groups(coords, [plan.reach(); 3]);
+        let (label, count) = (groups.label, groups.count);
         // Balls closer than the reach share a group; each ball is in one group.
         assert!((2..=12).contains(&count), "{count}");
         let (_, components) = surface.components();

@@ -33,6 +33,9 @@ pub(crate) struct KernelData {
     pub(crate) tables: [Vec<f64>; 3],
     /// Bounding-box diagonal of the points (length units).
     pub(crate) diameter: f64,
+    /// The lattice points' separate groups, computed on first use
+    /// ([`super::lattice::separate_groups`]).
+    pub(crate) groups: std::sync::OnceLock<Option<std::sync::Arc<super::sum::PointGroups>>>,
 }
 
 impl KernelData {
@@ -77,6 +80,7 @@ impl KernelData {
             c: 1.0 / (4.0 * PI * t * t),
             tables,
             diameter,
+            groups: std::sync::OnceLock::new(),
         }
     }
 

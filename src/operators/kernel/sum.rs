@@ -1,7 +1,6 @@
 //! The kernel-sum interface: one implementation per evaluation strategy, picked by the planner.
 
 use super::points::KernelData;
-use crate::numeric::vec3::value_range;
 use rayon::prelude::*;
 
 /// One way of evaluating the Gaussian sums of a [`KernelData`]: all pairs, cells within a
@@ -90,20 +89,24 @@ pub(crate) fn shifted_laplacian(
     u: &[f64],
     out: &mut [f64],
 ) -> f64 {
-    let (lo, hi) = value_range(u);
-    let mid = 0.5 * (lo + hi);
-    let v: Vec<f64> = u.iter().map(|x| x - mid).collect();
-    let q: Vec<f64> = v.iter().zip(&data.weights).map(|(a, w)| a * w).collect();
-    let s = sums(&q);
-    out.par_iter_mut().enumerate().for_each(|(i, o)| {
-        *o = data.c * (s[i] - v[i] * degree[i]);
-    });
+    let (lo, hi) = shifted_laplacian_block(data, |q, _| sums(q), degree, u, out, 1, None)[0];
     hi - lo
 }
 
+/// Points in groups that a transform's sums never couple (no sum of a point reads a point of
+/// another group), so that a Laplacian may be shifted by a constant per group, exactly.
+#[derive(Clone, Debug)]
+pub(crate) struct PointGroups {
+    /// The group of each point.
+    pub(crate) label: Vec<u32>,
+    /// Number of groups.
+    pub(crate) count: usize,
+}
+
 /// [`shifted_laplacian`] of `count` column-major vectors through block sums (`sums` takes and
-/// returns point-major blocks, `q[p·count + j]`): the same arithmetic per vector, bit for bit.
-/// Returns each vector's `osc`.
+/// returns point-major blocks, `q[p·count + j]`), each vector shifted by its mid-range on each
+/// of `groups` (one group when `None`): the same arithmetic per vector as one at a time, bit for
+/// bit. Returns the range `(min, max)` of each vector on each group, `[j·groups + g]`.
 pub(crate) fn shifted_laplacian_block(
     data: &KernelData,
     sums: impl Fn(&[f64], usize) -> Vec<f64>,
@@ -111,20 +114,26 @@ pub(crate) fn shifted_laplacian_block(
     u: &[f64],
     out: &mut [f64],
     count: usize,
-) -> Vec<f64> {
+    groups: Option<&PointGroups>,
+) -> Vec<(f64, f64)> {
     let n = data.len();
-    let ranges: Vec<(f64, f64)> = u
-        .chunks_exact(n.max(1))
-        .take(count)
-        .map(value_range)
-        .collect();
+    let group_count = groups.map_or(1, |g| g.count);
+    let group = |i: usize| groups.map_or(0, |g| g.label[i] as usize);
+    let mut ranges = vec![(f64::INFINITY, f64::NEG_INFINITY); group_count * count];
+    for (j, col) in u.chunks_exact(n.max(1)).take(count).enumerate() {
+        for (i, &v) in col.iter().enumerate() {
+            let r = &mut ranges[j * group_count + group(i)];
+            *r = (r.0.min(v), r.1.max(v));
+        }
+    }
     let mids: Vec<f64> = ranges.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
+    let mid = |j: usize, i: usize| mids[j * group_count + group(i)];
     let mut q = vec![0.0; n * count];
     q.par_chunks_mut(count.max(1))
         .enumerate()
         .for_each(|(i, qi)| {
             for (j, x) in qi.iter_mut().enumerate() {
-                *x = (u[j * n + i] - mids[j]) * data.weights[i];
+                *x = (u[j * n + i] - mid(j, i)) * data.weights[i];
             }
         });
     let s = sums(&q, count);
@@ -133,11 +142,11 @@ pub(crate) fn shifted_laplacian_block(
         .enumerate()
         .for_each(|(j, col)| {
             for (i, o) in col.iter_mut().enumerate() {
-                let v = u[j * n + i] - mids[j];
+                let v = u[j * n + i] - mid(j, i);
                 *o = data.c * (s[i * count + j] - v * degree[i]);
             }
         });
-    ranges.iter().map(|(lo, hi)| hi - lo).collect()
+    ranges
 }
 
 /// `max_i |d_i|`.
