@@ -21,6 +21,9 @@ pub const LEAF_VOXELS: usize = 64;
 /// Thickness (in z layers) of the slabs processed in parallel.
 const SLAB: usize = 8;
 
+/// Voxels of padding around a shape's or a function's bounds in the digitizers' default domain.
+const DOMAIN_PAD: i64 = 2;
+
 /// An inclusive box `[min, max]` of lattice points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LatticeBox {
@@ -67,6 +70,17 @@ impl LatticeBox {
             max[a] = hi.ceil() as i64 + pad;
         }
         Ok(LatticeBox { min, max })
+    }
+
+    /// The digitizers' default domain for `shape` on `grid`: the lattice box covering its
+    /// bounds, padded by 2 voxels on every side (so the box's boundary layers are outside).
+    pub fn of_shape<S: ImplicitShape + ?Sized>(shape: &S, grid: &Grid) -> Result<LatticeBox> {
+        LatticeBox::covering_grid(shape.bounds(), grid, DOMAIN_PAD)
+    }
+
+    /// Number of lattice points of the box.
+    pub fn voxel_count(&self) -> Result<u64> {
+        Ok(self.dims()?.iter().map(|&d| d as u64).product())
     }
 
     /// Extent `(nx, ny, nz)` of the box (each ≥ 1 when `min ≤ max`).
@@ -123,10 +137,7 @@ fn domain_volume<S: ImplicitShape + ?Sized>(
     domain: Option<LatticeBox>,
 ) -> Result<Volume> {
     grid.check()?;
-    let domain = match domain {
-        Some(d) => d,
-        None => LatticeBox::covering_grid(shape.bounds(), grid, 2)?,
-    };
+    let domain = domain.map_or_else(|| LatticeBox::of_shape(shape, grid), Ok)?;
     Volume::new(domain.dims()?, domain.min, grid.h_max())?.with_grid(*grid)
 }
 
@@ -233,10 +244,7 @@ pub fn digitize_sparse_on<S: ImplicitShape + ?Sized>(
     domain: Option<LatticeBox>,
 ) -> Result<SparseVolume> {
     grid.check()?;
-    let domain = match domain {
-        Some(d) => d,
-        None => LatticeBox::covering_grid(shape.bounds(), grid, 2)?,
-    };
+    let domain = domain.map_or_else(|| LatticeBox::of_shape(shape, grid), Ok)?;
     digitize_bricks(shape, grid, domain)
 }
 
@@ -258,13 +266,13 @@ impl<S: ImplicitShape + ?Sized> Membership for S {
     }
 }
 
-/// The brick digitization of `solid` on `grid` over `domain` (see [`digitize_sparse_on`]).
+/// The brick digitization of `shape` on `grid` (checked by the caller) over `domain` (see
+/// [`digitize_sparse_on`]).
 pub(crate) fn digitize_bricks<S: Membership + ?Sized>(
     shape: &S,
     grid: &Grid,
     domain: LatticeBox,
 ) -> Result<SparseVolume> {
-    grid.check()?;
     let dims = domain.dims()?;
     // The box is checked before any work: the same checks as the assembly below.
     SparseVolume::check_box(dims, domain.min)?;
@@ -274,6 +282,7 @@ pub(crate) fn digitize_bricks<S: Membership + ?Sized>(
         grid: *grid,
         origin: domain.min,
         dims,
+        bricks,
         progress: crate::context::Counter::new(bricks.iter().product()),
     };
     let contents = fill.region([0; 3], bricks);
@@ -287,6 +296,8 @@ struct BrickFill<'a, S: ?Sized> {
     grid: Grid,
     origin: [i64; 3],
     dims: [usize; 3],
+    /// Bricks per axis (`⌈dims / BRICK⌉`).
+    bricks: [usize; 3],
     progress: crate::context::Counter,
 }
 
@@ -298,7 +309,7 @@ impl<S: Membership + ?Sized> BrickFill<'_, S> {
         let vhi = [0, 1, 2].map(|a| (hi[a] * BRICK).min(self.dims[a]));
         let plo = [0, 1, 2].map(|a| self.origin[a] + vlo[a] as i64);
         let phi = [0, 1, 2].map(|a| self.origin[a] + vhi[a] as i64 - 1);
-        let bricks = self.dims.map(|d| d.div_ceil(BRICK));
+        let bricks = self.bricks;
         let index = |b: [usize; 3]| b[0] + bricks[0] * (b[1] + bricks[1] * b[2]);
         match classify_box(self.shape, &self.grid, plo, phi) {
             Some(true) => {
@@ -450,7 +461,7 @@ pub fn digitize_sparse_function<'a>(
 ) -> Result<SparseVolume> {
     let h = ensure_positive("grid step h", h)?;
     check_bounds(&bounds)?;
-    let domain = LatticeBox::covering(bounds, h, 2)?;
+    let domain = LatticeBox::covering(bounds, h, DOMAIN_PAD)?;
     let solid = Serialized {
         state: std::sync::Mutex::new(SerializedState {
             f,
@@ -557,7 +568,7 @@ pub fn digitize_function(
 ) -> Result<Volume> {
     let h = ensure_positive("grid step h", h)?;
     check_bounds(&bounds)?;
-    let domain = LatticeBox::covering(bounds, h, 2)?;
+    let domain = LatticeBox::covering(bounds, h, DOMAIN_PAD)?;
     let mut vol = Volume::new(domain.dims()?, domain.min, h)?;
     let [nx, ny, nz] = vol.dims();
     for k in 0..nz {

@@ -157,7 +157,7 @@ pub struct DigitalSurface {
 }
 
 /// The surfel keys of a dense volume, in order: one pass over its voxels, parallel over z
-/// layers (the first half of the extraction's progress, `progress` counting `2·nz`).
+/// layers (the first half of the extraction's progress).
 fn dense_keys(volume: &Volume) -> Result<Vec<u64>> {
     let progress = Counter::new(2 * volume.dims()[2]);
     let [nx, ny, nz] = volume.dims();
@@ -233,18 +233,23 @@ fn dense_keys(volume: &Volume) -> Result<Vec<u64>> {
             out
         })
         .collect();
-    let total: usize = layers.iter().map(Vec::len).sum();
+    crate::context::check()?;
+    concatenated_keys(layers)
+}
+
+/// The keys of all parts, in order, through the checked allocation; surfel ids must fit in
+/// `u32`.
+fn concatenated_keys(parts: Vec<Vec<u64>>) -> Result<Vec<u64>> {
+    let total: usize = parts.iter().map(Vec::len).sum();
     if total >= u32::MAX as usize {
         return Err(Error::TooLarge(format!(
             "{total} surfels exceed the limit of 2^32 − 1"
         )));
     }
     let mut keys = try_with_capacity(total, "the surfel keys")?;
-    for l in layers {
-        keys.extend_from_slice(&l);
+    for part in parts {
+        keys.extend_from_slice(&part);
     }
-
-    crate::context::check()?;
     Ok(keys)
 }
 
@@ -325,16 +330,7 @@ fn sparse_keys(volume: &SparseVolume) -> Result<Vec<u64>> {
         })
         .collect();
     crate::context::check()?;
-    let total: usize = per_brick.iter().map(Vec::len).sum();
-    if total >= u32::MAX as usize {
-        return Err(Error::TooLarge(format!(
-            "{total} surfels exceed the limit of 2^32 − 1"
-        )));
-    }
-    let mut keys = try_with_capacity(total, "the surfel keys")?;
-    for k in per_brick {
-        keys.extend_from_slice(&k);
-    }
+    let mut keys = concatenated_keys(per_brick)?;
     keys.par_sort_unstable();
     Ok(keys)
 }
@@ -359,11 +355,10 @@ impl DigitalSurface {
             Voxels::Dense(v) => dense_keys(v)?,
             Voxels::Sparse(v) => sparse_keys(v)?,
         };
-        let [_, ny, nz] = voxels.dims();
+        let [nx, ny, nz] = voxels.dims();
         let rows = ny
             .checked_mul(nz)
             .ok_or_else(|| Error::TooLarge("rows of the surfel index".into()))?;
-        let [nx, _, _] = voxels.dims();
         let mut row_start = try_filled(rows + 1, 0u32, "the surfel index")?;
         for &key in &keys {
             let row = ((key >> 3) / nx as u64) as usize;

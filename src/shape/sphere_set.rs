@@ -28,12 +28,35 @@ pub struct SphereSet {
     centres: Vec<[f64; 3]>,
     radius: f64,
     seed: u64,
-    /// Cells: side, per-axis count, lower corner (`−1 − r` on every axis).
-    cell: f64,
-    cells: usize,
-    low: f64,
+    grid: CellGrid,
     cell_start: Vec<u32>,
     cell_balls: Vec<u32>,
+}
+
+/// The registration cells: a cube of `cells³` cells of side `cell` from `low` on every axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CellGrid {
+    low: f64,
+    cell: f64,
+    cells: usize,
+}
+
+impl CellGrid {
+    /// The cell index of coordinate `v` along an axis, clamped to the grid.
+    fn index(&self, v: f64) -> usize {
+        (((v - self.low) / self.cell).floor().max(0.0) as usize).min(self.cells - 1)
+    }
+
+    /// Whether the box `[a, b]` misses the grid.
+    fn misses(&self, a: [f64; 3], b: [f64; 3]) -> bool {
+        let top = self.low + self.cell * self.cells as f64;
+        (0..3).any(|k| b[k] < self.low || a[k] > top)
+    }
+
+    /// The linear index of cell `c`.
+    fn linear(&self, c: [usize; 3]) -> usize {
+        c[0] + self.cells * (c[1] + self.cells * c[2])
+    }
 }
 
 impl SphereSet {
@@ -85,16 +108,19 @@ impl SphereSet {
         let target = (count as f64).cbrt().ceil().max(1.0);
         let cell = (span / target).max(4.0 * r);
         let cells = ((span / cell).ceil() as usize).clamp(1, MAX_CELLS);
-        let cell = cell.max(span / cells as f64);
-        let cell_of = |v: f64| (((v - low) / cell).floor().max(0.0) as usize).min(cells - 1);
+        let grid = CellGrid {
+            low,
+            cell: cell.max(span / cells as f64),
+            cells,
+        };
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); cells * cells * cells];
         for (i, c) in centres.iter().enumerate() {
-            let lo = c.map(|v| cell_of(v - 2.0 * r));
-            let hi = c.map(|v| cell_of(v + 2.0 * r));
+            let lo = c.map(|v| grid.index(v - 2.0 * r));
+            let hi = c.map(|v| grid.index(v + 2.0 * r));
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
                     for x in lo[0]..=hi[0] {
-                        lists[x + cells * (y + cells * z)].push(i as u32);
+                        lists[grid.linear([x, y, z])].push(i as u32);
                     }
                 }
             }
@@ -110,9 +136,7 @@ impl SphereSet {
             centres,
             radius: r,
             seed,
-            cell,
-            cells,
-            low,
+            grid,
             cell_start,
             cell_balls,
         })
@@ -136,17 +160,14 @@ impl SphereSet {
     /// The cell index range `[lo, hi]` per axis of the box `[a, b]`, or `None` when the box
     /// misses the grid.
     fn cell_range(&self, a: [f64; 3], b: [f64; 3]) -> Option<([usize; 3], [usize; 3])> {
-        let top = self.low + self.cell * self.cells as f64;
-        if (0..3).any(|k| b[k] < self.low || a[k] > top) {
+        if self.grid.misses(a, b) {
             return None;
         }
-        let idx =
-            |v: f64| (((v - self.low) / self.cell).floor().max(0.0) as usize).min(self.cells - 1);
-        Some((a.map(idx), b.map(idx)))
+        Some((a.map(|v| self.grid.index(v)), b.map(|v| self.grid.index(v))))
     }
 
     fn balls_in(&self, cell: [usize; 3]) -> &[u32] {
-        let c = cell[0] + self.cells * (cell[1] + self.cells * cell[2]);
+        let c = self.grid.linear(cell);
         &self.cell_balls[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
     }
 

@@ -95,6 +95,16 @@ fn bits_any(content: &BrickContent) -> bool {
     }
 }
 
+/// Brick coordinates of brick index `b` among `bricks` per axis (x fastest).
+#[inline]
+fn brick_of(bricks: [usize; 3], b: usize) -> [usize; 3] {
+    [
+        b % bricks[0],
+        (b / bricks[0]) % bricks[1],
+        b / (bricks[0] * bricks[1]),
+    ]
+}
+
 /// Bits `0..n` set (`n ≤ 16`).
 #[inline]
 fn low_bits(n: usize) -> u16 {
@@ -178,11 +188,7 @@ impl SparseVolume {
         let contents: Vec<(usize, BrickContent)> = (0..bricks[0] * bricks[1] * bricks[2])
             .into_par_iter()
             .filter_map(|b| {
-                let [bx, by, bz] = [
-                    b % bricks[0],
-                    (b / bricks[0]) % bricks[1],
-                    b / (bricks[0] * bricks[1]),
-                ];
+                let [bx, by, bz] = brick_of(bricks, b);
                 let mut bits: BrickBits = [0; BRICK_ROWS];
                 let mut any = false;
                 for (r, row) in bits.iter_mut().enumerate() {
@@ -297,8 +303,7 @@ impl SparseVolume {
     /// Brick coordinates of brick index `b`.
     #[inline]
     pub(crate) fn brick_coords(&self, b: usize) -> [usize; 3] {
-        let [bx, by, _] = self.bricks;
-        [b % bx, (b / bx) % by, b / (bx * by)]
+        brick_of(self.bricks, b)
     }
 
     /// Indices of the bricks that are not empty, increasing.

@@ -437,11 +437,7 @@ impl InputArgs {
             };
             // Checked before the digitization: a shape has no grey levels.
             let placement = Placement::new(None, self.positions)?;
-            let box_voxels = digilap::LatticeBox::covering_grid(shape.bounds(), &grid, 2)?
-                .dims()?
-                .iter()
-                .map(|&d| d as u64)
-                .product::<u64>();
+            let box_voxels = digilap::LatticeBox::of_shape(shape.as_ref(), &grid)?.voxel_count()?;
             let sparse = match self.storage {
                 StorageArg::Auto => box_voxels > SPARSE_SHAPE_VOXELS,
                 StorageArg::Dense => false,
