@@ -3,14 +3,14 @@
 use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_adjacency;
 use super::volume::{
-    call_implicit, digilap_implicit_fn, digilap_interval_fn, digilap_shape, digilap_volume,
+    call_implicit, caller_bounds, digilap_implicit_fn, digilap_interval_fn, digilap_shape,
+    digilap_volume,
 };
 use super::{
-    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, output_slice, release,
-    write_out, FfiError,
+    copy_rows, digilap_status, emit, finite, guard, handle, output_slice, release, write_out,
+    FfiError,
 };
 use crate::numeric::Interval;
-use crate::shape::Aabb;
 use crate::{DigitalSurface, DualMesh, Error};
 use std::ffi::{c_int, c_void};
 
@@ -95,12 +95,7 @@ pub extern "C" fn digilap_surface_from_function(
 ) -> digilap_status {
     guard_in(ctx, || {
         let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
-        let lo = input_slice(lo, 3, "lo")?;
-        let hi = input_slice(hi, 3, "hi")?;
-        let bounds = Aabb {
-            min: [lo[0], lo[1], lo[2]],
-            max: [hi[0], hi[1], hi[2]],
-        };
+        let bounds = caller_bounds(lo, hi)?;
         let h = finite(h, "h")?;
         let adjacency = digilap_adjacency::try_from(adjacency)?.into();
         let user = CallerPointer(user);
@@ -139,9 +134,9 @@ pub extern "C" fn digilap_surface_from_function(
             }
         });
         let result = run(ctx, "surface", || {
-            let bound = enclosure.as_mut().map(|e| {
-                e as &mut (dyn FnMut([f64; 3], [f64; 3]) -> crate::Result<Interval> + Send)
-            });
+            let bound = enclosure
+                .as_mut()
+                .map(|e| e as &mut crate::digitize::BoxEnclosure);
             let voxels = crate::digitize_sparse_function(&mut value, bound, bounds, h)?;
             DigitalSurface::extract(voxels, adjacency)
         });

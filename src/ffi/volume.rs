@@ -129,12 +129,7 @@ pub extern "C" fn digilap_volume_from_function(
 ) -> digilap_status {
     guard(|| {
         let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
-        let lo = input_slice(lo, 3, "lo")?;
-        let hi = input_slice(hi, 3, "hi")?;
-        let bounds = Aabb {
-            min: [lo[0], lo[1], lo[2]],
-            max: [hi[0], hi[1], hi[2]],
-        };
+        let bounds = caller_bounds(lo, hi)?;
         let mut failed = false;
         let mut call = |p: [f64; 3]| -> crate::Result<f64> {
             let (code, value) = call_implicit(f, user, p);
@@ -154,6 +149,16 @@ pub extern "C" fn digilap_volume_from_function(
             )),
             r => emit(out, digilap_volume { inner: r? }, "out"),
         }
+    })
+}
+
+/// The box `lo[3]..hi[3]` a caller's function is digitized over (checked by the digitizer).
+pub(crate) fn caller_bounds(lo: *const f64, hi: *const f64) -> super::FfiResult<Aabb> {
+    let lo = input_slice(lo, 3, "lo")?;
+    let hi = input_slice(hi, 3, "hi")?;
+    Ok(Aabb {
+        min: [lo[0], lo[1], lo[2]],
+        max: [hi[0], hi[1], hi[2]],
     })
 }
 
