@@ -39,6 +39,7 @@ fn main() -> digilap::Result<()> {
         mesh: None,
         measures: Some(&mu),
         shape: None,
+        normals: None,
     };
     let op = build_operator(OperatorKind::HeatExtrapolated, &inputs, &options)?;
     let pairs = smallest_eigenpairs(op.as_ref(), 25, &EigenOptions::default())?;

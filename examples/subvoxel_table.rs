@@ -112,6 +112,7 @@ fn main() {
                         mesh: None,
                         measures: Some(&mu),
                         shape: Some(exact_shape.as_ref()),
+                        normals: None,
                     };
                     let errors: Vec<String> = OPERATORS
                         .iter()

@@ -89,6 +89,15 @@ typedef enum {
   DIGILAP_OP_HEAT = 4,
   // Richardson-extrapolated heat operator `2L_{t/2} − L_t` (needs measures).
   DIGILAP_OP_HEAT_EXTRAPOLATED = 5,
+  // Floater's mean-value Laplacian of the dual mesh (not self-adjoint: no eigenpairs,
+  // heat steps or geodesics).
+  DIGILAP_OP_MEAN_VALUE = 6,
+  // The cotan Laplacian of the dual mesh's intrinsic Delaunay triangulation.
+  DIGILAP_OP_INTRINSIC_DELAUNAY = 7,
+  // The polygonal corrected-normal Laplacian on the surfels' quads (needs measures made by
+  // `digilap_measures_new`, which carry their normals); its degrees of freedom are the
+  // pointels (`digilap_operator_points`).
+  DIGILAP_OP_POLYGONAL = 8,
 } digilap_operator_kind;
 
 // How the kernel time `t` is chosen.
@@ -158,7 +167,8 @@ typedef struct digilap_eigenpairs digilap_eigenpairs;
 // threads.
 typedef struct digilap_image digilap_image;
 
-// Surfel measures μ. Immutable; shareable across threads.
+// Surfel measures μ, with the normals they were made from (the polygonal operator's corrected
+// normals). Immutable; shareable across threads.
 typedef struct digilap_measures digilap_measures;
 
 // The dual (marching-cubes) mesh: vertex i = surfel i. Immutable; shareable across threads.
@@ -246,6 +256,9 @@ typedef struct {
   int evaluation;
   // Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
   int mixed_voronoi;
+  // Regularisation weight λ of `DIGILAP_OP_POLYGONAL` (dimensionless, finite, > 0; default
+  // 1). Appended in the second release: a caller compiled against the first header gets 1.
+  double polygonal_lambda;
 } digilap_operator_params;
 
 // A caller's implicit function: writes `f(point)` (inside where ≤ 0) to `*value` and returns
@@ -454,7 +467,8 @@ void digilap_normals_free(digilap_normals *normals);
 // On failure the outputs are left untouched.
 digilap_status digilap_normals_copy(const digilap_normals *normals, double *xyz, size_t len);
 
-// Surfel measures `μ = h²·|n·n_trivial|` from normals.
+// Surfel measures `μ = h²·|n·n_trivial|` from normals. The handle keeps a copy of the normals:
+// `DIGILAP_OP_POLYGONAL` takes them from it.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
 digilap_status digilap_measures_new(digilap_context *ctx,
@@ -477,7 +491,8 @@ digilap_status digilap_measures_copy(const digilap_measures *measures, double *m
 digilap_status digilap_operator_params_default(digilap_operator_params *params, size_t struct_size);
 
 // What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel
-// measures (`*needs_measures`: the heat kinds), the implicit shape (`*needs_shape`:
+// measures (`*needs_measures`: the heat kinds, and polygonal, which reads the normals its
+// measures were made from), the implicit shape (`*needs_shape`:
 // mesh-projected), the dual mesh (`*needs_mesh`: built by `digilap_operator_new` when NULL is
 // passed); and `*name`, its command-line name (static storage, e.g. `"heat"`). Any output may
 // be NULL. Hosts ask this instead of repeating the rule. An unknown kind is
@@ -529,6 +544,18 @@ digilap_status digilap_operator_size(const digilap_operator *op, size_t *n);
 // one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
 // On failure the outputs are left untouched.
 digilap_status digilap_operator_time(const digilap_operator *op, double *t);
+
+// Where the operator's degrees of freedom are: `*count = n` and, when `points` is not NULL,
+// their world positions into `points[3·n]` (x, y, z, length units) for an operator whose
+// entries are not the surfels (`DIGILAP_OP_POLYGONAL`: the pointels, one per dual-mesh polygon,
+// in polygon order); `*count = 0` (nothing written) when entry `i` is surfel `i` (or the
+// caller's vertex `i`). Sample functions at these points and read results there. A `len` other
+// than `3·n` with non-NULL `points` is `DIGILAP_BUFFER_TOO_SMALL`.
+// On failure the outputs are left untouched.
+digilap_status digilap_operator_points(const digilap_operator *op,
+                                       double *points,
+                                       size_t len,
+                                       size_t *count);
 
 // The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.
 // On failure the outputs are left untouched.

@@ -619,6 +619,15 @@ public:
         detail::check(digilap_operator_time(get(), &t));
         return t;
     }
+    /// The positions (x, y, z per point, length units) of the degrees of freedom when they are
+    /// not the surfels (polygonal: the pointels); empty when entry i is surfel i.
+    std::vector<double> points() const {
+        std::size_t count = 0;
+        detail::check(digilap_operator_points(get(), nullptr, 0, &count));
+        std::vector<double> xyz(3 * count);
+        if (count > 0) detail::check(digilap_operator_points(get(), xyz.data(), xyz.size(), &count));
+        return xyz;
+    }
     /// The weights w (M = diag(w)).
     std::vector<double> weights() const {
         std::vector<double> w(size());

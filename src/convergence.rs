@@ -93,7 +93,7 @@ impl Setup {
 pub struct Variant {
     /// The operator.
     pub kind: OperatorKind,
-    /// Its measures (heat operators only).
+    /// Its normals: the heat operators' measures, `polygonal`'s corrected normals.
     pub measure: MeasureSource,
 }
 
@@ -135,6 +135,29 @@ impl Variant {
         ]
     }
 
+    /// [`paper_set`](Self::paper_set) and the rest of Table 1 with DGtal's polygonal operator:
+    /// mean-value, intrinsic-delaunay, polygonal (II normals). The default of the main job.
+    pub fn full_set() -> Vec<Variant> {
+        use MeasureSource as M;
+        use OperatorKind as K;
+        let mut all = Variant::paper_set();
+        all.extend([
+            Variant {
+                kind: K::MeanValue,
+                measure: M::None,
+            },
+            Variant {
+                kind: K::IntrinsicDelaunay,
+                measure: M::None,
+            },
+            Variant {
+                kind: K::Polygonal,
+                measure: M::IntegralInvariant,
+            },
+        ]);
+        all
+    }
+
     /// `variants` with the measures of every operator that has some replaced by `measure`
     /// (duplicates removed, order kept).
     pub fn with_measure(variants: &[Variant], measure: MeasureSource) -> Vec<Variant> {
@@ -169,7 +192,7 @@ pub struct Record {
     pub function: String,
     /// Grid step.
     pub h: f64,
-    /// Surfels.
+    /// Degrees of freedom: surfels, or pointels for `polygonal`.
     pub n: usize,
     /// Kernel time used by the kernel operators (reported for all).
     pub t: f64,
@@ -220,30 +243,40 @@ pub fn run(
         for variant in variants {
             crate::context::check()?;
             let start = Instant::now();
-            let measures = match variant.measure {
+            let normals = match variant.measure {
                 MeasureSource::None => None,
-                MeasureSource::Exact => Some(SurfelMeasures::new(
+                MeasureSource::Exact => Some(NormalField::exact(&surface, shape)),
+                MeasureSource::Trivial => Some(NormalField::trivial(&surface)),
+                MeasureSource::IntegralInvariant => Some(NormalField::integral_invariant(
                     &surface,
-                    &NormalField::exact(&surface, shape),
+                    &setup.integral_invariant(h)?,
                 )?),
-                MeasureSource::Trivial => Some(SurfelMeasures::new(
-                    &surface,
-                    &NormalField::trivial(&surface),
-                )?),
-                MeasureSource::IntegralInvariant => Some(SurfelMeasures::new(
-                    &surface,
-                    &NormalField::integral_invariant(&surface, &setup.integral_invariant(h)?)?,
-                )?),
+            };
+            let measures = match &normals {
+                Some(n) if variant.kind.needs_measures() => Some(SurfelMeasures::new(&surface, n)?),
+                _ => None,
             };
             let inputs = OperatorInputs {
                 surface: &surface,
                 mesh: Some(&mesh),
                 measures: measures.as_ref(),
                 shape: Some(shape),
+                normals: normals.as_ref(),
             };
             let op = build_operator(variant.kind, &inputs, options)?;
             let setup = start.elapsed().as_secs_f64();
-            for (f, truth) in functions.iter().zip(&truths) {
+            // An operator on its own points (polygonal: pointels) is measured there.
+            let own_truths: Option<Vec<GroundTruth>> = match op.points() {
+                Some(points) => Some(
+                    functions
+                        .iter()
+                        .map(|f| GroundTruth::at_points(points, shape, f))
+                        .collect::<Result<_>>()?,
+                ),
+                None => None,
+            };
+            let truths = own_truths.as_ref().unwrap_or(&truths);
+            for (f, truth) in functions.iter().zip(truths) {
                 let start = Instant::now();
                 let lu = apply_to_vec(op.as_ref(), &truth.values)?;
                 let (l2, linf) = truth.errors(&lu)?;
@@ -251,7 +284,7 @@ pub fn run(
                     variant: *variant,
                     function: f.text().to_string(),
                     h,
-                    n: surface.len(),
+                    n: op.len(),
                     t,
                     l2,
                     linf,

@@ -29,6 +29,7 @@ pub fn implicit_step(
     tolerance: f64,
     max_iterations: usize,
 ) -> Result<(Vec<f64>, CgReport)> {
+    crate::operators::ensure_self_adjoint(op)?;
     let n = op.len();
     if g0.len() != n {
         return Err(Error::InvalidArgument(format!(

@@ -167,6 +167,40 @@ impl DualMesh {
         self.ring_pointels[i]
     }
 
+    /// For each surfel, the polygon (pointel ring) of each of its four corners, in
+    /// [`Surfel::corner`](crate::surface::Surfel::corner) order: the pointel numbering of the
+    /// operators whose degrees of freedom are pointels. `O(N)`.
+    pub fn surfel_corner_polygons(&self, surface: &DigitalSurface) -> Result<Vec<[u32; 4]>> {
+        if surface.len() != self.vertex_count() {
+            return Err(Error::InvalidArgument(format!(
+                "a dual mesh of {} vertices for {} surfels",
+                self.vertex_count(),
+                surface.len()
+            )));
+        }
+        let mut corners = vec![[u32::MAX; 4]; surface.len()];
+        for r in 0..self.polygon_count() {
+            let pointel = self.polygon_pointel(r);
+            for &s in self.polygon(r) {
+                let surfel = surface.surfel(s as usize);
+                let m = (0..4)
+                    .find(|&m| surfel.corner(m) == pointel)
+                    .ok_or_else(|| {
+                        Error::InvalidArgument(format!(
+                            "surfel {s} of polygon {r} misses its pointel {pointel:?}"
+                        ))
+                    })?;
+                corners[s as usize][m] = r as u32;
+            }
+        }
+        if let Some(s) = corners.iter().position(|c| c.contains(&u32::MAX)) {
+            return Err(Error::InvalidArgument(format!(
+                "surfel {s} has a corner in no polygon (not this surface's dual mesh)"
+            )));
+        }
+        Ok(corners)
+    }
+
     /// Signed enclosed volume `Σ v₀·(v₁ × v₂)/6` (positive for an outward-oriented closed mesh).
     pub fn enclosed_volume(&self) -> f64 {
         self.triangles

@@ -49,10 +49,21 @@ impl GroundTruth {
         shape: &dyn ImplicitShape,
         function: &Expr,
     ) -> Result<GroundTruth> {
-        let pairs: Vec<(f64, f64)> = (0..surface.len())
-            .into_par_iter()
-            .map(|i| {
-                let xi = shape.project(surface.position(i));
+        GroundTruth::at_points(&surface.positions(), shape, function)
+    }
+
+    /// The same at arbitrary points near the shape (projected by `ξ` first): an operator's own
+    /// degrees of freedom ([`LaplaceOperator::points`](crate::operators::LaplaceOperator::points),
+    /// the pointels of `polygonal`). Fails when a value is not finite.
+    pub fn at_points(
+        points: &[[f64; 3]],
+        shape: &dyn ImplicitShape,
+        function: &Expr,
+    ) -> Result<GroundTruth> {
+        let pairs: Vec<(f64, f64)> = points
+            .par_iter()
+            .map(|&p| {
+                let xi = shape.project(p);
                 (function.value(xi), laplace_beltrami_at(shape, function, xi))
             })
             .collect();
@@ -61,7 +72,7 @@ impl GroundTruth {
             .position(|(a, b)| !(a.is_finite() && b.is_finite()))
         {
             return Err(Error::InvalidArgument(format!(
-                "function '{}' or its Laplacian is not finite at surfel {i}",
+                "function '{}' or its Laplacian is not finite at point {i}",
                 function.text()
             )));
         }

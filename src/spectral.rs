@@ -357,6 +357,7 @@ pub fn dense_eigenpairs(
     drop_tolerance: f64,
     check: usize,
 ) -> Result<Eigenpairs> {
+    crate::operators::ensure_self_adjoint(op)?;
     let n = op.len();
     if n > MAX_DENSE {
         return Err(Error::TooLarge(format!(
@@ -499,6 +500,7 @@ pub fn smallest_eigenpairs(
     k: usize,
     options: &EigenOptions,
 ) -> Result<Eigenpairs> {
+    crate::operators::ensure_self_adjoint(op)?;
     let n = op.len();
     if k > n {
         return Err(Error::InvalidArgument(format!(

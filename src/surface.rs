@@ -533,9 +533,20 @@ impl DigitalSurface {
     /// Centroid of surfel `id` in the grid frame: `diag(s)·(p + q)/2` (length units; `h·(p + q)/2`
     /// on an isotropic grid). Operators are computed in this frame.
     pub fn frame_centroid(&self, id: usize) -> [f64; 3] {
-        let k = self.surfel(id).khalimsky();
+        self.frame_cell_position(self.surfel(id).khalimsky())
+    }
+
+    /// Position in the grid frame of the cell with Khalimsky coordinates `k` (a voxel's centre,
+    /// a surfel's centroid, a linel's midpoint, a pointel): `diag(s)·(k − 1)/2`.
+    pub fn frame_cell_position(&self, k: [i64; 3]) -> [f64; 3] {
         let s = self.grid().spacing;
         [0, 1, 2].map(|a| 0.5 * s[a] * (k[a] - 1) as f64)
+    }
+
+    /// World position of the cell with Khalimsky coordinates `k` (length units), e.g. a
+    /// pointel's.
+    pub fn cell_position(&self, k: [i64; 3]) -> [f64; 3] {
+        self.grid().frame_to_world(self.frame_cell_position(k))
     }
 
     /// Centroid of surfel `id` in the world (length units): the grid frame's centroid placed by

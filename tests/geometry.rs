@@ -49,6 +49,7 @@ fn operator_values(s: &DigitalSurface, normals: &NormalField, u: &[f64]) -> Vec<
         mesh: Some(&mesh),
         measures: Some(&mu),
         shape: None,
+        normals: None,
     };
     let options = OperatorOptions {
         t: KernelTime::Value(0.02),
@@ -155,6 +156,7 @@ fn accuracy(shape: &dyn ImplicitShape, grid: &Grid) -> (f64, f64, f64) {
         mesh: None,
         measures: Some(&mu),
         shape: None,
+        normals: None,
     };
     let op = build_operator(
         OperatorKind::HeatExtrapolated,
@@ -247,6 +249,7 @@ fn interpolated_crossings_help_the_heat_operators_on_a_grey_sphere() {
             mesh: None,
             measures: Some(&mu),
             shape: None,
+            normals: None,
         };
         let op = build_operator(kind, &inputs, &OperatorOptions::default()).unwrap();
         truth

@@ -76,6 +76,7 @@ fn spectrum(surface: &DigitalSurface, mu: &SurfelMeasures) -> Eigenpairs {
         mesh: None,
         measures: Some(mu),
         shape: None,
+        normals: None,
     };
     let op = build_operator(OperatorKind::HeatExtrapolated, &inputs, &options).unwrap();
     smallest_eigenpairs(op.as_ref(), 25, &EigenOptions::default()).unwrap()
@@ -232,6 +233,7 @@ fn operators_on_a_callers_mesh_equal_the_dual_mesh_operators() {
         mesh: Some(&dual),
         measures: None,
         shape: None,
+        normals: None,
     };
     let u: Vec<f64> = dual
         .positions()

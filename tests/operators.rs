@@ -26,11 +26,13 @@ fn all_operators(
     mu: &SurfelMeasures,
 ) -> Vec<Box<dyn LaplaceOperator>> {
     let mesh = DualMesh::from_surface(s).unwrap();
+    let normals = NormalField::exact(s, shape);
     let inputs = OperatorInputs {
         surface: s,
         mesh: Some(&mesh),
         measures: Some(mu),
         shape: Some(shape),
+        normals: Some(&normals),
     };
     OperatorKind::ALL
         .iter()
@@ -47,7 +49,11 @@ fn property_table_on_the_sphere() {
     for op in all_operators(&s, &sphere, &mu) {
         let name = op.name().to_string();
         let n = op.len();
-        assert_eq!(n, s.len());
+        match op.points() {
+            None => assert_eq!(n, s.len(), "{name}"),
+            // The pointels of a sphere's quads: V − E + F = 2 with E = 2F.
+            Some(p) => assert_eq!((n, p.len()), (s.len() + 2, s.len() + 2), "{name}"),
+        }
         let ones = vec![1.0; n];
         let l1 = apply_to_vec(op.as_ref(), &ones).unwrap();
         let scale = op.diagonal().iter().fold(0.0f64, |m, d| m.max(d.abs()));
@@ -76,13 +82,21 @@ fn property_table_on_the_sphere() {
             }
         }
         let wscale = w.iter().fold(0.0f64, |m, v| m.max(*v)) * scale;
-        assert!(
-            max_asym <= 1e-12 * wscale,
-            "{name}: diag(w)·L not symmetric ({max_asym})"
-        );
+        if op.is_self_adjoint() {
+            assert!(
+                max_asym <= 1e-12 * wscale,
+                "{name}: diag(w)·L not symmetric ({max_asym})"
+            );
+        } else {
+            assert!(max_asym > 1e-3 * wscale, "{name} claims no symmetry");
+        }
         // CSR and apply agree on a non-trivial vector.
+        let points = op
+            .points()
+            .map(|p| p.to_vec())
+            .unwrap_or_else(|| s.centroids());
         let u: Vec<f64> = (0..n)
-            .map(|i| s.centroid(i)[2].cos() + 0.1 * i as f64 / n as f64)
+            .map(|i| points[i][2].cos() + 0.1 * i as f64 / n as f64)
             .collect();
         let mut a = vec![0.0; n];
         csr.mul_vec(&u, &mut a).unwrap();
@@ -93,11 +107,14 @@ fn property_table_on_the_sphere() {
             .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         assert!(d <= 1e-11 * scale, "{name}: CSR ≠ apply ({d})");
         match name.as_str() {
-            "combi" | "mesh" | "mesh-projected" | "heat" => {
+            "combi" | "mesh" | "mesh-projected" | "heat" | "mean-value" | "intrinsic-delaunay" => {
                 assert_eq!(negative_offdiag, 0, "{name}: POS")
             }
-            "heat-extrapolated" => assert!(negative_offdiag > 0, "{name} is not POS"),
-            _ => {}
+            "heat-extrapolated" | "polygonal" => {
+                assert!(negative_offdiag > 0, "{name} is not POS")
+            }
+            "cotan" => {}
+            other => panic!("{other}: no POS expectation"),
         }
     }
 }
@@ -414,6 +431,7 @@ fn bad_arguments_are_errors() {
         mesh: None,
         measures: None,
         shape: None,
+        normals: None,
     };
     assert!(build_operator(OperatorKind::Heat, &inputs, &OperatorOptions::default()).is_err());
     assert!(build_operator(
@@ -638,6 +656,11 @@ fn symmetric_dense_form_matches_the_csr() {
     let s = surface(&sphere, 0.25);
     let mu = exact_measures(&s, &sphere);
     for op in all_operators(&s, &sphere, &mu) {
+        if !op.is_self_adjoint() {
+            let e = op.symmetric_dense_lower(0.0).unwrap_err().to_string();
+            assert!(e.contains("not self-adjoint"), "{e}");
+            continue;
+        }
         for drop in [0.0, 1e-3] {
             let n = op.len();
             let dense = op.symmetric_dense_lower(drop).unwrap();
@@ -704,7 +727,8 @@ fn block_application_equals_single_applications() {
             .any(|op| op.parameters().contains("separable-lattice")),
         "the lattice passes' block path is exercised"
     );
-    for op in operators {
+    // The surfel operators (polygonal's pointels are another size).
+    for op in operators.into_iter().filter(|op| op.points().is_none()) {
         let mut out = vec![0.0; 3 * n];
         op.apply_block(&block, &mut out).unwrap();
         for (j, u) in columns.iter().enumerate() {

@@ -354,6 +354,7 @@ pub fn c_abi(data: &[u8]) {
                     evaluation: 0,
                     tolerance: 0.0,
                     mixed_voronoi: 0,
+                    polygonal_lambda: 0.0,
                 };
                 let size = std::mem::size_of::<digilap_operator_params>();
                 check(digilap_operator_params_default(&mut params, size));
@@ -368,6 +369,7 @@ pub fn c_abi(data: &[u8]) {
                     params.time_value = b.f64();
                     params.evaluation = b.int();
                     params.tolerance = b.f64();
+                    params.polygonal_lambda = b.f64();
                     params.mixed_voronoi = b.int();
                 }
                 if params.time_value > 4.0 {

@@ -52,6 +52,15 @@ pub enum digilap_operator_kind {
     DIGILAP_OP_HEAT = 4,
     /// Richardson-extrapolated heat operator `2L_{t/2} − L_t` (needs measures).
     DIGILAP_OP_HEAT_EXTRAPOLATED = 5,
+    /// Floater's mean-value Laplacian of the dual mesh (not self-adjoint: no eigenpairs,
+    /// heat steps or geodesics).
+    DIGILAP_OP_MEAN_VALUE = 6,
+    /// The cotan Laplacian of the dual mesh's intrinsic Delaunay triangulation.
+    DIGILAP_OP_INTRINSIC_DELAUNAY = 7,
+    /// The polygonal corrected-normal Laplacian on the surfels' quads (needs measures made by
+    /// `digilap_measures_new`, which carry their normals); its degrees of freedom are the
+    /// pointels (`digilap_operator_points`).
+    DIGILAP_OP_POLYGONAL = 8,
 }
 
 /// How the kernel time `t` is chosen.
@@ -161,6 +170,9 @@ c_enum_from_int!(
         DIGILAP_OP_MESH_PROJECTED,
         DIGILAP_OP_HEAT,
         DIGILAP_OP_HEAT_EXTRAPOLATED,
+        DIGILAP_OP_MEAN_VALUE,
+        DIGILAP_OP_INTRINSIC_DELAUNAY,
+        DIGILAP_OP_POLYGONAL,
     ]
 );
 c_enum_from_int!(
@@ -253,6 +265,9 @@ impl From<digilap_operator_kind> for OperatorKind {
             C::DIGILAP_OP_MESH_PROJECTED => OperatorKind::MeshProjected,
             C::DIGILAP_OP_HEAT => OperatorKind::Heat,
             C::DIGILAP_OP_HEAT_EXTRAPOLATED => OperatorKind::HeatExtrapolated,
+            C::DIGILAP_OP_MEAN_VALUE => OperatorKind::MeanValue,
+            C::DIGILAP_OP_INTRINSIC_DELAUNAY => OperatorKind::IntrinsicDelaunay,
+            C::DIGILAP_OP_POLYGONAL => OperatorKind::Polygonal,
         }
     }
 }
@@ -269,6 +284,9 @@ impl From<OperatorKind> for digilap_operator_kind {
             OperatorKind::MeshProjected => C::DIGILAP_OP_MESH_PROJECTED,
             OperatorKind::Heat => C::DIGILAP_OP_HEAT,
             OperatorKind::HeatExtrapolated => C::DIGILAP_OP_HEAT_EXTRAPOLATED,
+            OperatorKind::MeanValue => C::DIGILAP_OP_MEAN_VALUE,
+            OperatorKind::IntrinsicDelaunay => C::DIGILAP_OP_INTRINSIC_DELAUNAY,
+            OperatorKind::Polygonal => C::DIGILAP_OP_POLYGONAL,
         }
     }
 }
@@ -282,6 +300,9 @@ pub(crate) fn operator_name(k: OperatorKind) -> &'static std::ffi::CStr {
         OperatorKind::MeshProjected => c"mesh-projected",
         OperatorKind::Heat => c"heat",
         OperatorKind::HeatExtrapolated => c"heat-extrapolated",
+        OperatorKind::MeanValue => c"mean-value",
+        OperatorKind::IntrinsicDelaunay => c"intrinsic-delaunay",
+        OperatorKind::Polygonal => c"polygonal",
     }
 }
 

@@ -16,9 +16,11 @@ pub struct digilap_normals {
     pub(crate) inner: NormalField,
 }
 
-/// Surfel measures μ. Immutable; shareable across threads.
+/// Surfel measures μ, with the normals they were made from (the polygonal operator's corrected
+/// normals). Immutable; shareable across threads.
 pub struct digilap_measures {
     pub(crate) inner: SurfelMeasures,
+    pub(crate) normals: NormalField,
 }
 
 /// Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
@@ -105,7 +107,8 @@ pub extern "C" fn digilap_normals_copy(
     })
 }
 
-/// Surfel measures `μ = h²·|n·n_trivial|` from normals.
+/// Surfel measures `μ = h²·|n·n_trivial|` from normals. The handle keeps a copy of the normals:
+/// `DIGILAP_OP_POLYGONAL` takes them from it.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
 #[no_mangle]
@@ -119,7 +122,8 @@ pub extern "C" fn digilap_measures_new(
         let s = &handle(surface, "surface")?.inner;
         let normals = &handle(normals, "normals")?.inner;
         let inner = run(ctx, "measures", || SurfelMeasures::new(s, normals))?;
-        emit(out, digilap_measures { inner }, "out")
+        let normals = normals.clone();
+        emit(out, digilap_measures { inner, normals }, "out")
     })
 }
 

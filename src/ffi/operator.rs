@@ -42,12 +42,17 @@ pub struct digilap_operator_params {
     pub evaluation: c_int,
     /// Cotan vertex areas: 0 barycentric, 1 mixed Voronoi.
     pub mixed_voronoi: c_int,
+    /// Regularisation weight λ of `DIGILAP_OP_POLYGONAL` (dimensionless, finite, > 0; default
+    /// 1). Appended in the second release: a caller compiled against the first header gets 1.
+    pub polygonal_lambda: f64,
 }
 
-// SAFETY: repr(C), `struct_size` first, no padding (3 × 8 + 4 × 4 bytes), plain fields.
+// SAFETY: repr(C), `struct_size` first, no padding (3 × 8 + 4 × 4 + 8 bytes), plain fields.
 unsafe impl SizedOptions for digilap_operator_params {
     const NAME: &'static str = "digilap_operator_params";
-    const FIRST_RELEASE_SIZE: usize = std::mem::size_of::<digilap_operator_params>();
+    /// The first release's struct ended after `mixed_voronoi`.
+    const FIRST_RELEASE_SIZE: usize =
+        std::mem::offset_of!(digilap_operator_params, polygonal_lambda);
     fn defaults() -> Self {
         digilap_operator_params {
             struct_size: std::mem::size_of::<Self>(),
@@ -57,6 +62,7 @@ unsafe impl SizedOptions for digilap_operator_params {
             time: digilap_time::DIGILAP_TIME_PAPER as c_int,
             evaluation: digilap_evaluation::DIGILAP_EVAL_FAST as c_int,
             mixed_voronoi: 0,
+            polygonal_lambda: crate::operators::POLYGONAL_DEFAULT_LAMBDA,
         }
     }
 }
@@ -74,7 +80,8 @@ pub extern "C" fn digilap_operator_params_default(
 }
 
 /// What the operator `kind` (a `digilap_operator_kind` value) needs, as 0/1 flags: surfel
-/// measures (`*needs_measures`: the heat kinds), the implicit shape (`*needs_shape`:
+/// measures (`*needs_measures`: the heat kinds, and polygonal, which reads the normals its
+/// measures were made from), the implicit shape (`*needs_shape`:
 /// mesh-projected), the dual mesh (`*needs_mesh`: built by `digilap_operator_new` when NULL is
 /// passed); and `*name`, its command-line name (static storage, e.g. `"heat"`). Any output may
 /// be NULL. Hosts ask this instead of repeating the rule. An unknown kind is
@@ -90,7 +97,10 @@ pub extern "C" fn digilap_operator_kind_info(
     guard(|| {
         let kind = OperatorKind::from(digilap_operator_kind::try_from(kind)?);
         for (ptr, flag) in [
-            (needs_measures, kind.needs_measures()),
+            (
+                needs_measures,
+                kind.needs_measures() || kind.needs_normals(),
+            ),
             (needs_shape, kind.needs_shape()),
             (needs_mesh, kind.needs_mesh()),
         ] {
@@ -123,13 +133,14 @@ pub extern "C" fn digilap_operator_new(
         let s = &handle(surface, "surface")?.inner;
         let (kind, options) = operator_options(params)?;
         let mesh = optional_handle(mesh).map(|m| &m.inner);
-        let measures = optional_handle(measures).map(|m| &m.inner);
+        let measures_handle = optional_handle(measures);
         let shape = optional_handle(shape).map(|s| s.inner.as_ref());
         let inputs = OperatorInputs {
             surface: s,
             mesh,
-            measures,
+            measures: measures_handle.map(|m| &m.inner),
             shape,
+            normals: measures_handle.map(|m| &m.normals),
         };
         let inner = run(ctx, "operator", || build_operator(kind, &inputs, &options))?;
         emit(out, digilap_operator { inner }, "out")
@@ -145,6 +156,10 @@ fn operator_options(
     let t = kernel_time(digilap_time::try_from(p.time)?, p.time_value)?;
     let evaluation = kernel_evaluation(digilap_evaluation::try_from(p.evaluation)?, tolerance);
     let options = OperatorOptions {
+        polygonal_lambda: crate::error::ensure_positive(
+            "polygonal_lambda",
+            finite(p.polygonal_lambda, "polygonal_lambda")?,
+        )?,
         t,
         evaluation,
         vertex_area: if p.mixed_voronoi != 0 {
@@ -218,6 +233,30 @@ pub extern "C" fn digilap_operator_time(
             .map(|k| k.t())
             .ok_or_else(|| FfiError::invalid("only heat operators have a kernel time"))?;
         write_out(t, time, "t")
+    })
+}
+
+/// Where the operator's degrees of freedom are: `*count = n` and, when `points` is not NULL,
+/// their world positions into `points[3·n]` (x, y, z, length units) for an operator whose
+/// entries are not the surfels (`DIGILAP_OP_POLYGONAL`: the pointels, one per dual-mesh polygon,
+/// in polygon order); `*count = 0` (nothing written) when entry `i` is surfel `i` (or the
+/// caller's vertex `i`). Sample functions at these points and read results there. A `len` other
+/// than `3·n` with non-NULL `points` is `DIGILAP_BUFFER_TOO_SMALL`.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_operator_points(
+    op: *const digilap_operator,
+    points: *mut f64,
+    len: usize,
+    count: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let o = &handle(op, "op")?.inner;
+        let own = o.points().unwrap_or(&[]);
+        if !points.is_null() {
+            super::copy_rows(points, len, own, "points")?;
+        }
+        write_out(count, own.len(), "count")
     })
 }
 

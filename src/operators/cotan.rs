@@ -1,6 +1,7 @@
 //! The cotangent Laplacian of a triangle mesh, paper eq. 4.
 
-use super::{check_apply, CsrMatrix, LaplaceOperator};
+use super::stiffness::StiffnessForm;
+use super::{CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
 use crate::numeric::vec3::{cross, dot, norm, sub};
@@ -25,9 +26,8 @@ pub enum VertexArea {
 /// more than π (no POS). Assembly `O(F log F)`, application `O(nnz)`.
 #[derive(Clone, Debug)]
 pub struct Cotan {
-    /// Off-diagonal stiffness `W_wp` (symmetric, no diagonal entries).
-    stiffness: CsrMatrix,
-    areas: Vec<f64>,
+    /// Off-diagonal stiffness `W_wp` (symmetric, no diagonal entries) and the areas `A_w`.
+    form: StiffnessForm,
     area_kind: VertexArea,
 }
 
@@ -64,22 +64,15 @@ impl Cotan {
     }
 
     fn finish(stiffness: CsrMatrix, areas: Vec<f64>, area_kind: VertexArea) -> Result<Cotan> {
-        if let Some(i) = areas.iter().position(|&a| a.is_nan() || a <= 0.0) {
-            return Err(Error::InvalidArgument(format!(
-                "vertex {i} has no incident triangle (area {})",
-                areas[i]
-            )));
-        }
         Ok(Cotan {
-            stiffness,
-            areas,
+            form: StiffnessForm::new(stiffness, areas)?,
             area_kind,
         })
     }
 
     /// The symmetric stiffness `W` (off-diagonal `½(cot α + cot β)`), as stored.
     pub fn stiffness(&self) -> &CsrMatrix {
-        &self.stiffness
+        &self.form.stiffness
     }
 }
 
@@ -174,7 +167,7 @@ fn degenerate(i: usize, triangles: &[[u32; 3]]) -> Error {
     Error::InvalidArgument(format!("triangle {i} {:?} is degenerate", triangles[i]))
 }
 
-fn check_indices(n: usize, triangles: &[[u32; 3]]) -> Result<()> {
+pub(crate) fn check_indices(n: usize, triangles: &[[u32; 3]]) -> Result<()> {
     if n > u32::MAX as usize {
         return Err(Error::TooLarge(format!("{n} vertices exceed u32 indices")));
     }
@@ -448,33 +441,19 @@ impl LaplaceOperator for Cotan {
     }
 
     fn len(&self) -> usize {
-        self.areas.len()
+        self.form.len()
     }
 
     fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
-        check_apply(self.len(), u, out)?;
-        let s = &self.stiffness;
-        out.par_iter_mut().enumerate().for_each(|(i, o)| {
-            let (a, b) = (s.row_ptr[i], s.row_ptr[i + 1]);
-            let acc: f64 = s.cols[a..b]
-                .iter()
-                .zip(&s.vals[a..b])
-                .map(|(&j, &w)| w * (u[j as usize] - u[i]))
-                .sum();
-            *o = acc / self.areas[i];
-        });
-        Ok(())
+        self.form.apply(u, out)
     }
 
     fn diagonal(&self) -> Vec<f64> {
-        let s = &self.stiffness;
-        (0..self.len())
-            .map(|i| -s.vals[s.row_ptr[i]..s.row_ptr[i + 1]].iter().sum::<f64>() / self.areas[i])
-            .collect()
+        self.form.diagonal()
     }
 
     fn weights(&self) -> &[f64] {
-        &self.areas
+        &self.form.row_scale
     }
 
     fn is_sparse(&self) -> bool {
@@ -482,15 +461,6 @@ impl LaplaceOperator for Cotan {
     }
 
     fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
-        let s = &self.stiffness;
-        let diag = self.diagonal();
-        let mut t = Vec::with_capacity(s.nnz() + self.len());
-        for i in 0..self.len() {
-            t.push((i as u32, i as u32, diag[i]));
-            for k in s.row_ptr[i]..s.row_ptr[i + 1] {
-                t.push((i as u32, s.cols[k], s.vals[k] / self.areas[i]));
-            }
-        }
-        CsrMatrix::from_triplets(self.len(), t)
+        self.form.to_csr()
     }
 }

@@ -15,30 +15,44 @@
 //! | [`KernelOperator`] `mesh-projected` | vertices projected on the shape | N | dense | yes |
 //! | [`KernelOperator`] `heat` (`L_h^*`, eqs. 10–11) | surfel centroids, measures μ | N | dense | yes |
 //! | [`Extrapolated`] `heat-extrapolated` (`2L_{t/2} − L_t`) | as `heat` | N | dense | no |
+//! | [`MeanValue`] `mean-value` (Floater) | dual-mesh vertices | N | ~7 per row | yes (not self-adjoint) |
+//! | [`IntrinsicDelaunay`] `intrinsic-delaunay` | dual-mesh vertices, intrinsic areas | N | ~7 per row | yes |
+//! | [`Polygonal`] `polygonal` (corrected normals) | **pointels**, lumped quad areas | P | ~9 per row | no |
+//!
+//! Every operator but `mean-value` is self-adjoint for its weights. `polygonal` is the one whose
+//! degrees of freedom are not the surfels: [`LaplaceOperator::points`] gives their positions.
 
 mod combinatorial;
 mod cotan;
 mod csr;
 mod extrapolated;
+mod intrinsic_delaunay;
 mod kernel;
+mod mean_value;
+mod polygonal;
 mod scaled;
+mod stiffness;
 
 pub use combinatorial::Combinatorial;
+pub(crate) use cotan::check_indices as check_triangle_indices;
 pub(crate) use cotan::vertex_areas;
 pub use cotan::{Cotan, VertexArea};
 pub use csr::{write_mass_matrix_market, CsrMatrix};
 pub use extrapolated::Extrapolated;
+pub use intrinsic_delaunay::{IntrinsicDelaunay, DELAUNAY_EPS};
 #[cfg(feature = "internals")]
 #[doc(hidden)]
 pub use kernel::StrategyTiming;
 pub use kernel::{KernelEvaluation, KernelOperator};
+pub use mean_value::MeanValue;
+pub use polygonal::{Polygonal, DEFAULT_LAMBDA as POLYGONAL_DEFAULT_LAMBDA};
 pub use scaled::Scaled;
 
 use crate::error::{Error, Result};
 
 /// The common interface of every Laplace–Beltrami operator (sign: `Δ = div ∇`, `L·1 = 0`).
 pub trait LaplaceOperator: Send + Sync {
-    /// Short name (`combi`, `cotan`, `mesh`, `mesh-projected`, `heat`, `heat-extrapolated`).
+    /// Short name ([`OperatorKind::name`]: `combi`, `cotan`, …, `polygonal`).
     fn name(&self) -> &str;
 
     /// Parameters as text, e.g. `t=0.029240,evaluation=exact`.
@@ -105,9 +119,25 @@ pub trait LaplaceOperator: Send + Sync {
         Ok(s)
     }
 
-    /// Whether the matrix has `O(n)` entries (`combi`, `cotan`): sparse factorisations pay off.
+    /// Whether the matrix has `O(n)` entries (`combi`, `cotan`, …): sparse factorisations pay
+    /// off.
     fn is_sparse(&self) -> bool {
         false
+    }
+
+    /// Whether `diag(w)·L` is symmetric for [`weights`](Self::weights) (true for every kind but
+    /// `mean-value`). The eigensolver, heat steps and geodesics need it and refuse an operator
+    /// without it.
+    fn is_self_adjoint(&self) -> bool {
+        true
+    }
+
+    /// The positions (world, length units) of the degrees of freedom when they are not the
+    /// surfels or the caller's mesh vertices: `Some` for `polygonal` (pointels), `None` (the
+    /// default) when entry `i` is surfel (or vertex) `i`. Functions are sampled, and results
+    /// read, at these points.
+    fn points(&self) -> Option<&[[f64; 3]]> {
+        None
     }
 
     /// A cheaper operator `L̃` for iterative methods that tolerate a small operator error (the
@@ -125,6 +155,24 @@ pub trait LaplaceOperator: Send + Sync {
     /// itself, or the `t` operator of `heat-extrapolated`; `None` for the other kinds.
     fn heat_kernel(&self) -> Option<&KernelOperator> {
         None
+    }
+}
+
+/// The error of a symmetric-form request on an operator that is not self-adjoint.
+pub(crate) fn not_self_adjoint(name: &str) -> Error {
+    Error::InvalidArgument(format!(
+        "operator '{name}' is not self-adjoint (no weights make diag(w)·L symmetric): it has no \
+         symmetric form, eigenpairs, heat steps or geodesics"
+    ))
+}
+
+/// Refuses an operator that is not self-adjoint, for the methods that need `diag(w)·L`
+/// symmetric.
+pub(crate) fn ensure_self_adjoint(op: &dyn LaplaceOperator) -> Result<()> {
+    if op.is_self_adjoint() {
+        Ok(())
+    } else {
+        Err(not_self_adjoint(op.name()))
     }
 }
 
@@ -257,6 +305,12 @@ pub enum OperatorKind {
     Heat,
     /// [`Extrapolated`] heat operator (needs measures).
     HeatExtrapolated,
+    /// [`MeanValue`] on the dual mesh (not self-adjoint).
+    MeanValue,
+    /// [`IntrinsicDelaunay`] on the dual mesh.
+    IntrinsicDelaunay,
+    /// [`Polygonal`] on the surfels' quads (needs normals; degrees of freedom: pointels).
+    Polygonal,
 }
 
 /// The kind after `kind` in the paper's order (`None` starts the list, `None` ends it). An
@@ -271,7 +325,10 @@ const fn next_kind(kind: Option<OperatorKind>) -> Option<OperatorKind> {
         Some(K::Mesh) => Some(K::MeshProjected),
         Some(K::MeshProjected) => Some(K::Heat),
         Some(K::Heat) => Some(K::HeatExtrapolated),
-        Some(K::HeatExtrapolated) => None,
+        Some(K::HeatExtrapolated) => Some(K::MeanValue),
+        Some(K::MeanValue) => Some(K::IntrinsicDelaunay),
+        Some(K::IntrinsicDelaunay) => Some(K::Polygonal),
+        Some(K::Polygonal) => None,
     }
 }
 
@@ -287,7 +344,8 @@ const KIND_COUNT: usize = {
 };
 
 impl OperatorKind {
-    /// All kinds, in the paper's order (built from the exhaustive `next_kind`).
+    /// All kinds: the paper's order, then the rest of its Table 1 and the polygonal operator
+    /// (built from the exhaustive `next_kind`).
     pub const ALL: [OperatorKind; KIND_COUNT] = {
         let mut all = [OperatorKind::Combi; KIND_COUNT];
         let mut i = 0;
@@ -302,33 +360,48 @@ impl OperatorKind {
 
     /// Whether the kind needs surfel measures μ (the heat operators).
     pub fn needs_measures(self) -> bool {
+        use OperatorKind as K;
         match self {
-            OperatorKind::Heat | OperatorKind::HeatExtrapolated => true,
-            OperatorKind::Combi
-            | OperatorKind::Cotan
-            | OperatorKind::Mesh
-            | OperatorKind::MeshProjected => false,
+            K::Heat | K::HeatExtrapolated => true,
+            K::Combi
+            | K::Cotan
+            | K::Mesh
+            | K::MeshProjected
+            | K::MeanValue
+            | K::IntrinsicDelaunay
+            | K::Polygonal => false,
         }
+    }
+
+    /// Whether the kind needs the estimated normals (`polygonal`: its corrected normals).
+    pub fn needs_normals(self) -> bool {
+        matches!(self, OperatorKind::Polygonal)
     }
 
     /// Whether the kind needs the implicit shape (`mesh-projected`).
     pub fn needs_shape(self) -> bool {
+        matches!(self, OperatorKind::MeshProjected)
+    }
+
+    /// Whether the kind acts on the dual mesh (built by [`build_operator`] when not given;
+    /// `polygonal` numbers its pointels by the mesh's polygons).
+    pub fn needs_mesh(self) -> bool {
+        use OperatorKind as K;
         match self {
-            OperatorKind::MeshProjected => true,
-            OperatorKind::Combi
-            | OperatorKind::Cotan
-            | OperatorKind::Mesh
-            | OperatorKind::Heat
-            | OperatorKind::HeatExtrapolated => false,
+            K::Cotan
+            | K::Mesh
+            | K::MeshProjected
+            | K::MeanValue
+            | K::IntrinsicDelaunay
+            | K::Polygonal => true,
+            K::Combi | K::Heat | K::HeatExtrapolated => false,
         }
     }
 
-    /// Whether the kind acts on the dual mesh (built by [`build_operator`] when not given).
-    pub fn needs_mesh(self) -> bool {
-        match self {
-            OperatorKind::Cotan | OperatorKind::Mesh | OperatorKind::MeshProjected => true,
-            OperatorKind::Combi | OperatorKind::Heat | OperatorKind::HeatExtrapolated => false,
-        }
+    /// Whether the kind's degrees of freedom are the pointels (`polygonal`) rather than the
+    /// surfels (see [`LaplaceOperator::points`]).
+    pub fn acts_on_pointels(self) -> bool {
+        matches!(self, OperatorKind::Polygonal)
     }
 
     /// The command-line name.
@@ -340,6 +413,9 @@ impl OperatorKind {
             OperatorKind::MeshProjected => "mesh-projected",
             OperatorKind::Heat => "heat",
             OperatorKind::HeatExtrapolated => "heat-extrapolated",
+            OperatorKind::MeanValue => "mean-value",
+            OperatorKind::IntrinsicDelaunay => "intrinsic-delaunay",
+            OperatorKind::Polygonal => "polygonal",
         }
     }
 }
@@ -351,9 +427,8 @@ impl std::str::FromStr for OperatorKind {
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
-                Error::Parse(format!(
-                    "unknown operator '{s}' (combi, cotan, mesh, mesh-projected, heat, heat-extrapolated)"
-                ))
+                let names: Vec<&str> = OperatorKind::ALL.iter().map(|k| k.name()).collect();
+                Error::Parse(format!("unknown operator '{s}' ({})", names.join(", ")))
             })
     }
 }
@@ -368,6 +443,8 @@ pub struct OperatorInputs<'a> {
     pub measures: Option<&'a crate::measures::SurfelMeasures>,
     /// The implicit shape (`mesh-projected`).
     pub shape: Option<&'a dyn crate::shape::ImplicitShape>,
+    /// Estimated unit normals, one per surfel (`polygonal`'s corrected normals).
+    pub normals: Option<&'a crate::normals::NormalField>,
 }
 
 /// Parameters of the operators.
@@ -379,6 +456,8 @@ pub struct OperatorOptions {
     pub evaluation: KernelEvaluation,
     /// Vertex areas of `cotan`.
     pub vertex_area: VertexArea,
+    /// Regularisation weight λ of `polygonal` (dimensionless, > 0).
+    pub polygonal_lambda: f64,
 }
 
 impl Default for OperatorOptions {
@@ -387,6 +466,7 @@ impl Default for OperatorOptions {
             t: KernelTime::Paper,
             evaluation: KernelEvaluation::DEFAULT,
             vertex_area: VertexArea::Barycentric,
+            polygonal_lambda: POLYGONAL_DEFAULT_LAMBDA,
         }
     }
 }
@@ -446,6 +526,19 @@ pub fn build_operator(
             t,
             options.evaluation,
         )?)?),
+        OperatorKind::MeanValue => Box::new(MeanValue::from_dual_mesh(mesh()?)?),
+        OperatorKind::IntrinsicDelaunay => Box::new(IntrinsicDelaunay::from_dual_mesh(mesh()?)?),
+        OperatorKind::Polygonal => {
+            let normals = inputs.normals.ok_or_else(|| {
+                Error::InvalidArgument("operator 'polygonal' needs estimated normals".into())
+            })?;
+            Box::new(Polygonal::new(
+                surface,
+                mesh()?,
+                normals,
+                options.polygonal_lambda,
+            )?)
+        }
     })
 }
 
@@ -510,10 +603,16 @@ pub fn build_mesh_operator(
         OperatorKind::HeatExtrapolated => {
             Box::new(Extrapolated::new(kernel("heat", options.vertex_area)?)?)
         }
-        OperatorKind::Combi | OperatorKind::MeshProjected => {
+        OperatorKind::MeanValue => Box::new(MeanValue::new(mesh.positions(), mesh.triangles())?),
+        OperatorKind::IntrinsicDelaunay => {
+            mesh.check_manifold()?;
+            Box::new(IntrinsicDelaunay::new(mesh.positions(), mesh.triangles())?)
+        }
+        OperatorKind::Combi | OperatorKind::MeshProjected | OperatorKind::Polygonal => {
             return Err(Error::InvalidArgument(format!(
                 "operator '{}' acts on a digital surface, not on a caller's mesh \
-                 (voxelize the mesh first, or use cotan, mesh, heat or heat-extrapolated)",
+                 (voxelize the mesh first, or use cotan, mesh, heat, heat-extrapolated, \
+                 mean-value or intrinsic-delaunay)",
                 kind.name()
             )))
         }
@@ -526,7 +625,7 @@ mod tests {
 
     #[test]
     fn all_lists_every_kind_once_with_its_needs() {
-        assert_eq!(OperatorKind::ALL.len(), 6);
+        assert_eq!(OperatorKind::ALL.len(), 9);
         for (i, k) in OperatorKind::ALL.into_iter().enumerate() {
             assert_eq!(k.name().parse::<OperatorKind>().ok(), Some(k));
             assert!(!OperatorKind::ALL[..i].contains(&k), "{k:?} twice");
@@ -544,8 +643,17 @@ mod tests {
                 (false, false, true),
                 (false, true, true),
                 (true, false, false),
-                (true, false, false)
+                (true, false, false),
+                (false, false, true),
+                (false, false, true),
+                (false, false, true)
             ]
         );
+        let pointels: Vec<OperatorKind> = OperatorKind::ALL
+            .into_iter()
+            .filter(|k| k.acts_on_pointels())
+            .collect();
+        assert_eq!(pointels, [OperatorKind::Polygonal]);
+        assert!(OperatorKind::Polygonal.needs_normals());
     }
 }

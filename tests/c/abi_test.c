@@ -470,9 +470,68 @@ int main(void) {
            DIGILAP_OK);
     CHECK(needs_measures == 0 && needs_shape == 1);
     needs_mesh = 7;
-    EXPECT(digilap_operator_kind_info(6, &needs_measures, &needs_shape, &needs_mesh, &kind_name),
+    EXPECT(digilap_operator_kind_info(DIGILAP_OP_POLYGONAL, &needs_measures, &needs_shape,
+                                      &needs_mesh, &kind_name),
+           DIGILAP_OK);
+    CHECK(needs_measures == 1 && needs_shape == 0 && needs_mesh == 1);
+    CHECK(strcmp(kind_name, "polygonal") == 0);
+    needs_mesh = 7;
+    EXPECT(digilap_operator_kind_info(9, &needs_measures, &needs_shape, &needs_mesh, &kind_name),
            DIGILAP_INVALID_ARGUMENT);
     CHECK(needs_mesh == 7); /* untouched on failure */
+
+    /* Polygonal: its degrees of freedom are the pointels, with their own positions; the
+     * measures handle carries the normals it was made from. */
+    {
+        params.kind = DIGILAP_OP_POLYGONAL;
+        params.polygonal_lambda = 0.0;
+        EXPECT(digilap_operator_new(NULL, surface, NULL, measures, NULL, &params, &op),
+               DIGILAP_INVALID_ARGUMENT);
+        params.polygonal_lambda = 0.01;
+        EXPECT(digilap_operator_new(NULL, surface, NULL, NULL, NULL, &params, &op),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_operator_new(NULL, surface, NULL, measures, NULL, &params, &op),
+               DIGILAP_OK);
+        size_t np = 0, none = 7;
+        EXPECT(digilap_operator_size(op, &np), DIGILAP_OK);
+        CHECK(np == n + 2); /* a sphere's quads: V − E + F = 2 */
+        EXPECT(digilap_operator_points(op, NULL, 0, &none), DIGILAP_OK);
+        CHECK(none == np);
+        double *pts = calloc(3 * np, sizeof(double));
+        double *pu = calloc(np, sizeof(double)), *plu = calloc(np, sizeof(double));
+        EXPECT(digilap_operator_points(op, pts, 3 * np - 1, &none), DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_operator_points(op, pts, 3 * np, &none), DIGILAP_OK);
+        /* z at the projected pointels: L z ≈ −2 z (first order; λ = 0.01). */
+        for (size_t i = 0; i < np; i++) {
+            double r = sqrt(pts[3 * i] * pts[3 * i] + pts[3 * i + 1] * pts[3 * i + 1] +
+                            pts[3 * i + 2] * pts[3 * i + 2]);
+            pu[i] = pts[3 * i + 2] / r;
+        }
+        EXPECT(digilap_operator_apply(NULL, op, pu, np, plu, np), DIGILAP_OK);
+        double err = 0;
+        for (size_t i = 0; i < np; i++) err += (plu[i] + 2 * pu[i]) * (plu[i] + 2 * pu[i]);
+        CHECK(sqrt(err / np) < 0.5);
+        free(pts);
+        free(pu);
+        free(plu);
+        digilap_operator_free(op);
+        /* Surfel operators have no points of their own. */
+        params.kind = DIGILAP_OP_MEAN_VALUE;
+        EXPECT(digilap_operator_new(NULL, surface, NULL, NULL, NULL, &params, &op), DIGILAP_OK);
+        EXPECT(digilap_operator_points(op, NULL, 0, &none), DIGILAP_OK);
+        CHECK(none == 0);
+        /* Not self-adjoint: no eigenpairs. */
+        digilap_eigenpairs *mv_pairs = NULL;
+        EXPECT(digilap_eigenpairs_compute(NULL, op, 3, 0, 1e-10, &mv_pairs), DIGILAP_INVALID_ARGUMENT);
+        CHECK(mv_pairs == NULL);
+        digilap_operator_free(op);
+        params.kind = DIGILAP_OP_INTRINSIC_DELAUNAY;
+        EXPECT(digilap_operator_new(NULL, surface, NULL, NULL, NULL, &params, &op), DIGILAP_OK);
+        digilap_operator_free(op);
+        params = (digilap_operator_params){0};
+        EXPECT(digilap_operator_params_default(&params, sizeof params), DIGILAP_OK);
+        CHECK(params.polygonal_lambda == 1.0);
+    }
 
     /* COMBI has no measures; the heat method refuses it. */
     params.kind = DIGILAP_OP_COMBI;

@@ -57,7 +57,8 @@ class _OperatorParams(_c.Structure):
     # The header's layout (tests/abi.rs compares them); struct_size is set by the _default call.
     _fields_ = [("struct_size", _c.c_size_t), ("time_value", _c.c_double),
                 ("tolerance", _c.c_double), ("kind", _c.c_int), ("time", _c.c_int),
-                ("evaluation", _c.c_int), ("mixed_voronoi", _c.c_int)]
+                ("evaluation", _c.c_int), ("mixed_voronoi", _c.c_int),
+                ("polygonal_lambda", _c.c_double)]
 
 
 class _Selection(_c.Structure):
@@ -160,6 +161,7 @@ _F = {
                          _c.POINTER(_P)),
     "operator_size": _sig("digilap_operator_size", _P, _SZ),
     "operator_weights": _sig("digilap_operator_weights", _P, _D, _c.c_size_t),
+    "operator_points": _sig("digilap_operator_points", _P, _D, _c.c_size_t, _SZ),
     "operator_time": _sig("digilap_operator_time", _P, _D),
     "operator_apply": _sig_ctx("digilap_operator_apply", _P, _D, _c.c_size_t, _D, _c.c_size_t),
     "operator_apply_block": _sig_ctx("digilap_operator_apply_block", _P, _c.c_size_t, _D,
@@ -589,12 +591,12 @@ class Measures(_Handle):
 
 # These tables mirror include/digilap.h; tests/abi.rs fails when they differ.
 _KINDS = {"combi": 0, "cotan": 1, "mesh": 2, "mesh-projected": 3, "heat": 4,
-          "heat-extrapolated": 5}
+          "heat-extrapolated": 5, "mean-value": 6, "intrinsic-delaunay": 7, "polygonal": 8}
 _TIMES = {"paper": 0, "dgtal": 1, "value": 2}
 _EVALUATIONS = {"fast": 0, "truncated": 1, "exact": 2}
 
 
-def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi):
+def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_lambda=1.0):
     p = _OperatorParams()
     _check(_F["operator_params_default"](_c.byref(p), _c.sizeof(p)))
     p.kind = _KINDS[kind]
@@ -607,18 +609,22 @@ def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi):
     p.evaluation = _EVALUATIONS[evaluation]
     p.tolerance = float(tolerance)
     p.mixed_voronoi = int(bool(mixed_voronoi))
+    p.polygonal_lambda = float(polygonal_lambda)
     return p
 
 
 class Operator(_Handle):
     """A Laplace–Beltrami operator: ``kind`` in combi, cotan, mesh, mesh-projected, heat,
-    heat-extrapolated; ``t`` = ``"paper"``, ``"dgtal"`` or a value (length²)."""
+    heat-extrapolated, mean-value, intrinsic-delaunay, polygonal; ``t`` = ``"paper"``,
+    ``"dgtal"`` or a value (length²). ``polygonal`` needs ``measures`` (it reads the normals
+    they were made from) and acts on pointels: see ``points()``."""
 
     _kind = "operator"
 
     def __init__(self, surface, kind="heat", t="paper", evaluation="fast", tolerance=1e-9,
-                 mesh=None, measures=None, shape=None, mixed_voronoi=False):
-        p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi)
+                 mesh=None, measures=None, shape=None, mixed_voronoi=False,
+                 polygonal_lambda=1.0):
+        p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_lambda)
         h = lambda x: x.handle if x is not None else None  # noqa: E731
         super().__init__(_new(_F["operator_new"], surface.handle, h(mesh), h(measures),
                               h(shape), _c.byref(p)))
@@ -649,6 +655,17 @@ class Operator(_Handle):
         t = _c.c_double()
         _check(_F["operator_time"](self.handle, _c.byref(t)))
         return t.value
+
+    def points(self):
+        """The ``(n, 3)`` positions of the degrees of freedom when they are not the surfels
+        (``polygonal``: the pointels), else ``None`` (entry ``i`` is surfel ``i``)."""
+        count = _c.c_size_t()
+        _check(_F["operator_points"](self.handle, None, 0, _c.byref(count)))
+        if count.value == 0:
+            return None
+        out = _np.empty((count.value, 3))
+        _check(_F["operator_points"](self.handle, _dptr(out), out.size, _c.byref(count)))
+        return out
 
     def weights(self):
         out = _np.empty(self.size)

@@ -67,6 +67,26 @@ def test_heat_operator_on_the_sphere(sphere):
     assert np.abs(ml - ml.T).max() < 1e-12 * np.abs(ml).max()
 
 
+def test_table1_operators_and_pointels(sphere):
+    shape, surface, _, measures = sphere
+    mv = digilap.Operator(surface, "mean-value")
+    idel = digilap.Operator(surface, "intrinsic-delaunay")
+    assert mv.points() is None and mv.size == surface.size
+    row_ptr, cols, vals = idel.csr(0.0)
+    off = np.repeat(np.arange(surface.size), np.diff(row_ptr).astype(np.int64)) != cols
+    assert (vals[off] >= 0).all()  # POS on the dual mesh (cotan is not)
+    with pytest.raises(digilap.DigilapError):
+        digilap.eigenpairs(mv, 3)  # not self-adjoint
+    poly = digilap.Operator(surface, "polygonal", measures=measures, polygonal_lambda=0.01)
+    p = poly.points()
+    assert p.shape == (surface.size + 2, 3) and poly.size == surface.size + 2
+    z = p[:, 2] / np.linalg.norm(p, axis=1)
+    assert np.linalg.norm(poly.apply(z) + 2 * z) / np.linalg.norm(2 * z) < 0.2
+    assert abs(poly.weights().sum() - measures.values().sum()) < 1e-12 * poly.weights().sum()
+    with pytest.raises(digilap.DigilapError):
+        digilap.Operator(surface, "polygonal")  # no measures, hence no normals
+
+
 def test_eigenpairs_are_m_orthonormal(sphere):
     shape, surface, _, measures = sphere
     heat = digilap.Operator(surface, "heat", t=0.05, measures=measures, shape=shape)

@@ -96,9 +96,9 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
         ii_method: oa.normal_args.ii_method.into(),
     };
     let variants = match oa.measure {
-        None => Variant::paper_set(),
+        None => Variant::full_set(),
         Some(m) => Variant::with_measure(
-            &Variant::paper_set(),
+            &Variant::full_set(),
             match m {
                 Measure::Trivial => MeasureSource::Trivial,
                 Measure::Exact => MeasureSource::Exact,

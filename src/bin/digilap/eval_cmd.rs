@@ -2,11 +2,11 @@
 //! Laplacian.
 
 use crate::input::InputArgs;
-use crate::operator_args::{OperatorArg, OperatorArgs};
+use crate::operator_args::{Estimates, OperatorArg, OperatorArgs};
 use clap::Args;
 use digilap::expr::Expr;
 use digilap::ground_truth::GroundTruth;
-use digilap::operators::{apply_to_vec, build_operator, OperatorInputs};
+use digilap::operators::{apply_to_vec, build_operator};
 use digilap::{DigitalSurface, Result};
 use serde_json::json;
 use std::time::Instant;
@@ -35,39 +35,39 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
         DigitalSurface::extract(input.volume, input.adjacency)?,
         Some(kind),
     )?;
+    let start = Instant::now();
+    let a = &args.operator_args;
+    let needs_measures = kind.needs_measures() || kind.needs_normals();
+    let estimates = a.estimates(kind, a.measure(), &surface, input.placement.known(shape))?;
+    let measures_seconds = start.elapsed().as_secs_f64();
+    let inputs = Estimates::inputs(estimates.as_ref(), &surface, None, shape);
+    let op = build_operator(kind, &inputs, &options)?;
+    let build_seconds = start.elapsed().as_secs_f64() - measures_seconds;
+    // The function is sampled at the operator's degrees of freedom (surfels, or pointels).
+    let surfel_points;
+    let points: &[[f64; 3]] = match op.points() {
+        Some(p) => p,
+        None => {
+            surfel_points = surface.positions();
+            &surfel_points
+        }
+    };
     let truth = match shape {
-        Some(s) => Some(GroundTruth::new(&surface, s, &function)?),
+        Some(s) => Some(GroundTruth::at_points(points, s, &function)?),
         None => None,
     };
     let values: Vec<f64> = match &truth {
         Some(g) => g.values.clone(),
-        None => (0..surface.len())
-            .map(|i| function.value(surface.position(i)))
-            .collect(),
+        None => points.iter().map(|&p| function.value(p)).collect(),
     };
-    let start = Instant::now();
-    let needs_measures = kind.needs_measures();
-    let mu = if needs_measures {
-        let a = &args.operator_args;
-        Some(a.measures(a.measure(), &surface, input.placement.known(shape))?)
-    } else {
-        None
-    };
-    let measures_seconds = start.elapsed().as_secs_f64();
-    let inputs = OperatorInputs {
-        surface: &surface,
-        mesh: None,
-        measures: mu.as_ref(),
-        shape,
-    };
-    let op = build_operator(kind, &inputs, &options)?;
-    let build_seconds = start.elapsed().as_secs_f64() - measures_seconds;
+    let apply_start = Instant::now();
     let lu = apply_to_vec(op.as_ref(), &values)?;
-    let seconds = start.elapsed().as_secs_f64();
-    let apply_seconds = seconds - measures_seconds - build_seconds;
+    let apply_seconds = apply_start.elapsed().as_secs_f64();
+    let seconds = measures_seconds + build_seconds + apply_seconds;
     let t_value = options.t.at(surface.h())?;
     let mut out = json!({
         "n": surface.len(),
+        "dofs": { "kind": if kind.acts_on_pointels() { "pointels" } else { "surfels" }, "count": op.len() },
         "t": t_value,
         "seconds": seconds,
         "phases": {
@@ -93,6 +93,12 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     } else {
         println!("operator        {} ({})", kind.name(), op.parameters());
         println!("surfels         {}", surface.len());
+        if kind.acts_on_pointels() {
+            println!(
+                "pointels        {} (the operator's degrees of freedom)",
+                op.len()
+            );
+        }
         println!("function        {}", function.text());
         if let (Some(l2), Some(linf)) = (out.get("l2"), out.get("linf")) {
             println!("l2 (RMS) error  {:.6e}", l2.as_f64().unwrap_or(f64::NAN));

@@ -228,6 +228,9 @@ pub struct OperatorArgs {
     /// Vertex areas of the cotan operator
     #[arg(long, value_enum, default_value = "barycentric")]
     pub cotan_area: CotanArea,
+    /// Regularisation weight λ of the polygonal operator (dimensionless, > 0)
+    #[arg(long, default_value_t = digilap::operators::POLYGONAL_DEFAULT_LAMBDA)]
+    pub polygonal_lambda: f64,
 }
 
 impl OperatorArgs {
@@ -250,6 +253,7 @@ impl OperatorArgs {
                 CotanArea::Barycentric => VertexArea::Barycentric,
                 CotanArea::MixedVoronoi => VertexArea::MixedVoronoi,
             },
+            polygonal_lambda: self.polygonal_lambda,
         }
     }
 
@@ -261,6 +265,49 @@ impl OperatorArgs {
         known: Known<'_>,
     ) -> Result<SurfelMeasures> {
         SurfelMeasures::new(surface, &self.normal_args.normals(kind, surface, known)?)
+    }
+
+    /// The normals of kind `kind` and their measures, when operator `op` needs them (the heat
+    /// operators' μ, the polygonal operator's corrected normals); `None` otherwise.
+    pub fn estimates(
+        &self,
+        op: OperatorKind,
+        kind: Measure,
+        surface: &DigitalSurface,
+        known: Known<'_>,
+    ) -> Result<Option<Estimates>> {
+        if !(op.needs_measures() || op.needs_normals()) {
+            return Ok(None);
+        }
+        let normals = self.normal_args.normals(kind, surface, known)?;
+        let measures = SurfelMeasures::new(surface, &normals)?;
+        Ok(Some(Estimates { normals, measures }))
+    }
+}
+
+/// Estimated normals and the measures μ made from them.
+pub struct Estimates {
+    /// The normals.
+    pub normals: NormalField,
+    /// Their measures.
+    pub measures: SurfelMeasures,
+}
+
+impl Estimates {
+    /// The operator inputs with these estimates (`None`: neither).
+    pub fn inputs<'a>(
+        estimates: Option<&'a Estimates>,
+        surface: &'a DigitalSurface,
+        mesh: Option<&'a digilap::DualMesh>,
+        shape: Option<&'a dyn digilap::shape::ImplicitShape>,
+    ) -> digilap::operators::OperatorInputs<'a> {
+        digilap::operators::OperatorInputs {
+            surface,
+            mesh,
+            measures: estimates.map(|e| &e.measures),
+            shape,
+            normals: estimates.map(|e| &e.normals),
+        }
     }
 }
 
@@ -295,4 +342,26 @@ impl ViewArgs {
         }
         Ok(view)
     }
+}
+
+/// The mesh of an operator's own degrees of freedom, for renders and exports: `(None, None)`
+/// when they are the surfels (the dual mesh serves); for `polygonal`, its pointels and the
+/// surfels' quads split into two triangles each.
+pub type DofMesh = (Option<Vec<[f64; 3]>>, Option<Vec<[u32; 3]>>);
+
+/// See [`DofMesh`].
+pub fn dof_mesh(
+    op: &dyn digilap::operators::LaplaceOperator,
+    surface: &DigitalSurface,
+    mesh: &digilap::DualMesh,
+) -> Result<DofMesh> {
+    let Some(points) = op.points() else {
+        return Ok((None, None));
+    };
+    let corners = mesh.surfel_corner_polygons(surface)?;
+    let triangles = corners
+        .iter()
+        .flat_map(|c| [[c[0], c[1], c[2]], [c[0], c[2], c[3]]])
+        .collect();
+    Ok((Some(points.to_vec()), Some(triangles)))
 }

@@ -1,14 +1,15 @@
 //! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
 
 use crate::input::InputArgs;
-use crate::operator_args::{Known, Measure, OperatorArg, OperatorArgs};
+use crate::operator_args::{Estimates, Known, Measure, OperatorArg, OperatorArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::operators::{build_operator, write_mass_matrix_market, OperatorInputs, OperatorKind};
+use digilap::operators::{build_operator, write_mass_matrix_market, OperatorKind};
 use digilap::properties::{linear_precision, measure, neighbourhoods, Properties};
 use digilap::shape::{Aabb, ExpressionShape, ImplicitShape};
 use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, Error, Result};
 use serde_json::json;
+use std::collections::HashSet;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -45,36 +46,36 @@ pub struct MatrixArgs {
 }
 
 /// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2: its tilted
-/// face is a digital plane. Returns the surface, the shape, and the surfels of the face far from
-/// the box (|coordinates| < 0.6).
-fn digital_plane() -> Result<(DigitalSurface, ExpressionShape, Vec<usize>)> {
+/// face is a digital plane. Returns the surface and the shape.
+fn digital_plane() -> Result<(DigitalSurface, ExpressionShape)> {
     let shape = ExpressionShape::parse("(x + 2*y + 3*z - 0.05) / sqrt(14)")?.with_bounds(Aabb {
         min: [-2.0; 3],
         max: [2.0; 3],
     })?;
     let volume = digitize(&shape, 0.2, None)?;
     let surface = DigitalSurface::extract(volume, Adjacency::Interior)?;
-    let interior = (0..surface.len())
-        .filter(|&i| {
-            let c = surface.position(i);
-            c.iter().all(|v| v.abs() < 0.6) && shape.value(c).abs() < 0.2
-        })
-        .collect();
-    Ok((surface, shape, interior))
+    Ok((surface, shape))
 }
 
-fn operator_inputs<'a>(
-    surface: &'a DigitalSurface,
-    mesh: &'a DualMesh,
-    mu: &'a digilap::SurfelMeasures,
-    shape: Option<&'a dyn ImplicitShape>,
-) -> OperatorInputs<'a> {
-    OperatorInputs {
-        surface,
-        mesh: Some(mesh),
-        measures: Some(mu),
-        shape,
+/// The points of the plane's tilted face far from the box (|coordinates| < 0.6).
+fn plane_interior(points: &[[f64; 3]], shape: &ExpressionShape) -> Vec<usize> {
+    (0..points.len())
+        .filter(|&i| {
+            let c = points[i];
+            c.iter().all(|v| v.abs() < 0.6) && shape.value(c).abs() < 0.2
+        })
+        .collect()
+}
+
+/// Neighbourhoods of the pointels: the pointels sharing a surfel.
+fn pointel_neighbourhoods(surface: &DigitalSurface, mesh: &DualMesh) -> Result<Vec<HashSet<u32>>> {
+    let mut nb: Vec<HashSet<u32>> = vec![HashSet::new(); mesh.polygon_count()];
+    for c in mesh.surfel_corner_polygons(surface)? {
+        for &a in &c {
+            nb[a as usize].extend(c.iter().copied().filter(|&b| b != a));
+        }
     }
+    Ok(nb)
 }
 
 pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
@@ -98,14 +99,21 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
     } else {
         Measure::Ii
     });
-    let mu = oa.measures(kind, &surface, input.placement.known(shape))?;
+    // Normals and measures for every kind that needs either.
+    let estimates = oa.estimates(
+        OperatorKind::Polygonal,
+        kind,
+        &surface,
+        input.placement.known(shape),
+    )?;
     let neighbours = neighbourhoods(&surface, &mesh);
     let options = oa.options();
 
     // Linear precision on a digital plane.
-    let (plane, plane_shape, interior) = digital_plane()?;
+    let (plane, plane_shape) = digital_plane()?;
     let plane_mesh = DualMesh::from_surface(&plane)?;
-    let plane_mu = oa.measures(
+    let plane_estimates = oa.estimates(
+        OperatorKind::Polygonal,
         Measure::Exact,
         &plane,
         Known {
@@ -113,12 +121,7 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
             grey: None,
         },
     )?;
-    let xi: Vec<[f64; 3]> = (0..plane.len())
-        .map(|i| plane_shape.project(plane.position(i)))
-        .collect();
-    // Tangent directions of the plane x + 2y + 3z = c.
-    let linear: Vec<f64> = xi.iter().map(|p| 2.0 * p[0] - p[1] + 0.5).collect();
-    let quadratic: Vec<f64> = xi.iter().map(|p| (2.0 * p[0] - p[1]).powi(2)).collect();
+    let plane_positions = plane.positions();
 
     let mut rows: Vec<Properties> = Vec::new();
     for kind in OperatorKind::ALL {
@@ -127,20 +130,37 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
         }
         let op = build_operator(
             kind,
-            &operator_inputs(&surface, &mesh, &mu, shape),
+            &Estimates::inputs(estimates.as_ref(), &surface, Some(&mesh), shape),
             &options,
         )?;
-        let mut p = measure(op.as_ref(), &neighbours)?;
+        let own_neighbours;
+        let neighbours = if op.points().is_some() {
+            own_neighbours = pointel_neighbourhoods(&surface, &mesh)?;
+            &own_neighbours
+        } else {
+            &neighbours
+        };
+        let mut p = measure(op.as_ref(), neighbours)?;
         let plane_op = build_operator(
             kind,
-            &operator_inputs(&plane, &plane_mesh, &plane_mu, Some(&plane_shape)),
+            &Estimates::inputs(
+                plane_estimates.as_ref(),
+                &plane,
+                Some(&plane_mesh),
+                Some(&plane_shape),
+            ),
             &options,
         )?;
+        let points = plane_op.points().unwrap_or(&plane_positions);
+        let xi: Vec<[f64; 3]> = points.iter().map(|&p| plane_shape.project(p)).collect();
+        // Tangent directions of the plane x + 2y + 3z = c.
+        let linear: Vec<f64> = xi.iter().map(|p| 2.0 * p[0] - p[1] + 0.5).collect();
+        let quadratic: Vec<f64> = xi.iter().map(|p| (2.0 * p[0] - p[1]).powi(2)).collect();
         p.linear_precision = Some(linear_precision(
             plane_op.as_ref(),
             &linear,
             &quadratic,
-            &interior,
+            &plane_interior(points, &plane_shape),
         )?);
         rows.push(p);
     }
@@ -212,14 +232,15 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         Some(kind),
     )?;
     let mesh = DualMesh::from_surface(&surface)?;
-    let mu = args.operator_args.measures(
+    let estimates = args.operator_args.estimates(
+        kind,
         args.operator_args.measure(),
         &surface,
         input.placement.known(shape),
     )?;
     let op = build_operator(
         kind,
-        &operator_inputs(&surface, &mesh, &mu, shape),
+        &Estimates::inputs(estimates.as_ref(), &surface, Some(&mesh), shape),
         &options,
     )?;
     let csr = op.to_csr(args.drop_tolerance)?;
@@ -234,9 +255,12 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         std::io::Write::flush(&mut w).map_err(|e| Error::io(path.display(), e))?;
     }
     if let Some(path) = &args.dual_mesh {
+        // The mesh whose vertex order the matrix uses: the dual mesh, or the pointels' quads.
+        let (dof_positions, dof_triangles) =
+            crate::operator_args::dof_mesh(op.as_ref(), &surface, &mesh)?;
         let normals = surface.trivial_normals();
         let attrs = VertexAttributes {
-            normals: Some(&normals),
+            normals: dof_positions.is_none().then_some(normals.as_slice()),
             colors: None,
             scalars: vec![("weight", op.weights())],
             comment: None,
@@ -244,8 +268,8 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         write_mesh(
             path,
             MeshFormat::from_path(path)?,
-            mesh.positions(),
-            mesh.triangles(),
+            dof_positions.as_deref().unwrap_or(mesh.positions()),
+            dof_triangles.as_deref().unwrap_or(mesh.triangles()),
             &attrs,
         )?;
     }

@@ -2,11 +2,11 @@
 //! reconstructions of the surface from the first k eigenvectors, eigenfunction renders.
 
 use crate::input::{create_dir, write_file, InputArgs};
-use crate::operator_args::{OperatorArg, OperatorArgs, ViewArgs};
+use crate::operator_args::{Estimates, OperatorArg, OperatorArgs, ViewArgs};
 use crate::plot::{LogLogPlot, Series, PALETTE};
 use crate::render::{mosaic, render_mesh_rgb, Colormap, View};
 use clap::{Args, ValueEnum};
-use digilap::operators::{build_operator, LaplaceOperator, OperatorInputs, OperatorKind};
+use digilap::operators::{build_operator, LaplaceOperator, OperatorKind};
 use digilap::spectral::{
     dense_eigenpairs, prefers_dense, smallest_eigenpairs, EigenOptions, Eigenpairs,
     SpectralTransform,
@@ -153,26 +153,25 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
     }
     let kinds: Vec<OperatorKind> = args.operator.iter().map(|k| k.0).collect();
     let mesh = DualMesh::from_surface(&surface)?;
-    let needs_mu = kinds.iter().any(|k| k.needs_measures());
-    let mu = if needs_mu {
-        eprintln!(
-            "estimating normals and measures ({})",
-            args.operator_args.measure().name()
-        );
-        Some(args.operator_args.measures(
-            args.operator_args.measure(),
-            &surface,
-            input.placement.known(shape.as_deref()),
-        )?)
-    } else {
-        None
+    let needs_estimates = kinds
+        .iter()
+        .find(|k| k.needs_measures() || k.needs_normals());
+    let estimates = match needs_estimates {
+        Some(&kind) => {
+            eprintln!(
+                "estimating normals and measures ({})",
+                args.operator_args.measure().name()
+            );
+            args.operator_args.estimates(
+                kind,
+                args.operator_args.measure(),
+                &surface,
+                input.placement.known(shape.as_deref()),
+            )?
+        }
+        None => None,
     };
-    let inputs = OperatorInputs {
-        surface: &surface,
-        mesh: Some(&mesh),
-        measures: mu.as_ref(),
-        shape: shape.as_deref(),
-    };
+    let inputs = Estimates::inputs(estimates.as_ref(), &surface, Some(&mesh), shape.as_deref());
     let options = EigenOptions {
         block: args.block,
         tolerance: args.eig_tolerance,
@@ -199,6 +198,14 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         let op_start = Instant::now();
         let op: Box<dyn LaplaceOperator> =
             build_operator(kind, &inputs, &args.operator_args.options())?;
+        // The positions and triangles of the operator's degrees of freedom (the dual mesh, or
+        // the surfels' quads on the pointels).
+        let (dof_positions, dof_triangles) =
+            crate::operator_args::dof_mesh(op.as_ref(), &surface, &mesh)?;
+        let (dof_positions, dof_triangles) = (
+            dof_positions.as_deref().unwrap_or(&centroids),
+            dof_triangles.as_deref().unwrap_or(mesh.triangles()),
+        );
         eprintln!(
             "{}: {} eigenpairs of a size-{n} operator ({})",
             kind.name(),
@@ -234,7 +241,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         let mut rms_points = Vec::new();
         let mut max_points = Vec::new();
         for &kr in &args.reconstruct {
-            let rec = reconstruction_error(&pairs, &centroids, kr)?;
+            let rec = reconstruction_error(&pairs, dof_positions, kr)?;
             let _ = writeln!(
                 errors_csv,
                 "{},{},{:.6e},{:.6e}",
@@ -247,7 +254,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
             max_points.push((kr as f64, rec.max));
             let image = render_mesh_rgb(
                 &rec.points,
-                mesh.triangles(),
+                dof_triangles,
                 None,
                 Colormap::Grey,
                 None,
@@ -285,8 +292,8 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
             let modes: Vec<_> = (0..args.modes)
                 .map(|i| {
                     render_mesh_rgb(
-                        mesh.positions(),
-                        mesh.triangles(),
+                        dof_positions,
+                        dof_triangles,
                         Some(pairs.vector(i)),
                         Colormap::BlueWhiteRed,
                         None,

@@ -248,11 +248,19 @@ impl ScalarContext<'_> {
 
     fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
         let kind = self.args.operator.0;
+        if kind.acts_on_pointels() {
+            return Err(digilap::Error::InvalidArgument(format!(
+                "operator '{}' acts on pointels, and these scalars are per surfel (use eval, \
+                 matrix or spectral)",
+                kind.name()
+            )));
+        }
         let inputs = OperatorInputs {
             surface: self.surface,
             mesh: Some(self.mesh),
             measures: Some(mu),
             shape: self.known.shape,
+            normals: None,
         };
         build_operator(kind, &inputs, &self.args.operator_args.options())
     }
