@@ -517,16 +517,27 @@ fn eval_reports_errors_against_the_exact_laplacian() {
 fn properties_and_matrix_commands() {
     let v = json(&["properties", "--shape", "sphere", "--json"]);
     let ops = v["operators"].as_array().unwrap();
-    assert_eq!(ops.len(), 6);
+    assert_eq!(ops.len(), 9);
     for op in ops {
         assert!(op["row_sum"].as_f64().unwrap() < 1e-12, "{op}");
-        assert_eq!(op["psd_weighted"], true, "{op}");
         let name = op["operator"].as_str().unwrap();
-        let local = matches!(name, "combi" | "cotan");
-        assert_eq!(op["loc"], local, "{name}");
-        let pos = matches!(name, "combi" | "mesh" | "mesh-projected" | "heat");
+        // Every operator but mean-value is self-adjoint for its weights.
+        assert_eq!(op["psd_weighted"], name != "mean-value", "{op}");
+        if name == "intrinsic-delaunay" {
+            // Intrinsic edges may join vertices that are not mesh neighbours: still sparse.
+            assert!(op["nonzeros_per_row"].as_f64().unwrap() < 8.0, "{op}");
+        } else {
+            let local = matches!(name, "combi" | "cotan" | "mean-value" | "polygonal");
+            assert_eq!(op["loc"], local, "{name}");
+        }
+        let pos = matches!(
+            name,
+            "combi" | "mesh" | "mesh-projected" | "heat" | "mean-value" | "intrinsic-delaunay"
+        );
         assert_eq!(op["pos"], pos, "{name}");
         assert_eq!(op["sym"], name == "combi", "{name}");
+        // Exact normals: the polygonal operator is linear-precise on the digital plane.
+        assert_eq!(op["lin"], name == "polygonal", "{name}");
     }
     let dir = tempfile::tempdir().unwrap();
     let mtx = dir.path().join("l.mtx");
@@ -579,14 +590,14 @@ fn convergence_writes_csv_markdown_and_plots() {
         out.to_str().unwrap(),
         "--json",
     ]);
-    assert_eq!(v["records"], 2 * 7 * 2);
+    assert_eq!(v["records"], 2 * 10 * 2);
     let csv = std::fs::read_to_string(out.join("convergence.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
         "operator,measure,function,h,n,t,l2,linf,seconds"
     );
-    assert_eq!(lines.count(), 28);
+    assert_eq!(lines.count(), 40);
     assert!(std::fs::read_to_string(out.join("convergence.md"))
         .unwrap()
         .contains("| heat (ii) |"));
@@ -602,10 +613,13 @@ fn convergence_writes_csv_markdown_and_plots() {
         "heat (ii)",
         "heat (exact)",
         "heat-extrapolated (ii)",
+        "mean-value",
+        "intrinsic-delaunay",
+        "polygonal (ii)",
     ] {
         assert!(svg.contains(&format!(">{label}<")), "{label}");
     }
-    assert_eq!(v["rates"].as_array().unwrap().len(), 14);
+    assert_eq!(v["rates"].as_array().unwrap().len(), 20);
     assert!(!digilap(&[
         "convergence",
         "--steps",

@@ -622,7 +622,7 @@ mod tests {
         use std::mem::size_of;
         assert_eq!(
             size_of::<digilap_operator_params>(),
-            size_of::<usize>() + 2 * size_of::<f64>() + 4 * size_of::<c_int>()
+            size_of::<usize>() + 3 * size_of::<f64>() + 4 * size_of::<c_int>()
         );
         assert_eq!(
             size_of::<digilap_selection>(),
