@@ -10,7 +10,7 @@ use crate::ground_truth::GroundTruth;
 use crate::measures::SurfelMeasures;
 use crate::normals::{BallCentering, IiMethod, IntegralInvariant, NormalField};
 use crate::operators::{
-    apply_to_vec, build_operator, OperatorInputs, OperatorKind, OperatorOptions,
+    apply_to_vec, build_operator, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions,
 };
 use crate::shape::ImplicitShape;
 use crate::surface::{Adjacency, DigitalSurface};
@@ -243,27 +243,7 @@ pub fn run(
         for variant in variants {
             crate::context::check()?;
             let start = Instant::now();
-            let normals = match variant.measure {
-                MeasureSource::None => None,
-                MeasureSource::Exact => Some(NormalField::exact(&surface, shape)),
-                MeasureSource::Trivial => Some(NormalField::trivial(&surface)),
-                MeasureSource::IntegralInvariant => Some(NormalField::integral_invariant(
-                    &surface,
-                    &setup.integral_invariant(h)?,
-                )?),
-            };
-            let measures = match &normals {
-                Some(n) if variant.kind.needs_measures() => Some(SurfelMeasures::new(&surface, n)?),
-                _ => None,
-            };
-            let inputs = OperatorInputs {
-                surface: &surface,
-                mesh: Some(&mesh),
-                measures: measures.as_ref(),
-                shape: Some(shape),
-                normals: normals.as_ref(),
-            };
-            let op = build_operator(variant.kind, &inputs, options)?;
+            let op = variant_operator(variant, &surface, &mesh, shape, setup, h)?;
             let setup = start.elapsed().as_secs_f64();
             // An operator on its own points (polygonal: pointels) is measured there.
             let own_truths: Option<Vec<GroundTruth>> = match op.points() {
@@ -297,6 +277,172 @@ pub fn run(
                     &format!("h = {h:.4}, {}, {}", variant.label(), f.text()),
                 );
             }
+        }
+    }
+    Ok(records)
+}
+
+/// Builds `variant`'s operator on `surface` (with its dual mesh) digitized from `shape` at `h`:
+/// the normals of its measure source, and the measures μ from them when the kind needs them.
+fn variant_operator(
+    variant: &Variant,
+    surface: &DigitalSurface,
+    mesh: &DualMesh,
+    shape: &dyn ImplicitShape,
+    setup: &Setup,
+    h: f64,
+) -> Result<Box<dyn LaplaceOperator>> {
+    let normals = match variant.measure {
+        MeasureSource::None => None,
+        MeasureSource::Exact => Some(NormalField::exact(surface, shape)),
+        MeasureSource::Trivial => Some(NormalField::trivial(surface)),
+        MeasureSource::IntegralInvariant => Some(NormalField::integral_invariant(
+            surface,
+            &setup.integral_invariant(h)?,
+        )?),
+    };
+    let measures = match &normals {
+        Some(n) if variant.kind.needs_measures() => Some(SurfelMeasures::new(surface, n)?),
+        _ => None,
+    };
+    let inputs = OperatorInputs {
+        surface,
+        mesh: Some(mesh),
+        measures: measures.as_ref(),
+        shape: Some(shape),
+        normals: normals.as_ref(),
+    };
+    build_operator(variant.kind, &inputs, &setup.operators)
+}
+
+/// How many eigenvalues the spectral fidelity table compares: `l ≤ 4` on a sphere.
+pub const SPECTRAL_COUNT: usize = 25;
+
+/// Above this many points, `mesh-projected` is left out of the spectral table: its points are
+/// off the lattice, so each application is a Gaussian-gridding FFT, one vector at a time, and
+/// the eigensolver's hundreds of applications took 107 s at N = 7494 (2 cores) and grow with
+/// the grid (about 8× per halving of h).
+pub const SPECTRAL_OFF_LATTICE_LIMIT: usize = 5_000;
+
+/// The grid steps of the spectral fidelity table: 0.1, 0.05, 0.025, 0.0125.
+pub fn spectral_steps() -> Vec<f64> {
+    vec![0.1, 0.05, 0.025, 0.0125]
+}
+
+/// One row of the spectral fidelity table: an operator's smallest eigenvalues of
+/// `(−M·L)x = λMx` against the shape's exact spectrum.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpectralRecord {
+    /// The operator and its normals.
+    pub variant: Variant,
+    /// Grid step.
+    pub h: f64,
+    /// Degrees of freedom.
+    pub n: usize,
+    /// The computed eigenvalues, ascending (length⁻²); empty when not computed.
+    pub eigenvalues: Vec<f64>,
+    /// The exact ones.
+    pub exact: Vec<f64>,
+    /// Mean of `|λ_i − λ*_i| / λ*_i` over the non-zero exact eigenvalues (`None`: not computed).
+    pub mean_relative_error: Option<f64>,
+    /// Largest of the same.
+    pub max_relative_error: Option<f64>,
+    /// Why nothing was computed (an operator that is not self-adjoint has no such eigenpairs).
+    pub note: Option<String>,
+    /// Construction and eigensolver, seconds.
+    pub seconds: f64,
+}
+
+/// The spectral fidelity table: for each step and variant, the first `count` eigenvalues
+/// against `shape.laplacian_spectrum(count)` (the sphere's `l(l+1)/r²`). Dense below the dense
+/// solver's threshold, block Krylov otherwise (relative residual 1e-10). Fails for a shape
+/// whose spectrum is not known.
+pub fn spectral_fidelity(
+    shape: &dyn ImplicitShape,
+    variants: &[Variant],
+    steps: &[f64],
+    setup: &Setup,
+    count: usize,
+    mut progress: impl FnMut(usize, usize, &str),
+) -> Result<Vec<SpectralRecord>> {
+    let exact = shape.laplacian_spectrum(count).ok_or_else(|| {
+        Error::InvalidArgument(format!(
+            "the spectrum of '{}' is not known in closed form",
+            shape.describe()
+        ))
+    })?;
+    if count < 2 || variants.is_empty() || steps.is_empty() {
+        return Err(Error::InvalidArgument("nothing to run".into()));
+    }
+    let total = steps.len() * variants.len();
+    let mut records = Vec::with_capacity(total);
+    for &h in steps {
+        let surface = DigitalSurface::extract(digitize(shape, h, None)?, setup.adjacency)?;
+        let mesh = DualMesh::from_surface(&surface)?;
+        for variant in variants {
+            crate::context::check()?;
+            let start = Instant::now();
+            if variant.kind == OperatorKind::MeshProjected
+                && surface.len() > SPECTRAL_OFF_LATTICE_LIMIT
+            {
+                records.push(SpectralRecord {
+                    variant: *variant,
+                    h,
+                    n: surface.len(),
+                    eigenvalues: Vec::new(),
+                    exact: exact.clone(),
+                    mean_relative_error: None,
+                    max_relative_error: None,
+                    note: Some(format!(
+                        "skipped: off-lattice kernel sums above {SPECTRAL_OFF_LATTICE_LIMIT} points"
+                    )),
+                    seconds: 0.0,
+                });
+                continue;
+            }
+            let op = variant_operator(variant, &surface, &mesh, shape, setup, h)?;
+            let mut record = SpectralRecord {
+                variant: *variant,
+                h,
+                n: op.len(),
+                eigenvalues: Vec::new(),
+                exact: exact.clone(),
+                mean_relative_error: None,
+                max_relative_error: None,
+                note: None,
+                seconds: 0.0,
+            };
+            if op.is_self_adjoint() {
+                let pairs = if crate::spectral::prefers_dense(op.len(), count) {
+                    crate::spectral::dense_eigenpairs(op.as_ref(), Some(count), 0.0, count)?
+                } else {
+                    crate::spectral::smallest_eigenpairs(
+                        op.as_ref(),
+                        count,
+                        &crate::spectral::EigenOptions::default(),
+                    )?
+                };
+                let errors: Vec<f64> = pairs
+                    .values()
+                    .iter()
+                    .zip(&exact)
+                    .filter(|(_, &e)| e > 0.0)
+                    .map(|(&l, &e)| (l - e).abs() / e)
+                    .collect();
+                record.mean_relative_error =
+                    Some(errors.iter().sum::<f64>() / errors.len().max(1) as f64);
+                record.max_relative_error = Some(errors.iter().copied().fold(0.0, f64::max));
+                record.eigenvalues = pairs.values().to_vec();
+            } else {
+                record.note = Some("not self-adjoint: no eigenpairs of (−ML)x = λMx".into());
+            }
+            record.seconds = start.elapsed().as_secs_f64();
+            records.push(record);
+            progress(
+                records.len(),
+                total,
+                &format!("spectrum h = {h:.4}, {}", variant.label()),
+            );
         }
     }
     Ok(records)

@@ -73,3 +73,60 @@ fn heat_operators_converge_at_their_rates_and_combi_does_not() {
         );
     }
 }
+
+/// The spectral fidelity table's claims on the unit sphere at h = 0.025 (30 102 surfels): the
+/// extrapolated heat operator's first 25 eigenvalues are closer to l(l+1) than the cotan
+/// operator's, the polygonal operator's closer still; mean-value has none (not self-adjoint),
+/// mesh-projected is left out above its size limit, and a shape without a known spectrum is an
+/// error.
+#[test]
+fn spectral_fidelity_on_the_unit_sphere() {
+    use digilap::convergence::{spectral_fidelity, SPECTRAL_COUNT, SPECTRAL_OFF_LATTICE_LIMIT};
+    let sphere = parse_shape("sphere").unwrap();
+    let v = |kind, measure| Variant { kind, measure };
+    let variants = [
+        v(OperatorKind::Cotan, MeasureSource::None),
+        v(
+            OperatorKind::HeatExtrapolated,
+            MeasureSource::IntegralInvariant,
+        ),
+        v(OperatorKind::Polygonal, MeasureSource::IntegralInvariant),
+        v(OperatorKind::MeanValue, MeasureSource::None),
+        v(OperatorKind::MeshProjected, MeasureSource::None),
+    ];
+    let records = spectral_fidelity(
+        sphere.as_ref(),
+        &variants,
+        &[0.025],
+        &Setup::default(),
+        SPECTRAL_COUNT,
+        |_, _, _| {},
+    )
+    .unwrap();
+    assert_eq!(records.len(), variants.len());
+    let mean = |i: usize| records[i].mean_relative_error.unwrap();
+    let (cotan, extrapolated, polygonal) = (mean(0), mean(1), mean(2));
+    assert!(
+        extrapolated < cotan && polygonal < extrapolated,
+        "cotan {cotan}, heat-extrapolated {extrapolated}, polygonal {polygonal}"
+    );
+    assert!(
+        cotan > 0.05 && extrapolated < 0.015,
+        "{cotan} {extrapolated}"
+    );
+    assert_eq!(records[0].exact[..4], [0.0, 2.0, 2.0, 2.0]);
+    assert_eq!(records[0].exact[24], 20.0);
+    assert!(records[0].eigenvalues[0].abs() < 1e-8);
+    assert!(records[3].mean_relative_error.is_none() && records[3].note.is_some());
+    assert!(records[4].n > SPECTRAL_OFF_LATTICE_LIMIT && records[4].eigenvalues.is_empty());
+    let torus = parse_shape("torus").unwrap();
+    assert!(spectral_fidelity(
+        torus.as_ref(),
+        &variants[..1],
+        &[0.1],
+        &Setup::default(),
+        SPECTRAL_COUNT,
+        |_, _, _| {}
+    )
+    .is_err());
+}

@@ -78,6 +78,14 @@ pub trait ImplicitShape: Send + Sync {
         Interval::ENTIRE
     }
 
+    /// The first `count` eigenvalues of `−Δ_M` on the surface, ascending with multiplicity
+    /// (length⁻²), when they are known in closed form (the sphere: `l(l+1)/r²`, `2l + 1` times);
+    /// `None` by default.
+    fn laplacian_spectrum(&self, count: usize) -> Option<Vec<f64>> {
+        let _ = count;
+        None
+    }
+
     /// The exact area of the surface `f = 0`, when known in closed form or by quadrature to
     /// ~1e-13 relative accuracy.
     fn area(&self) -> Option<f64> {

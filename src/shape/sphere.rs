@@ -46,6 +46,16 @@ impl Sphere {
 }
 
 impl ImplicitShape for Sphere {
+    fn laplacian_spectrum(&self, count: usize) -> Option<Vec<f64>> {
+        let r2 = self.radius * self.radius;
+        Some(
+            (0u32..)
+                .flat_map(|l| std::iter::repeat_n(f64::from(l * (l + 1)) / r2, 2 * l as usize + 1))
+                .take(count)
+                .collect(),
+        )
+    }
+
     fn describe(&self) -> String {
         let c = self.center;
         format!(

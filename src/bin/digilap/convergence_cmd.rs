@@ -6,7 +6,8 @@ use crate::operator_args::{IiCenter, Measure, OperatorArgs};
 use crate::plot::{LogLogPlot, Series, PALETTE};
 use clap::Args;
 use digilap::convergence::{
-    default_steps, fitted_rate, run, MeasureSource, Record, Setup, Variant,
+    default_steps, fitted_rate, run, spectral_fidelity, MeasureSource, Record, Setup,
+    SpectralRecord, Variant, SPECTRAL_COUNT,
 };
 use digilap::expr::Expr;
 use digilap::{BallCentering, Error, Result};
@@ -35,6 +36,10 @@ pub struct ConvergenceArgs {
     /// Add h = 1/128 and 1/256 to the default steps
     #[arg(long)]
     pub fine: bool,
+    /// Grid steps of the spectral fidelity table (first 25 eigenvalues against the shape's
+    /// exact spectrum, when it has one: the sphere's l(l+1)/r²); empty ("") skips it
+    #[arg(long, value_delimiter = ',', default_value = "0.1,0.05,0.025,0.0125")]
+    pub spectral_steps: Vec<String>,
     /// Output directory
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
@@ -212,6 +217,55 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
         plots.push(png.display().to_string());
         plots.push(svg.display().to_string());
     }
+    // The spectral fidelity table, for shapes with a known spectrum.
+    let spectral_steps: Vec<f64> = args
+        .spectral_steps
+        .iter()
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|h| h.is_finite() && *h > 0.0)
+                .ok_or_else(|| Error::InvalidArgument(format!("spectral step '{s}' must be > 0")))
+        })
+        .collect::<Result<_>>()?;
+    let mut spectral_json = Vec::new();
+    let mut spectral_path = None;
+    if !spectral_steps.is_empty() && shape.laplacian_spectrum(2).is_some() {
+        let total = (spectral_steps.len() * variants.len()) as f64;
+        let spectral = spectral_fidelity(
+            shape.as_ref(),
+            &variants,
+            &spectral_steps,
+            &setup,
+            SPECTRAL_COUNT,
+            |done, _, _| digilap::context::report(done as f64 / total),
+        )?;
+        let mut csv = String::from("operator,measure,h,n,index,lambda,exact,seconds\n");
+        for r in &spectral {
+            for (i, (l, e)) in r.eigenvalues.iter().zip(&r.exact).enumerate() {
+                let _ = writeln!(
+                    csv,
+                    "{},{},{},{},{i},{l:.17e},{e},{}",
+                    r.variant.kind.name(),
+                    r.variant.measure.name(),
+                    r.h,
+                    r.n,
+                    r.seconds
+                );
+            }
+            spectral_json.push(json!({
+                "operator": r.variant.kind.name(), "measure": r.variant.measure.name(),
+                "h": r.h, "n": r.n, "mean_relative_error": r.mean_relative_error,
+                "max_relative_error": r.max_relative_error, "note": r.note, "seconds": r.seconds,
+            }));
+        }
+        let path = args.out.join("spectral.csv");
+        write_file(&path, csv.as_bytes())?;
+        spectral_path = Some(path.display().to_string());
+        md.push_str(&spectral_table(&spectral, &variants, &spectral_steps));
+    }
     let md_path = args.out.join("convergence.md");
     write_file(&md_path, md.as_bytes())?;
     let seconds = start.elapsed().as_secs_f64();
@@ -220,7 +274,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
             "{}",
             json!({"records": records.len(), "csv": csv_path.display().to_string(),
                    "markdown": md_path.display().to_string(), "plots": plots, "rates": rates,
-                   "seconds": seconds})
+                   "spectral": spectral_json, "spectral_csv": spectral_path, "seconds": seconds})
         );
     } else {
         print!("{md}");
@@ -232,4 +286,45 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The markdown table of the spectral fidelity: mean (max) relative error of the first
+/// eigenvalues per operator (rows) and grid step (columns).
+fn spectral_table(records: &[SpectralRecord], variants: &[Variant], steps: &[f64]) -> String {
+    let mut md = format!(
+        "\n## Spectral fidelity\n\nFirst {SPECTRAL_COUNT} eigenvalues of (−M·L)x = λMx against \
+         the exact spectrum (l(l+1)/r² on a sphere): mean (max) relative error over the non-zero \
+         ones.\n\n| operator |"
+    );
+    for h in steps {
+        let n = records.iter().find(|r| r.h == *h).map_or(0, |r| r.n);
+        let _ = write!(md, " h = {h} ({n}) |");
+    }
+    md.push_str("\n|---|");
+    for _ in steps {
+        md.push_str("---:|");
+    }
+    md.push('\n');
+    for v in variants {
+        let _ = write!(md, "| {} |", v.label());
+        for h in steps {
+            let cell = records
+                .iter()
+                .find(|r| r.variant == *v && r.h == *h)
+                .map_or("–".to_string(), |r| {
+                    match (r.mean_relative_error, r.max_relative_error) {
+                        (Some(mean), Some(max)) => {
+                            format!("{:.2} % ({:.1} %)", 100.0 * mean, 100.0 * max)
+                        }
+                        _ if r.variant.kind == digilap::operators::OperatorKind::MeanValue => {
+                            "n/a (not self-adjoint)".to_string()
+                        }
+                        _ => "skipped (cost)".to_string(),
+                    }
+                });
+            let _ = write!(md, " {cell} |");
+        }
+        md.push('\n');
+    }
+    md
 }
