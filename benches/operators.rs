@@ -26,7 +26,7 @@ fn sphere(h: f64) -> (DigitalSurface, SurfelMeasures, Vec<f64>) {
 fn heat(c: &mut Criterion) {
     for (h, label, full_naive) in [(0.025, "h0.025", true), (1.0 / 128.0, "h1_128", false)] {
         let (s, mu, u) = sphere(h);
-        let t = KernelTime::Paper.at(h).unwrap();
+        let t = KernelTime::Paper.at(h, 1.0).unwrap();
         let fast = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
         let exact = KernelOperator::heat(&s, &mu, t, KernelEvaluation::Exact).unwrap();
         let mut out = vec![0.0; s.len()];

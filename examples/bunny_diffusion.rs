@@ -25,7 +25,7 @@ fn main() {
     let t_mu = start.elapsed().as_secs_f64();
     // `--t3` adds the paper's bunny setting t = 3 (voxel units), much slower: there the
     // truncation radius is ~20 voxels and the FFT grid ~280³.
-    let mut times = vec![("paper", KernelTime::Paper.at(1.0).unwrap())];
+    let mut times = vec![("paper", KernelTime::Paper.at(1.0, 1.0).unwrap())];
     if std::env::args().any(|a| a == "--t3") {
         times.push(("t = 3", 3.0));
     }

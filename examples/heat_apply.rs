@@ -19,7 +19,7 @@ fn main() {
     let s =
         DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior).unwrap();
     let mu = SurfelMeasures::new(&s, &NormalField::exact(&s, &sphere)).unwrap();
-    let t = KernelTime::Paper.at(h).unwrap();
+    let t = KernelTime::Paper.at(h, 1.0).unwrap();
     let u: Vec<f64> = (0..s.len()).map(|i| s.centroid(i)[2].cos()).collect();
     let start = Instant::now();
     let fast = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();

@@ -90,7 +90,7 @@ fn main() {
     )
     .expect("surface");
     report("unit sphere h = 1/64, t = 3 voxel²", &sphere, 3.0 * h * h);
-    let paper = KernelTime::Paper.at(h).expect("paper t");
+    let paper = KernelTime::Paper.at(h, 1.0).expect("paper t");
     report("unit sphere h = 1/64, paper t", &sphere, paper);
     let knot = Volume::read_vol(concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -102,12 +102,16 @@ typedef enum {
 
 // How the kernel time `t` is chosen.
 typedef enum {
-  // `t = 0.1·h^{1/3}` (the paper).
+  // `t = 0.1·h^{1/3}` (the paper; assumes an object of unit size).
   DIGILAP_TIME_PAPER = 0,
-  // `t = 0.1·h^{2/3}` (DGtal's code).
+  // `t = 0.1·h^{2/3}` (DGtal's code; same assumption).
   DIGILAP_TIME_DGTAL = 1,
   // `t = time_value`.
   DIGILAP_TIME_VALUE = 2,
+  // The default: `t = 0.1·ℓ²·(h/ℓ)^{1/3}` with the object's length scale ℓ
+  // (`digilap_surface_length_scale`; for a caller's mesh `sqrt(area/4π)`): the paper's rule
+  // made dimensionless, so that units and resolution do not change the operator.
+  DIGILAP_TIME_AUTO = 3,
 } digilap_time;
 
 // Kernel-sum evaluation.
@@ -441,7 +445,8 @@ digilap_status digilap_normals_from_image_gradient(digilap_context *ctx,
                                                    digilap_normals **out);
 
 // Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
-// `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).
+// `radius` is the II ball radius in length units (≤ 0: the scale-aware default `3·ℓ·(h/ℓ)^0.33`, ℓ =
+// `digilap_surface_length_scale`, which is DGtal's `3·h^0.33` for an object of unit size).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
 digilap_status digilap_normals_estimate(digilap_context *ctx,
@@ -485,7 +490,8 @@ void digilap_measures_free(digilap_measures *measures);
 digilap_status digilap_measures_copy(const digilap_measures *measures, double *mu, size_t len);
 
 // Fills `*params`, a struct of `struct_size` bytes (the caller's
-// `sizeof(digilap_operator_params)`), with the defaults: heat operator, paper's t, fast
+// `sizeof(digilap_operator_params)`), with the defaults: heat operator, the scale-aware t
+// (`DIGILAP_TIME_AUTO`), fast
 // evaluation, ε = 1e-9, barycentric areas. A size below the first release's (e.g. 0) or above
 // 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
 digilap_status digilap_operator_params_default(digilap_operator_params *params, size_t struct_size);
@@ -674,6 +680,12 @@ digilap_status digilap_surface_from_function(digilap_context *ctx,
                                              double h,
                                              int adjacency,
                                              digilap_surface **out);
+
+// The object's length scale ℓ (length units) in `*length`: `sqrt(A/4π)` with the area `A`
+// estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from
+// (`DIGILAP_TIME_AUTO`, the II radius `3·ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
+// On failure the outputs are left untouched.
+digilap_status digilap_surface_length_scale(const digilap_surface *surface, double *length);
 
 // Frees a surface (NULL allowed).
 // Runs inside the panic boundary.

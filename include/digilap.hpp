@@ -440,6 +440,12 @@ public:
         detail::check(digilap_surface_size(get(), &n));
         return n;
     }
+    /// The object's length scale ℓ (length units) that the default t and II radius follow.
+    double length_scale() const {
+        double l = 0.0;
+        detail::check(digilap_surface_length_scale(get(), &l));
+        return l;
+    }
     /// Surfel centroids, 3n values (x, y, z per surfel; world positions).
     std::vector<double> centroids() const {
         std::vector<double> v(3 * size());

@@ -61,10 +61,15 @@ pub struct Setup {
 }
 
 impl Default for Setup {
-    /// The paper's: default operators, interior adjacency, DGtal's II radius `3·h^0.33`.
+    /// The paper's: its kernel time `0.1·h^{1/3}` (the experiment's shapes are of unit size, so
+    /// the scale-aware default would differ only by ℓ ≈ 1), interior adjacency, DGtal's II
+    /// radius `3·h^0.33`.
     fn default() -> Setup {
         Setup {
-            operators: OperatorOptions::default(),
+            operators: OperatorOptions {
+                t: crate::operators::KernelTime::Paper,
+                ..OperatorOptions::default()
+            },
             adjacency: Adjacency::Interior,
             ii_k: crate::normals::integral_invariant::DEFAULT_K,
             ii_alpha: crate::normals::integral_invariant::DGTAL_ALPHA,
@@ -239,7 +244,7 @@ pub fn run(
             .map(|f| GroundTruth::new(&surface, shape, f))
             .collect::<Result<_>>()?;
         let options = &setup.operators;
-        let t = options.t.at(h)?;
+        let t = options.t.at(h, surface.length_scale())?;
         for variant in variants {
             crate::context::check()?;
             let start = Instant::now();

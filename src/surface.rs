@@ -581,6 +581,26 @@ impl DigitalSurface {
         (0..self.len()).into_par_iter().map(f).collect()
     }
 
+    /// The object's length scale `ℓ` (length units), from which the scale-aware defaults are
+    /// derived ([`KernelTime::Auto`](crate::operators::KernelTime::Auto), the II radius): the
+    /// radius of the sphere with the surface's area, `ℓ = sqrt(A / 4π)`, with the area estimated
+    /// from the surfel faces as `A = Σ a(s) / 1.5` — faces overcount a smooth surface's area by
+    /// `|n|₁`, whose mean over directions is 1.5. It needs no normals (no circular dependency on
+    /// the II radius), is exactly proportional to the spacing (the same voxels read with another
+    /// `h` give `ℓ` scaled by the same factor), and is 0.997 for the unit sphere at h = 0.05
+    /// (0.99–1.0 for h ≤ 0.2). For shapes far from a sphere's mix of directions it is within
+    /// `sqrt(1.5)` of `sqrt(A/4π)` (an axis-aligned box's faces count exactly). `O(N)`.
+    pub fn length_scale(&self) -> f64 {
+        let grid = self.grid();
+        let face: [f64; 3] = [0, 1, 2].map(|a| grid.face_area(a));
+        let mut counts = [0usize; 3];
+        for i in 0..self.len() {
+            counts[self.surfel(i).axis] += 1;
+        }
+        let faces: f64 = (0..3).map(|a| counts[a] as f64 * face[a]).sum();
+        (faces / (1.5 * 4.0 * std::f64::consts::PI)).sqrt()
+    }
+
     /// All world trivial normals, in surfel order.
     pub fn trivial_normals(&self) -> Vec<[f64; 3]> {
         (0..self.len()).map(|i| self.trivial_normal(i)).collect()

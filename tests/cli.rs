@@ -361,10 +361,14 @@ fn normals_json_reports_area_and_angles() {
             assert!((a - b).abs() <= 1e-12 * b.abs(), "{method}: {key} {a} {b}");
         }
     }
-    let r = v["ii_radius"].as_f64().unwrap();
+    // The scale-aware default radius ℓ^0.67·h^0.33 (DGtal's 3·h^0.33 is for shapes of size 5–10).
+    let (r, ell) = (
+        v["ii_radius"].as_f64().unwrap(),
+        v["length_scale"].as_f64().unwrap(),
+    );
     assert!(
-        (r - 3.0 * 0.1f64.powf(0.33)).abs() < 1e-12,
-        "DGtal's radius, {r}"
+        (r - ell * (0.1 / ell).powf(0.33)).abs() < 1e-12,
+        "default radius {r} for ℓ = {ell}"
     );
     let t = json(&[
         "normals",
@@ -427,7 +431,37 @@ fn eval_reports_errors_against_the_exact_laplacian() {
     }
     let l2 = v["l2"].as_f64().unwrap();
     assert!(l2 > 0.0 && l2 < 0.15, "{l2}");
-    assert!((v["t"].as_f64().unwrap() - 0.1 * 0.1f64.cbrt()).abs() < 1e-15);
+    // The default t is the paper's made dimensionless: 0.1·ℓ²·(h/ℓ)^(1/3), ℓ ≈ 1 here.
+    let ell = v["scales"]["length_scale"].as_f64().unwrap();
+    assert!((ell - 1.0).abs() < 0.01, "{ell}");
+    let t = v["t"].as_f64().unwrap();
+    assert!(
+        (t - 0.1 * ell * ell * (0.1 / ell).cbrt()).abs() < 1e-15,
+        "{t}"
+    );
+    assert_eq!(v["scales"]["t"], v["t"]);
+    assert!(v["scales"]["ii_radius"].as_f64().unwrap() > 0.0);
+    // A volume read with h = 1 gets a kernel of its own size, not 0.1 voxel².
+    let vol = json(&[
+        "eval",
+        "--vol",
+        "data/bunny-32.vol",
+        "--operator",
+        "cotan",
+        "--function",
+        "x",
+        "--json",
+    ]);
+    let (ell, t, r) = (
+        vol["scales"]["length_scale"].as_f64().unwrap(),
+        vol["scales"]["t"].as_f64().unwrap(),
+        vol["scales"]["ii_radius"].as_f64().unwrap(),
+    );
+    assert!(
+        ell > 8.0 && (t - 0.1 * ell * ell * ell.recip().cbrt()).abs() < 1e-12 * t,
+        "{ell} {t}"
+    );
+    assert!((r - ell.powf(0.67)).abs() < 1e-12 * r, "{r}");
     let c = json(&[
         "eval",
         "--shape",
@@ -586,11 +620,28 @@ fn convergence_writes_csv_markdown_and_plots() {
         "0.2,0.15",
         "--functions",
         "cos(z);x^2",
+        "--spectral-steps",
+        "0.2,0.15",
         "--out",
         out.to_str().unwrap(),
         "--json",
     ]);
     assert_eq!(v["records"], 2 * 10 * 2);
+    // The spectral fidelity table: every variant at both steps, mean-value without eigenpairs.
+    let spectral = v["spectral"].as_array().unwrap();
+    assert_eq!(spectral.len(), 2 * 10);
+    for r in spectral {
+        let name = r["operator"].as_str().unwrap();
+        assert_eq!(
+            r["mean_relative_error"].is_null(),
+            name == "mean-value",
+            "{r}"
+        );
+    }
+    assert!(std::fs::read_to_string(out.join("convergence.md"))
+        .unwrap()
+        .contains("## Spectral fidelity"));
+    assert!(out.join("spectral.csv").exists());
     let csv = std::fs::read_to_string(out.join("convergence.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(

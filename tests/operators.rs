@@ -342,7 +342,7 @@ fn truncated_kernel_sums_meet_the_tolerance() {
         KernelTime::Dgtal,
         KernelTime::Value(0.002),
     ] {
-        check(&s, &mu, t.at(0.1).unwrap(), &u, "sphere");
+        check(&s, &mu, t.at(0.1, 1.0).unwrap(), &u, "sphere");
     }
     let torus = parse_shape("torus:R=1,r=0.4").unwrap();
     let s = surface(torus.as_ref(), 0.08);
@@ -376,7 +376,7 @@ fn heat_operators_converge_on_the_sphere() {
         let s = surface(&sphere, h);
         let mu = exact_measures(&s, &sphere);
         let g = GroundTruth::new(&s, &sphere, &f).unwrap();
-        let t = KernelTime::Paper.at(h).unwrap();
+        let t = KernelTime::Paper.at(h, 1.0).unwrap();
         let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::Exact).unwrap();
         heat.push(g.errors(&apply_to_vec(&op, &g.values).unwrap()).unwrap().0);
         let ex = digilap::operators::Extrapolated::new(op).unwrap();
@@ -449,7 +449,7 @@ fn gridded_mesh_projected_and_extrapolated_meet_the_tolerance() {
     let sphere = Sphere::unit();
     let s = surface(&sphere, 0.1);
     let mesh = DualMesh::from_surface(&s).unwrap();
-    let t = KernelTime::Paper.at(0.1).unwrap();
+    let t = KernelTime::Paper.at(0.1, 1.0).unwrap();
     let u: Vec<f64> = (0..s.len()).map(|i| s.centroid(i)[0].exp()).collect();
     let tol = 1e-9;
     let max_err = |a: &[f64], b: &[f64]| {
@@ -501,7 +501,7 @@ fn heat_operator_on_several_shapes_and_functions() {
         let shape = parse_shape(spec).unwrap();
         let s = surface(shape.as_ref(), h);
         let mu = exact_measures(&s, shape.as_ref());
-        let t = KernelTime::Paper.at(h).unwrap();
+        let t = KernelTime::Paper.at(h, 1.0).unwrap();
         let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
         let c: Vec<[f64; 3]> = (0..s.len()).map(|i| s.centroid(i)).collect();
         for text in ["x*y+z", "cos(z)", "exp(0.1*x)"] {

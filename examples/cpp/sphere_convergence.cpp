@@ -41,6 +41,7 @@ int main() try {
         params.polygonal_lambda = 0.01;
         digilap::Operator polygonal(surface, params, nullptr, &measures);
         auto xyz = polygonal.points();
+        ok = ok && std::fabs(surface.length_scale() - 1.0) < 0.02;
         std::vector<double> u(polygonal.size());
         ok = ok && xyz.size() == 3 * u.size() && u.size() == surface.size() + 2;
         for (std::size_t i = 0; i < u.size(); i++) {

@@ -67,12 +67,16 @@ pub enum digilap_operator_kind {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum digilap_time {
-    /// `t = 0.1·h^{1/3}` (the paper).
+    /// `t = 0.1·h^{1/3}` (the paper; assumes an object of unit size).
     DIGILAP_TIME_PAPER = 0,
-    /// `t = 0.1·h^{2/3}` (DGtal's code).
+    /// `t = 0.1·h^{2/3}` (DGtal's code; same assumption).
     DIGILAP_TIME_DGTAL = 1,
     /// `t = time_value`.
     DIGILAP_TIME_VALUE = 2,
+    /// The default: `t = 0.1·ℓ²·(h/ℓ)^{1/3}` with the object's length scale ℓ
+    /// (`digilap_surface_length_scale`; for a caller's mesh `sqrt(area/4π)`): the paper's rule
+    /// made dimensionless, so that units and resolution do not change the operator.
+    DIGILAP_TIME_AUTO = 3,
 }
 
 /// Kernel-sum evaluation.
@@ -178,7 +182,12 @@ c_enum_from_int!(
 c_enum_from_int!(
     digilap_time,
     "time",
-    [DIGILAP_TIME_PAPER, DIGILAP_TIME_DGTAL, DIGILAP_TIME_VALUE,]
+    [
+        DIGILAP_TIME_PAPER,
+        DIGILAP_TIME_DGTAL,
+        DIGILAP_TIME_VALUE,
+        DIGILAP_TIME_AUTO,
+    ]
 );
 c_enum_from_int!(
     digilap_evaluation,
@@ -309,6 +318,7 @@ pub(crate) fn operator_name(k: OperatorKind) -> &'static std::ffi::CStr {
 /// The kernel time a preset and its value select.
 pub(crate) fn kernel_time(preset: digilap_time, value: f64) -> FfiResult<KernelTime> {
     Ok(match preset {
+        digilap_time::DIGILAP_TIME_AUTO => KernelTime::Auto,
         digilap_time::DIGILAP_TIME_PAPER => KernelTime::Paper,
         digilap_time::DIGILAP_TIME_DGTAL => KernelTime::Dgtal,
         digilap_time::DIGILAP_TIME_VALUE => KernelTime::Value(super::finite(value, "time_value")?),

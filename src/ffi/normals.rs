@@ -24,7 +24,8 @@ pub struct digilap_measures {
 }
 
 /// Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
-/// `radius` is the II ball radius in length units (≤ 0: DGtal's `3·h^0.33`).
+/// `radius` is the II ball radius in length units (≤ 0: the scale-aware default `3·ℓ·(h/ℓ)^0.33`, ℓ =
+/// `digilap_surface_length_scale`, which is DGtal's `3·h^0.33` for an object of unit size).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
 #[no_mangle]
@@ -46,7 +47,7 @@ pub extern "C" fn digilap_normals_estimate(
                 run(ctx, "normals", || Ok(NormalField::exact(s, shape)))?
             }
             E::DIGILAP_NORMALS_II => {
-                let mut ii = IntegralInvariant::dgtal(s.h())?;
+                let mut ii = IntegralInvariant::for_surface(s)?;
                 if finite(radius, "radius")? > 0.0 {
                     ii.radius = radius;
                 }

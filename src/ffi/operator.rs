@@ -59,7 +59,7 @@ unsafe impl SizedOptions for digilap_operator_params {
             time_value: 0.0,
             tolerance: 1e-9,
             kind: digilap_operator_kind::DIGILAP_OP_HEAT as c_int,
-            time: digilap_time::DIGILAP_TIME_PAPER as c_int,
+            time: digilap_time::DIGILAP_TIME_AUTO as c_int,
             evaluation: digilap_evaluation::DIGILAP_EVAL_FAST as c_int,
             mixed_voronoi: 0,
             polygonal_lambda: crate::operators::POLYGONAL_DEFAULT_LAMBDA,
@@ -68,7 +68,8 @@ unsafe impl SizedOptions for digilap_operator_params {
 }
 
 /// Fills `*params`, a struct of `struct_size` bytes (the caller's
-/// `sizeof(digilap_operator_params)`), with the defaults: heat operator, paper's t, fast
+/// `sizeof(digilap_operator_params)`), with the defaults: heat operator, the scale-aware t
+/// (`DIGILAP_TIME_AUTO`), fast
 /// evaluation, ε = 1e-9, barycentric areas. A size below the first release's (e.g. 0) or above
 /// 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
 #[no_mangle]

@@ -236,22 +236,32 @@ pub fn apply_to_vec(op: &dyn LaplaceOperator, u: &[f64]) -> Result<Vec<f64>> {
     Ok(out)
 }
 
-/// The kernel time `t` of the heat operators: the paper's `0.1·h^{1/3}`, DGtal's `0.1·h^{2/3}`,
-/// or an explicit value (squared length units).
+/// The kernel time `t` of the heat operators (squared length units), from the grid step `h` and
+/// the object's length scale `ℓ` ([`DigitalSurface::length_scale`](crate::DigitalSurface::length_scale)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum KernelTime {
-    /// `t = 0.1·h^{1/3}` (paper, section 4).
+    /// The default: the paper's rule made dimensionless, `t = 0.1·ℓ²·(h/ℓ)^{1/3}`. The same object
+    /// at another resolution or in other units gets the same operator up to scaling; it is the
+    /// paper's `0.1·h^{1/3}` for an object of unit size (ℓ = 1).
+    Auto,
+    /// `t = 0.1·h^{1/3}` (paper, section 4), which assumes an object of unit size: on a volume
+    /// read with h = 1 it gives 0.1 voxel², a kernel narrower than a voxel.
     Paper,
-    /// `t = 0.1·h^{2/3}` (DGtal's `heatLaplace` example).
+    /// `t = 0.1·h^{2/3}` (DGtal's `heatLaplace` example; same assumption).
     Dgtal,
     /// An explicit `t > 0`.
     Value(f64),
 }
 
 impl KernelTime {
-    /// The value of `t` at grid step `h`.
-    pub fn at(self, h: f64) -> Result<f64> {
+    /// The value of `t` at grid step `h` for an object of length scale `length` (both > 0;
+    /// `length` is read by [`Auto`](KernelTime::Auto) only).
+    pub fn at(self, h: f64, length: f64) -> Result<f64> {
         let t = match self {
+            KernelTime::Auto => {
+                let length = crate::error::ensure_positive("length scale", length)?;
+                0.1 * length * length * (h / length).cbrt()
+            }
             KernelTime::Paper => 0.1 * h.cbrt(),
             KernelTime::Dgtal => 0.1 * h.powf(2.0 / 3.0),
             KernelTime::Value(t) => t,
@@ -260,10 +270,11 @@ impl KernelTime {
     }
 }
 
-/// `paper`, `dgtal` or the value: the text [`FromStr`](std::str::FromStr) reads back.
+/// `auto`, `paper`, `dgtal` or the value: the text [`FromStr`](std::str::FromStr) reads back.
 impl std::fmt::Display for KernelTime {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            KernelTime::Auto => f.write_str("auto"),
             KernelTime::Paper => f.write_str("paper"),
             KernelTime::Dgtal => f.write_str("dgtal"),
             KernelTime::Value(t) => write!(f, "{t}"),
@@ -275,12 +286,13 @@ impl std::str::FromStr for KernelTime {
     type Err = Error;
     fn from_str(s: &str) -> Result<KernelTime> {
         match s {
+            "auto" => Ok(KernelTime::Auto),
             "paper" => Ok(KernelTime::Paper),
             "dgtal" => Ok(KernelTime::Dgtal),
             _ => {
                 let v: f64 = s.parse().map_err(|_| {
                     Error::Parse(format!(
-                        "kernel time '{s}': expected paper, dgtal or a number"
+                        "kernel time '{s}': expected auto, paper, dgtal or a number"
                     ))
                 })?;
                 crate::error::ensure_positive("kernel time t", v)?;
@@ -463,7 +475,7 @@ pub struct OperatorOptions {
 impl Default for OperatorOptions {
     fn default() -> Self {
         OperatorOptions {
-            t: KernelTime::Paper,
+            t: KernelTime::Auto,
             evaluation: KernelEvaluation::DEFAULT,
             vertex_area: VertexArea::Barycentric,
             polygonal_lambda: POLYGONAL_DEFAULT_LAMBDA,
@@ -488,7 +500,7 @@ pub fn build_operator(
         None => None,
     };
     let mesh = || mesh.ok_or_else(|| Error::InvalidArgument("dual mesh missing".into()));
-    let t = options.t.at(surface.h())?;
+    let t = options.t.at(surface.h(), surface.length_scale())?;
     let measures = || {
         inputs.measures.ok_or_else(|| {
             Error::InvalidArgument(format!("operator '{}' needs surfel measures", kind.name()))
@@ -542,7 +554,7 @@ pub fn build_operator(
     })
 }
 
-/// The length scale `h` of a caller's mesh for the kernel-time rules (`t = 0.1·h^{1/3}` …): its
+/// The length scale `h` of a caller's mesh for the kernel-time rules (the grid step's role): its
 /// mean edge length (each triangle's three edges, so interior edges count twice, like a
 /// digital surface's spacing counts every face).
 pub fn mesh_length_scale(mesh: &crate::mesh::TriangleMesh) -> Result<f64> {
@@ -563,6 +575,13 @@ pub fn mesh_length_scale(mesh: &crate::mesh::TriangleMesh) -> Result<f64> {
     }
 }
 
+/// The object length scale `ℓ = sqrt(A/4π)` of a caller's mesh (its area `A`), for
+/// [`KernelTime::Auto`].
+pub fn mesh_object_scale(mesh: &crate::mesh::TriangleMesh) -> Result<f64> {
+    let area: f64 = mesh.vertex_areas(VertexArea::Barycentric).iter().sum();
+    crate::error::ensure_positive("mesh area", (area / (4.0 * std::f64::consts::PI)).sqrt())
+}
+
 /// Builds the operator `kind` on a caller's triangle mesh: vertices are the mesh's vertices,
 /// the weights their areas. `cotan`: the cotan Laplacian with the [`VertexArea`] of `options`;
 /// refused, with the voxelization route named, unless the mesh is an oriented manifold
@@ -571,6 +590,8 @@ pub fn mesh_length_scale(mesh: &crate::mesh::TriangleMesh) -> Result<f64> {
 /// areas as measures (equal to `mesh` with barycentric areas). `t` follows `options.t` at
 /// `h` = [`mesh_length_scale`]. `combi` and `mesh-projected` need a digital surface or a shape
 /// and are refused. Unreferenced vertices get weight 0 (kernel kinds) or are refused (cotan).
+/// `mean-value` and `intrinsic-delaunay` take the mesh as it is (the latter needs an oriented
+/// edge-manifold mesh); [`KernelTime::Auto`] uses ℓ = [`mesh_object_scale`].
 pub fn build_mesh_operator(
     kind: OperatorKind,
     mesh: &crate::mesh::TriangleMesh,
@@ -579,7 +600,11 @@ pub fn build_mesh_operator(
     if mesh.triangle_count() == 0 {
         return Err(Error::InvalidArgument("the mesh has no triangles".into()));
     }
-    let t = || options.t.at(mesh_length_scale(mesh)?);
+    let t = || {
+        options
+            .t
+            .at(mesh_length_scale(mesh)?, mesh_object_scale(mesh)?)
+    };
     let kernel = |name: &str, area: VertexArea| {
         KernelOperator::named_points(
             name,

@@ -340,7 +340,25 @@ int main(void) {
     double t = 0;
     EXPECT(digilap_operator_time(op, NULL), DIGILAP_NULL_POINTER);
     EXPECT(digilap_operator_time(op, &t), DIGILAP_OK);
-    CHECK(fabs(t - 0.1 * cbrt(0.2)) < 1e-15); /* the paper's t = 0.1·h^(1/3) */
+    double ell = 0;
+    EXPECT(digilap_surface_length_scale(NULL, &ell), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_length_scale(surface, NULL), DIGILAP_NULL_POINTER);
+    EXPECT(digilap_surface_length_scale(surface, &ell), DIGILAP_OK);
+    CHECK(fabs(ell - 1) < 0.05); /* the unit sphere (0.964 at h = 0.2) */
+    CHECK(fabs(t - 0.1 * cbrt(0.2)) < 1e-15); /* params.time = DIGILAP_TIME_PAPER above */
+    {
+        /* The default t is the paper's rule made dimensionless: 0.1·ℓ²·(h/ℓ)^(1/3). */
+        digilap_operator_params defaults;
+        EXPECT(digilap_operator_params_default(&defaults, sizeof defaults), DIGILAP_OK);
+        CHECK(defaults.time == DIGILAP_TIME_AUTO);
+        digilap_operator *scaled = NULL;
+        EXPECT(digilap_operator_new(NULL, surface, NULL, measures, NULL, &defaults, &scaled),
+               DIGILAP_OK);
+        double ts = 0;
+        EXPECT(digilap_operator_time(scaled, &ts), DIGILAP_OK);
+        CHECK(fabs(ts - 0.1 * ell * ell * cbrt(0.2 / ell)) < 1e-15);
+        digilap_operator_free(scaled);
+    }
     for (size_t i = 0; i < n; i++) u[i] = xyz[3 * i + 2];
     EXPECT(digilap_operator_apply(NULL, op, u, n - 1, lu, n), DIGILAP_WRONG_LENGTH);
     EXPECT(digilap_operator_apply(NULL, op, u, n, lu, n + 1), DIGILAP_BUFFER_TOO_SMALL);

@@ -141,6 +141,7 @@ _F = {
     "normals_from_image_gradient": _sig_ctx("digilap_normals_from_image_gradient", _P, _P,
                                         _c.POINTER(_P)),
     "surface_size": _sig("digilap_surface_size", _P, _SZ),
+    "surface_length_scale": _sig("digilap_surface_length_scale", _P, _D),
     "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
     "surface_trivial_normals": _sig("digilap_surface_trivial_normals", _P, _D, _c.c_size_t),
     "surface_adjacency": _sig("digilap_surface_adjacency", _P, _U32, _c.c_size_t),
@@ -490,6 +491,13 @@ class Surface(_Handle):
         _check(fn(self.handle, out.ctypes.data_as(ptr_type), out.size))
         return out
 
+    def length_scale(self):
+        """The object's length scale ℓ (length units) the default ``t`` and II radius follow:
+        ``sqrt(area/4π)``, the area from the surfel faces / 1.5 (about 1 for the unit sphere)."""
+        v = _c.c_double()
+        _check(_F["surface_length_scale"](self.handle, _c.byref(v)))
+        return v.value
+
     def centroids(self):
         """Surfel centroids, shape ``(n, 3)``."""
         return self._copy3(_F["surface_centroids"])
@@ -592,7 +600,7 @@ class Measures(_Handle):
 # These tables mirror include/digilap.h; tests/abi.rs fails when they differ.
 _KINDS = {"combi": 0, "cotan": 1, "mesh": 2, "mesh-projected": 3, "heat": 4,
           "heat-extrapolated": 5, "mean-value": 6, "intrinsic-delaunay": 7, "polygonal": 8}
-_TIMES = {"paper": 0, "dgtal": 1, "value": 2}
+_TIMES = {"paper": 0, "dgtal": 1, "value": 2, "auto": 3}
 _EVALUATIONS = {"fast": 0, "truncated": 1, "exact": 2}
 
 
@@ -601,8 +609,8 @@ def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_la
     _check(_F["operator_params_default"](_c.byref(p), _c.sizeof(p)))
     p.kind = _KINDS[kind]
     if isinstance(t, str):
-        if t not in ("paper", "dgtal"):
-            raise ValueError(f"t must be 'paper', 'dgtal' or a number, got {t!r}")
+        if t not in ("auto", "paper", "dgtal"):
+            raise ValueError(f"t must be 'auto', 'paper', 'dgtal' or a number, got {t!r}")
         p.time = _TIMES[t]
     else:
         p.time, p.time_value = _TIMES["value"], float(t)
@@ -615,13 +623,14 @@ def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_la
 
 class Operator(_Handle):
     """A Laplace–Beltrami operator: ``kind`` in combi, cotan, mesh, mesh-projected, heat,
-    heat-extrapolated, mean-value, intrinsic-delaunay, polygonal; ``t`` = ``"paper"``,
+    heat-extrapolated, mean-value, intrinsic-delaunay, polygonal; ``t`` = ``"auto"`` (the
+    default, ``0.1·ℓ²·(h/ℓ)^(1/3)`` with ``ℓ = surface.length_scale()``), ``"paper"``,
     ``"dgtal"`` or a value (length²). ``polygonal`` needs ``measures`` (it reads the normals
     they were made from) and acts on pointels: see ``points()``."""
 
     _kind = "operator"
 
-    def __init__(self, surface, kind="heat", t="paper", evaluation="fast", tolerance=1e-9,
+    def __init__(self, surface, kind="heat", t="auto", evaluation="fast", tolerance=1e-9,
                  mesh=None, measures=None, shape=None, mixed_voronoi=False,
                  polygonal_lambda=1.0):
         p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_lambda)
@@ -631,7 +640,7 @@ class Operator(_Handle):
         self._sized()
 
     @classmethod
-    def from_mesh(cls, V, F, kind="cotan", t="paper", evaluation="fast", tolerance=1e-9,
+    def from_mesh(cls, V, F, kind="cotan", t="auto", evaluation="fast", tolerance=1e-9,
                   mixed_voronoi=False):
         """An operator on the caller's own mesh ``V`` (``(n, 3)``), ``F`` (``(m, 3)``):
         ``cotan`` (oriented manifolds only; broken meshes go through ``Volume.from_mesh``),

@@ -54,7 +54,12 @@ def test_heat_operator_on_the_sphere(sphere):
     assert np.array_equal(block[1], heat.apply(2 * z))
     with pytest.raises(digilap.DigilapError):
         heat.apply_block(z)
-    assert abs(heat.time - 0.1 * 0.1 ** (1 / 3)) < 1e-15  # the paper's t = 0.1·h^(1/3)
+    ell = surface.length_scale()
+    assert abs(ell - 1) < 0.02  # the unit sphere
+    # The default t: the paper's 0.1·h^(1/3) made dimensionless, 0.1·ℓ²·(h/ℓ)^(1/3).
+    assert abs(heat.time - 0.1 * ell**2 * (0.1 / ell) ** (1 / 3)) < 1e-15
+    paper = digilap.Operator(surface, "heat", t="paper", measures=measures)
+    assert abs(paper.time - 0.1 * 0.1 ** (1 / 3)) < 1e-15
     with pytest.raises(digilap.DigilapError):
         digilap.Operator(surface, "combi").time
     # M·L is symmetric: the CSR with the weights.

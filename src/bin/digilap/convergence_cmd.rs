@@ -89,9 +89,16 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
     }
     let oa = &args.operator_args;
     let setup = Setup {
-        operators: oa.options(),
+        // The paper's experiment on unit-size shapes: its own t unless --t says otherwise.
+        operators: digilap::operators::OperatorOptions {
+            t: oa.t.unwrap_or(digilap::operators::KernelTime::Paper),
+            ..oa.options()
+        },
         adjacency: args.input.adjacency.into(),
-        ii_k: oa.normal_args.ii_k,
+        ii_k: oa
+            .normal_args
+            .ii_k
+            .unwrap_or(digilap::normals::integral_invariant::DEFAULT_K),
         ii_alpha: oa.normal_args.ii_alpha,
         ii_radius: oa.normal_args.ii_radius,
         ii_centering: match oa.normal_args.ii_center {
@@ -156,7 +163,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
         "# Convergence on `{}` ({} kernel time)\n\nErrors at the finest h = {} and least-squares rates \
          of l2 and linf against h over all steps.\n",
         shape.describe(),
-        args.operator_args.t,
+        setup.operators.t,
         steps.iter().cloned().fold(f64::INFINITY, f64::min)
     );
     let mut rates = Vec::new();

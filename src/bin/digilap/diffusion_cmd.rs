@@ -80,7 +80,7 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     let options = args.operator_args.options();
     let measure = args.operator_args.measure();
     let mu = args.operator_args.measures(measure, &surface, known)?;
-    let t = options.t.at(h)?;
+    let t = options.t.at(h, surface.length_scale())?;
     // Ring on the source's face: equal distance, same normal as the source (the exact normals
     // of a shape, else the estimated ones of the measures).
     let normals = match shape {
@@ -166,7 +166,9 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
         renders.push(path.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
+    let scales = crate::operator_args::Scales::of(&args.operator_args, &surface)?;
     let out = json!({"n": surface.len(), "source": source, "ring_surfels": ring.len(), "t": t,
+                     "scales": scales.to_json(),
                      "measure": measure.name(), "parameters": heat.parameters(),
                      "tau": args.tau, "steps": args.steps, "isotropy": isotropy,
                      "cg_iterations": iterations, "renders": renders, "seconds": seconds});
@@ -178,6 +180,7 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
             surface.len(),
             ring.len()
         );
+        println!("{}", scales.describe());
         for (name, _) in &results {
             println!(
                 "isotropy (radial residual of ln g on the ring) {name:12} {:.4}",

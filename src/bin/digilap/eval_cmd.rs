@@ -2,7 +2,7 @@
 //! Laplacian.
 
 use crate::input::InputArgs;
-use crate::operator_args::{Estimates, OperatorArg, OperatorArgs};
+use crate::operator_args::{Estimates, OperatorArg, OperatorArgs, Scales};
 use clap::Args;
 use digilap::expr::Expr;
 use digilap::ground_truth::GroundTruth;
@@ -64,8 +64,10 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     let lu = apply_to_vec(op.as_ref(), &values)?;
     let apply_seconds = apply_start.elapsed().as_secs_f64();
     let seconds = measures_seconds + build_seconds + apply_seconds;
-    let t_value = options.t.at(surface.h())?;
+    let t_value = options.t.at(surface.h(), surface.length_scale())?;
+    let scales = Scales::of(&args.operator_args, &surface)?;
     let mut out = json!({
+        "scales": scales.to_json(),
         "n": surface.len(),
         "dofs": { "kind": if kind.acts_on_pointels() { "pointels" } else { "surfels" }, "count": op.len() },
         "t": t_value,
@@ -100,6 +102,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
             );
         }
         println!("function        {}", function.text());
+        println!("scales          {}", scales.describe());
         if let (Some(l2), Some(linf)) = (out.get("l2"), out.get("linf")) {
             println!("l2 (RMS) error  {:.6e}", l2.as_f64().unwrap_or(f64::NAN));
             println!("linf error      {:.6e}", linf.as_f64().unwrap_or(f64::NAN));

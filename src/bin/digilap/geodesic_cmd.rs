@@ -108,7 +108,11 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             input.placement.known(shape.as_deref()),
         )?;
         let mu = SurfelMeasures::new(&surface, &normals)?;
-        let t = args.operator_args.t.at(h)?;
+        let t = args
+            .operator_args
+            .options()
+            .t
+            .at(h, surface.length_scale())?;
         let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options().evaluation)?;
         let source = args.source_point.surfel(&centroids)?;
         let options = GeodesicOptions {
@@ -175,6 +179,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
         let max_distance = result.distance.iter().fold(0.0f64, |m, v| m.max(*v));
         rows.push(json!({
             "h": h, "n": n, "t": t, "tau": result.tau, "source": source,
+            "scales": crate::operator_args::Scales::of(&args.operator_args, &surface)?.to_json(),
             "max_distance": max_distance,
             "mean_error": errors.map(|e| e.0), "max_error": errors.map(|e| e.1),
             "relative_error": errors.map(|e| e.2),

@@ -35,7 +35,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     let mut ii_plan = None;
     let field = match args.estimator {
         Measure::Ii => {
-            let ii = args.normal_args.integral_invariant(h)?;
+            let ii = args.normal_args.integral_invariant(&surface)?;
             ii_radius = Some(ii.radius);
             ii_plan = Some(ii.plan(&surface)?);
             NormalField::integral_invariant(&surface, &ii)?
@@ -56,6 +56,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
         "seconds": seconds,
         "estimator": args.estimator.name(),
         "h": h,
+        "length_scale": surface.length_scale(),
     });
     if let Some(r) = ii_radius {
         out["ii_radius"] = json!(r);
@@ -90,6 +91,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     } else {
         println!("surfels         {}", surface.len());
         println!("estimator       {}", args.estimator.name());
+        println!("length scale ℓ  {:.6}", surface.length_scale());
         if let Some(r) = ii_radius {
             println!("II radius       {r:.6} ({:.2} voxels)", r / h);
         }

@@ -5,7 +5,7 @@
 use crate::render::View;
 use clap::builder::PossibleValue;
 use clap::{Args, ValueEnum};
-use digilap::normals::integral_invariant::{DEFAULT_K, DGTAL_ALPHA};
+use digilap::normals::integral_invariant::DGTAL_ALPHA;
 use digilap::operators::{KernelEvaluation, KernelTime, OperatorKind, OperatorOptions, VertexArea};
 use digilap::{
     subvoxel, BallCentering, DigitalSurface, Error, IiMethod, Image, ImplicitShape,
@@ -145,9 +145,10 @@ impl ValueEnum for OperatorArg {
 /// Integral-invariant normal flags.
 #[derive(Args, Debug, Clone)]
 pub struct NormalArgs {
-    /// II radius factor k in r = k·h^α (Euclidean units)
-    #[arg(long, default_value_t = DEFAULT_K)]
-    pub ii_k: f64,
+    /// II radius factor k in r = k·ℓ·(h/ℓ)^α (ℓ the object's length scale; default 1), or in
+    /// DGtal's r = k·h^α for convergence (default 3)
+    #[arg(long)]
+    pub ii_k: Option<f64>,
     /// II radius exponent α in r = k·h^α (DGtal: 0.33; theory: 1/3)
     #[arg(long, default_value_t = DGTAL_ALPHA)]
     pub ii_alpha: f64,
@@ -164,9 +165,16 @@ pub struct NormalArgs {
 }
 
 impl NormalArgs {
-    /// The II estimator these flags select at grid step `h`.
-    pub fn integral_invariant(&self, h: f64) -> Result<IntegralInvariant> {
-        let mut ii = IntegralInvariant::new(self.ii_k, self.ii_alpha, h)?;
+    /// The II estimator these flags select on `surface`: the radius `k·ℓ·(h/ℓ)^α` with the
+    /// object's length scale ℓ (DGtal's `k·h^α` for an object of unit size), or `--ii-radius`.
+    pub fn integral_invariant(&self, surface: &DigitalSurface) -> Result<IntegralInvariant> {
+        let mut ii = IntegralInvariant::scaled(
+            self.ii_k
+                .unwrap_or(digilap::normals::integral_invariant::SCALED_K),
+            self.ii_alpha,
+            surface.h(),
+            surface.length_scale(),
+        )?;
         if let Some(r) = self.ii_radius {
             ii.radius = r;
         }
@@ -194,7 +202,7 @@ impl NormalArgs {
                 })?,
             ),
             Measure::Ii => {
-                NormalField::integral_invariant(surface, &self.integral_invariant(surface.h())?)?
+                NormalField::integral_invariant(surface, &self.integral_invariant(surface)?)?
             }
             Measure::Gradient => subvoxel::gradient_normals(
                 surface,
@@ -216,9 +224,10 @@ pub struct OperatorArgs {
     pub measure: Option<Measure>,
     #[command(flatten)]
     pub normal_args: NormalArgs,
-    /// Kernel time: paper (0.1·h^{1/3}), dgtal (0.1·h^{2/3}) or a value (length²)
-    #[arg(long, default_value = "paper", value_name = "paper|dgtal|VALUE")]
-    pub t: KernelTime,
+    /// Kernel time: auto (0.1·ℓ²·(h/ℓ)^{1/3}, ℓ the object's length scale; the default, except
+    /// for convergence: paper), paper (0.1·h^{1/3}), dgtal (0.1·h^{2/3}) or a value (length²)
+    #[arg(long, value_name = "auto|paper|dgtal|VALUE")]
+    pub t: Option<KernelTime>,
     /// Kernel sums
     #[arg(long, value_enum, default_value = "fast")]
     pub evaluation: Evaluation,
@@ -243,7 +252,7 @@ impl OperatorArgs {
     pub fn options(&self) -> OperatorOptions {
         let tolerance = self.tolerance;
         OperatorOptions {
-            t: self.t,
+            t: self.t.unwrap_or(KernelTime::Auto),
             evaluation: match self.evaluation {
                 Evaluation::Exact => KernelEvaluation::Exact,
                 Evaluation::Truncated => KernelEvaluation::Truncated { tolerance },
@@ -364,4 +373,39 @@ pub fn dof_mesh(
         .flat_map(|c| [[c[0], c[1], c[2]], [c[0], c[2], c[3]]])
         .collect();
     Ok((Some(points.to_vec()), Some(triangles)))
+}
+
+/// The scale-dependent parameters a command used, which every command reports: the object's
+/// length scale ℓ, the kernel time t and the II radius (both in length units).
+pub struct Scales {
+    pub length_scale: f64,
+    pub t: f64,
+    pub ii_radius: f64,
+}
+
+impl Scales {
+    /// The values these flags give on `surface`.
+    pub fn of(args: &OperatorArgs, surface: &DigitalSurface) -> Result<Scales> {
+        let length_scale = surface.length_scale();
+        Ok(Scales {
+            length_scale,
+            t: args.options().t.at(surface.h(), length_scale)?,
+            ii_radius: args.normal_args.integral_invariant(surface)?.radius,
+        })
+    }
+
+    /// `{"length_scale", "t", "ii_radius"}` for `--json`.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "length_scale": self.length_scale, "t": self.t, "ii_radius": self.ii_radius,
+        })
+    }
+
+    /// One line for the human-readable output.
+    pub fn describe(&self) -> String {
+        format!(
+            "length scale ℓ = {:.6}, kernel time t = {:.6}, II radius = {:.6} (length units)",
+            self.length_scale, self.t, self.ii_radius
+        )
+    }
 }

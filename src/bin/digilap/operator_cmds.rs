@@ -1,7 +1,7 @@
 //! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
 
 use crate::input::InputArgs;
-use crate::operator_args::{Estimates, Known, Measure, OperatorArg, OperatorArgs};
+use crate::operator_args::{Estimates, Known, Measure, OperatorArg, OperatorArgs, Scales};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
 use digilap::operators::{build_operator, write_mass_matrix_market, OperatorKind};
@@ -186,13 +186,15 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
             .collect();
         println!(
             "{}",
-            json!({ "n": surface.len(), "operators": ops, "seconds": seconds })
+            json!({ "n": surface.len(), "operators": ops, "seconds": seconds,
+                    "scales": Scales::of(oa, &surface)?.to_json() })
         );
     } else {
         println!(
             "{} surfels; LIN on a digital plane x + 2y + 3z = 0.05 at h = 0.2",
             surface.len()
         );
+        println!("{}", Scales::of(oa, &surface)?.describe());
         println!(
             "| operator | SYM (asym.) | LOC (nnz/row) | LIN (max|Lu|/max|Lq|) | POS (min off-diag) | PSD (λmin of −(L+Lᵀ)/2) | PSD w (λmin of −WL) | max |L·1| |"
         );
@@ -278,6 +280,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         println!(
             "{}",
             json!({"n": csr.n, "nnz": csr.nnz(), "operator": kind.name(), "out": args.out.display().to_string(),
+                   "scales": Scales::of(&args.operator_args, &surface)?.to_json(),
                    "dual_mesh": args.dual_mesh.as_ref().map(|p| p.display().to_string()),
                    "mass": args.mass.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
         );
@@ -289,6 +292,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
             csr.n,
             csr.nnz()
         );
+        println!("{}", Scales::of(&args.operator_args, &surface)?.describe());
     }
     Ok(())
 }

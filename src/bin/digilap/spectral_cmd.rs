@@ -331,15 +331,18 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         files.push(svg.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
+    let scales = crate::operator_args::Scales::of(&args.operator_args, &surface)?;
     let first = &reports[0];
     if json {
         println!(
             "{}",
             json!({"n": n, "k": k, "eigenvalues": first["eigenvalues"], "residual_max": residual_max,
+                   "scales": scales.to_json(),
                    "seconds": seconds, "operators": reports, "files": files})
         );
     } else {
         println!("{n} surfels, {k} eigenpairs of (−M·L) x = λ M x (M-orthonormal vectors)");
+        println!("{}", scales.describe());
         for r in &reports {
             let values: Vec<String> = r["eigenvalues"]
                 .as_array()

@@ -112,6 +112,7 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             "pointels": counts.pointels,
             "components": components,
             "euler": euler,
+            "length_scale": surface.length_scale(),
             "dual_vertices": mesh.vertex_count(),
             "dual_faces": mesh.triangles().len(),
             "dual_polygons": mesh.polygon_count(),
@@ -158,6 +159,7 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             storage["bytes"]
         );
         println!("surfels         {}", counts.surfels);
+        println!("length scale ℓ  {:.6}", surface.length_scale());
         println!("linels          {}", counts.linels);
         println!("pointels        {}", counts.pointels);
         println!(
@@ -284,7 +286,12 @@ impl ScalarContext<'_> {
             }
             ScalarSpec::Geodesic => {
                 let mu = self.measures()?;
-                let t = self.args.operator_args.t.at(surface.h())?;
+                let t = self
+                    .args
+                    .operator_args
+                    .options()
+                    .t
+                    .at(surface.h(), surface.length_scale())?;
                 let evaluation = self.args.operator_args.options().evaluation;
                 let op = KernelOperator::heat(surface, &mu, t, evaluation)?;
                 let options = GeodesicOptions {
@@ -298,7 +305,12 @@ impl ScalarContext<'_> {
                 let op = self.operator(&mu)?;
                 let tau = match self.args.tau {
                     Some(tau) => tau,
-                    None => self.args.operator_args.t.at(surface.h())?,
+                    None => self
+                        .args
+                        .operator_args
+                        .options()
+                        .t
+                        .at(surface.h(), surface.length_scale())?,
                 };
                 let source = self.source()?;
                 let mut g0 = vec![0.0; surface.len()];
@@ -477,6 +489,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     if json {
         let out = json!({
             "path": args.out.display().to_string(),
+            "scales": crate::operator_args::Scales::of(&args.operator_args, &surface)?.to_json(),
             "vertices": mesh.vertex_count(),
             "faces": mesh.triangles().len(),
             "normals": args.normals.name(),
@@ -499,6 +512,10 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
             args.out.display(),
             mesh.vertex_count(),
             mesh.triangles().len()
+        );
+        println!(
+            "{}",
+            crate::operator_args::Scales::of(&args.operator_args, &surface)?.describe()
         );
         for (name, v) in &scalars {
             let (lo, hi) = color_range(Some(v), Colormap::Viridis, None);

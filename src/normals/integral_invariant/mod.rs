@@ -508,6 +508,12 @@ impl RowRuns {
 
 /// DGtal's default radius factor `k` (`r-radius` = 3 in `Shortcuts`).
 pub const DEFAULT_K: f64 = 3.0;
+/// The radius factor of the scale-aware rule `r = k·ℓ·(h/ℓ)^α` ([`IntegralInvariant::for_surface`]),
+/// 1: DGtal's `k = 3` in `r = 3·h^0.33` is tuned for its example shapes, whose size is 5–10 length
+/// units; the dimensionless rule that gives the same radius at ℓ ≈ 5 has `k = 3/5^0.67 ≈ 1`. On
+/// bunny-64 and bunny-128 (h = 1) it gives 9 and 14 voxels, where `3·ℓ^0.67` would give 27 and 43
+/// (about the bunny's size: normals smoothed over the whole object).
+pub const SCALED_K: f64 = 1.0;
 /// DGtal's default exponent `α` in `r = k·h^α` (`alpha` = 0.33 in `Shortcuts`; the theory's 1/3).
 pub const DGTAL_ALPHA: f64 = 0.33;
 
@@ -526,6 +532,23 @@ impl IntegralInvariant {
             centering: BallCentering::default(),
             method: IiMethod::default(),
         })
+    }
+
+    /// The scale-aware radius `k·ℓ·(h/ℓ)^α` for an object of length scale `length` (see
+    /// [`DigitalSurface::length_scale`](crate::DigitalSurface::length_scale)): DGtal's rule made
+    /// dimensionless, equal to [`new`](Self::new) for ℓ = 1, and the same number of voxels for the
+    /// same object at any spacing.
+    pub fn scaled(k: f64, alpha: f64, h: f64, length: f64) -> Result<IntegralInvariant> {
+        let length = ensure_positive("length scale", length)?;
+        let mut ii = IntegralInvariant::new(k, alpha, ensure_positive("grid step h", h)? / length)?;
+        ii.radius *= length;
+        Ok(ii)
+    }
+
+    /// The scale-aware default of a surface: [`scaled`](Self::scaled) with `k = `[`SCALED_K`],
+    /// DGtal's `α = 0.33`, and the surface's grid step and length scale: `r = ℓ^0.67·h^0.33`.
+    pub fn for_surface(surface: &crate::DigitalSurface) -> Result<IntegralInvariant> {
+        IntegralInvariant::scaled(SCALED_K, DGTAL_ALPHA, surface.h(), surface.length_scale())
     }
 
     /// DGtal's `Shortcuts` parameters: `r = 3·h^0.33`, inner/outer balls. With these, digilap
