@@ -334,6 +334,10 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
             t->SetName("KernelTime");
             t->InsertNextValue(timed->time());
             result->GetFieldData()->AddArray(t);
+            auto length = vtkSmartPointer<vtkDoubleArray>::New();
+            length->SetName("LengthScale");
+            length->InsertNextValue(surface.length_scale());
+            result->GetFieldData()->AddArray(length);
         }
         output->ShallowCopy(result);
         progress(1.0);

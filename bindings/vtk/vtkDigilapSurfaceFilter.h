@@ -21,7 +21,7 @@
 //                      (unit mass: Σ w·g = 1);
 //   "GeodesicDistance" optional: heat-method distance from SourcePointId (length units),
 //                      always with the heat operator.
-// Field data: "KernelTime" (t, length²) when a heat operator was built.
+// Field data: "KernelTime" (t, length²) and "LengthScale" (ℓ) when a heat operator was built.
 //
 // Errors (bad spacing, no surface, an operator that needs a shape, …) are reported through
 // vtkErrorMacro with digilap's message; the output is then empty and RequestData fails.
@@ -73,7 +73,8 @@ public:
     /// Operator for "Laplacian" and "HeatDiffusion" (default HEAT).
     vtkSetMacro(Operator, int);
     vtkGetMacro(Operator, int);
-    /// Kernel time t of the heat operators in length² (≤ 0: the paper's 0.1·h^(1/3)).
+    /// Kernel time t of the heat operators in length² (≤ 0: the scale-aware default
+    /// 0.1·ℓ²·(h/ℓ)^(1/3), ℓ the object's length scale, reported as field data "LengthScale").
     vtkSetMacro(KernelTime, double);
     vtkGetMacro(KernelTime, double);
     /// Relative tolerance ε of the heat operators' fast kernel sums (default 1e-9).

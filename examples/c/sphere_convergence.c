@@ -28,7 +28,7 @@ static double heat_error(const digilap_shape *sphere, double h, size_t *count) {
     TRY(digilap_surface_extract(NULL, volume, DIGILAP_ADJACENCY_INTERIOR, &surface));
     TRY(digilap_normals_estimate(NULL, surface, DIGILAP_NORMALS_EXACT, 0.0, sphere, &normals));
     TRY(digilap_measures_new(NULL, surface, normals, &measures));
-    TRY(digilap_operator_params_default(&params, sizeof params)); /* heat, t = 0.1·h^(1/3), fast, ε = 1e-9 */
+    TRY(digilap_operator_params_default(&params, sizeof params)); /* heat, t = 0.1·ℓ²·(h/ℓ)^(1/3), fast, ε = 1e-9 */
     TRY(digilap_operator_new(NULL, surface, NULL, measures, sphere, &params, &op));
     size_t n;
     TRY(digilap_surface_size(surface, &n));

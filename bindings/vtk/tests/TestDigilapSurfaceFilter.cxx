@@ -212,7 +212,10 @@ int main() {
     CHECK(worst_alignment > 0.9);
     CHECK(enclosed_volume(plain) > 0.9 * 4.0 / 3.0 * kPi);
     vtkDataArray *t = plain->GetFieldData()->GetArray("KernelTime");
-    CHECK(t && std::abs(t->GetComponent(0, 0) - 0.1 * std::cbrt(kH)) < 1e-15);
+    vtkDataArray *ell = plain->GetFieldData()->GetArray("LengthScale");
+    CHECK(ell && std::abs(ell->GetComponent(0, 0) - 1.0) < 0.05);
+    const double l = ell ? ell->GetComponent(0, 0) : 1.0;
+    CHECK(t && std::abs(t->GetComponent(0, 0) - 0.1 * l * l * std::cbrt(kH / l)) < 1e-15);
 
     // --- Geodesic distance and heat diffusion from the north pole.
     vtkIdType top = 0;
