@@ -4,6 +4,15 @@
 //! 1. Heat flow: one implicit step `(I − τL) u = δ_sources` (CG on `M − τML`, see
 //!    [`crate::diffusion`]), with `L` the heat operator of kernel time `t` and `τ = t` by
 //!    default: `L` resolves details down to `σ = √(2t)` only, so a shorter flow would not move.
+//!    The heat decays like `e^{−d/√τ}`: beyond about `11.5·√τ` it is below
+//!    [`RESOLVED_FRACTION`] of its maximum, where the CG residual and the kernel sums' tolerance
+//!    leave its gradient to noise (on a sphere of radius 40 voxels at t = 3 the far half came
+//!    out 8–30 % off, some distances shorter than the chord). So the flow is repeated with
+//!    `4τ, 16τ, …` ([`FLOW_GROWTH`], at most [`MAX_FLOWS`]) until every point is resolved, and
+//!    each point takes the direction of the shortest flow that resolves it (near the source the
+//!    sharpest; far away the only accurate one). Measured at t = 3 voxel²: spheres of radius 20,
+//!    40, 80 voxels within 1.0 %, 0.3 %, 0.1 % in every quarter of the distance range (40: two
+//!    flows more, 4.3 → 9.1 s; 80: 32 → 79 s).
 //! 2. Normalised gradient `X = −∇u/|∇u|`, with the kernel gradient
 //!    `(∇u)_i = (1/2t) Σ_j G_ij μ_j (u_j − u_i) P_i(x_j − x_i)`, `G_ij = e^{−|x_i−x_j|²/4t}/(4πt)`
 //!    and `P_i` the projection on the tangent plane of the surfel normal `n_i`
@@ -34,6 +43,18 @@ use std::f64::consts::PI;
 /// of `√t` (see [`heat_method`]).
 pub const SOURCE_VALUE_FACTOR: f64 = 1.294_205_5;
 
+/// A point's heat counts as resolved when it is at least this fraction of the flow's maximum:
+/// far below it, the implicit step's CG residual (relative 1e-10) and the kernel sums' tolerance
+/// (relative to their maximum) leave the gradient's direction to rounding noise.
+pub const RESOLVED_FRACTION: f64 = 1e-5;
+
+/// Each further heat flow is this many times longer than the previous one: the heat of a flow of
+/// time τ decays like `e^{−d/√τ}`, so each flow reaches twice as far.
+pub const FLOW_GROWTH: f64 = 4.0;
+
+/// At most this many heat flows (τ to 4⁹τ: distances up to about `11.5·2⁹·√τ`).
+pub const MAX_FLOWS: usize = 10;
+
 /// Options of [`heat_method`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GeodesicOptions {
@@ -61,9 +82,15 @@ pub struct GeodesicDistance {
     /// Distance to the sources per surfel (length units; `C√t` at the sources, see the module
     /// documentation).
     pub distance: Vec<f64>,
-    /// The heat-flow time τ used.
+    /// The first heat-flow time τ.
     pub tau: f64,
-    /// CG report of the heat flow.
+    /// Every heat-flow time used (τ, 4τ, 16τ, …; see [`heat_method`]).
+    pub flow_times: Vec<f64>,
+    /// Points whose heat stayed below [`RESOLVED_FRACTION`] of the maximum even at the longest
+    /// flow (their direction is that flow's, less accurate); 0 on connected surfaces of moderate
+    /// size.
+    pub unresolved: usize,
+    /// CG report of the first heat flow.
     pub heat: CgReport,
     /// CG report of the Poisson solve.
     pub poisson: CgReport,
@@ -106,47 +133,79 @@ pub fn heat_method(
             "the heat method needs positive measures μ".into(),
         ));
     }
-    // 1. Heat flow from a unit mass spread over the sources.
+    // 1–2. Heat flows and their normalised gradients, at τ, 4τ, 16τ, … until every point has
+    // heat well above the solver's accuracy (see RESOLVED_FRACTION); each point takes the
+    // direction of the shortest flow that resolves it.
     let mut g0 = vec![0.0; n];
     for &s in sources {
         g0[s] += 1.0 / (w[s] * sources.len() as f64);
     }
-    let (u, heat) = crate::context::stage("geodesic: heat flow", 0.0, 0.4, || {
-        implicit_step(op, &g0, tau, options.tolerance, options.max_iterations)
-    })?;
     let x = op.points();
     let sums = |q: &[f64]| op.gaussian_sums(q);
     let scale = 1.0 / (2.0 * t * 4.0 * PI * t);
     let mu_x: [Vec<f64>; 3] = [0, 1, 2].map(|a| (0..n).map(|i| w[i] * x[i][a]).collect());
     let s_mu = sums(&w)?;
     let s_mu_x: Vec<Vec<f64>> = mu_x.iter().map(|q| sums(q)).collect::<Result<_>>()?;
-    // 2. ∇u_i ∝ Σ_j K_ij μ_j (u_j − u_i)(x_j − x_i)
-    //        = S[μux] − x_i S[μu] − u_i S[μx] + u_i x_i S[μ].
-    let mu_u: Vec<f64> = (0..n).map(|i| w[i] * u[i]).collect();
-    let s_mu_u = sums(&mu_u)?;
     let mut field = vec![[0.0; 3]; n];
-    for a in 0..3 {
-        let q: Vec<f64> = (0..n).map(|i| mu_u[i] * x[i][a]).collect();
-        let s_mu_u_x = sums(&q)?;
-        for i in 0..n {
-            field[i][a] = scale
-                * (s_mu_u_x[i] - x[i][a] * s_mu_u[i] - u[i] * s_mu_x[a][i]
-                    + u[i] * x[i][a] * s_mu[i]);
+    let mut resolved = vec![false; n];
+    let mut taus = Vec::new();
+    let mut heat = None;
+    let mut level_tau = tau;
+    for level in 0..MAX_FLOWS {
+        let share = 0.4 * level as f64 / MAX_FLOWS as f64;
+        let (u, report) =
+            crate::context::stage("geodesic: heat flow", share, share + 0.05, || {
+                implicit_step(
+                    op,
+                    &g0,
+                    level_tau,
+                    options.tolerance,
+                    options.max_iterations,
+                )
+            })?;
+        taus.push(level_tau);
+        heat.get_or_insert(report);
+        let top = u.iter().fold(0.0f64, |m, v| m.max(*v));
+        let threshold = RESOLVED_FRACTION * top;
+        // ∇u_i ∝ Σ_j K_ij μ_j (u_j − u_i)(x_j − x_i)
+        //      = S[μux] − x_i S[μu] − u_i S[μx] + u_i x_i S[μ].
+        let mu_u: Vec<f64> = (0..n).map(|i| w[i] * u[i]).collect();
+        let s_mu_u = sums(&mu_u)?;
+        let mut gradient = vec![[0.0; 3]; n];
+        for a in 0..3 {
+            let q: Vec<f64> = (0..n).map(|i| mu_u[i] * x[i][a]).collect();
+            let s_mu_u_x = sums(&q)?;
+            for i in 0..n {
+                gradient[i][a] = scale
+                    * (s_mu_u_x[i] - x[i][a] * s_mu_u[i] - u[i] * s_mu_x[a][i]
+                        + u[i] * x[i][a] * s_mu[i]);
+            }
         }
+        let last = level + 1 == MAX_FLOWS;
+        for i in 0..n {
+            if resolved[i] || !(u[i] >= threshold || last) {
+                continue;
+            }
+            // X = −P∇u / |P∇u| (zero where the gradient vanishes).
+            let nrm = normals[i];
+            let g = gradient[i];
+            let dn = g[0] * nrm[0] + g[1] * nrm[1] + g[2] * nrm[2];
+            let tangent = [0, 1, 2].map(|a| g[a] - dn * nrm[a]);
+            let len = tangent.iter().map(|v| v * v).sum::<f64>().sqrt();
+            field[i] = if len > 0.0 {
+                tangent.map(|v| -v / len)
+            } else {
+                [0.0; 3]
+            };
+            resolved[i] = u[i] >= threshold;
+        }
+        if resolved.iter().all(|&r| r) {
+            break;
+        }
+        level_tau *= FLOW_GROWTH;
     }
-    // X = −P∇u / |P∇u| (zero where the gradient vanishes).
-    for i in 0..n {
-        let nrm = normals[i];
-        let g = field[i];
-        let dn = g[0] * nrm[0] + g[1] * nrm[1] + g[2] * nrm[2];
-        let tangent = [0, 1, 2].map(|a| g[a] - dn * nrm[a]);
-        let len = tangent.iter().map(|v| v * v).sum::<f64>().sqrt();
-        field[i] = if len > 0.0 {
-            tangent.map(|v| -v / len)
-        } else {
-            [0.0; 3]
-        };
-    }
+    let heat = heat.ok_or_else(|| Error::InvalidArgument("no heat flow".into()))?;
+    let unresolved = resolved.iter().filter(|&&r| !r).count();
     // 3. div X_i ∝ Σ_j K_ij μ_j (X_i + X_j)·(x_j − x_i)
     //          = S[μ X·x] − x_i·S[μX] + X_i·S[μx] − (X_i·x_i) S[μ].
     let q: Vec<f64> = (0..n)
@@ -195,6 +254,8 @@ pub fn heat_method(
     Ok(GeodesicDistance {
         distance: phi,
         tau,
+        flow_times: taus,
+        unresolved,
         heat,
         poisson,
     })
@@ -270,6 +331,71 @@ mod tests {
             "{mean_fine} vs {mean_coarse}"
         );
         assert!(rel_fine < rel_coarse);
+    }
+
+    /// Far from the source the heat of one flow falls below the solver's accuracy; the longer
+    /// flows keep the direction field right at any distance. Spheres of radius 20 and 40 voxels,
+    /// t = 3 voxel²: mean relative error ≤ 2 % in every quarter of the distance range (beyond
+    /// 2√t), no distance below 0.99× the straight line. With one flow, radius 40 was 7.6 % and
+    /// 29.6 % off in its last two quarters, with distances down to 0.78× the chord.
+    #[test]
+    fn accurate_at_any_distance_on_voxel_spheres() {
+        for radius in [20.0, 40.0] {
+            let sphere = Sphere::new([0.0; 3], radius).unwrap();
+            let s =
+                DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
+                    .unwrap();
+            let normals = NormalField::exact(&s, &sphere);
+            let mu = SurfelMeasures::new(&s, &normals).unwrap();
+            let t = 3.0;
+            let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+            let c = s.centroids();
+            let top = (0..s.len())
+                .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
+                .unwrap();
+            let d =
+                heat_method(&op, normals.as_slice(), &[top], &GeodesicOptions::default()).unwrap();
+            assert_eq!(d.unresolved, 0);
+            assert_eq!(d.flow_times[0], t);
+            let p0 = sphere.project(c[top]);
+            let exact: Vec<f64> = c
+                .iter()
+                .map(|&p| {
+                    let q = sphere.project(p);
+                    let cos = (0..3).map(|a| q[a] * p0[a]).sum::<f64>() / (radius * radius);
+                    radius * cos.clamp(-1.0, 1.0).acos()
+                })
+                .collect();
+            let far = 2.0 * t.sqrt();
+            let mut sorted: Vec<f64> = exact.clone();
+            sorted.sort_by(f64::total_cmp);
+            let quarter = |k: usize| sorted[(k * (sorted.len() - 1)) / 4];
+            for k in 0..4 {
+                let (lo, hi) = (quarter(k), quarter(k + 1));
+                let errors: Vec<f64> = (0..s.len())
+                    .filter(|&i| exact[i] >= lo && exact[i] <= hi && exact[i] > far)
+                    .map(|i| (d.distance[i] - exact[i]).abs() / exact[i])
+                    .collect();
+                let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+                assert!(mean <= 0.02, "radius {radius}, quarter {k}: {mean}");
+            }
+            for i in 0..s.len() {
+                let chord = (0..3)
+                    .map(|a| (c[i][a] - c[top][a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                if exact[i] > far {
+                    assert!(
+                        d.distance[i] >= 0.99 * chord,
+                        "radius {radius}: {} < 0.99 × {chord}",
+                        d.distance[i]
+                    );
+                }
+            }
+            if radius == 40.0 {
+                assert!(d.flow_times.len() > 1, "{:?}", d.flow_times);
+            }
+        }
     }
 
     #[test]
