@@ -344,6 +344,11 @@ digilap_status digilap_diffusion_step(digilap_context *ctx,
 // operator at time `t` (the extrapolation removes the O(t) bias of the Laplacian; the heat
 // method needs the kernel's own gradient and divergence). Other kinds:
 // `DIGILAP_INVALID_ARGUMENT`. Non-convergence of the Poisson solve: `DIGILAP_NOT_CONVERGED`.
+// Far from the sources the heat flow is repeated at `4τ, 16τ, …` until every point's heat is
+// resolved (each point takes the shortest flow's direction that resolves it), so the distance
+// stays accurate at any range (t = 3 voxel²: 0.3 % per distance quarter on a sphere of radius
+// 40 voxels, 0.1 % at 80). The value at a source is the kernel-smoothed cone's `1.2942·√t`, not
+// 0 (it removes an `O(√t)` offset from every other point); subtract it for a zero at the source.
 // On failure `distance` is untouched.
 digilap_status digilap_geodesic_distance(digilap_context *ctx,
                                          const digilap_operator *op,

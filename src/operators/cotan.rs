@@ -1,6 +1,6 @@
 //! The cotangent Laplacian of a triangle mesh, paper eq. 4.
 
-use super::stiffness::StiffnessForm;
+use super::stiffness::{stiffness_form_methods, StiffnessForm};
 use super::{CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
@@ -429,6 +429,8 @@ fn assemble_by_rows(
 }
 
 impl LaplaceOperator for Cotan {
+    stiffness_form_methods!();
+
     fn name(&self) -> &str {
         "cotan"
     }
@@ -440,27 +442,7 @@ impl LaplaceOperator for Cotan {
         }
     }
 
-    fn len(&self) -> usize {
-        self.form.len()
-    }
-
-    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
-        self.form.apply(u, out)
-    }
-
-    fn diagonal(&self) -> Vec<f64> {
-        self.form.diagonal()
-    }
-
     fn weights(&self) -> &[f64] {
         &self.form.row_scale
-    }
-
-    fn is_sparse(&self) -> bool {
-        true
-    }
-
-    fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
-        self.form.to_csr()
     }
 }

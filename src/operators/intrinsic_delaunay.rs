@@ -1,7 +1,7 @@
 //! The cotan Laplacian of the intrinsic Delaunay triangulation (the paper's Table 1, row
 //! INTRINSIC DEL [2]; Bobenko & Springborn 2007).
 
-use super::stiffness::StiffnessForm;
+use super::stiffness::{stiffness_form_methods, StiffnessForm};
 use super::{CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
@@ -292,6 +292,8 @@ impl IntrinsicDelaunay {
 }
 
 impl LaplaceOperator for IntrinsicDelaunay {
+    stiffness_form_methods!();
+
     fn name(&self) -> &str {
         "intrinsic-delaunay"
     }
@@ -300,27 +302,7 @@ impl LaplaceOperator for IntrinsicDelaunay {
         format!("flips={}", self.flips)
     }
 
-    fn len(&self) -> usize {
-        self.form.len()
-    }
-
-    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
-        self.form.apply(u, out)
-    }
-
-    fn diagonal(&self) -> Vec<f64> {
-        self.form.diagonal()
-    }
-
     fn weights(&self) -> &[f64] {
         &self.form.row_scale
-    }
-
-    fn is_sparse(&self) -> bool {
-        true
-    }
-
-    fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
-        self.form.to_csr()
     }
 }

@@ -1,6 +1,6 @@
 //! Floater's mean-value Laplacian of a triangle mesh (the paper's Table 1, row MEAN VALUE [8]).
 
-use super::stiffness::StiffnessForm;
+use super::stiffness::{stiffness_form_methods, StiffnessForm};
 use super::{vertex_areas, CsrMatrix, LaplaceOperator, VertexArea};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
@@ -82,6 +82,8 @@ impl MeanValue {
 }
 
 impl LaplaceOperator for MeanValue {
+    stiffness_form_methods!();
+
     fn name(&self) -> &str {
         "mean-value"
     }
@@ -90,32 +92,12 @@ impl LaplaceOperator for MeanValue {
         String::new()
     }
 
-    fn len(&self) -> usize {
-        self.form.len()
-    }
-
-    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
-        self.form.apply(u, out)
-    }
-
-    fn diagonal(&self) -> Vec<f64> {
-        self.form.diagonal()
-    }
-
     fn weights(&self) -> &[f64] {
         &self.areas
     }
 
-    fn is_sparse(&self) -> bool {
-        true
-    }
-
     fn is_self_adjoint(&self) -> bool {
         false
-    }
-
-    fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
-        self.form.to_csr()
     }
 
     fn symmetric_dense_lower(&self, _drop_tolerance: f64) -> Result<Vec<f64>> {

@@ -3,7 +3,7 @@
 //! Desbrun, "Discrete differential operators on polygonal meshes", 2020; DGtal's
 //! `PolygonalCalculus` with `EmbedderFromNormalVectors`).
 
-use super::stiffness::StiffnessForm;
+use super::stiffness::{stiffness_form_methods, StiffnessForm};
 use super::{CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
@@ -176,6 +176,8 @@ impl Polygonal {
 }
 
 impl LaplaceOperator for Polygonal {
+    stiffness_form_methods!();
+
     fn name(&self) -> &str {
         "polygonal"
     }
@@ -184,28 +186,8 @@ impl LaplaceOperator for Polygonal {
         format!("lambda={}", self.lambda)
     }
 
-    fn len(&self) -> usize {
-        self.form.len()
-    }
-
-    fn apply(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
-        self.form.apply(u, out)
-    }
-
-    fn diagonal(&self) -> Vec<f64> {
-        self.form.diagonal()
-    }
-
     fn weights(&self) -> &[f64] {
         &self.form.row_scale
-    }
-
-    fn is_sparse(&self) -> bool {
-        true
-    }
-
-    fn to_csr(&self, _drop_tolerance: f64) -> Result<CsrMatrix> {
-        self.form.to_csr()
     }
 
     fn points(&self) -> Option<&[[f64; 3]]> {

@@ -70,3 +70,34 @@ impl StiffnessForm {
         CsrMatrix::from_triplets(self.len(), t)
     }
 }
+
+/// The [`LaplaceOperator`](super::LaplaceOperator) methods every operator on a
+/// [`StiffnessForm`] shares (in its `form` field): size, application, diagonal, sparsity and
+/// the exact CSR. Each operator writes its name, parameters and weights itself.
+macro_rules! stiffness_form_methods {
+    () => {
+        fn len(&self) -> usize {
+            self.form.len()
+        }
+
+        fn apply(&self, u: &[f64], out: &mut [f64]) -> $crate::error::Result<()> {
+            self.form.apply(u, out)
+        }
+
+        fn diagonal(&self) -> Vec<f64> {
+            self.form.diagonal()
+        }
+
+        fn is_sparse(&self) -> bool {
+            true
+        }
+
+        fn to_csr(
+            &self,
+            _drop_tolerance: f64,
+        ) -> $crate::error::Result<$crate::operators::CsrMatrix> {
+            self.form.to_csr()
+        }
+    };
+}
+pub(crate) use stiffness_form_methods;

@@ -179,6 +179,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
         let max_distance = result.distance.iter().fold(0.0f64, |m, v| m.max(*v));
         rows.push(json!({
             "h": h, "n": n, "t": t, "tau": result.tau, "source": source,
+            "flow_times": result.flow_times, "unresolved": result.unresolved,
             "scales": crate::operator_args::Scales::of(&args.operator_args, &surface)?.to_json(),
             "max_distance": max_distance,
             "mean_error": errors.map(|e| e.0), "max_error": errors.map(|e| e.1),
