@@ -261,6 +261,70 @@ pub fn heat_method(
     })
 }
 
+/// The heat method of any operator that has one: Richardson-extrapolated
+/// ([`extrapolated_heat_method`]) for `heat-extrapolated`, [`heat_method`] for `heat`; other kinds
+/// are an error.
+pub fn distance(
+    op: &dyn LaplaceOperator,
+    normals: &[[f64; 3]],
+    sources: &[usize],
+    options: &GeodesicOptions,
+) -> Result<GeodesicDistance> {
+    let full = op.heat_kernel().ok_or_else(|| {
+        Error::InvalidArgument(format!(
+            "the heat method needs a heat operator (heat or heat-extrapolated), not '{}'",
+            op.name()
+        ))
+    })?;
+    match op.half_time_kernel() {
+        Some(half) => extrapolated_heat_method(full, half, normals, sources, options),
+        None => heat_method(full, normals, sources, options),
+    }
+}
+
+/// The heat method with its `O(t)` bias removed: `d = 2·d_{t/2} − d_t` from the heat method on
+/// `half` (time `t/2`) and `full` (time `t`), blended into `d_{t/2}` near the sources, where the
+/// rounded cone (an `O(√t)` profile, which extrapolation does not cancel) dominates: weight of
+/// the extrapolated value `w = smoothstep((d_{t/2}/√t − 2)/2)`, 0 within `2√t`, 1 beyond `4√t`.
+/// Unit sphere, default t, II normals: per-quarter mean relative error 0.44, 0.24, 0.21, 0.18 %
+/// at h = 0.05 (2.1–4.5 % with `heat_method` alone) and 0.25–0.08 % at h = 0.025. Twice the cost
+/// of one heat method. The reports (τ, flows, CG) are the `t/2` run's.
+pub fn extrapolated_heat_method(
+    full: &KernelOperator,
+    half: &KernelOperator,
+    normals: &[[f64; 3]],
+    sources: &[usize],
+    options: &GeodesicOptions,
+) -> Result<GeodesicDistance> {
+    if full.len() != half.len() {
+        return Err(Error::InvalidArgument(
+            "the two heat operators have different sizes".into(),
+        ));
+    }
+    let half_options = GeodesicOptions {
+        tau: options.tau.map(|tau| 0.5 * tau),
+        ..*options
+    };
+    let fine = crate::context::stage("geodesic at t/2", 0.0, 0.5, || {
+        heat_method(half, normals, sources, &half_options)
+    })?;
+    let coarse = crate::context::stage("geodesic at t", 0.5, 1.0, || {
+        heat_method(full, normals, sources, options)
+    })?;
+    let root_t = full.t().sqrt();
+    let distance = fine
+        .distance
+        .iter()
+        .zip(&coarse.distance)
+        .map(|(&f, &c)| {
+            let s = ((f / root_t - 2.0) / 2.0).clamp(0.0, 1.0);
+            let w = s * s * (3.0 - 2.0 * s);
+            (1.0 - w) * f + w * (2.0 * f - c)
+        })
+        .collect();
+    Ok(GeodesicDistance { distance, ..fine })
+}
+
 /// Errors of a distance field against a reference, over the points where `reference` is
 /// finite: `(mean |d − d*|, max |d − d*|, mean |d − d*| / mean d*)`.
 pub fn distance_errors(distance: &[f64], reference: &[f64]) -> Result<(f64, f64, f64)> {
@@ -396,6 +460,90 @@ mod tests {
                 assert!(d.flow_times.len() > 1, "{:?}", d.flow_times);
             }
         }
+    }
+
+    /// The extrapolated heat method on the unit sphere with the default t: mean relative error
+    /// ≤ 2 % in every quarter of the distance range beyond 2√t and no distance below 0.99× the
+    /// straight line, at h = 0.05 and 0.025; the plain heat method misses 2 % (its O(t) bias).
+    #[test]
+    fn extrapolated_distances_on_the_unit_sphere() {
+        use crate::operators::{Extrapolated, KernelTime};
+        let sphere = Sphere::unit();
+        for h in [0.05, 0.025] {
+            let s =
+                DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior)
+                    .unwrap();
+            let normals = NormalField::integral_invariant(
+                &s,
+                &crate::IntegralInvariant::for_surface(&s).unwrap(),
+            )
+            .unwrap();
+            let mu = SurfelMeasures::new(&s, &normals).unwrap();
+            let t = KernelTime::Auto.at(h, s.length_scale()).unwrap();
+            let heat = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+            let extrapolated = Extrapolated::new(heat.clone()).unwrap();
+            let c = s.centroids();
+            let top = (0..s.len())
+                .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
+                .unwrap();
+            let o = GeodesicOptions::default();
+            let plain = distance(&heat, normals.as_slice(), &[top], &o).unwrap();
+            let d = distance(&extrapolated, normals.as_slice(), &[top], &o).unwrap();
+            let p0 = sphere.project(c[top]);
+            let exact: Vec<f64> = c
+                .iter()
+                .map(|&p| {
+                    let q = sphere.project(p);
+                    (0..3)
+                        .map(|a| q[a] * p0[a])
+                        .sum::<f64>()
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                })
+                .collect();
+            let far = 2.0 * t.sqrt();
+            let mut sorted = exact.clone();
+            sorted.sort_by(f64::total_cmp);
+            let bound = |k: usize| sorted[(k * (sorted.len() - 1)) / 4];
+            let quarter_error = |dist: &[f64], k: usize| {
+                let e: Vec<f64> = (0..s.len())
+                    .filter(|&i| exact[i] >= bound(k) && exact[i] <= bound(k + 1) && exact[i] > far)
+                    .map(|i| (dist[i] - exact[i]).abs() / exact[i])
+                    .collect();
+                e.iter().sum::<f64>() / e.len() as f64
+            };
+            for k in 0..4 {
+                let e = quarter_error(&d.distance, k);
+                assert!(e <= 0.02, "h = {h}, quarter {k}: {e}");
+                assert!(
+                    e < quarter_error(&plain.distance, k),
+                    "h = {h}, quarter {k}"
+                );
+            }
+            assert!(
+                quarter_error(&plain.distance, 3) > 0.02,
+                "the plain method's bias"
+            );
+            for i in 0..s.len() {
+                let chord = (0..3)
+                    .map(|a| (c[i][a] - c[top][a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                if exact[i] > far {
+                    assert!(
+                        d.distance[i] >= 0.99 * chord,
+                        "h = {h}: {} vs {chord}",
+                        d.distance[i]
+                    );
+                }
+            }
+        }
+        // Other kinds have no heat method.
+        let s = DigitalSurface::extract(digitize(&sphere, 0.3, None).unwrap(), Adjacency::Interior)
+            .unwrap();
+        let combi = crate::operators::Combinatorial::new(&s);
+        let n = NormalField::trivial(&s);
+        assert!(distance(&combi, n.as_slice(), &[0], &GeodesicOptions::default()).is_err());
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::normals::digilap_normals;
 use super::operator::digilap_operator;
 use super::{digilap_status, finite, handle, input_slice, output_slice, write_out, FfiError};
 use crate::diffusion::implicit_step;
-use crate::geodesic::{heat_method, GeodesicOptions};
+use crate::geodesic::GeodesicOptions;
 use crate::operators::LaplaceOperator;
 
 /// One implicit diffusion step `(I − τL) g = g0` by CG on `(M − τML)` to relative residual
@@ -52,9 +52,10 @@ pub extern "C" fn digilap_diffusion_step(
 
 /// Geodesic distance from the surfels `sources[count]` by the heat method; `normals` for the
 /// tangent projections; `tau ≤ 0` picks `t`. `op` must be a heat operator
-/// (`DIGILAP_OP_HEAT`) or a heat-extrapolated one: the latter runs the heat method on its heat
-/// operator at time `t` (the extrapolation removes the O(t) bias of the Laplacian; the heat
-/// method needs the kernel's own gradient and divergence). Other kinds:
+/// (`DIGILAP_OP_HEAT`) or a heat-extrapolated one: the latter runs the heat method at `t` and
+/// `t/2` and extrapolates, `2·d_{t/2} − d_t`, which removes the kernels' O(t) bias (unit sphere:
+/// ≤ 0.44 % per distance quarter at h = 0.05 against 2.1–4.5 % for the heat operator), at twice
+/// the cost; near a source (within 2–4√t) it blends into `d_{t/2}`. Other kinds:
 /// `DIGILAP_INVALID_ARGUMENT`. Non-convergence of the Poisson solve: `DIGILAP_NOT_CONVERGED`.
 /// Far from the sources the heat flow is repeated at `4τ, 16τ, …` until every point's heat is
 /// resolved (each point takes the shortest flow's direction that resolves it), so the distance
@@ -91,7 +92,7 @@ pub extern "C" fn digilap_geodesic_distance(
             ..GeodesicOptions::default()
         };
         let result = run(ctx, "geodesic", || {
-            heat_method(kernel, normals.as_slice(), &sources, &options)
+            crate::geodesic::distance(o.inner.as_ref(), normals.as_slice(), &sources, &options)
         })?;
         out.copy_from_slice(&result.distance);
         Ok(())

@@ -40,6 +40,10 @@ impl LaplaceOperator for Extrapolated {
         self.full.heat_kernel()
     }
 
+    fn half_time_kernel(&self) -> Option<&KernelOperator> {
+        self.half.heat_kernel()
+    }
+
     fn len(&self) -> usize {
         self.full.len()
     }

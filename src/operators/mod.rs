@@ -156,6 +156,12 @@ pub trait LaplaceOperator: Send + Sync {
     fn heat_kernel(&self) -> Option<&KernelOperator> {
         None
     }
+
+    /// The heat operator at `t/2` of `heat-extrapolated` (with [`heat_kernel`](Self::heat_kernel)
+    /// at `t`, what the extrapolated heat method combines); `None` for the other kinds.
+    fn half_time_kernel(&self) -> Option<&KernelOperator> {
+        None
+    }
 }
 
 /// The error of a symmetric-form request on an operator that is not self-adjoint.

@@ -463,14 +463,29 @@ int main(void) {
     CHECK(fabs(far - PI) < 0.5);
     digilap_operator_free(op);
 
-    /* The heat-extrapolated operator runs the heat method on its heat operator at time t. */
+    /* The heat-extrapolated operator extrapolates the heat method at t and t/2: closer to the
+     * great-circle distance than the heat operator's (its O(t) bias removed). */
     params.kind = DIGILAP_OP_HEAT_EXTRAPOLATED;
     EXPECT(digilap_operator_new(NULL, surface, NULL, measures, NULL, &params, &op), DIGILAP_OK);
     double *extrapolated = calloc(n, sizeof(double));
     EXPECT(digilap_geodesic_distance(NULL, op, normals, &top, 1, 0, extrapolated, n), DIGILAP_OK);
-    double same = 0;
-    for (size_t i = 0; i < n; i++) same = fmax(same, fabs(extrapolated[i] - lu[i]));
-    CHECK(same < 1e-9); /* the same heat operator as the DIGILAP_OP_HEAT run above */
+    {
+        double e_heat = 0, e_extrapolated = 0, pt = sqrt(xyz[3 * top] * xyz[3 * top] +
+                                                          xyz[3 * top + 1] * xyz[3 * top + 1] +
+                                                          xyz[3 * top + 2] * xyz[3 * top + 2]);
+        for (size_t i = 0; i < n; i++) {
+            double pi_ = sqrt(xyz[3 * i] * xyz[3 * i] + xyz[3 * i + 1] * xyz[3 * i + 1] +
+                              xyz[3 * i + 2] * xyz[3 * i + 2]);
+            double c = (xyz[3 * i] * xyz[3 * top] + xyz[3 * i + 1] * xyz[3 * top + 1] +
+                        xyz[3 * i + 2] * xyz[3 * top + 2]) / (pi_ * pt);
+            double exact = acos(fmax(-1.0, fmin(1.0, c)));
+            e_heat += fabs(lu[i] - exact);
+            e_extrapolated += fabs(extrapolated[i] - exact);
+        }
+        printf("geodesic mean error: heat %.4f, heat-extrapolated %.4f\n", e_heat / n,
+               e_extrapolated / n);
+        CHECK(e_extrapolated < e_heat);
+    }
     free(extrapolated);
     digilap_operator_free(op);
     params.kind = DIGILAP_OP_HEAT;

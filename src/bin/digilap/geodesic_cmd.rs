@@ -5,7 +5,7 @@ use crate::input::{create_dir, write_file, InputArgs};
 use crate::operator_args::{OperatorArgs, ViewArgs};
 use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
-use digilap::geodesic::{distance_errors, heat_method, GeodesicOptions};
+use digilap::geodesic::{distance_errors, extrapolated_heat_method, heat_method, GeodesicOptions};
 use digilap::operators::KernelOperator;
 use digilap::shape::ImplicitShape;
 use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
@@ -32,9 +32,22 @@ pub struct GeodesicArgs {
     /// Heat-flow time τ (default: the kernel time t)
     #[arg(long)]
     pub tau: Option<f64>,
+    /// Heat method of the heat operator at t, or extrapolated from t and t/2 (removes the O(t)
+    /// bias; twice the cost)
+    #[arg(long, value_enum, default_value = "heat-extrapolated")]
+    pub method: GeodesicMethod,
     /// Output directory (CSV of distances, render of the finest run)
     #[arg(long, default_value = "results/geodesic")]
     pub out: PathBuf,
+}
+
+/// How the distance is computed.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GeodesicMethod {
+    /// The heat operator at t.
+    Heat,
+    /// `2·d_{t/2} − d_t`, blended into `d_{t/2}` near the source.
+    HeatExtrapolated,
 }
 
 /// Centre and radius of a `sphere:` shape (the ground truth is the great-circle distance).
@@ -119,7 +132,16 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             tau: args.tau,
             ..GeodesicOptions::default()
         };
-        let result = heat_method(&op, normals.as_slice(), &[source], &options)?;
+        let result = match args.method {
+            GeodesicMethod::Heat => heat_method(&op, normals.as_slice(), &[source], &options)?,
+            GeodesicMethod::HeatExtrapolated => extrapolated_heat_method(
+                &op,
+                &op.with_time(0.5 * t)?,
+                normals.as_slice(),
+                &[source],
+                &options,
+            )?,
+        };
         let seconds = run_start.elapsed().as_secs_f64();
         let errors = match shape.as_deref().and_then(sphere_of) {
             Some((center, radius)) => {
@@ -180,6 +202,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
         rows.push(json!({
             "h": h, "n": n, "t": t, "tau": result.tau, "source": source,
             "flow_times": result.flow_times, "unresolved": result.unresolved,
+            "method": match args.method { GeodesicMethod::Heat => "heat", GeodesicMethod::HeatExtrapolated => "heat-extrapolated" },
             "scales": crate::operator_args::Scales::of(&args.operator_args, &surface)?.to_json(),
             "max_distance": max_distance,
             "mean_error": errors.map(|e| e.0), "max_error": errors.map(|e| e.1),
