@@ -397,6 +397,38 @@ mod tests {
         assert!(rel_fine < rel_coarse);
     }
 
+    /// Mean relative error per quarter of the exact distance range (points beyond `far` only),
+    /// and the smallest ratio of the distance to the straight line there.
+    fn far_field_accuracy(
+        distance: &[f64],
+        exact: &[f64],
+        points: &[[f64; 3]],
+        source: usize,
+        far: f64,
+    ) -> ([f64; 4], f64) {
+        let mut sorted = exact.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let bound = |k: usize| sorted[(k * (sorted.len() - 1)) / 4];
+        let quarters = [0, 1, 2, 3].map(|k| {
+            let e: Vec<f64> = (0..exact.len())
+                .filter(|&i| exact[i] >= bound(k) && exact[i] <= bound(k + 1) && exact[i] > far)
+                .map(|i| (distance[i] - exact[i]).abs() / exact[i])
+                .collect();
+            e.iter().sum::<f64>() / e.len() as f64
+        });
+        let chord_ratio = (0..exact.len())
+            .filter(|&i| exact[i] > far)
+            .map(|i| {
+                let chord = (0..3)
+                    .map(|a| (points[i][a] - points[source][a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                distance[i] / chord
+            })
+            .fold(f64::INFINITY, f64::min);
+        (quarters, chord_ratio)
+    }
+
     /// Far from the source the heat of one flow falls below the solver's accuracy; the longer
     /// flows keep the direction field right at any distance. Spheres of radius 20 and 40 voxels,
     /// t = 3 voxel²: mean relative error ≤ 2 % in every quarter of the distance range (beyond
@@ -430,32 +462,15 @@ mod tests {
                     radius * cos.clamp(-1.0, 1.0).acos()
                 })
                 .collect();
-            let far = 2.0 * t.sqrt();
-            let mut sorted: Vec<f64> = exact.clone();
-            sorted.sort_by(f64::total_cmp);
-            let quarter = |k: usize| sorted[(k * (sorted.len() - 1)) / 4];
-            for k in 0..4 {
-                let (lo, hi) = (quarter(k), quarter(k + 1));
-                let errors: Vec<f64> = (0..s.len())
-                    .filter(|&i| exact[i] >= lo && exact[i] <= hi && exact[i] > far)
-                    .map(|i| (d.distance[i] - exact[i]).abs() / exact[i])
-                    .collect();
-                let mean = errors.iter().sum::<f64>() / errors.len() as f64;
-                assert!(mean <= 0.02, "radius {radius}, quarter {k}: {mean}");
+            let (quarters, chord_ratio) =
+                far_field_accuracy(&d.distance, &exact, &c, top, 2.0 * t.sqrt());
+            for (k, e) in quarters.iter().enumerate() {
+                assert!(*e <= 0.02, "radius {radius}, quarter {k}: {e}");
             }
-            for i in 0..s.len() {
-                let chord = (0..3)
-                    .map(|a| (c[i][a] - c[top][a]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                if exact[i] > far {
-                    assert!(
-                        d.distance[i] >= 0.99 * chord,
-                        "radius {radius}: {} < 0.99 × {chord}",
-                        d.distance[i]
-                    );
-                }
-            }
+            assert!(
+                chord_ratio >= 0.99,
+                "radius {radius}: d/chord {chord_ratio}"
+            );
             if radius == 40.0 {
                 assert!(d.flow_times.len() > 1, "{:?}", d.flow_times);
             }
@@ -502,41 +517,14 @@ mod tests {
                 })
                 .collect();
             let far = 2.0 * t.sqrt();
-            let mut sorted = exact.clone();
-            sorted.sort_by(f64::total_cmp);
-            let bound = |k: usize| sorted[(k * (sorted.len() - 1)) / 4];
-            let quarter_error = |dist: &[f64], k: usize| {
-                let e: Vec<f64> = (0..s.len())
-                    .filter(|&i| exact[i] >= bound(k) && exact[i] <= bound(k + 1) && exact[i] > far)
-                    .map(|i| (dist[i] - exact[i]).abs() / exact[i])
-                    .collect();
-                e.iter().sum::<f64>() / e.len() as f64
-            };
+            let (quarters, chord_ratio) = far_field_accuracy(&d.distance, &exact, &c, top, far);
+            let (plain_quarters, _) = far_field_accuracy(&plain.distance, &exact, &c, top, far);
             for k in 0..4 {
-                let e = quarter_error(&d.distance, k);
-                assert!(e <= 0.02, "h = {h}, quarter {k}: {e}");
-                assert!(
-                    e < quarter_error(&plain.distance, k),
-                    "h = {h}, quarter {k}"
-                );
+                assert!(quarters[k] <= 0.02, "h = {h}, quarter {k}: {}", quarters[k]);
+                assert!(quarters[k] < plain_quarters[k], "h = {h}, quarter {k}");
             }
-            assert!(
-                quarter_error(&plain.distance, 3) > 0.02,
-                "the plain method's bias"
-            );
-            for i in 0..s.len() {
-                let chord = (0..3)
-                    .map(|a| (c[i][a] - c[top][a]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                if exact[i] > far {
-                    assert!(
-                        d.distance[i] >= 0.99 * chord,
-                        "h = {h}: {} vs {chord}",
-                        d.distance[i]
-                    );
-                }
-            }
+            assert!(plain_quarters[3] > 0.02, "the plain method's bias");
+            assert!(chord_ratio >= 0.99, "h = {h}: d/chord {chord_ratio}");
         }
         // Other kinds have no heat method.
         let s = DigitalSurface::extract(digitize(&sphere, 0.3, None).unwrap(), Adjacency::Interior)
