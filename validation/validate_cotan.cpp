@@ -63,6 +63,9 @@ int main(int argc, char **argv) try {
                                : digilap::Normals::estimate(surface, DIGILAP_NORMALS_II, 0.0);
     const digilap::Measures measures(surface, normals);
     digilap::OperatorParams heat_params(DIGILAP_OP_HEAT);
+    // The paper's t on the unit-size shapes (the scale-aware default follows ℓ = sqrt(A/4π),
+    // 1.12 on this torus, whose tube radius 0.4 makes the larger kernel's bias visible).
+    heat_params.time = DIGILAP_TIME_PAPER;
     if (is_vol) {  // grid units: the paper's t_h = 3 for volumes
         heat_params.time = DIGILAP_TIME_VALUE;
         heat_params.time_value = 3.0;
