@@ -4,7 +4,7 @@
 //! 1. Heat flow: one implicit step `(I − τL) u = δ_sources` (CG on `M − τML`, see
 //!    [`crate::diffusion`]), with `L` the heat operator of kernel time `t` and `τ = t` by
 //!    default: `L` resolves details down to `σ = √(2t)` only, so a shorter flow would not move.
-//!    The heat decays like `e^{−d/√τ}`: beyond about `11.5·√τ` it is below
+//!    The heat decays like `e^{−d/√τ}`: beyond about `27.6·√τ` it is below
 //!    [`RESOLVED_FRACTION`] of its maximum, where the CG residual and the kernel sums' tolerance
 //!    leave its gradient to noise (on a sphere of radius 40 voxels at t = 3 the far half came
 //!    out 8–30 % off, some distances shorter than the chord). So the flow is repeated with
@@ -45,14 +45,19 @@ pub const SOURCE_VALUE_FACTOR: f64 = 1.294_205_5;
 
 /// A point's heat counts as resolved when it is at least this fraction of the flow's maximum:
 /// far below it, the implicit step's CG residual (relative 1e-10) and the kernel sums' tolerance
-/// (relative to their maximum) leave the gradient's direction to rounding noise.
-pub const RESOLVED_FRACTION: f64 = 1e-5;
+/// (relative to their maximum) leave the gradient's direction to rounding noise. Measured: one
+/// flow's directions stay right down to about 1e-15 of the maximum (sphere of radius 40 voxels,
+/// t = 3). It is not larger because a longer flow, though resolved farther, is smoothed over a
+/// larger width: on a thin torus (tube radius 0.4, t = 0.034) a fraction of 1e-5 handed the far
+/// side to flows of 4τ–16τ, whose heat crosses the tube, and moved the distances 13 % from
+/// CGAL's heat method (7.5 % with this value, as with one flow).
+pub const RESOLVED_FRACTION: f64 = 1e-12;
 
 /// Each further heat flow is this many times longer than the previous one: the heat of a flow of
 /// time τ decays like `e^{−d/√τ}`, so each flow reaches twice as far.
 pub const FLOW_GROWTH: f64 = 4.0;
 
-/// At most this many heat flows (τ to 4⁹τ: distances up to about `11.5·2⁹·√τ`).
+/// At most this many heat flows (τ to 4⁹τ: distances up to about `27.6·2⁹·√τ`).
 pub const MAX_FLOWS: usize = 10;
 
 /// Options of [`heat_method`].
