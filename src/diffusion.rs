@@ -9,6 +9,7 @@
 
 use crate::error::{ensure_positive, Error, Result};
 use crate::operators::LaplaceOperator;
+use crate::preconditioner::NearFieldFactor;
 
 /// Convergence report of a CG solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +29,19 @@ pub fn implicit_step(
     tau: f64,
     tolerance: f64,
     max_iterations: usize,
+) -> Result<(Vec<f64>, CgReport)> {
+    implicit_step_with(op, g0, tau, tolerance, max_iterations, None)
+}
+
+/// [`implicit_step`], preconditioned by `near_field` (the factor of `M + τ·c·S_near`) instead
+/// of Jacobi when given.
+pub(crate) fn implicit_step_with(
+    op: &dyn LaplaceOperator,
+    g0: &[f64],
+    tau: f64,
+    tolerance: f64,
+    max_iterations: usize,
+    near_field: Option<&NearFieldFactor>,
 ) -> Result<(Vec<f64>, CgReport)> {
     crate::operators::ensure_self_adjoint(op)?;
     let n = op.len();
@@ -58,6 +72,10 @@ pub fn implicit_step(
         Ok(())
     };
     let b: Vec<f64> = (0..n).map(|i| w[i] * g0[i]).collect();
+    let precond = match near_field {
+        Some(factor) => Preconditioner::NearField(factor),
+        None => Preconditioner::Jacobi(&precond),
+    };
     conjugate_gradient(
         &mut apply,
         &b,
@@ -68,11 +86,32 @@ pub fn implicit_step(
     )
 }
 
+/// How CG preconditions its residual: `z = P⁻¹ r`.
+pub(crate) enum Preconditioner<'a> {
+    /// `P` diagonal; the slice holds `1/P_ii` (Jacobi).
+    Jacobi(&'a [f64]),
+    /// `P` a factored sparse matrix (the kernel's near field, see [`crate::preconditioner`]).
+    NearField(&'a NearFieldFactor),
+}
+
+impl Preconditioner<'_> {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        match self {
+            Preconditioner::Jacobi(inverse) => {
+                for ((z, r), d) in z.iter_mut().zip(r).zip(inverse.iter()) {
+                    *z = d * r;
+                }
+            }
+            Preconditioner::NearField(factor) => factor.solve(r, z),
+        }
+    }
+}
+
 /// A linear map applied in place: `out = A·x`.
 pub(crate) type LinearMap<'a> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'a;
 
 /// Preconditioned conjugate gradient for a symmetric positive (semi-)definite `apply`, from
-/// `x`, to relative residual `‖b − Ax‖₂ ≤ tolerance·‖b‖₂`; `precond` is the inverse diagonal.
+/// `x`, to relative residual `‖b − Ax‖₂ ≤ tolerance·‖b‖₂`, preconditioned by `precond`.
 /// A singular PSD system converges when `b` is in the range of `A` (e.g. Poisson problems
 /// whose right-hand side sums to zero). Errors on breakdown (`InvalidArgument`: not positive
 /// definite) or non-convergence ([`Error::NotConverged`]).
@@ -84,7 +123,7 @@ pub(crate) type LinearMap<'a> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'a
 pub(crate) fn conjugate_gradient(
     apply: &mut LinearMap,
     b: &[f64],
-    precond: &[f64],
+    precond: &Preconditioner,
     mut x: Vec<f64>,
     tolerance: f64,
     max_iterations: usize,
@@ -103,7 +142,8 @@ pub(crate) fn conjugate_gradient(
     let mut ax = vec![0.0; n];
     apply(&x, &mut ax)?;
     let mut r: Vec<f64> = (0..n).map(|i| b[i] - ax[i]).collect();
-    let mut z: Vec<f64> = (0..n).map(|i| precond[i] * r[i]).collect();
+    let mut z = vec![0.0; n];
+    precond.apply(&r, &mut z);
     let mut p = z.clone();
     let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
     let mut ap = vec![0.0; n];
@@ -132,8 +172,8 @@ pub(crate) fn conjugate_gradient(
         for i in 0..n {
             x[i] += alpha * p[i];
             r[i] -= alpha * ap[i];
-            z[i] = precond[i] * r[i];
         }
+        precond.apply(&r, &mut z);
         let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
         let beta = rz_new / rz;
         rz = rz_new;

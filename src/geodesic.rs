@@ -34,9 +34,10 @@
 //! units. The error is dominated by the kernel width: `O(t)` away from the source, `O(σ)` in a
 //! disc of radius ~σ around it (where `∇u` is smoothed out).
 
-use crate::diffusion::{conjugate_gradient, implicit_step, CgReport};
+use crate::diffusion::{conjugate_gradient, implicit_step_with, CgReport, Preconditioner};
 use crate::error::{ensure_positive, Error, Result};
 use crate::operators::{KernelOperator, LaplaceOperator};
+use crate::preconditioner::NearField;
 use std::f64::consts::PI;
 
 /// `−(√π/2)·ζ(1/2)`: the value at the source of the kernel-smoothed planar distance, in units
@@ -69,6 +70,11 @@ pub struct GeodesicOptions {
     pub tolerance: f64,
     /// Iteration cap of each CG solve.
     pub max_iterations: usize,
+    /// Precondition the CG solves with the kernel's factored near field
+    /// ([`crate::preconditioner`]) rather than Jacobi: the same solutions to the same
+    /// tolerance in far fewer kernel transforms on large surfaces. Falls back to Jacobi when the
+    /// factor cannot be built (memory, degenerate points).
+    pub near_field_preconditioner: bool,
 }
 
 impl Default for GeodesicOptions {
@@ -77,6 +83,7 @@ impl Default for GeodesicOptions {
             tau: None,
             tolerance: 1e-10,
             max_iterations: 20_000,
+            near_field_preconditioner: true,
         }
     }
 }
@@ -151,6 +158,7 @@ pub fn heat_method(
     let mu_x: [Vec<f64>; 3] = [0, 1, 2].map(|a| (0..n).map(|i| w[i] * x[i][a]).collect());
     let s_mu = sums(&w)?;
     let s_mu_x: Vec<Vec<f64>> = mu_x.iter().map(|q| sums(q)).collect::<Result<_>>()?;
+    let mut preconditioners = PreconditionerChoice::new(op, options.near_field_preconditioner);
     let mut field = vec![[0.0; 3]; n];
     let mut resolved = vec![false; n];
     let mut taus = Vec::new();
@@ -160,12 +168,14 @@ pub fn heat_method(
         let share = 0.4 * level as f64 / MAX_FLOWS as f64;
         let (u, report) =
             crate::context::stage("geodesic: heat flow", share, share + 0.05, || {
-                implicit_step(
+                let near = preconditioners.factor(1.0, level_tau, 1.0 + level_tau / t)?;
+                implicit_step_with(
                     op,
                     &g0,
                     level_tau,
                     options.tolerance,
                     options.max_iterations,
+                    near.as_ref(),
                 )
             })?;
         taus.push(level_tau);
@@ -232,9 +242,18 @@ pub fn heat_method(
     let mean = b.iter().sum::<f64>() / n as f64;
     b.iter_mut().for_each(|v| *v -= mean);
     let diag = op.diagonal();
-    let precond: Vec<f64> = (0..n)
+    let jacobi: Vec<f64> = (0..n)
         .map(|i| 1.0 / (-w[i] * diag[i]).max(1e-300))
         .collect();
+    // The near field of the singular S, shifted by M/area: about a 25th of the sphere's first
+    // eigenvalue (8π/area), enough for a definite factor, small enough to leave the low
+    // frequencies to the near field. Jacobi's κ is about λ_max/λ_1 = (1/t)/(8π/area).
+    let area: f64 = w.iter().sum();
+    let near = preconditioners.factor(1.0 / area, 1.0, area / (8.0 * PI * t))?;
+    let precond = match &near {
+        Some(f) => Preconditioner::NearField(f),
+        None => Preconditioner::Jacobi(&jacobi),
+    };
     let mut lx = vec![0.0; n];
     let mut apply = |v: &[f64], out: &mut [f64]| -> Result<()> {
         op.apply(v, &mut lx)?;
@@ -264,6 +283,71 @@ pub fn heat_method(
         heat,
         poisson,
     })
+}
+
+/// Chooses each CG solve's preconditioner by its expected condition number κ (CG needs about
+/// `√κ` kernel transforms): Jacobi's is about `1 + τ/t` for a heat step and `area/(8πt)` for
+/// the Poisson equation (`λ_max/λ_1` on a sphere), the near field's is
+/// [`NearField::expected_condition`]. Measured on a sphere of radius 80 voxels at t = 3: heat
+/// steps of τ = 3, 12, 48, 192 took 12, 22, 43, 80 iterations with Jacobi and 28, 38, 44, 48 with
+/// the near field; the Poisson equation 136 and 44. The near field is built on the first solve
+/// whose Jacobi κ exceeds [`NEAR_FIELD_MIN_CONDITION`], and only when enabled.
+struct PreconditionerChoice<'a> {
+    op: &'a KernelOperator,
+    enabled: bool,
+    near_field: Option<NearField>,
+}
+
+/// Below this expected Jacobi condition number (about 50 CG iterations to 1e-10) building the
+/// near field costs more than it can save.
+const NEAR_FIELD_MIN_CONDITION: f64 = 16.0;
+
+impl<'a> PreconditionerChoice<'a> {
+    fn new(op: &'a KernelOperator, enabled: bool) -> Self {
+        PreconditionerChoice {
+            op,
+            enabled,
+            near_field: None,
+        }
+    }
+
+    /// The near-field factor of `mass·M + stiffness·c·S_near` when it should beat Jacobi
+    /// (whose expected condition number is `jacobi`); `None`: use Jacobi. A near field that
+    /// cannot be built or factored (memory, degenerate points) disables it; cancellation is an
+    /// error.
+    fn factor(
+        &mut self,
+        mass: f64,
+        stiffness: f64,
+        jacobi: f64,
+    ) -> Result<Option<crate::preconditioner::NearFieldFactor>> {
+        if !self.enabled || jacobi < NEAR_FIELD_MIN_CONDITION {
+            return Ok(None);
+        }
+        if self.near_field.is_none() {
+            match NearField::new(self.op) {
+                Ok(near) => self.near_field = Some(near),
+                Err(Error::Cancelled) => return Err(Error::Cancelled),
+                Err(_) => {
+                    self.enabled = false;
+                    return Ok(None);
+                }
+            }
+        }
+        let Some(near) = &self.near_field else {
+            return Ok(None);
+        };
+        if near.expected_condition(mass, stiffness, self.op.t()) >= jacobi {
+            return Ok(None);
+        }
+        match near.factor(mass, stiffness) {
+            Ok(f) => Ok(Some(f)),
+            Err(_) => {
+                self.enabled = false;
+                Ok(None)
+            }
+        }
+    }
 }
 
 /// The heat method of any operator that has one: Richardson-extrapolated
@@ -349,6 +433,68 @@ pub fn distance_errors(distance: &[f64], reference: &[f64]) -> Result<(f64, f64,
     Ok((sum / m, max, sum / ref_sum.max(f64::MIN_POSITIVE)))
 }
 
+/// Accuracy of a distance field as a function of distance (see [`far_field_accuracy`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FarFieldAccuracy {
+    /// Mean relative error `|d − d*|/d*` in each quarter of the reference distance range (by
+    /// quantiles of `d*`), over the points farther than `far` only (NaN for an empty quarter).
+    pub quarters: [f64; 4],
+    /// The smallest `d / |x − x_source|` beyond `far`: below 1, a distance shorter than the
+    /// straight line.
+    pub min_chord_ratio: f64,
+}
+
+/// The accuracy of `distance` against `reference` (both per point, `points` their positions) as
+/// a function of distance from the single `source`, beyond `far` (length units; e.g. `2√t`, where
+/// the rounded cone at the source ends). `O(n log n)`.
+pub fn far_field_accuracy(
+    distance: &[f64],
+    reference: &[f64],
+    points: &[[f64; 3]],
+    source: usize,
+    far: f64,
+) -> Result<FarFieldAccuracy> {
+    let n = reference.len();
+    if distance.len() != n || points.len() != n || n == 0 || source >= n {
+        return Err(Error::InvalidArgument(
+            "distance, reference and points must have the same non-zero length, with the source \
+             among them"
+                .into(),
+        ));
+    }
+    if reference.iter().any(|r| !r.is_finite()) {
+        return Err(Error::InvalidArgument(
+            "reference distances must be finite".into(),
+        ));
+    }
+    let mut sorted = reference.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let bound = |k: usize| sorted[(k * (n - 1)) / 4];
+    let quarters = [0, 1, 2, 3].map(|k| {
+        let (sum, count) = (0..n)
+            .filter(|&i| reference[i] >= bound(k) && reference[i] <= bound(k + 1))
+            .filter(|&i| reference[i] > far)
+            .fold((0.0, 0usize), |(s, c), i| {
+                (s + (distance[i] - reference[i]).abs() / reference[i], c + 1)
+            });
+        sum / count as f64
+    });
+    let min_chord_ratio = (0..n)
+        .filter(|&i| reference[i] > far)
+        .map(|i| {
+            let chord = (0..3)
+                .map(|a| (points[i][a] - points[source][a]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            distance[i] / chord
+        })
+        .fold(f64::INFINITY, f64::min);
+    Ok(FarFieldAccuracy {
+        quarters,
+        min_chord_ratio,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -402,83 +548,91 @@ mod tests {
         assert!(rel_fine < rel_coarse);
     }
 
-    /// Mean relative error per quarter of the exact distance range (points beyond `far` only),
-    /// and the smallest ratio of the distance to the straight line there.
-    fn far_field_accuracy(
-        distance: &[f64],
-        exact: &[f64],
-        points: &[[f64; 3]],
-        source: usize,
-        far: f64,
-    ) -> ([f64; 4], f64) {
-        let mut sorted = exact.to_vec();
-        sorted.sort_by(f64::total_cmp);
-        let bound = |k: usize| sorted[(k * (sorted.len() - 1)) / 4];
-        let quarters = [0, 1, 2, 3].map(|k| {
-            let e: Vec<f64> = (0..exact.len())
-                .filter(|&i| exact[i] >= bound(k) && exact[i] <= bound(k + 1) && exact[i] > far)
-                .map(|i| (distance[i] - exact[i]).abs() / exact[i])
-                .collect();
-            e.iter().sum::<f64>() / e.len() as f64
-        });
-        let chord_ratio = (0..exact.len())
-            .filter(|&i| exact[i] > far)
-            .map(|i| {
-                let chord = (0..3)
-                    .map(|a| (points[i][a] - points[source][a]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                distance[i] / chord
+    /// The heat method (t = 3 voxel², exact normals, source at the top) on the sphere of
+    /// `radius` voxels, its accuracy beyond 2√t, and whether the preconditioned solves agree with
+    /// the Jacobi ones (`check_jacobi`: the reference path, run a second time).
+    fn voxel_sphere_far_field(
+        radius: f64,
+        check_jacobi: bool,
+    ) -> (GeodesicDistance, FarFieldAccuracy) {
+        let sphere = Sphere::new([0.0; 3], radius).unwrap();
+        let s = DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
+            .unwrap();
+        let normals = NormalField::exact(&s, &sphere);
+        let mu = SurfelMeasures::new(&s, &normals).unwrap();
+        let t = 3.0;
+        let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+        let c = s.centroids();
+        let top = (0..s.len())
+            .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
+            .unwrap();
+        let o = GeodesicOptions::default();
+        let d = heat_method(&op, normals.as_slice(), &[top], &o).unwrap();
+        assert_eq!(d.unresolved, 0);
+        assert_eq!(d.flow_times[0], t);
+        if check_jacobi {
+            let jacobi = GeodesicOptions {
+                near_field_preconditioner: false,
+                ..o
+            };
+            let reference = heat_method(&op, normals.as_slice(), &[top], &jacobi).unwrap();
+            assert_eq!(reference.flow_times, d.flow_times);
+            assert!(
+                reference.poisson.iterations > d.poisson.iterations,
+                "Poisson: Jacobi {} vs near field {}",
+                reference.poisson.iterations,
+                d.poisson.iterations
+            );
+            let (_, max, _) = distance_errors(&d.distance, &reference.distance).unwrap();
+            assert!(max < 1e-6 * radius, "near field vs Jacobi: {max}");
+        }
+        let p0 = sphere.project(c[top]);
+        let exact: Vec<f64> = c
+            .iter()
+            .map(|&p| {
+                let q = sphere.project(p);
+                let cos = (0..3).map(|a| q[a] * p0[a]).sum::<f64>() / (radius * radius);
+                radius * cos.clamp(-1.0, 1.0).acos()
             })
-            .fold(f64::INFINITY, f64::min);
-        (quarters, chord_ratio)
+            .collect();
+        let accuracy = far_field_accuracy(&d.distance, &exact, &c, top, 2.0 * t.sqrt()).unwrap();
+        for (k, e) in accuracy.quarters.iter().enumerate() {
+            assert!(*e <= 0.02, "radius {radius}, quarter {k}: {e}");
+        }
+        assert!(
+            accuracy.min_chord_ratio >= 0.99,
+            "radius {radius}: d/chord {}",
+            accuracy.min_chord_ratio
+        );
+        (d, accuracy)
     }
 
     /// Far from the source the heat of one flow falls below the solver's accuracy; the longer
     /// flows keep the direction field right at any distance. Spheres of radius 20 and 40 voxels,
     /// t = 3 voxel²: mean relative error ≤ 2 % in every quarter of the distance range (beyond
     /// 2√t), no distance below 0.99× the straight line. With one flow, radius 40 was 7.6 % and
-    /// 29.6 % off in its last two quarters, with distances down to 0.78× the chord.
+    /// 29.6 % off in its last two quarters, with distances down to 0.78× the chord. At radius 40
+    /// the Poisson solve is preconditioned by the near field: the same distances as with Jacobi.
     #[test]
     fn accurate_at_any_distance_on_voxel_spheres() {
-        for radius in [20.0, 40.0] {
-            let sphere = Sphere::new([0.0; 3], radius).unwrap();
-            let s =
-                DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
-                    .unwrap();
-            let normals = NormalField::exact(&s, &sphere);
-            let mu = SurfelMeasures::new(&s, &normals).unwrap();
-            let t = 3.0;
-            let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
-            let c = s.centroids();
-            let top = (0..s.len())
-                .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
-                .unwrap();
-            let d =
-                heat_method(&op, normals.as_slice(), &[top], &GeodesicOptions::default()).unwrap();
-            assert_eq!(d.unresolved, 0);
-            assert_eq!(d.flow_times[0], t);
-            let p0 = sphere.project(c[top]);
-            let exact: Vec<f64> = c
-                .iter()
-                .map(|&p| {
-                    let q = sphere.project(p);
-                    let cos = (0..3).map(|a| q[a] * p0[a]).sum::<f64>() / (radius * radius);
-                    radius * cos.clamp(-1.0, 1.0).acos()
-                })
-                .collect();
-            let (quarters, chord_ratio) =
-                far_field_accuracy(&d.distance, &exact, &c, top, 2.0 * t.sqrt());
-            for (k, e) in quarters.iter().enumerate() {
-                assert!(*e <= 0.02, "radius {radius}, quarter {k}: {e}");
-            }
-            assert!(
-                chord_ratio >= 0.99,
-                "radius {radius}: d/chord {chord_ratio}"
+        let (d, _) = voxel_sphere_far_field(20.0, false);
+        // The first flow resolves 27.6·√t = 48 voxels of the 63 to the antipode.
+        assert_eq!(d.flow_times.len(), 2);
+        let (d, _) = voxel_sphere_far_field(40.0, true);
+        assert!(d.flow_times.len() > 1, "{:?}", d.flow_times);
+    }
+
+    /// Radius 80 and 160 voxels (120 000 and 480 000 surfels, minutes on 2 cores): run by CI's
+    /// "large geodesics" stage with `cargo test --lib -- --ignored large_voxel_spheres`.
+    #[test]
+    #[ignore]
+    fn large_voxel_spheres() {
+        for radius in [80.0, 160.0] {
+            let (d, accuracy) = voxel_sphere_far_field(radius, false);
+            eprintln!(
+                "radius {radius}: flows {:?}, quarters {:?}, min d/chord {}",
+                d.flow_times, accuracy.quarters, accuracy.min_chord_ratio
             );
-            if radius == 40.0 {
-                assert!(d.flow_times.len() > 1, "{:?}", d.flow_times);
-            }
         }
     }
 
@@ -522,8 +676,11 @@ mod tests {
                 })
                 .collect();
             let far = 2.0 * t.sqrt();
-            let (quarters, chord_ratio) = far_field_accuracy(&d.distance, &exact, &c, top, far);
-            let (plain_quarters, _) = far_field_accuracy(&plain.distance, &exact, &c, top, far);
+            let accuracy = far_field_accuracy(&d.distance, &exact, &c, top, far).unwrap();
+            let (quarters, chord_ratio) = (accuracy.quarters, accuracy.min_chord_ratio);
+            let plain_quarters = far_field_accuracy(&plain.distance, &exact, &c, top, far)
+                .unwrap()
+                .quarters;
             for k in 0..4 {
                 assert!(quarters[k] <= 0.02, "h = {h}, quarter {k}: {}", quarters[k]);
                 assert!(quarters[k] < plain_quarters[k], "h = {h}, quarter {k}");

@@ -50,6 +50,7 @@ pub mod mesh_io;
 pub mod normals;
 pub mod numeric;
 pub mod operators;
+pub mod preconditioner;
 pub mod properties;
 pub mod shape;
 pub mod spectral;

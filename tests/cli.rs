@@ -909,6 +909,18 @@ fn geodesic_error_table_on_the_sphere() {
         .collect();
     // Measured 2.4 % at h = 0.1 (DGtal's t); the error falls with h.
     assert!(rel[1] < 0.035 && rel[1] < rel[0], "{rel:?}");
+    // The accuracy by distance quarter (beyond 2√t): each a fraction of the mean relative
+    // error's order, and no distance below the straight line by more than a few percent.
+    let quarters: Vec<f64> = runs[1]["quarter_errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_f64().unwrap())
+        .collect();
+    assert_eq!(quarters.len(), 4);
+    assert!(quarters.iter().all(|e| *e > 0.0 && *e < 0.06), "{quarters:?}");
+    let chord = runs[1]["min_chord_ratio"].as_f64().unwrap();
+    assert!(chord > 0.95 && chord < 1.1, "{chord}");
     // The antipode is at distance π.
     let far = runs[1]["max_distance"].as_f64().unwrap();
     assert!((far - std::f64::consts::PI).abs() < 0.3, "{far}");

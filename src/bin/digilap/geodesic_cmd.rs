@@ -5,7 +5,9 @@ use crate::input::{create_dir, write_file, InputArgs};
 use crate::operator_args::{OperatorArgs, ViewArgs};
 use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
-use digilap::geodesic::{distance_errors, extrapolated_heat_method, heat_method, GeodesicOptions};
+use digilap::geodesic::{
+    distance_errors, extrapolated_heat_method, far_field_accuracy, heat_method, GeodesicOptions,
+};
 use digilap::operators::KernelOperator;
 use digilap::shape::ImplicitShape;
 use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
@@ -98,8 +100,10 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
         ..View::default()
     })?;
     let mut rows = Vec::new();
-    let mut table = String::from("| h | n | t | τ | mean error | max error | relative |\n");
-    table.push_str("|---|---|---|---|---|---|---|\n");
+    let mut table = String::from(
+        "| h | n | t | τ | mean error | max error | relative | by distance quarter (beyond 2√t) | min d/chord |\n",
+    );
+    table.push_str("|---|---|---|---|---|---|---|---|---|\n");
     let mut files = Vec::new();
     let last = steps.len() - 1;
     for (index, &h) in steps.iter().enumerate() {
@@ -161,16 +165,32 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
                                 .acos()
                     })
                     .collect();
-                Some(distance_errors(&result.distance, &exact)?)
+                let far = far_field_accuracy(
+                    &result.distance,
+                    &exact,
+                    &centroids,
+                    source,
+                    2.0 * t.sqrt(),
+                )?;
+                Some((distance_errors(&result.distance, &exact)?, far))
             }
             None => None,
         };
-        if let Some((mean, max, rel)) = errors {
+        let far = errors.map(|e| e.1);
+        let errors = errors.map(|e| e.0);
+        if let (Some((mean, max, rel)), Some(far)) = (errors, far) {
+            let quarters: Vec<String> = far
+                .quarters
+                .iter()
+                .map(|e| format!("{:.2}", 100.0 * e))
+                .collect();
             let _ = writeln!(
                 table,
-                "| {h:.4} | {n} | {t:.4} | {:.4} | {mean:.4} | {max:.4} | {:.2} % |",
+                "| {h:.4} | {n} | {t:.4} | {:.4} | {mean:.4} | {max:.4} | {:.2} % | {} % | {:.4} |",
                 result.tau,
-                100.0 * rel
+                100.0 * rel,
+                quarters.join(", "),
+                far.min_chord_ratio
             );
         }
         if index == last {
@@ -207,6 +227,8 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             "max_distance": max_distance,
             "mean_error": errors.map(|e| e.0), "max_error": errors.map(|e| e.1),
             "relative_error": errors.map(|e| e.2),
+            "quarter_errors": far.map(|f| f.quarters.to_vec()),
+            "min_chord_ratio": far.map(|f| f.min_chord_ratio),
             "heat_iterations": result.heat.iterations,
             "poisson_iterations": result.poisson.iterations,
             "seconds": seconds,
