@@ -30,11 +30,12 @@ pub fn implicit_step(
     tolerance: f64,
     max_iterations: usize,
 ) -> Result<(Vec<f64>, CgReport)> {
-    implicit_step_with(op, g0, tau, tolerance, max_iterations, None)
+    implicit_step_with(op, g0, tau, tolerance, max_iterations, None, None)
 }
 
 /// [`implicit_step`], preconditioned by `near_field` (the factor of `M + τ·c·S_near`) instead
-/// of Jacobi when given.
+/// of Jacobi when given, and started from `start` (default `g₀`; e.g. a shorter step's
+/// solution, much closer to a long step's than `g₀` is).
 pub(crate) fn implicit_step_with(
     op: &dyn LaplaceOperator,
     g0: &[f64],
@@ -42,6 +43,7 @@ pub(crate) fn implicit_step_with(
     tolerance: f64,
     max_iterations: usize,
     near_field: Option<&NearFieldFactor>,
+    start: Option<&[f64]>,
 ) -> Result<(Vec<f64>, CgReport)> {
     crate::operators::ensure_self_adjoint(op)?;
     let n = op.len();
@@ -49,6 +51,12 @@ pub(crate) fn implicit_step_with(
         return Err(Error::InvalidArgument(format!(
             "initial values have length {}, operator size {n}",
             g0.len()
+        )));
+    }
+    if start.is_some_and(|x| x.len() != n) {
+        return Err(Error::InvalidArgument(format!(
+            "a start of length {} for operator size {n}",
+            start.map_or(0, |x| x.len())
         )));
     }
     let tau = ensure_positive("time step tau", tau)?;
@@ -80,7 +88,7 @@ pub(crate) fn implicit_step_with(
         &mut apply,
         &b,
         &precond,
-        g0.to_vec(),
+        start.unwrap_or(g0).to_vec(),
         tolerance,
         max_iterations,
     )

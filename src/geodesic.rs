@@ -11,8 +11,10 @@
 //!    `4τ, 16τ, …` ([`FLOW_GROWTH`], at most [`MAX_FLOWS`]) until every point is resolved, and
 //!    each point takes the direction of the shortest flow that resolves it (near the source the
 //!    sharpest; far away the only accurate one). Measured at t = 3 voxel²: spheres of radius 20,
-//!    40, 80 voxels within 1.0 %, 0.3 %, 0.1 % in every quarter of the distance range (40: two
-//!    flows more, 4.3 → 9.1 s; 80: 32 → 79 s).
+//!    40, 80, 160 voxels within 1.0 %, 0.3 %, 0.1 %, 0.04 % in every quarter of the distance
+//!    range (tested). The long flows and the Poisson equation are preconditioned by the
+//!    kernel's factored near field where that beats Jacobi ([`crate::preconditioner`]; radius
+//!    80: Poisson 136 → 44 CG iterations), and each flow starts from the previous solution.
 //! 2. Normalised gradient `X = −∇u/|∇u|`, with the kernel gradient
 //!    `(∇u)_i = (1/2t) Σ_j G_ij μ_j (u_j − u_i) P_i(x_j − x_i)`, `G_ij = e^{−|x_i−x_j|²/4t}/(4πt)`
 //!    and `P_i` the projection on the tangent plane of the surfel normal `n_i`
@@ -164,6 +166,8 @@ pub fn heat_method(
     let mut taus = Vec::new();
     let mut heat = None;
     let mut level_tau = tau;
+    // Each longer flow starts from the previous one's solution.
+    let mut previous: Option<Vec<f64>> = None;
     for level in 0..MAX_FLOWS {
         let share = 0.4 * level as f64 / MAX_FLOWS as f64;
         let (u, report) =
@@ -176,6 +180,7 @@ pub fn heat_method(
                     options.tolerance,
                     options.max_iterations,
                     near.as_ref(),
+                    previous.as_deref(),
                 )
             })?;
         taus.push(level_tau);
@@ -217,6 +222,7 @@ pub fn heat_method(
         if resolved.iter().all(|&r| r) {
             break;
         }
+        previous = Some(u);
         level_tau *= FLOW_GROWTH;
     }
     let heat = heat.ok_or_else(|| Error::InvalidArgument("no heat flow".into()))?;

@@ -204,9 +204,11 @@ mod tests {
         assert!(near.expected_condition(1.0, 0.0, t) == 1.0);
         let mut g0 = vec![0.0; op.len()];
         g0[0] = 1.0 / op.weights()[0];
-        let (jacobi, jacobi_report) = implicit_step_with(&op, &g0, tau, 1e-12, 5000, None).unwrap();
+        let (jacobi, jacobi_report) =
+            implicit_step_with(&op, &g0, tau, 1e-12, 5000, None, None).unwrap();
         let factor = near.factor(1.0, tau).unwrap();
-        let (fast, report) = implicit_step_with(&op, &g0, tau, 1e-12, 5000, Some(&factor)).unwrap();
+        let (fast, report) =
+            implicit_step_with(&op, &g0, tau, 1e-12, 5000, Some(&factor), None).unwrap();
         // Jacobi needs ~36 here only because this small sphere's spectrum is a few clusters; the
         // near field's count depends on t/spacing², not on τ or the size (radius 80 voxels, τ =
         // 64t: 48 against Jacobi's 80).

@@ -918,7 +918,10 @@ fn geodesic_error_table_on_the_sphere() {
         .map(|e| e.as_f64().unwrap())
         .collect();
     assert_eq!(quarters.len(), 4);
-    assert!(quarters.iter().all(|e| *e > 0.0 && *e < 0.06), "{quarters:?}");
+    assert!(
+        quarters.iter().all(|e| *e > 0.0 && *e < 0.06),
+        "{quarters:?}"
+    );
     let chord = runs[1]["min_chord_ratio"].as_f64().unwrap();
     assert!(chord > 0.95 && chord < 1.1, "{chord}");
     // The antipode is at distance π.
