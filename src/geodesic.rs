@@ -502,7 +502,7 @@ pub fn far_field_accuracy(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::operators::KernelEvaluation;
     use crate::shape::{ImplicitShape, Sphere};
@@ -554,6 +554,21 @@ mod tests {
         assert!(rel_fine < rel_coarse);
     }
 
+    /// The sphere of `radius` voxels digitized at h = 1, its surface, exact normals and the heat
+    /// operator of time `t` with their measures.
+    pub(crate) fn voxel_sphere_heat(
+        radius: f64,
+        t: f64,
+    ) -> (Sphere, DigitalSurface, NormalField, KernelOperator) {
+        let sphere = Sphere::new([0.0; 3], radius).unwrap();
+        let s = DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
+            .unwrap();
+        let normals = NormalField::exact(&s, &sphere);
+        let mu = SurfelMeasures::new(&s, &normals).unwrap();
+        let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+        (sphere, s, normals, op)
+    }
+
     /// The heat method (t = 3 voxel², exact normals, source at the top) on the sphere of
     /// `radius` voxels, its accuracy beyond 2√t, and whether the preconditioned solves agree with
     /// the Jacobi ones (`check_jacobi`: the reference path, run a second time).
@@ -561,13 +576,8 @@ mod tests {
         radius: f64,
         check_jacobi: bool,
     ) -> (GeodesicDistance, FarFieldAccuracy) {
-        let sphere = Sphere::new([0.0; 3], radius).unwrap();
-        let s = DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
-            .unwrap();
-        let normals = NormalField::exact(&s, &sphere);
-        let mu = SurfelMeasures::new(&s, &normals).unwrap();
         let t = 3.0;
-        let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+        let (sphere, s, normals, op) = voxel_sphere_heat(radius, t);
         let c = s.centroids();
         let top = (0..s.len())
             .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
@@ -628,8 +638,9 @@ mod tests {
         assert!(d.flow_times.len() > 1, "{:?}", d.flow_times);
     }
 
-    /// Radius 80 and 160 voxels (120 000 and 480 000 surfels, minutes on 2 cores): run by CI's
-    /// "large geodesics" stage with `cargo test --lib -- --ignored large_voxel_spheres`.
+    /// Radius 80 and 160 voxels (120 000 and 480 000 surfels) and the unit sphere at h = 0.0125
+    /// (extrapolated), minutes on 2 cores: run by CI's "large geodesics" stage with
+    /// `cargo test --lib -- --ignored large_voxel_spheres`.
     #[test]
     #[ignore]
     fn large_voxel_spheres() {
@@ -640,63 +651,83 @@ mod tests {
                 d.flow_times, accuracy.quarters, accuracy.min_chord_ratio
             );
         }
+        let accuracy = unit_sphere_extrapolated(0.0125);
+        eprintln!(
+            "unit sphere, h = 0.0125, extrapolated: quarters {:?}, min d/chord {}",
+            accuracy.quarters, accuracy.min_chord_ratio
+        );
     }
 
-    /// The extrapolated heat method on the unit sphere with the default t: mean relative error
-    /// ≤ 2 % in every quarter of the distance range beyond 2√t and no distance below 0.99× the
-    /// straight line, at h = 0.05 and 0.025; the plain heat method misses 2 % (its O(t) bias).
-    #[test]
-    fn extrapolated_distances_on_the_unit_sphere() {
+    /// The extrapolated heat method on the unit sphere digitized at `h`, default t, II normals:
+    /// mean relative error ≤ 2 % in every quarter of the distance range beyond 2√t, below the
+    /// plain heat method's in each, and no distance below 0.99× the straight line.
+    fn unit_sphere_extrapolated(h: f64) -> FarFieldAccuracy {
         use crate::operators::{Extrapolated, KernelTime};
         let sphere = Sphere::unit();
-        for h in [0.05, 0.025] {
-            let s =
-                DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior)
-                    .unwrap();
-            let normals = NormalField::integral_invariant(
-                &s,
-                &crate::IntegralInvariant::for_surface(&s).unwrap(),
-            )
+        let s = DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior)
             .unwrap();
-            let mu = SurfelMeasures::new(&s, &normals).unwrap();
-            let t = KernelTime::Auto.at(h, s.length_scale()).unwrap();
-            let heat = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
-            let extrapolated = Extrapolated::new(heat.clone()).unwrap();
-            let c = s.centroids();
-            let top = (0..s.len())
-                .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
-                .unwrap();
-            let o = GeodesicOptions::default();
-            let plain = distance(&heat, normals.as_slice(), &[top], &o).unwrap();
-            let d = distance(&extrapolated, normals.as_slice(), &[top], &o).unwrap();
-            let p0 = sphere.project(c[top]);
-            let exact: Vec<f64> = c
-                .iter()
-                .map(|&p| {
-                    let q = sphere.project(p);
-                    (0..3)
-                        .map(|a| q[a] * p0[a])
-                        .sum::<f64>()
-                        .clamp(-1.0, 1.0)
-                        .acos()
-                })
-                .collect();
-            let far = 2.0 * t.sqrt();
-            let accuracy = far_field_accuracy(&d.distance, &exact, &c, top, far).unwrap();
-            let (quarters, chord_ratio) = (accuracy.quarters, accuracy.min_chord_ratio);
-            let plain_quarters = far_field_accuracy(&plain.distance, &exact, &c, top, far)
-                .unwrap()
-                .quarters;
-            for k in 0..4 {
-                assert!(quarters[k] <= 0.02, "h = {h}, quarter {k}: {}", quarters[k]);
-                assert!(quarters[k] < plain_quarters[k], "h = {h}, quarter {k}");
-            }
+        let normals = NormalField::integral_invariant(
+            &s,
+            &crate::IntegralInvariant::for_surface(&s).unwrap(),
+        )
+        .unwrap();
+        let mu = SurfelMeasures::new(&s, &normals).unwrap();
+        let t = KernelTime::Auto.at(h, s.length_scale()).unwrap();
+        let heat = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+        let extrapolated = Extrapolated::new(heat.clone()).unwrap();
+        let c = s.centroids();
+        let top = (0..s.len())
+            .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
+            .unwrap();
+        let o = GeodesicOptions::default();
+        let plain = distance(&heat, normals.as_slice(), &[top], &o).unwrap();
+        let d = distance(&extrapolated, normals.as_slice(), &[top], &o).unwrap();
+        let p0 = sphere.project(c[top]);
+        let exact: Vec<f64> = c
+            .iter()
+            .map(|&p| {
+                let q = sphere.project(p);
+                (0..3)
+                    .map(|a| q[a] * p0[a])
+                    .sum::<f64>()
+                    .clamp(-1.0, 1.0)
+                    .acos()
+            })
+            .collect();
+        let far = 2.0 * t.sqrt();
+        let accuracy = far_field_accuracy(&d.distance, &exact, &c, top, far).unwrap();
+        let plain_quarters = far_field_accuracy(&plain.distance, &exact, &c, top, far)
+            .unwrap()
+            .quarters;
+        for k in 0..4 {
+            let e = accuracy.quarters[k];
+            assert!(e <= 0.02, "h = {h}, quarter {k}: {e}");
+            assert!(e < plain_quarters[k], "h = {h}, quarter {k}");
+        }
+        if h >= 0.025 {
             assert!(plain_quarters[3] > 0.02, "the plain method's bias");
-            assert!(chord_ratio >= 0.99, "h = {h}: d/chord {chord_ratio}");
+        }
+        assert!(
+            accuracy.min_chord_ratio >= 0.99,
+            "h = {h}: d/chord {}",
+            accuracy.min_chord_ratio
+        );
+        accuracy
+    }
+
+    /// [`unit_sphere_extrapolated`] at h = 0.05 and 0.025 (0.0125 in
+    /// [`large_voxel_spheres`]); the plain heat method misses 2 % there (its O(t) bias).
+    #[test]
+    fn extrapolated_distances_on_the_unit_sphere() {
+        for h in [0.05, 0.025] {
+            unit_sphere_extrapolated(h);
         }
         // Other kinds have no heat method.
-        let s = DigitalSurface::extract(digitize(&sphere, 0.3, None).unwrap(), Adjacency::Interior)
-            .unwrap();
+        let s = DigitalSurface::extract(
+            digitize(&Sphere::unit(), 0.3, None).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
         let combi = crate::operators::Combinatorial::new(&s);
         let n = NormalField::trivial(&s);
         assert!(distance(&combi, n.as_slice(), &[0], &GeodesicOptions::default()).is_err());

@@ -180,9 +180,6 @@ impl NearFieldFactor {
 mod tests {
     use super::*;
     use crate::diffusion::implicit_step_with;
-    use crate::operators::KernelEvaluation;
-    use crate::shape::Sphere;
-    use crate::{digitize, Adjacency, DigitalSurface, NormalField, SurfelMeasures};
 
     /// A long heat step (τ = 100t, Jacobi's κ ≈ 101) on a voxel sphere: the near-field
     /// preconditioner gives the same solution as Jacobi (the reference), in a number of
@@ -190,13 +187,8 @@ mod tests {
     /// Jacobi's there but not for a short step.
     #[test]
     fn near_field_solves_long_steps_like_jacobi() {
-        let sphere = Sphere::new([0.0; 3], 14.0).unwrap();
-        let s = DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
-            .unwrap();
-        let normals = NormalField::exact(&s, &sphere);
-        let mu = SurfelMeasures::new(&s, &normals).unwrap();
         let t = 3.0;
-        let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
+        let (_, _, _, op) = crate::geodesic::tests::voxel_sphere_heat(14.0, t);
         let near = NearField::new(&op).unwrap();
         let tau = 100.0 * t;
         assert!(near.expected_condition(1.0, tau, t) < 1.0 + tau / t);
