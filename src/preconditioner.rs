@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::operators::{KernelOperator, LaplaceOperator};
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::SparseColMat;
 use faer::{MatMut, Side};
 
 /// Near-field radius, in typical point spacings `√(Σμ/n)`: on a digital surface it keeps each
@@ -30,12 +30,9 @@ pub const NEAR_FIELD_RADIUS: f64 = 2.0;
 /// The scaled near-field stiffness `c·S_near` of a kernel operator, with the symbolic Cholesky
 /// analysis of its pattern (shared by every [`NearField::factor`]).
 pub(crate) struct NearField {
-    /// Lower triangle (with the diagonal) of `c·S_near`, column-major, columns sorted.
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    values: Vec<f64>,
-    /// Position of each column's diagonal entry in `values`.
-    diagonal: Vec<usize>,
+    /// Lower triangle (with the diagonal) of `c·S_near`; each column's diagonal entry is its
+    /// first.
+    stiffness: SparseColMat<usize, f64>,
     weights: Vec<f64>,
     symbolic: SymbolicLlt<usize>,
     /// Gershgorin bound on the largest eigenvalue of `M⁻¹·c·S_near` (1/length²).
@@ -74,53 +71,31 @@ impl NearField {
             )));
         }
         let scale = kernel_energy / near_energy;
-        // Lower triangle of c·S_near by columns: CSR row i of the symmetric M·L is column i, and
-        // its entries j ≥ i are the column's lower part. Symmetrised (equal in exact arithmetic).
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
-        let mut values = Vec::new();
-        let mut diagonal = Vec::with_capacity(n);
-        col_ptr.push(0);
-        for i in 0..n {
-            let mut has_diagonal = false;
-            for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
-                let j = csr.cols[p] as usize;
-                if j < i {
-                    continue;
-                }
-                let s = if j == i {
-                    has_diagonal = true;
-                    diagonal.push(values.len());
-                    -w[i] * csr.vals[p]
-                } else {
-                    -0.5 * (w[i] * csr.vals[p] + w[j] * csr.get(j, i))
-                };
-                row_idx.push(j);
-                values.push(scale * s);
-            }
-            if !has_diagonal {
-                return Err(Error::InvalidArgument(
-                    "no near-field preconditioner: a row without its diagonal".into(),
-                ));
-            }
-            col_ptr.push(row_idx.len());
-        }
+        let mut triplets = csr.stiffness_lower_triplets(&w);
         // Freed before the factorisations, which need the memory.
         drop(csr);
+        triplets.iter_mut().for_each(|e| e.val *= scale);
+        let stiffness = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+            .map_err(|e| Error::InvalidArgument(format!("near-field matrix: {e:?}")))?;
+        drop(triplets);
+        // `to_csr` keeps every diagonal, and a sorted lower column starts with it.
+        let col_ptr = stiffness.col_ptr();
+        let row_idx = stiffness.row_idx();
+        if (0..n).any(|c| col_ptr[c] == col_ptr[c + 1] || row_idx[col_ptr[c]] != c) {
+            return Err(Error::InvalidArgument(
+                "no near-field preconditioner: a row without its diagonal".into(),
+            ));
+        }
         // A graph Laplacian's absolute row sum is twice its diagonal.
+        let values = stiffness.val();
         let largest_eigenvalue = (0..n)
-            .map(|i| 2.0 * values[diagonal[i]] / w[i])
+            .map(|c| 2.0 * values[col_ptr[c]] / w[c])
             .fold(0.0, f64::max);
-        let pattern =
-            SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, row_idx.clone());
-        let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower).map_err(|e| {
+        let symbolic = SymbolicLlt::try_new(stiffness.symbolic(), Side::Lower).map_err(|e| {
             Error::InvalidArgument(format!("near-field Cholesky analysis failed: {e:?}"))
         })?;
         Ok(NearField {
-            col_ptr,
-            row_idx,
-            values,
-            diagonal,
+            stiffness,
             weights: w,
             symbolic,
             largest_eigenvalue,
@@ -139,24 +114,21 @@ impl NearField {
     /// definite matrix). Errors when the factor does not fit in memory or the matrix is not
     /// positive definite.
     pub(crate) fn factor(&self, mass: f64, stiffness: f64) -> Result<NearFieldFactor> {
-        let n = self.weights.len();
-        let mut values: Vec<f64> = self.values.iter().map(|v| stiffness * v).collect();
-        for i in 0..n {
-            values[self.diagonal[i]] += mass * self.weights[i];
+        let mut matrix = self.stiffness.clone();
+        let col_ptr = self.stiffness.col_ptr();
+        let values = matrix.val_mut();
+        values.iter_mut().for_each(|v| *v *= stiffness);
+        for (c, &w) in self.weights.iter().enumerate() {
+            values[col_ptr[c]] += mass * w;
         }
-        let pattern = SymbolicSparseColMat::new_checked(
-            n,
-            n,
-            self.col_ptr.clone(),
-            None,
-            self.row_idx.clone(),
-        );
-        let matrix = SparseColMat::new(pattern, values);
         let llt = Llt::try_new_with_symbolic(self.symbolic.clone(), matrix.as_ref(), Side::Lower)
             .map_err(|e| {
             Error::InvalidArgument(format!("near-field Cholesky factorisation failed: {e:?}"))
         })?;
-        Ok(NearFieldFactor { n, llt })
+        Ok(NearFieldFactor {
+            n: self.weights.len(),
+            llt,
+        })
     }
 }
 

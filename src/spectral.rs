@@ -29,7 +29,7 @@ use crate::numeric::SplitMix;
 use crate::operators::LaplaceOperator;
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::SolveCore;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::SparseColMat;
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 
 /// Largest problem [`dense_eigenpairs`] accepts (three `n × n` matrices of f64: 9.8 GB at the
@@ -594,19 +594,11 @@ impl ShiftedInverse {
                 (DEFAULT_SHIFT_FRACTION * estimate).max(f64::MIN_POSITIVE)
             }
         };
-        let mut triplets = Vec::with_capacity(csr.nnz());
-        for i in 0..n {
-            for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
-                let j = csr.cols[p] as usize;
-                // A_ij = −w_i L_ij (symmetric); lower triangle only, symmetrised.
-                if j <= i {
-                    let a = if j == i {
-                        -w[i] * csr.vals[p] + shift * w[i]
-                    } else {
-                        -0.5 * (w[i] * csr.vals[p] + w[j] * csr.get(j, i))
-                    };
-                    triplets.push(Triplet::new(i, j, a));
-                }
+        // A = −M·L + σM, lower triangle only.
+        let mut triplets = csr.stiffness_lower_triplets(w);
+        for e in &mut triplets {
+            if e.row == e.col {
+                e.val += shift * w[e.row];
             }
         }
         drop(csr);

@@ -72,6 +72,31 @@ impl CsrMatrix {
         }
     }
 
+    /// The lower triangle (row ≥ column, diagonal included) of the stiffness `S = −W·A` of this
+    /// matrix `A = L` with weights `w` (`W·L` symmetric), each off-diagonal entry averaged with
+    /// its mirror (equal in exact arithmetic), as faer triplets `(row, column, S_rc)` in row
+    /// order. `O(nnz·log(row length))`.
+    pub(crate) fn stiffness_lower_triplets(
+        &self,
+        w: &[f64],
+    ) -> Vec<faer::sparse::Triplet<usize, usize, f64>> {
+        let mut triplets = Vec::with_capacity(self.nnz() / 2 + self.n);
+        for i in 0..self.n {
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let j = self.cols[p] as usize;
+                if j <= i {
+                    let s = if j == i {
+                        -w[i] * self.vals[p]
+                    } else {
+                        -0.5 * (w[i] * self.vals[p] + w[j] * self.get(j, i))
+                    };
+                    triplets.push(faer::sparse::Triplet::new(i, j, s));
+                }
+            }
+        }
+        triplets
+    }
+
     /// `out = A·u` (parallel over rows).
     pub fn mul_vec(&self, u: &[f64], out: &mut [f64]) -> Result<()> {
         use rayon::prelude::*;
