@@ -508,6 +508,27 @@ pub(crate) mod tests {
     use crate::shape::{ImplicitShape, Sphere};
     use crate::{digitize, Adjacency, DigitalSurface, NormalField, SurfelMeasures};
 
+    /// The surfel of largest z: the source of these tests.
+    fn topmost(c: &[[f64; 3]]) -> usize {
+        (0..c.len())
+            .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
+            .unwrap()
+    }
+
+    /// Great-circle distances on `sphere` (centred at the origin) between the projections of
+    /// the points `c` and of `c[source]`.
+    fn great_circle(sphere: &Sphere, c: &[[f64; 3]], source: usize) -> Vec<f64> {
+        let p0 = sphere.project(c[source]);
+        let radius2: f64 = p0.iter().map(|v| v * v).sum();
+        c.iter()
+            .map(|&p| {
+                let q = sphere.project(p);
+                let cos = (0..3).map(|a| q[a] * p0[a]).sum::<f64>() / radius2;
+                radius2.sqrt() * cos.clamp(-1.0, 1.0).acos()
+            })
+            .collect()
+    }
+
     fn sphere_distance(h: f64, t: f64) -> (f64, f64, f64) {
         let sphere = Sphere::unit();
         let s = DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior)
@@ -516,9 +537,7 @@ pub(crate) mod tests {
         let mu = SurfelMeasures::new(&s, &normals).unwrap();
         let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
         let c = s.centroids();
-        let north = (0..s.len())
-            .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
-            .unwrap();
+        let north = topmost(&c);
         let d = heat_method(
             &op,
             normals.as_slice(),
@@ -526,16 +545,7 @@ pub(crate) mod tests {
             &GeodesicOptions::default(),
         )
         .unwrap();
-        let p0 = sphere.project(c[north]);
-        let exact: Vec<f64> = c
-            .iter()
-            .map(|&p| {
-                let q = sphere.project(p);
-                (q[0] * p0[0] + q[1] * p0[1] + q[2] * p0[2])
-                    .clamp(-1.0, 1.0)
-                    .acos()
-            })
-            .collect();
+        let exact = great_circle(&sphere, &c, north);
         distance_errors(&d.distance, &exact).unwrap()
     }
 
@@ -579,9 +589,7 @@ pub(crate) mod tests {
         let t = 3.0;
         let (sphere, s, normals, op) = voxel_sphere_heat(radius, t);
         let c = s.centroids();
-        let top = (0..s.len())
-            .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
-            .unwrap();
+        let top = topmost(&c);
         let o = GeodesicOptions::default();
         let d = heat_method(&op, normals.as_slice(), &[top], &o).unwrap();
         assert_eq!(d.unresolved, 0);
@@ -602,15 +610,7 @@ pub(crate) mod tests {
             let (_, max, _) = distance_errors(&d.distance, &reference.distance).unwrap();
             assert!(max < 1e-6 * radius, "near field vs Jacobi: {max}");
         }
-        let p0 = sphere.project(c[top]);
-        let exact: Vec<f64> = c
-            .iter()
-            .map(|&p| {
-                let q = sphere.project(p);
-                let cos = (0..3).map(|a| q[a] * p0[a]).sum::<f64>() / (radius * radius);
-                radius * cos.clamp(-1.0, 1.0).acos()
-            })
-            .collect();
+        let exact = great_circle(&sphere, &c, top);
         let accuracy = far_field_accuracy(&d.distance, &exact, &c, top, 2.0 * t.sqrt()).unwrap();
         for (k, e) in accuracy.quarters.iter().enumerate() {
             assert!(*e <= 0.02, "radius {radius}, quarter {k}: {e}");
@@ -676,24 +676,11 @@ pub(crate) mod tests {
         let heat = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
         let extrapolated = Extrapolated::new(heat.clone()).unwrap();
         let c = s.centroids();
-        let top = (0..s.len())
-            .max_by(|&a, &b| c[a][2].total_cmp(&c[b][2]))
-            .unwrap();
+        let top = topmost(&c);
         let o = GeodesicOptions::default();
         let plain = distance(&heat, normals.as_slice(), &[top], &o).unwrap();
         let d = distance(&extrapolated, normals.as_slice(), &[top], &o).unwrap();
-        let p0 = sphere.project(c[top]);
-        let exact: Vec<f64> = c
-            .iter()
-            .map(|&p| {
-                let q = sphere.project(p);
-                (0..3)
-                    .map(|a| q[a] * p0[a])
-                    .sum::<f64>()
-                    .clamp(-1.0, 1.0)
-                    .acos()
-            })
-            .collect();
+        let exact = great_circle(&sphere, &c, top);
         let far = 2.0 * t.sqrt();
         let accuracy = far_field_accuracy(&d.distance, &exact, &c, top, far).unwrap();
         let plain_quarters = far_field_accuracy(&plain.distance, &exact, &c, top, far)
