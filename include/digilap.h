@@ -463,9 +463,11 @@ digilap_status digilap_normals_estimate(digilap_context *ctx,
                                         const digilap_shape *shape,
                                         digilap_normals **out);
 
-// Caller-supplied normals `xyz[3n]` (normalised; each must be finite and non-zero).
-// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
-// be freed in any order.
+// Caller-supplied normals `xyz[3n]` (normalised; each must be finite and non-zero), one per
+// surfel of `surface`; or, with `surface` NULL, one per vertex of a caller's mesh (`n =
+// len/3`, for `digilap_geodesic_distance` on an operator from `digilap_operator_from_mesh`).
+// A `len` other than `3n` is `DIGILAP_WRONG_LENGTH`. On failure `*out` is left untouched. The
+// new handle owns everything it needs: handles may be freed in any order.
 digilap_status digilap_normals_from_array(const digilap_surface *surface,
                                           const double *xyz,
                                           size_t len,
@@ -771,6 +773,40 @@ digilap_status digilap_transfer_to_points(digilap_context *ctx,
                                           size_t field_count,
                                           double *out,
                                           size_t out_len);
+
+// Carries `field_count` fields given at `point_count` points (a caller's mesh vertices,
+// world coordinates, `points[3·point_count]`) to the surface's surfels: `values[field_count ·
+// point_count]` holds the fields one after the other, `out[field_count · n]` (`n` = surfels)
+// receives them in the same layout. The same bias-corrected normalized Gaussian average as
+// `digilap_transfer_to_points`, with the points (of equal weight) in the surfels' place;
+// width `width` (length units; ≤ 0: `max(h/√2, √2·d)`, `d` the root mean square distance
+// from a surfel to its nearest point, so that a mesh coarser than the voxels is still
+// averaged over several vertices). Constants are reproduced exactly. `out_len` other than
+// `field_count · n` is `DIGILAP_BUFFER_TOO_SMALL`; no point, non-finite points or values, or
+// an empty surface, are `DIGILAP_INVALID_ARGUMENT`. `O((n + point_count)·k)` for `k` points
+// within reach. On failure `out` is left untouched.
+digilap_status digilap_transfer_to_surface(digilap_context *ctx,
+                                           const digilap_surface *surface,
+                                           const double *points,
+                                           size_t point_count,
+                                           double width,
+                                           const double *values,
+                                           size_t field_count,
+                                           double *out,
+                                           size_t out_len);
+
+// The surfel nearest to each of `point_count` points (`points[3·point_count]`, world
+// coordinates) into `ids[point_count]` (the lowest index among equally near surfels), e.g. the
+// source surfels of a geodesic from a caller's selected vertices. A `len` other than
+// `point_count` is `DIGILAP_BUFFER_TOO_SMALL`; non-finite points or an empty surface are
+// `DIGILAP_INVALID_ARGUMENT`. `O(point_count·k)` after an `O(n)` bucket grid. On failure `ids`
+// is left untouched.
+digilap_status digilap_surface_nearest(digilap_context *ctx,
+                                       const digilap_surface *surface,
+                                       const double *points,
+                                       size_t point_count,
+                                       uint32_t *ids,
+                                       size_t len);
 
 // Parses a built-in shape spec (`"sphere"`, `"torus:R=1,r=0.4"`, `"poly:x^2+y^2+z^2-1"`, …).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may

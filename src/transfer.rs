@@ -147,6 +147,65 @@ impl Weights {
     }
 }
 
+/// The nearest of `sources` to each of `targets`: `(index, distance)` per target (length
+/// units; the lowest index among equally near sources). Fails on empty `sources` or
+/// non-finite points. `O((N + P)·k)` with a bucket grid of the sources' mean spacing; a target
+/// far from every source costs at most one scan of the occupied cells. Parallel, cancellable.
+pub fn nearest_points(sources: &[[f64; 3]], targets: &[[f64; 3]]) -> Result<Vec<(usize, f64)>> {
+    if sources.is_empty() {
+        return Err(Error::InvalidArgument("no source point".into()));
+    }
+    for (what, set) in [("source", sources), ("query", targets)] {
+        if let Some(i) = set.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+            return Err(Error::InvalidArgument(format!(
+                "{what} point {i} {:?} is not finite",
+                set[i]
+            )));
+        }
+    }
+    // A cell of about the sources' spacing: the bounding box's area over the count (a
+    // surface-like point set), never zero.
+    let (lo, hi) = sources.iter().fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+            )
+        },
+    );
+    let e = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    let area = 2.0 * (e[0] * e[1] + e[1] * e[2] + e[0] * e[2]);
+    let mut cell = (area / sources.len() as f64).sqrt() * 2.0;
+    if !(cell.is_finite() && cell > 0.0) {
+        cell = e.iter().cloned().fold(0.0, f64::max).max(1.0);
+    }
+    let buckets = &Buckets::new(sources, cell);
+    let progress = crate::context::Counter::new(targets.len().div_ceil(1024));
+    let found: Vec<(usize, f64)> = targets
+        .par_chunks(1024)
+        .flat_map_iter(|chunk| {
+            let go = progress.add(1);
+            chunk.iter().map(move |&p| {
+                if !go {
+                    return (0, 0.0);
+                }
+                let d2 = buckets.nearest2(sources, p);
+                let mut best = usize::MAX;
+                buckets.visit_within(p, d2, |i| {
+                    let d = sub(sources[i as usize], p);
+                    if dot(d, d) <= d2 {
+                        best = best.min(i as usize);
+                    }
+                });
+                (best, d2.sqrt())
+            })
+        })
+        .collect();
+    crate::context::check()?;
+    Ok(found)
+}
+
 /// A bucket grid of surfel positions (cubic cells of edge `cell`).
 struct Buckets {
     cell: f64,
@@ -311,7 +370,6 @@ impl Transfer {
             Some(w) => crate::error::ensure_positive("transfer width", w)?,
             None => surface.grid().h_max() / std::f64::consts::SQRT_2,
         };
-        let positions = surface.positions();
         let grid = surface.grid();
         let mass: Vec<f64> = match measures {
             Some(m) => m.values().to_vec(),
@@ -319,12 +377,52 @@ impl Transfer {
                 .map(|i| grid.face_area(surface.surfel(i).axis))
                 .collect(),
         };
+        Transfer::between(&surface.positions(), &mass, points, sigma)
+    }
+
+    /// The weights carrying values from arbitrary source points (a caller's mesh vertices,
+    /// each of mass `mass[i]`, e.g. its vertex area or 1) to `targets` (e.g. a surface's
+    /// surfel positions), with Gaussian width `sigma` (length units, > 0): the same
+    /// bias-corrected normalized average as [`new`](Self::new), with the sources in the
+    /// surfels' place. Fails on non-finite or empty input, or masses that are negative or not
+    /// finite. `O((N + P)·k)`. Parallel, cancellable.
+    pub fn between(
+        sources: &[[f64; 3]],
+        mass: &[f64],
+        targets: &[[f64; 3]],
+        sigma: f64,
+    ) -> Result<Transfer> {
+        let sigma = crate::error::ensure_positive("transfer width", sigma)?;
+        if sources.is_empty() {
+            return Err(Error::InvalidArgument("no source point".into()));
+        }
+        if mass.len() != sources.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} masses for {} source points",
+                mass.len(),
+                sources.len()
+            )));
+        }
+        if let Some(i) = mass.iter().position(|m| !m.is_finite() || *m < 0.0) {
+            return Err(Error::InvalidArgument(format!(
+                "mass {i} = {} is negative or not finite",
+                mass[i]
+            )));
+        }
+        for (what, set) in [("source", sources), ("query", targets)] {
+            if let Some(i) = set.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+                return Err(Error::InvalidArgument(format!(
+                    "{what} point {i} {:?} is not finite",
+                    set[i]
+                )));
+            }
+        }
         let reach = (REACH * sigma * sigma).sqrt();
-        let buckets = Buckets::new(&positions, reach);
-        let to_points = Weights::new(&buckets, &positions, &mass, points, sigma)?;
-        let smoothing = Weights::new(&buckets, &positions, &mass, &positions, sigma)?;
+        let buckets = Buckets::new(sources, reach);
+        let to_points = Weights::new(&buckets, sources, mass, targets, sigma)?;
+        let smoothing = Weights::new(&buckets, sources, mass, sources, sigma)?;
         Ok(Transfer {
-            surfels: surface.len(),
+            surfels: sources.len(),
             to_points,
             smoothing,
             width: sigma,
@@ -485,5 +583,72 @@ mod tests {
             assert!(t.weights_of(p).all(|(s, _)| x[s] > 0.5));
         }
         assert!(Transfer::new(&surface, None, &points, Some(0.0)).is_err());
+    }
+
+    #[test]
+    fn nearest_points_agree_with_brute_force() {
+        let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
+        let volume = crate::digitize(&sphere, 0.1, None).unwrap();
+        let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+        let sources = surface.positions();
+        // Points on, inside, outside and far from the surface, and the sources themselves.
+        let mut targets: Vec<[f64; 3]> = (0..200)
+            .map(|i| {
+                let a = i as f64 * 0.37;
+                let r = 0.2 + (i % 7) as f64 * 0.3;
+                [r * a.cos(), r * a.sin() * 0.8, r * (a * 0.3).sin()]
+            })
+            .collect();
+        targets.push([50.0, -3.0, 2.0]);
+        targets.extend(sources.iter().step_by(97));
+        let found = nearest_points(&sources, &targets).unwrap();
+        for (t, &(i, d)) in targets.iter().zip(&found) {
+            let brute = sources
+                .iter()
+                .enumerate()
+                .map(|(k, s)| (dot(sub(*s, *t), sub(*s, *t)), k))
+                .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+            assert_eq!(i, brute.1, "target {t:?}");
+            assert!((d - brute.0.sqrt()).abs() < 1e-12);
+        }
+        assert!(nearest_points(&[], &targets).is_err());
+        assert!(nearest_points(&sources, &[[f64::NAN, 0.0, 0.0]]).is_err());
+    }
+
+    #[test]
+    fn points_to_points_reproduce_constants_and_carry_smooth_fields() {
+        // An irregular point cloud on the unit sphere (a Fibonacci spiral, 2 000 points)
+        // carried to the surfels of the digitized sphere: constants exactly, z to O(σ²).
+        let n = 2000;
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let sources: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let a = golden * i as f64;
+                [r * a.cos(), r * a.sin(), z]
+            })
+            .collect();
+        let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
+        let volume = crate::digitize(&sphere, 0.05, None).unwrap();
+        let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
+        let targets = surface.positions();
+        let t = Transfer::between(&sources, &vec![1.0; n], &targets, 0.06).unwrap();
+        assert_eq!(t.len(), targets.len());
+        let ones = t.apply(&vec![-1.5; n]).unwrap();
+        assert!(ones.iter().all(|v| (v + 1.5).abs() < 1e-12));
+        let z: Vec<f64> = sources.iter().map(|p| p[2]).collect();
+        let at = t.apply(&z).unwrap();
+        // The surfel centroids lie within a voxel of the sphere: compare with z/|x|.
+        let worst = targets
+            .iter()
+            .zip(&at)
+            .map(|(p, v)| (v - p[2] / dot(*p, *p).sqrt()).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 5e-3, "worst z error {worst}");
+        assert!(Transfer::between(&sources, &vec![1.0; n - 1], &targets, 0.06).is_err());
+        assert!(Transfer::between(&sources, &vec![-1.0; n], &targets, 0.06).is_err());
+        assert!(Transfer::between(&[], &[], &targets, 0.06).is_err());
+        assert!(Transfer::between(&sources, &vec![1.0; n], &targets, 0.0).is_err());
     }
 }

@@ -5,8 +5,8 @@ use super::enums::digilap_estimator;
 use super::surface::digilap_surface;
 use super::volume::digilap_shape;
 use super::{
-    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, output_slice, release,
-    FfiError,
+    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, optional_handle,
+    output_slice, release, FfiError,
 };
 use crate::{IntegralInvariant, NormalField, SurfelMeasures};
 use std::ffi::c_int;
@@ -58,9 +58,11 @@ pub extern "C" fn digilap_normals_estimate(
     })
 }
 
-/// Caller-supplied normals `xyz[3n]` (normalised; each must be finite and non-zero).
-/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
-/// be freed in any order.
+/// Caller-supplied normals `xyz[3n]` (normalised; each must be finite and non-zero), one per
+/// surfel of `surface`; or, with `surface` NULL, one per vertex of a caller's mesh (`n =
+/// len/3`, for `digilap_geodesic_distance` on an operator from `digilap_operator_from_mesh`).
+/// A `len` other than `3n` is `DIGILAP_WRONG_LENGTH`. On failure `*out` is left untouched. The
+/// new handle owns everything it needs: handles may be freed in any order.
 #[no_mangle]
 pub extern "C" fn digilap_normals_from_array(
     surface: *const digilap_surface,
@@ -69,16 +71,31 @@ pub extern "C" fn digilap_normals_from_array(
     out: *mut *mut digilap_normals,
 ) -> digilap_status {
     guard(|| {
-        let s = &handle(surface, "surface")?.inner;
-        if len != 3 * s.len() {
+        let surface = optional_handle(surface).map(|s| &s.inner);
+        if surface.is_none() && xyz.is_null() {
+            return Err(FfiError::null_pointer("xyz"));
+        }
+        if surface.is_none() && len == 0 {
+            return Err(FfiError::invalid(
+                "no normal (and no surface to say how many)",
+            ));
+        }
+        let required = match surface {
+            Some(s) => 3 * s.len(),
+            None => len - len % 3,
+        };
+        if len != required {
             return Err(FfiError::new(
                 digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("xyz has length {len}, {} required", 3 * s.len()),
+                format!("xyz has length {len}, {required} required"),
             ));
         }
         let v = input_slice(xyz, len, "xyz")?;
         let normals = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-        let inner = NormalField::from_vectors(s, normals)?;
+        let inner = match surface {
+            Some(s) => NormalField::from_vectors(s, normals)?,
+            None => NormalField::from_point_vectors(normals)?,
+        };
         emit(out, digilap_normals { inner }, "out")
     })
 }

@@ -60,6 +60,12 @@ impl NormalField {
                 surface.len()
             )));
         }
+        NormalField::from_point_vectors(normals)
+    }
+
+    /// Caller-supplied normals at arbitrary points (a caller's mesh vertices, for the heat
+    /// method on an operator built on that mesh), normalised; each must be finite and non-zero.
+    pub fn from_point_vectors(normals: Vec<[f64; 3]>) -> Result<NormalField> {
         let normals = normals
             .into_iter()
             .enumerate()

@@ -920,6 +920,39 @@ int main(void) {
         EXPECT(digilap_transfer_to_points(NULL, surface, measures, xyz, 10, 0, ones, 2, back, 20),
                DIGILAP_OK);
         for (int i = 0; i < 20; i++) CHECK(fabs(back[i] - (i < 10 ? 1.0 : 3.0)) < 1e-12);
+        /* And from points to surfels: the surfel nearest each of the first ten centroids is
+           itself; constants carried from the dual mesh's vertices come back exactly. */
+        uint32_t nearest[10];
+        EXPECT(digilap_surface_nearest(NULL, surface, xyz, 10, nearest, 9), DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_surface_nearest(NULL, surface, xyz, 10, nearest, 10), DIGILAP_OK);
+        for (uint32_t i = 0; i < 10; i++) CHECK(nearest[i] == i);
+        double *at_vertices = calloc(vertices, sizeof(double));
+        double *on_surfels = calloc(n, sizeof(double));
+        for (size_t i = 0; i < vertices; i++) at_vertices[i] = -2.25;
+        EXPECT(digilap_transfer_to_surface(NULL, surface, dual_xyz, vertices, 0, at_vertices, 1,
+                                           on_surfels, n - 1),
+               DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_transfer_to_surface(NULL, surface, dual_xyz, vertices, 0, at_vertices, 1,
+                                           on_surfels, n),
+               DIGILAP_OK);
+        for (size_t i = 0; i < n; i++) CHECK(fabs(on_surfels[i] + 2.25) < 1e-12);
+        EXPECT(digilap_transfer_to_surface(NULL, surface, dual_xyz, 0, 0, at_vertices, 1,
+                                           on_surfels, n),
+               DIGILAP_INVALID_ARGUMENT);
+        /* Normals at a caller's vertices (no surface): for the heat method on its mesh. */
+        double *vertex_normals = calloc(3 * vertices, sizeof(double));
+        for (size_t i = 0; i < vertices; i++) vertex_normals[3 * i + 2] = 2.0;
+        digilap_normals *at_mesh = NULL;
+        EXPECT(digilap_normals_from_array(NULL, vertex_normals, 3 * vertices - 1, &at_mesh),
+               DIGILAP_WRONG_LENGTH);
+        EXPECT(digilap_normals_from_array(NULL, vertex_normals, 3 * vertices, &at_mesh),
+               DIGILAP_OK);
+        EXPECT(digilap_normals_copy(at_mesh, vertex_normals, 3 * vertices), DIGILAP_OK);
+        CHECK(vertex_normals[2] == 1.0 && vertex_normals[3 * vertices - 1] == 1.0);
+        digilap_normals_free(at_mesh);
+        free(vertex_normals);
+        free(at_vertices);
+        free(on_surfels);
         free(ones);
         free(wa);
         free(wb);
