@@ -543,6 +543,13 @@ public:
         detail::check(digilap_normals_from_array(surface.get(), xyz.data, xyz.size, &p));
         return Normals(p);
     }
+    /// Caller-supplied normals at a caller's mesh vertices (3 values per vertex), for the heat
+    /// method on an Operator::from_mesh.
+    static Normals at_vertices(View<double> xyz) {
+        digilap_normals *p = nullptr;
+        detail::check(digilap_normals_from_array(nullptr, xyz.data, xyz.size, &p));
+        return Normals(p);
+    }
     /// The normals, 3n values.
     std::vector<double> values(std::size_t n) const {
         std::vector<double> v(3 * n);
@@ -711,6 +718,35 @@ inline std::vector<double> transfer_to_points(const Surface &surface, const Meas
                                                 points.data, count, width, values.data, fields,
                                                 out.data(), out.size()));
     return out;
+}
+
+/// Fields given at arbitrary points (x, y, z each; e.g. a caller's mesh vertices) carried to
+/// the surface's surfels: `values` holds `fields` fields of points.size()/3 values one after
+/// the other; the result holds them at the surfels in the same layout. Gaussian transfer of
+/// width `width` (≤ 0: max(h/√2, √2·rms distance from a surfel to its nearest point)).
+inline std::vector<double> transfer_to_surface(const Surface &surface, View<double> points,
+                                               View<double> values, std::size_t fields = 1,
+                                               double width = 0.0) {
+    std::size_t count = detail::triples(points, "points");
+    if (values.size != fields * count) {
+        throw Error(DIGILAP_WRONG_LENGTH, "values: length " + std::to_string(values.size) +
+                                              ", fields × points = " +
+                                              std::to_string(fields * count));
+    }
+    std::vector<double> out(fields * surface.size());
+    detail::check_in(digilap_transfer_to_surface(detail::context(), surface.get(), points.data,
+                                                 count, width, values.data, fields, out.data(),
+                                                 out.size()));
+    return out;
+}
+
+/// The surfel nearest to each point (x, y, z each).
+inline std::vector<std::uint32_t> nearest_surfels(const Surface &surface, View<double> points) {
+    std::size_t count = detail::triples(points, "points");
+    std::vector<std::uint32_t> ids(count);
+    detail::check_in(digilap_surface_nearest(detail::context(), surface.get(), points.data, count,
+                                             ids.data(), ids.size()));
+    return ids;
 }
 
 /// Eigenpairs of (−M·L) x = λ M x: increasing λ ≥ 0, M-orthonormal vectors.

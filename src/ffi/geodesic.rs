@@ -62,7 +62,8 @@ pub extern "C" fn digilap_diffusion_step(
 /// stays accurate at any range (t = 3 voxel²: 0.3 % per distance quarter on a sphere of radius
 /// 40 voxels, 0.1 % at 80, 0.04 % at 160; 267 s for its 482 286 surfels on 2 cores). The value
 /// at a source is the kernel-smoothed cone's `1.2942·√t`, not 0 (it removes an `O(√t)` offset
-/// from every other point); subtract it for a zero at the source.
+/// from every other point, which are unbiased as they are: subtract it from the sources'
+/// own values only, if a zero there matters).
 /// On failure `distance` is untouched.
 #[no_mangle]
 pub extern "C" fn digilap_geodesic_distance(

@@ -16,7 +16,7 @@ import numpy as _np
 
 __all__ = [
     "DigilapError", "version", "Shape", "Image", "Volume", "Surface", "Mesh", "Normals",
-    "Measures", "Operator", "eigenpairs", "Context", "transfer_to_points",
+    "Measures", "Operator", "eigenpairs", "Context", "transfer_to_points", "transfer_to_surface",
 ]
 
 _STATUS = {
@@ -122,6 +122,10 @@ _F = {
                                  _c.c_size_t, _c.c_double, _c.POINTER(_P)),
     "operator_from_mesh": _sig_ctx("digilap_operator_from_mesh", _D, _c.c_size_t, _U32,
                                    _c.c_size_t, _c.POINTER(_OperatorParams), _c.POINTER(_P)),
+    "transfer_to_surface": _sig_ctx("digilap_transfer_to_surface", _P, _D, _c.c_size_t,
+                                    _c.c_double, _D, _c.c_size_t, _D, _c.c_size_t),
+    "surface_nearest": _sig_ctx("digilap_surface_nearest", _P, _D, _c.c_size_t, _U32,
+                                _c.c_size_t),
     "transfer_to_points": _sig_ctx("digilap_transfer_to_points", _P, _P, _D, _c.c_size_t,
                                    _c.c_double, _D, _c.c_size_t, _D, _c.c_size_t),
     "image_read": _sig_ctx("digilap_image_read", _c.c_char_p, _c.c_int, _c.POINTER(_P)),
@@ -498,6 +502,14 @@ class Surface(_Handle):
         _check(_F["surface_length_scale"](self.handle, _c.byref(v)))
         return v.value
 
+    def nearest(self, points):
+        """The surfel nearest to each of ``points`` (``(p, 3)``), as ``(p,)`` uint32 ids."""
+        pts = _np.ascontiguousarray(points, dtype=_np.float64).reshape(-1, 3)
+        ids = _np.empty(pts.shape[0], dtype=_np.uint32)
+        _check(_F["surface_nearest"](self.handle, _dptr(pts), pts.shape[0],
+                                     ids.ctypes.data_as(_U32), ids.size))
+        return ids
+
     def centroids(self):
         """Surfel centroids, shape ``(n, 3)``."""
         return self._copy3(_F["surface_centroids"])
@@ -571,6 +583,13 @@ class Normals(_Handle):
 
     @classmethod
     def from_array(cls, surface, normals):
+        """One normal per surfel of ``surface``; or, with ``surface`` None, one per vertex of a
+        caller's mesh (for ``Operator.from_mesh(...).geodesic``), shape ``(n, 3)``."""
+        if surface is None:
+            a = _np.ascontiguousarray(normals, dtype=_np.float64).ravel()
+            n = cls(_new(_F["normals_from_array"], None, _dptr(a), a.size))
+            n.size = a.size // 3
+            return n
         a = _vector(normals, 3 * surface.size, "normals")
         n = cls(_new(_F["normals_from_array"], surface.handle, _dptr(a), a.size))
         n.size = surface.size
@@ -752,6 +771,29 @@ def transfer_to_points(surface, points, values, measures=None, width=0.0):
                                     _dptr(pts), pts.shape[0], float(width), _dptr(flat), k,
                                     _dptr(out), out.size))
     result = out.reshape(k, pts.shape[0]).T
+    return result[:, 0].copy() if single else result.copy()
+
+
+def transfer_to_surface(surface, points, values, width=0.0):
+    """``values`` given at ``points`` (``(p,)`` or ``(p, k)``; ``points`` ``(p, 3)``, e.g. a
+    mesh's vertices) carried to the surfels: the same Gaussian average as
+    ``transfer_to_points`` with the points in the surfels' place (width ≤ 0:
+    ``max(h/√2, √2·rms nearest-point distance)``); returns ``(n,)`` or ``(n, k)``."""
+    pts = _np.ascontiguousarray(points, dtype=_np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise DigilapError(9, "points must be (p, 3)")
+    vals = _np.asarray(values, dtype=_np.float64)
+    single = vals.ndim == 1
+    if vals.ndim not in (1, 2) or vals.shape[0] != pts.shape[0]:
+        raise DigilapError(9, f"values must be ({pts.shape[0]},) or ({pts.shape[0]}, k), "
+                              f"got {vals.shape}")
+    fields = vals.reshape(pts.shape[0], -1)
+    k = fields.shape[1]
+    flat = _np.ascontiguousarray(fields.T).ravel()
+    out = _np.empty(k * surface.size)
+    _check(_F["transfer_to_surface"](surface.handle, _dptr(pts), pts.shape[0], float(width),
+                                     _dptr(flat), k, _dptr(out), out.size))
+    result = out.reshape(k, surface.size).T
     return result[:, 0].copy() if single else result.copy()
 
 

@@ -286,3 +286,38 @@ def test_meshes_in_and_values_back(sphere):
     assert single.shape == (50,)
     with pytest.raises(digilap.DigilapError):
         digilap.transfer_to_points(surface, points, z[:-1])
+
+
+def test_values_from_points_to_the_surface_and_nearest_surfels():
+    surface = digilap.Surface.from_shape(digilap.Shape("sphere"), 0.1)
+    c = surface.centroids()
+    # Nearest surfels of the centroids themselves are the surfels.
+    assert np.array_equal(surface.nearest(c[::50]), np.arange(0, surface.size, 50))
+    # A Fibonacci cloud on the sphere carried to the surfels: constants exactly, z closely.
+    n = 1500
+    z = 1 - 2 * (np.arange(n) + 0.5) / n
+    a = np.pi * (3 - 5 ** 0.5) * np.arange(n)
+    P = np.stack([np.sqrt(1 - z * z) * np.cos(a), np.sqrt(1 - z * z) * np.sin(a), z], axis=1)
+    both = digilap.transfer_to_surface(surface, P, np.stack([np.full(n, 4.0), z], axis=1))
+    assert both.shape == (surface.size, 2)
+    assert np.abs(both[:, 0] - 4.0).max() < 1e-12
+    assert np.abs(both[:, 1] - c[:, 2] / np.linalg.norm(c, axis=1)).max() < 0.02
+    with pytest.raises(digilap.DigilapError):
+        digilap.transfer_to_surface(surface, P, np.zeros(n - 1))
+
+
+def test_normals_at_a_callers_vertices_drive_the_heat_method_on_its_mesh():
+    surface = digilap.Surface.from_shape(digilap.Shape("sphere"), 0.1)
+    mesh = digilap.Mesh(surface)
+    V, F = mesh.vertices(), mesh.triangles()
+    op = digilap.Operator.from_mesh(V, F, kind="heat")
+    normals = digilap.Normals.from_array(None, V / np.linalg.norm(V, axis=1, keepdims=True))
+    assert normals.values().shape == V.shape
+    top = int(np.argmax(V[:, 2]))
+    d = op.geodesic(normals, [top])
+    u = V / np.linalg.norm(V, axis=1, keepdims=True)
+    arc = np.arccos(np.clip(u @ u[top], -1, 1))
+    far = arc > 0.5
+    assert np.abs(d[far] / arc[far] - 1).mean() < 0.05
+    with pytest.raises(digilap.DigilapError):
+        digilap.Normals.from_array(None, np.zeros(0))
