@@ -179,16 +179,28 @@ int vtkDigilapSurfaceFilter::RequestData(vtkInformation *, vtkInformationVector 
                                                       frame.direction);
         phase(0.05, 0.2);
 
-        const auto volume = digilap::Volume::from_image(
-            grey,
-            digilap::Selection::threshold(this->LowerThreshold, this->UpperThreshold, true, true));
+        if (this->SelectLabel &&
+            !(std::isfinite(this->Label) && this->Label == std::round(this->Label) &&
+              std::fabs(this->Label) < 9.0e15)) {
+            throw FilterError("Label must be an integer (got " + std::to_string(this->Label) +
+                              ")");
+        }
+        const auto selection =
+            this->SelectLabel
+                ? digilap::Selection::labels({static_cast<std::int64_t>(this->Label)})
+                : digilap::Selection::threshold(this->LowerThreshold, this->UpperThreshold, true,
+                                                true);
+        const auto volume = digilap::Volume::from_image(grey, selection);
         const digilap::Surface surface(volume, this->Adjacency == 0 ? DIGILAP_ADJACENCY_INTERIOR
                                                                     : DIGILAP_ADJACENCY_EXTERIOR);
         const std::size_t n = surface.size();
         if (n == 0) {
-            throw FilterError("no voxel of the image is inside [" +
-                              std::to_string(this->LowerThreshold) + ", " +
-                              std::to_string(this->UpperThreshold) + "]");
+            throw FilterError(this->SelectLabel
+                                  ? "no voxel of the image has the label " +
+                                        std::to_string(static_cast<std::int64_t>(this->Label))
+                                  : "no voxel of the image is inside [" +
+                                        std::to_string(this->LowerThreshold) + ", " +
+                                        std::to_string(this->UpperThreshold) + "]");
         }
         const digilap::Mesh mesh(surface);
         phase(0.2, 0.5);
@@ -362,6 +374,7 @@ void vtkDigilapSurfaceFilter::PrintSelf(ostream &os, vtkIndent indent) {
     this->Superclass::PrintSelf(os, indent);
     os << indent << "Threshold: [" << this->LowerThreshold << ", " << this->UpperThreshold
        << "]\n"
+       << indent << "SelectLabel: " << this->SelectLabel << " (label " << this->Label << ")\n"
        << indent << "Adjacency: " << (this->Adjacency == 0 ? "interior" : "exterior") << "\n"
        << indent << "NormalEstimator: " << this->NormalEstimator
        << " (radius " << this->IntegralInvariantRadius << ")\n"

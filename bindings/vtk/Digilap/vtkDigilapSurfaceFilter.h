@@ -4,7 +4,8 @@
 // Input: vtkImageData (a volume). A voxel is inside when component 0 of the selected point-data
 // array (SetInputArrayToProcess, default: the active scalars) lies in
 // [LowerThreshold, UpperThreshold] (default [0.5, +inf): any non-zero mask; SetInsideLabel(v)
-// selects one label). Spacing (anisotropic too), origin, extent and any orthonormal direction
+// selects one label; SetSelectLabel(true) with SetLabel(v) selects the integer label v exactly).
+// Spacing (anisotropic too), origin, extent and any orthonormal direction
 // matrix (reflections too) are computed with: distances are physical.
 //
 // Output: vtkPolyData, the dual (marching-cubes) mesh of the digital surface: point i is the
@@ -55,11 +56,19 @@ public:
     vtkGetMacro(LowerThreshold, double);
     vtkSetMacro(UpperThreshold, double);
     vtkGetMacro(UpperThreshold, double);
-    /// Inside voxels: value == label.
+    /// Inside voxels: value == label (sets both thresholds).
     void SetInsideLabel(double label) {
         this->SetLowerThreshold(label);
         this->SetUpperThreshold(label);
     }
+    /// Label mode (default off): the inside voxels are those whose value is the integer
+    /// `Label`, whatever the thresholds (a label volume's segment; a non-integral or NaN label
+    /// is an error). ParaView's proxy offers this as its "label" property.
+    vtkSetMacro(SelectLabel, bool);
+    vtkGetMacro(SelectLabel, bool);
+    vtkBooleanMacro(SelectLabel, bool);
+    vtkSetMacro(Label, double);
+    vtkGetMacro(Label, double);
 
     /// Surfel adjacency: 0 interior (default, DGtal's SurfelAdjacency(true)), 1 exterior.
     vtkSetClampMacro(Adjacency, int, 0, 1);
@@ -126,6 +135,8 @@ protected:
     int RequestData(vtkInformation *request, vtkInformationVector **inputVector,
                     vtkInformationVector *outputVector) override;
 
+    bool SelectLabel = false;
+    double Label = 1.0;
     double LowerThreshold = 0.5;
     double UpperThreshold;
     int Adjacency = 0;

@@ -373,6 +373,24 @@ int main() {
           6 * (kSize * kSize) + surface.size());
     CHECK(values(shell, "Laplacian").size() == complement.size());
     CHECK(!shell->GetFieldData()->GetArray("KernelTime"));
+    // The label mode selects a label whatever the thresholds (1: the shell, 2: the ball); label
+    // 3 has no voxel and a non-integral label is refused, each an error and an empty output.
+    {
+        vtkNew<vtkDigilapSurfaceFilter> f;
+        f->SetNormalEstimator(vtkDigilapSurfaceFilter::TRIVIAL);
+        f->SetLowerThreshold(5.0);  // ignored in label mode
+        f->SetSelectLabel(true);
+        f->SetLabel(1.0);
+        CHECK(static_cast<std::size_t>(run(f, labels)->GetNumberOfPoints()) == complement.size());
+        f->SetLabel(2.0);
+        CHECK(static_cast<std::size_t>(run(f, labels)->GetNumberOfPoints()) == surface.size());
+        vtkNew<ErrorCounter> errors;
+        f->AddObserver(vtkCommand::ErrorEvent, errors);
+        f->SetLabel(3.0);
+        CHECK(run(f, labels)->GetNumberOfPoints() == 0 && errors->count == 1);
+        f->SetLabel(1.5);
+        CHECK(run(f, labels)->GetNumberOfPoints() == 0 && errors->count == 2);
+    }
 
     // --- Anisotropic spacing (0.5, 0.5, 1.0) and a rotated direction: the filter gives the
     // same points and Laplacian as the C ABI on the same voxels on the same grid.

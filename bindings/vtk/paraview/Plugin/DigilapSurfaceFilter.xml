@@ -37,6 +37,13 @@
       <DoubleVectorProperty name="UpperThreshold" command="SetUpperThreshold" number_of_elements="1" default_values="1e300">
         <Documentation>Upper end of the inside range (inclusive).</Documentation>
       </DoubleVectorProperty>
+      <IntVectorProperty name="SelectLabel" command="SetSelectLabel" number_of_elements="1" default_values="0">
+        <BooleanDomain name="bool"/>
+        <Documentation>Select the voxels whose value is the integer Label (a label volume's segment) instead of the threshold range.</Documentation>
+      </IntVectorProperty>
+      <DoubleVectorProperty name="Label" command="SetLabel" number_of_elements="1" default_values="1">
+        <Documentation>The label selected when SelectLabel is on (an integer).</Documentation>
+      </DoubleVectorProperty>
       <IntVectorProperty name="Adjacency" command="SetAdjacency" number_of_elements="1" default_values="0">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Interior (DGtal's default)"/>

@@ -4,8 +4,9 @@ The plugin is loaded from its install prefix (DIGILAP_PARAVIEW_PLUGIN), the "Dig
 filter runs through ParaView's server manager on an anisotropic sphere image with an offset
 origin, and every output array is compared with digilap's C ABI (the Python binding,
 DIGILAP_LIBRARY) on the same voxels: points, Normals, Mu, Laplacian of z, HeatDiffusion and
-GeodesicDistance to 1e-9 relative. Then progress (ProgressEvent values, monotone to 1) and abort
-(an empty output without error, and a clean re-run) through the filter's host-context callback.
+GeodesicDistance to 1e-9 relative, and a label volume selected by the label property. Then
+progress (ProgressEvent values, monotone to 1) and abort (an empty output without error, and a
+clean re-run) through the filter's host-context callback.
 Exit status 0 on success; the first failed check raises.
 """
 import os
@@ -143,6 +144,34 @@ abort_at[0] = 0
 algorithm.SetAbortExecute(0)
 rerun()
 assert servermanager.Fetch(f).GetNumberOfPoints() == n
+
+# A label volume: the same ball labelled 2 inside a box of label 1; the label property selects
+# the ball's voxels exactly as the C ABI's label selection does.
+labels = np.where(mask > 0, 2.0, 1.0)
+labelled = vtkImageData()
+labelled.DeepCopy(image)
+values_array = numpy_to_vtk(np.ascontiguousarray(labels.transpose(2, 1, 0)).ravel(), deep=True)
+values_array.SetName("labels")
+labelled.GetPointData().SetScalars(values_array)
+label_source = TrivialProducer()
+label_source.GetClientSideObject().SetOutput(labelled)
+g = DigilapSurface(Input=label_source)
+g.Scalars = ["POINTS", "labels"]
+g.SelectLabel = 1
+g.Label = 2
+g.ComputeGeodesicDistance = 1
+g.SourcePointId = source
+g.UpdatePipeline()
+by_label = servermanager.Fetch(g)
+label_volume, _ = dl.Volume.from_image(dl.Image.from_array(labels, spacing=spacing, origin=origin),
+                                       labels=[2])
+label_surface = dl.Surface(label_volume)
+assert by_label.GetNumberOfPoints() == label_surface.size == n
+label_normals = dl.Normals.estimate(label_surface, "ii", 0.0)
+label_op = dl.Operator(label_surface, "heat", measures=dl.Measures(label_surface, label_normals))
+ref = label_op.geodesic(label_normals, [source])
+got = vtk_to_numpy(by_label.GetPointData().GetArray("GeodesicDistance")).astype(np.float64)
+assert np.abs(got - ref).max() <= 1e-9 * np.abs(ref).max()
 
 print(f"ParaView plugin: {n} surfels; max relative difference from the C ABI: "
       + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
