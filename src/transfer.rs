@@ -380,6 +380,32 @@ impl Transfer {
         Transfer::between(&surface.positions(), &mass, points, sigma)
     }
 
+    /// The weights carrying values from a caller's points (mesh vertices, equal weights) to
+    /// `surface`'s surfels, with Gaussian width `width` (length units; `None`: `max(h/√2,
+    /// √2·d)`, `d` the root mean square distance from a surfel to its nearest point, so that a
+    /// mesh coarser than the voxels is averaged over several vertices rather than copied from
+    /// the nearest). See [`between`](Self::between).
+    pub fn to_surface(
+        points: &[[f64; 3]],
+        surface: &DigitalSurface,
+        width: Option<f64>,
+    ) -> Result<Transfer> {
+        if surface.is_empty() {
+            return Err(Error::InvalidArgument("the surface has no surfel".into()));
+        }
+        let targets = surface.positions();
+        let sigma = match width {
+            Some(w) => w,
+            None => {
+                let near = nearest_points(points, &targets)?;
+                let mean2 = near.iter().map(|&(_, d)| d * d).sum::<f64>() / near.len() as f64;
+                (surface.grid().h_max() / std::f64::consts::SQRT_2)
+                    .max(std::f64::consts::SQRT_2 * mean2.sqrt())
+            }
+        };
+        Transfer::between(points, &vec![1.0; points.len()], &targets, sigma)
+    }
+
     /// The weights carrying values from arbitrary source points (a caller's mesh vertices,
     /// each of mass `mass[i]`, e.g. its vertex area or 1) to `targets` (e.g. a surface's
     /// surfel positions), with Gaussian width `sigma` (length units, > 0): the same

@@ -33,21 +33,13 @@ pub extern "C" fn digilap_transfer_to_points(
         let s = &handle(surface, "surface")?.inner;
         let measures = optional_handle(measures).map(|m| &m.inner);
         let absurd = || FfiError::invalid("point or field count is absurd");
-        let coordinates = input_slice(
-            points,
-            point_count.checked_mul(3).ok_or_else(absurd)?,
-            "points",
-        )?;
+        let points = point_array(points, point_count)?;
         let values_len = field_count.checked_mul(s.len()).ok_or_else(absurd)?;
         let values = input_slice(values, values_len, "values")?;
         let expected = field_count.checked_mul(point_count).ok_or_else(absurd)?;
         let out = output_slice(out, out_len, expected, "out")?;
         let width = finite(width, "width")?;
         let width = (width > 0.0).then_some(width);
-        let points: Vec<[f64; 3]> = coordinates
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect();
         let moved = run(ctx, "transfer", || {
             let transfer = Transfer::new(s, measures, &points, width)?;
             if field_count == 0 {
@@ -92,20 +84,9 @@ pub extern "C" fn digilap_transfer_to_surface(
         let expected = field_count.checked_mul(s.len()).ok_or_else(absurd)?;
         let out = output_slice(out, out_len, expected, "out")?;
         let width = finite(width, "width")?;
-        if s.is_empty() {
-            return Err(FfiError::invalid("the surface has no surfel"));
-        }
+        let width = (width > 0.0).then_some(width);
         let moved = run(ctx, "transfer", || {
-            let targets = s.positions();
-            let sigma = if width > 0.0 {
-                width
-            } else {
-                let near = nearest_points(&points, &targets)?;
-                let rms =
-                    (near.iter().map(|&(_, d)| d * d).sum::<f64>() / near.len() as f64).sqrt();
-                (s.grid().h_max() / std::f64::consts::SQRT_2).max(std::f64::consts::SQRT_2 * rms)
-            };
-            let transfer = Transfer::between(&points, &vec![1.0; points.len()], &targets, sigma)?;
+            let transfer = Transfer::to_surface(&points, s, width)?;
             if field_count == 0 {
                 return Ok(Vec::new());
             }
