@@ -217,7 +217,14 @@ fn contexts_run_on_their_own_number_of_threads() {
         // CPU time over wall time of the work: about 1 with one thread.
         let cpu = cpu_seconds();
         let wall = Instant::now();
-        let (normals, _, _) = run(&ctx, 0, || NormalField::integral_invariant(&surface, &ii));
+        // Five estimates: enough work (~0.5 s) that the pool's start and the calling thread's
+        // progress loop do not count.
+        let (normals, _, _) = run(&ctx, 0, || {
+            for _ in 0..4 {
+                NormalField::integral_invariant(&surface, &ii)?;
+            }
+            NormalField::integral_invariant(&surface, &ii)
+        });
         let ratio = (cpu_seconds() - cpu) / wall.elapsed().as_secs_f64();
         println!("{threads} thread(s): CPU time / wall time = {ratio:.2}");
         if threads == 1 {
@@ -238,6 +245,8 @@ fn cpu_seconds() -> f64 {
 
 #[test]
 fn a_memory_budget_refuses_large_volumes_before_allocating() {
+    // Serial: another test measures this process' CPU time.
+    let _serial = serial();
     let ctx = Context::with_memory_budget(1, 1 << 20).unwrap();
     let sphere = digilap::parse_shape("sphere").unwrap();
     let (result, _, _) = run(&ctx, 0, || digilap::digitize(sphere.as_ref(), 0.01, None));
