@@ -93,7 +93,7 @@ impl Weights {
                     if !go {
                         return Vec::new();
                     }
-                    let d0 = buckets.nearest2(positions, p);
+                    let (d0, _) = buckets.nearest(positions, p);
                     let limit = d0 + REACH * sigma * sigma;
                     let mut row = Vec::new();
                     let mut total = 0.0;
@@ -190,15 +190,8 @@ pub fn nearest_points(sources: &[[f64; 3]], targets: &[[f64; 3]]) -> Result<Vec<
                 if !go {
                     return (0, 0.0);
                 }
-                let d2 = buckets.nearest2(sources, p);
-                let mut best = usize::MAX;
-                buckets.visit_within(p, d2, |i| {
-                    let d = sub(sources[i as usize], p);
-                    if dot(d, d) <= d2 {
-                        best = best.min(i as usize);
-                    }
-                });
-                (best, d2.sqrt())
+                let (d2, i) = buckets.nearest(sources, p);
+                (i as usize, d2.sqrt())
             })
         })
         .collect();
@@ -296,16 +289,20 @@ impl Buckets {
         }
     }
 
-    /// Squared distance from `p` to its nearest surfel: the cells are searched shell by shell
-    /// until the next shell (at least `ring·cell` away) cannot hold a nearer one; once a shell's
-    /// cube would have more cells than are occupied, the occupied cells are scanned instead
-    /// (skipping those whose box is farther than the best so far).
-    fn nearest2(&self, positions: &[[f64; 3]], p: [f64; 3]) -> f64 {
+    /// The squared distance from `p` to its nearest point and that point's index (the lowest
+    /// among equally near ones): the cells are searched shell by shell until the next shell
+    /// (at least `ring·cell` away) cannot hold a point as near; once a shell's cube would have
+    /// more cells than are occupied, the occupied cells are scanned instead (skipping those
+    /// whose box is farther than the best so far).
+    fn nearest(&self, positions: &[[f64; 3]], p: [f64; 3]) -> (f64, u32) {
         let c = self.key(p);
-        let mut best = f64::INFINITY;
-        let consider = |i: u32, best: &mut f64| {
+        let mut best = (f64::INFINITY, u32::MAX);
+        let consider = |i: u32, best: &mut (f64, u32)| {
             let d = sub(positions[i as usize], p);
-            *best = best.min(dot(d, d));
+            let d2 = dot(d, d);
+            if d2 < best.0 || (d2 == best.0 && i < best.1) {
+                *best = (d2, i);
+            }
         };
         let mut ring = 0i64;
         while !self.scan_is_cheaper(ring) {
@@ -323,13 +320,15 @@ impl Buckets {
                 }
             }
             let next = ring as f64 * self.cell;
-            if best.is_finite() && next * next >= best {
+            // Strictly farther: a point of the next shell at exactly the best distance may
+            // have a lower index.
+            if best.0.is_finite() && next * next > best.0 {
                 return best;
             }
             ring += 1;
         }
         for (b, &k) in self.keys.iter().enumerate() {
-            if self.box_distance2(p, k) < best {
+            if self.box_distance2(p, k) <= best.0 {
                 for &i in self.bucket(b) {
                     consider(i, &mut best);
                 }

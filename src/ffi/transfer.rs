@@ -40,15 +40,9 @@ pub extern "C" fn digilap_transfer_to_points(
         let out = output_slice(out, out_len, expected, "out")?;
         let width = finite(width, "width")?;
         let width = (width > 0.0).then_some(width);
-        let moved = run(ctx, "transfer", || {
-            let transfer = Transfer::new(s, measures, &points, width)?;
-            if field_count == 0 {
-                return Ok(Vec::new());
-            }
-            transfer.apply_many(values)
-        })?;
-        out.copy_from_slice(&moved);
-        Ok(())
+        carry(ctx, values, field_count, out, || {
+            Transfer::new(s, measures, &points, width)
+        })
     })
 }
 
@@ -85,15 +79,9 @@ pub extern "C" fn digilap_transfer_to_surface(
         let out = output_slice(out, out_len, expected, "out")?;
         let width = finite(width, "width")?;
         let width = (width > 0.0).then_some(width);
-        let moved = run(ctx, "transfer", || {
-            let transfer = Transfer::to_surface(&points, s, width)?;
-            if field_count == 0 {
-                return Ok(Vec::new());
-            }
-            transfer.apply_many(values)
-        })?;
-        out.copy_from_slice(&moved);
-        Ok(())
+        carry(ctx, values, field_count, out, || {
+            Transfer::to_surface(&points, s, width)
+        })
     })
 }
 
@@ -128,6 +116,26 @@ pub extern "C" fn digilap_surface_nearest(
         }
         Ok(())
     })
+}
+
+/// Builds a transfer in the context and carries `field_count` fields of `values` through it
+/// into `out` (checked by the caller to hold them); `out` is untouched on failure.
+fn carry(
+    ctx: *mut digilap_context,
+    values: &[f64],
+    field_count: usize,
+    out: &mut [f64],
+    build: impl FnOnce() -> crate::Result<Transfer> + Send,
+) -> Result<(), FfiError> {
+    let moved = run(ctx, "transfer", || {
+        let transfer = build()?;
+        if field_count == 0 {
+            return Ok(Vec::new());
+        }
+        transfer.apply_many(values)
+    })?;
+    out.copy_from_slice(&moved);
+    Ok(())
 }
 
 /// `points[3·count]` as points, with the length checked against overflow.
