@@ -177,18 +177,12 @@ Result run(const Settings &settings, const Progress &progress, int steps_total, 
     return body(steps);
 }
 
-void describe(Result &r, const Built &b) {
+void describe(Result &r, const Built &b, const Settings &s) {
     if (b.surface) {
         r.surfels = b.surface->size();
         r.voxel_size = b.h;
     }
-    if (b.op) {
-        try {
-            r.kernel_time = b.op->time();
-        } catch (const digilap::Error &) {
-            r.kernel_time = 0.0;  // not a heat operator
-        }
-    }
+    r.kernel_time = is_heat(s.kind) ? b.op->time() : 0.0;
 }
 
 }  // namespace
@@ -223,7 +217,7 @@ Result eigenfunctions(const TriangleMesh &mesh, const Settings &settings, std::s
         r.values = b.to_vertices(mesh, all, modes, steps);
         r.fields = modes;
         r.eigenvalues = pairs.values();
-        describe(r, b);
+        describe(r, b, settings);
         return r;
     });
 }
@@ -265,7 +259,7 @@ Result heat_diffusion(const TriangleMesh &mesh, const Settings &settings,
         Result r;
         r.values = b.to_vertices(mesh, g, 1, steps);
         r.fields = 1;
-        describe(r, b);
+        describe(r, b, settings);
         return r;
     });
 }
@@ -299,7 +293,7 @@ Result geodesic_distance(const TriangleMesh &mesh, const Settings &settings,
         Result r;
         r.values = b.to_vertices(mesh, d, 1, steps);
         r.fields = 1;
-        describe(r, b);
+        describe(r, b, settings);
         return r;
     });
 }
@@ -339,7 +333,7 @@ Result laplacian(const TriangleMesh &mesh, const Settings &settings, Attribute a
         Result r;
         r.values = b.to_vertices(mesh, lu, 1, steps);
         r.fields = 1;
-        describe(r, b);
+        describe(r, b, settings);
         return r;
     });
 }

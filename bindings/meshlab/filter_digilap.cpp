@@ -6,7 +6,6 @@
 #include <digilap.hpp>
 
 #include <vcg/complex/algorithms/update/color.h>
-#include <vcg/complex/algorithms/update/normal.h>
 
 #include <QFile>
 #include <QTextStream>
