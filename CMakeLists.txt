@@ -26,7 +26,7 @@ find_package(Threads REQUIRED)
 
 set(_cargo_dir "${DIGILAP_CARGO_TARGET_DIR}")
 set(_cargo_out "${_cargo_dir}/release")
-set(_cargo_flags build --release --lib --no-default-features --locked)
+set(_cargo_flags build --release -p digilap-capi --locked)
 if(DIGILAP_CARGO_OFFLINE)
   list(APPEND _cargo_flags --offline)
 endif()
@@ -42,7 +42,7 @@ add_custom_target(digilap_cargo ALL
           "${_cargo_out}/libdigilap.so.${PROJECT_VERSION_MAJOR}"
   BYPRODUCTS "${_shared}" "${_static}"
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-  COMMENT "cargo build --release --lib (digilap)"
+  COMMENT "cargo build --release -p digilap-capi (libdigilap)"
   USES_TERMINAL
   VERBATIM)
 

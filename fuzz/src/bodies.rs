@@ -4,8 +4,8 @@
 //! fine, a panic, abort, hang or unbounded allocation is a bug.
 #![allow(dead_code)]
 
-use digilap::ffi::*;
 use digilap::{Adjacency, DigitalSurface, Volume};
+use digilap_ffi::*;
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 

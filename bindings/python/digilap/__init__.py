@@ -54,7 +54,7 @@ _SZ = _c.POINTER(_c.c_size_t)
 
 
 class _OperatorParams(_c.Structure):
-    # The header's layout (tests/abi.rs compares them); struct_size is set by the _default call.
+    # The header's layout (crates/digilap-capi/tests/abi.rs compares them); struct_size is set by the _default call.
     _fields_ = [("struct_size", _c.c_size_t), ("time_value", _c.c_double),
                 ("tolerance", _c.c_double), ("kind", _c.c_int), ("time", _c.c_int),
                 ("evaluation", _c.c_int), ("mixed_voronoi", _c.c_int),
@@ -301,7 +301,7 @@ class Shape(_Handle):
         super().__init__(_new(_F["shape_from_spec"], spec.encode()))
 
 
-# These tables mirror include/digilap.h; tests/abi.rs fails when they differ.
+# These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
 _DTYPES = {"u8": 0, "i8": 1, "u16": 2, "i16": 3, "u32": 4, "i32": 5, "f32": 6, "f64": 7}
 _SELECTIONS = {"nonzero": 0, "threshold": 1, "labels": 2}
 _NUMPY_DTYPES = {"u8": _np.uint8, "i8": _np.int8, "u16": _np.uint16, "i16": _np.int16,
@@ -616,7 +616,7 @@ class Measures(_Handle):
         return out
 
 
-# These tables mirror include/digilap.h; tests/abi.rs fails when they differ.
+# These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
 _KINDS = {"combi": 0, "cotan": 1, "mesh": 2, "mesh-projected": 3, "heat": 4,
           "heat-extrapolated": 5, "mean-value": 6, "intrinsic-delaunay": 7, "polygonal": 8}
 _TIMES = {"paper": 0, "dgtal": 1, "value": 2, "auto": 3}

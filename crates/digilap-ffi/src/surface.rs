@@ -1,0 +1,339 @@
+//! Digital surfaces and their dual meshes: `digilap_surface`, `digilap_mesh`.
+
+use super::context::{digilap_context, guard_in, run};
+use super::enums::digilap_adjacency;
+use super::volume::{
+    call_implicit, caller_bounds, digilap_implicit_fn, digilap_interval_fn, digilap_shape,
+    digilap_volume,
+};
+use super::{
+    copy_rows, digilap_status, emit, finite, guard, handle, output_slice, release, write_out,
+    FfiError,
+};
+use digilap::numeric::Interval;
+use digilap::{DigitalSurface, DualMesh, Error};
+use std::ffi::{c_int, c_void};
+
+/// A digital surface (surfels, centroids, adjacency). Immutable; shareable across threads.
+pub struct digilap_surface {
+    pub(crate) inner: DigitalSurface,
+}
+
+/// The dual (marching-cubes) mesh: vertex i = surfel i. Immutable; shareable across threads.
+pub struct digilap_mesh {
+    pub(crate) inner: DualMesh,
+}
+
+/// Extracts the digital surface (boundary surfels) of a volume.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_extract(
+    ctx: *mut digilap_context,
+    volume: *const digilap_volume,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let v = &handle(volume, "volume")?.inner;
+        let adjacency = digilap_adjacency::try_from(adjacency)?.into();
+        let inner = run(ctx, "surface", || {
+            DigitalSurface::extract(v.clone(), adjacency)
+        })?;
+        emit(out, digilap_surface { inner }, "out")
+    })
+}
+
+/// Gauss digitization of a shape at grid step `h` (> 0) straight into its digital surface, by
+/// bricks of 16³ voxels: no byte per voxel of the box is ever allocated, so boxes beyond the
+/// 4 GiB voxel limit of `digilap_volume_from_shape` work when the surface fits (e.g.
+/// `"spheres:n=1000,r=0.01"` at h = 1/1024, a 2048³ box). The surface, its ids and adjacency
+/// are those of `digilap_surface_extract` on `digilap_volume_from_shape`'s volume.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_from_shape(
+    ctx: *mut digilap_context,
+    shape: *const digilap_shape,
+    h: f64,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let shape = handle(shape, "shape")?;
+        let h = finite(h, "h")?;
+        let adjacency = digilap_adjacency::try_from(adjacency)?.into();
+        let inner = run(ctx, "surface", || {
+            let voxels = digilap::digitize_sparse(shape.inner.as_ref(), h, None)?;
+            DigitalSurface::extract(voxels, adjacency)
+        })?;
+        emit(out, digilap_surface { inner }, "out")
+    })
+}
+
+/// Gauss digitization of a caller's function over the box `lo[3]..hi[3]` (padded by 2 voxels)
+/// straight into its digital surface, by bricks of 16³ voxels (no byte per voxel of the box):
+/// inside where `function(h·p) ≤ 0`. `interval` (may be NULL) encloses the function over a
+/// box; with it, boxes it proves inside or outside are decided whole and the calls follow the
+/// surface, without it every voxel of the box is evaluated. The callbacks are called one at a
+/// time (serialised by a lock), possibly from the context's worker threads, with `user`. A
+/// callback's non-zero return is `DIGILAP_CALLBACK_FAILED`; a NaN value or an inverted
+/// enclosure `DIGILAP_INVALID_ARGUMENT`.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_surface_from_function(
+    ctx: *mut digilap_context,
+    function: digilap_implicit_fn,
+    interval: digilap_interval_fn,
+    user: *mut c_void,
+    lo: *const f64,
+    hi: *const f64,
+    h: f64,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
+        let bounds = caller_bounds(lo, hi)?;
+        let h = finite(h, "h")?;
+        let adjacency = digilap_adjacency::try_from(adjacency)?.into();
+        let user = CallerPointer(user);
+        let failed = std::sync::atomic::AtomicBool::new(false);
+        let callback_error = |code: c_int, what: &str| {
+            failed.store(true, std::sync::atomic::Ordering::Relaxed);
+            Error::InvalidArgument(format!("the {what} callback returned {code}"))
+        };
+        let mut value = |p: [f64; 3]| -> digilap::Result<f64> {
+            let user = &user;
+            match call_implicit(f, user.0, p) {
+                (0, v) => Ok(v),
+                (code, _) => Err(callback_error(code, "implicit function")),
+            }
+        };
+        let mut enclosure = interval.map(|g| {
+            let user = &user;
+            let callback_error = &callback_error;
+            move |a: [f64; 3], b: [f64; 3]| -> digilap::Result<Interval> {
+                let mut range = [f64::NAN; 2];
+                // SAFETY: the caller's callback, given valid pointers to 3 + 3 bounds and 2
+                // outputs; serialised by the digitizer's lock.
+                let code = unsafe { g(user.0, a.as_ptr(), b.as_ptr(), range.as_mut_ptr()) };
+                if code != 0 {
+                    return Err(callback_error(code, "interval"));
+                }
+                if range.iter().any(|v| v.is_nan()) {
+                    return Err(Error::InvalidArgument(format!(
+                        "the interval callback gave NaN over {a:?}..{b:?}"
+                    )));
+                }
+                Ok(Interval {
+                    lo: range[0],
+                    hi: range[1],
+                })
+            }
+        });
+        let result = run(ctx, "surface", || {
+            let bound = enclosure
+                .as_mut()
+                .map(|e| e as &mut digilap::digitize::BoxEnclosure);
+            let voxels = digilap::digitize_sparse_function(&mut value, bound, bounds, h)?;
+            DigitalSurface::extract(voxels, adjacency)
+        });
+        match result {
+            Err(e) if failed.load(std::sync::atomic::Ordering::Relaxed) => Err(FfiError::new(
+                digilap_status::DIGILAP_CALLBACK_FAILED,
+                e.message,
+            )),
+            r => emit(out, digilap_surface { inner: r? }, "out"),
+        }
+    })
+}
+
+/// The caller's `user` pointer, sent to the worker thread that runs a serialised callback (the
+/// caller vouches for that by using the function).
+struct CallerPointer(*mut c_void);
+// SAFETY: only dereferenced by the caller's own callbacks, one call at a time.
+unsafe impl Send for CallerPointer {}
+unsafe impl Sync for CallerPointer {}
+
+/// The object's length scale ℓ (length units) in `*length`: `sqrt(A/4π)` with the area `A`
+/// estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from
+/// (`DIGILAP_TIME_AUTO`, the II radius `3·ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_length_scale(
+    surface: *const digilap_surface,
+    length: *mut f64,
+) -> digilap_status {
+    guard(|| {
+        write_out(
+            length,
+            handle(surface, "surface")?.inner.length_scale(),
+            "length",
+        )
+    })
+}
+
+/// Frees a surface (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_surface_free(surface: *mut digilap_surface) {
+    release(surface)
+}
+
+/// Number of surfels `n`.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_size(
+    surface: *const digilap_surface,
+    n: *mut usize,
+) -> digilap_status {
+    guard(|| write_out(n, handle(surface, "surface")?.inner.len(), "n"))
+}
+
+/// Surfel centroids into `xyz[3n]` (length units, world positions: the volume's grid applied).
+/// These are the faces' centres even for a surface at sub-voxel crossings
+/// (`digilap_surface_at_crossings`), whose positions are its dual mesh's vertices.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_centroids(
+    surface: *const digilap_surface,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        copy_rows(xyz, len, &s.centroids(), "xyz")
+    })
+}
+
+/// Trivial normals into `xyz[3n]`, pointing outside (world: `D·(q − p)`, an axis vector on an
+/// axis-aligned grid).
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_trivial_normals(
+    surface: *const digilap_surface,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        copy_rows(xyz, len, &s.trivial_normals(), "xyz")
+    })
+}
+
+/// The voxels of each surfel as local indices of the volume's box (`0 ≤ i < nx` …, x fastest as
+/// the mask): the inside voxel `p` into `inner[3n]` and the outside voxel `q` into `outer[3n]`
+/// (`q` may lie one step outside the box: −1 or the dimension). Either output may be NULL; a
+/// non-NULL one needs `len ≥ 3n`. To read a caller's voxel values at a surfel.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_voxels(
+    surface: *const digilap_surface,
+    inner: *mut i64,
+    outer: *mut i64,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let o = s.voxels().origin();
+        let local = |p: [i64; 3]| [0, 1, 2].map(|a| p[a] - o[a]);
+        if inner.is_null() && outer.is_null() {
+            return Err(FfiError::new(
+                digilap_status::DIGILAP_NULL_POINTER,
+                "inner and outer are both NULL",
+            ));
+        }
+        // Lengths are checked for both outputs before either is written.
+        for (ptr, name) in [(inner, "inner"), (outer, "outer")] {
+            if !ptr.is_null() {
+                output_slice(ptr, len, 3 * s.len(), name)?;
+            }
+        }
+        if !inner.is_null() {
+            let rows: Vec<[i64; 3]> = (0..s.len()).map(|i| local(s.surfel(i).inner)).collect();
+            copy_rows(inner, len, &rows, "inner")?;
+        }
+        if !outer.is_null() {
+            let rows: Vec<[i64; 3]> = (0..s.len()).map(|i| local(s.surfel(i).outer())).collect();
+            copy_rows(outer, len, &rows, "outer")?;
+        }
+        Ok(())
+    })
+}
+
+/// The 4 neighbours of each surfel, counter-clockwise seen from outside, into `ids[4n]`.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_surface_adjacency(
+    surface: *const digilap_surface,
+    ids: *mut u32,
+    len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        let rows: Vec<[u32; 4]> = (0..s.len()).map(|i| s.neighbors(i)).collect();
+        copy_rows(ids, len, &rows, "ids")
+    })
+}
+
+/// The dual mesh of a surface (vertex i = centroid of surfel i).
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_from_surface(
+    ctx: *mut digilap_context,
+    surface: *const digilap_surface,
+    out: *mut *mut digilap_mesh,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let s = &handle(surface, "surface")?.inner;
+        let inner = run(ctx, "dual mesh", || DualMesh::from_surface(s))?;
+        emit(out, digilap_mesh { inner }, "out")
+    })
+}
+
+/// Frees a mesh (NULL allowed).
+/// Runs inside the panic boundary.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_free(mesh: *mut digilap_mesh) {
+    release(mesh)
+}
+
+/// Vertex and triangle counts.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_size(
+    mesh: *const digilap_mesh,
+    vertices: *mut usize,
+    triangles: *mut usize,
+) -> digilap_status {
+    guard(|| {
+        let m = &handle(mesh, "mesh")?.inner;
+        write_out(vertices, m.vertex_count(), "vertices")?;
+        write_out(triangles, m.triangles().len(), "triangles")
+    })
+}
+
+/// Vertex positions into `xyz[3·vertices]`.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_vertices(
+    mesh: *const digilap_mesh,
+    xyz: *mut f64,
+    len: usize,
+) -> digilap_status {
+    guard(|| copy_rows(xyz, len, handle(mesh, "mesh")?.inner.positions(), "xyz"))
+}
+
+/// Triangles (vertex ids, counter-clockwise from outside) into `ids[3·triangles]`.
+/// On failure the outputs are left untouched.
+#[no_mangle]
+pub extern "C" fn digilap_mesh_triangles(
+    mesh: *const digilap_mesh,
+    ids: *mut u32,
+    len: usize,
+) -> digilap_status {
+    guard(|| copy_rows(ids, len, handle(mesh, "mesh")?.inner.triangles(), "ids"))
+}

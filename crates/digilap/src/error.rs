@@ -1,0 +1,111 @@
+//! The crate-wide error type.
+//!
+//! Every fallible operation of digilap returns [`Result`]; nothing in the library panics on bad
+//! input (malformed files, absurd sizes, NaN parameters). The C ABI maps each variant to a fixed
+//! status code.
+
+use std::fmt;
+
+/// Errors reported by digilap.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter is out of its documented domain (NaN, infinite, negative step, …).
+    #[error("invalid argument: {0}")]
+    InvalidArgument(String),
+    /// Input text or bytes that do not follow the expected format (with the position when known).
+    #[error("parse error: {0}")]
+    Parse(String),
+    /// A requested size exceeds the library's limits or would overflow.
+    #[error("size limit exceeded: {0}")]
+    TooLarge(String),
+    /// Memory for a buffer of the given size could not be reserved.
+    #[error("out of memory: could not reserve {0} bytes")]
+    OutOfMemory(usize),
+    /// An iterative solver (conjugate gradient, Krylov eigensolver) did not converge within its
+    /// iteration budget (the message gives the budget and the residual reached).
+    #[error("not converged: {0}")]
+    NotConverged(String),
+    /// The host asked the running call to stop (its progress callback returned "stop").
+    #[error("cancelled by the caller")]
+    Cancelled,
+    /// An operating-system I/O error, with the path or operation concerned.
+    #[error("i/o error ({context}): {source}")]
+    Io {
+        /// What was being done (usually a path).
+        context: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Result alias used throughout digilap.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Wraps an I/O error with a context string (typically the file path).
+    pub fn io(context: impl fmt::Display, source: std::io::Error) -> Self {
+        Error::Io {
+            context: context.to_string(),
+            source,
+        }
+    }
+}
+
+/// Checks that `value` is finite, naming it in the error otherwise.
+pub fn ensure_finite(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::InvalidArgument(format!(
+            "{name} must be finite, got {value}"
+        )))
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub fn ensure_positive(name: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidArgument(format!(
+            "{name} must be finite and > 0, got {value}"
+        )))
+    }
+}
+
+/// An empty vector with room for `len` values: the one checked path of large allocations.
+/// Refuses, before allocating, a size above the running context's memory budget
+/// ([`Error::TooLarge`] naming `what`, the size needed and the budget), and reports
+/// [`Error::OutOfMemory`] instead of an allocation abort.
+pub(crate) fn try_with_capacity<T>(len: usize, what: &str) -> Result<Vec<T>> {
+    let bytes = len.saturating_mul(std::mem::size_of::<T>());
+    crate::context::reserve(bytes as u64, what)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| Error::OutOfMemory(bytes))?;
+    Ok(v)
+}
+
+/// `len` copies of `value` through [`try_with_capacity`], filled in parallel: first touching
+/// a large buffer (its page faults) costs as much as writing it.
+pub(crate) fn try_filled<T: Clone + Send + Sync>(
+    len: usize,
+    value: T,
+    what: &str,
+) -> Result<Vec<T>> {
+    use rayon::prelude::*;
+    let mut v = try_with_capacity(len, what)?;
+    v.par_extend(rayon::iter::repeat_n(value, len));
+    Ok(v)
+}
+
+/// A zeroed f64 buffer through [`try_filled`].
+pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
+    try_filled(len, 0.0, "an array")
+}
+
+/// A zero-filled byte vector through [`try_filled`].
+pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
+    try_filled(len, 0, "a byte array")
+}
