@@ -71,7 +71,7 @@ typedef enum {
   DIGILAP_NORMALS_TRIVIAL = 0,
   // The shape's exact normal at the projected centroid (needs a shape).
   DIGILAP_NORMALS_EXACT = 1,
-  // Integral-invariant covariance normals (radius given, or DGtal's 3·h^0.33 when ≤ 0).
+  // Integral-invariant covariance normals (radius given, or the scale-aware `ℓ·(h/ℓ)^0.33` when ≤ 0).
   DIGILAP_NORMALS_II = 2,
 } digilap_estimator;
 
@@ -430,7 +430,7 @@ digilap_status digilap_volume_from_image(digilap_context *ctx,
 // surfel `(p, q)` at `p + τ(q − p)`, `τ = (a − θ)/(a − b)` clamped to `[0.01, 0.99]` (`a`, `b`
 // the voxel values, `θ` the threshold crossed). `surface` must come from a volume of `image`
 // (same dimensions). Positions, the dual mesh and the operators built from the new surface use
-// the crossings (measured in the README: better for the heat operators, worse for cotan).
+// the crossings (measured in docs/guide.md: better for the heat operators, worse for cotan).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
 digilap_status digilap_surface_at_crossings(digilap_context *ctx,
@@ -441,7 +441,7 @@ digilap_status digilap_surface_at_crossings(digilap_context *ctx,
 
 // Normals from `image`'s grey-level gradient (central differences, interpolated at each
 // surfel's position, oriented outward, in the world), for a `surface` extracted from a volume
-// of `image`. Most accurate on float images (see the README).
+// of `image`. Most accurate on float images (see docs/guide.md, sub-voxel positions).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
 digilap_status digilap_normals_from_image_gradient(digilap_context *ctx,
@@ -450,8 +450,9 @@ digilap_status digilap_normals_from_image_gradient(digilap_context *ctx,
                                                    digilap_normals **out);
 
 // Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
-// `radius` is the II ball radius in length units (≤ 0: the scale-aware default `3·ℓ·(h/ℓ)^0.33`, ℓ =
-// `digilap_surface_length_scale`, which is DGtal's `3·h^0.33` for an object of unit size).
+// `radius` is the II ball radius in length units (≤ 0: the scale-aware default `ℓ·(h/ℓ)^0.33`,
+// ℓ = `digilap_surface_length_scale`, h the largest grid spacing; DGtal's `3·h^0.33` assumes an
+// object of size 5–10).
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
 digilap_status digilap_normals_estimate(digilap_context *ctx,
@@ -690,7 +691,7 @@ digilap_status digilap_surface_from_function(digilap_context *ctx,
 
 // The object's length scale ℓ (length units) in `*length`: `sqrt(A/4π)` with the area `A`
 // estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from
-// (`DIGILAP_TIME_AUTO`, the II radius `3·ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
+// (`DIGILAP_TIME_AUTO`, the II radius `ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
 // On failure the outputs are left untouched.
 digilap_status digilap_surface_length_scale(const digilap_surface *surface, double *length);
 

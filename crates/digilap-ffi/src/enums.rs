@@ -32,7 +32,7 @@ pub enum digilap_estimator {
     DIGILAP_NORMALS_TRIVIAL = 0,
     /// The shape's exact normal at the projected centroid (needs a shape).
     DIGILAP_NORMALS_EXACT = 1,
-    /// Integral-invariant covariance normals (radius given, or DGtal's 3·h^0.33 when ≤ 0).
+    /// Integral-invariant covariance normals (radius given, or the scale-aware `ℓ·(h/ℓ)^0.33` when ≤ 0).
     DIGILAP_NORMALS_II = 2,
 }
 

@@ -279,7 +279,7 @@ pub extern "C" fn digilap_volume_from_image(
 /// surfel `(p, q)` at `p + τ(q − p)`, `τ = (a − θ)/(a − b)` clamped to `[0.01, 0.99]` (`a`, `b`
 /// the voxel values, `θ` the threshold crossed). `surface` must come from a volume of `image`
 /// (same dimensions). Positions, the dual mesh and the operators built from the new surface use
-/// the crossings (measured in the README: better for the heat operators, worse for cotan).
+/// the crossings (measured in docs/guide.md: better for the heat operators, worse for cotan).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
 #[no_mangle]
@@ -303,7 +303,7 @@ pub extern "C" fn digilap_surface_at_crossings(
 
 /// Normals from `image`'s grey-level gradient (central differences, interpolated at each
 /// surfel's position, oriented outward, in the world), for a `surface` extracted from a volume
-/// of `image`. Most accurate on float images (see the README).
+/// of `image`. Most accurate on float images (see docs/guide.md, sub-voxel positions).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
 #[no_mangle]

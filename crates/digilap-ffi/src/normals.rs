@@ -24,8 +24,9 @@ pub struct digilap_measures {
 }
 
 /// Estimates surfel normals. `shape` is needed (non-NULL) for `DIGILAP_NORMALS_EXACT` only;
-/// `radius` is the II ball radius in length units (≤ 0: the scale-aware default `3·ℓ·(h/ℓ)^0.33`, ℓ =
-/// `digilap_surface_length_scale`, which is DGtal's `3·h^0.33` for an object of unit size).
+/// `radius` is the II ball radius in length units (≤ 0: the scale-aware default `ℓ·(h/ℓ)^0.33`,
+/// ℓ = `digilap_surface_length_scale`, h the largest grid spacing; DGtal's `3·h^0.33` assumes an
+/// object of size 5–10).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
 #[no_mangle]

@@ -159,7 +159,7 @@ unsafe impl Sync for CallerPointer {}
 
 /// The object's length scale ℓ (length units) in `*length`: `sqrt(A/4π)` with the area `A`
 /// estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from
-/// (`DIGILAP_TIME_AUTO`, the II radius `3·ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
+/// (`DIGILAP_TIME_AUTO`, the II radius `ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
 /// On failure the outputs are left untouched.
 #[no_mangle]
 pub extern "C" fn digilap_surface_length_scale(

@@ -1,5 +1,5 @@
 //! Multigrid convergence of the surfel-measure area on the unit sphere, for exact, II and trivial
-//! normals; prints the markdown table of the README with fitted rates.
+//! normals; prints the markdown table of docs/results.md with fitted rates.
 //!
 //! ```sh
 //! cargo run --release --example area_convergence            # h = 0.2 … 1/64

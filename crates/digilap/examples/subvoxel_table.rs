@@ -6,7 +6,7 @@
 //! torus), and the mean angle errors of the II normals and of the grey levels' gradient
 //! (`subvoxel::gradient_normals`) against the exact normal at the surfel's position.
 //!
-//! `cargo run --release --example subvoxel_table` prints the README's markdown table.
+//! `cargo run --release --example subvoxel_table` prints the markdown table of docs/guide.md (sub-voxel positions).
 
 use digilap::ground_truth::GroundTruth;
 use digilap::image::{Bound, Grid, ImageData};

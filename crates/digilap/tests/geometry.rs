@@ -207,7 +207,7 @@ fn an_anisotropic_ellipsoid_has_its_area_and_a_convergent_laplacian() {
     assert!(aniso.2 <= coarse.2, "{} vs {}", aniso.2, coarse.2);
 }
 
-/// The measurement behind `--positions auto` (README, `examples/subvoxel_table.rs`): on a
+/// The measurement behind `--positions auto` (docs/guide.md, `examples/subvoxel_table.rs`): on a
 /// sampled signed-distance sphere, the interpolated crossings make `heat-extrapolated` more
 /// accurate than the centroids, and leave `heat` as accurate.
 #[test]

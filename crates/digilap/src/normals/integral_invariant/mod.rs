@@ -552,7 +552,7 @@ impl IntegralInvariant {
     }
 
     /// DGtal's `Shortcuts` parameters: `r = 3·h^0.33`, inner/outer balls. With these, digilap
-    /// computes the same estimator as DGtal 1.4 (see the README for the measured accuracy).
+    /// computes the same estimator as DGtal 1.4 (docs/results.md, "Normals and measures", has the measured accuracy).
     pub fn dgtal(h: f64) -> Result<IntegralInvariant> {
         IntegralInvariant::new(DEFAULT_K, DGTAL_ALPHA, h)
     }
