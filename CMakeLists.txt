@@ -9,6 +9,13 @@ file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml" _digilap_version_line
      REGEX "^version = \"[0-9]+\\.[0-9]+\\.[0-9]+\"" LIMIT_COUNT 1)
 string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" _digilap_version "${_digilap_version_line}")
 project(digilap VERSION ${_digilap_version} LANGUAGES C CXX)
+# The SONAME's version (crates/digilap-capi/build.rs has the same rule): the minor for 0.x
+# releases, each of which may change the ABI, the major from 1.0 on.
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(DIGILAP_SOVERSION "0.${PROJECT_VERSION_MINOR}")
+else()
+  set(DIGILAP_SOVERSION "${PROJECT_VERSION_MAJOR}")
+endif()
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -39,7 +46,7 @@ add_custom_target(digilap_cargo ALL
           "${CARGO_EXECUTABLE}" ${_cargo_flags}
   # The SONAME's name, so that build-tree executables find the library through their RPATH.
   COMMAND ${CMAKE_COMMAND} -E create_symlink libdigilap.so
-          "${_cargo_out}/libdigilap.so.${PROJECT_VERSION_MAJOR}"
+          "${_cargo_out}/libdigilap.so.${DIGILAP_SOVERSION}"
   BYPRODUCTS "${_shared}" "${_static}"
   WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
   COMMENT "cargo build --release -p digilap-capi (libdigilap)"
@@ -52,7 +59,7 @@ set(_digilap_static_deps Threads::Threads ${CMAKE_DL_LIBS} m)
 add_library(digilap SHARED IMPORTED GLOBAL)
 set_target_properties(digilap PROPERTIES
   IMPORTED_LOCATION "${_shared}"
-  IMPORTED_SONAME "libdigilap.so.${PROJECT_VERSION_MAJOR}"
+  IMPORTED_SONAME "libdigilap.so.${DIGILAP_SOVERSION}"
   INTERFACE_INCLUDE_DIRECTORIES "${CMAKE_CURRENT_SOURCE_DIR}/include")
 add_dependencies(digilap digilap_cargo)
 add_library(digilap::digilap ALIAS digilap)
@@ -105,7 +112,7 @@ endif()
 
 # Install: the shared library as libdigilap.so.X.Y.Z with the SONAME and development links.
 set(_real "libdigilap.so.${PROJECT_VERSION}")
-set(_soname "libdigilap.so.${PROJECT_VERSION_MAJOR}")
+set(_soname "libdigilap.so.${DIGILAP_SOVERSION}")
 install(FILES "${_shared}" DESTINATION "${CMAKE_INSTALL_LIBDIR}" RENAME "${_real}"
         PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
                     WORLD_READ WORLD_EXECUTE)

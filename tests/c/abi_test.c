@@ -19,7 +19,22 @@ static int failures = 0;
         }                                                                             \
     } while (0)
 
-#define EXPECT(call, status) CHECK((call) == (status))
+/* Each expectation is also printed (call, status) for crates/digilap-capi/tests/abi.rs, which
+ * checks that every status a function is seen to return is named in its header comment. */
+#define EXPECT(call, status)                                                          \
+    do {                                                                              \
+        printf("status-check\t%s\t%s\n", #call, #status);                             \
+        CHECK((call) == (status));                                                    \
+    } while (0)
+
+/* Writes `text` to `path`; returns 0 on success. */
+static int write_text(const char *path, const char *text) {
+    FILE *f = fopen(path, "wb");
+    if (!f) return -1;
+    size_t n = strlen(text);
+    int ok = fwrite(text, 1, n, f) == n;
+    return (fclose(f) == 0 && ok) ? 0 : -1;
+}
 
 static int sphere_fn(void *user, const double *p, double *value) {
     int *calls = (int *)user;
@@ -736,6 +751,29 @@ int main(void) {
     EXPECT(digilap_image_read(NULL, NULL, 0, &image), DIGILAP_NULL_POINTER);
     EXPECT(digilap_image_read(NULL, "/nonexistent.nii", 0, &image), DIGILAP_IO_ERROR);
     EXPECT(digilap_image_read(NULL, "/nonexistent.xyz", 0, &image), DIGILAP_INVALID_ARGUMENT);
+    {
+        /* Headers promising 10^15 voxels: a size error before any allocation, in every format. */
+        const char *tmp = getenv("TMPDIR");
+        char path[4096];
+        static const char *files[][2] = {
+            {"absurd.vol", "X: 100000\nY: 100000\nZ: 100000\nVoxel-Size: 1\nInt-Endian: 0123\n"
+                           "Voxel-Endian: 0\nAlpha-Color: 0\nVersion: 2\n.\nabcd"},
+            {"absurd.mha", "ObjectType = Image\nNDims = 3\nDimSize = 100000 100000 100000\n"
+                           "ElementType = MET_UCHAR\nElementDataFile = LOCAL\nabcd"},
+            {"absurd.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\n"
+                            "encoding: raw\n\nabcd"},
+        };
+        for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+            snprintf(path, sizeof path, "%s/digilap-abi-%s", tmp ? tmp : "/tmp", files[i][0]);
+            CHECK(write_text(path, files[i][1]) == 0);
+            EXPECT(digilap_image_read(NULL, path, 0, &image), DIGILAP_TOO_LARGE);
+            CHECK(strstr(digilap_last_error(), files[i][0]) != NULL);
+            if (i == 0) {
+                EXPECT(digilap_volume_read_vol(NULL, path, &volume), DIGILAP_TOO_LARGE);
+            }
+            remove(path);
+        }
+    }
 
     /* Files of the repository's data/ (DIGILAP_DATA): a .vol and a NIfTI label map. */
     const char *data = getenv("DIGILAP_DATA");

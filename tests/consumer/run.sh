@@ -8,6 +8,8 @@ work="${DIGILAP_CONSUMER_DIR:-$(mktemp -d)}"
 prefix="$work/prefix"
 version="$(sed -n 's/^version = "\(.*\)"$/\1/p' "$root/Cargo.toml" | head -n 1)"
 major="${version%%.*}"
+# The SONAME's version: 0.<minor> for 0.x releases, <major> from 1.0 on (CMakeLists.txt).
+if [ "$major" = 0 ]; then soversion="0.$(echo "$version" | cut -d. -f2)"; else soversion="$major"; fi
 cargo fetch --locked --manifest-path "$root/Cargo.toml" >/dev/null
 # DIGILAP_BUILD_VALIDATION=ON adds the CGAL/OpenMesh validation tests to CTest (needs
 # libcgal-dev, libeigen3-dev, libopenmesh-dev).
@@ -20,8 +22,8 @@ cmake --install "$work/build" --prefix "$prefix" >/dev/null
 lib="$prefix/lib"
 [ -d "$prefix/lib64" ] && lib="$prefix/lib64"
 # The installed shared library carries its SONAME and the development links.
-readelf -d "$lib/libdigilap.so.$version" | grep -q "SONAME.*libdigilap.so.$major"
-[ -L "$lib/libdigilap.so.$major" ] && [ -L "$lib/libdigilap.so" ]
+readelf -d "$lib/libdigilap.so.$version" | grep -q "SONAME.*libdigilap.so.$soversion\]"
+[ -L "$lib/libdigilap.so.$soversion" ] && [ -L "$lib/libdigilap.so" ]
 
 # find_package(digilap CONFIG REQUIRED)
 cmake -S "$root/tests/consumer/cmake" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
@@ -30,7 +32,7 @@ LD_LIBRARY_PATH="$lib" "$work/consumer/consumer_c"
 LD_LIBRARY_PATH="$lib" "$work/consumer/consumer_cpp"
 "$work/consumer/consumer_cpp_static"
 # The binaries record the SONAME, not a build path.
-readelf -d "$work/consumer/consumer_c" | grep -q "NEEDED.*libdigilap.so.$major"
+readelf -d "$work/consumer/consumer_c" | grep -q "NEEDED.*libdigilap.so.$soversion\]"
 
 # pkg-config
 export PKG_CONFIG_PATH="$lib/pkgconfig"

@@ -1,7 +1,7 @@
 """digilap for Python: a ctypes binding over the C ABI (include/digilap.h), numpy in and out.
 
 The shared library is found through ``DIGILAP_LIBRARY`` (a path), else next to this package,
-else in ``target/release`` of the source tree, else by the system loader (``libdigilap.so.0``).
+else in ``target/release`` of the source tree, else by the system loader (``libdigilap.so.0.2``).
 Every failing call raises :class:`DigilapError` with the C status and the library's message.
 Conventions are the library's: Laplacians ``Δ = div ∇`` (``L·1 = 0``), eigenvalues of ``−L``
 increasing, eigenvectors M-orthonormal (``xᵀ diag(w) x = 1``).
@@ -43,7 +43,7 @@ def _find_library():
     for c in candidates:
         if c and _Path(c).exists():
             return str(c)
-    return "libdigilap.so.0"
+    return "libdigilap.so.0.2"
 
 
 _lib = _c.CDLL(_find_library())

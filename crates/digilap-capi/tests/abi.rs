@@ -74,16 +74,38 @@ fn header_functions() -> Vec<String> {
     names
 }
 
-/// The cdylib `cargo test` builds next to this test executable.
+/// The SONAME's version: `0.<minor>` for 0.x releases (each may change the ABI), `<major>` from
+/// 1.0 on (build.rs, CMakeLists.txt).
+fn soversion() -> String {
+    match env!("CARGO_PKG_VERSION_MAJOR") {
+        "0" => format!("0.{}", env!("CARGO_PKG_VERSION_MINOR")),
+        major => major.to_string(),
+    }
+}
+
+/// The cdylib next to this test executable: `cargo test` at the root builds it; a run of this
+/// package alone may not (its lib target has no rlib for the test to link), so it is built here.
 fn shared_library() -> PathBuf {
+    static BUILT: std::sync::Once = std::sync::Once::new();
     let exe = std::env::current_exe().unwrap();
     let dir = exe.parent().unwrap();
-    for candidate in [dir.join("libdigilap.so"), dir.join("../libdigilap.so")] {
-        if candidate.exists() {
-            return candidate;
-        }
+    let find = || {
+        [dir.join("libdigilap.so"), dir.join("../libdigilap.so")]
+            .into_iter()
+            .find(|c| c.exists())
+    };
+    if find().is_none() {
+        BUILT.call_once(|| {
+            let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+            let status = Command::new(cargo)
+                .args(["build", "-p", "digilap-capi", "--lib"])
+                .current_dir(root())
+                .status()
+                .expect("cargo");
+            assert!(status.success(), "cargo build -p digilap-capi failed");
+        });
     }
-    panic!("libdigilap.so not found next to {}", exe.display());
+    find().unwrap_or_else(|| panic!("libdigilap.so not found next to {}", exe.display()))
 }
 
 #[test]
@@ -94,7 +116,7 @@ fn the_shared_library_has_an_soname() {
         .output()
         .expect("readelf (binutils) must be installed");
     let text = String::from_utf8_lossy(&out.stdout);
-    let soname = format!("[libdigilap.so.{}]", env!("CARGO_PKG_VERSION_MAJOR"));
+    let soname = format!("[libdigilap.so.{}]", soversion());
     assert!(
         text.lines()
             .any(|l| l.contains("SONAME") && l.contains(&soname)),
@@ -144,8 +166,8 @@ fn compile_and_run(source: &Path, dir: &Path) -> std::process::Output {
         .status()
         .expect("a C compiler (cc) must be installed");
     assert!(status.success(), "C compilation failed");
-    // The library's SONAME is libdigilap.so.<major> (build.rs): give the loader that name.
-    let soname = format!("libdigilap.so.{}", env!("CARGO_PKG_VERSION_MAJOR"));
+    // Give the loader the library's SONAME (build.rs).
+    let soname = format!("libdigilap.so.{}", soversion());
     std::os::unix::fs::symlink(&lib, dir.join(&soname)).unwrap();
     Command::new(&exe)
         .env("LD_LIBRARY_PATH", dir)
@@ -167,17 +189,211 @@ fn the_c_program_calls_every_function() {
     );
 }
 
+/// The C program's stdout, compiled and run once for the tests that read it.
+fn c_program_output() -> &'static str {
+    static OUTPUT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    OUTPUT.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = compile_and_run(&root().join("tests/c/abi_test.c"), dir.path());
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(
+            out.status.success(),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    })
+}
+
 #[test]
 fn c_program_gets_statuses_for_bad_calls_and_runs_the_pipeline() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = compile_and_run(&root().join("tests/c/abi_test.c"), dir.path());
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = c_program_output();
     assert!(stdout.contains("all checks passed"), "{stdout}");
+}
+
+/// Each function's declaration in the header with the comment above it: `(name, comment,
+/// parameters)`.
+fn header_declarations() -> Vec<(String, String, String)> {
+    let text = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        if line.starts_with("//") || line.starts_with(' ') || line.contains("typedef") {
+            continue;
+        }
+        let Some(open) = line.find('(') else { continue };
+        let Some(name) = line[..open]
+            .rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .next()
+            .filter(|n| n.starts_with("digilap_"))
+        else {
+            continue;
+        };
+        let mut comment = Vec::new();
+        let mut j = i;
+        while j > 0 && lines[j - 1].starts_with("//") {
+            j -= 1;
+            comment.push(lines[j].trim_start_matches("//").trim());
+        }
+        comment.reverse();
+        let mut params = String::new();
+        for l in &lines[i..] {
+            params.push_str(l);
+            if l.contains(");") {
+                break;
+            }
+        }
+        out.push((name.to_string(), comment.join(" "), params));
+    }
+    out
+}
+
+/// Statuses a function may return without naming them: success, and the two every function
+/// may return (the header's preamble says so): a caught panic and a failed allocation.
+const UNIVERSAL_STATUSES: [&str; 3] = ["DIGILAP_OK", "DIGILAP_PANIC", "DIGILAP_OUT_OF_MEMORY"];
+
+#[test]
+fn every_status_a_function_returns_is_named_in_its_header_comment() {
+    let declarations = header_declarations();
+    let comment_of = |name: &str| -> &str {
+        &declarations
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .unwrap_or_else(|| panic!("{name} is not declared in the header"))
+            .1
+    };
+    let statuses: Vec<String> = header_enum("digilap_status")
+        .into_iter()
+        .map(|(k, _)| k)
+        .collect();
+    let mut missing = std::collections::BTreeSet::new();
+    // 1. What the C program sees each function return (tests/c/abi_test.c's EXPECT lines).
+    let mut checked = 0;
+    for line in c_program_output().lines() {
+        let Some(rest) = line.strip_prefix("status-check\t") else {
+            continue;
+        };
+        let (call, status) = rest.rsplit_once('\t').unwrap();
+        let name = call[..call.find('(').unwrap()].trim();
+        assert!(statuses.iter().any(|s| s == status), "{line}");
+        checked += 1;
+        if !UNIVERSAL_STATUSES.contains(&status) && !comment_of(name).contains(status) {
+            missing.insert(format!("{name}: {status} (returned in tests/c/abi_test.c)"));
+        }
+    }
+    assert!(
+        checked > 250,
+        "only {checked} status checks in the C program"
+    );
+    // 2. What every function of a kind can return, whether the C program tries it or not.
+    for (name, comment, params) in &declarations {
+        let is_status = params.starts_with("digilap_status");
+        if !is_status {
+            continue;
+        }
+        let takes_context =
+            params.contains("(digilap_context *ctx") && !name.starts_with("digilap_context_");
+        if takes_context && !comment.contains("DIGILAP_CANCELLED") {
+            missing.insert(format!("{name}: DIGILAP_CANCELLED (takes a context)"));
+        }
+        if params.contains('*') && !comment.contains("DIGILAP_NULL_POINTER") {
+            missing.insert(format!("{name}: DIGILAP_NULL_POINTER (takes pointers)"));
+        }
+        if takes_context && !comment.contains("DIGILAP_TOO_LARGE") {
+            missing.insert(format!(
+                "{name}: DIGILAP_TOO_LARGE (a context's memory budget)"
+            ));
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "statuses not named in the header comment of their function:\n{}",
+        missing.into_iter().collect::<Vec<_>>().join("\n")
+    );
+}
+
+/// The exported ABI as the header declares it, one item per line, comments and layout
+/// whitespace removed: every function's prototype and every enum and struct.
+fn header_abi() -> Vec<String> {
+    let text = std::fs::read_to_string(root().join("include/digilap.h")).unwrap();
+    let code: String = text
+        .lines()
+        .map(|l| l.split("//").next().unwrap())
+        .filter(|l| !l.trim_start().starts_with('#'))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let code = code[code.find("*/").unwrap() + 2..].to_string();
+    let mut items: Vec<String> = code
+        .split(';')
+        .map(|item| item.split_whitespace().collect::<Vec<_>>().join(" "))
+        .filter(|item| item.contains("digilap_") && !item.starts_with('}'))
+        .map(|item| {
+            item.replace("extern \"C\" {", "")
+                .replace("} ", "")
+                .trim()
+                .to_string()
+        })
+        .collect();
+    // A typedef struct/enum spans several ';': rebuild each from the header text instead.
+    items.retain(|item| {
+        !item.starts_with("typedef struct {") && !item.starts_with("typedef enum {")
+    });
+    for keyword in ["enum", "struct"] {
+        let mut rest = text.as_str();
+        while let Some(start) = rest.find(&format!("typedef {keyword} {{")) {
+            let end = start + rest[start..].find("} ").unwrap();
+            let name_end = end + rest[end..].find(';').unwrap();
+            let body: String = rest[start..name_end]
+                .lines()
+                .map(|l| l.split("//").next().unwrap())
+                .collect::<Vec<_>>()
+                .join(" ");
+            items.push(body.split_whitespace().collect::<Vec<_>>().join(" "));
+            rest = &rest[name_end..];
+        }
+    }
+    items.retain(|item| !item.is_empty());
+    items.sort();
+    items.dedup();
+    items
+}
+
+#[test]
+fn the_abi_changes_only_with_the_version() {
+    let path = root().join("include/abi.txt");
+    let version = env!("CARGO_PKG_VERSION");
+    let current = header_abi();
+    assert!(current.len() > 80, "{current:?}");
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    let (committed_version, committed_items) = match committed.split_once('\n') {
+        Some((first, rest)) => (
+            first
+                .trim_start_matches("# digilap C ABI, version ")
+                .to_string(),
+            rest.lines().map(str::to_string).collect::<Vec<_>>(),
+        ),
+        None => (String::new(), Vec::new()),
+    };
+    let changed = committed_items != current;
+    assert!(
+        !(changed && committed_version == version),
+        "the exported C ABI differs from include/abi.txt while the version is still {version}: \
+         bump the version in Cargo.toml (the SONAME follows), then regenerate the list with \
+         DIGILAP_BLESS=1 cargo test -p digilap-capi --test abi"
+    );
+    if std::env::var_os("DIGILAP_BLESS").is_some() {
+        let text = format!(
+            "# digilap C ABI, version {version}\n{}\n",
+            current.join("\n")
+        );
+        std::fs::write(&path, text).unwrap();
+        return;
+    }
+    assert!(
+        committed_version == version && !changed,
+        "include/abi.txt is for version {committed_version}, the crate is {version}: regenerate \
+         it with DIGILAP_BLESS=1 cargo test -p digilap-capi --test abi"
+    );
 }
 
 /// The body of the header's `typedef {keyword} { … } name;` block (`keyword`: enum, struct).

@@ -18,7 +18,8 @@ pub type digilap_progress_fn =
     Option<unsafe extern "C" fn(user: *mut c_void, fraction: f64, stage: *const c_char) -> c_int>;
 
 /// Context options; `digilap_context_options_default(&o, sizeof o)` fills the defaults.
-/// Grows by appending fields (`struct_size` first; see the header's preamble).
+/// Grows by appending fields (`struct_size` first; see the header's preamble). The first
+/// release's size: 40 bytes on 64-bit platforms (the whole struct of version 0.2).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct digilap_context_options {
@@ -80,6 +81,8 @@ impl digilap_context {
 /// `sizeof(digilap_context_options)`), with the defaults: all cores, no budget, no callback.
 /// A size below the first release's or above 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure
 /// the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (`size` below the first release's 40 bytes).
 #[no_mangle]
 pub extern "C" fn digilap_context_options_default(
     options: *mut digilap_context_options,
@@ -90,6 +93,9 @@ pub extern "C" fn digilap_context_options_default(
 
 /// Creates a context from `options` (NULL: the defaults); its threads start now. At most 4096
 /// threads. On failure `*out` is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// `struct_size` below the first release's 40 bytes (0: an uninitialised struct), unknown non-
+/// zero fields, more than 4096 threads).
 #[no_mangle]
 pub extern "C" fn digilap_context_new(
     options: *const digilap_context_options,
@@ -121,6 +127,7 @@ pub extern "C" fn digilap_context_free(ctx: *mut digilap_context) {
 
 /// The number of worker threads of the context's pool (`*threads`).
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
 #[no_mangle]
 pub extern "C" fn digilap_context_threads(
     ctx: *const digilap_context,
@@ -138,6 +145,8 @@ pub extern "C" fn digilap_context_threads(
 /// `digilap_last_error`, any thread may read it, at any later time. Returns `DIGILAP_OK` when
 /// the whole message fit, `DIGILAP_BUFFER_TOO_SMALL` when it did not. Leaves the calling
 /// thread's message as it is.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_BUFFER_TOO_SMALL`
+/// (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_context_last_error(
     ctx: *const digilap_context,

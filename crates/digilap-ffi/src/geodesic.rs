@@ -12,6 +12,13 @@ use digilap::operators::LaplaceOperator;
 /// `tolerance`; `g[n]` receives the result, `*iterations` the CG iterations (may be NULL).
 /// A wrong `g0_len` is `DIGILAP_WRONG_LENGTH`; CG without convergence in `max_iterations` is
 /// `DIGILAP_NOT_CONVERGED`. On failure `g` and `*iterations` are untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_WRONG_LENGTH` (an input array is not of the stated length);
+/// `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_NOT_CONVERGED` (the iterative solver ran out of iterations); `DIGILAP_CANCELLED`
+/// (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_diffusion_step(
     ctx: *mut digilap_context,
@@ -65,6 +72,12 @@ pub extern "C" fn digilap_diffusion_step(
 /// from every other point, which are unbiased as they are: subtract it from the sources'
 /// own values only, if a zero there matters).
 /// On failure `distance` is untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_NOT_CONVERGED` (the iterative solver ran out of iterations); `DIGILAP_CANCELLED`
+/// (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_geodesic_distance(
     ctx: *mut digilap_context,

@@ -23,7 +23,8 @@ pub struct digilap_image {
 
 /// Which voxels of an image are inside; `digilap_selection_default(&s, sizeof s)` fills
 /// "non-zero". NaN voxels are never inside. Grows by appending fields (`struct_size` first; see
-/// the header's preamble).
+/// the header's preamble). The first release's size: 56 bytes on 64-bit platforms (the whole
+/// struct of version 0.2).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct digilap_selection {
@@ -107,6 +108,8 @@ fn selection_of(ptr: *const digilap_selection) -> super::FfiResult<Selection> {
 /// ends `]−∞, +∞[` in DGtal's form (`lo_closed = 0`, `hi_closed = 1`), no labels. A size below
 /// the first release's (e.g. 0) or above 64 KiB is `DIGILAP_INVALID_ARGUMENT`; on failure
 /// nothing is written.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (`size` below the first release's 56 bytes).
 #[no_mangle]
 pub extern "C" fn digilap_selection_default(
     selection: *mut digilap_selection,
@@ -121,6 +124,11 @@ pub extern "C" fn digilap_selection_default(
 /// the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (an unknown extension); `DIGILAP_IO_ERROR` (the file cannot be read); `DIGILAP_PARSE_ERROR`
+/// (malformed contents); `DIGILAP_TOO_LARGE` (a header with absurd dimensions (checked before
+/// any allocation), or above the context's memory budget); `DIGILAP_CANCELLED` (the context's
+/// progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_image_read(
     ctx: *mut digilap_context,
@@ -151,6 +159,10 @@ pub extern "C" fn digilap_image_read(
 /// A wrong `len` is `DIGILAP_WRONG_LENGTH`.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_WRONG_LENGTH` (an input array is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget).
 #[no_mangle]
 #[allow(clippy::too_many_arguments)]
 pub extern "C" fn digilap_image_from_buffer(
@@ -197,6 +209,9 @@ pub extern "C" fn digilap_image_free(image: *mut digilap_image) {
 /// The image's `dims[3]`, voxel type (`*dtype`, a `digilap_dtype` value), `spacing[3]`,
 /// `origin[3]` and `direction[9]` (row-major). Any output may be NULL.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_image_info(
     image: *const digilap_image,
@@ -225,6 +240,9 @@ pub extern "C" fn digilap_image_info(
 /// The range of the non-NaN voxels (`*min`, `*max`; NaN when every voxel is NaN) and the
 /// number of NaN voxels. Any output may be NULL. `O(N)`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_image_range(
     image: *const digilap_image,
@@ -252,6 +270,11 @@ pub extern "C" fn digilap_image_range(
 /// receives the inside count.
 /// On failure `*out` and `*selected` are left untouched. The volume owns its voxels: the
 /// image may be freed first.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// bad selection, or `selection->struct_size` below the first release's 56 bytes or with
+/// unknown non-zero fields); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the
+/// context's memory budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the
+/// call).
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_image(
     ctx: *mut digilap_context,
@@ -282,6 +305,9 @@ pub extern "C" fn digilap_volume_from_image(
 /// the crossings (measured in docs/guide.md: better for the heat operators, worse for cotan).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_TOO_LARGE` (a size
+/// beyond the library's limits or the context's memory budget); `DIGILAP_CANCELLED` (the
+/// context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_surface_at_crossings(
     ctx: *mut digilap_context,
@@ -306,6 +332,9 @@ pub extern "C" fn digilap_surface_at_crossings(
 /// of `image`. Most accurate on float images (see docs/guide.md, sub-voxel positions).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_TOO_LARGE` (a size
+/// beyond the library's limits or the context's memory budget); `DIGILAP_CANCELLED` (the
+/// context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_normals_from_image_gradient(
     ctx: *mut digilap_context,

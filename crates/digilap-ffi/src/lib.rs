@@ -184,6 +184,8 @@ pub extern "C" fn digilap_last_error() -> *const c_char {
 /// from another thread, copies them right after the failed call. Returns `DIGILAP_OK` when the
 /// whole message fit, `DIGILAP_BUFFER_TOO_SMALL` when it did not (query with `len = 0` first).
 /// Leaves the thread's message as it is (unlike every other call).
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_BUFFER_TOO_SMALL`
+/// (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_last_error_copy(
     buf: *mut c_char,
@@ -521,6 +523,16 @@ pub(crate) fn voxel_dims(dims: *const usize, len: usize, what: &str) -> FfiResul
 mod tests {
     use super::*;
     use std::ffi::c_int;
+
+    /// The first-release sizes the header states (64-bit platforms) are the ones enforced.
+    #[test]
+    #[cfg(target_pointer_width = "64")]
+    fn first_release_sizes_are_the_documented_numbers() {
+        assert_eq!(context::digilap_context_options::FIRST_RELEASE_SIZE, 40);
+        assert_eq!(image::digilap_selection::FIRST_RELEASE_SIZE, 56);
+        assert_eq!(operator::digilap_operator_params::FIRST_RELEASE_SIZE, 40);
+        assert_eq!(std::mem::size_of::<operator::digilap_operator_params>(), 48);
+    }
 
     /// A "second release" of an options struct: `b` appended after the first release's `a`.
     #[repr(C)]

@@ -29,6 +29,10 @@ pub struct digilap_measures {
 /// object of size 5–10).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_normals_estimate(
     ctx: *mut digilap_context,
@@ -64,6 +68,8 @@ pub extern "C" fn digilap_normals_estimate(
 /// len/3`, for `digilap_geodesic_distance` on an operator from `digilap_operator_from_mesh`).
 /// A `len` other than `3n` is `DIGILAP_WRONG_LENGTH`. On failure `*out` is left untouched. The
 /// new handle owns everything it needs: handles may be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_WRONG_LENGTH` (an
+/// input array is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_normals_from_array(
     surface: *const digilap_surface,
@@ -110,6 +116,9 @@ pub extern "C" fn digilap_normals_free(normals: *mut digilap_normals) {
 
 /// The normals into `xyz[3n]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_normals_copy(
     normals: *const digilap_normals,
@@ -130,6 +139,9 @@ pub extern "C" fn digilap_normals_copy(
 /// `DIGILAP_OP_POLYGONAL` takes them from it.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_TOO_LARGE` (a size
+/// beyond the library's limits or the context's memory budget); `DIGILAP_CANCELLED` (the
+/// context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_measures_new(
     ctx: *mut digilap_context,
@@ -155,6 +167,9 @@ pub extern "C" fn digilap_measures_free(measures: *mut digilap_measures) {
 
 /// The measures into `mu[n]` (area units).
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_measures_copy(
     measures: *const digilap_measures,

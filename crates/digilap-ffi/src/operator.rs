@@ -24,7 +24,8 @@ pub struct digilap_operator {
 }
 
 /// Operator parameters; `digilap_operator_params_default(&p, sizeof p)` fills the defaults.
-/// Grows by appending fields (`struct_size` first; see the header's preamble).
+/// Grows by appending fields (`struct_size` first; see the header's preamble). The first
+/// release's size: 40 bytes on 64-bit platforms (up to `mixed_voronoi`; version 0.2's is 48).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct digilap_operator_params {
@@ -72,6 +73,8 @@ unsafe impl SizedOptions for digilap_operator_params {
 /// (`DIGILAP_TIME_AUTO`), fast
 /// evaluation, ε = 1e-9, barycentric areas. A size below the first release's (e.g. 0) or above
 /// 64 KiB is `DIGILAP_INVALID_ARGUMENT`. On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (`size` below the first release's 40 bytes).
 #[no_mangle]
 pub extern "C" fn digilap_operator_params_default(
     params: *mut digilap_operator_params,
@@ -87,6 +90,9 @@ pub extern "C" fn digilap_operator_params_default(
 /// passed); and `*name`, its command-line name (static storage, e.g. `"heat"`). Any output may
 /// be NULL. Hosts ask this instead of repeating the rule. An unknown kind is
 /// `DIGILAP_INVALID_ARGUMENT`; on failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_operator_kind_info(
     kind: c_int,
@@ -120,6 +126,11 @@ pub extern "C" fn digilap_operator_kind_info(
 /// (`cotan`/`mesh` build the dual mesh themselves when `mesh` is NULL).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (bad parameters, or `params->struct_size` below the first release's 40 bytes (0: an
+/// uninitialised struct) or with unknown non-zero fields; an operator kind that needs a missing
+/// input); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_operator_new(
     ctx: *mut digilap_context,
@@ -182,6 +193,10 @@ fn operator_options(
 /// them); the kernel-time presets use `h` = the mean edge length. The operator's vertex `i` is
 /// the caller's vertex `i`. On failure `*out` is left untouched. The new handle owns
 /// everything it needs: handles may be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_operator_from_mesh(
     ctx: *mut digilap_context,
@@ -211,6 +226,7 @@ pub extern "C" fn digilap_operator_free(op: *mut digilap_operator) {
 
 /// Size `n` of the operator.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
 #[no_mangle]
 pub extern "C" fn digilap_operator_size(
     op: *const digilap_operator,
@@ -222,6 +238,9 @@ pub extern "C" fn digilap_operator_size(
 /// The kernel time `t` (length²) of a heat or heat-extrapolated operator (the extrapolated
 /// one combines `t` and `t/2`); `DIGILAP_INVALID_ARGUMENT` for the other kinds.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_operator_time(
     op: *const digilap_operator,
@@ -244,6 +263,9 @@ pub extern "C" fn digilap_operator_time(
 /// caller's vertex `i`). Sample functions at these points and read results there. A `len` other
 /// than `3·n` with non-NULL `points` is `DIGILAP_BUFFER_TOO_SMALL`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_operator_points(
     op: *const digilap_operator,
@@ -263,6 +285,9 @@ pub extern "C" fn digilap_operator_points(
 
 /// The weights `w` (`M = diag(w)`: μ, vertex areas, or 1) into `w[n]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_operator_weights(
     op: *const digilap_operator,
@@ -279,6 +304,10 @@ pub extern "C" fn digilap_operator_weights(
 /// `out[n] = L·u[n]` (sign `Δ = div ∇`; `u` finite). Thread-safe.
 /// On failure the contents of `out` are unspecified (a kernel operator may have written a
 /// first, rejected approximation); `u` is never modified.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// non-finite entry of `u`); `DIGILAP_WRONG_LENGTH` (`u_len` ≠ n); `DIGILAP_BUFFER_TOO_SMALL`
+/// (`out_len` ≠ n); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's
+/// memory budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_operator_apply(
     ctx: *mut digilap_context,
@@ -308,6 +337,12 @@ pub extern "C" fn digilap_operator_apply(
 /// `digilap_operator_apply`; the kernel operators' lattice passes share their work across the
 /// block (on bunny-128 at t = 3, a block of 12 costs 22 ms a vector against 83 ms one at a
 /// time). Thread-safe. On failure the contents of `out` are unspecified; `u` is never modified.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_WRONG_LENGTH` (an input array is not of the stated length);
+/// `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_operator_apply_block(
     ctx: *mut digilap_context,
@@ -338,6 +373,11 @@ pub extern "C" fn digilap_operator_apply_block(
 /// `drop_tolerance` (0 keeps all). Returns `DIGILAP_BUFFER_TOO_SMALL` when
 /// `row_ptr_len != n + 1` or `capacity < nnz`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_operator_csr(
     ctx: *mut digilap_context,

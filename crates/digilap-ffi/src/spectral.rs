@@ -17,6 +17,11 @@ pub struct digilap_eigenpairs {
 /// diagonalisation), relative residual `tolerance` (Krylov only; 1e-10 is a good default).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (k
+/// = 0 or k > n, a tolerance that is not finite and positive, an operator that is not self-
+/// adjoint (mean-value)); `DIGILAP_TOO_LARGE` (`dense` with n above 20000, or a working set
+/// above the context's memory budget); `DIGILAP_NOT_CONVERGED` (the Krylov method did not reach
+/// `tolerance`); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_compute(
     ctx: *mut digilap_context,
@@ -54,6 +59,9 @@ pub extern "C" fn digilap_eigenpairs_free(pairs: *mut digilap_eigenpairs) {
 
 /// Number of pairs `k`, operator size `n` and the largest residual `‖Lx + λx‖_M`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_info(
     pairs: *const digilap_eigenpairs,
@@ -71,6 +79,9 @@ pub extern "C" fn digilap_eigenpairs_info(
 
 /// Eigenvalues `λ_0 ≤ … ≤ λ_{k−1}` (of `−L`, length⁻²) into `values[k]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_values(
     pairs: *const digilap_eigenpairs,
@@ -86,6 +97,9 @@ pub extern "C" fn digilap_eigenpairs_values(
 
 /// Eigenvector `index` (M-orthonormal) into `vector[n]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_eigenpairs_vector(
     pairs: *const digilap_eigenpairs,

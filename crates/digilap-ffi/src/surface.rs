@@ -27,6 +27,10 @@ pub struct digilap_mesh {
 /// Extracts the digital surface (boundary surfels) of a volume.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_surface_extract(
     ctx: *mut digilap_context,
@@ -51,6 +55,10 @@ pub extern "C" fn digilap_surface_extract(
 /// are those of `digilap_surface_extract` on `digilap_volume_from_shape`'s volume.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_surface_from_shape(
     ctx: *mut digilap_context,
@@ -81,6 +89,11 @@ pub extern "C" fn digilap_surface_from_shape(
 /// enclosure `DIGILAP_INVALID_ARGUMENT`.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CALLBACK_FAILED` (the caller's callback returned non-zero);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_surface_from_function(
     ctx: *mut digilap_context,
@@ -161,6 +174,9 @@ unsafe impl Sync for CallerPointer {}
 /// estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from
 /// (`DIGILAP_TIME_AUTO`, the II radius `ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_surface_length_scale(
     surface: *const digilap_surface,
@@ -184,6 +200,7 @@ pub extern "C" fn digilap_surface_free(surface: *mut digilap_surface) {
 
 /// Number of surfels `n`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
 #[no_mangle]
 pub extern "C" fn digilap_surface_size(
     surface: *const digilap_surface,
@@ -196,6 +213,9 @@ pub extern "C" fn digilap_surface_size(
 /// These are the faces' centres even for a surface at sub-voxel crossings
 /// (`digilap_surface_at_crossings`), whose positions are its dual mesh's vertices.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_surface_centroids(
     surface: *const digilap_surface,
@@ -211,6 +231,9 @@ pub extern "C" fn digilap_surface_centroids(
 /// Trivial normals into `xyz[3n]`, pointing outside (world: `D·(q − p)`, an axis vector on an
 /// axis-aligned grid).
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_surface_trivial_normals(
     surface: *const digilap_surface,
@@ -228,6 +251,8 @@ pub extern "C" fn digilap_surface_trivial_normals(
 /// (`q` may lie one step outside the box: −1 or the dimension). Either output may be NULL; a
 /// non-NULL one needs `len ≥ 3n`. To read a caller's voxel values at a surfel.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_BUFFER_TOO_SMALL`
+/// (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_surface_voxels(
     surface: *const digilap_surface,
@@ -265,6 +290,8 @@ pub extern "C" fn digilap_surface_voxels(
 
 /// The 4 neighbours of each surfel, counter-clockwise seen from outside, into `ids[4n]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_BUFFER_TOO_SMALL`
+/// (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_surface_adjacency(
     surface: *const digilap_surface,
@@ -281,6 +308,9 @@ pub extern "C" fn digilap_surface_adjacency(
 /// The dual mesh of a surface (vertex i = centroid of surfel i).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_TOO_LARGE` (a size
+/// beyond the library's limits or the context's memory budget); `DIGILAP_CANCELLED` (the
+/// context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_mesh_from_surface(
     ctx: *mut digilap_context,
@@ -303,6 +333,7 @@ pub extern "C" fn digilap_mesh_free(mesh: *mut digilap_mesh) {
 
 /// Vertex and triangle counts.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
 #[no_mangle]
 pub extern "C" fn digilap_mesh_size(
     mesh: *const digilap_mesh,
@@ -318,6 +349,9 @@ pub extern "C" fn digilap_mesh_size(
 
 /// Vertex positions into `xyz[3·vertices]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_mesh_vertices(
     mesh: *const digilap_mesh,
@@ -329,6 +363,8 @@ pub extern "C" fn digilap_mesh_vertices(
 
 /// Triangles (vertex ids, counter-clockwise from outside) into `ids[3·triangles]`.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_BUFFER_TOO_SMALL`
+/// (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_mesh_triangles(
     mesh: *const digilap_mesh,

@@ -16,6 +16,11 @@ use digilap::transfer::{nearest_points, Transfer};
 /// reproduced exactly. `out_len` other than `field_count · point_count` is
 /// `DIGILAP_BUFFER_TOO_SMALL`; non-finite points or values, or an empty surface, are
 /// `DIGILAP_INVALID_ARGUMENT`. On failure `out` is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_transfer_to_points(
     ctx: *mut digilap_context,
@@ -57,6 +62,11 @@ pub extern "C" fn digilap_transfer_to_points(
 /// `field_count · n` is `DIGILAP_BUFFER_TOO_SMALL`; no point, non-finite points or values, or
 /// an empty surface, are `DIGILAP_INVALID_ARGUMENT`. `O((n + point_count)·k)` for `k` points
 /// within reach. On failure `out` is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_transfer_to_surface(
     ctx: *mut digilap_context,
@@ -91,6 +101,11 @@ pub extern "C" fn digilap_transfer_to_surface(
 /// `point_count` is `DIGILAP_BUFFER_TOO_SMALL`; non-finite points or an empty surface are
 /// `DIGILAP_INVALID_ARGUMENT`. `O(point_count·k)` after an `O(n)` bucket grid. On failure `ids`
 /// is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_surface_nearest(
     ctx: *mut digilap_context,

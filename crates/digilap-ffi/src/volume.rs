@@ -41,6 +41,9 @@ pub type digilap_interval_fn = Option<
 /// Parses a built-in shape spec (`"sphere"`, `"torus:R=1,r=0.4"`, `"poly:x^2+y^2+z^2-1"`, …).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_PARSE_ERROR` (malformed contents).
 #[no_mangle]
 pub extern "C" fn digilap_shape_from_spec(
     spec: *const c_char,
@@ -62,6 +65,10 @@ pub extern "C" fn digilap_shape_free(shape: *mut digilap_shape) {
 /// Gauss digitization of a shape at grid step `h` (> 0).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_shape(
     ctx: *mut digilap_context,
@@ -89,6 +96,10 @@ pub extern "C" fn digilap_volume_from_shape(
 /// plus 2 voxels. Negative or non-finite `h`, a mesh without triangles, or one enclosing no
 /// voxel centre is `DIGILAP_INVALID_ARGUMENT`. On failure `*out` is left untouched. The new
 /// handle owns everything it needs: handles may be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_mesh(
     ctx: *mut digilap_context,
@@ -118,6 +129,10 @@ pub extern "C" fn digilap_volume_from_mesh(
 /// Gauss digitization of a caller's function over the box `lo[3]..hi[3]` (padded by 2 voxels).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CALLBACK_FAILED` (the caller's callback returned non-zero).
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_function(
     function: digilap_implicit_fn,
@@ -178,6 +193,10 @@ pub(crate) fn call_implicit(
 /// lattice origin 0.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_WRONG_LENGTH` (`len` ≠ nx·ny·nz); `DIGILAP_TOO_LARGE` (more than 2³²
+/// voxels).
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_mask(
     mask: *const u8,
@@ -210,6 +229,10 @@ pub extern "C" fn digilap_volume_from_mask(
 /// the origin and direction; positions and normals are reported in the world.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_WRONG_LENGTH` (an input array is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory budget).
 #[no_mangle]
 pub extern "C" fn digilap_volume_from_mask_on_grid(
     mask: *const u8,
@@ -232,6 +255,9 @@ pub extern "C" fn digilap_volume_from_mask_on_grid(
 /// The volume's grid: `spacing[3]`, `origin[3]` (the world position of lattice point 0) and
 /// `direction[9]` (row-major). Any output may be NULL.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)).
 #[no_mangle]
 pub extern "C" fn digilap_volume_grid(
     volume: *const digilap_volume,
@@ -253,6 +279,12 @@ pub extern "C" fn digilap_volume_grid(
 /// `digilap_volume_from_mask` for others).
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_IO_ERROR` (the file cannot be read); `DIGILAP_PARSE_ERROR` (malformed
+/// contents); `DIGILAP_TOO_LARGE` (a header with absurd dimensions (checked before any
+/// allocation), or above the context's memory budget); `DIGILAP_CANCELLED` (the context's
+/// progress callback stopped the call).
 #[no_mangle]
 pub extern "C" fn digilap_volume_read_vol(
     ctx: *mut digilap_context,
@@ -275,6 +307,7 @@ pub extern "C" fn digilap_volume_free(volume: *mut digilap_volume) {
 
 /// The volume's dimensions (`dims[3]`) and inside-voxel count.
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
 #[no_mangle]
 pub extern "C" fn digilap_volume_info(
     volume: *const digilap_volume,
@@ -292,6 +325,8 @@ pub extern "C" fn digilap_volume_info(
 /// `digilap_volume_info`): e.g. the solid `digilap_volume_from_mesh` made of a caller's mesh.
 /// Local voxel `(i, j, k)` is the lattice point `origin + (i, j, k)` (`digilap_volume_grid`).
 /// On failure the outputs are left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_BUFFER_TOO_SMALL`
+/// (an output buffer is not of the stated length).
 #[no_mangle]
 pub extern "C" fn digilap_volume_mask(
     volume: *const digilap_volume,

@@ -50,6 +50,23 @@ impl Error {
             source,
         }
     }
+
+    /// The same error with `file` (the input it came from) prefixed to its message, keeping its
+    /// kind, and so its C status: a reader's absurd size stays [`Error::TooLarge`], malformed
+    /// bytes stay [`Error::Parse`].
+    pub fn in_file(self, file: impl fmt::Display) -> Self {
+        match self {
+            Error::InvalidArgument(m) => Error::InvalidArgument(format!("{file}: {m}")),
+            Error::Parse(m) => Error::Parse(format!("{file}: {m}")),
+            Error::TooLarge(m) => Error::TooLarge(format!("{file}: {m}")),
+            Error::NotConverged(m) => Error::NotConverged(format!("{file}: {m}")),
+            Error::Io { context, source } => Error::Io {
+                context: format!("{file}: {context}"),
+                source,
+            },
+            other @ (Error::OutOfMemory(_) | Error::Cancelled) => other,
+        }
+    }
 }
 
 /// Checks that `value` is finite, naming it in the error otherwise.

@@ -409,3 +409,54 @@ fn malformed_text_headers_are_errors() {
         assert!(e.contains(needle), "{needle}: {e}");
     }
 }
+
+/// A header promising 10¹³ voxels or more is a size error (`TooLarge`, the C ABI's `DIGILAP_TOO_LARGE`)
+/// in every format, raised before anything is allocated, and names the file.
+#[test]
+fn absurd_dimensions_are_too_large_in_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut nifti = vec![0u8; 352];
+    nifti[0..4].copy_from_slice(&348i32.to_le_bytes());
+    // dim[0] = 3, then three extents (i16 in NIfTI-1): 30000³ = 2.7·10¹³ voxels.
+    for (k, d) in [3i16, 30_000, 30_000, 30_000].into_iter().enumerate() {
+        nifti[40 + 2 * k..42 + 2 * k].copy_from_slice(&d.to_le_bytes());
+    }
+    nifti[70..72].copy_from_slice(&2i16.to_le_bytes()); // datatype: uint8
+    nifti[72..74].copy_from_slice(&8i16.to_le_bytes()); // bitpix
+    for k in 0..4 {
+        nifti[76 + 4 * k..80 + 4 * k].copy_from_slice(&1f32.to_le_bytes()); // qfac, spacing
+    }
+    nifti[108..112].copy_from_slice(&352f32.to_le_bytes()); // vox_offset
+    nifti[344..348].copy_from_slice(b"n+1\0");
+    nifti.extend_from_slice(b"abcd");
+    let files: [(&str, Vec<u8>); 5] = [
+        (
+            "absurd.vol",
+            b"X: 100000\nY: 100000\nZ: 100000\nVoxel-Size: 1\nInt-Endian: 0123\nVoxel-Endian: 0\nAlpha-Color: 0\nVersion: 2\n.\nabcd".to_vec(),
+        ),
+        (
+            "absurd.mha",
+            b"ObjectType = Image\nNDims = 3\nDimSize = 100000 100000 100000\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nabcd".to_vec(),
+        ),
+        (
+            "absurd.nrrd",
+            b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\nabcd".to_vec(),
+        ),
+        (
+            "absurd-gzip.nrrd",
+            b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: gzip\n\nabcd".to_vec(),
+        ),
+        ("absurd.nii", nifti),
+    ];
+    for (name, bytes) in files {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let e = Image::read(&path).unwrap_err();
+        assert!(matches!(e, digilap::Error::TooLarge(_)), "{name}: {e}");
+        assert!(e.to_string().contains(name), "{name}: {e}");
+        if name.ends_with(".vol") {
+            let e = Volume::read_vol(&path).unwrap_err();
+            assert!(matches!(e, digilap::Error::TooLarge(_)), "{name}: {e}");
+        }
+    }
+}

@@ -35,7 +35,7 @@ impl Image {
     pub fn read_longvol(path: impl AsRef<Path>) -> Result<Image> {
         let path = path.as_ref();
         let bytes = crate::context::read_file(path)?;
-        Image::parse_longvol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+        Image::parse_longvol(&bytes).map_err(|e| e.in_file(path.display()))
     }
 
     /// Parses `.longvol` bytes. Sizes are checked against the limits and against the data present
@@ -140,7 +140,7 @@ impl Image {
     pub fn read_pgm3d(path: impl AsRef<Path>) -> Result<Image> {
         let path = path.as_ref();
         let bytes = crate::context::read_file(path)?;
-        Image::parse_pgm3d(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+        Image::parse_pgm3d(&bytes).map_err(|e| e.in_file(path.display()))
     }
 
     /// Parses `.pgm3d` bytes. The dimensions are checked against the limits and, for binary

@@ -14,7 +14,7 @@ pub fn read_metaimage(path: impl AsRef<Path>) -> Result<Image> {
     let path = path.as_ref();
     let bytes = crate::context::read_file(path)?;
     let folder = path.parent().unwrap_or(Path::new("."));
-    parse(&bytes, Some(folder)).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+    parse(&bytes, Some(folder)).map_err(|e| e.in_file(path.display()))
 }
 
 /// Parses `.mha` bytes (for fuzzing and tests; no detached files).

@@ -639,7 +639,7 @@ impl Image {
     pub fn read_vol(path: impl AsRef<std::path::Path>) -> Result<Image> {
         let path = path.as_ref();
         let bytes = crate::context::read_file(path)?;
-        Image::parse_vol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+        Image::parse_vol(&bytes).map_err(|e| e.in_file(path.display()))
     }
 
     /// Parses `.vol` bytes keeping the grey values (see [`Image::read_vol`]).

@@ -80,7 +80,7 @@ pub fn read_nifti(path: impl AsRef<Path>, options: NiftiOptions) -> Result<Image
             Box::new(f)
         })
     };
-    let context = |e: Error| Error::Parse(format!("{name}: {e}"));
+    let context = |e: Error| e.in_file(&name);
     let mut reader = open(&header_path)?;
     let mut head = vec![0u8; 540];
     let got = read_up_to(&mut reader, &mut head).map_err(|e| Error::io(&name, e))?;

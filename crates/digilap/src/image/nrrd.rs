@@ -37,7 +37,7 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<Image> {
     let bytes = crate::context::read_file(path)?;
     let name = path.display().to_string();
     let folder = path.parent().unwrap_or(Path::new("."));
-    parse(&bytes, Some(folder)).map_err(|e| Error::Parse(format!("{name}: {e}")))
+    parse(&bytes, Some(folder)).map_err(|e| e.in_file(name))
 }
 
 /// Parses NRRD bytes with attached data (for fuzzing and tests; no detached files).

@@ -181,7 +181,7 @@ impl Volume {
     pub fn read_vol(path: impl AsRef<Path>) -> Result<Volume> {
         let path = path.as_ref();
         let bytes = crate::context::read_file(path)?;
-        Volume::parse_vol(&bytes).map_err(|e| Error::Parse(format!("{}: {e}", path.display())))
+        Volume::parse_vol(&bytes).map_err(|e| e.in_file(path.display()))
     }
 
     /// Parses `.vol` bytes (any non-zero voxel is inside; [`crate::image::Image::parse_vol`]
