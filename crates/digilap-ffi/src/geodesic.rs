@@ -1,6 +1,7 @@
 //! Diffusion and geodesic distance over an operator.
 
 use super::context::{digilap_context, guard_in, run};
+use super::input_exact;
 use super::normals::digilap_normals;
 use super::operator::digilap_operator;
 use super::{digilap_status, finite, handle, input_slice, output_slice, write_out, FfiError};
@@ -35,13 +36,7 @@ pub extern "C" fn digilap_diffusion_step(
     guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
         let n = o.len();
-        if g0_len != n {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("g0 has length {g0_len}, {n} required"),
-            ));
-        }
-        let g0 = input_slice(g0, g0_len, "g0")?;
+        let g0 = input_exact(g0, g0_len, n, "g0", "")?;
         if g0.iter().any(|v| !v.is_finite()) {
             return Err(FfiError::invalid("g0 must be finite"));
         }

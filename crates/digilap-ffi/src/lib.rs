@@ -253,6 +253,25 @@ pub(crate) fn optional_handle<'a, T>(ptr: *const T) -> Option<&'a T> {
     unsafe { ptr.as_ref() }
 }
 
+/// The caller's input array of exactly `expected` elements: `DIGILAP_WRONG_LENGTH` (naming the
+/// array, both lengths and, in `rule`, how the required one follows from the inputs) when `len`
+/// differs, then [`input_slice`]'s checks.
+pub(crate) fn input_exact<'a, T>(
+    ptr: *const T,
+    len: usize,
+    expected: usize,
+    name: &str,
+    rule: &str,
+) -> FfiResult<&'a [T]> {
+    if len != expected {
+        return Err(FfiError::new(
+            digilap_status::DIGILAP_WRONG_LENGTH,
+            format!("{name} has length {len}, {rule}{expected} required"),
+        ));
+    }
+    input_slice(ptr, len, name)
+}
+
 /// An input slice `ptr[0..len]`, or `DIGILAP_NULL_POINTER` (NULL is allowed when `len == 0`).
 pub(crate) fn input_slice<'a, T>(ptr: *const T, len: usize, name: &str) -> FfiResult<&'a [T]> {
     if len == 0 {
@@ -511,7 +530,7 @@ pub(crate) fn voxel_dims(dims: *const usize, len: usize, what: &str) -> FfiResul
         return Err(FfiError::new(
             digilap_status::DIGILAP_WRONG_LENGTH,
             format!(
-                "{what} has {len} voxels, {}·{}·{} = {count} required",
+                "{what} has length {len}, {}·{}·{} = {count} required",
                 d[0], d[1], d[2]
             ),
         ));

@@ -2,11 +2,12 @@
 
 use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_estimator;
+use super::input_exact;
 use super::surface::digilap_surface;
 use super::volume::digilap_shape;
 use super::{
-    copy_rows, digilap_status, emit, finite, guard, handle, input_slice, optional_handle,
-    output_slice, release, FfiError,
+    copy_rows, digilap_status, emit, finite, guard, handle, optional_handle, output_slice, release,
+    FfiError,
 };
 use digilap::{IntegralInvariant, NormalField, SurfelMeasures};
 use std::ffi::c_int;
@@ -91,13 +92,7 @@ pub extern "C" fn digilap_normals_from_array(
             Some(s) => 3 * s.len(),
             None => len - len % 3,
         };
-        if len != required {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("xyz has length {len}, {required} required"),
-            ));
-        }
-        let v = input_slice(xyz, len, "xyz")?;
+        let v = input_exact(xyz, len, required, "xyz", "")?;
         let normals = v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
         let inner = match surface {
             Some(s) => NormalField::from_vectors(s, normals)?,

@@ -5,12 +5,13 @@ use super::enums::{
     digilap_evaluation, digilap_operator_kind, digilap_time, kernel_evaluation, kernel_time,
     operator_name,
 };
+use super::input_exact;
 use super::normals::digilap_measures;
 use super::surface::{digilap_mesh, digilap_surface};
 use super::volume::digilap_shape;
 use super::{
-    digilap_status, emit, finite, guard, handle, input_slice, optional_handle, output_slice,
-    read_options, release, write_defaults, write_out, FfiError, SizedOptions,
+    digilap_status, emit, finite, guard, handle, optional_handle, output_slice, read_options,
+    release, write_defaults, write_out, FfiError, SizedOptions,
 };
 use digilap::operators::{
     build_operator, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions, VertexArea,
@@ -320,13 +321,7 @@ pub extern "C" fn digilap_operator_apply(
     guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
         let n = o.len();
-        if u_len != n {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("u has length {u_len}, {n} required"),
-            ));
-        }
-        let u = input_slice(u, u_len, "u")?;
+        let u = input_exact(u, u_len, n, "u", "")?;
         let out = output_slice(out, out_len, n, "out")?;
         run(ctx, "apply", || o.apply(u, out))
     })
@@ -356,13 +351,10 @@ pub extern "C" fn digilap_operator_apply_block(
     guard_in(ctx, || {
         let o = &handle(op, "op")?.inner;
         let n = o.len();
-        let Some(total) = n.checked_mul(count).filter(|&t| t == u_len) else {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("u has length {u_len}, {n} × {count} required"),
-            ));
-        };
-        let u = input_slice(u, total, "u")?;
+        let total = n
+            .checked_mul(count)
+            .ok_or_else(|| FfiError::invalid(format!("{n} × {count} values overflow")))?;
+        let u = input_exact(u, u_len, total, "u", &format!("{n} × {count} = "))?;
         let out = output_slice(out, out_len, total, "out")?;
         run(ctx, "apply", || o.apply_block(u, out))
     })

@@ -1,6 +1,7 @@
 //! Shapes and volumes: `digilap_shape`, `digilap_volume`.
 
 use super::context::{digilap_context, guard_in, run};
+use super::input_exact;
 use super::voxel_dims;
 use super::{
     digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice, read_grid,
@@ -209,13 +210,7 @@ pub extern "C" fn digilap_volume_from_mask(
 ) -> digilap_status {
     guard(|| {
         let count = digilap::volume::checked_voxel_count([nx as u64, ny as u64, nz as u64])?;
-        if len != count {
-            return Err(FfiError::new(
-                digilap_status::DIGILAP_WRONG_LENGTH,
-                format!("mask has length {len}, {nx}·{ny}·{nz} = {count} required"),
-            ));
-        }
-        let mask = input_slice(mask, len, "mask")?;
+        let mask = input_exact(mask, len, count, "mask", &format!("{nx}·{ny}·{nz} = "))?;
         let inner = Volume::from_mask([nx, ny, nz], [0; 3], finite(h, "h")?, mask)?;
         emit(out, digilap_volume { inner }, "out")
     })

@@ -6,6 +6,48 @@
 //! A voxel is inside when its byte is non-zero; constructors normalise inside voxels to 1.
 //! Everything outside the box is outside.
 
+/// The placement accessors of [`Volume`] and [`SparseVolume`] (both hold `dims`, `origin` and
+/// `grid` fields): one definition, so that the two kinds of voxels stay interchangeable.
+macro_rules! placement_accessors {
+    () => {
+        /// Extent `(nx, ny, nz)` in voxels.
+        pub fn dims(&self) -> [usize; 3] {
+            self.dims
+        }
+
+        /// Lattice coordinates of local voxel `(0, 0, 0)`.
+        pub fn origin(&self) -> [i64; 3] {
+            self.origin
+        }
+
+        /// Grid step `h` (length of a voxel edge); on an anisotropic grid, the largest spacing.
+        pub fn h(&self) -> f64 {
+            self.grid.h_max()
+        }
+
+        /// Where the lattice sits: spacing, origin and direction.
+        pub fn grid(&self) -> &Grid {
+            &self.grid
+        }
+
+        /// Sets an isotropic grid step (finite, > 0), keeping the grid's origin and direction.
+        pub fn set_h(&mut self, h: f64) -> Result<()> {
+            let h = ensure_positive("grid step h", h)?;
+            self.set_grid(Grid {
+                spacing: [h; 3],
+                ..self.grid
+            })
+        }
+
+        /// Places the lattice on `grid` (checked: positive spacing, orthonormal direction).
+        pub fn set_grid(&mut self, grid: Grid) -> Result<()> {
+            grid.check()?;
+            self.grid = grid;
+            Ok(())
+        }
+    };
+}
+
 mod io;
 mod sparse;
 
@@ -142,41 +184,7 @@ impl Volume {
         Volume::from_binary(dims, origin, h, data)
     }
 
-    /// Extent `(nx, ny, nz)` in voxels.
-    pub fn dims(&self) -> [usize; 3] {
-        self.dims
-    }
-
-    /// Lattice coordinates of local voxel `(0, 0, 0)`.
-    pub fn origin(&self) -> [i64; 3] {
-        self.origin
-    }
-
-    /// Grid step `h` (length of a voxel edge); on an anisotropic grid, the largest spacing.
-    pub fn h(&self) -> f64 {
-        self.grid.h_max()
-    }
-
-    /// Where the lattice sits: spacing, origin and direction.
-    pub fn grid(&self) -> &Grid {
-        &self.grid
-    }
-
-    /// Sets an isotropic grid step (finite, > 0), keeping the grid's origin and direction.
-    pub fn set_h(&mut self, h: f64) -> Result<()> {
-        let h = ensure_positive("grid step h", h)?;
-        self.set_grid(Grid {
-            spacing: [h; 3],
-            ..self.grid
-        })
-    }
-
-    /// Places the lattice on `grid` (checked: positive spacing, orthonormal direction).
-    pub fn set_grid(&mut self, grid: Grid) -> Result<()> {
-        grid.check()?;
-        self.grid = grid;
-        Ok(())
-    }
+    placement_accessors!();
 
     /// The volume placed on `grid` (checked).
     pub fn with_grid(mut self, grid: Grid) -> Result<Volume> {

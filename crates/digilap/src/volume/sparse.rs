@@ -229,41 +229,7 @@ impl SparseVolume {
         Ok(v)
     }
 
-    /// Extent `(nx, ny, nz)` in voxels.
-    pub fn dims(&self) -> [usize; 3] {
-        self.dims
-    }
-
-    /// Lattice coordinates of local voxel `(0, 0, 0)`.
-    pub fn origin(&self) -> [i64; 3] {
-        self.origin
-    }
-
-    /// Grid step `h`; on an anisotropic grid, the largest spacing.
-    pub fn h(&self) -> f64 {
-        self.grid.h_max()
-    }
-
-    /// Where the lattice sits: spacing, origin and direction.
-    pub fn grid(&self) -> &Grid {
-        &self.grid
-    }
-
-    /// Sets an isotropic grid step (finite, > 0), keeping the grid's origin and direction.
-    pub fn set_h(&mut self, h: f64) -> Result<()> {
-        let h = ensure_positive("grid step h", h)?;
-        self.set_grid(Grid {
-            spacing: [h; 3],
-            ..self.grid
-        })
-    }
-
-    /// Places the lattice on `grid` (checked: positive spacing, orthonormal direction).
-    pub fn set_grid(&mut self, grid: Grid) -> Result<()> {
-        grid.check()?;
-        self.grid = grid;
-        Ok(())
-    }
+    placement_accessors!();
 
     /// Number of voxels of the box.
     pub fn voxel_count(&self) -> u64 {
