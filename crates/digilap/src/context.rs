@@ -344,7 +344,7 @@ pub(crate) fn read_file(path: impl AsRef<std::path::Path>) -> Result<Vec<u8>> {
     let io = |e| Error::io(path.display(), e);
     let mut file = std::fs::File::open(path).map_err(io)?;
     let size = file.metadata().map_err(io)?.len();
-    let mut bytes = crate::error::try_with_capacity(
+    let mut bytes = try_with_capacity(
         size.min(usize::MAX as u64) as usize,
         &format!("reading {}", path.display()),
     )?;
@@ -421,6 +421,42 @@ impl Counter {
         s.advance_to(self.lo + (self.hi - self.lo) * (done as f64 / self.total).min(1.0));
         !s.cancelled.load(Ordering::Relaxed)
     }
+}
+
+/// An empty vector with room for `len` values: the one checked path of large allocations.
+/// Refuses, before allocating, a size above the running context's memory budget
+/// ([`Error::TooLarge`] naming `what`, the size needed and the budget), and reports
+/// [`Error::OutOfMemory`] instead of an allocation abort.
+pub(crate) fn try_with_capacity<T>(len: usize, what: &str) -> Result<Vec<T>> {
+    let bytes = len.saturating_mul(std::mem::size_of::<T>());
+    reserve(bytes as u64, what)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| Error::OutOfMemory(bytes))?;
+    Ok(v)
+}
+
+/// `len` copies of `value` through [`try_with_capacity`], filled in parallel: first touching
+/// a large buffer (its page faults) costs as much as writing it.
+pub(crate) fn try_filled<T: Clone + Send + Sync>(
+    len: usize,
+    value: T,
+    what: &str,
+) -> Result<Vec<T>> {
+    use rayon::prelude::*;
+    let mut v = try_with_capacity(len, what)?;
+    v.par_extend(rayon::iter::repeat_n(value, len));
+    Ok(v)
+}
+
+/// A zeroed f64 buffer through [`try_filled`].
+pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
+    try_filled(len, 0.0, "an array")
+}
+
+/// A zero-filled byte vector through [`try_filled`].
+pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
+    try_filled(len, 0, "a byte array")
 }
 
 #[cfg(test)]

@@ -30,7 +30,8 @@
 //! and the eigenvectors) plus `O(n·BAND)`.
 
 use crate::context::stage;
-use crate::error::{try_zeroed_f64, Error, Result};
+use crate::context::try_zeroed_f64;
+use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
 use faer::linalg::householder;

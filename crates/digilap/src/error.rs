@@ -90,39 +90,3 @@ pub fn ensure_positive(name: &str, value: f64) -> Result<f64> {
         )))
     }
 }
-
-/// An empty vector with room for `len` values: the one checked path of large allocations.
-/// Refuses, before allocating, a size above the running context's memory budget
-/// ([`Error::TooLarge`] naming `what`, the size needed and the budget), and reports
-/// [`Error::OutOfMemory`] instead of an allocation abort.
-pub(crate) fn try_with_capacity<T>(len: usize, what: &str) -> Result<Vec<T>> {
-    let bytes = len.saturating_mul(std::mem::size_of::<T>());
-    crate::context::reserve(bytes as u64, what)?;
-    let mut v = Vec::new();
-    v.try_reserve_exact(len)
-        .map_err(|_| Error::OutOfMemory(bytes))?;
-    Ok(v)
-}
-
-/// `len` copies of `value` through [`try_with_capacity`], filled in parallel: first touching
-/// a large buffer (its page faults) costs as much as writing it.
-pub(crate) fn try_filled<T: Clone + Send + Sync>(
-    len: usize,
-    value: T,
-    what: &str,
-) -> Result<Vec<T>> {
-    use rayon::prelude::*;
-    let mut v = try_with_capacity(len, what)?;
-    v.par_extend(rayon::iter::repeat_n(value, len));
-    Ok(v)
-}
-
-/// A zeroed f64 buffer through [`try_filled`].
-pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
-    try_filled(len, 0.0, "an array")
-}
-
-/// A zero-filled byte vector through [`try_filled`].
-pub(crate) fn try_zeroed_bytes(len: usize) -> Result<Vec<u8>> {
-    try_filled(len, 0, "a byte array")
-}

@@ -20,7 +20,8 @@
 //! adjacency joins them. Both relations are symmetric, so every linel pairs its surfels.
 
 use crate::context::Counter;
-use crate::error::{try_filled, try_with_capacity, Error, Result};
+use crate::context::{try_filled, try_with_capacity};
+use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::volume::{SparseVolume, Volume, Voxels, BRICK, BRICK_ROWS};
 use rayon::prelude::*;

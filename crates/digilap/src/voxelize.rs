@@ -410,7 +410,7 @@ pub fn voxelize(mesh: &TriangleMesh, grid: MeshGrid) -> Result<Volume> {
             .collect()
     });
     crate::context::check()?;
-    let mut data = crate::error::try_zeroed_bytes(nx * ny * nz)?;
+    let mut data = crate::context::try_zeroed_bytes(nx * ny * nz)?;
     let layer = nx * ny * BLOCK;
     crate::context::stage("voxelize: winding numbers", 0.15, 1.0, || {
         let progress = crate::context::Counter::new(bz);
@@ -590,7 +590,7 @@ pub fn voxelize_brute_force(mesh: &TriangleMesh, grid: MeshGrid) -> Result<Volum
     let winding = WindingNumber::new(mesh);
     let sign = orientation(mesh);
     let [nx, ny, _] = dims;
-    let mut data = crate::error::try_zeroed_bytes(dims.iter().product())?;
+    let mut data = crate::context::try_zeroed_bytes(dims.iter().product())?;
     data.par_chunks_mut(nx * ny)
         .enumerate()
         .for_each(|(k, slab)| {

@@ -24,7 +24,8 @@
 //! reflectors, for 11 % more flops than one by one. `Q₁` is then applied by faer's blocked
 //! Householder sequence.
 
-use crate::error::{try_zeroed_f64, Error, Result};
+use crate::context::try_zeroed_f64;
+use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::householder;
 use faer::linalg::matmul::triangular::{matmul, BlockStructure};

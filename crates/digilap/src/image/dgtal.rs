@@ -17,7 +17,8 @@
 //! Netpbm's readers do).
 
 use super::{Grid, Image, ImageData, ScalarType};
-use crate::error::{try_with_capacity, Error, Result};
+use crate::context::try_with_capacity;
+use crate::error::{Error, Result};
 use crate::volume::{checked_voxel_count, KeyValueHeader, VolVersion};
 use flate2::read::ZlibDecoder;
 use std::io::Read;

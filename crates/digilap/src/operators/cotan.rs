@@ -4,19 +4,8 @@ use super::stiffness::{stiffness_form_methods, StiffnessForm};
 use super::{CsrMatrix, LaplaceOperator};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
-use crate::numeric::vec3::{cross, dot, norm, sub};
+use crate::mesh::{TriangleGeometry, VertexArea};
 use rayon::prelude::*;
-
-/// The area `A_w` attached to each vertex.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum VertexArea {
-    /// One third of the incident triangle areas (the paper's choice).
-    #[default]
-    Barycentric,
-    /// Meyer et al.'s mixed Voronoi area (Voronoi cell for non-obtuse triangles, area/2 at an
-    /// obtuse vertex and area/4 at the others).
-    MixedVoronoi,
-}
 
 /// `(L u)_w = 1/(2A_w) Σ_{p ∈ link(w)} (cot α_wp + cot β_wp)(u_p − u_w)`.
 ///
@@ -74,93 +63,6 @@ impl Cotan {
     pub fn stiffness(&self) -> &CsrMatrix {
         &self.form.stiffness
     }
-}
-
-/// Per triangle: the cotangent at each corner and each corner's share of the vertex area, with
-/// the vertex ids, so that a row's gather reads one 64-byte line per incident triangle.
-#[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
-struct TriangleGeometry {
-    cots: [f64; 3],
-    corner_areas: [f64; 3],
-    vertices: [u32; 3],
-}
-
-impl TriangleGeometry {
-    // Written out corner by corner: `array::map` closures were not inlined here and cost ~5×.
-    #[inline]
-    fn of(p: [[f64; 3]; 3], area: VertexArea) -> TriangleGeometry {
-        let (e01, e02, e12) = (sub(p[1], p[0]), sub(p[2], p[0]), sub(p[2], p[1]));
-        // One cross product gives twice the area; cot at a corner = (u·v)/|u×v| for the two
-        // edges leaving it, and |u×v| is the same at every corner.
-        let twice_area = norm(cross(e01, e02));
-        let inverse = 1.0 / twice_area;
-        let cots = [
-            dot(e01, e02) * inverse,
-            -dot(e01, e12) * inverse,
-            dot(e02, e12) * inverse,
-        ];
-        let a = 0.5 * twice_area;
-        let corner_areas = match area {
-            VertexArea::Barycentric => {
-                let third = a / 3.0;
-                [third, third, third]
-            }
-            VertexArea::MixedVoronoi => {
-                if cots[0] < 0.0 || cots[1] < 0.0 || cots[2] < 0.0 {
-                    let share = |k: usize| if cots[k] < 0.0 { a / 2.0 } else { a / 4.0 };
-                    [share(0), share(1), share(2)]
-                } else {
-                    // Meyer et al.: (|e|² · cot of the corner opposite e) / 8 for both edges.
-                    let (l01, l02, l12) = (dot(e01, e01), dot(e02, e02), dot(e12, e12));
-                    [
-                        (l01 * cots[2] + l02 * cots[1]) / 8.0,
-                        (l01 * cots[2] + l12 * cots[0]) / 8.0,
-                        (l02 * cots[1] + l12 * cots[0]) / 8.0,
-                    ]
-                }
-            }
-        };
-        TriangleGeometry {
-            cots,
-            corner_areas,
-            vertices: [0; 3],
-        }
-    }
-
-    /// Repeated or collinear vertices make a zero cross product, hence non-finite cotangents.
-    fn is_valid(&self) -> bool {
-        self.corner_areas.iter().sum::<f64>() > 0.0 && self.cots.iter().all(|v| v.is_finite())
-    }
-}
-
-/// Each corner's share of a triangle's vertex area (`p`: its corners, length units): ⅓ of the
-/// area (barycentric) or Meyer et al.'s mixed Voronoi share; zeros for a degenerate triangle.
-pub(crate) fn corner_areas(p: [[f64; 3]; 3], area: VertexArea) -> [f64; 3] {
-    let g = TriangleGeometry::of(p, area);
-    if g.is_valid() {
-        g.corner_areas
-    } else {
-        [0.0; 3]
-    }
-}
-
-/// Per-vertex areas (the lumped mass): the corner shares of [`corner_areas`] summed over the
-/// triangles (indices must be in range). Degenerate triangles add nothing; vertices without a
-/// triangle get 0. `O(V + F)`.
-pub(crate) fn vertex_areas(
-    positions: &[[f64; 3]],
-    triangles: &[[u32; 3]],
-    area: VertexArea,
-) -> Vec<f64> {
-    let mut areas = vec![0.0; positions.len()];
-    for t in triangles {
-        let shares = corner_areas(t.map(|v| positions[v as usize]), area);
-        for k in 0..3 {
-            areas[t[k] as usize] += shares[k];
-        }
-    }
-    areas
 }
 
 fn degenerate(i: usize, triangles: &[[u32; 3]]) -> Error {

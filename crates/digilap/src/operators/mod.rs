@@ -33,10 +33,11 @@ mod polygonal;
 mod scaled;
 mod stiffness;
 
+pub(crate) use crate::mesh::vertex_areas;
+pub use crate::mesh::VertexArea;
 pub use combinatorial::Combinatorial;
 pub(crate) use cotan::check_indices as check_triangle_indices;
-pub(crate) use cotan::vertex_areas;
-pub use cotan::{Cotan, VertexArea};
+pub use cotan::Cotan;
 pub use csr::{write_mass_matrix_market, CsrMatrix};
 pub use extrapolated::Extrapolated;
 pub use intrinsic_delaunay::{IntrinsicDelaunay, DELAUNAY_EPS};
@@ -107,7 +108,7 @@ pub trait LaplaceOperator: Send + Sync {
         let n = self.len();
         let sqrt_w = positive_sqrt_weights(self.weights())?;
         let csr = self.to_csr(drop_tolerance)?;
-        let mut s = crate::error::try_zeroed_f64(n * n)?;
+        let mut s = crate::context::try_zeroed_f64(n * n)?;
         for i in 0..n {
             for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
                 let j = csr.cols[p] as usize;

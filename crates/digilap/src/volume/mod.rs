@@ -57,7 +57,8 @@ pub(crate) use sparse::{BrickBits, BrickContent, BRICK_ROWS};
 pub use io::{VolVersion, MAX_HEADER_BYTES};
 pub use sparse::{SparseVolume, BRICK, MAX_SPARSE_VOXELS};
 
-use crate::error::{ensure_positive, try_zeroed_bytes, Error, Result};
+use crate::context::try_zeroed_bytes;
+use crate::error::{ensure_positive, Error, Result};
 use crate::grid::Grid;
 use std::sync::Arc;
 

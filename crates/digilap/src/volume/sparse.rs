@@ -12,7 +12,8 @@
 //! Lookups ([`SparseVolume::is_inside`]) are `O(1)`.
 
 use super::{check_origin, Volume, MAX_DIM};
-use crate::error::{ensure_positive, try_filled, try_with_capacity, Error, Result};
+use crate::context::{try_filled, try_with_capacity};
+use crate::error::{ensure_positive, Error, Result};
 use crate::grid::Grid;
 use rayon::prelude::*;
 

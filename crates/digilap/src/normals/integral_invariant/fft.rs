@@ -17,7 +17,8 @@
 
 use super::{BallRows, BallShape, Moments};
 use crate::context;
-use crate::error::{try_filled, Result};
+use crate::context::try_filled;
+use crate::error::Result;
 use crate::numeric::fft3::{smooth_size, RealFft3};
 use crate::volume::Volume;
 use rustfft::num_complex::Complex;

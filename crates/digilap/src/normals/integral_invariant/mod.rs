@@ -30,7 +30,8 @@
 //! (`i64`), so both paths give bit-identical covariance matrices. Surfels are processed in
 //! parallel; the run table takes a few bytes per row.
 
-use crate::error::{ensure_positive, try_with_capacity, Error, Result};
+use crate::context::try_with_capacity;
+use crate::error::{ensure_positive, Error, Result};
 use crate::grid::Grid;
 use crate::surface::DigitalSurface;
 use crate::volume::{SparseVolume, Volume, Voxels, BRICK};

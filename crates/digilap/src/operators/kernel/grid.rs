@@ -15,7 +15,8 @@
 //! Truncating `E_a` at `ρ = m·H` and the wrap-around of `E_b` add at most `δ_t` of the total
 //! Gaussian mass. `H` and `m` are chosen from the requested `δ`: `δ_q ≤ δ/2` and `δ_t ≤ δ/2`.
 
-use crate::error::{try_with_capacity, Error, Result};
+use crate::context::try_with_capacity;
+use crate::error::{Error, Result};
 use crate::numeric::fft3::smooth_size;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;

@@ -21,7 +21,7 @@
 //! point only its row's second pass), so a transform needs O(N) memory besides its plan.
 
 use super::points::sorted_levels;
-use super::sum::PointGroups;
+use super::points::PointGroups;
 use rayon::prelude::*;
 use std::sync::Arc;
 

@@ -525,7 +525,7 @@ impl LaplaceOperator for KernelOperator {
                 data.c * s
             })
             .collect();
-        let mut s = crate::error::try_zeroed_f64(n * n)?;
+        let mut s = crate::context::try_zeroed_f64(n * n)?;
         if n == 0 {
             return Ok(s);
         }

@@ -35,7 +35,7 @@ pub(crate) struct KernelData {
     pub(crate) diameter: f64,
     /// The lattice points' separate groups, computed on first use
     /// ([`super::lattice::separate_groups`]).
-    pub(crate) groups: std::sync::OnceLock<Option<std::sync::Arc<super::sum::PointGroups>>>,
+    pub(crate) groups: std::sync::OnceLock<Option<std::sync::Arc<PointGroups>>>,
 }
 
 impl KernelData {
@@ -174,6 +174,16 @@ pub(crate) fn sorted_levels(coords: &[i32]) -> Vec<i32> {
     levels.par_sort_unstable();
     levels.dedup();
     levels
+}
+
+/// Points in groups that a transform's sums never couple (no sum of a point reads a point of
+/// another group), so that a Laplacian may be shifted by a constant per group, exactly.
+#[derive(Clone, Debug)]
+pub(crate) struct PointGroups {
+    /// The group of each point.
+    pub(crate) label: Vec<u32>,
+    /// Number of groups.
+    pub(crate) count: usize,
 }
 
 /// `count` pseudo-random lattice points (per axis coordinates in `−e/2..e/2` for the axis'

@@ -1,6 +1,6 @@
 //! The kernel-sum interface: one implementation per evaluation strategy, picked by the planner.
 
-use super::points::KernelData;
+use super::points::{KernelData, PointGroups};
 use rayon::prelude::*;
 
 /// One way of evaluating the Gaussian sums of a [`KernelData`]: all pairs, cells within a
@@ -91,16 +91,6 @@ pub(crate) fn shifted_laplacian(
 ) -> f64 {
     let (lo, hi) = shifted_laplacian_block(data, |q, _| sums(q), degree, u, out, 1, None)[0];
     hi - lo
-}
-
-/// Points in groups that a transform's sums never couple (no sum of a point reads a point of
-/// another group), so that a Laplacian may be shifted by a constant per group, exactly.
-#[derive(Clone, Debug)]
-pub(crate) struct PointGroups {
-    /// The group of each point.
-    pub(crate) label: Vec<u32>,
-    /// Number of groups.
-    pub(crate) count: usize,
 }
 
 /// [`shifted_laplacian`] of `count` column-major vectors through block sums (`sums` takes and
