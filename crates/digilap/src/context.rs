@@ -1,7 +1,7 @@
 //! Living inside a host: a thread pool of its own, progress, cancellation and a memory budget.
 //!
 //! A [`Context`] owns a rayon pool of a fixed number of threads. [`Context::run`] executes a
-//! piece of work on that pool while the *calling* thread waits: every [`TICK`] (40 ms) it reads
+//! piece of work on that pool while the *calling* thread waits: every `TICK` (40 ms) it reads
 //! the work's progress and invokes the host's callback with `(fraction, stage)`, and when the
 //! callback asks to stop it raises the work's cancellation flag. The library's long loops
 //! (volume reading and digitization, surface extraction, normals, operator construction and
@@ -25,7 +25,7 @@ use std::sync::{Arc, Condvar, Mutex, PoisonError, TryLockError};
 use std::time::Duration;
 
 /// How often the calling thread reports progress (and so the callback's period) while work runs.
-pub const TICK: Duration = Duration::from_millis(40);
+pub(crate) const TICK: Duration = Duration::from_millis(40);
 
 /// A host's context: a thread pool, a memory budget, and the state of the call running on it.
 ///
@@ -149,7 +149,7 @@ impl Context {
     /// Runs `work`, a call named `stage` (its inner stages have their own names), on the
     /// context's pool and returns its result. Meanwhile the calling thread invokes
     /// `progress(fraction, stage)` — only from the calling thread: at the start (0), at least
-    /// every [`TICK`] while the work runs, and with 1 on success. When `progress` returns
+    /// every `TICK` while the work runs, and with 1 on success. When `progress` returns
     /// `false`, the work stops at its next checkpoint and the call returns
     /// [`Error::Cancelled`] (also when the work finished meanwhile: its result is dropped).
     ///

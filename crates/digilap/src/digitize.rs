@@ -5,7 +5,7 @@
 //! [`digitize`] is exact — it produces the same voxels as [`digitize_brute_force`] — but skips
 //! boxes of voxels on which the shape's interval enclosure of `f` is certainly negative (filled)
 //! or certainly positive (left empty), with a relative safety margin of 1e-9 above rounding.
-//! Only boxes of at most [`LEAF_VOXELS`] voxels that straddle the surface are evaluated point by
+//! Only boxes of at most `LEAF_VOXELS` voxels that straddle the surface are evaluated point by
 //! point, so the cost is about `O(area/h² · leaf + box/leaf)` evaluations instead of `O(box)`.
 //! Slabs of the box are processed in parallel.
 
@@ -17,7 +17,7 @@ use crate::volume::{BrickBits, BrickContent, SparseVolume, Volume, BRICK, BRICK_
 use rayon::prelude::*;
 
 /// Boxes of at most this many voxels that straddle the surface are evaluated point by point.
-pub const LEAF_VOXELS: usize = 64;
+pub(crate) const LEAF_VOXELS: usize = 64;
 /// Thickness (in z layers) of the slabs processed in parallel.
 const SLAB: usize = 8;
 

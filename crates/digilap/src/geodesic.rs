@@ -5,10 +5,10 @@
 //!    [`crate::diffusion`]), with `L` the heat operator of kernel time `t` and `τ = t` by
 //!    default: `L` resolves details down to `σ = √(2t)` only, so a shorter flow would not move.
 //!    The heat decays like `e^{−d/√τ}`: beyond about `27.6·√τ` it is below
-//!    [`RESOLVED_FRACTION`] of its maximum, where the CG residual and the kernel sums' tolerance
+//!    `RESOLVED_FRACTION` of its maximum, where the CG residual and the kernel sums' tolerance
 //!    leave its gradient to noise (on a sphere of radius 40 voxels at t = 3 the far half came
 //!    out 8–30 % off, some distances shorter than the chord). So the flow is repeated with
-//!    `4τ, 16τ, …` ([`FLOW_GROWTH`], at most [`MAX_FLOWS`]) until every point is resolved, and
+//!    `4τ, 16τ, …` (`FLOW_GROWTH`, at most `MAX_FLOWS`) until every point is resolved, and
 //!    each point takes the direction of the shortest flow that resolves it (near the source the
 //!    sharpest; far away the only accurate one). Measured at t = 3 voxel²: spheres of radius 20,
 //!    40, 80, 160 voxels within 1.0 %, 0.3 %, 0.1 %, 0.04 % in every quarter of the distance
@@ -54,14 +54,14 @@ pub const SOURCE_VALUE_FACTOR: f64 = 1.294_205_5;
 /// larger width: on a thin torus (tube radius 0.4, t = 0.034) a fraction of 1e-5 handed the far
 /// side to flows of 4τ–16τ, whose heat crosses the tube, and moved the distances 13 % from
 /// CGAL's heat method (7.5 % with this value, as with one flow).
-pub const RESOLVED_FRACTION: f64 = 1e-12;
+pub(crate) const RESOLVED_FRACTION: f64 = 1e-12;
 
 /// Each further heat flow is this many times longer than the previous one: the heat of a flow of
 /// time τ decays like `e^{−d/√τ}`, so each flow reaches twice as far.
-pub const FLOW_GROWTH: f64 = 4.0;
+pub(crate) const FLOW_GROWTH: f64 = 4.0;
 
 /// At most this many heat flows (τ to 4⁹τ: distances up to about `27.6·2⁹·√τ`).
-pub const MAX_FLOWS: usize = 10;
+pub(crate) const MAX_FLOWS: usize = 10;
 
 /// Options of [`heat_method`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,7 +100,7 @@ pub struct GeodesicDistance {
     pub tau: f64,
     /// Every heat-flow time used (τ, 4τ, 16τ, …; see [`heat_method`]).
     pub flow_times: Vec<f64>,
-    /// Points whose heat stayed below [`RESOLVED_FRACTION`] of the maximum even at the longest
+    /// Points whose heat stayed below `RESOLVED_FRACTION` of the maximum even at the longest
     /// flow (their direction is that flow's, less accurate); 0 on connected surfaces of moderate
     /// size.
     pub unresolved: usize,

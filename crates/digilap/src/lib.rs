@@ -7,55 +7,84 @@
 //! The pipeline, one module per arrow:
 //!
 //! ```text
-//! shape (implicit) ──digitize(h)──▶ Volume ◀── .vol / .raw / caller's mask
+//! shape (implicit) ──digitize(h)──▶ Volume ◀── .vol / .raw / images + selection / caller's mask
+//! triangle mesh ──voxelize (winding number)──▶ Volume
 //! shape (implicit) ──digitize_sparse(h)──▶ SparseVolume (bricks of the shell, huge boxes)
 //! Volume | SparseVolume ──extract──▶ DigitalSurface (surfels, centroids, trivial normals, adjacency, pointels)
 //! DigitalSurface ──estimate──▶ NormalField (trivial | exact | integral invariant | caller's)
 //! NormalField ──▶ SurfelMeasures μ(s) = h²·|n(s)·n_trivial(s)|
 //! DigitalSurface ──▶ DualMesh (vertices = surfel centroids, faces = pointel rings)
+//! {surface, measures, dual mesh} ──▶ LaplaceOperator ──▶ apply · CSR · diffusion · spectral · geodesic
+//! per-surfel values ──transfer──▶ any points
 //! ```
 //!
+//! ## The layers
+//!
+//! Modules in pipeline order; each is for one job and uses only the layers above it (and
+//! [`context`], which every long computation reports to):
+//!
+//! | layer | modules | for |
+//! |---|---|---|
+//! | foundations | [`error`], [`numeric`], [`grid`], [`context`] | the error type; 3-vectors, jets, intervals; where a lattice sits; threads, progress, cancellation and the memory budget |
+//! | inputs | [`expr`], [`shape`], [`volume`], [`image`], [`digitize`], [`mesh`], [`mesh_io`], [`voxelize`] | implicit shapes and their digitization; binary volumes and their readers; typed images and selections; a caller's triangle mesh, its files and its voxelization |
+//! | surfaces | [`surface`], [`subvoxel`], [`dual_mesh`] | the digital surface and its cells; sub-voxel positions; the dual triangle mesh |
+//! | geometry | [`normals`], [`measures`] | normal fields; surfel measures μ |
+//! | operators | [`operators`], [`preconditioner`] | every Laplace–Beltrami operator behind [`LaplaceOperator`]; the kernel's near-field preconditioner |
+//! | solvers | [`spectral`], [`diffusion`], [`geodesic`], [`transfer`] | eigenpairs (with the crate-private dense eigensolver); heat steps; the heat method; values carried to other points |
+//! | reference | [`ground_truth`] | exact Laplace–Beltrami values to test against |
+//!
+//! Tuning constants (cost-model calibrations, thresholds) are crate-private; limits and defaults
+//! a caller may need (e.g. [`volume::MAX_VOXELS`], [`spectral::MAX_DENSE`]) are public.
+//!
 //! ## Conventions
-//! - A voxel is an integer point `p ∈ Z³`; with grid step `h` it sits at `h·p`.
+//! - A voxel is an integer point `p ∈ Z³`; with grid step `h` it sits at `h·p` (on a [`Grid`],
+//!   at its origin plus its direction times the spacings times `p`).
 //! - Gauss digitization of `X = {f ≤ 0}` keeps the voxels with `f(h·p) ≤ 0`.
 //! - A surfel is an ordered pair (inside voxel `p`, outside voxel `q = p ± e_k`); its centroid is
 //!   `h·(p + q)/2`, its trivial normal `q − p` (outward).
-//! - Sign of Laplacians (later modules): `Δ = div ∇`, negative semi-definite, `L·1 = 0`.
+//! - Laplacians: `Δ = div ∇`, negative semi-definite, `L·1 = 0`.
 
 // Index loops over 3-vectors and small matrices read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+// Foundations.
 pub mod context;
-// The dense eigensolver's internals (panel and band sizes, the reductions, the bulge kernels)
-// are crate-private; `--features internals` exposes them to the phase example and the bench.
+pub mod error;
+pub mod grid;
+pub mod numeric;
+// Inputs.
+pub mod digitize;
+pub mod expr;
+pub mod image;
+pub mod mesh;
+pub mod mesh_io;
+pub mod shape;
+pub mod volume;
+pub mod voxelize;
+// Surfaces.
+pub mod dual_mesh;
+pub mod subvoxel;
+pub mod surface;
+// Geometry.
+pub mod measures;
+pub mod normals;
+// Operators.
+pub mod operators;
+pub mod preconditioner;
+// Solvers. The dense eigensolver's internals (panel and band sizes, the reductions, the bulge
+// kernels) are crate-private; `--features internals` exposes them to the phase example and
+// the bench.
 #[cfg(feature = "internals")]
 #[doc(hidden)]
 pub mod dense_eigen;
 #[cfg(not(feature = "internals"))]
 pub(crate) mod dense_eigen;
 pub mod diffusion;
-pub mod digitize;
-pub mod dual_mesh;
-pub mod error;
-pub mod expr;
 pub mod geodesic;
-pub mod grid;
-pub mod ground_truth;
-pub mod image;
-pub mod measures;
-pub mod mesh;
-pub mod mesh_io;
-pub mod normals;
-pub mod numeric;
-pub mod operators;
-pub mod preconditioner;
-pub mod shape;
 pub mod spectral;
-pub mod subvoxel;
-pub mod surface;
 pub mod transfer;
-pub mod volume;
-pub mod voxelize;
+// Reference.
+pub mod ground_truth;
 
 pub use context::Context;
 pub use digitize::{

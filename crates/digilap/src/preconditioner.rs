@@ -5,7 +5,7 @@
 //! Why: with Jacobi, CG needs about `√κ` kernel transforms, and `κ ≈ 1 + τ/t` for a heat step and
 //! `≈ (ℓ²/t)` for the Poisson equation (ℓ the object's size): on a sphere of radius 160 voxels at
 //! t = 3 voxel², thousands of transforms of 500 000 points. The near field of the kernel — the
-//! pairs closer than [`NEAR_FIELD_RADIUS`] typical spacings, a weighted graph Laplacian with a
+//! pairs closer than `NEAR_FIELD_RADIUS` typical spacings, a weighted graph Laplacian with a
 //! dozen neighbours per point — has the same low-frequency energy once scaled (matched on the
 //! coordinate functions, whose Dirichlet energy the kernel reproduces), so `α·M + β·c·S_near`,
 //! factored once per `(α, β)` by faer's sparse Cholesky on one shared symbolic analysis, bounds
@@ -25,7 +25,7 @@ use faer::{MatMut, Side};
 /// surfel's edge neighbours (coplanar at 1 voxel, perpendicular at √2/2) and its coplanar
 /// diagonal ones (√2), 8–12 per surfel — enough for a connected graph, few enough for a sparse
 /// factor.
-pub const NEAR_FIELD_RADIUS: f64 = 2.0;
+pub(crate) const NEAR_FIELD_RADIUS: f64 = 2.0;
 
 /// The scaled near-field stiffness `c·S_near` of a kernel operator, with the symbolic Cholesky
 /// analysis of its pattern (shared by every [`NearField::factor`]).
@@ -40,7 +40,7 @@ pub(crate) struct NearField {
 }
 
 impl NearField {
-    /// The near field of `op` within [`NEAR_FIELD_RADIUS`] spacings. `O(n·k)` for `k`
+    /// The near field of `op` within `NEAR_FIELD_RADIUS` spacings. `O(n·k)` for `k`
     /// neighbours, plus three applications of `op` (for the scale) and the symbolic analysis
     /// (AMD ordering). Errors when the operator has no positive energy on the coordinates
     /// (degenerate point sets).

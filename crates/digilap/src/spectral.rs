@@ -44,10 +44,10 @@ pub const MAX_DENSE: usize = 20_000;
 /// k = 1000; at n = 13 236 (bunny-64) dense 210–280 s, Krylov 5.9 s for k = 100, 14.4 s for 300,
 /// 32 s for 500. Fitting Krylov ≈ 1.5·10⁻⁸·n·k² s (its upper range) against dense
 /// ≈ 1.2·10⁻¹⁰·n³ s puts the crossover at `k ≈ 0.09·n`.
-pub const DENSE_FRACTION: f64 = 0.09;
+pub(crate) const DENSE_FRACTION: f64 = 0.09;
 
 /// Whether the dense path is expected to be faster than the Krylov method for the first `k`
-/// of `n` pairs: `k > `[`DENSE_FRACTION`]`·n` and `n ≤ `[`MAX_DENSE`].
+/// of `n` pairs: `k > ``DENSE_FRACTION``·n` and `n ≤ `[`MAX_DENSE`].
 pub fn prefers_dense(n: usize, k: usize) -> bool {
     n <= MAX_DENSE && k as f64 > DENSE_FRACTION * n as f64
 }
@@ -76,7 +76,7 @@ impl Eigenpairs {
     }
 
     /// The parameters of the operator approximation the Krylov method ran on (see
-    /// [`APPROXIMATION_SHARE`]), when it used one; the values, vectors' checks and residuals
+    /// `APPROXIMATION_SHARE`), when it used one; the values, vectors' checks and residuals
     /// are those of the operator itself.
     pub fn approximation(&self) -> Option<&str> {
         self.approximation.as_deref()
@@ -199,7 +199,7 @@ impl Eigenpairs {
 /// keeps both near their best. Measured on cotan bunny-128, k = 100: σ = 0.062 (the first
 /// default, 0.01·trace(S)/n) took 760 solves, σ from 6e-4 down to 6e-8 all 520; at
 /// `tolerance = 1e-14` the residuals reach 3e-14 with σ = 3.1e-4 and only 2e-12 with σ = 6e-6.
-pub const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
+pub(crate) const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
 
 /// The share of the residual target that [`smallest_eigenpairs`] grants an operator's
 /// [`approximation`](LaplaceOperator::approximation) (matrix-free kernel operators): the Krylov
@@ -208,7 +208,7 @@ pub const DEFAULT_SHIFT_FRACTION: f64 = 0.01;
 /// target, and its eigenvalue moves by at most `share·tolerance·‖S‖₂` (Weyl). The final
 /// Rayleigh quotients and residuals are those of `S`. On bunny-128 (heat, t = 3 voxel²,
 /// tolerance 1e-10) the lattice passes' reach drops from 42 to 35 lattice steps.
-pub const APPROXIMATION_SHARE: f64 = 0.1;
+pub(crate) const APPROXIMATION_SHARE: f64 = 0.1;
 
 /// The default block size of [`smallest_eigenpairs`] for `k` pairs: `clamp(k/8, 4, 32)`,
 /// rounded down to a multiple of 8 from 8 on. The kernel operators' lattice passes run the
@@ -234,7 +234,7 @@ pub enum SpectralTransform {
     None,
     /// The Krylov method on `(S + σI)^{−1}` (sparse Cholesky of `−ML + σM`). `σ > 0`
     /// (length⁻²); `None` picks a hundredth of an estimate of `λ_k`
-    /// ([`DEFAULT_SHIFT_FRACTION`]).
+    /// (`DEFAULT_SHIFT_FRACTION`).
     ShiftInvert {
         /// The shift σ.
         shift: Option<f64>,
@@ -580,7 +580,7 @@ struct ShiftedInverse {
 }
 
 impl ShiftedInverse {
-    /// `shift`: σ, or `None` for the default of [`DEFAULT_SHIFT_FRACTION`] for `k` pairs.
+    /// `shift`: σ, or `None` for the default of `DEFAULT_SHIFT_FRACTION` for `k` pairs.
     fn new(op: &dyn LaplaceOperator, sqrt_w: &[f64], shift: Option<f64>, k: usize) -> Result<Self> {
         let n = op.len();
         let csr = op.to_csr(0.0)?;

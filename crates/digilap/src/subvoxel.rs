@@ -24,7 +24,7 @@ use crate::surface::DigitalSurface;
 use rayon::prelude::*;
 
 /// Smallest distance of a crossing from a voxel centre, in units of the surfel's segment.
-pub const MIN_CROSSING: f64 = 0.01;
+pub(crate) const MIN_CROSSING: f64 = 0.01;
 
 /// Where surfels sit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

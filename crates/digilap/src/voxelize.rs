@@ -36,7 +36,7 @@ use rayon::prelude::*;
 
 /// How the voxel grid of a mesh is chosen: the voxel size `h` (length units) or the number of
 /// voxels along the bounding box's longest side. The box is the mesh's bounding box on the
-/// lattice `h·Z³`, grown by [`MARGIN`] voxels on every side.
+/// lattice `h·Z³`, grown by `MARGIN` voxels on every side.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MeshGrid {
     /// `h = longest side / n` (n ≥ 1).
@@ -53,7 +53,7 @@ impl Default for MeshGrid {
 }
 
 /// Outside voxels added around the mesh's bounding box on every side.
-pub const MARGIN: i64 = 2;
+pub(crate) const MARGIN: i64 = 2;
 
 /// Opening criterion of the far-field expansion: a node is expanded when the query is within
 /// `BETA` times its radius.

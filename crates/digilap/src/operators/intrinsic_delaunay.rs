@@ -12,7 +12,7 @@ use std::collections::{HashMap, VecDeque};
 /// (dimensionless). Digital surfaces' dual meshes are full of co-circular quads (cotangent sum 0
 /// in exact arithmetic, ±1e-16 after rounding); the margin keeps the flip loop from cycling on
 /// them.
-pub const DELAUNAY_EPS: f64 = 1e-10;
+pub(crate) const DELAUNAY_EPS: f64 = 1e-10;
 
 /// No halfedge (a border edge's missing twin).
 const NONE: u32 = u32::MAX;

@@ -40,7 +40,7 @@ pub(crate) use cotan::check_indices as check_triangle_indices;
 pub use cotan::Cotan;
 pub use csr::{write_mass_matrix_market, CsrMatrix};
 pub use extrapolated::Extrapolated;
-pub use intrinsic_delaunay::{IntrinsicDelaunay, DELAUNAY_EPS};
+pub use intrinsic_delaunay::IntrinsicDelaunay;
 #[cfg(feature = "internals")]
 #[doc(hidden)]
 pub use kernel::StrategyTiming;

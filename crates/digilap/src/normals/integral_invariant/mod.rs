@@ -41,9 +41,9 @@ use rayon::prelude::*;
 mod fft;
 
 /// Seconds per ball row of the exact path on 2 cores (measured: AMD EPYC, AVX2).
-pub const EXACT_ROW_SECONDS: f64 = 3.6e-9;
+pub(crate) const EXACT_ROW_SECONDS: f64 = 3.6e-9;
 /// Seconds per `N·log₂N` unit of the FFT path on 2 cores (same machine).
-pub const FFT_UNIT_SECONDS: f64 = 2.6e-10;
+pub(crate) const FFT_UNIT_SECONDS: f64 = 2.6e-10;
 /// The largest FFT working set [`IiMethod::Auto`] chooses (8 GiB): beyond it the exact path,
 /// which needs a few bytes per volume row, is taken whatever the estimated times, so that an
 /// automatic choice never leans on memory the machine may not have.
@@ -105,8 +105,8 @@ impl std::str::FromStr for IiMethod {
 
 /// How [`IntegralInvariant::moments`] computes a surface's moments, and why
 /// ([`IntegralInvariant::plan`]). The estimates are calibrated on 2 cores (AMD EPYC, AVX2):
-/// the exact path at [`EXACT_ROW_SECONDS`] per ball row, the FFT path at
-/// [`FFT_UNIT_SECONDS`] per `N·log₂N` unit of its grid.
+/// the exact path at `EXACT_ROW_SECONDS` per ball row, the FFT path at
+/// `FFT_UNIT_SECONDS` per `N·log₂N` unit of its grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IiPlan {
     /// The method used: the one asked for, or for [`IiMethod::Auto`] the faster estimate
