@@ -616,9 +616,21 @@ class Measures(_Handle):
         return out
 
 
+def _operator_kinds():
+    """The library's operator kinds, ``{name: C value}``, asked from the library itself
+    (``digilap_operator_kind_info`` for 0, 1, … until it refuses a value)."""
+    info = _lib.digilap_operator_kind_info
+    info.restype = _c.c_int
+    info.argtypes = [_c.c_int, _P, _P, _P, _c.POINTER(_c.c_char_p)]
+    kinds, name = {}, _c.c_char_p()
+    while info(len(kinds), None, None, None, _c.byref(name)) == 0:
+        kinds[name.value.decode()] = len(kinds)
+    return kinds
+
+
+# The operator kinds come from the library: a new kind needs no change here.
+_KINDS = _operator_kinds()
 # These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
-_KINDS = {"combi": 0, "cotan": 1, "mesh": 2, "mesh-projected": 3, "heat": 4,
-          "heat-extrapolated": 5, "mean-value": 6, "intrinsic-delaunay": 7, "polygonal": 8}
 _TIMES = {"paper": 0, "dgtal": 1, "value": 2, "auto": 3}
 _EVALUATIONS = {"fast": 0, "truncated": 1, "exact": 2}
 

@@ -455,7 +455,10 @@ fn python_tables_match_the_header_enumerations() {
             (name.replace('_', "-"), v)
         })
         .collect();
-    assert_eq!(sorted(python_table("_KINDS")), sorted(kinds.clone()));
+    // The Python binding asks the library for its kinds (digilap_operator_kind_info): no table.
+    let binding =
+        std::fs::read_to_string(root().join("bindings/python/digilap/__init__.py")).unwrap();
+    assert!(binding.contains("_KINDS = _operator_kinds()"));
     // The header's kinds are the library's operator names, in order.
     let names: Vec<String> = digilap_core::operators::OperatorKind::ALL
         .iter()
