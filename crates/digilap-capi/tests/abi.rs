@@ -83,29 +83,26 @@ fn soversion() -> String {
     }
 }
 
-/// The cdylib next to this test executable: `cargo test` at the root builds it; a run of this
-/// package alone may not (its lib target has no rlib for the test to link), so it is built here.
+/// The cdylib next to this test executable, built (or brought up to date) first: the lib target
+/// has no rlib for this test to link, so `cargo test` does not rebuild it by itself, and a stale
+/// library would test old code.
 fn shared_library() -> PathBuf {
     static BUILT: std::sync::Once = std::sync::Once::new();
+    BUILT.call_once(|| {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .args(["build", "-p", "digilap-capi", "--lib"])
+            .current_dir(root())
+            .status()
+            .expect("cargo");
+        assert!(status.success(), "cargo build -p digilap-capi failed");
+    });
     let exe = std::env::current_exe().unwrap();
     let dir = exe.parent().unwrap();
-    let find = || {
-        [dir.join("libdigilap.so"), dir.join("../libdigilap.so")]
-            .into_iter()
-            .find(|c| c.exists())
-    };
-    if find().is_none() {
-        BUILT.call_once(|| {
-            let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-            let status = Command::new(cargo)
-                .args(["build", "-p", "digilap-capi", "--lib"])
-                .current_dir(root())
-                .status()
-                .expect("cargo");
-            assert!(status.success(), "cargo build -p digilap-capi failed");
-        });
-    }
-    find().unwrap_or_else(|| panic!("libdigilap.so not found next to {}", exe.display()))
+    [dir.join("libdigilap.so"), dir.join("../libdigilap.so")]
+        .into_iter()
+        .find(|c| c.exists())
+        .unwrap_or_else(|| panic!("libdigilap.so not found next to {}", exe.display()))
 }
 
 #[test]
