@@ -352,7 +352,7 @@ pub extern "C" fn digilap_operator_apply_block(
         let o = &handle(op, "op")?.inner;
         let n = o.len();
         // An n × count that overflows is no length `u` can have: a wrong length too.
-        let total = n.checked_mul(count).unwrap_or(usize::MAX);
+        let total = n.saturating_mul(count);
         let u = input_exact(u, u_len, total, "u", &format!("{n} × {count} = "))?;
         let out = output_slice(out, out_len, total, "out")?;
         run(ctx, "apply", || o.apply_block(u, out))
