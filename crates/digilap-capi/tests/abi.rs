@@ -4,6 +4,7 @@
 //!
 //! Regenerate the header with `DIGILAP_BLESS=1 cargo test -p digilap-capi --test abi`.
 
+use digilap_core::Named;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -2,11 +2,12 @@
 //! log-log plots (PNG and SVG).
 
 use crate::input::{create_dir, write_file, InputArgs, InputDefaults};
-use crate::operator_args::{IiCenter, Measure, OperatorArgs};
+use crate::operator_args::OperatorArgs;
 use crate::plot::{LogLogPlot, Series, PALETTE};
 use clap::Args;
 use digilap::expr::Expr;
-use digilap::{BallCentering, Error, Result};
+use digilap::pipeline::{NormalSource, Positions};
+use digilap::{Error, Named, Result};
 use digilap_lab::convergence::{
     default_steps, fitted_rate, run, spectral_fidelity, MeasureSource, Record, Setup,
     SpectralRecord, Variant, SPECTRAL_COUNT,
@@ -69,8 +70,11 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                 .into(),
         ));
     }
-    // Shapes only: no grey levels to place surfels on.
-    crate::input::Placement::new(None, args.input.positions)?;
+    if args.input.positions == Positions::Interpolated {
+        return Err(Error::InvalidArgument(
+            "interpolated positions need a grey image selected by a threshold".into(),
+        ));
+    }
     let shape = digilap::parse_shape(args.input.source.shape.as_deref().unwrap_or("sphere"))?;
     let functions: Vec<Expr> = args
         .functions
@@ -94,28 +98,25 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
             t: oa.t.unwrap_or(digilap::operators::KernelTime::Paper),
             ..oa.options()
         },
-        adjacency: args.input.adjacency.into(),
+        adjacency: args.input.adjacency,
         ii_k: oa
             .normal_args
             .ii_k
             .unwrap_or(digilap::normals::integral_invariant::DEFAULT_K),
         ii_alpha: oa.normal_args.ii_alpha,
         ii_radius: oa.normal_args.ii_radius,
-        ii_centering: match oa.normal_args.ii_center {
-            IiCenter::InnerOuter => BallCentering::InnerOuter,
-            IiCenter::Centroid => BallCentering::Centroid,
-        },
-        ii_method: oa.normal_args.ii_method.into(),
+        ii_centering: oa.normal_args.ii_center,
+        ii_method: oa.normal_args.ii_method,
     };
     let variants = match oa.measure {
         None => Variant::full_set(),
         Some(m) => Variant::with_measure(
             &Variant::full_set(),
             match m {
-                Measure::Trivial => MeasureSource::Trivial,
-                Measure::Exact => MeasureSource::Exact,
-                Measure::Ii => MeasureSource::IntegralInvariant,
-                Measure::Gradient => {
+                NormalSource::Trivial => MeasureSource::Trivial,
+                NormalSource::Exact => MeasureSource::Exact,
+                NormalSource::Ii => MeasureSource::IntegralInvariant,
+                NormalSource::Gradient => {
                     return Err(Error::InvalidArgument(
                         "convergence runs on implicit shapes, which have no grey levels: \
                          --measure gradient needs a grey image"

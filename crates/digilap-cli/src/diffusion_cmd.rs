@@ -2,12 +2,13 @@
 //! with COMBI, the heat operator and the direct heat kernel; renders and isotropy numbers.
 
 use crate::input::{create_dir, nearest_surfel, write_file, InputArgs, InputDefaults};
-use crate::operator_args::{Measure, OperatorArgs, ViewArgs};
+use crate::operator_args::{describe_scales, scales_json, OperatorArgs, ViewArgs};
 use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
 use digilap::diffusion::{heat_kernel_from_point, implicit_step, radial_residual};
-use digilap::operators::{Combinatorial, KernelOperator, LaplaceOperator, Scaled};
-use digilap::{DigitalSurface, DualMesh, Error, Result};
+use digilap::operators::{Combinatorial, LaplaceOperator, OperatorKind, Scaled};
+use digilap::pipeline::NormalSource;
+use digilap::{DualMesh, Error, Named, Result};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -52,15 +53,16 @@ pub struct DiffusionArgs {
 
 pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let input = args.input.load_with(DEFAULTS, args.input.h)?;
-    let shape = input.shape.as_deref();
-    let known = input.placement.known(shape);
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        Some(digilap::operators::OperatorKind::Heat),
+    let prepared = args.input.prepare_with(
+        DEFAULTS,
+        args.input.h,
+        &args.operator_args,
+        &[OperatorKind::Heat],
     )?;
+    let shape = prepared.shape.as_deref();
+    let surface = &prepared.surface;
     let h = surface.h();
-    let mesh = DualMesh::from_surface(&surface)?;
+    let mesh = DualMesh::from_surface(surface)?;
     let centroids = surface.positions();
     if args.ring.len() != 2 {
         return Err(Error::InvalidArgument("--ring takes MIN,MAX".into()));
@@ -77,21 +79,18 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
             nearest_surfel(&centroids, p)?
         }
     };
-    let options = args.operator_args.options();
-    let measure = args.operator_args.measure();
-    let mu = args.operator_args.measures(measure, &surface, known)?;
-    let t = options.t.at(h, surface.length_scale())?;
+    let measure = prepared.normal_source();
+    let estimates = prepared.estimates()?;
+    let t = prepared.scales.t;
     // Ring on the source's face: equal distance, same normal as the source (the exact normals
     // of a shape, else the estimated ones of the measures).
+    let exact;
     let normals = match shape {
-        Some(_) => args
-            .operator_args
-            .normal_args
-            .normals(Measure::Exact, &surface, known)?,
-        None => args
-            .operator_args
-            .normal_args
-            .normals(measure, &surface, known)?,
+        Some(_) => {
+            exact = prepared.normals_from(NormalSource::Exact)?;
+            &exact
+        }
+        None => &estimates.normals,
     };
     let n0 = normals.as_slice()[source];
     let (r1, r2) = (args.ring[0], args.ring[1]);
@@ -119,9 +118,9 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
         ..View::default()
     })?;
 
-    let combi = Scaled::new(Combinatorial::new(&surface), 1.0 / (h * h))?;
-    let heat = KernelOperator::heat(&surface, &mu, t, options.evaluation)?;
-    let ops: [(&str, &dyn LaplaceOperator); 2] = [("combi", &combi), ("heat", &heat)];
+    let combi = Scaled::new(Combinatorial::new(surface), 1.0 / (h * h))?;
+    let heat = prepared.operator(OperatorKind::Heat, None, Some(&estimates))?;
+    let ops: [(&str, &dyn LaplaceOperator); 2] = [("combi", &combi), ("heat", heat.as_ref())];
     let mut isotropy = serde_json::Map::new();
     let mut iterations = serde_json::Map::new();
     let mut renders = Vec::new();
@@ -166,9 +165,9 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
         renders.push(path.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
-    let scales = crate::operator_args::Scales::of(&args.operator_args, &surface)?;
+    let scales = prepared.scales;
     let out = json!({"n": surface.len(), "source": source, "ring_surfels": ring.len(), "t": t,
-                     "scales": scales.to_json(),
+                     "scales": scales_json(&scales),
                      "measure": measure.name(), "parameters": heat.parameters(),
                      "tau": args.tau, "steps": args.steps, "isotropy": isotropy,
                      "cg_iterations": iterations, "renders": renders, "seconds": seconds});
@@ -180,7 +179,7 @@ pub fn diffusion(args: &DiffusionArgs, json: bool) -> Result<()> {
             surface.len(),
             ring.len()
         );
-        println!("{}", scales.describe());
+        println!("{}", describe_scales(&scales));
         for (name, _) in &results {
             println!(
                 "isotropy (radial residual of ln g on the ring) {name:12} {:.4}",

@@ -2,12 +2,12 @@
 //! Laplacian.
 
 use crate::input::InputArgs;
-use crate::operator_args::{Estimates, OperatorArg, OperatorArgs, Scales};
+use crate::operator_args::{describe_scales, named, scales_json, OperatorArgs};
 use clap::Args;
 use digilap::expr::Expr;
 use digilap::ground_truth::GroundTruth;
-use digilap::operators::{apply_to_vec, build_operator};
-use digilap::{DigitalSurface, Result};
+use digilap::operators::{apply_to_vec, OperatorKind};
+use digilap::{Named, Result};
 use serde_json::json;
 use std::time::Instant;
 
@@ -16,8 +16,8 @@ pub struct EvalArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Operator
-    #[arg(long, value_enum)]
-    pub operator: OperatorArg,
+    #[arg(long, value_parser = named::<OperatorKind>())]
+    pub operator: OperatorKind,
     /// Function of x, y, z, e.g. cos(z), x^2, exp(x)
     #[arg(long)]
     pub function: String,
@@ -26,22 +26,16 @@ pub struct EvalArgs {
 }
 
 pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
-    let kind = args.operator.0;
+    let kind = args.operator;
     let function = Expr::parse(&args.function)?;
-    let options = args.operator_args.options();
-    let input = args.input.load()?;
-    let shape = input.shape.as_deref();
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        Some(kind),
-    )?;
+    let prepared = args.input.prepare(&args.operator_args, &[kind])?;
+    let shape = prepared.shape.as_deref();
+    let surface = &prepared.surface;
     let start = Instant::now();
-    let a = &args.operator_args;
     let needs_measures = kind.needs_measures() || kind.needs_normals();
-    let estimates = a.estimates(kind, a.measure(), &surface, input.placement.known(shape))?;
+    let estimates = needs_measures.then(|| prepared.estimates()).transpose()?;
     let measures_seconds = start.elapsed().as_secs_f64();
-    let inputs = Estimates::inputs(estimates.as_ref(), &surface, None, shape);
-    let op = build_operator(kind, &inputs, &options)?;
+    let op = prepared.operator(kind, None, estimates.as_ref())?;
     let build_seconds = start.elapsed().as_secs_f64() - measures_seconds;
     // The function is sampled at the operator's degrees of freedom (surfels, or pointels).
     let surfel_points;
@@ -64,10 +58,10 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
     let lu = apply_to_vec(op.as_ref(), &values)?;
     let apply_seconds = apply_start.elapsed().as_secs_f64();
     let seconds = measures_seconds + build_seconds + apply_seconds;
-    let t_value = options.t.at(surface.h(), surface.length_scale())?;
-    let scales = Scales::of(&args.operator_args, &surface)?;
+    let scales = prepared.scales;
+    let t_value = scales.t;
     let mut out = json!({
-        "scales": scales.to_json(),
+        "scales": scales_json(&scales),
         "n": surface.len(),
         "dofs": { "kind": if kind.acts_on_pointels() { "pointels" } else { "surfels" }, "count": op.len() },
         "t": t_value,
@@ -78,7 +72,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
             "apply": apply_seconds,
         },
         "operator": kind.name(),
-        "measure": needs_measures.then(|| args.operator_args.measure().name()),
+        "measure": needs_measures.then(|| prepared.normal_source().name()),
         "function": function.text(),
         "h": surface.h(),
         "positions": if surface.crossings().is_some() { "interpolated" } else { "centroid" },
@@ -102,7 +96,7 @@ pub fn eval(args: &EvalArgs, json: bool) -> Result<()> {
             );
         }
         println!("function        {}", function.text());
-        println!("scales          {}", scales.describe());
+        println!("scales          {}", describe_scales(&scales));
         if let (Some(l2), Some(linf)) = (out.get("l2"), out.get("linf")) {
             println!("l2 (RMS) error  {:.6e}", l2.as_f64().unwrap_or(f64::NAN));
             println!("linf error      {:.6e}", linf.as_f64().unwrap_or(f64::NAN));

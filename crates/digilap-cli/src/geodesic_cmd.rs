@@ -9,8 +9,9 @@ use digilap::geodesic::{
     distance_errors, extrapolated_heat_method, far_field_accuracy, heat_method, GeodesicOptions,
 };
 use digilap::operators::KernelOperator;
+use digilap::pipeline::Estimates;
 use digilap::shape::ImplicitShape;
-use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
+use digilap::{DualMesh, Error, Result};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -108,29 +109,25 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
     let last = steps.len() - 1;
     for (index, &h) in steps.iter().enumerate() {
         let run_start = Instant::now();
-        let input = args
-            .input
-            .load_with(crate::input::InputDefaults::REQUIRED, h)?;
-        let shape = input.shape;
-        let surface = input.placement.place(
-            DigitalSurface::extract(input.volume, input.adjacency)?,
-            Some(digilap::operators::OperatorKind::Heat),
+        let prepared = args.input.prepare_with(
+            crate::input::InputDefaults::REQUIRED,
+            h,
+            &args.operator_args,
+            &[digilap::operators::OperatorKind::Heat],
         )?;
+        let shape = prepared.shape.as_deref();
+        let surface = &prepared.surface;
         let h = surface.h();
         let n = surface.len();
         let centroids = surface.positions();
-        let normals = args.operator_args.normal_args.normals(
-            args.operator_args.measure(),
-            &surface,
-            input.placement.known(shape.as_deref()),
+        let Estimates { normals, measures } = prepared.estimates()?;
+        let t = prepared.scales.t;
+        let op = KernelOperator::heat(
+            surface,
+            &measures,
+            t,
+            prepared.operator_options().evaluation,
         )?;
-        let mu = SurfelMeasures::new(&surface, &normals)?;
-        let t = args
-            .operator_args
-            .options()
-            .t
-            .at(h, surface.length_scale())?;
-        let op = KernelOperator::heat(&surface, &mu, t, args.operator_args.options().evaluation)?;
         let source = args.source_point.surfel(&centroids)?;
         let options = GeodesicOptions {
             tau: args.tau,
@@ -147,7 +144,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             )?,
         };
         let seconds = run_start.elapsed().as_secs_f64();
-        let errors = match shape.as_deref().and_then(sphere_of) {
+        let errors = match shape.and_then(sphere_of) {
             Some((center, radius)) => {
                 let unit = |p: [f64; 3]| {
                     let v = [0, 1, 2].map(|a| p[a] - center[a]);
@@ -205,7 +202,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             let path = args.out.join("geodesic.csv");
             write_file(&path, csv)?;
             files.push(path.display().to_string());
-            let mesh = DualMesh::from_surface(&surface)?;
+            let mesh = DualMesh::from_surface(surface)?;
             let png = render_mesh(
                 mesh.positions(),
                 mesh.triangles(),
@@ -223,7 +220,7 @@ pub fn geodesic(args: &GeodesicArgs, json: bool) -> Result<()> {
             "h": h, "n": n, "t": t, "tau": result.tau, "source": source,
             "flow_times": result.flow_times, "unresolved": result.unresolved,
             "method": match args.method { GeodesicMethod::Heat => "heat", GeodesicMethod::HeatExtrapolated => "heat-extrapolated" },
-            "scales": crate::operator_args::Scales::of(&args.operator_args, &surface)?.to_json(),
+            "scales": crate::operator_args::scales_json(&prepared.scales),
             "max_distance": max_distance,
             "mean_error": errors.map(|e| e.0), "max_error": errors.map(|e| e.1),
             "relative_error": errors.map(|e| e.2),

@@ -3,6 +3,7 @@
 
 use crate::input::{read_image, RawArgs, SelectionArgs};
 use clap::Args;
+use digilap::Named;
 use digilap::{Result, Selection};
 use serde_json::json;
 use std::path::PathBuf;

@@ -1,18 +1,14 @@
 //! The input of every command that builds a digital surface: an implicit shape or a volume
 //! file, the grid step and the adjacency; and the helpers that pick surfels by position.
 
-use crate::operator_args::{AdjacencyArg, Known};
-use clap::{Args, ValueEnum};
-use digilap::image::SelectionReport;
-use digilap::mesh::TriangleMesh;
+use crate::operator_args::{named, OperatorArgs};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use clap::Args;
+use digilap::image::ImageFormat;
 use digilap::operators::OperatorKind;
-use digilap::shape::ImplicitShape;
-use digilap::subvoxel::{self, PositionMode};
+use digilap::pipeline::{Input, Positions, Prepared, Recipe, Storage};
 use digilap::voxelize::MeshGrid;
-use digilap::{
-    digitize_on, digitize_sparse_on, parse_shape, Adjacency, DigitalSurface, Error, Grid, Image,
-    Result, ScalarType, Selection, Volume, Voxels,
-};
+use digilap::{parse_shape, Adjacency, Error, Grid, Image, Named, Result, ScalarType, Selection};
 use std::path::{Path, PathBuf};
 
 /// Where the voxels come from (at most one; a command may have a default shape).
@@ -67,33 +63,18 @@ pub struct InputArgs {
     #[command(flatten)]
     pub selection: SelectionArgs,
     /// Surfel adjacency where two inside voxels share only an edge
-    #[arg(long, value_enum, default_value = "interior")]
-    pub adjacency: AdjacencyArg,
+    #[arg(long, value_parser = named::<Adjacency>(), default_value = "interior")]
+    pub adjacency: Adjacency,
     /// Where surfels sit on a thresholded grey image: face centroids or the interpolated
     /// iso-surface crossings (auto: crossings for the heat operators, measured better there)
-    #[arg(long, value_enum, default_value = "auto")]
-    pub positions: PositionsArg,
+    #[arg(long, value_parser = named::<Positions>(), default_value = "auto")]
+    pub positions: Positions,
     /// How the voxels are stored: one byte per voxel of the box, bricks of the occupied shell
     /// (a --shape is digitized straight into them, even beyond the 4 GiB voxel limit; other
     /// inputs are converted after reading), or auto (bricks for a --shape beyond 2^30 voxels)
-    #[arg(long, value_enum, default_value = "auto")]
-    pub storage: StorageArg,
+    #[arg(long, value_parser = named::<Storage>(), default_value = "auto")]
+    pub storage: Storage,
 }
-
-/// `--storage`: dense bytes or sparse bricks for a digitized shape (the same surface either way).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum StorageArg {
-    /// Bricks when the box exceeds 2^30 voxels, bytes otherwise
-    Auto,
-    /// One byte per voxel of the box (the II moments may use FFTs)
-    Dense,
-    /// Bricks of 16³ voxels, memory following the shell
-    Sparse,
-}
-
-/// Boxes of more voxels than this are digitized by bricks under `--storage auto` (1 GiB of bytes;
-/// below it the dense box keeps the FFT path of the II moments available).
-pub const SPARSE_SHAPE_VOXELS: u64 = 1 << 30;
 
 /// `--h`: one grid step, or one spacing per axis (length units, each finite and > 0).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -145,58 +126,42 @@ impl From<f64> for Spacing {
     }
 }
 
-/// The voxel type of a headerless `.raw` file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Dtype {
-    U8,
-    I8,
-    U16,
-    I16,
-    U32,
-    I32,
-    F32,
-    F64,
-}
-
-impl From<Dtype> for ScalarType {
-    fn from(d: Dtype) -> ScalarType {
-        match d {
-            Dtype::U8 => ScalarType::U8,
-            Dtype::I8 => ScalarType::I8,
-            Dtype::U16 => ScalarType::U16,
-            Dtype::I16 => ScalarType::I16,
-            Dtype::U32 => ScalarType::U32,
-            Dtype::I32 => ScalarType::I32,
-            Dtype::F32 => ScalarType::F32,
-            Dtype::F64 => ScalarType::F64,
-        }
-    }
-}
-
-/// An image format named on the command line (overrides the extension).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum FormatArg {
-    Vol,
-    Longvol,
-    Pgm3d,
-    Nifti,
-    Nrrd,
-    Metaimage,
+/// An image format named on the command line (overrides the extension): one of the library's
+/// formats, or a headerless `raw` file laid out by `--dims`, `--dtype`, `--big-endian`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileFormat {
+    /// A format with a header.
+    Image(ImageFormat),
+    /// Headerless voxels.
     Raw,
+}
+
+/// The parser of `--format`: the library's format names and `raw`.
+fn file_format() -> impl TypedValueParser<Value = FileFormat> {
+    PossibleValuesParser::new(
+        ImageFormat::TABLE
+            .iter()
+            .map(|(_, name, help)| PossibleValue::new(*name).help(*help))
+            .chain([PossibleValue::new("raw").help("headerless voxels (--dims, --dtype)")]),
+    )
+    .try_map(|name: String| match name.as_str() {
+        "raw" => Ok(FileFormat::Raw),
+        name => ImageFormat::from_name(name).map(FileFormat::Image),
+    })
 }
 
 /// How a headerless `.raw` file is laid out, and the format of an image file.
 #[derive(Args, Debug, Clone)]
 pub struct RawArgs {
     /// Image format of --input or of `info`'s file (default: by extension)
-    #[arg(long, value_enum)]
-    pub format: Option<FormatArg>,
+    #[arg(long, value_parser = file_format())]
+    pub format: Option<FileFormat>,
     /// Dimensions of a .raw volume
     #[arg(long, value_name = "NX,NY,NZ", value_delimiter = ',')]
     pub dims: Option<Vec<usize>>,
     /// Voxel type of a .raw volume
-    #[arg(long, value_enum, default_value = "u8")]
-    pub dtype: Dtype,
+    #[arg(long, value_parser = named::<ScalarType>(), default_value = "u8")]
+    pub dtype: ScalarType,
     /// The .raw voxels are big-endian (default little-endian)
     #[arg(long)]
     pub big_endian: bool,
@@ -239,116 +204,26 @@ impl RawArgs {
             .as_deref()
             .filter(|d| d.len() == 3)
             .ok_or_else(|| Error::InvalidArgument("a .raw file needs --dims NX,NY,NZ".into()))?;
-        Image::read_raw(path, [d[0], d[1], d[2]], self.dtype.into(), self.big_endian)
+        Image::read_raw(path, [d[0], d[1], d[2]], self.dtype, self.big_endian)
     }
 }
 
 /// Reads an image file in the `--format` given, else by its extension (`.raw`: laid out by
 /// `raw`); returns the format's name and the image.
 pub fn read_image(path: &Path, raw: &RawArgs) -> Result<(&'static str, Image)> {
-    use digilap::image::ImageFormat;
     let by_extension = path
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("raw"));
     let format = match raw.format {
-        Some(FormatArg::Raw) => None,
-        Some(FormatArg::Vol) => Some(ImageFormat::Vol),
-        Some(FormatArg::Longvol) => Some(ImageFormat::Longvol),
-        Some(FormatArg::Pgm3d) => Some(ImageFormat::Pgm3d),
-        Some(FormatArg::Nifti) => Some(ImageFormat::Nifti),
-        Some(FormatArg::Nrrd) => Some(ImageFormat::Nrrd),
-        Some(FormatArg::Metaimage) => Some(ImageFormat::MetaImage),
+        Some(FileFormat::Raw) => None,
+        Some(FileFormat::Image(f)) => Some(f),
         None if by_extension => None,
         None => return Image::read(path).map(|(f, image)| (f.name(), image)),
     };
     match format {
         Some(f) => Ok((f.name(), Image::read_as(path, f)?)),
         None => Ok(("raw", raw.read_raw(path)?)),
-    }
-}
-
-/// A loaded input: the volume and, for implicit shapes, the shape itself.
-pub struct Input {
-    pub volume: Voxels,
-    pub shape: Option<Box<dyn ImplicitShape>>,
-    pub adjacency: Adjacency,
-    /// What the selection kept (volume files).
-    pub selection: Option<SelectionReport>,
-    /// Where the surfels go (grey images thresholded: centroids or iso-surface crossings).
-    pub placement: Placement,
-    /// The caller's mesh a `--mesh` volume was voxelized from.
-    pub mesh: Option<TriangleMesh>,
-}
-
-/// `--positions`: where surfels sit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum PositionsArg {
-    /// Interpolated iso-surface crossings for the heat operators on thresholded grey images
-    /// (measured better there), centroids otherwise
-    Auto,
-    /// Face centroids
-    Centroid,
-    /// Iso-surface crossings of the grey levels (needs --threshold)
-    Interpolated,
-}
-
-/// The grey image and threshold a surface may be placed on, and the requested mode.
-pub struct Placement {
-    grey: Option<(Image, Selection)>,
-    mode: PositionsArg,
-}
-
-impl Placement {
-    /// The placement of `grey` (a thresholded image, if any) in `mode`; refuses
-    /// `--positions interpolated` without one.
-    pub fn new(grey: Option<(Image, Selection)>, mode: PositionsArg) -> Result<Placement> {
-        if mode == PositionsArg::Interpolated && grey.is_none() {
-            return Err(Error::InvalidArgument(
-                "--positions interpolated needs a grey image selected by --threshold".into(),
-            ));
-        }
-        Ok(Placement { grey, mode })
-    }
-
-    /// The grey image a threshold selected (`None` for masks, label maps and shapes).
-    pub fn grey_image(&self) -> Option<&Image> {
-        self.grey.as_ref().map(|(image, _)| image)
-    }
-
-    /// What estimators may read: `shape` and this placement's grey image.
-    pub fn known<'a>(&'a self, shape: Option<&'a dyn ImplicitShape>) -> Known<'a> {
-        Known {
-            shape,
-            grey: self.grey_image(),
-        }
-    }
-
-    /// The mode for an operator kind (`None`: no operator, e.g. surface statistics).
-    pub fn mode(&self, kind: Option<OperatorKind>) -> PositionMode {
-        match (self.mode, &self.grey, kind) {
-            (PositionsArg::Centroid, _, _) | (_, None, _) => PositionMode::Centroid,
-            (PositionsArg::Interpolated, Some(_), _) => PositionMode::Interpolated,
-            (
-                PositionsArg::Auto,
-                Some(_),
-                Some(OperatorKind::Heat | OperatorKind::HeatExtrapolated),
-            ) => PositionMode::Interpolated,
-            (PositionsArg::Auto, Some(_), _) => PositionMode::Centroid,
-        }
-    }
-
-    /// `surface` with its surfels where the mode for `kind` puts them.
-    pub fn place(
-        &self,
-        surface: DigitalSurface,
-        kind: Option<OperatorKind>,
-    ) -> Result<DigitalSurface> {
-        let mode = self.mode(kind);
-        match &self.grey {
-            Some((image, selection)) => subvoxel::place(surface, image, selection, mode),
-            None => Ok(surface),
-        }
     }
 }
 
@@ -370,14 +245,6 @@ impl InputDefaults {
 }
 
 impl InputArgs {
-    /// A loaded volume in the storage `--storage` asks for (auto: as read).
-    fn stored(&self, volume: Volume) -> Result<Voxels> {
-        Ok(match self.storage {
-            StorageArg::Sparse => Voxels::from(digilap::SparseVolume::from_volume(&volume)?),
-            StorageArg::Auto | StorageArg::Dense => Voxels::from(volume),
-        })
-    }
-
     /// Whether the input is an implicit shape (given, or the default of a command that has one).
     pub fn is_shape(&self, defaults: InputDefaults) -> bool {
         self.source.shape.is_some() || (!self.has_file() && defaults.shape.is_some())
@@ -391,15 +258,34 @@ impl InputArgs {
             || self.source.mesh.is_some()
     }
 
-    /// Digitizes or reads the input (a source is required).
-    pub fn load(&self) -> Result<Input> {
-        self.load_with(InputDefaults::REQUIRED, self.h)
+    /// Reads or describes the input (a source is required) and prepares its surface with the
+    /// operator flags `operator`, surfels placed for the operators `kinds`.
+    pub fn prepare(&self, operator: &OperatorArgs, kinds: &[OperatorKind]) -> Result<Prepared> {
+        self.prepare_with(InputDefaults::REQUIRED, self.h, operator, kinds)
     }
 
-    /// Digitizes or reads the input with a command's defaults, with spacing `h` (`None`: the
+    /// [`prepare`](Self::prepare) with a command's defaults and spacing `h` (`None`: the
     /// defaults).
-    pub fn load_with(&self, defaults: InputDefaults, h: Option<Spacing>) -> Result<Input> {
-        let adjacency = self.adjacency.into();
+    pub fn prepare_with(
+        &self,
+        defaults: InputDefaults,
+        h: Option<Spacing>,
+        operator: &OperatorArgs,
+        kinds: &[OperatorKind],
+    ) -> Result<Prepared> {
+        operator.apply_to(self.recipe(defaults, h)?).prepare(kinds)
+    }
+
+    /// The library recipe of these flags with a command's defaults, with spacing `h` (`None`:
+    /// the defaults): the input read (files) or described (shapes), adjacency, positions and
+    /// storage; normals and operators keep the library defaults.
+    pub fn recipe(&self, defaults: InputDefaults, h: Option<Spacing>) -> Result<Recipe> {
+        let recipe = |input| Recipe {
+            adjacency: self.adjacency,
+            positions: self.positions,
+            storage: self.storage,
+            ..Recipe::new(input)
+        };
         if self.resolution.is_some() && self.source.mesh.is_none() {
             return Err(Error::InvalidArgument(
                 "--resolution sets the voxels of a --mesh".into(),
@@ -410,8 +296,15 @@ impl InputArgs {
         } else {
             defaults.shape
         });
+        let selects = self.selection.threshold.is_some() || self.selection.label.is_some();
+        // The library refuses it too; here the message names the flags.
+        if self.positions == Positions::Interpolated && self.selection.threshold.is_none() {
+            return Err(Error::InvalidArgument(
+                "--positions interpolated needs a grey image selected by --threshold".into(),
+            ));
+        }
         if let Some(spec) = spec {
-            if self.selection.threshold.is_some() || self.selection.label.is_some() {
+            if selects {
                 return Err(Error::InvalidArgument(
                     "--threshold and --label select voxels of a volume file, not of a --shape"
                         .into(),
@@ -435,30 +328,10 @@ impl InputArgs {
                 origin: [0.0; 3],
                 direction,
             };
-            // Checked before the digitization: a shape has no grey levels.
-            let placement = Placement::new(None, self.positions)?;
-            let box_voxels = digilap::LatticeBox::of_shape(shape.as_ref(), &grid)?.voxel_count()?;
-            let sparse = match self.storage {
-                StorageArg::Auto => box_voxels > SPARSE_SHAPE_VOXELS,
-                StorageArg::Dense => false,
-                StorageArg::Sparse => true,
-            };
-            let volume = if sparse {
-                Voxels::from(digitize_sparse_on(shape.as_ref(), &grid, None)?)
-            } else {
-                Voxels::from(digitize_on(shape.as_ref(), &grid, None)?)
-            };
-            return Ok(Input {
-                volume,
-                shape: Some(shape),
-                adjacency,
-                selection: None,
-                placement,
-                mesh: None,
-            });
+            return Ok(recipe(Input::Shape { shape, grid }));
         }
         if let Some(path) = &self.source.mesh {
-            if self.selection.threshold.is_some() || self.selection.label.is_some() {
+            if selects {
                 return Err(Error::InvalidArgument(
                     "--threshold and --label select voxels of an image, not of a --mesh".into(),
                 ));
@@ -474,15 +347,7 @@ impl InputArgs {
                 (None, Some(n)) => MeshGrid::Resolution(n),
                 (None, None) => MeshGrid::default(),
             };
-            let volume = self.stored(Volume::from_mesh(&mesh, grid)?)?;
-            return Ok(Input {
-                volume,
-                shape: None,
-                adjacency,
-                selection: None,
-                placement: Placement::new(None, self.positions)?,
-                mesh: Some(mesh),
-            });
+            return Ok(recipe(Input::Mesh { mesh, grid }));
         }
         let image = match (&self.source.input, &self.source.vol, &self.source.raw) {
             (Some(path), _, _) => read_image(path, &self.raw)?.1,
@@ -500,29 +365,11 @@ impl InputArgs {
             ));
         }
         let selection = self.selection.selection()?.unwrap_or(Selection::NonZero);
-        let (mut volume, report) = image.to_volume(&selection)?;
-        if let Some(Spacing(spacing)) = h {
-            // --h replaces the file's spacing, keeping its origin and direction.
-            volume.set_grid(Grid {
-                spacing,
-                ..*volume.grid()
-            })?;
-        }
-        // Only a threshold has an iso-level to interpolate; keep the image only then.
-        let grey = match (&selection, self.positions) {
-            (_, PositionsArg::Centroid) => None,
-            (Selection::Threshold { .. }, _) => Some((image, selection)),
-            _ => None,
-        };
-        let placement = Placement::new(grey, self.positions)?;
-        Ok(Input {
-            volume: self.stored(volume)?,
-            shape: None,
-            adjacency,
-            selection: Some(report),
-            placement,
-            mesh: None,
-        })
+        Ok(recipe(Input::Image {
+            image,
+            selection,
+            spacing: h.map(|s| s.0),
+        }))
     }
 }
 

@@ -1,10 +1,12 @@
 //! `digilap normals`: normal estimation and surfel measures.
 
 use crate::input::InputArgs;
-use crate::operator_args::{Measure, NormalArgs};
+use crate::input::InputDefaults;
+use crate::operator_args::{named, NormalArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::{DigitalSurface, DualMesh, IiMethod, NormalField, Result, SurfelMeasures};
+use digilap::pipeline::NormalSource;
+use digilap::{DigitalSurface, DualMesh, IiMethod, Named, NormalField, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -14,8 +16,8 @@ pub struct NormalsArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Normal estimator
-    #[arg(long, value_enum, default_value = "ii")]
-    pub estimator: Measure,
+    #[arg(long, value_parser = named::<NormalSource>(), default_value = "ii")]
+    pub estimator: NormalSource,
     #[command(flatten)]
     pub normal_args: NormalArgs,
     /// Write the dual mesh with per-vertex normals, μ ("mu") and μ/area ("quality", μ/h² on an isotropic grid) as PLY
@@ -24,29 +26,22 @@ pub struct NormalsArgs {
 }
 
 pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
-    let input = args.input.load()?;
-    let h = input.volume.h();
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        None,
-    )?;
+    let mut recipe = args.input.recipe(InputDefaults::REQUIRED, args.input.h)?;
+    recipe.normals = args.estimator;
+    recipe.ii = args.normal_args.rule();
+    let prepared = recipe.prepare(&[])?;
+    let surface = &prepared.surface;
+    let h = surface.h();
     let start = Instant::now();
     let mut ii_radius = None;
     let mut ii_plan = None;
-    let field = match args.estimator {
-        Measure::Ii => {
-            let ii = args.normal_args.integral_invariant(&surface)?;
-            ii_radius = Some(ii.radius);
-            ii_plan = Some(ii.plan(&surface)?);
-            NormalField::integral_invariant(&surface, &ii)?
-        }
-        kind => args.normal_args.normals(
-            kind,
-            &surface,
-            input.placement.known(input.shape.as_deref()),
-        )?,
-    };
-    let measures = SurfelMeasures::new(&surface, &field)?;
+    if args.estimator == NormalSource::Ii {
+        let ii = prepared.integral_invariant();
+        ii_radius = Some(ii.radius);
+        ii_plan = Some(ii.plan(surface)?);
+    }
+    let field = prepared.normals()?;
+    let measures = SurfelMeasures::new(surface, &field)?;
     let seconds = start.elapsed().as_secs_f64();
     let area = measures.total_area();
 
@@ -71,18 +66,18 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
             "balls": plan.balls,
         });
     }
-    if let Some(shape) = input.shape.as_deref() {
+    if let Some(shape) = prepared.shape.as_deref() {
         if let Some(exact) = shape.area() {
             out["area_exact"] = json!(exact);
             out["area_error"] = json!((area - exact) / exact);
         }
-        let reference = NormalField::exact(&surface, shape);
+        let reference = NormalField::exact(surface, shape);
         let (mean, max) = field.angle_errors_deg(&reference)?;
         out["angle_mean_deg"] = json!(mean);
         out["angle_max_deg"] = json!(max);
     }
     if let Some(path) = &args.out {
-        write_normals_ply(path, &surface, &field, &measures)?;
+        write_normals_ply(path, surface, &field, &measures)?;
         out["out"] = json!(path.display().to_string());
     }
 

@@ -1,12 +1,13 @@
 //! `digilap properties` (the paper's Table 1, measured) and `digilap matrix` (Matrix Market).
 
-use crate::input::InputArgs;
-use crate::operator_args::{Estimates, Known, Measure, OperatorArg, OperatorArgs, Scales};
+use crate::input::{InputArgs, InputDefaults};
+use crate::operator_args::{describe_scales, named, scales_json, OperatorArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
-use digilap::operators::{build_operator, write_mass_matrix_market, OperatorKind};
+use digilap::operators::{write_mass_matrix_market, OperatorKind};
+use digilap::pipeline::{Input, NormalSource, Prepared};
 use digilap::shape::{Aabb, ExpressionShape, ImplicitShape};
-use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, Error, Result};
+use digilap::{DigitalSurface, DualMesh, Error, Grid, Named, Recipe, Result};
 use digilap_lab::properties::{linear_precision, measure, neighbourhoods, Properties};
 use serde_json::json;
 use std::collections::HashSet;
@@ -27,8 +28,8 @@ pub struct MatrixArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Operator
-    #[arg(long, value_enum)]
-    pub operator: OperatorArg,
+    #[arg(long, value_parser = named::<OperatorKind>())]
+    pub operator: OperatorKind,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
     /// Kernel entries with exp(−d²/4t) below this are dropped (the diagonal keeps rows at 0)
@@ -45,20 +46,24 @@ pub struct MatrixArgs {
     pub mass: Option<PathBuf>,
 }
 
-/// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2: its tilted
-/// face is a digital plane. Returns the surface and the shape.
-fn digital_plane() -> Result<(DigitalSurface, ExpressionShape)> {
+/// The half-space `x + 2y + 3z ≤ 0.05` in the box [−2, 2]³, digitized at h = 0.2 with the
+/// operator flags `operator` and exact normals: its tilted face is a digital plane. Returns the
+/// prepared surface and the shape.
+fn digital_plane(operator: &OperatorArgs) -> Result<(Prepared, ExpressionShape)> {
     let shape = ExpressionShape::parse("(x + 2*y + 3*z - 0.05) / sqrt(14)")?.with_bounds(Aabb {
         min: [-2.0; 3],
         max: [2.0; 3],
     })?;
-    let volume = digitize(&shape, 0.2, None)?;
-    let surface = DigitalSurface::extract(volume, Adjacency::Interior)?;
-    Ok((surface, shape))
+    let mut recipe = operator.apply_to(Recipe::new(Input::Shape {
+        shape: Box::new(shape.clone()),
+        grid: Grid::with_spacing([0.2; 3])?,
+    }));
+    recipe.normals = NormalSource::Exact;
+    Ok((recipe.prepare(&[])?, shape))
 }
 
 /// The points of the plane's tilted face far from the box (|coordinates| < 0.6).
-fn plane_interior(points: &[[f64; 3]], shape: &ExpressionShape) -> Vec<usize> {
+fn plane_interior(points: &[[f64; 3]], shape: &dyn ImplicitShape) -> Vec<usize> {
     (0..points.len())
         .filter(|&i| {
             let c = points[i];
@@ -85,72 +90,42 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
     if args.input.source.shape.is_some() && input_args_h.is_none() {
         input_args_h = Some(0.2.into());
     }
-    let input = args
-        .input
-        .load_with(crate::input::InputDefaults::REQUIRED, input_args_h)?;
-    let shape = input.shape.as_deref();
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        None,
-    )?;
-    let mesh = DualMesh::from_surface(&surface)?;
-    let kind = oa.measure.unwrap_or(if shape.is_some() {
-        Measure::Exact
+    let mut recipe = oa.apply_to(args.input.recipe(InputDefaults::REQUIRED, input_args_h)?);
+    let is_shape = matches!(recipe.input, Input::Shape { .. });
+    recipe.normals = oa.measure.unwrap_or(if is_shape {
+        NormalSource::Exact
     } else {
-        Measure::Ii
+        NormalSource::Ii
     });
+    let prepared = recipe.prepare(&[])?;
+    let surface = &prepared.surface;
+    let shape = prepared.shape.as_deref();
+    let mesh = DualMesh::from_surface(surface)?;
     // Normals and measures for every kind that needs either.
-    let estimates = oa.estimates(
-        OperatorKind::Polygonal,
-        kind,
-        &surface,
-        input.placement.known(shape),
-    )?;
-    let neighbours = neighbourhoods(&surface, &mesh);
-    let options = oa.options();
+    let estimates = prepared.estimates()?;
+    let neighbours = neighbourhoods(surface, &mesh);
 
     // Linear precision on a digital plane.
-    let (plane, plane_shape) = digital_plane()?;
-    let plane_mesh = DualMesh::from_surface(&plane)?;
-    let plane_estimates = oa.estimates(
-        OperatorKind::Polygonal,
-        Measure::Exact,
-        &plane,
-        Known {
-            shape: Some(&plane_shape),
-            grey: None,
-        },
-    )?;
-    let plane_positions = plane.positions();
+    let (plane, plane_shape) = digital_plane(oa)?;
+    let plane_mesh = DualMesh::from_surface(&plane.surface)?;
+    let plane_estimates = plane.estimates()?;
+    let plane_positions = plane.surface.positions();
 
     let mut rows: Vec<Properties> = Vec::new();
     for kind in OperatorKind::ALL {
         if kind.needs_shape() && shape.is_none() {
             continue;
         }
-        let op = build_operator(
-            kind,
-            &Estimates::inputs(estimates.as_ref(), &surface, Some(&mesh), shape),
-            &options,
-        )?;
+        let op = prepared.operator(kind, Some(&mesh), Some(&estimates))?;
         let own_neighbours;
         let neighbours = if op.points().is_some() {
-            own_neighbours = pointel_neighbourhoods(&surface, &mesh)?;
+            own_neighbours = pointel_neighbourhoods(surface, &mesh)?;
             &own_neighbours
         } else {
             &neighbours
         };
         let mut p = measure(op.as_ref(), neighbours)?;
-        let plane_op = build_operator(
-            kind,
-            &Estimates::inputs(
-                plane_estimates.as_ref(),
-                &plane,
-                Some(&plane_mesh),
-                Some(&plane_shape),
-            ),
-            &options,
-        )?;
+        let plane_op = plane.operator(kind, Some(&plane_mesh), Some(&plane_estimates))?;
         let points = plane_op.points().unwrap_or(&plane_positions);
         let xi: Vec<[f64; 3]> = points.iter().map(|&p| plane_shape.project(p)).collect();
         // Tangent directions of the plane x + 2y + 3z = c.
@@ -187,14 +162,14 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
         println!(
             "{}",
             json!({ "n": surface.len(), "operators": ops, "seconds": seconds,
-                    "scales": Scales::of(oa, &surface)?.to_json() })
+                    "scales": scales_json(&prepared.scales) })
         );
     } else {
         println!(
             "{} surfels; LIN on a digital plane x + 2y + 3z = 0.05 at h = 0.2",
             surface.len()
         );
-        println!("{}", Scales::of(oa, &surface)?.describe());
+        println!("{}", describe_scales(&prepared.scales));
         println!(
             "| operator | SYM (asym.) | LOC (nnz/row) | LIN (max|Lu|/max|Lq|) | POS (min off-diag) | PSD (λmin of −(L+Lᵀ)/2) | PSD w (λmin of −WL) | max |L·1| |"
         );
@@ -225,26 +200,11 @@ pub fn properties(args: &PropertiesArgs, json: bool) -> Result<()> {
 
 pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let kind = args.operator.0;
-    let options = args.operator_args.options();
-    let input = args.input.load()?;
-    let shape = input.shape.as_deref();
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        Some(kind),
-    )?;
-    let mesh = DualMesh::from_surface(&surface)?;
-    let estimates = args.operator_args.estimates(
-        kind,
-        args.operator_args.measure(),
-        &surface,
-        input.placement.known(shape),
-    )?;
-    let op = build_operator(
-        kind,
-        &Estimates::inputs(estimates.as_ref(), &surface, Some(&mesh), shape),
-        &options,
-    )?;
+    let kind = args.operator;
+    let prepared = args.input.prepare(&args.operator_args, &[kind])?;
+    let surface = &prepared.surface;
+    let mesh = DualMesh::from_surface(surface)?;
+    let op = prepared.operator(kind, Some(&mesh), None)?;
     let csr = op.to_csr(args.drop_tolerance)?;
     let file = std::fs::File::create(&args.out).map_err(|e| Error::io(args.out.display(), e))?;
     let mut w = std::io::BufWriter::new(file);
@@ -259,7 +219,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
     if let Some(path) = &args.dual_mesh {
         // The mesh whose vertex order the matrix uses: the dual mesh, or the pointels' quads.
         let (dof_positions, dof_triangles) =
-            crate::operator_args::dof_mesh(op.as_ref(), &surface, &mesh)?;
+            crate::operator_args::dof_mesh(op.as_ref(), surface, &mesh)?;
         let normals = surface.trivial_normals();
         let attrs = VertexAttributes {
             normals: dof_positions.is_none().then_some(normals.as_slice()),
@@ -280,7 +240,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
         println!(
             "{}",
             json!({"n": csr.n, "nnz": csr.nnz(), "operator": kind.name(), "out": args.out.display().to_string(),
-                   "scales": Scales::of(&args.operator_args, &surface)?.to_json(),
+                   "scales": scales_json(&prepared.scales),
                    "dual_mesh": args.dual_mesh.as_ref().map(|p| p.display().to_string()),
                    "mass": args.mass.as_ref().map(|p| p.display().to_string()), "seconds": seconds})
         );
@@ -292,7 +252,7 @@ pub fn matrix(args: &MatrixArgs, json: bool) -> Result<()> {
             csr.n,
             csr.nnz()
         );
-        println!("{}", Scales::of(&args.operator_args, &surface)?.describe());
+        println!("{}", describe_scales(&prepared.scales));
     }
     Ok(())
 }

@@ -5,7 +5,7 @@ use crate::operator_args::ViewArgs;
 use crate::render::{render_mesh, Colormap, View};
 use clap::Args;
 use digilap::expr::Expr;
-use digilap::{DigitalSurface, DualMesh, Result};
+use digilap::{DualMesh, Result};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -33,12 +33,11 @@ pub struct RenderArgs {
 
 pub fn render(args: &RenderArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let input = args.input.load()?;
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        None,
-    )?;
-    let mesh = DualMesh::from_surface(&surface)?;
+    let prepared = args
+        .input
+        .recipe(crate::input::InputDefaults::REQUIRED, args.input.h)?
+        .prepare(&[])?;
+    let mesh = DualMesh::from_surface(&prepared.surface)?;
     let values: Option<Vec<f64>> = match &args.scalar {
         Some(text) => {
             let f = Expr::parse(text)?;

@@ -2,16 +2,16 @@
 //! reconstructions of the surface from the first k eigenvectors, eigenfunction renders.
 
 use crate::input::{create_dir, write_file, InputArgs};
-use crate::operator_args::{Estimates, OperatorArg, OperatorArgs, ViewArgs};
+use crate::operator_args::{describe_scales, named, scales_json, OperatorArgs, ViewArgs};
 use crate::plot::{LogLogPlot, Series, PALETTE};
 use crate::render::{mosaic, render_mesh_rgb, Colormap, View};
 use clap::{Args, ValueEnum};
-use digilap::operators::{build_operator, LaplaceOperator, OperatorKind};
+use digilap::operators::{LaplaceOperator, OperatorKind};
 use digilap::spectral::{
     dense_eigenpairs, prefers_dense, smallest_eigenpairs, EigenOptions, Eigenpairs,
     SpectralTransform,
 };
-use digilap::{DigitalSurface, DualMesh, Error, Result};
+use digilap::{DualMesh, Error, Named, Result};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -24,8 +24,8 @@ pub struct SpectralArgs {
     #[command(flatten)]
     pub operator_args: OperatorArgs,
     /// Operators, comma-separated
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "heat")]
-    pub operator: Vec<OperatorArg>,
+    #[arg(long, value_parser = named::<OperatorKind>(), value_delimiter = ',', default_value = "heat")]
+    pub operator: Vec<OperatorKind>,
     /// Number of eigenpairs (smallest eigenvalues)
     #[arg(long, default_value_t = 100)]
     pub k: usize,
@@ -124,12 +124,8 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         elevation_deg: 20.0,
         iso_lines: 0,
     })?;
-    let input = args.input.load()?;
-    let shape = input.shape;
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        (args.operator.len() == 1).then(|| args.operator[0].0),
-    )?;
+    let prepared = args.input.prepare(&args.operator_args, &args.operator)?;
+    let surface = &prepared.surface;
     let n = surface.len();
     let k = if args.all { n } else { args.k };
     let dense = args.all
@@ -151,27 +147,21 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
             args.modes
         )));
     }
-    let kinds: Vec<OperatorKind> = args.operator.iter().map(|k| k.0).collect();
-    let mesh = DualMesh::from_surface(&surface)?;
-    let needs_estimates = kinds
+    let kinds = &args.operator;
+    let mesh = DualMesh::from_surface(surface)?;
+    let estimates = match kinds
         .iter()
-        .find(|k| k.needs_measures() || k.needs_normals());
-    let estimates = match needs_estimates {
-        Some(&kind) => {
+        .any(|k| k.needs_measures() || k.needs_normals())
+    {
+        true => {
             eprintln!(
                 "estimating normals and measures ({})",
-                args.operator_args.measure().name()
+                prepared.normal_source().name()
             );
-            args.operator_args.estimates(
-                kind,
-                args.operator_args.measure(),
-                &surface,
-                input.placement.known(shape.as_deref()),
-            )?
+            Some(prepared.estimates()?)
         }
-        None => None,
+        false => None,
     };
-    let inputs = Estimates::inputs(estimates.as_ref(), &surface, Some(&mesh), shape.as_deref());
     let options = EigenOptions {
         block: args.block,
         tolerance: args.eig_tolerance,
@@ -197,11 +187,11 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
     for (index, &kind) in kinds.iter().enumerate() {
         let op_start = Instant::now();
         let op: Box<dyn LaplaceOperator> =
-            build_operator(kind, &inputs, &args.operator_args.options())?;
+            prepared.operator(kind, Some(&mesh), estimates.as_ref())?;
         // The positions and triangles of the operator's degrees of freedom (the dual mesh, or
         // the surfels' quads on the pointels).
         let (dof_positions, dof_triangles) =
-            crate::operator_args::dof_mesh(op.as_ref(), &surface, &mesh)?;
+            crate::operator_args::dof_mesh(op.as_ref(), surface, &mesh)?;
         let (dof_positions, dof_triangles) = (
             dof_positions.as_deref().unwrap_or(&centroids),
             dof_triangles.as_deref().unwrap_or(mesh.triangles()),
@@ -331,18 +321,18 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
         files.push(svg.display().to_string());
     }
     let seconds = start.elapsed().as_secs_f64();
-    let scales = crate::operator_args::Scales::of(&args.operator_args, &surface)?;
+    let scales = prepared.scales;
     let first = &reports[0];
     if json {
         println!(
             "{}",
             json!({"n": n, "k": k, "eigenvalues": first["eigenvalues"], "residual_max": residual_max,
-                   "scales": scales.to_json(),
+                   "scales": scales_json(&scales),
                    "seconds": seconds, "operators": reports, "files": files})
         );
     } else {
         println!("{n} surfels, {k} eigenpairs of (−M·L) x = λ M x (M-orthonormal vectors)");
-        println!("{}", scales.describe());
+        println!("{}", describe_scales(&scales));
         for r in &reports {
             let values: Vec<String> = r["eigenvalues"]
                 .as_array()

@@ -1,16 +1,17 @@
 //! `digilap surface` and `digilap export`.
 
-use crate::input::InputArgs;
-use crate::operator_args::{Known, Measure, OperatorArg, OperatorArgs};
+use crate::input::{InputArgs, InputDefaults};
+use crate::operator_args::{describe_scales, named, scales_json, OperatorArgs};
 use crate::render::{color_range, vertex_colors, Colormap};
 use clap::{Args, ValueEnum};
 use digilap::diffusion::implicit_step;
 use digilap::expr::Expr;
 use digilap::geodesic::{heat_method, GeodesicOptions};
 use digilap::mesh_io::{write_mesh, MeshFormat, PlyEncoding, VertexAttributes};
-use digilap::operators::{apply_to_vec, build_operator, KernelOperator, OperatorInputs};
+use digilap::operators::{apply_to_vec, KernelOperator, OperatorKind};
+use digilap::pipeline::{NormalSource, Prepared};
 use digilap::transfer::Transfer;
-use digilap::{DigitalSurface, DualMesh, Error, Result, SurfelMeasures};
+use digilap::{DigitalSurface, DualMesh, Error, Named, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -32,8 +33,8 @@ pub struct ExportArgs {
     #[arg(long)]
     pub ascii: bool,
     /// Per-vertex normals written to the file
-    #[arg(long, value_enum, default_value = "trivial")]
-    pub normals: Measure,
+    #[arg(long, value_parser = named::<NormalSource>(), default_value = "trivial")]
+    pub normals: NormalSource,
     /// A per-vertex scalar (repeatable), written as a float property of its name: mu,
     /// component, f:EXPR (a function of x, y, z), laplacian:EXPR (L·f, --operator),
     /// geodesic (heat-method distance from --source), heat (one implicit step (I − τL)g = δ
@@ -57,8 +58,8 @@ pub struct ExportArgs {
     pub range: Option<Vec<f64>>,
     /// Operator of laplacian: and heat: combi, cotan, mesh, mesh-projected, heat,
     /// heat-extrapolated
-    #[arg(long, value_enum, default_value = "heat")]
-    pub operator: OperatorArg,
+    #[arg(long, value_parser = named::<OperatorKind>(), default_value = "heat")]
+    pub operator: OperatorKind,
     /// Source point of geodesic and heat (default: the surfel of largest z)
     #[command(flatten)]
     pub source_point: crate::input::SourcePoint,
@@ -87,22 +88,23 @@ pub enum ExportColormap {
 
 pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let input = args.input.load()?;
-    let inside = input.volume.inside_count();
-    let dims = input.volume.dims();
-    let h = input.volume.h();
-    let grid = *input.volume.grid();
+    let prepared = args
+        .input
+        .recipe(InputDefaults::REQUIRED, args.input.h)?
+        .prepare(&[])?;
+    let surface = &prepared.surface;
+    let volume = surface.voxels();
+    let inside = volume.inside_count();
+    let dims = volume.dims();
+    let h = volume.h();
+    let grid = *volume.grid();
     let storage = json!({
-        "kind": if input.volume.dense().is_some() { "dense" } else { "sparse" },
-        "bytes": input.volume.heap_bytes(),
+        "kind": if volume.dense().is_some() { "dense" } else { "sparse" },
+        "bytes": volume.heap_bytes(),
     });
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        None,
-    )?;
     let counts = surface.cell_counts();
     let (components, _) = surface.components();
-    let mesh = DualMesh::from_surface(&surface)?;
+    let mesh = DualMesh::from_surface(surface)?;
     let seconds = start.elapsed().as_secs_f64();
     let euler = counts.euler_characteristic();
     if json {
@@ -125,14 +127,14 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             "direction": grid.direction.concat(),
             "area": mesh.area(),
             "adjacency": args.input.adjacency.name(),
-            "shape": input.shape.as_ref().map(|s| s.describe()),
+            "shape": prepared.shape.as_ref().map(|s| s.describe()),
             "selection": args.input.selection.selection()?.map(|s| s.describe()),
-            "nan_voxels": input.selection.map(|r| r.nan),
+            "nan_voxels": prepared.selection.map(|r| r.nan),
             "seconds": seconds,
         });
         println!("{out}");
     } else {
-        if let Some(s) = &input.shape {
+        if let Some(s) = &prepared.shape {
             println!("shape           {}", s.describe());
         }
         if grid.is_isotropic() {
@@ -231,17 +233,17 @@ impl ScalarSpec {
 /// What the scalars are computed from.
 struct ScalarContext<'a> {
     args: &'a ExportArgs,
+    /// The surface, the shape (exact normals, mesh-projected) and grey image the estimators
+    /// may read, and the scales.
+    prepared: &'a Prepared,
     surface: &'a DigitalSurface,
     mesh: &'a DualMesh,
-    /// The shape (exact normals, mesh-projected) and grey image the estimators may read.
-    known: Known<'a>,
     normals: &'a [[f64; 3]],
 }
 
 impl ScalarContext<'_> {
     fn measures(&self) -> Result<SurfelMeasures> {
-        let a = &self.args.operator_args;
-        a.measures(a.measure(), self.surface, self.known)
+        SurfelMeasures::new(self.surface, &self.prepared.normals()?)
     }
 
     fn source(&self) -> Result<usize> {
@@ -249,7 +251,7 @@ impl ScalarContext<'_> {
     }
 
     fn operator(&self, mu: &SurfelMeasures) -> Result<Box<dyn digilap::LaplaceOperator>> {
-        let kind = self.args.operator.0;
+        let kind = self.args.operator;
         if kind.acts_on_pointels() {
             return Err(digilap::Error::InvalidArgument(format!(
                 "operator '{}' acts on pointels, and these scalars are per surfel (use eval, \
@@ -257,14 +259,9 @@ impl ScalarContext<'_> {
                 kind.name()
             )));
         }
-        let inputs = OperatorInputs {
-            surface: self.surface,
-            mesh: Some(self.mesh),
-            measures: Some(mu),
-            shape: self.known.shape,
-            normals: None,
-        };
-        build_operator(kind, &inputs, &self.args.operator_args.options())
+        let mut inputs = self.prepared.inputs(Some(self.mesh), None);
+        inputs.measures = Some(mu);
+        digilap::operators::build_operator(kind, &inputs, &self.prepared.operator_options())
     }
 
     fn values(&self, spec: &ScalarSpec) -> Result<Vec<f64>> {
@@ -286,13 +283,8 @@ impl ScalarContext<'_> {
             }
             ScalarSpec::Geodesic => {
                 let mu = self.measures()?;
-                let t = self
-                    .args
-                    .operator_args
-                    .options()
-                    .t
-                    .at(surface.h(), surface.length_scale())?;
-                let evaluation = self.args.operator_args.options().evaluation;
+                let t = self.prepared.scales.t;
+                let evaluation = self.prepared.operator_options().evaluation;
                 let op = KernelOperator::heat(surface, &mu, t, evaluation)?;
                 let options = GeodesicOptions {
                     tau: self.args.tau,
@@ -303,15 +295,7 @@ impl ScalarContext<'_> {
             ScalarSpec::Heat => {
                 let mu = self.measures()?;
                 let op = self.operator(&mu)?;
-                let tau = match self.args.tau {
-                    Some(tau) => tau,
-                    None => self
-                        .args
-                        .operator_args
-                        .options()
-                        .t
-                        .at(surface.h(), surface.length_scale())?,
-                };
+                let tau = self.args.tau.unwrap_or(self.prepared.scales.t);
                 let source = self.source()?;
                 let mut g0 = vec![0.0; surface.len()];
                 g0[source] = 1.0 / op.weights()[source];
@@ -375,24 +359,17 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         }
         None => None,
     };
-    let input = args.input.load()?;
-    let input_mesh = input.mesh;
-    let known = input.placement.known(input.shape.as_deref());
-    let surface = input.placement.place(
-        DigitalSurface::extract(input.volume, input.adjacency)?,
-        None,
-    )?;
-    let mesh = DualMesh::from_surface(&surface)?;
-    let normal_field = args
-        .operator_args
-        .normal_args
-        .normals(args.normals, &surface, known)?;
+    let prepared = args.input.prepare(&args.operator_args, &[])?;
+    let input_mesh = prepared.mesh.as_ref();
+    let surface = &prepared.surface;
+    let mesh = DualMesh::from_surface(surface)?;
+    let normal_field = prepared.normals_from(args.normals)?;
     let normals = normal_field.as_slice();
     let context = ScalarContext {
         args,
-        surface: &surface,
+        prepared: &prepared,
+        surface,
         mesh: &mesh,
-        known,
         normals,
     };
     let mut scalars: Vec<(&str, Vec<f64>)> = Vec::new();
@@ -433,7 +410,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     let on_input = match (&args.on_input, on_input_format, &input_mesh) {
         (Some(path), Some(format), Some(input_mesh)) => {
             let mu = context.measures()?;
-            let transfer = Transfer::new(&surface, Some(&mu), input_mesh.positions(), None)?;
+            let transfer = Transfer::new(surface, Some(&mu), input_mesh.positions(), None)?;
             let moved: Vec<(&str, Vec<f64>)> = scalars
                 .iter()
                 .map(|(n, v)| Ok((*n, transfer.apply(v)?)))
@@ -489,7 +466,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     if json {
         let out = json!({
             "path": args.out.display().to_string(),
-            "scales": crate::operator_args::Scales::of(&args.operator_args, &surface)?.to_json(),
+            "scales": scales_json(&prepared.scales),
             "vertices": mesh.vertex_count(),
             "faces": mesh.triangles().len(),
             "normals": args.normals.name(),
@@ -513,10 +490,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
             mesh.vertex_count(),
             mesh.triangles().len()
         );
-        println!(
-            "{}",
-            crate::operator_args::Scales::of(&args.operator_args, &surface)?.describe()
-        );
+        println!("{}", describe_scales(&prepared.scales));
         for (name, v) in &scalars {
             let (lo, hi) = color_range(Some(v), Colormap::Viridis, None);
             println!("  {name:<10} [{lo:.6}, {hi:.6}]");

@@ -9,9 +9,9 @@
 //! here until the C side knows it.
 
 use super::{FfiError, FfiResult};
-use digilap::operators::{KernelEvaluation, KernelTime, OperatorKind};
-use digilap::Adjacency;
+use digilap::operators::{EvaluationMethod, KernelEvaluation, KernelTime, OperatorKind};
 use digilap::ScalarType;
+use digilap::{Adjacency, Named};
 use std::ffi::c_int;
 
 /// Surfel adjacency where two inside voxels share only an edge.
@@ -300,19 +300,24 @@ impl From<OperatorKind> for digilap_operator_kind {
     }
 }
 
-/// The operator name as a C string (static storage): the library's [`OperatorKind::name`].
+/// The library's operator names as C strings, made once from its name table.
+static OPERATOR_NAMES: std::sync::LazyLock<Vec<(OperatorKind, std::ffi::CString)>> =
+    std::sync::LazyLock::new(|| {
+        OperatorKind::TABLE
+            .iter()
+            .map(|&(kind, name, _)| {
+                // Names are lower-case ASCII words: never an interior NUL.
+                (kind, std::ffi::CString::new(name).unwrap_or_default())
+            })
+            .collect()
+    });
+
+/// The operator name as a C string (static storage): the library's name of `k`.
 pub(crate) fn operator_name(k: OperatorKind) -> &'static std::ffi::CStr {
-    match k {
-        OperatorKind::Combi => c"combi",
-        OperatorKind::Cotan => c"cotan",
-        OperatorKind::Mesh => c"mesh",
-        OperatorKind::MeshProjected => c"mesh-projected",
-        OperatorKind::Heat => c"heat",
-        OperatorKind::HeatExtrapolated => c"heat-extrapolated",
-        OperatorKind::MeanValue => c"mean-value",
-        OperatorKind::IntrinsicDelaunay => c"intrinsic-delaunay",
-        OperatorKind::Polygonal => c"polygonal",
-    }
+    OPERATOR_NAMES
+        .iter()
+        .find(|(kind, _)| *kind == k)
+        .map_or(c"", |(_, name)| name.as_c_str())
 }
 
 /// The kernel time a preset and its value select.
@@ -328,10 +333,11 @@ pub(crate) fn kernel_time(preset: digilap_time, value: f64) -> FfiResult<KernelT
 /// The kernel evaluation a C value and its tolerance select.
 pub(crate) fn kernel_evaluation(e: digilap_evaluation, tolerance: f64) -> KernelEvaluation {
     match e {
-        digilap_evaluation::DIGILAP_EVAL_FAST => KernelEvaluation::Fast { tolerance },
-        digilap_evaluation::DIGILAP_EVAL_TRUNCATED => KernelEvaluation::Truncated { tolerance },
-        digilap_evaluation::DIGILAP_EVAL_EXACT => KernelEvaluation::Exact,
+        digilap_evaluation::DIGILAP_EVAL_FAST => EvaluationMethod::Fast,
+        digilap_evaluation::DIGILAP_EVAL_TRUNCATED => EvaluationMethod::Truncated,
+        digilap_evaluation::DIGILAP_EVAL_EXACT => EvaluationMethod::Exact,
     }
+    .with_tolerance(tolerance)
 }
 
 #[cfg(test)]
@@ -353,6 +359,7 @@ mod tests {
     fn c_names_are_the_library_names() {
         for kind in OperatorKind::ALL {
             assert_eq!(operator_name(kind).to_str().ok(), Some(kind.name()));
+            assert!(!kind.name().is_empty());
         }
     }
 

@@ -9,7 +9,8 @@ use super::{
     copy_rows, digilap_status, emit, finite, guard, handle, optional_handle, output_slice, release,
     FfiError,
 };
-use digilap::{IntegralInvariant, NormalField, SurfelMeasures};
+use digilap::pipeline::IiRule;
+use digilap::{NormalField, SurfelMeasures};
 use std::ffi::c_int;
 
 /// A unit normal per surfel. Immutable; shareable across threads.
@@ -53,10 +54,12 @@ pub extern "C" fn digilap_normals_estimate(
                 run(ctx, "normals", || Ok(NormalField::exact(s, shape)))?
             }
             E::DIGILAP_NORMALS_II => {
-                let mut ii = IntegralInvariant::for_surface(s)?;
-                if finite(radius, "radius")? > 0.0 {
-                    ii.radius = radius;
-                }
+                // The library's rule (the command line's too); a radius ≤ 0 asks for it.
+                let rule = IiRule {
+                    radius: (finite(radius, "radius")? > 0.0).then_some(radius),
+                    ..IiRule::default()
+                };
+                let ii = rule.estimator(rule.radius_on(s)?);
                 run(ctx, "normals", || NormalField::integral_invariant(s, &ii))?
             }
         };

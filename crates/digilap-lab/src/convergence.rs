@@ -14,6 +14,7 @@ use digilap::operators::{
 };
 use digilap::shape::ImplicitShape;
 use digilap::surface::{Adjacency, DigitalSurface};
+use digilap::Named;
 use std::time::Instant;
 
 /// Where the heat operators' surfel measures come from.

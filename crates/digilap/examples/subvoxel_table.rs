@@ -12,6 +12,7 @@ use digilap::ground_truth::GroundTruth;
 use digilap::image::{Bound, Grid, ImageData};
 use digilap::operators::{apply_to_vec, build_operator, OperatorInputs, OperatorKind};
 use digilap::subvoxel::{gradient_normals, place, PositionMode};
+use digilap::Named;
 use digilap::{
     parse_shape, Adjacency, DigitalSurface, Image, IntegralInvariant, LatticeBox, NormalField,
     Selection, SurfelMeasures,

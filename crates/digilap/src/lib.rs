@@ -51,6 +51,7 @@
 pub mod context;
 pub mod error;
 pub mod grid;
+pub mod names;
 pub mod numeric;
 // Inputs.
 pub mod digitize;
@@ -71,6 +72,8 @@ pub mod normals;
 // Operators.
 pub mod operators;
 pub mod preconditioner;
+// The whole chain as one value.
+pub mod pipeline;
 // Solvers. The dense eigensolver's internals (panel and band sizes, the reductions, the bulge
 // kernels) are crate-private; `--features internals` exposes them to the phase example and
 // the bench.
@@ -96,8 +99,10 @@ pub use error::{Error, Result};
 pub use grid::Grid;
 pub use image::{Image, ImageData, ScalarType, Selection};
 pub use measures::SurfelMeasures;
+pub use names::Named;
 pub use normals::{BallCentering, IiMethod, IiPlan, IntegralInvariant, NormalField};
 pub use operators::LaplaceOperator;
+pub use pipeline::{Input, Prepared, Recipe, Scales};
 pub use shape::{parse_shape, ImplicitShape};
 pub use surface::{Adjacency, DigitalSurface};
 pub use volume::{SparseVolume, Volume, Voxels};

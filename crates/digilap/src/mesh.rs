@@ -433,6 +433,23 @@ pub enum VertexArea {
     MixedVoronoi,
 }
 
+crate::named!(
+    VertexArea,
+    "vertex area",
+    [
+        (
+            VertexArea::Barycentric,
+            "barycentric",
+            "one third of the incident triangle areas"
+        ),
+        (
+            VertexArea::MixedVoronoi,
+            "mixed-voronoi",
+            "Meyer et al.'s mixed Voronoi areas"
+        ),
+    ]
+);
+
 /// Per triangle: the cotangent at each corner and each corner's share of the vertex area, with
 /// the vertex ids, so that a row's gather reads one 64-byte line per incident triangle.
 #[derive(Clone, Copy, Debug)]

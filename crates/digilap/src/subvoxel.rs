@@ -36,28 +36,18 @@ pub enum PositionMode {
     Interpolated,
 }
 
-impl PositionMode {
-    /// Command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            PositionMode::Centroid => "centroid",
-            PositionMode::Interpolated => "interpolated",
-        }
-    }
-}
-
-impl std::str::FromStr for PositionMode {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<PositionMode> {
-        match s {
-            "centroid" => Ok(PositionMode::Centroid),
-            "interpolated" => Ok(PositionMode::Interpolated),
-            _ => Err(Error::Parse(format!(
-                "unknown position mode '{s}' (centroid or interpolated)"
-            ))),
-        }
-    }
-}
+crate::named!(
+    PositionMode,
+    "position mode",
+    [
+        (PositionMode::Centroid, "centroid", "face centroids"),
+        (
+            PositionMode::Interpolated,
+            "interpolated",
+            "iso-surface crossings of the grey levels (needs a threshold selection)"
+        ),
+    ]
+);
 
 /// The iso-level between an inside value `a` and an outside value `b` under `selection`.
 fn iso_level(selection: &Selection, b: f64) -> Option<f64> {

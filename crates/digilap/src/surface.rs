@@ -37,18 +37,22 @@ pub enum Adjacency {
     Exterior,
 }
 
-impl std::str::FromStr for Adjacency {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Adjacency> {
-        match s {
-            "interior" => Ok(Adjacency::Interior),
-            "exterior" => Ok(Adjacency::Exterior),
-            _ => Err(Error::Parse(format!(
-                "unknown adjacency '{s}' (interior or exterior)"
-            ))),
-        }
-    }
-}
+crate::named!(
+    Adjacency,
+    "adjacency",
+    [
+        (
+            Adjacency::Interior,
+            "interior",
+            "surfaces stay apart where inside voxels share only an edge (DGtal's interior adjacency)"
+        ),
+        (
+            Adjacency::Exterior,
+            "exterior",
+            "surfaces join where inside voxels share only an edge"
+        ),
+    ]
+);
 
 /// One surfel: the inside voxel `p`, the axis `k` of its normal and the normal's sign.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

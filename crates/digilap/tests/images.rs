@@ -4,6 +4,7 @@
 
 use digilap::image::{read_nifti, write_nifti, NiftiOptions};
 use digilap::operators::{apply_to_vec, KernelEvaluation, KernelOperator};
+use digilap::Named;
 use digilap::{
     digitize, parse_shape, Adjacency, DigitalSurface, Image, ImageData, NormalField, ScalarType,
     Selection, SurfelMeasures, Volume,

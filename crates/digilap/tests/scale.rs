@@ -6,6 +6,7 @@ use digilap::operators::{
     build_operator, KernelTime, OperatorInputs, OperatorKind, OperatorOptions,
 };
 use digilap::spectral::{smallest_eigenpairs, EigenOptions};
+use digilap::Named;
 use digilap::{
     digitize, shape::Sphere, Adjacency, DigitalSurface, DualMesh, IntegralInvariant, NormalField,
     SurfelMeasures, Volume,

@@ -25,6 +25,7 @@ pub use selection::{Bound, Selection};
 
 use crate::error::{Error, Result};
 pub use crate::grid::Grid;
+use crate::names::Named;
 use crate::volume::{checked_voxel_count, Volume};
 
 /// The file formats [`Image::read`] recognises by extension.
@@ -44,7 +45,34 @@ pub enum ImageFormat {
     MetaImage,
 }
 
+crate::named!(
+    ImageFormat,
+    "image format",
+    [
+        (ImageFormat::Vol, "vol", "DGtal .vol"),
+        (ImageFormat::Longvol, "longvol", "DGtal .longvol"),
+        (ImageFormat::Pgm3d, "pgm3d", "DGtal .pgm3d (3-D PGM)"),
+        (
+            ImageFormat::Nifti,
+            "nifti",
+            "NIfTI-1/2: .nii, .nii.gz, .hdr/.img"
+        ),
+        (ImageFormat::Nrrd, "nrrd", "NRRD: .nrrd, .nhdr"),
+        (ImageFormat::MetaImage, "metaimage", "MetaImage: .mha, .mhd"),
+    ]
+);
+
 impl ImageFormat {
+    /// Every format.
+    pub const ALL: [ImageFormat; 6] = [
+        ImageFormat::Vol,
+        ImageFormat::Longvol,
+        ImageFormat::Pgm3d,
+        ImageFormat::Nifti,
+        ImageFormat::Nrrd,
+        ImageFormat::MetaImage,
+    ];
+
     /// The format of `path` by its extension (`None`: not recognised).
     pub fn of(path: &std::path::Path) -> Option<ImageFormat> {
         let name = path.file_name()?.to_str()?.to_ascii_lowercase();
@@ -63,18 +91,6 @@ impl ImageFormat {
             Some(ImageFormat::MetaImage)
         } else {
             None
-        }
-    }
-
-    /// Lower-case name (`vol`, `nifti`).
-    pub fn name(self) -> &'static str {
-        match self {
-            ImageFormat::Vol => "vol",
-            ImageFormat::Longvol => "longvol",
-            ImageFormat::Pgm3d => "pgm3d",
-            ImageFormat::Nifti => "nifti",
-            ImageFormat::Nrrd => "nrrd",
-            ImageFormat::MetaImage => "metaimage",
         }
     }
 }
@@ -113,20 +129,6 @@ impl ScalarType {
         ScalarType::F64,
     ];
 
-    /// Lower-case name (`u8`, `i16`, `f32`, …).
-    pub fn name(self) -> &'static str {
-        match self {
-            ScalarType::U8 => "u8",
-            ScalarType::I8 => "i8",
-            ScalarType::U16 => "u16",
-            ScalarType::I16 => "i16",
-            ScalarType::U32 => "u32",
-            ScalarType::I32 => "i32",
-            ScalarType::F32 => "f32",
-            ScalarType::F64 => "f64",
-        }
-    }
-
     /// Bytes per voxel.
     pub fn size(self) -> usize {
         match self {
@@ -143,19 +145,20 @@ impl ScalarType {
     }
 }
 
-impl std::str::FromStr for ScalarType {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<ScalarType> {
-        ScalarType::ALL
-            .into_iter()
-            .find(|t| t.name() == s)
-            .ok_or_else(|| {
-                Error::Parse(format!(
-                    "unknown data type '{s}' (u8, i8, u16, i16, u32, i32, f32, f64)"
-                ))
-            })
-    }
-}
+crate::named!(
+    ScalarType,
+    "data type",
+    [
+        (ScalarType::U8, "u8", "unsigned 8-bit"),
+        (ScalarType::I8, "i8", "signed 8-bit"),
+        (ScalarType::U16, "u16", "unsigned 16-bit"),
+        (ScalarType::I16, "i16", "signed 16-bit"),
+        (ScalarType::U32, "u32", "unsigned 32-bit"),
+        (ScalarType::I32, "i32", "signed 32-bit"),
+        (ScalarType::F32, "f32", "32-bit float"),
+        (ScalarType::F64, "f64", "64-bit float"),
+    ]
+);
 
 /// The voxels of an image, in their own type.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,6 +4,7 @@
 
 use super::{ImageData, ScalarType};
 use crate::error::{Error, Result};
+use crate::names::Named;
 use std::io::Read;
 
 /// Largest text header accepted (bytes).

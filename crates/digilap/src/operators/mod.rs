@@ -44,12 +44,13 @@ pub use intrinsic_delaunay::IntrinsicDelaunay;
 #[cfg(feature = "internals")]
 #[doc(hidden)]
 pub use kernel::StrategyTiming;
-pub use kernel::{KernelEvaluation, KernelOperator};
+pub use kernel::{EvaluationMethod, KernelEvaluation, KernelOperator};
 pub use mean_value::MeanValue;
 pub use polygonal::{Polygonal, DEFAULT_LAMBDA as POLYGONAL_DEFAULT_LAMBDA};
 pub use scaled::Scaled;
 
 use crate::error::{Error, Result};
+use crate::names::Named;
 
 /// The common interface of every Laplace–Beltrami operator (sign: `Δ = div ∇`, `L·1 = 0`).
 pub trait LaplaceOperator: Send + Sync {
@@ -422,35 +423,59 @@ impl OperatorKind {
     pub fn acts_on_pointels(self) -> bool {
         matches!(self, OperatorKind::Polygonal)
     }
-
-    /// The command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            OperatorKind::Combi => "combi",
-            OperatorKind::Cotan => "cotan",
-            OperatorKind::Mesh => "mesh",
-            OperatorKind::MeshProjected => "mesh-projected",
-            OperatorKind::Heat => "heat",
-            OperatorKind::HeatExtrapolated => "heat-extrapolated",
-            OperatorKind::MeanValue => "mean-value",
-            OperatorKind::IntrinsicDelaunay => "intrinsic-delaunay",
-            OperatorKind::Polygonal => "polygonal",
-        }
-    }
 }
 
-impl std::str::FromStr for OperatorKind {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<OperatorKind> {
-        OperatorKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = OperatorKind::ALL.iter().map(|k| k.name()).collect();
-                Error::Parse(format!("unknown operator '{s}' ({})", names.join(", ")))
-            })
-    }
-}
+crate::named!(
+    OperatorKind,
+    "operator",
+    [
+        (
+            OperatorKind::Combi,
+            "combi",
+            "combinatorial graph Laplacian of the surfel adjacency, scaled by 1/h²"
+        ),
+        (
+            OperatorKind::Cotan,
+            "cotan",
+            "cotangent Laplacian of the dual mesh"
+        ),
+        (
+            OperatorKind::Mesh,
+            "mesh",
+            "Belkin–Sun–Wang mesh Laplacian of the dual mesh"
+        ),
+        (
+            OperatorKind::MeshProjected,
+            "mesh-projected",
+            "mesh Laplacian on the dual mesh projected onto the implicit shape"
+        ),
+        (
+            OperatorKind::Heat,
+            "heat",
+            "the paper's heat-kernel operator with surfel measures μ"
+        ),
+        (
+            OperatorKind::HeatExtrapolated,
+            "heat-extrapolated",
+            "heat-kernel operator extrapolated to t → 0 (Richardson)"
+        ),
+        (
+            OperatorKind::MeanValue,
+            "mean-value",
+            "mean-value-coordinate Laplacian of the dual mesh"
+        ),
+        (
+            OperatorKind::IntrinsicDelaunay,
+            "intrinsic-delaunay",
+            "cotangent Laplacian of the dual mesh's intrinsic Delaunay triangulation"
+        ),
+        (
+            OperatorKind::Polygonal,
+            "polygonal",
+            "discrete polygonal Laplacian of the surfel quads with corrected normals (pointels)"
+        ),
+    ]
+);
 
 /// What the operators are built from; optional parts are required by some kinds only.
 pub struct OperatorInputs<'a> {
@@ -654,6 +679,7 @@ pub fn build_mesh_operator(
 #[cfg(test)]
 mod tests {
     use super::OperatorKind;
+    use crate::names::Named;
 
     #[test]
     fn all_lists_every_kind_once_with_its_needs() {

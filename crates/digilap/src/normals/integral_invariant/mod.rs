@@ -61,18 +61,22 @@ pub enum BallCentering {
     Centroid,
 }
 
-impl std::str::FromStr for BallCentering {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<BallCentering> {
-        match s {
-            "inner-outer" => Ok(BallCentering::InnerOuter),
-            "centroid" => Ok(BallCentering::Centroid),
-            _ => Err(Error::Parse(format!(
-                "unknown ball centring '{s}' (inner-outer or centroid)"
-            ))),
-        }
-    }
-}
+crate::named!(
+    BallCentering,
+    "ball centring",
+    [
+        (
+            BallCentering::InnerOuter,
+            "inner-outer",
+            "average of the balls at the inner and outer voxels (DGtal)"
+        ),
+        (
+            BallCentering::Centroid,
+            "centroid",
+            "one ball at the surfel centroid"
+        ),
+    ]
+);
 
 /// How the balls' moments are computed. Both paths give the same integers, bit for bit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -89,19 +93,27 @@ pub enum IiMethod {
     Fft,
 }
 
-impl std::str::FromStr for IiMethod {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<IiMethod> {
-        match s {
-            "auto" => Ok(IiMethod::Auto),
-            "exact" => Ok(IiMethod::Exact),
-            "fft" => Ok(IiMethod::Fft),
-            _ => Err(Error::Parse(format!(
-                "unknown II method '{s}' (auto, exact or fft)"
-            ))),
-        }
-    }
-}
+crate::named!(
+    IiMethod,
+    "II method",
+    [
+        (
+            IiMethod::Auto,
+            "auto",
+            "the cheaper of the two by the measured cost model"
+        ),
+        (
+            IiMethod::Exact,
+            "exact",
+            "row sums over the volume's runs, O((r/h)²) per ball"
+        ),
+        (
+            IiMethod::Fft,
+            "fft",
+            "correlations by FFT over the padded box, rounded to the exact integers"
+        ),
+    ]
+);
 
 /// How [`IntegralInvariant::moments`] computes a surface's moments, and why
 /// ([`IntegralInvariant::plan`]). The estimates are calibrated on 2 cores (AMD EPYC, AVX2):

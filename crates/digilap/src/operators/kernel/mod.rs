@@ -55,6 +55,52 @@ pub enum KernelEvaluation {
     },
 }
 
+/// The method of a [`KernelEvaluation`] without its tolerance: what a front end names.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum EvaluationMethod {
+    /// [`KernelEvaluation::Fast`].
+    #[default]
+    Fast,
+    /// [`KernelEvaluation::Truncated`].
+    Truncated,
+    /// [`KernelEvaluation::Exact`].
+    Exact,
+}
+
+crate::named!(
+    EvaluationMethod,
+    "kernel evaluation",
+    [
+        (
+            EvaluationMethod::Fast,
+            "fast",
+            "fast transforms (gridding + FFT, separable lattice passes), tolerance verified"
+        ),
+        (
+            EvaluationMethod::Truncated,
+            "truncated",
+            "cut-off radius from the tolerance, verified"
+        ),
+        (
+            EvaluationMethod::Exact,
+            "exact",
+            "all pairs (the reference)"
+        ),
+    ]
+);
+
+impl EvaluationMethod {
+    /// The evaluation by this method at relative tolerance `tolerance` (ignored by `Exact`;
+    /// checked when an operator is built).
+    pub fn with_tolerance(self, tolerance: f64) -> KernelEvaluation {
+        match self {
+            EvaluationMethod::Fast => KernelEvaluation::Fast { tolerance },
+            EvaluationMethod::Truncated => KernelEvaluation::Truncated { tolerance },
+            EvaluationMethod::Exact => KernelEvaluation::Exact,
+        }
+    }
+}
+
 impl KernelEvaluation {
     /// The default of the library and the command line: fast, ε = 1e-9.
     pub const DEFAULT: KernelEvaluation = KernelEvaluation::Fast { tolerance: 1e-9 };
