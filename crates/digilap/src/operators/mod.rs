@@ -432,7 +432,7 @@ crate::named!(
         (
             OperatorKind::Combi,
             "combi",
-            "combinatorial graph Laplacian of the surfel adjacency, scaled by 1/h²"
+            "combinatorial graph Laplacian of the surfel adjacency (the paper's eq. 2)"
         ),
         (
             OperatorKind::Cotan,
@@ -442,7 +442,7 @@ crate::named!(
         (
             OperatorKind::Mesh,
             "mesh",
-            "Belkin–Sun–Wang mesh Laplacian of the dual mesh"
+            "Belkin et al.'s mesh Laplacian on the dual mesh (barycentric vertex areas)"
         ),
         (
             OperatorKind::MeshProjected,
@@ -457,12 +457,12 @@ crate::named!(
         (
             OperatorKind::HeatExtrapolated,
             "heat-extrapolated",
-            "heat-kernel operator extrapolated to t → 0 (Richardson)"
+            "Richardson extrapolation 2·L(t/2) − L(t) of the heat operator"
         ),
         (
             OperatorKind::MeanValue,
             "mean-value",
-            "mean-value-coordinate Laplacian of the dual mesh"
+            "Floater's mean-value Laplacian of the dual mesh (not self-adjoint)"
         ),
         (
             OperatorKind::IntrinsicDelaunay,
@@ -472,7 +472,7 @@ crate::named!(
         (
             OperatorKind::Polygonal,
             "polygonal",
-            "discrete polygonal Laplacian of the surfel quads with corrected normals (pointels)"
+            "polygonal Laplacian of the surfel quads with corrected normals (on the pointels)"
         ),
     ]
 );
