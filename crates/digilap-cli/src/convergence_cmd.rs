@@ -9,8 +9,8 @@ use digilap::expr::Expr;
 use digilap::pipeline::{NormalSource, Positions};
 use digilap::{Error, Named, Result};
 use digilap_lab::convergence::{
-    default_steps, fitted_rate, run, spectral_fidelity, MeasureSource, Record, Setup,
-    SpectralRecord, Variant, SPECTRAL_COUNT,
+    default_steps, fitted_rate, run, spectral_fidelity, Record, Setup, SpectralRecord, Variant,
+    SPECTRAL_COUNT,
 };
 use serde_json::json;
 use std::fmt::Write as _;
@@ -99,23 +99,19 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
             ..oa.options()
         },
         adjacency: args.input.adjacency,
-        ii_k: oa
-            .normal_args
-            .ii_k
-            .unwrap_or(digilap::normals::integral_invariant::DEFAULT_K),
-        ii_alpha: oa.normal_args.ii_alpha,
-        ii_radius: oa.normal_args.ii_radius,
-        ii_centering: oa.normal_args.ii_center,
-        ii_method: oa.normal_args.ii_method,
+        ii: digilap::pipeline::IiRule {
+            k: oa
+                .normal_args
+                .ii_k
+                .unwrap_or(digilap::normals::integral_invariant::DEFAULT_K),
+            ..oa.normal_args.rule()
+        },
     };
     let variants = match oa.measure {
         None => Variant::full_set(),
         Some(m) => Variant::with_measure(
             &Variant::full_set(),
             match m {
-                NormalSource::Trivial => MeasureSource::Trivial,
-                NormalSource::Exact => MeasureSource::Exact,
-                NormalSource::Ii => MeasureSource::IntegralInvariant,
                 NormalSource::Gradient => {
                     return Err(Error::InvalidArgument(
                         "convergence runs on implicit shapes, which have no grey levels: \
@@ -123,6 +119,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                             .into(),
                     ))
                 }
+                m => m,
             },
         ),
     };
@@ -146,7 +143,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
             csv,
             "{},{},\"{}\",{},{},{},{},{},{}",
             r.variant.kind.name(),
-            r.variant.measure.name(),
+            r.variant.measure_name(),
             r.function,
             r.h,
             r.n,
@@ -200,7 +197,7 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                 );
             }
             rates.push(
-                json!({"operator": v.kind.name(), "measure": v.measure.name(), "function": f.text(),
+                json!({"operator": v.kind.name(), "measure": v.measure_name(), "function": f.text(),
                               "rate_l2": r2, "rate_linf": ri,
                               "l2": finest.map(|r| r.l2), "linf": finest.map(|r| r.linf)}),
             );
@@ -257,14 +254,14 @@ pub fn convergence(args: &ConvergenceArgs, json: bool) -> Result<()> {
                     csv,
                     "{},{},{},{},{i},{l:.17e},{e},{}",
                     r.variant.kind.name(),
-                    r.variant.measure.name(),
+                    r.variant.measure_name(),
                     r.h,
                     r.n,
                     r.seconds
                 );
             }
             spectral_json.push(json!({
-                "operator": r.variant.kind.name(), "measure": r.variant.measure.name(),
+                "operator": r.variant.kind.name(), "measure": r.variant.measure_name(),
                 "h": r.h, "n": r.n, "mean_relative_error": r.mean_relative_error,
                 "max_relative_error": r.max_relative_error, "note": r.note, "seconds": r.seconds,
             }));

@@ -8,39 +8,15 @@ use digilap::error::{Error, Result};
 use digilap::expr::Expr;
 use digilap::ground_truth::GroundTruth;
 use digilap::measures::SurfelMeasures;
-use digilap::normals::{BallCentering, IiMethod, IntegralInvariant, NormalField};
+use digilap::normals::{IntegralInvariant, NormalField};
 use digilap::operators::{
     apply_to_vec, build_operator, LaplaceOperator, OperatorInputs, OperatorKind, OperatorOptions,
 };
+use digilap::pipeline::{IiRule, NormalSource};
 use digilap::shape::ImplicitShape;
 use digilap::surface::{Adjacency, DigitalSurface};
 use digilap::Named;
 use std::time::Instant;
-
-/// Where the heat operators' surfel measures come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MeasureSource {
-    /// Not used by the operator.
-    None,
-    /// Trivial normals: `μ = h²`.
-    Trivial,
-    /// Integral-invariant normals ([`Setup`]'s radius; DGtal's by default).
-    IntegralInvariant,
-    /// Exact normals of the shape.
-    Exact,
-}
-
-impl MeasureSource {
-    /// Name used in the CSV (`-`, `trivial`, `ii`, `exact`).
-    pub fn name(self) -> &'static str {
-        match self {
-            MeasureSource::None => "-",
-            MeasureSource::Trivial => "trivial",
-            MeasureSource::IntegralInvariant => "ii",
-            MeasureSource::Exact => "exact",
-        }
-    }
-}
 
 /// How each grid step's surface, normals and operators are built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,16 +25,9 @@ pub struct Setup {
     pub operators: OperatorOptions,
     /// Surfel adjacency.
     pub adjacency: Adjacency,
-    /// II radius factor `k` in `r = k·h^α`.
-    pub ii_k: f64,
-    /// II radius exponent `α`.
-    pub ii_alpha: f64,
-    /// A fixed II radius (length units) instead of `k·h^α`.
-    pub ii_radius: Option<f64>,
-    /// II ball centre.
-    pub ii_centering: BallCentering,
-    /// How the II moments are computed (the same integers either way).
-    pub ii_method: IiMethod,
+    /// The II ball, its radius `k·h^α` taken at length scale ℓ = 1 (the experiment's shapes
+    /// are of unit size: DGtal's rule).
+    pub ii: IiRule,
 }
 
 impl Default for Setup {
@@ -72,11 +41,10 @@ impl Default for Setup {
                 ..OperatorOptions::default()
             },
             adjacency: Adjacency::Interior,
-            ii_k: digilap::normals::integral_invariant::DEFAULT_K,
-            ii_alpha: digilap::normals::integral_invariant::DGTAL_ALPHA,
-            ii_radius: None,
-            ii_centering: BallCentering::default(),
-            ii_method: IiMethod::default(),
+            ii: IiRule {
+                k: digilap::normals::integral_invariant::DEFAULT_K,
+                ..IiRule::default()
+            },
         }
     }
 }
@@ -84,13 +52,7 @@ impl Default for Setup {
 impl Setup {
     /// The II estimator at grid step `h`.
     pub fn integral_invariant(&self, h: f64) -> Result<IntegralInvariant> {
-        let mut ii = IntegralInvariant::new(self.ii_k, self.ii_alpha, h)?;
-        if let Some(r) = self.ii_radius {
-            ii.radius = r;
-        }
-        ii.centering = self.ii_centering;
-        ii.method = self.ii_method;
-        Ok(ii)
+        Ok(self.ii.estimator(self.ii.radius_at(h, 1.0)?))
     }
 }
 
@@ -99,44 +61,45 @@ impl Setup {
 pub struct Variant {
     /// The operator.
     pub kind: OperatorKind,
-    /// Its normals: the heat operators' measures, `polygonal`'s corrected normals.
-    pub measure: MeasureSource,
+    /// Its normals: the heat operators' measures, `polygonal`'s corrected normals (`None`: the
+    /// kind needs none).
+    pub measure: Option<NormalSource>,
 }
 
 impl Variant {
     /// The paper's Fig. 3 set plus the extrapolated heat operator: COMBI, COT, MESH, MESH^P,
     /// heat (II μ), heat (exact μ), heat-extrapolated (II μ).
     pub fn paper_set() -> Vec<Variant> {
-        use MeasureSource as M;
+        use NormalSource as M;
         use OperatorKind as K;
         vec![
             Variant {
                 kind: K::Combi,
-                measure: M::None,
+                measure: None,
             },
             Variant {
                 kind: K::Cotan,
-                measure: M::None,
+                measure: None,
             },
             Variant {
                 kind: K::Mesh,
-                measure: M::None,
+                measure: None,
             },
             Variant {
                 kind: K::MeshProjected,
-                measure: M::None,
+                measure: None,
             },
             Variant {
                 kind: K::Heat,
-                measure: M::IntegralInvariant,
+                measure: Some(M::Ii),
             },
             Variant {
                 kind: K::Heat,
-                measure: M::Exact,
+                measure: Some(M::Exact),
             },
             Variant {
                 kind: K::HeatExtrapolated,
-                measure: M::IntegralInvariant,
+                measure: Some(M::Ii),
             },
         ]
     }
@@ -144,21 +107,21 @@ impl Variant {
     /// [`paper_set`](Self::paper_set) and the rest of Table 1 with DGtal's polygonal operator:
     /// mean-value, intrinsic-delaunay, polygonal (II normals). The default of the main job.
     pub fn full_set() -> Vec<Variant> {
-        use MeasureSource as M;
+        use NormalSource as M;
         use OperatorKind as K;
         let mut all = Variant::paper_set();
         all.extend([
             Variant {
                 kind: K::MeanValue,
-                measure: M::None,
+                measure: None,
             },
             Variant {
                 kind: K::IntrinsicDelaunay,
-                measure: M::None,
+                measure: None,
             },
             Variant {
                 kind: K::Polygonal,
-                measure: M::IntegralInvariant,
+                measure: Some(M::Ii),
             },
         ]);
         all
@@ -166,12 +129,15 @@ impl Variant {
 
     /// `variants` with the measures of every operator that has some replaced by `measure`
     /// (duplicates removed, order kept).
-    pub fn with_measure(variants: &[Variant], measure: MeasureSource) -> Vec<Variant> {
+    pub fn with_measure(variants: &[Variant], measure: NormalSource) -> Vec<Variant> {
         let mut out: Vec<Variant> = Vec::new();
         for v in variants {
             let v = match v.measure {
-                MeasureSource::None => *v,
-                _ => Variant { measure, ..*v },
+                None => *v,
+                Some(_) => Variant {
+                    measure: Some(measure),
+                    ..*v
+                },
             };
             if !out.contains(&v) {
                 out.push(v);
@@ -183,9 +149,14 @@ impl Variant {
     /// Label for legends: `heat (ii)`, `cotan`, ….
     pub fn label(&self) -> String {
         match self.measure {
-            MeasureSource::None => self.kind.name().to_string(),
-            m => format!("{} ({})", self.kind.name(), m.name()),
+            None => self.kind.name().to_string(),
+            Some(m) => format!("{} ({})", self.kind.name(), m.name()),
         }
+    }
+
+    /// The measure's name in the CSV (`-` when the kind needs none).
+    pub fn measure_name(&self) -> &'static str {
+        self.measure.map_or("-", Named::name)
     }
 }
 
@@ -299,13 +270,18 @@ fn variant_operator(
     h: f64,
 ) -> Result<Box<dyn LaplaceOperator>> {
     let normals = match variant.measure {
-        MeasureSource::None => None,
-        MeasureSource::Exact => Some(NormalField::exact(surface, shape)),
-        MeasureSource::Trivial => Some(NormalField::trivial(surface)),
-        MeasureSource::IntegralInvariant => Some(NormalField::integral_invariant(
+        None => None,
+        Some(NormalSource::Exact) => Some(NormalField::exact(surface, shape)),
+        Some(NormalSource::Trivial) => Some(NormalField::trivial(surface)),
+        Some(NormalSource::Ii) => Some(NormalField::integral_invariant(
             surface,
             &setup.integral_invariant(h)?,
         )?),
+        Some(NormalSource::Gradient) => {
+            return Err(Error::InvalidArgument(
+                "gradient normals need a grey image; the experiment digitizes shapes".into(),
+            ))
+        }
     };
     let measures = match &normals {
         Some(n) if variant.kind.needs_measures() => Some(SurfelMeasures::new(surface, n)?),

@@ -5,7 +5,8 @@
 use digilap::expr::Expr;
 use digilap::operators::OperatorKind;
 use digilap::parse_shape;
-use digilap_lab::convergence::{fitted_rate, run, MeasureSource, Record, Setup, Variant};
+use digilap::pipeline::NormalSource;
+use digilap_lab::convergence::{fitted_rate, run, Record, Setup, Variant};
 
 fn rate(records: &[Record], variant: Variant, function: &str) -> (f64, f64) {
     let points: Vec<(f64, f64)> = records
@@ -33,15 +34,15 @@ fn heat_operators_converge_at_their_rates_and_combi_does_not() {
     assert!((steps[0] - 0.1).abs() < 1e-12 && (steps[4] - 0.025).abs() < 1e-12);
     let combi = Variant {
         kind: OperatorKind::Combi,
-        measure: MeasureSource::None,
+        measure: None,
     };
     let heat = Variant {
         kind: OperatorKind::Heat,
-        measure: MeasureSource::Exact,
+        measure: Some(NormalSource::Exact),
     };
     let extrapolated = Variant {
         kind: OperatorKind::HeatExtrapolated,
-        measure: MeasureSource::IntegralInvariant,
+        measure: Some(NormalSource::Ii),
     };
     let records = run(
         sphere.as_ref(),
@@ -85,14 +86,11 @@ fn spectral_fidelity_on_the_unit_sphere() {
     let sphere = parse_shape("sphere").unwrap();
     let v = |kind, measure| Variant { kind, measure };
     let variants = [
-        v(OperatorKind::Cotan, MeasureSource::None),
-        v(
-            OperatorKind::HeatExtrapolated,
-            MeasureSource::IntegralInvariant,
-        ),
-        v(OperatorKind::Polygonal, MeasureSource::IntegralInvariant),
-        v(OperatorKind::MeanValue, MeasureSource::None),
-        v(OperatorKind::MeshProjected, MeasureSource::None),
+        v(OperatorKind::Cotan, None),
+        v(OperatorKind::HeatExtrapolated, Some(NormalSource::Ii)),
+        v(OperatorKind::Polygonal, Some(NormalSource::Ii)),
+        v(OperatorKind::MeanValue, None),
+        v(OperatorKind::MeshProjected, None),
     ];
     let records = spectral_fidelity(
         sphere.as_ref(),

@@ -212,7 +212,9 @@ impl IiRule {
         self.radius_at(surface.h(), surface.length_scale())
     }
 
-    fn radius_at(&self, h: f64, length_scale: f64) -> Result<f64> {
+    /// The ball radius at grid step `h` for an object of length scale `length_scale` (both
+    /// length units, > 0): [`radius_on`](Self::radius_on) without a surface.
+    pub fn radius_at(&self, h: f64, length_scale: f64) -> Result<f64> {
         match self.radius {
             Some(r) if r.is_finite() && r > 0.0 => Ok(r),
             Some(r) => Err(Error::InvalidArgument(format!(
