@@ -145,7 +145,7 @@ pub fn shape_spec(data: &[u8]) {
     for h in [0.5, 0.2] {
         let cells: f64 = (0..3).map(|a| (b.max[a] - b.min[a]) / h + 5.0).product();
         if cells.is_finite() && cells < 2e5 {
-            if let Ok(v) = digilap::digitize(shape.as_ref(), h, None) {
+            if let Ok(v) = digilap::digitize(shape.as_ref(), &digilap::Digitization::step(h)) {
                 let _ = DigitalSurface::extract(v, Adjacency::Interior);
             }
         }

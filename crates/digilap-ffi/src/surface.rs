@@ -11,6 +11,7 @@ use super::{
     FfiError,
 };
 use digilap::numeric::Interval;
+use digilap::Digitization;
 use digilap::{DigitalSurface, DualMesh, Error};
 use std::ffi::{c_int, c_void};
 
@@ -72,7 +73,8 @@ pub extern "C" fn digilap_surface_from_shape(
         let h = finite(h, "h")?;
         let adjacency = digilap_adjacency::try_from(adjacency)?.into();
         let inner = run(ctx, "surface", || {
-            let voxels = digilap::digitize_sparse(shape.inner.as_ref(), h, None)?;
+            let voxels =
+                digilap::digitize(shape.inner.as_ref(), &Digitization::step(h).by_bricks())?;
             DigitalSurface::extract(voxels, adjacency)
         })?;
         emit(out, digilap_surface { inner }, "out")
@@ -150,7 +152,12 @@ pub extern "C" fn digilap_surface_from_function(
             let bound = enclosure
                 .as_mut()
                 .map(|e| e as &mut digilap::digitize::BoxEnclosure);
-            let voxels = digilap::digitize_sparse_function(&mut value, bound, bounds, h)?;
+            let voxels = digilap::digitize_function(
+                &mut value,
+                bound,
+                bounds,
+                &Digitization::step(h).by_bricks(),
+            )?;
             DigitalSurface::extract(voxels, adjacency)
         });
         match result {
@@ -164,8 +171,9 @@ pub extern "C" fn digilap_surface_from_function(
 }
 
 /// The caller's `user` pointer, sent to the worker thread that runs a serialised callback (the
-/// caller vouches for that by using the function).
-struct CallerPointer(*mut c_void);
+/// caller vouches for that by using the function; the dense digitization calls it from the
+/// calling thread only).
+pub(crate) struct CallerPointer(pub(crate) *mut c_void);
 // SAFETY: only dereferenced by the caller's own callbacks, one call at a time.
 unsafe impl Send for CallerPointer {}
 unsafe impl Sync for CallerPointer {}

@@ -9,7 +9,7 @@ use super::{
 };
 use digilap::shape::{Aabb, ImplicitShape};
 use digilap::voxelize::MeshGrid;
-use digilap::{digitize, digitize_function, parse_shape, Error, Volume};
+use digilap::{digitize, digitize_function, parse_shape, Digitization, Error, Volume, Voxels};
 use std::ffi::{c_char, c_int, c_void};
 
 /// An implicit shape (built-in, by spec). Immutable; shareable across threads.
@@ -81,7 +81,7 @@ pub extern "C" fn digilap_volume_from_shape(
         let shape = handle(shape, "shape")?;
         let h = finite(h, "h")?;
         let inner = run(ctx, "digitization", || {
-            digitize(shape.inner.as_ref(), h, None)
+            digitize(shape.inner.as_ref(), &Digitization::step(h)).and_then(Voxels::into_dense)
         })?;
         emit(out, digilap_volume { inner }, "out")
     })
@@ -147,8 +147,11 @@ pub extern "C" fn digilap_volume_from_function(
         let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
         let bounds = caller_bounds(lo, hi)?;
         let mut failed = false;
+        let user = super::surface::CallerPointer(user);
         let mut call = |p: [f64; 3]| -> digilap::Result<f64> {
-            let (code, value) = call_implicit(f, user, p);
+            // The whole wrapper is captured (not its raw field): it is what may be sent.
+            let user = &user;
+            let (code, value) = call_implicit(f, user.0, p);
             if code != 0 {
                 failed = true;
                 return Err(Error::InvalidArgument(format!(
@@ -157,7 +160,8 @@ pub extern "C" fn digilap_volume_from_function(
             }
             Ok(value)
         };
-        let result = digitize_function(&mut call, bounds, finite(h, "h")?);
+        let how = Digitization::step(finite(h, "h")?);
+        let result = digitize_function(&mut call, None, bounds, &how).and_then(Voxels::into_dense);
         match result {
             Err(e) if failed => Err(FfiError::new(
                 digilap_status::DIGILAP_CALLBACK_FAILED,

@@ -2,7 +2,6 @@
 //! shape to its digital surfaces at decreasing grid steps, errors against the exact
 //! Laplace–Beltrami operator.
 
-use digilap::digitize::digitize;
 use digilap::dual_mesh::DualMesh;
 use digilap::error::{Error, Result};
 use digilap::expr::Expr;
@@ -16,6 +15,7 @@ use digilap::pipeline::{IiRule, NormalSource};
 use digilap::shape::ImplicitShape;
 use digilap::surface::{Adjacency, DigitalSurface};
 use digilap::Named;
+use digilap::{digitize, Digitization};
 use std::time::Instant;
 
 /// How each grid step's surface, normals and operators are built.
@@ -208,7 +208,7 @@ pub fn run(
     let mut done = 0;
     let mut records = Vec::with_capacity(total);
     for &h in steps {
-        let volume = digitize(shape, h, None)?;
+        let volume = digitize(shape, &Digitization::step(h))?;
         let surface = DigitalSurface::extract(volume, setup.adjacency)?;
         let mesh = DualMesh::from_surface(&surface)?;
         let truths: Vec<GroundTruth> = functions
@@ -359,7 +359,8 @@ pub fn spectral_fidelity(
     let total = steps.len() * variants.len();
     let mut records = Vec::with_capacity(total);
     for &h in steps {
-        let surface = DigitalSurface::extract(digitize(shape, h, None)?, setup.adjacency)?;
+        let surface =
+            DigitalSurface::extract(digitize(shape, &Digitization::step(h))?, setup.adjacency)?;
         let mesh = DualMesh::from_surface(&surface)?;
         for variant in variants {
             digilap::context::check()?;

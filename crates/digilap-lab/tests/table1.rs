@@ -11,7 +11,11 @@ use digilap::spectral::dense_eigenpairs;
 use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, NormalField, SurfelMeasures};
 
 fn surface(shape: &dyn ImplicitShape, h: f64) -> DigitalSurface {
-    DigitalSurface::extract(digitize(shape, h, None).unwrap(), Adjacency::Interior).unwrap()
+    DigitalSurface::extract(
+        digitize(shape, &digilap::Digitization::step(h)).unwrap(),
+        Adjacency::Interior,
+    )
+    .unwrap()
 }
 
 /// A jittered planar grid (tilted plane), `m × m` vertices, split along random diagonals:

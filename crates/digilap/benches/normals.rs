@@ -10,7 +10,7 @@ use std::time::Duration;
 
 fn sphere_surface(h: f64) -> DigitalSurface {
     DigitalSurface::extract(
-        digitize(&Sphere::unit(), h, None).unwrap(),
+        digitize(&Sphere::unit(), &digilap::Digitization::step(h)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap()

@@ -14,7 +14,7 @@ use std::time::Duration;
 
 fn sphere(h: f64) -> (DigitalSurface, SurfelMeasures, Vec<f64>) {
     let s = DigitalSurface::extract(
-        digitize(&Sphere::unit(), h, None).unwrap(),
+        digitize(&Sphere::unit(), &digilap::Digitization::step(h)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();
@@ -50,7 +50,7 @@ fn heat(c: &mut Criterion) {
 
 fn cotan_assembly(c: &mut Criterion) {
     let s = DigitalSurface::extract(
-        digitize(&Sphere::unit(), 1.0 / 256.0, None).unwrap(),
+        digitize(&Sphere::unit(), &digilap::Digitization::step(1.0 / 256.0)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();

@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use digilap::shape::Sphere;
-use digilap::{digitize, digitize_brute_force, Adjacency, DigitalSurface, DualMesh, Volume};
+use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, Volume};
 use std::time::Duration;
 
 fn sphere_256(c: &mut Criterion) {
@@ -14,20 +14,27 @@ fn sphere_256(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     g.bench_function("digitize_and_extract", |b| {
         b.iter(|| {
-            let v = digitize(&Sphere::unit(), h, None).unwrap();
+            let v = digitize(&Sphere::unit(), &digilap::Digitization::step(h)).unwrap();
             DigitalSurface::extract(v, Adjacency::Interior)
                 .unwrap()
                 .len()
         })
     });
     g.bench_function("digitize", |b| {
-        b.iter(|| digitize(&Sphere::unit(), h, None).unwrap().len())
+        b.iter(|| {
+            digitize(&Sphere::unit(), &digilap::Digitization::step(h))
+                .unwrap()
+                .inside_count()
+        })
     });
     g.bench_function("digitize_brute_force_reference", |b| {
         b.iter(|| {
-            digitize_brute_force(&Sphere::unit(), h, None)
-                .unwrap()
-                .len()
+            digitize(
+                &Sphere::unit(),
+                &digilap::Digitization::step(h).by_brute_force(),
+            )
+            .unwrap()
+            .inside_count()
         })
     });
     g.finish();

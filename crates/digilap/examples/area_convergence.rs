@@ -35,7 +35,7 @@ fn main() {
     println!("|---|---:|---:|---:|---:|---:|---:|");
     let (mut e_exact, mut e_ii) = (Vec::new(), Vec::new());
     for &h in &steps {
-        let v = digitize(&sphere, h, None).expect("digitize");
+        let v = digitize(&sphere, &digilap::Digitization::step(h)).expect("digitize");
         let s = DigitalSurface::extract(v, Adjacency::Interior).expect("extract");
         let exact = NormalField::exact(&s, &sphere);
         let t = Instant::now();

@@ -15,7 +15,8 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(256.0);
     let start = Instant::now();
-    let volume = digitize(&Sphere::unit(), 1.0 / inv_h, None).expect("digitize");
+    let volume =
+        digitize(&Sphere::unit(), &digilap::Digitization::step(1.0 / inv_h)).expect("digitize");
     let t_digitize = start.elapsed().as_secs_f64();
     let surface = DigitalSurface::extract(volume, Adjacency::Interior).expect("extract");
     let total = start.elapsed().as_secs_f64();

@@ -6,7 +6,7 @@
 
 use digilap::operators::{apply_to_vec, KernelEvaluation, KernelOperator, KernelTime};
 use digilap::shape::Sphere;
-use digilap::{digitize, Adjacency, DigitalSurface, NormalField, SurfelMeasures};
+use digilap::{digitize, Adjacency, DigitalSurface, Digitization, NormalField, SurfelMeasures};
 use std::time::Instant;
 
 fn main() {
@@ -16,8 +16,11 @@ fn main() {
         .unwrap_or(0.025);
     let exact_too = !std::env::args().any(|a| a == "--no-exact");
     let sphere = Sphere::unit();
-    let s =
-        DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior).unwrap();
+    let s = DigitalSurface::extract(
+        digitize(&sphere, &Digitization::step(h)).unwrap(),
+        Adjacency::Interior,
+    )
+    .unwrap();
     let mu = SurfelMeasures::new(&s, &NormalField::exact(&s, &sphere)).unwrap();
     let t = KernelTime::Paper.at(h, 1.0).unwrap();
     let u: Vec<f64> = (0..s.len()).map(|i| s.centroid(i)[2].cos()).collect();

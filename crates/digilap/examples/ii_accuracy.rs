@@ -19,7 +19,7 @@ fn main() {
         steps
     };
     for h in steps {
-        let v = digitize(&Sphere::unit(), h, None).expect("digitize");
+        let v = digitize(&Sphere::unit(), &digilap::Digitization::step(h)).expect("digitize");
         let s = DigitalSurface::extract(v, Adjacency::Interior).expect("extract");
         let exact = NormalField::exact(&s, &Sphere::unit());
         for centering in [BallCentering::InnerOuter, BallCentering::Centroid] {

@@ -27,7 +27,7 @@ fn main() {
     println!("| h | surfels | r (voxels) | balls | exact | FFT | exact / FFT | estimate exact / FFT | planner | FFT grid, memory | mean angle error | angle between paths |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---|---|---:|---:|");
     for h in steps {
-        let v = digitize(&Sphere::unit(), h, None).expect("digitize");
+        let v = digitize(&Sphere::unit(), &digilap::Digitization::step(h)).expect("digitize");
         let s = DigitalSurface::extract(v, Adjacency::Interior).expect("extract");
         let exact_normals = NormalField::exact(&s, &Sphere::unit());
         let ii = IntegralInvariant::dgtal(h).expect("ii");

@@ -85,7 +85,7 @@ fn report(name: &str, surface: &DigitalSurface, t: f64) {
 fn main() {
     let h = 1.0 / 64.0;
     let sphere = DigitalSurface::extract(
-        digitize(&Sphere::unit(), h, None).expect("digitize"),
+        digitize(&Sphere::unit(), &digilap::Digitization::step(h)).expect("digitize"),
         Adjacency::Interior,
     )
     .expect("surface");

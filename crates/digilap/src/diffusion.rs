@@ -288,13 +288,16 @@ mod tests {
     use super::*;
     use crate::operators::{Combinatorial, KernelEvaluation, KernelOperator};
     use crate::shape::Sphere;
-    use crate::{digitize, Adjacency, DigitalSurface, NormalField, SurfelMeasures};
+    use crate::{digitize, Adjacency, DigitalSurface, Digitization, NormalField, SurfelMeasures};
 
     #[test]
     fn implicit_step_solves_the_system_and_conserves_mass() {
         let sphere = Sphere::unit();
-        let s = DigitalSurface::extract(digitize(&sphere, 0.2, None).unwrap(), Adjacency::Interior)
-            .unwrap();
+        let s = DigitalSurface::extract(
+            digitize(&sphere, &Digitization::step(0.2)).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
         let mu = SurfelMeasures::new(&s, &NormalField::exact(&s, &sphere)).unwrap();
         let op = KernelOperator::heat(&s, &mu, 0.05, KernelEvaluation::Exact).unwrap();
         let mut g0 = vec![0.0; s.len()];

@@ -506,7 +506,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::operators::KernelEvaluation;
     use crate::shape::{ImplicitShape, Sphere};
-    use crate::{digitize, Adjacency, DigitalSurface, NormalField, SurfelMeasures};
+    use crate::{digitize, Adjacency, DigitalSurface, Digitization, NormalField, SurfelMeasures};
 
     /// The surfel of largest z: the source of these tests.
     fn topmost(c: &[[f64; 3]]) -> usize {
@@ -531,8 +531,11 @@ pub(crate) mod tests {
 
     fn sphere_distance(h: f64, t: f64) -> (f64, f64, f64) {
         let sphere = Sphere::unit();
-        let s = DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior)
-            .unwrap();
+        let s = DigitalSurface::extract(
+            digitize(&sphere, &Digitization::step(h)).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
         let normals = NormalField::exact(&s, &sphere);
         let mu = SurfelMeasures::new(&s, &normals).unwrap();
         let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
@@ -571,8 +574,11 @@ pub(crate) mod tests {
         t: f64,
     ) -> (Sphere, DigitalSurface, NormalField, KernelOperator) {
         let sphere = Sphere::new([0.0; 3], radius).unwrap();
-        let s = DigitalSurface::extract(digitize(&sphere, 1.0, None).unwrap(), Adjacency::Interior)
-            .unwrap();
+        let s = DigitalSurface::extract(
+            digitize(&sphere, &Digitization::step(1.0)).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
         let normals = NormalField::exact(&s, &sphere);
         let mu = SurfelMeasures::new(&s, &normals).unwrap();
         let op = KernelOperator::heat(&s, &mu, t, KernelEvaluation::DEFAULT).unwrap();
@@ -664,8 +670,11 @@ pub(crate) mod tests {
     fn unit_sphere_extrapolated(h: f64) -> FarFieldAccuracy {
         use crate::operators::{Extrapolated, KernelTime};
         let sphere = Sphere::unit();
-        let s = DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior)
-            .unwrap();
+        let s = DigitalSurface::extract(
+            digitize(&sphere, &Digitization::step(h)).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
         let normals = NormalField::integral_invariant(
             &s,
             &crate::IntegralInvariant::for_surface(&s).unwrap(),
@@ -711,7 +720,7 @@ pub(crate) mod tests {
         }
         // Other kinds have no heat method.
         let s = DigitalSurface::extract(
-            digitize(&Sphere::unit(), 0.3, None).unwrap(),
+            digitize(&Sphere::unit(), &Digitization::step(0.3)).unwrap(),
             Adjacency::Interior,
         )
         .unwrap();
@@ -723,8 +732,11 @@ pub(crate) mod tests {
     #[test]
     fn bad_arguments_are_errors() {
         let sphere = Sphere::unit();
-        let s = DigitalSurface::extract(digitize(&sphere, 0.3, None).unwrap(), Adjacency::Interior)
-            .unwrap();
+        let s = DigitalSurface::extract(
+            digitize(&sphere, &Digitization::step(0.3)).unwrap(),
+            Adjacency::Interior,
+        )
+        .unwrap();
         let normals = NormalField::exact(&s, &sphere);
         let mu = SurfelMeasures::new(&s, &normals).unwrap();
         let op = KernelOperator::heat(&s, &mu, 0.05, KernelEvaluation::Exact).unwrap();

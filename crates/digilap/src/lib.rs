@@ -7,9 +7,9 @@
 //! The pipeline, one module per arrow:
 //!
 //! ```text
-//! shape (implicit) ──digitize(h)──▶ Volume ◀── .vol / .raw / images + selection / caller's mask
+//! shape (implicit) ──digitize(grid)──▶ Volume ◀── .vol / .raw / images + selection / caller's mask
 //! triangle mesh ──voxelize (winding number)──▶ Volume
-//! shape (implicit) ──digitize_sparse(h)──▶ SparseVolume (bricks of the shell, huge boxes)
+//! shape (implicit) ──digitize (by bricks)──▶ SparseVolume (bricks of the shell, huge boxes)
 //! Volume | SparseVolume ──extract──▶ DigitalSurface (surfels, centroids, trivial normals, adjacency, pointels)
 //! DigitalSurface ──estimate──▶ NormalField (trivial | exact | integral invariant | caller's)
 //! NormalField ──▶ SurfelMeasures μ(s) = h²·|n(s)·n_trivial(s)|
@@ -90,10 +90,7 @@ pub mod transfer;
 pub mod ground_truth;
 
 pub use context::Context;
-pub use digitize::{
-    digitize, digitize_brute_force, digitize_function, digitize_on, digitize_sparse,
-    digitize_sparse_function, digitize_sparse_on, LatticeBox,
-};
+pub use digitize::{digitize, digitize_function, Digitization, LatticeBox};
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};
 pub use grid::Grid;

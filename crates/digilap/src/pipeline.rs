@@ -9,7 +9,7 @@
 //! [`Context`](crate::Context) (see [`crate::context::stage`]).
 
 use crate::context::stage;
-use crate::digitize::{digitize_on, digitize_sparse_on, LatticeBox};
+use crate::digitize::{digitize, Digitization, LatticeBox};
 use crate::dual_mesh::DualMesh;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
@@ -416,11 +416,11 @@ fn load(input: Input, storage: Storage) -> Result<(Voxels, Source)> {
                 Storage::Dense => false,
                 Storage::Sparse => true,
             };
-            let voxels = if sparse {
-                Voxels::from(digitize_sparse_on(shape.as_ref(), &grid, None)?)
-            } else {
-                Voxels::from(digitize_on(shape.as_ref(), &grid, None)?)
+            let how = Digitization {
+                bricks: sparse,
+                ..Digitization::on(grid)
             };
+            let voxels = digitize(shape.as_ref(), &how)?;
             source.shape = Some(shape);
             voxels
         }

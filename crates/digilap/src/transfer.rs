@@ -557,7 +557,7 @@ mod tests {
     #[test]
     fn constants_and_linear_fields_are_carried_to_points_near_and_far() {
         let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
-        let volume = crate::digitize(&sphere, 0.1, None).unwrap();
+        let volume = crate::digitize(&sphere, &crate::Digitization::step(0.1)).unwrap();
         let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
         let points = [
             [0.0, 0.0, 1.0],
@@ -593,7 +593,7 @@ mod tests {
         // 10⁴ voxels away a cube search would visit ~10¹² cells; the occupied-cell scan
         // visits a few hundred per point. The far side of the sphere gets no weight.
         let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
-        let volume = crate::digitize(&sphere, 0.1, None).unwrap();
+        let volume = crate::digitize(&sphere, &crate::Digitization::step(0.1)).unwrap();
         let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
         let points = vec![[1000.0, 0.0, 0.0]; 64];
         let t = Transfer::new(&surface, None, &points, None).unwrap();
@@ -613,7 +613,7 @@ mod tests {
     #[test]
     fn nearest_points_agree_with_brute_force() {
         let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
-        let volume = crate::digitize(&sphere, 0.1, None).unwrap();
+        let volume = crate::digitize(&sphere, &crate::Digitization::step(0.1)).unwrap();
         let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
         let sources = surface.positions();
         // Points on, inside, outside and far from the surface, and the sources themselves.
@@ -655,7 +655,7 @@ mod tests {
             })
             .collect();
         let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
-        let volume = crate::digitize(&sphere, 0.05, None).unwrap();
+        let volume = crate::digitize(&sphere, &crate::Digitization::step(0.05)).unwrap();
         let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
         let targets = surface.positions();
         let t = Transfer::between(&sources, &vec![1.0; n], &targets, 0.06).unwrap();

@@ -249,7 +249,9 @@ fn a_memory_budget_refuses_large_volumes_before_allocating() {
     let _serial = serial();
     let ctx = Context::with_memory_budget(1, 1 << 20).unwrap();
     let sphere = digilap::parse_shape("sphere").unwrap();
-    let (result, _, _) = run(&ctx, 0, || digilap::digitize(sphere.as_ref(), 0.01, None));
+    let (result, _, _) = run(&ctx, 0, || {
+        digilap::digitize(sphere.as_ref(), &digilap::Digitization::step(0.01))
+    });
     match result {
         Err(Error::TooLarge(message)) => {
             assert!(message.contains("budget"), "{message}");
@@ -265,7 +267,7 @@ fn a_memory_budget_refuses_the_ii_fft_spectra_and_auto_falls_back_to_the_exact_p
     let _serial = serial();
     let ctx = Context::with_memory_budget(1, 1 << 20).unwrap();
     let sphere = digilap::parse_shape("sphere").unwrap();
-    let volume = digilap::digitize(sphere.as_ref(), 0.05, None).unwrap();
+    let volume = digilap::digitize(sphere.as_ref(), &digilap::Digitization::step(0.05)).unwrap();
     let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
     let ii = IntegralInvariant::dgtal(0.05).unwrap();
     let plan = ii.plan(&surface).unwrap();

@@ -10,7 +10,7 @@ use digilap::operators::{
     apply_to_vec, build_operator, KernelTime, OperatorInputs, OperatorKind, OperatorOptions,
 };
 use digilap::{
-    digitize_on, parse_shape, Adjacency, DigitalSurface, DualMesh, Grid, ImplicitShape,
+    digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, Grid, ImplicitShape,
     IntegralInvariant, NormalField, SurfelMeasures, Volume,
 };
 
@@ -71,7 +71,9 @@ fn operator_values(s: &DigitalSurface, normals: &NormalField, u: &[f64]) -> Vec<
 fn rigid_placements_rotate_positions_and_keep_operators() {
     let shape = parse_shape("ellipsoid:a=1,b=0.8,c=0.6").unwrap();
     let grid = Grid::with_spacing([0.1, 0.08, 0.12]).unwrap();
-    let volume = digitize_on(shape.as_ref(), &grid, None).unwrap();
+    let volume = digitize(shape.as_ref(), &digilap::Digitization::on(grid))
+        .and_then(digilap::Voxels::into_dense)
+        .unwrap();
     let base = surface(volume.clone());
     let base_normals = ii_normals(&base);
     // One vector for every placement: a function of the grid-frame centroids.
@@ -145,7 +147,11 @@ fn ellipsoid_area(a: f64, b: f64, c: f64) -> f64 {
 /// Total area with exact normals, mean II angle error (degrees) and the `heat-extrapolated` l2
 /// error on `cos z` (II measures, the paper's `t` from the largest spacing).
 fn accuracy(shape: &dyn ImplicitShape, grid: &Grid) -> (f64, f64, f64) {
-    let s = surface(digitize_on(shape, grid, None).unwrap());
+    let s = surface(
+        digitize(shape, &digilap::Digitization::on(*grid))
+            .and_then(digilap::Voxels::into_dense)
+            .unwrap(),
+    );
     let exact = NormalField::exact(&s, shape);
     let area = SurfelMeasures::new(&s, &exact).unwrap().total_area();
     let ii = ii_normals(&s);

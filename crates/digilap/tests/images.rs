@@ -117,7 +117,7 @@ fn scaling_is_applied_when_asked_as_nibabel_does() {
 fn digitized(spec: &str) -> Vec<[i64; 3]> {
     let shape = parse_shape(spec).unwrap();
     let s = DigitalSurface::extract(
-        digitize(shape.as_ref(), 1.0, None).unwrap(),
+        digitize(shape.as_ref(), &digilap::Digitization::step(1.0)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();

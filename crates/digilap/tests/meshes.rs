@@ -93,7 +93,7 @@ fn an_icosphere_voxelizes_like_the_digitized_sphere_and_has_its_spectrum() {
     let mesh = TriangleMesh::icosphere(1.0, 6).unwrap();
     assert!(mesh.triangle_count() >= 40_000);
     let volume = voxelize(&mesh, MeshGrid::Step(h)).unwrap();
-    let gauss = digitize(&Sphere::unit(), h, None).unwrap();
+    let gauss = digitize(&Sphere::unit(), &digilap::Digitization::step(h)).unwrap();
     // Same lattice h·Z³: compare voxel by voxel away from the surface.
     let mut near_differences = 0;
     let o = volume.origin();
@@ -219,7 +219,7 @@ fn a_torus_mesh_voxelizes_to_a_genus_one_surface() {
 
 #[test]
 fn operators_on_a_callers_mesh_equal_the_dual_mesh_operators() {
-    let volume = digitize(&Sphere::unit(), 0.1, None).unwrap();
+    let volume = digitize(&Sphere::unit(), &digilap::Digitization::step(0.1)).unwrap();
     let surface = DigitalSurface::extract(volume, Adjacency::Interior).unwrap();
     let dual = DualMesh::from_surface(&surface).unwrap();
     let mesh = TriangleMesh::new(dual.positions().to_vec(), dual.triangles().to_vec()).unwrap();

@@ -7,7 +7,11 @@ use digilap::{
 };
 
 fn surface(shape: &dyn ImplicitShape, h: f64) -> DigitalSurface {
-    DigitalSurface::extract(digitize(shape, h, None).unwrap(), Adjacency::Interior).unwrap()
+    DigitalSurface::extract(
+        digitize(shape, &digilap::Digitization::step(h)).unwrap(),
+        Adjacency::Interior,
+    )
+    .unwrap()
 }
 
 fn area(s: &DigitalSurface, n: &NormalField) -> f64 {

@@ -13,7 +13,11 @@ use digilap::{
 };
 
 fn surface(shape: &dyn ImplicitShape, h: f64) -> DigitalSurface {
-    DigitalSurface::extract(digitize(shape, h, None).unwrap(), Adjacency::Interior).unwrap()
+    DigitalSurface::extract(
+        digitize(shape, &digilap::Digitization::step(h)).unwrap(),
+        Adjacency::Interior,
+    )
+    .unwrap()
 }
 
 fn exact_measures(s: &DigitalSurface, shape: &dyn ImplicitShape) -> SurfelMeasures {

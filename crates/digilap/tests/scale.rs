@@ -36,11 +36,11 @@ fn default_spectrum(surface: &DigitalSurface, kind: OperatorKind, k: usize) -> V
 
 #[test]
 fn length_scale_is_the_radius_of_the_unit_sphere_and_scales_with_h() {
-    let v = digitize(&Sphere::unit(), 0.05, None).unwrap();
+    let v = digitize(&Sphere::unit(), &digilap::Digitization::step(0.05)).unwrap();
     let s = DigitalSurface::extract(v.clone(), Adjacency::Interior).unwrap();
     let ell = s.length_scale();
     assert!((ell - 1.0).abs() < 0.005, "{ell}");
-    let mut voxels = v.clone();
+    let mut voxels = v.clone().into_dense().unwrap();
     voxels.set_h(1.0).unwrap();
     let s1 = DigitalSurface::extract(voxels, Adjacency::Interior).unwrap();
     assert!((s1.length_scale() - ell / 0.05).abs() <= 1e-12 * s1.length_scale());
@@ -67,9 +67,9 @@ fn length_scale_is_the_radius_of_the_unit_sphere_and_scales_with_h() {
 /// the same heat-operator eigenvalues after scaling by h², to 1e-9.
 #[test]
 fn the_same_voxels_in_other_units_give_the_same_spectrum() {
-    let v = digitize(&Sphere::unit(), 0.05, None).unwrap();
+    let v = digitize(&Sphere::unit(), &digilap::Digitization::step(0.05)).unwrap();
     let unit = DigitalSurface::extract(v.clone(), Adjacency::Interior).unwrap();
-    let mut voxels = v.clone();
+    let mut voxels = v.clone().into_dense().unwrap();
     voxels.set_h(1.0).unwrap();
     let voxel_units = DigitalSurface::extract(voxels, Adjacency::Interior).unwrap();
     let a = default_spectrum(&unit, OperatorKind::Heat, 10);

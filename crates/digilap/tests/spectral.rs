@@ -12,8 +12,11 @@ use digilap::{digitize, Adjacency, DigitalSurface, DualMesh, NormalField, Surfel
 
 fn sphere_surface(h: f64) -> (DigitalSurface, SurfelMeasures) {
     let sphere = Sphere::unit();
-    let s =
-        DigitalSurface::extract(digitize(&sphere, h, None).unwrap(), Adjacency::Interior).unwrap();
+    let s = DigitalSurface::extract(
+        digitize(&sphere, &digilap::Digitization::step(h)).unwrap(),
+        Adjacency::Interior,
+    )
+    .unwrap();
     let mu = SurfelMeasures::new(&s, &NormalField::exact(&s, &sphere)).unwrap();
     (s, mu)
 }

@@ -1,10 +1,7 @@
 //! Integration tests of the foundation: shape → voxels → surfels → dual mesh.
 
 use digilap::shape::{ImplicitShape, Sphere};
-use digilap::{
-    digitize, digitize_sparse, parse_shape, Adjacency, DigitalSurface, DualMesh, SparseVolume,
-    Volume,
-};
+use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, SparseVolume, Volume};
 use proptest::prelude::*;
 
 fn data(name: &str) -> String {
@@ -46,7 +43,7 @@ fn independent_surfel_count(shape: &dyn ImplicitShape, h: f64) -> usize {
 #[test]
 fn unit_sphere_surfel_counts_and_topology() {
     let sphere = Sphere::unit();
-    let v = digitize(&sphere, 0.1, None).unwrap();
+    let v = digitize(&sphere, &digilap::Digitization::step(0.1)).unwrap();
     let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
     assert_eq!(
         s.len(),
@@ -54,7 +51,7 @@ fn unit_sphere_surfel_counts_and_topology() {
         "docs/design.md §1: the unit sphere at h = 0.1 has 1854 surfels"
     );
     for h in [0.2, 0.15, 0.1, 0.07, 0.05, 0.033, 0.025] {
-        let v = digitize(&sphere, h, None).unwrap();
+        let v = digitize(&sphere, &digilap::Digitization::step(h)).unwrap();
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
         assert_eq!(s.len(), independent_surfel_count(&sphere, h), "h = {h}");
         assert_eq!(s.euler_characteristic(), 2, "h = {h}");
@@ -66,7 +63,7 @@ fn unit_sphere_surfel_counts_and_topology() {
 fn torus_has_euler_characteristic_zero() {
     let torus = parse_shape("torus:R=1,r=0.4").unwrap();
     for h in [0.1, 0.05, 0.03] {
-        let v = digitize(torus.as_ref(), h, None).unwrap();
+        let v = digitize(torus.as_ref(), &digilap::Digitization::step(h)).unwrap();
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
         assert_eq!(s.len(), independent_surfel_count(torus.as_ref(), h));
         assert_eq!(s.euler_characteristic(), 0, "h = {h}");
@@ -151,7 +148,7 @@ fn check_dual_mesh(s: &DigitalSurface, what: &str) -> DualMesh {
 
 #[test]
 fn dual_meshes_of_sphere_torus_and_bunny_are_closed_oriented_manifolds() {
-    let sphere = digitize(&Sphere::unit(), 0.05, None).unwrap();
+    let sphere = digitize(&Sphere::unit(), &digilap::Digitization::step(0.05)).unwrap();
     let s = DigitalSurface::extract(sphere, Adjacency::Interior).unwrap();
     let m = check_dual_mesh(&s, "sphere");
     assert_eq!(m.check_closed_manifold().unwrap(), 2);
@@ -159,7 +156,7 @@ fn dual_meshes_of_sphere_torus_and_bunny_are_closed_oriented_manifolds() {
     assert!((m.enclosed_volume() - 4.0 * std::f64::consts::PI / 3.0).abs() < 0.15);
 
     let torus = parse_shape("torus:R=1,r=0.4").unwrap();
-    let v = digitize(torus.as_ref(), 0.05, None).unwrap();
+    let v = digitize(torus.as_ref(), &digilap::Digitization::step(0.05)).unwrap();
     let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
     assert_eq!(
         check_dual_mesh(&s, "torus")
@@ -174,7 +171,7 @@ fn dual_meshes_of_sphere_torus_and_bunny_are_closed_oriented_manifolds() {
         check_dual_mesh(&s, &format!("bunny-64 {adj:?}"));
     }
     let cube = parse_shape("cube:a=1,rx=10,ry=20,rz=30").unwrap();
-    let v = digitize(cube.as_ref(), 0.07, None).unwrap();
+    let v = digitize(cube.as_ref(), &digilap::Digitization::step(0.07)).unwrap();
     let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
     check_dual_mesh(&s, "rotated cube");
 }
@@ -242,11 +239,11 @@ fn sparse_and_dense_volumes_give_the_same_surface() {
     ] {
         let shape = parse_shape(spec).unwrap();
         let a = DigitalSurface::extract(
-            digitize(shape.as_ref(), h, None).unwrap(),
+            digitize(shape.as_ref(), &digilap::Digitization::step(h)).unwrap(),
             Adjacency::Interior,
         )
         .unwrap();
-        let sparse = digitize_sparse(shape.as_ref(), h, None).unwrap();
+        let sparse = digitize(shape.as_ref(), &digilap::Digitization::step(h).by_bricks()).unwrap();
         let b = DigitalSurface::extract(sparse, Adjacency::Interior).unwrap();
         assert_same_surface(&a, &b, spec);
     }

@@ -9,7 +9,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use digilap::operators::{Cotan, VertexArea};
-use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, DualMesh, Volume};
+use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, Digitization, DualMesh, Volume};
 use digilap_validation::{Library, ReferenceMesh};
 use std::hint::black_box;
 
@@ -25,7 +25,7 @@ fn meshes() -> Vec<(&'static str, DualMesh)> {
     }
     let sphere = parse_shape("sphere").unwrap();
     let s = DigitalSurface::extract(
-        digitize(sphere.as_ref(), 1.0 / 128.0, None).unwrap(),
+        digitize(sphere.as_ref(), &Digitization::step(1.0 / 128.0)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();

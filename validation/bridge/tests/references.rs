@@ -2,13 +2,13 @@
 //! dual meshes of digitized shapes; and the bridge's CGAL heat method on the unit sphere.
 
 use digilap::operators::{Cotan, VertexArea};
-use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, DualMesh};
+use digilap::{digitize, parse_shape, Adjacency, DigitalSurface, Digitization, DualMesh};
 use digilap_validation::{Library, ReferenceMesh};
 
 fn dual_mesh(spec: &str, h: f64) -> DualMesh {
     let shape = parse_shape(spec).unwrap();
     let surface = DigitalSurface::extract(
-        digitize(shape.as_ref(), h, None).unwrap(),
+        digitize(shape.as_ref(), &Digitization::step(h)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();

@@ -260,7 +260,7 @@ impl Volume {
 
 /// The voxels a surface is made of: a dense [`Volume`] or a [`SparseVolume`] (same box model,
 /// same lattice coordinates; the surfaces extracted from either are identical).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Voxels {
     /// One byte per voxel of the box.
     Dense(Arc<Volume>),
@@ -293,6 +293,24 @@ impl From<Arc<SparseVolume>> for Voxels {
 }
 
 impl Voxels {
+    /// The voxels as a dense [`Volume`]: moved when dense (copied if shared), converted from
+    /// bricks otherwise ([`Error::TooLarge`](crate::Error::TooLarge) beyond the dense limit).
+    /// `O(box)` for bricks.
+    pub fn into_dense(self) -> crate::error::Result<Volume> {
+        match self {
+            Voxels::Dense(v) => Ok(Arc::try_unwrap(v).unwrap_or_else(|v| (*v).clone())),
+            Voxels::Sparse(v) => v.to_volume(),
+        }
+    }
+
+    /// The voxels as bricks: moved when sparse (copied if shared), converted otherwise.
+    pub fn into_sparse(self) -> crate::error::Result<SparseVolume> {
+        match self {
+            Voxels::Sparse(v) => Ok(Arc::try_unwrap(v).unwrap_or_else(|v| (*v).clone())),
+            Voxels::Dense(v) => SparseVolume::from_volume(&v),
+        }
+    }
+
     /// Extent `(nx, ny, nz)` in voxels.
     pub fn dims(&self) -> [usize; 3] {
         match self {

@@ -1,9 +1,9 @@
 //! Exact and FFT moments against the naive sums; normals on digitized shapes.
 
 use super::*;
-use crate::digitize;
 use crate::shape::{parse_shape, Sphere};
 use crate::surface::Adjacency;
+use crate::{digitize, Digitization};
 
 #[test]
 fn ball_rows_count_lattice_points_exactly() {
@@ -49,12 +49,12 @@ fn sparse_volumes_give_the_moments_of_dense_ones_on_the_exact_path() {
     ] {
         let shape = parse_shape(spec).unwrap();
         let dense = DigitalSurface::extract(
-            digitize(shape.as_ref(), h, None).unwrap(),
+            digitize(shape.as_ref(), &Digitization::step(h)).unwrap(),
             Adjacency::Interior,
         )
         .unwrap();
         let sparse = DigitalSurface::extract(
-            crate::digitize_sparse(shape.as_ref(), h, None).unwrap(),
+            crate::digitize(shape.as_ref(), &Digitization::step(h).by_bricks()).unwrap(),
             Adjacency::Interior,
         )
         .unwrap();
@@ -90,7 +90,7 @@ fn fast_moments_equal_the_naive_reference() {
         ("cube:a=0.8,rx=20,ry=5", 0.15),
     ] {
         let shape = parse_shape(spec).unwrap();
-        let v = digitize(shape.as_ref(), h, None).unwrap();
+        let v = digitize(shape.as_ref(), &Digitization::step(h)).unwrap();
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
         for centering in [BallCentering::InnerOuter, BallCentering::Centroid] {
             let naive = IntegralInvariant {
@@ -118,7 +118,7 @@ fn fast_moments_equal_the_naive_reference_on_anisotropic_grids() {
     let shape = parse_shape("ellipsoid:a=1,b=0.8,c=0.6").unwrap();
     for spacing in [[0.1, 0.1, 0.2], [0.05, 0.12, 0.08]] {
         let grid = crate::Grid::with_spacing(spacing).unwrap();
-        let v = crate::digitize_on(shape.as_ref(), &grid, None).unwrap();
+        let v = crate::digitize(shape.as_ref(), &Digitization::on(grid)).unwrap();
         let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
         for (centering, method) in [BallCentering::InnerOuter, BallCentering::Centroid]
             .into_iter()
@@ -166,7 +166,7 @@ fn balls_leaving_the_volume_see_outside() {
 
 #[test]
 fn rejects_degenerate_radii() {
-    let v = digitize(&Sphere::unit(), 0.1, None).unwrap();
+    let v = digitize(&Sphere::unit(), &Digitization::step(0.1)).unwrap();
     let s = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
     for radius in [0.05, f64::NAN, -1.0, 1e6] {
         for method in METHODS {

@@ -5,7 +5,7 @@ use super::grid::{GridSum, GridTransform};
 use super::lattice::{LatticeSum, LatticeTransform};
 use super::*;
 use crate::numeric::vec3::bounding_box;
-use crate::{parse_shape, Adjacency, NormalField};
+use crate::{parse_shape, Adjacency, Digitization, NormalField};
 
 /// The heat operator's data on the unit sphere at h = 0.1 with exact measures.
 fn sphere_data(t: f64) -> (KernelData, Vec<f64>) {
@@ -16,7 +16,7 @@ fn sphere_data(t: f64) -> (KernelData, Vec<f64>) {
 fn sphere_data_on(t: f64, grid: crate::Grid) -> (KernelData, Vec<f64>) {
     let shape = parse_shape("sphere").unwrap();
     let surface = DigitalSurface::extract(
-        crate::digitize_on(shape.as_ref(), &grid, None).unwrap(),
+        crate::digitize(shape.as_ref(), &Digitization::on(grid)).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();
@@ -43,7 +43,7 @@ fn separate_surfaces_are_shifted_per_group_and_meet_the_tolerance() {
     let shape = parse_shape("spheres:n=12,r=0.05,seed=3").unwrap();
     let h = 0.01;
     let surface = DigitalSurface::extract(
-        crate::digitize_sparse(shape.as_ref(), h, None).unwrap(),
+        crate::digitize(shape.as_ref(), &Digitization::step(h).by_bricks()).unwrap(),
         Adjacency::Interior,
     )
     .unwrap();

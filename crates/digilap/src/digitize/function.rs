@@ -1,0 +1,144 @@
+//! A caller's function (and optional enclosure) as a solid: serialised callbacks for the
+//! brick digitizer, one-thread evaluation for the dense one.
+
+use super::*;
+
+/// A caller's implicit function: `f(x)` (inside where `≤ 0`) or an error that stops the work.
+pub type PointFunction<'a> = dyn FnMut([f64; 3]) -> Result<f64> + Send + 'a;
+/// A caller's enclosure of its function over the box `[lo, hi]`.
+pub type BoxEnclosure<'a> = dyn FnMut([f64; 3], [f64; 3]) -> Result<Interval> + Send + 'a;
+
+/// The brick digitization of `f` (with the optional enclosure `bound`) on `grid` over
+/// `domain`: see [`digitize_function`].
+pub(super) fn bricks_of_function<'a>(
+    f: &'a mut PointFunction<'a>,
+    bound: Option<&'a mut BoxEnclosure<'a>>,
+    grid: &Grid,
+    domain: LatticeBox,
+) -> Result<SparseVolume> {
+    let solid = Serialized {
+        state: std::sync::Mutex::new(SerializedState {
+            f,
+            bound,
+            error: None,
+        }),
+    };
+    let volume = digitize_bricks(&solid, grid, domain);
+    let error = solid
+        .state
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .error;
+    match error {
+        Some(e) => Err(e),
+        None => volume,
+    }
+}
+
+pub(super) fn check_bounds(bounds: &Aabb) -> Result<()> {
+    for a in 0..3 {
+        if !(bounds.min[a].is_finite()
+            && bounds.max[a].is_finite()
+            && bounds.min[a] <= bounds.max[a])
+        {
+            return Err(Error::InvalidArgument(format!(
+                "bounds must be finite with min ≤ max, got {:?}..{:?}",
+                bounds.min, bounds.max
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// A caller's callbacks behind one lock, with the first error they reported.
+pub(super) struct Serialized<'a> {
+    state: std::sync::Mutex<SerializedState<'a>>,
+}
+
+pub(super) struct SerializedState<'a> {
+    f: &'a mut PointFunction<'a>,
+    bound: Option<&'a mut BoxEnclosure<'a>>,
+    error: Option<Error>,
+}
+
+/// After an error everything is "certainly outside", which ends the recursion quickly.
+const AFTER_ERROR: Interval = Interval { lo: 1.0, hi: 1.0 };
+
+impl Membership for Serialized<'_> {
+    fn value(&self, x: [f64; 3]) -> f64 {
+        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if s.error.is_some() {
+            return 1.0;
+        }
+        match (s.f)(x) {
+            Ok(v) if !v.is_nan() => v,
+            Ok(_) => {
+                s.error = Some(Error::InvalidArgument(format!(
+                    "the implicit function is NaN at {x:?}"
+                )));
+                1.0
+            }
+            Err(e) => {
+                s.error = Some(e);
+                1.0
+            }
+        }
+    }
+
+    fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
+        let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        if s.error.is_some() {
+            return AFTER_ERROR;
+        }
+        let Some(bound) = s.bound.as_mut() else {
+            return Interval::ENTIRE;
+        };
+        match bound(lo, hi) {
+            Ok(i) if i.lo <= i.hi => i,
+            Ok(i) => {
+                s.error = Some(Error::InvalidArgument(format!(
+                    "the enclosure [{}, {}] over {lo:?}..{hi:?} is not an interval",
+                    i.lo, i.hi
+                )));
+                AFTER_ERROR
+            }
+            Err(e) => {
+                s.error = Some(e);
+                AFTER_ERROR
+            }
+        }
+    }
+}
+
+/// The dense digitization of `f` on `grid` over `domain`, from the calling thread, in storage
+/// order: see [`digitize_function`].
+pub(super) fn dense_of_function(
+    f: &mut PointFunction<'_>,
+    grid: &Grid,
+    domain: LatticeBox,
+) -> Result<Volume> {
+    let mut vol = domain_volume(grid, domain)?;
+    let [nx, ny, nz] = vol.dims();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = [
+                    domain.min[0] + i as i64,
+                    domain.min[1] + j as i64,
+                    domain.min[2] + k as i64,
+                ];
+                let x = grid_point(grid, p);
+                let v = f(x)?;
+                if v.is_nan() {
+                    return Err(Error::InvalidArgument(format!(
+                        "the implicit function is NaN at {x:?}"
+                    )));
+                }
+                if v <= 0.0 {
+                    vol.set_local(i, j, k, true)?;
+                }
+            }
+        }
+    }
+    Ok(vol)
+}
