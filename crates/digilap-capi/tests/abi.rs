@@ -416,9 +416,30 @@ fn header_enum(name: &str) -> Vec<(String, i64)> {
         .collect()
 }
 
+/// The Python package's sources (every module of `bindings/python/digilap`), concatenated.
+fn python_binding() -> String {
+    let dir = root().join("bindings/python/digilap");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "py"))
+        .collect();
+    files.sort();
+    assert!(
+        files.len() > 1,
+        "the Python package's modules in {}",
+        dir.display()
+    );
+    files
+        .iter()
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// `"key": value` pairs of the Python binding's dict literal `var = {…}`.
 fn python_table(var: &str) -> Vec<(String, i64)> {
-    let text = std::fs::read_to_string(root().join("bindings/python/digilap/__init__.py")).unwrap();
+    let text = python_binding();
     let start = text
         .find(&format!("{var} = {{"))
         .unwrap_or_else(|| panic!("{var} not in the Python binding"));
@@ -454,8 +475,7 @@ fn python_tables_match_the_header_enumerations() {
         })
         .collect();
     // The Python binding asks the library for its kinds (digilap_operator_kind_info): no table.
-    let binding =
-        std::fs::read_to_string(root().join("bindings/python/digilap/__init__.py")).unwrap();
+    let binding = python_binding();
     assert!(binding.contains("_KINDS = _operator_kinds()"));
     // The header's kinds are the library's operator names, in order.
     let names: Vec<String> = digilap_core::operators::OperatorKind::ALL
@@ -509,7 +529,7 @@ fn header_struct(name: &str) -> Vec<(String, String)> {
 
 /// `(ctypes type, name)` of the Python binding's `class {class}(_c.Structure)`.
 fn python_struct(class: &str) -> Vec<(String, String)> {
-    let text = std::fs::read_to_string(root().join("bindings/python/digilap/__init__.py")).unwrap();
+    let text = python_binding();
     let start = text
         .find(&format!("class {class}(_c.Structure):"))
         .unwrap_or_else(|| panic!("{class} not in the Python binding"));

@@ -1,0 +1,317 @@
+"""Inputs and surfaces: shapes, images, volumes, digital surfaces, their dual meshes, normals
+and measures."""
+
+from ._native import *  # noqa: F401,F403 (the binding's internals)
+
+
+class Shape(_Handle):
+    """A built-in implicit shape: ``Shape("sphere")``, ``Shape("torus:R=1,r=0.4")``, …"""
+
+    _kind = "shape"
+
+    def __init__(self, spec):
+        super().__init__(_new(_F["shape_from_spec"], spec.encode()))
+
+
+# These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
+_DTYPES = {"u8": 0, "i8": 1, "u16": 2, "i16": 3, "u32": 4, "i32": 5, "f32": 6, "f64": 7}
+_SELECTIONS = {"nonzero": 0, "threshold": 1, "labels": 2}
+_NUMPY_DTYPES = {"u8": _np.uint8, "i8": _np.int8, "u16": _np.uint16, "i16": _np.int16,
+                 "u32": _np.uint32, "i32": _np.int32, "f32": _np.float32, "f64": _np.float64}
+
+
+class Image(_Handle):
+    """A scalar image: typed voxels with spacing, origin and direction (as the file says)."""
+
+    _kind = "image"
+
+    @classmethod
+    def read(cls, path, apply_scaling=False):
+        """Reads ``.vol``, ``.longvol``, ``.pgm3d``, ``.nii``/``.nii.gz``/``.hdr``/``.img``,
+        ``.nrrd``/``.nhdr`` or ``.mha``/``.mhd``; ``apply_scaling`` applies NIfTI's slope and intercept."""
+        return cls(_new(_F["image_read"], str(path).encode(), int(bool(apply_scaling))))
+
+    @classmethod
+    def from_array(cls, array, spacing=None, origin=None, direction=None):
+        """An image from a 3-D array indexed ``array[x, y, z]`` of a supported type (uint8 …
+        float64); ``direction`` is 3 × 3, column ``c`` the direction of index axis ``c``."""
+        a = _np.asarray(array)
+        if a.ndim != 3:
+            raise DigilapError(1, "array must be 3-dimensional, indexed [x, y, z]")
+        name = next((k for k, t in _NUMPY_DTYPES.items() if a.dtype == t), None)
+        if name is None:
+            raise DigilapError(1, f"unsupported dtype {a.dtype}")
+        flat = _np.ascontiguousarray(a.transpose(2, 1, 0)).ravel()
+        dims = (_c.c_size_t * 3)(*a.shape)
+        # The arrays stay alive (in `keep`) until the call has copied them.
+        keep = [None if v is None else _vector(v, n)
+                for v, n in ((spacing, 3), (origin, 3), (direction, 9))]
+        ptrs = [None if k is None else _dptr(k) for k in keep]
+        return cls(_new(_F["image_from_buffer"], _DTYPES[name], flat.ctypes.data, flat.size,
+                        dims, *ptrs))
+
+    def info(self):
+        """``dict(dims, dtype, spacing, origin, direction)`` (direction 3 × 3)."""
+        dims = (_c.c_size_t * 3)()
+        dtype = _c.c_int()
+        spacing, origin, direction = _np.empty(3), _np.empty(3), _np.empty(9)
+        _check(_F["image_info"](self.handle, dims, _c.byref(dtype), _dptr(spacing),
+                                _dptr(origin), _dptr(direction)))
+        name = {v: k for k, v in _DTYPES.items()}[dtype.value]
+        return {"dims": tuple(dims), "dtype": name, "spacing": spacing, "origin": origin,
+                "direction": direction.reshape(3, 3)}
+
+    def range(self):
+        """``(min, max, nan_count)`` over the voxels."""
+        lo, hi, nan = _c.c_double(), _c.c_double(), _c.c_size_t()
+        _check(_F["image_range"](self.handle, _c.byref(lo), _c.byref(hi), _c.byref(nan)))
+        return lo.value, hi.value, nan.value
+
+
+def _selection(threshold, labels):
+    """A C selection (and the label array it points to, to keep alive)."""
+    sel = _Selection()
+    _check(_F["selection_default"](_c.byref(sel), _c.sizeof(sel)))
+    keep = None
+    if threshold is not None and labels is not None:
+        raise DigilapError(1, "give threshold or labels, not both")
+    if threshold is not None:
+        lo, hi = threshold
+        sel.kind = _SELECTIONS["threshold"]
+        sel.lo = float("-inf") if lo is None else float(lo)
+        sel.hi = float("inf") if hi is None else float(hi)
+    elif labels is not None:
+        keep = _np.ascontiguousarray(labels, dtype=_np.int64)
+        sel.kind = _SELECTIONS["labels"]
+        sel.labels = keep.ctypes.data_as(_c.POINTER(_c.c_int64))
+        sel.label_count = keep.size
+    return sel, keep
+
+
+class Volume(_Handle):
+    """A binary volume with its grid step."""
+
+    _kind = "volume"
+
+    @classmethod
+    def from_shape(cls, shape, h):
+        """Gauss digitization of ``shape`` at grid step ``h``."""
+        v = cls(_new(_F["volume_from_shape"], shape.handle, float(h)))
+        v._keep = shape
+        return v
+
+    @classmethod
+    def from_mask(cls, mask, h=1.0, spacing=None, origin=None, direction=None):
+        """A volume from a 3-D array indexed ``mask[x, y, z]`` (non-zero = inside), at grid
+        step ``h``, or on a physical grid: voxel ``(i, j, k)`` at ``origin + D @ (spacing *
+        (i, j, k))`` with ``direction`` ``D`` 3 × 3 orthonormal (column ``c`` the direction of
+        index axis ``c``). Operators use physical distances; positions and normals come back in
+        the world."""
+        m = _np.asarray(mask)
+        if m.ndim != 3:
+            raise DigilapError(1, "mask must be 3-dimensional, indexed [x, y, z]")
+        nx, ny, nz = m.shape
+        flat = _np.ascontiguousarray((m != 0).astype(_np.uint8).transpose(2, 1, 0)).ravel()
+        ptr = flat.ctypes.data_as(_c.POINTER(_c.c_uint8))
+        if spacing is None and origin is None and direction is None:
+            return cls(_new(_F["volume_from_mask"], ptr, flat.size, nx, ny, nz, float(h)))
+        keep = [None if v is None else _vector(v, n)
+                for v, n in ((spacing, 3), (origin, 3), (direction, 9))]
+        ptrs = [None if k is None else _dptr(k) for k in keep]
+        dims = (_c.c_size_t * 3)(nx, ny, nz)
+        return cls(_new(_F["volume_from_mask_on_grid"], ptr, flat.size, dims, *ptrs))
+
+    @classmethod
+    def from_image(cls, image, threshold=None, labels=None):
+        """The voxels of ``image`` that a selection keeps: ``threshold=(lo, hi)`` is DGtal's
+        ``]lo, hi]`` (``None`` for an open side), ``labels=[...]`` a label set, neither:
+        non-zero. Returns ``(volume, selected_count)``."""
+        sel, keep = _selection(threshold, labels)
+        selected = _c.c_size_t()
+        out = _P()
+        _check(_F["volume_from_image"](image.handle, _c.byref(sel), _c.byref(out),
+                                       _c.byref(selected)))
+        return cls(out), selected.value
+
+    @classmethod
+    def from_mesh(cls, V, F, h=0.0, resolution=0):
+        """Voxelizes the triangle mesh ``V`` (``(n, 3)`` floats) / ``F`` (``(m, 3)`` vertex
+        indices) by its generalized winding number (≥ ½ inside; holes, flipped or duplicated
+        faces allowed): voxel size ``h`` when > 0, else the longest side over ``resolution``
+        (0: 256)."""
+        v, f = _mesh_arrays(V, F)
+        return cls(_new(_F["volume_from_mesh"], _dptr(v), v.shape[0],
+                        f.ctypes.data_as(_U32), f.shape[0], int(resolution), float(h)))
+
+    @classmethod
+    def read_vol(cls, path):
+        """Reads a DGtal ``.vol`` file (grid step 1)."""
+        return cls(_new(_F["volume_read_vol"], str(path).encode()))
+
+    def info(self):
+        """``(dims, inside_count)``."""
+        dims = (_c.c_size_t * 3)()
+        inside = _c.c_size_t()
+        _check(_F["volume_info"](self.handle, dims, _c.byref(inside)))
+        return tuple(dims), inside.value
+
+    def mask(self):
+        """The voxels as a ``uint8`` array indexed ``[x, y, z]`` (1 inside)."""
+        (nx, ny, nz), _ = self.info()
+        flat = _np.empty(nx * ny * nz, dtype=_np.uint8)
+        _check(_F["volume_mask"](self.handle, flat.ctypes.data_as(_c.POINTER(_c.c_uint8)),
+                                 flat.size))
+        return flat.reshape(nz, ny, nx).transpose(2, 1, 0).copy()
+
+    def grid(self):
+        """``dict(spacing, origin, direction)`` (direction 3 × 3): where the voxels are."""
+        spacing, origin, direction = _np.empty(3), _np.empty(3), _np.empty(9)
+        _check(_F["volume_grid"](self.handle, _dptr(spacing), _dptr(origin), _dptr(direction)))
+        return {"spacing": spacing, "origin": origin, "direction": direction.reshape(3, 3)}
+
+
+class Surface(_Handle):
+    """The digital surface (boundary surfels) of a volume."""
+
+    _kind = "surface"
+
+    def __init__(self, volume, adjacency="interior", _ptr=None):
+        code = {"interior": 0, "exterior": 1}[adjacency]
+        super().__init__(_ptr or _new(_F["surface_extract"], volume.handle, code))
+        n = _c.c_size_t()
+        _check(_F["surface_size"](self.handle, _c.byref(n)))
+        self.size = n.value
+
+    @classmethod
+    def from_shape(cls, shape, h, adjacency="interior"):
+        """The surface of ``shape`` digitized at grid step ``h`` by bricks, without a byte per
+        voxel of the box (boxes beyond the 4 GiB voxel limit): the same surfels as
+        ``Surface(Volume.from_shape(shape, h))``."""
+        code = {"interior": 0, "exterior": 1}[adjacency]
+        ptr = _new(_F["surface_from_shape"], shape.handle, float(h), code)
+        return cls(None, adjacency, _ptr=ptr)
+
+    def _copy3(self, fn, cols=3, dtype=_np.float64, ptr_type=_D):
+        out = _np.empty((self.size, cols), dtype=dtype)
+        _check(fn(self.handle, out.ctypes.data_as(ptr_type), out.size))
+        return out
+
+    def length_scale(self):
+        """The object's length scale ℓ (length units) the default ``t`` and II radius follow:
+        ``sqrt(area/4π)``, the area from the surfel faces / 1.5 (about 1 for the unit sphere)."""
+        v = _c.c_double()
+        _check(_F["surface_length_scale"](self.handle, _c.byref(v)))
+        return v.value
+
+    def nearest(self, points):
+        """The surfel nearest to each of ``points`` (``(p, 3)``), as ``(p,)`` uint32 ids."""
+        pts = _np.ascontiguousarray(points, dtype=_np.float64).reshape(-1, 3)
+        ids = _np.empty(pts.shape[0], dtype=_np.uint32)
+        _check(_F["surface_nearest"](self.handle, _dptr(pts), pts.shape[0],
+                                     ids.ctypes.data_as(_U32), ids.size))
+        return ids
+
+    def centroids(self):
+        """Surfel centroids, shape ``(n, 3)``."""
+        return self._copy3(_F["surface_centroids"])
+
+    def trivial_normals(self):
+        """Axis normals, shape ``(n, 3)``."""
+        return self._copy3(_F["surface_trivial_normals"])
+
+    def adjacency(self):
+        """The 4 neighbours of each surfel (counter-clockwise), shape ``(n, 4)``."""
+        return self._copy3(_F["surface_adjacency"], 4, _np.uint32, _U32)
+
+    def at_crossings(self, image, threshold):
+        """A copy with the surfels at the iso-surface crossings of ``image``'s grey levels under
+        ``threshold=(lo, hi)`` (DGtal's ``]lo, hi]``); this surface must come from a volume of
+        ``image``. Its dual mesh (``Mesh``) and operators use the crossings."""
+        sel, _ = _selection(threshold, None)
+        out = _P()
+        _check(_F["surface_at_crossings"](self.handle, image.handle, _c.byref(sel),
+                                          _c.byref(out)))
+        placed = Surface.__new__(Surface)
+        _Handle.__init__(placed, out)
+        placed.size = self.size
+        return placed
+
+
+class Mesh(_Handle):
+    """The dual mesh (vertex i = centroid of surfel i)."""
+
+    _kind = "mesh"
+
+    def __init__(self, surface):
+        super().__init__(_new(_F["mesh_from_surface"], surface.handle))
+        v, t = _c.c_size_t(), _c.c_size_t()
+        _check(_F["mesh_size"](self.handle, _c.byref(v), _c.byref(t)))
+        self.vertex_count, self.triangle_count = v.value, t.value
+
+    def vertices(self):
+        out = _np.empty((self.vertex_count, 3))
+        _check(_F["mesh_vertices"](self.handle, _dptr(out), out.size))
+        return out
+
+    def triangles(self):
+        out = _np.empty((self.triangle_count, 3), dtype=_np.uint32)
+        _check(_F["mesh_triangles"](self.handle, out.ctypes.data_as(_U32), out.size))
+        return out
+
+
+class Normals(_Handle):
+    """A unit normal per surfel."""
+
+    _kind = "normals"
+
+    @classmethod
+    def from_image_gradient(cls, surface, image):
+        """Normals from ``image``'s grey-level gradient (the surface must come from a volume of
+        it); most accurate on float images."""
+        n = cls(_new(_F["normals_from_image_gradient"], surface.handle, image.handle))
+        n.size = surface.size
+        return n
+
+    @classmethod
+    def estimate(cls, surface, estimator="ii", radius=0.0, shape=None):
+        """``estimator``: ``"trivial"``, ``"exact"`` (needs ``shape``) or ``"ii"``
+        (``radius`` in length units; ≤ 0: DGtal's default)."""
+        code = {"trivial": 0, "exact": 1, "ii": 2}[estimator]
+        n = cls(_new(_F["normals_estimate"], surface.handle, code, float(radius),
+                     shape.handle if shape else None))
+        n.size = surface.size
+        return n
+
+    @classmethod
+    def from_array(cls, surface, normals):
+        """One normal per surfel of ``surface``; or, with ``surface`` None, one per vertex of a
+        caller's mesh (for ``Operator.from_mesh(...).geodesic``), shape ``(n, 3)``."""
+        if surface is None:
+            a = _np.ascontiguousarray(normals, dtype=_np.float64).ravel()
+            n = cls(_new(_F["normals_from_array"], None, _dptr(a), a.size))
+            n.size = a.size // 3
+            return n
+        a = _vector(normals, 3 * surface.size, "normals")
+        n = cls(_new(_F["normals_from_array"], surface.handle, _dptr(a), a.size))
+        n.size = surface.size
+        return n
+
+    def values(self):
+        out = _np.empty((self.size, 3))
+        _check(_F["normals_copy"](self.handle, _dptr(out), out.size))
+        return out
+
+
+class Measures(_Handle):
+    """Surfel measures ``μ = h²·|n·n_trivial|``."""
+
+    _kind = "measures"
+
+    def __init__(self, surface, normals):
+        super().__init__(_new(_F["measures_new"], surface.handle, normals.handle))
+        self.size = surface.size
+
+    def values(self):
+        out = _np.empty(self.size)
+        _check(_F["measures_copy"](self.handle, _dptr(out), out.size))
+        return out

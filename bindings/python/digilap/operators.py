@@ -1,0 +1,212 @@
+"""Operators, eigenpairs and the transfer of per-surfel values to other points."""
+
+from ._native import *  # noqa: F401,F403 (the binding's internals)
+
+
+def _operator_kinds():
+    """The library's operator kinds, ``{name: C value}``, asked from the library itself
+    (``digilap_operator_kind_info`` for 0, 1, … until it refuses a value)."""
+    info = _lib.digilap_operator_kind_info
+    info.restype = _c.c_int
+    info.argtypes = [_c.c_int, _P, _P, _P, _c.POINTER(_c.c_char_p)]
+    kinds, name = {}, _c.c_char_p()
+    while info(len(kinds), None, None, None, _c.byref(name)) == 0:
+        kinds[name.value.decode()] = len(kinds)
+    return kinds
+
+
+# The operator kinds come from the library: a new kind needs no change here.
+_KINDS = _operator_kinds()
+# These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
+_TIMES = {"paper": 0, "dgtal": 1, "value": 2, "auto": 3}
+_EVALUATIONS = {"fast": 0, "truncated": 1, "exact": 2}
+
+
+def _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_lambda=1.0):
+    p = _OperatorParams()
+    _check(_F["operator_params_default"](_c.byref(p), _c.sizeof(p)))
+    p.kind = _KINDS[kind]
+    if isinstance(t, str):
+        if t not in ("auto", "paper", "dgtal"):
+            raise ValueError(f"t must be 'auto', 'paper', 'dgtal' or a number, got {t!r}")
+        p.time = _TIMES[t]
+    else:
+        p.time, p.time_value = _TIMES["value"], float(t)
+    p.evaluation = _EVALUATIONS[evaluation]
+    p.tolerance = float(tolerance)
+    p.mixed_voronoi = int(bool(mixed_voronoi))
+    p.polygonal_lambda = float(polygonal_lambda)
+    return p
+
+
+class Operator(_Handle):
+    """A Laplace–Beltrami operator: ``kind`` in combi, cotan, mesh, mesh-projected, heat,
+    heat-extrapolated, mean-value, intrinsic-delaunay, polygonal; ``t`` = ``"auto"`` (the
+    default, ``0.1·ℓ²·(h/ℓ)^(1/3)`` with ``ℓ = surface.length_scale()``), ``"paper"``,
+    ``"dgtal"`` or a value (length²). ``polygonal`` needs ``measures`` (it reads the normals
+    they were made from) and acts on pointels: see ``points()``."""
+
+    _kind = "operator"
+
+    def __init__(self, surface, kind="heat", t="auto", evaluation="fast", tolerance=1e-9,
+                 mesh=None, measures=None, shape=None, mixed_voronoi=False,
+                 polygonal_lambda=1.0):
+        p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_lambda)
+        h = lambda x: x.handle if x is not None else None  # noqa: E731
+        super().__init__(_new(_F["operator_new"], surface.handle, h(mesh), h(measures),
+                              h(shape), _c.byref(p)))
+        self._sized()
+
+    @classmethod
+    def from_mesh(cls, V, F, kind="cotan", t="auto", evaluation="fast", tolerance=1e-9,
+                  mixed_voronoi=False):
+        """An operator on the caller's own mesh ``V`` (``(n, 3)``), ``F`` (``(m, 3)``):
+        ``cotan`` (oriented manifolds only; broken meshes go through ``Volume.from_mesh``),
+        ``mesh``, ``heat``, ``heat-extrapolated``; vertex ``i`` is ``V[i]``."""
+        v, f = _mesh_arrays(V, F)
+        p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi)
+        op = cls.__new__(cls)
+        _Handle.__init__(op, _new(_F["operator_from_mesh"], _dptr(v), v.shape[0],
+                                  f.ctypes.data_as(_U32), f.shape[0], _c.byref(p)))
+        op._sized()
+        return op
+
+    def _sized(self):
+        n = _c.c_size_t()
+        _check(_F["operator_size"](self.handle, _c.byref(n)))
+        self.size = n.value
+
+    @property
+    def time(self):
+        """The kernel time ``t`` (length²) of a heat or heat-extrapolated operator."""
+        t = _c.c_double()
+        _check(_F["operator_time"](self.handle, _c.byref(t)))
+        return t.value
+
+    def points(self):
+        """The ``(n, 3)`` positions of the degrees of freedom when they are not the surfels
+        (``polygonal``: the pointels), else ``None`` (entry ``i`` is surfel ``i``)."""
+        count = _c.c_size_t()
+        _check(_F["operator_points"](self.handle, None, 0, _c.byref(count)))
+        if count.value == 0:
+            return None
+        out = _np.empty((count.value, 3))
+        _check(_F["operator_points"](self.handle, _dptr(out), out.size, _c.byref(count)))
+        return out
+
+    def weights(self):
+        out = _np.empty(self.size)
+        _check(_F["operator_weights"](self.handle, _dptr(out), out.size))
+        return out
+
+    def apply(self, u):
+        """``L·u``."""
+        a = _vector(u, self.size, "u")
+        out = _np.empty(self.size)
+        _check(_F["operator_apply"](self.handle, _dptr(a), a.size, _dptr(out), out.size))
+        return out
+
+    def apply_block(self, u):
+        """``L·u`` for each row of the ``(count, n)`` array ``u``, in one block application
+        (the kernel operators' lattice passes share their work across the rows); the same
+        values as ``apply`` row by row."""
+        a = _np.ascontiguousarray(u, dtype=_np.float64)
+        if a.ndim != 2 or a.shape[1] != self.size:
+            raise DigilapError(9, f"u has shape {a.shape}, (count, {self.size}) required")
+        out = _np.empty_like(a)
+        _check(_F["operator_apply_block"](self.handle, a.shape[0], _dptr(a), a.size, _dptr(out),
+                                          out.size))
+        return out
+
+    def csr(self, drop_tolerance=0.0):
+        """``(row_ptr, cols, vals)``; ``scipy.sparse.csr_matrix((vals, cols, row_ptr))``."""
+        nnz = _c.c_size_t()
+        _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz), None, 0, None,
+                                  None, 0))
+        row_ptr = _np.empty(self.size + 1, dtype=_np.uintp)
+        cols = _np.empty(nnz.value, dtype=_np.uint32)
+        vals = _np.empty(nnz.value)
+        _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz),
+                                  row_ptr.ctypes.data_as(_SZ), row_ptr.size,
+                                  cols.ctypes.data_as(_U32), _dptr(vals), nnz.value))
+        return row_ptr, cols, vals
+
+    def diffusion_step(self, g0, tau, tolerance=1e-10, max_iterations=10000):
+        """One implicit step ``(I − τL) g = g0``: ``(g, cg_iterations)``."""
+        a = _vector(g0, self.size, "g0")
+        out = _np.empty(self.size)
+        its = _c.c_size_t()
+        _check(_F["diffusion_step"](self.handle, _dptr(a), a.size, float(tau), float(tolerance),
+                                    max_iterations, _dptr(out), out.size, _c.byref(its)))
+        return out, its.value
+
+    def geodesic(self, normals, sources, tau=0.0):
+        """Heat-method distance from surfel ids ``sources`` (heat operators)."""
+        s = _np.ascontiguousarray(sources, dtype=_np.uint32).ravel()
+        out = _np.empty(self.size)
+        _check(_F["geodesic_distance"](self.handle, normals.handle, s.ctypes.data_as(_U32),
+                                       s.size, float(tau), _dptr(out), out.size))
+        return out
+
+
+def transfer_to_points(surface, points, values, measures=None, width=0.0):
+    """Per-surfel ``values`` (``(n,)`` or ``(n, k)``: ``k`` fields, e.g. eigenvectors) carried to
+    ``points`` (``(p, 3)``, e.g. the input mesh's vertices): a normalized Gaussian of width
+    ``width`` (≤ 0: ``h/√2``) over nearby surfels weighted by ``measures``, with one Richardson
+    step against its smoothing; returns ``(p,)`` or ``(p, k)``."""
+    pts = _np.ascontiguousarray(points, dtype=_np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise DigilapError(9, "points must be (p, 3)")
+    vals = _np.asarray(values, dtype=_np.float64)
+    single = vals.ndim == 1
+    if vals.ndim not in (1, 2) or vals.shape[0] != surface.size:
+        raise DigilapError(9, f"values must be ({surface.size},) or ({surface.size}, k), "
+                              f"got {vals.shape}")
+    fields = vals.reshape(surface.size, -1)
+    k = fields.shape[1]
+    flat = _np.ascontiguousarray(fields.T).ravel()  # field-major, as the C ABI takes them
+    out = _np.empty(k * pts.shape[0])
+    _check(_F["transfer_to_points"](surface.handle, measures.handle if measures else None,
+                                    _dptr(pts), pts.shape[0], float(width), _dptr(flat), k,
+                                    _dptr(out), out.size))
+    result = out.reshape(k, pts.shape[0]).T
+    return result[:, 0].copy() if single else result.copy()
+
+
+def transfer_to_surface(surface, points, values, width=0.0):
+    """``values`` given at ``points`` (``(p,)`` or ``(p, k)``; ``points`` ``(p, 3)``, e.g. a
+    mesh's vertices) carried to the surfels: the same Gaussian average as
+    ``transfer_to_points`` with the points in the surfels' place (width ≤ 0:
+    ``max(h/√2, √2·rms nearest-point distance)``); returns ``(n,)`` or ``(n, k)``."""
+    pts = _np.ascontiguousarray(points, dtype=_np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise DigilapError(9, "points must be (p, 3)")
+    vals = _np.asarray(values, dtype=_np.float64)
+    single = vals.ndim == 1
+    if vals.ndim not in (1, 2) or vals.shape[0] != pts.shape[0]:
+        raise DigilapError(9, f"values must be ({pts.shape[0]},) or ({pts.shape[0]}, k), "
+                              f"got {vals.shape}")
+    fields = vals.reshape(pts.shape[0], -1)
+    k = fields.shape[1]
+    flat = _np.ascontiguousarray(fields.T).ravel()
+    out = _np.empty(k * surface.size)
+    _check(_F["transfer_to_surface"](surface.handle, _dptr(pts), pts.shape[0], float(width),
+                                     _dptr(flat), k, _dptr(out), out.size))
+    result = out.reshape(k, surface.size).T
+    return result[:, 0].copy() if single else result.copy()
+
+
+def eigenpairs(op, k, dense=False, tolerance=1e-10):
+    """First ``k`` pairs of ``(−M·L)x = λMx``: ``(values (k,), vectors (n, k), residual_max)``."""
+    pairs = _new(_F["eigenpairs_compute"], op.handle, int(k), int(bool(dense)), float(tolerance))
+    try:
+        kk, n, res = _c.c_size_t(), _c.c_size_t(), _c.c_double()
+        _check(_F["eigenpairs_info"](pairs, _c.byref(kk), _c.byref(n), _c.byref(res)))
+        values = _np.empty(kk.value)
+        _check(_F["eigenpairs_values"](pairs, _dptr(values), values.size))
+        vectors = _np.empty((kk.value, n.value))
+        for i in range(kk.value):
+            _check(_F["eigenpairs_vector"](pairs, i, _dptr(vectors[i]), n.value))
+        return values, vectors.T.copy(), res.value
+    finally:
+        _FREE["eigenpairs"](pairs)
