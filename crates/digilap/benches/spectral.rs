@@ -1,11 +1,9 @@
 //! Spectral benchmarks on the paper's bunny setting (`bunny-64.vol`, h = 1, t = 3, II radius 6):
 //! one heat-operator application by the separable lattice transform against the all-pairs
 //! reference, and the first 100 eigenpairs by the block Krylov method; on `bunny-32.vol` the
-//! Krylov method against dense diagonalisation (the reference) for 100 pairs, and the dense
-//! eigendecomposition (`dense_eigen`: blocked tridiagonalisation) against faer's
-//! `self_adjoint_eigen` on bunny-32's heat matrix (n = 3 000 fits the cache, where the two are
-//! close; the blocked reduction pays off once the matrix does not: `examples/dense_eigen_phases`
-//! measures the 13 236-surfel bunny-64, 205 s against 383 s).
+//! Krylov method against dense diagonalisation (the reference) for 100 pairs. The dense
+//! eigensolver alone is benched in its own crate (`cargo bench -p digilap-dense-eigen`);
+//! `examples/dense_eigen_phases` measures it on the 13 236-surfel bunny-64's heat matrix.
 //!
 //! `cargo bench --bench spectral` (about 10 minutes: each Krylov sample on bunny-64 is ~30 s).
 
@@ -62,43 +60,5 @@ fn eigenpairs(c: &mut Criterion) {
     g.finish();
 }
 
-#[cfg(feature = "internals")]
-fn dense(c: &mut Criterion) {
-    let op = bunny("bunny-32.vol", KernelEvaluation::DEFAULT);
-    let n = op.len();
-    let csr = op.to_csr(0.0).unwrap();
-    let w = op.weights();
-    let mut lower = vec![0.0; n * n];
-    for i in 0..n {
-        for p in csr.row_ptr[i]..csr.row_ptr[i + 1] {
-            let j = csr.cols[p] as usize;
-            if j <= i {
-                lower[j * n + i] = -(w[i] / w[j]).sqrt() * csr.vals[p];
-            }
-        }
-    }
-    let full = faer::Mat::<f64>::from_fn(n, n, |i, j| lower[i.min(j) * n + i.max(j)]);
-    let mut g = c.benchmark_group(format!("bunny32_heat_t3_all_pairs_n{n}"));
-    g.sample_size(10).measurement_time(Duration::from_secs(60));
-    use digilap::dense_eigen::{symmetric_eigen_with, Reduction, BAND};
-    g.bench_function("one_stage_blocked_tridiagonalisation", |b| {
-        b.iter(|| symmetric_eigen_with(lower.clone(), n, Reduction::OneStage).unwrap())
-    });
-    g.bench_function("two_stage_band_reduction", |b| {
-        b.iter(|| {
-            symmetric_eigen_with(lower.clone(), n, Reduction::TwoStage { band: BAND }).unwrap()
-        })
-    });
-    g.bench_function("faer_self_adjoint_eigen", |b| {
-        b.iter(|| full.self_adjoint_eigen(faer::Side::Lower).unwrap())
-    });
-    g.finish();
-}
-
-#[cfg(not(feature = "internals"))]
-fn dense(_: &mut Criterion) {
-    eprintln!("the dense group needs `cargo bench --bench spectral --features internals`");
-}
-
-criterion_group!(benches, apply, eigenpairs, dense);
+criterion_group!(benches, apply, eigenpairs);
 criterion_main!(benches);

@@ -8,9 +8,9 @@
 //! cargo run --release --example dense_eigen_phases -- N 0 one-stage|band[B]|csr
 //! ```
 
-use digilap::dense_eigen::Reduction;
 use digilap::operators::{KernelEvaluation, KernelOperator, LaplaceOperator};
 use digilap::{Adjacency, DigitalSurface, IntegralInvariant, NormalField, SurfelMeasures, Volume};
+use digilap_dense_eigen::Reduction;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, tridiag, ComputeEigenvectors, SelfAdjointEvdParams};
 use faer::{Auto, Conj, Mat};
@@ -59,13 +59,13 @@ fn main() {
     if let Some(reduction) = match mode {
         Some("one-stage") => Some(Reduction::OneStage),
         Some(m) if m.starts_with("band") => Some(Reduction::TwoStage {
-            band: m[4..].parse().unwrap_or(digilap::dense_eigen::BAND),
+            band: m[4..].parse().unwrap_or(digilap_dense_eigen::BAND),
         }),
         _ => None,
     } {
         // digilap's pipeline alone.
         let lower: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
-        let e = digilap::dense_eigen::symmetric_eigen_with(lower, n, reduction).unwrap();
+        let e = digilap_dense_eigen::symmetric_eigen_with(lower, n, reduction).unwrap();
         let total: f64 = e.phases.iter().map(|p| p.1).sum();
         let phases: Vec<String> = e
             .phases
@@ -103,7 +103,7 @@ fn main() {
     let start = Instant::now();
     let mut blocked = copy;
     let mut taus = vec![0.0; n - 1];
-    digilap::dense_eigen::tridiagonalize(&mut blocked, n, &mut taus, par);
+    digilap_dense_eigen::tridiagonalize(&mut blocked, n, &mut taus, par);
     let t1_blocked = start.elapsed().as_secs_f64();
     let agree = (0..n)
         .map(|k| (blocked[k * n + k] - a[(k, k)]).abs())
@@ -111,7 +111,7 @@ fn main() {
     println!(
         "tridiagonalisation: faer {t1:.2} s, digilap (blocked, panel {}) {t1_blocked:.2} s; \
          max |diagonal difference| {agree:.2e}",
-        digilap::dense_eigen::PANEL
+        digilap_dense_eigen::PANEL
     );
 
     // Phase 2: divide and conquer on the tridiagonal matrix.

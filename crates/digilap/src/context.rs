@@ -449,6 +449,37 @@ pub(crate) fn try_filled<T: Clone + Send + Sync>(
     Ok(v)
 }
 
+/// The running context as the dense eigensolver's host: its cancellation, progress, phases,
+/// memory budget and thread count (`digilap_dense_eigen` knows nothing of contexts).
+struct DenseMonitor;
+
+impl digilap_dense_eigen::Monitor for DenseMonitor {
+    fn cancelled(&self) -> bool {
+        cancelled()
+    }
+    fn report(&self, fraction: f64) {
+        report(fraction)
+    }
+    fn stage(&self, name: &'static str, lo: f64, hi: f64, f: &mut dyn FnMut()) {
+        stage(name, lo, hi, f)
+    }
+    fn reserve(&self, bytes: u64, what: &str) -> digilap_dense_eigen::Result<()> {
+        reserve(bytes, what).map_err(|e| match e {
+            Error::TooLarge(m) => digilap_dense_eigen::Error::TooLarge(m),
+            other => digilap_dense_eigen::Error::InvalidArgument(other.to_string()),
+        })
+    }
+    fn parallelism(&self) -> faer::Par {
+        faer_parallelism()
+    }
+}
+
+/// Makes the running context the dense eigensolver's host (once per process; the monitor
+/// reads whichever context is current on the calling thread).
+pub(crate) fn install_dense_monitor() {
+    digilap_dense_eigen::set_monitor(&DenseMonitor);
+}
+
 /// A zeroed f64 buffer through [`try_filled`].
 pub(crate) fn try_zeroed_f64(len: usize) -> Result<Vec<f64>> {
     try_filled(len, 0.0, "an array")

@@ -90,3 +90,15 @@ pub fn ensure_positive(name: &str, value: f64) -> Result<f64> {
         )))
     }
 }
+
+impl From<digilap_dense_eigen::Error> for Error {
+    fn from(e: digilap_dense_eigen::Error) -> Error {
+        use digilap_dense_eigen::Error as Dense;
+        match e {
+            Dense::InvalidArgument(m) => Error::InvalidArgument(m),
+            Dense::TooLarge(m) => Error::TooLarge(m),
+            Dense::OutOfMemory(bytes) => Error::OutOfMemory(bytes),
+            Dense::Cancelled => Error::Cancelled,
+        }
+    }
+}

@@ -30,7 +30,7 @@
 //! | surfaces | [`surface`], [`subvoxel`], [`dual_mesh`] | the digital surface and its cells; sub-voxel positions; the dual triangle mesh |
 //! | geometry | [`normals`], [`measures`] | normal fields; surfel measures μ |
 //! | operators | [`operators`], [`preconditioner`] | every Laplace–Beltrami operator behind [`LaplaceOperator`]; the kernel's near-field preconditioner |
-//! | solvers | [`spectral`], [`diffusion`], [`geodesic`], [`transfer`] | eigenpairs (with the crate-private dense eigensolver); heat steps; the heat method; values carried to other points |
+//! | solvers | [`spectral`], [`diffusion`], [`geodesic`], [`transfer`] | eigenpairs (dense ones by the `digilap-dense-eigen` crate); heat steps; the heat method; values carried to other points |
 //! | reference | [`ground_truth`] | exact Laplace–Beltrami values to test against |
 //!
 //! Tuning constants (cost-model calibrations, thresholds) are crate-private; limits and defaults
@@ -74,14 +74,7 @@ pub mod operators;
 pub mod preconditioner;
 // The whole chain as one value.
 pub mod pipeline;
-// Solvers. The dense eigensolver's internals (panel and band sizes, the reductions, the bulge
-// kernels) are crate-private; `--features internals` exposes them to the phase example and
-// the bench.
-#[cfg(feature = "internals")]
-#[doc(hidden)]
-pub mod dense_eigen;
-#[cfg(not(feature = "internals"))]
-pub(crate) mod dense_eigen;
+// Solvers (the dense eigensolver is its own crate, `digilap-dense-eigen`).
 pub mod diffusion;
 pub mod geodesic;
 pub mod spectral;

@@ -215,7 +215,7 @@ pub fn orthonormality_defect(vectors: &[&[f64]], weights: &[f64]) -> Result<f64>
     Ok(worst)
 }
 
-/// All eigenpairs (or the first `k`) by dense diagonalisation of `S` ([`crate::dense_eigen`]:
+/// All eigenpairs (or the first `k`) by dense diagonalisation of `S` (`digilap_dense_eigen`:
 /// blocked tridiagonalisation, faer's divide and conquer and back-transformation).
 ///
 /// `S` comes from [`LaplaceOperator::symmetric_dense_lower`] with `drop_tolerance` (kernel
@@ -255,7 +255,8 @@ pub fn dense_eigenpairs(
     crate::context::check()?;
     clock.lap("dense assembly");
     let eig = stage("eigenpairs", 0.1, 0.95, || {
-        crate::dense_eigen::symmetric_eigen(s, n)
+        crate::context::install_dense_monitor();
+        digilap_dense_eigen::symmetric_eigen(s, n)
     })?;
     clock.extend(&eig.phases);
     let values = eig.values[..k].to_vec();
@@ -411,7 +412,7 @@ pub fn smallest_eigenpairs(
             let found = largest_eigenpairs(n, k, block, tolerance, options, false, &mut apply)?;
             let values: Vec<f64> = found.values.iter().map(|t| -t).collect();
             let used = approximation.map(|a| a.parameters());
-            Ok((found, values, "krylov", used))
+            Ok::<_, Error>((found, values, "krylov", used))
         }
         Some(shift) => {
             let inverse = stage("eigenpairs: factorisation", 0.0, 0.1, || {

@@ -4,7 +4,10 @@
 pub(crate) mod fft3;
 mod interval;
 mod jet;
-pub(crate) mod timing;
+/// Phase timing (the `timing` feature): the eigensolver crate's clock, shared.
+pub(crate) mod timing {
+    pub(crate) use digilap_dense_eigen::timing::PhaseClock;
+}
 pub mod vec3;
 
 pub use interval::Interval;

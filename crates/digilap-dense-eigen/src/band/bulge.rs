@@ -63,8 +63,8 @@ pub fn band_to_tridiagonal(
     let mut vnext = vec![0.0; b];
     for i in 0..n.saturating_sub(2) {
         if i % 64 == 0 {
-            crate::context::check()?;
-            crate::context::report(i as f64 / n as f64);
+            crate::monitor::check()?;
+            crate::monitor::report(i as f64 / n as f64);
         }
         let mut s = i + 1;
         let mut e = (i + b).min(n - 1);

@@ -77,7 +77,7 @@ pub(super) fn apply_bulge_reflectors_with(
     let shared = SharedRows(z.as_mut_ptr());
     let chunk_job = |c0: usize| {
         // Cancelled: the remaining chunks are skipped (the caller then returns the error).
-        if crate::context::cancelled() {
+        if crate::monitor::cancelled() {
             return;
         }
         let width = CHUNK_COLUMNS.min(ncols - c0);

@@ -1,10 +1,10 @@
-//! Phase timing of long computations (the dense eigensolver), compiled in only with the
+//! Phase timing of long computations (the eigensolvers), compiled in only with the
 //! `timing` feature, which the command line enables. Without it every call is a no-op, no clock
 //! is read inside the numerics, and the phase lists are empty.
 
 /// Seconds per named phase, each measured from the previous [`lap`](Self::lap) (or the start).
 #[derive(Debug, Default)]
-pub(crate) struct PhaseClock {
+pub struct PhaseClock {
     #[cfg(feature = "timing")]
     last: Option<std::time::Instant>,
     phases: Vec<(&'static str, f64)>,
@@ -12,7 +12,7 @@ pub(crate) struct PhaseClock {
 
 impl PhaseClock {
     /// A clock started now.
-    pub(crate) fn start() -> PhaseClock {
+    pub fn start() -> PhaseClock {
         PhaseClock {
             #[cfg(feature = "timing")]
             last: Some(std::time::Instant::now()),
@@ -21,7 +21,7 @@ impl PhaseClock {
     }
 
     /// Records the phase `name` as the time since the previous lap, and restarts.
-    pub(crate) fn lap(&mut self, name: &'static str) {
+    pub fn lap(&mut self, name: &'static str) {
         #[cfg(feature = "timing")]
         {
             let now = std::time::Instant::now();
@@ -35,7 +35,7 @@ impl PhaseClock {
 
     /// Adds the time since the previous lap to the phase `name` (created at its first lap),
     /// and restarts: phases that recur in a loop are summed.
-    pub(crate) fn accumulate(&mut self, name: &'static str) {
+    pub fn accumulate(&mut self, name: &'static str) {
         #[cfg(feature = "timing")]
         {
             let now = std::time::Instant::now();
@@ -51,7 +51,7 @@ impl PhaseClock {
     }
 
     /// Appends phases measured elsewhere (they keep their own times), and restarts.
-    pub(crate) fn extend(&mut self, phases: &[(&'static str, f64)]) {
+    pub fn extend(&mut self, phases: &[(&'static str, f64)]) {
         self.phases.extend_from_slice(phases);
         #[cfg(feature = "timing")]
         {
@@ -60,7 +60,7 @@ impl PhaseClock {
     }
 
     /// The phases recorded (empty without the `timing` feature).
-    pub(crate) fn into_phases(self) -> Vec<(&'static str, f64)> {
+    pub fn into_phases(self) -> Vec<(&'static str, f64)> {
         self.phases
     }
 }

@@ -24,8 +24,8 @@
 //! reflectors, for 11 % more flops than one by one. `Q₁` is then applied by faer's blocked
 //! Householder sequence.
 
-use crate::context::try_zeroed_f64;
 use crate::error::{Error, Result};
+use crate::monitor::try_zeroed_f64;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::householder;
 use faer::linalg::matmul::triangular::{matmul, BlockStructure};
@@ -74,9 +74,9 @@ pub fn reduce_to_band(a: &mut [f64], n: usize, b: usize, taus: &mut [f64], par: 
         .map_err(|_| Error::TooLarge(format!("QR workspace for n = {n}")))?;
     let mut c0 = 0;
     while c0 + b < n {
-        crate::context::check()?;
+        crate::monitor::check()?;
         // The trailing matrix shrinks: panel c0 leaves (1 − c0/n)³ of the work.
-        crate::context::report(1.0 - (1.0 - c0 as f64 / n as f64).powi(3));
+        crate::monitor::report(1.0 - (1.0 - c0 as f64 / n as f64).powi(3));
         let r0 = c0 + b;
         let m = n - r0;
         let kb = b.min(m);

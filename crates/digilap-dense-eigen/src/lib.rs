@@ -1,4 +1,4 @@
-//! Dense symmetric eigendecomposition `A = U Λ Uᵀ` (all pairs), for [`crate::spectral`].
+//! Dense symmetric eigendecomposition `A = U Λ Uᵀ` (all pairs), for digilap's spectral solver.
 //!
 //! Phases: a reduction to tridiagonal form `A = Q T Qᵀ` written here, faer's divide and
 //! conquer on `T`, and the back-transformation `U = Q Z` (faer's blocked Householder
@@ -29,9 +29,18 @@
 //! `2n²` doubles (the matrix, whose free upper triangle holds the bulge-chasing reflectors,
 //! and the eigenvectors) plus `O(n·BAND)`.
 
-use crate::context::stage;
-use crate::context::try_zeroed_f64;
-use crate::error::{Error, Result};
+// Index loops over small fixed blocks read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub mod error;
+pub mod monitor;
+pub mod timing;
+
+pub use error::{Error, Result};
+pub use monitor::{set_monitor, Monitor};
+
+use crate::monitor::stage;
+use crate::monitor::try_zeroed_f64;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
 use faer::linalg::householder;
@@ -73,10 +82,10 @@ pub fn tridiagonalize(a: &mut [f64], n: usize, taus: &mut [f64], par: Par) {
     let mut k0 = 0;
     while k0 + 1 < n {
         // Cancelled: the rest is skipped (the caller then returns the error).
-        if crate::context::cancelled() {
+        if crate::monitor::cancelled() {
             return;
         }
-        crate::context::report(1.0 - (1.0 - k0 as f64 / n as f64).powi(3));
+        crate::monitor::report(1.0 - (1.0 - k0 as f64 / n as f64).powi(3));
         let nb = PANEL.min(n - 1 - k0);
         for i in 0..nb {
             let j = k0 + i;
@@ -403,9 +412,9 @@ pub fn symmetric_eigen_with(
             a.len()
         )));
     }
-    let par = crate::context::faer_parallelism();
+    let par = crate::monitor::parallelism();
     let band = band.filter(|&b| b >= 2 && b < n);
-    let mut clock = crate::numeric::timing::PhaseClock::start();
+    let mut clock = crate::timing::PhaseClock::start();
     // Q's reflectors: basis a[offset.., 0..n−offset], one τ each.
     let (offset, taus, diag, sub, scales) = if let Some(b) = band {
         let mut taus = vec![0.0; n - b];
@@ -426,7 +435,7 @@ pub fn symmetric_eigen_with(
         stage("eigenpairs: tridiagonalisation", 0.0, 0.6, || {
             tridiagonalize(&mut a, n, &mut taus, par)
         });
-        crate::context::check()?;
+        crate::monitor::check()?;
         let diag: Vec<f64> = (0..n).map(|k| a[k * n + k]).collect();
         let sub: Vec<f64> = (0..n)
             .map(|k| if k + 1 < n { a[k * n + k + 1] } else { 0.0 })
@@ -453,7 +462,7 @@ pub fn symmetric_eigen_with(
     let mut mem = MemBuffer::try_new(scratch)
         .map_err(|_| Error::TooLarge(format!("eigensolver workspace for n = {n}")))?;
     // faer's divide and conquer has no checkpoint: one stage, checked at both ends.
-    crate::context::check()?;
+    crate::monitor::check()?;
     stage("eigenpairs: divide and conquer", 0.6, 0.75, || {
         evd::tridiagonal_self_adjoint_evd(
             ColRef::from_slice(&diag).as_diagonal(),
@@ -467,7 +476,7 @@ pub fn symmetric_eigen_with(
         .map_err(|e| Error::InvalidArgument(format!("tridiagonal eigensolver failed: {e:?}")))
     })?;
     clock.lap("divide and conquer");
-    crate::context::check()?;
+    crate::monitor::check()?;
     if let Some(b) = band {
         // Q₂'s kernels want rows of Z contiguous (Zᵀ), faer wants columns: transpose there
         // and back (0.3 s each at n = 13 236). faer 0.24.4's tridiagonal solver, given a
@@ -476,7 +485,7 @@ pub fn symmetric_eigen_with(
         stage("eigenpairs: back-transformation", 0.75, 0.9, || {
             band::apply_bulge_reflectors(&a, n, b, &scales, u, ld, n, par)
         });
-        crate::context::check()?;
+        crate::monitor::check()?;
         band::transpose_in_place(u, n, ld);
         clock.lap("band back-transformation");
     }
@@ -508,8 +517,8 @@ pub fn symmetric_eigen_with(
         stage("eigenpairs: back-transformation", 0.9, 1.0, || {
             let mut c0 = 0;
             while c0 < n {
-                crate::context::check()?;
-                crate::context::report(c0 as f64 / n as f64);
+                crate::monitor::check()?;
+                crate::monitor::report(c0 as f64 / n as f64);
                 let width = Q_COLUMNS.min(n - c0);
                 householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
                     reflectors,
