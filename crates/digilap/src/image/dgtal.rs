@@ -16,10 +16,11 @@
 //! no geometry: unit spacing, origin 0. Bytes after the last voxel are ignored (as DGtal's and
 //! Netpbm's readers do).
 
+use super::KeyValueHeader;
 use super::{Grid, Image, ImageData, ScalarType};
 use crate::context::try_with_capacity;
 use crate::error::{Error, Result};
-use crate::volume::{checked_voxel_count, KeyValueHeader, VolVersion};
+use crate::volume::{checked_voxel_count, VolVersion};
 use flate2::read::ZlibDecoder;
 use std::io::Read;
 use std::path::Path;

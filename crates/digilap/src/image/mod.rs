@@ -17,11 +17,14 @@ mod nifti;
 mod nrrd;
 mod payload;
 mod selection;
+mod vol;
 
 pub use metaimage::{parse_metaimage, read_metaimage};
 pub use nifti::{nifti_bytes, parse_nifti, read_nifti, write_nifti, NiftiOptions};
 pub use nrrd::{parse_nrrd, read_nrrd};
 pub use selection::{Bound, Selection};
+pub(crate) use vol::KeyValueHeader;
+pub use vol::MAX_HEADER_BYTES;
 
 use crate::error::{Error, Result};
 pub use crate::grid::Grid;
@@ -293,7 +296,7 @@ impl Image {
 
     /// Parses `.vol` bytes keeping the grey values (see [`Image::read_vol`]).
     pub fn parse_vol(bytes: &[u8]) -> Result<Image> {
-        let (dims, origin, data) = crate::volume::parse_vol_voxels(bytes)?;
+        let (dims, origin, data) = vol::parse_vol_voxels(bytes)?;
         Image::new(
             dims,
             ImageData::U8(data),

@@ -51,10 +51,9 @@ macro_rules! placement_accessors {
 mod io;
 mod sparse;
 
-pub(crate) use io::{parse_vol_voxels, KeyValueHeader};
 pub(crate) use sparse::{BrickBits, BrickContent, BRICK_ROWS};
 
-pub use io::{VolVersion, MAX_HEADER_BYTES};
+pub use io::VolVersion;
 pub use sparse::{SparseVolume, BRICK, MAX_SPARSE_VOXELS};
 
 use crate::context::try_zeroed_bytes;
