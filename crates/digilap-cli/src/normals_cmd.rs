@@ -51,7 +51,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
         "seconds": seconds,
         "estimator": args.estimator.name(),
         "h": h,
-        "length_scale": surface.length_scale(),
+        "length_scale": prepared.scales.length_scale,
     });
     if let Some(r) = ii_radius {
         out["ii_radius"] = json!(r);
@@ -86,7 +86,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
     } else {
         println!("surfels         {}", surface.len());
         println!("estimator       {}", args.estimator.name());
-        println!("length scale ℓ  {:.6}", surface.length_scale());
+        println!("length scale ℓ  {:.6}", prepared.scales.length_scale);
         if let Some(r) = ii_radius {
             println!("II radius       {r:.6} ({:.2} voxels)", r / h);
         }

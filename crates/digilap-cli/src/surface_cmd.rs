@@ -114,7 +114,7 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             "pointels": counts.pointels,
             "components": components,
             "euler": euler,
-            "length_scale": surface.length_scale(),
+            "length_scale": prepared.scales.length_scale,
             "dual_vertices": mesh.vertex_count(),
             "dual_faces": mesh.triangles().len(),
             "dual_polygons": mesh.polygon_count(),
@@ -161,7 +161,7 @@ pub fn surface(args: &SurfaceArgs, json: bool) -> Result<()> {
             storage["bytes"]
         );
         println!("surfels         {}", counts.surfels);
-        println!("length scale ℓ  {:.6}", surface.length_scale());
+        println!("length scale ℓ  {:.6}", prepared.scales.length_scale);
         println!("linels          {}", counts.linels);
         println!("pointels        {}", counts.pointels);
         println!(
@@ -239,11 +239,17 @@ struct ScalarContext<'a> {
     surface: &'a DigitalSurface,
     mesh: &'a DualMesh,
     normals: &'a [[f64; 3]],
+    /// The measures μ, estimated once for every scalar that reads them.
+    measures: std::cell::OnceCell<SurfelMeasures>,
 }
 
 impl ScalarContext<'_> {
-    fn measures(&self) -> Result<SurfelMeasures> {
-        SurfelMeasures::new(self.surface, &self.prepared.normals()?)
+    fn measures(&self) -> Result<&SurfelMeasures> {
+        if let Some(mu) = self.measures.get() {
+            return Ok(mu);
+        }
+        let mu = SurfelMeasures::new(self.surface, &self.prepared.normals()?)?;
+        Ok(self.measures.get_or_init(|| mu))
     }
 
     fn source(&self) -> Result<usize> {
@@ -279,13 +285,13 @@ impl ScalarContext<'_> {
                 let u: Vec<f64> = (0..surface.len())
                     .map(|i| f.value(surface.position(i)))
                     .collect();
-                apply_to_vec(self.operator(&self.measures()?)?.as_ref(), &u)?
+                apply_to_vec(self.operator(self.measures()?)?.as_ref(), &u)?
             }
             ScalarSpec::Geodesic => {
                 let mu = self.measures()?;
                 let t = self.prepared.scales.t;
                 let evaluation = self.prepared.operator_options().evaluation;
-                let op = KernelOperator::heat(surface, &mu, t, evaluation)?;
+                let op = KernelOperator::heat(surface, mu, t, evaluation)?;
                 let options = GeodesicOptions {
                     tau: self.args.tau,
                     ..GeodesicOptions::default()
@@ -294,7 +300,7 @@ impl ScalarContext<'_> {
             }
             ScalarSpec::Heat => {
                 let mu = self.measures()?;
-                let op = self.operator(&mu)?;
+                let op = self.operator(mu)?;
                 let tau = self.args.tau.unwrap_or(self.prepared.scales.t);
                 let source = self.source()?;
                 let mut g0 = vec![0.0; surface.len()];
@@ -371,6 +377,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
         surface,
         mesh: &mesh,
         normals,
+        measures: std::cell::OnceCell::new(),
     };
     let mut scalars: Vec<(&str, Vec<f64>)> = Vec::new();
     if specs.is_empty() {
@@ -410,7 +417,7 @@ pub fn export(args: &ExportArgs, json: bool) -> Result<()> {
     let on_input = match (&args.on_input, on_input_format, &input_mesh) {
         (Some(path), Some(format), Some(input_mesh)) => {
             let mu = context.measures()?;
-            let transfer = Transfer::new(surface, Some(&mu), input_mesh.positions(), None)?;
+            let transfer = Transfer::new(surface, Some(mu), input_mesh.positions(), None)?;
             let moved: Vec<(&str, Vec<f64>)> = scalars
                 .iter()
                 .map(|(n, v)| Ok((*n, transfer.apply(v)?)))

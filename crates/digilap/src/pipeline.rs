@@ -335,19 +335,13 @@ impl Recipe {
         );
         let has_shape = matches!(&input, Input::Shape { .. });
         if positions == Positions::Interpolated && !has_grey {
-            return Err(Error::InvalidArgument(
-                "interpolated positions need a grey image selected by a threshold".into(),
-            ));
+            return Err(needs_grey("interpolated positions"));
         }
         if normals == NormalSource::Exact && !has_shape {
-            return Err(Error::InvalidArgument(
-                "exact normals need an implicit shape".into(),
-            ));
+            return Err(needs_shape());
         }
         if normals == NormalSource::Gradient && !has_grey {
-            return Err(Error::InvalidArgument(
-                "gradient normals need a grey image selected by a threshold".into(),
-            ));
+            return Err(needs_grey("gradient normals"));
         }
         let heat_only = !kinds.is_empty()
             && kinds
@@ -382,9 +376,18 @@ impl Recipe {
                 t: KernelTime::Value(scales.t),
                 ..operator
             },
-            position_mode: mode,
         })
     }
+}
+
+/// The refusal of `what` on an input without a threshold-selected grey image.
+fn needs_grey(what: &str) -> Error {
+    Error::InvalidArgument(format!("{what} need a grey image selected by a threshold"))
+}
+
+/// The refusal of exact normals on an input without an implicit shape.
+fn needs_shape() -> Error {
+    Error::InvalidArgument("exact normals need an implicit shape".into())
 }
 
 /// What an input keeps besides its voxels.
@@ -451,11 +454,9 @@ fn load(input: Input, storage: Storage) -> Result<(Voxels, Source)> {
             }
             stored(volume)?
         }
-        Input::Voxels(voxels) => match (storage, voxels) {
-            (Storage::Sparse, Voxels::Dense(volume)) => {
-                Voxels::from(SparseVolume::from_volume(&volume)?)
-            }
-            (_, voxels) => voxels,
+        Input::Voxels(voxels) => match (storage, &voxels) {
+            (Storage::Sparse, Voxels::Dense(_)) => Voxels::from(voxels.into_sparse()?),
+            _ => voxels,
         },
     };
     Ok((voxels, source))
@@ -478,7 +479,6 @@ pub struct Prepared {
     normal_source: NormalSource,
     ii: IiRule,
     operator: OperatorOptions,
-    position_mode: PositionMode,
 }
 
 /// Normals and the measures μ made from them: what the heat operators (μ) and `polygonal`
@@ -498,7 +498,10 @@ impl Prepared {
 
     /// Where the surfels sit.
     pub fn position_mode(&self) -> PositionMode {
-        self.position_mode
+        match self.surface.crossings() {
+            Some(_) => PositionMode::Interpolated,
+            None => PositionMode::Centroid,
+        }
     }
 
     /// The recipe's normal source.
@@ -529,20 +532,15 @@ impl Prepared {
             NormalSource::Trivial => Ok(NormalField::trivial(surface)),
             NormalSource::Exact => Ok(NormalField::exact(
                 surface,
-                self.shape.as_deref().ok_or_else(|| {
-                    Error::InvalidArgument("exact normals need an implicit shape".into())
-                })?,
+                self.shape.as_deref().ok_or_else(needs_shape)?,
             )),
             NormalSource::Ii => {
                 NormalField::integral_invariant(surface, &self.integral_invariant())
             }
             NormalSource::Gradient => subvoxel::gradient_normals(
                 surface,
-                self.grey_image().ok_or_else(|| {
-                    Error::InvalidArgument(
-                        "gradient normals need a grey image selected by a threshold".into(),
-                    )
-                })?,
+                self.grey_image()
+                    .ok_or_else(|| needs_grey("gradient normals"))?,
             ),
         })
     }
