@@ -86,17 +86,20 @@ fn soversion() -> String {
 
 /// The cdylib next to this test executable, built (or brought up to date) first: the lib target
 /// has no rlib for this test to link, so `cargo test` does not rebuild it by itself, and a stale
-/// library would test old code.
+/// library would test old code. It is built with the test profile and the root's default members'
+/// lib and test targets, the same selection (hence the same features) as `cargo test` at the
+/// root, so that only the cdylib's link is new: `-p digilap-capi` alone would rebuild the core
+/// library with another feature set.
 fn shared_library() -> PathBuf {
     static BUILT: std::sync::Once = std::sync::Once::new();
     BUILT.call_once(|| {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(cargo)
-            .args(["build", "-p", "digilap-capi", "--lib"])
+            .args(["build", "--profile", "test", "--lib", "--tests"])
             .current_dir(root())
             .status()
             .expect("cargo");
-        assert!(status.success(), "cargo build -p digilap-capi failed");
+        assert!(status.success(), "cargo build of the C library failed");
     });
     let exe = std::env::current_exe().unwrap();
     let dir = exe.parent().unwrap();
