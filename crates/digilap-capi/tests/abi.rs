@@ -514,6 +514,30 @@ fn python_tables_match_the_header_enumerations() {
         .map(|(k, v)| (k.trim_start_matches("DIGILAP_SELECT_").to_lowercase(), v))
         .collect();
     assert_eq!(sorted(python_table("_SELECTIONS")), sorted(selections));
+    // Where the library has a name table, Python's names are the library's (the names Python
+    // users type are the CLI's and the Rust API's).
+    let names_of = |var: &str| -> Vec<String> {
+        let mut v: Vec<String> = python_table(var).into_iter().map(|(k, _)| k).collect();
+        v.sort();
+        v
+    };
+    let library = |names: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(
+        names_of("_EVALUATIONS"),
+        library(&digilap_core::operators::EvaluationMethod::names())
+    );
+    assert_eq!(
+        names_of("_DTYPES"),
+        library(&digilap_core::image::ScalarType::names())
+    );
+    for preset in names_of("_TIMES").into_iter().filter(|p| p != "value") {
+        let t: digilap_core::operators::KernelTime = preset.parse().unwrap();
+        assert_eq!(t.to_string(), preset);
+    }
 }
 
 /// `(C type, name)` of the fields of the header's `typedef struct { … } name;`.
