@@ -6,7 +6,7 @@ use crate::operator_args::{named, NormalArgs};
 use clap::Args;
 use digilap::mesh_io::{write_mesh, MeshFormat, VertexAttributes};
 use digilap::pipeline::NormalSource;
-use digilap::{DigitalSurface, DualMesh, IiMethod, Named, NormalField, Result, SurfelMeasures};
+use digilap::{DigitalSurface, DualMesh, Named, NormalField, Result, SurfelMeasures};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -58,7 +58,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
         out["ii_radius_voxels"] = json!(r / h);
     }
     if let Some(plan) = &ii_plan {
-        out["ii_method"] = json!(method_name(plan.method));
+        out["ii_method"] = json!(plan.method.name());
         out["ii_estimates"] = json!({
             "exact_seconds": plan.exact_seconds,
             "fft_seconds": plan.fft_seconds,
@@ -93,7 +93,7 @@ pub fn normals(args: &NormalsArgs, json: bool) -> Result<()> {
         if let Some(plan) = &ii_plan {
             println!(
                 "II moments      {} (estimates: exact {:.2} s, FFT {:.2} s and {:.2} GB)",
-                method_name(plan.method),
+                plan.method.name(),
                 plan.exact_seconds,
                 plan.fft_seconds,
                 plan.fft_bytes as f64 / 1e9
@@ -152,13 +152,4 @@ fn write_normals_ply(
         comment: None,
     };
     write_mesh(path, format, mesh.positions(), mesh.triangles(), &attrs)
-}
-
-/// The CLI name of an II method.
-fn method_name(method: IiMethod) -> &'static str {
-    match method {
-        IiMethod::Auto => "auto",
-        IiMethod::Exact => "exact",
-        IiMethod::Fft => "fft",
-    }
 }
