@@ -4,6 +4,8 @@ handles and the array helpers the public modules share (``from ._native import *
 import contextvars as _contextvars
 import ctypes as _c
 import os as _os
+import signal as _signal
+import threading as _threading
 from pathlib import Path as _Path
 
 import numpy as _np
@@ -18,24 +20,85 @@ _STATUS = {
 class DigilapError(Exception):
     """A failed C call: ``status`` (int), ``name`` (e.g. ``"INVALID_ARGUMENT"``), message."""
 
-    def __init__(self, status, message):
+    def __init__(self, status: int, message: str) -> None:
         self.status = status
         self.name = _STATUS.get(status, str(status))
         super().__init__(f"{self.name}: {message}")
 
 
-def _find_library():
+def _package_version():
+    """The package's version: the installed distribution's (Cargo.toml's, through maturin),
+    else, in a source tree, the workspace's in Cargo.toml; None if neither is found."""
+    try:
+        from importlib.metadata import PackageNotFoundError, version as _v
+    except ImportError:  # pragma: no cover (Python < 3.8)
+        return None
+    try:
+        return _v("digilap")
+    except PackageNotFoundError:
+        pass
+    # A source tree: the workspace's version.
+    cargo = _Path(__file__).resolve().parents[3] / "Cargo.toml"
+    if cargo.exists():
+        import re
+        m = re.search(r'\[workspace\.package\][^\[]*?\nversion = "([^"]+)"', cargo.read_text())
+        if m:
+            return m.group(1)
+    return None
+
+
+__version__ = _package_version()
+
+
+def _soname(version):
+    """The SONAME of the C library of ``version``: ``libdigilap.so.0.<minor>`` while 0.x,
+    ``libdigilap.so.<major>`` from 1.0 (crates/digilap-capi/build.rs has the same rule)."""
+    major, minor = version.split(".")[:2]
+    return f"libdigilap.so.0.{minor}" if major == "0" else f"libdigilap.so.{major}"
+
+
+def _candidates():
+    """Where the library is looked for, in order: ``$DIGILAP_LIBRARY``; the copy inside the
+    package (``pip install .``); ``target/release`` of a source tree; the system loader."""
     env = _os.environ.get("DIGILAP_LIBRARY")
-    candidates = [env] if env else []
+    if env:
+        return [env]
     here = _Path(__file__).resolve().parent
-    candidates += [here / "libdigilap.so", here.parents[2] / "target" / "release" / "libdigilap.so"]
-    for c in candidates:
-        if c and _Path(c).exists():
-            return str(c)
-    return "libdigilap.so.0.2"
+    found = [str(here / "_lib" / "lib_lib.so"), str(here.parents[2] / "target" / "release" / "libdigilap.so")]
+    if __version__ is not None:
+        found.append(_soname(__version__))
+    return found
 
 
-_lib = _c.CDLL(_find_library())
+def _load():
+    """The C library, checked: its ABI (major.minor while 0.x, major from 1.0) must be the
+    package's. Raises ImportError naming every path tried."""
+    tried = []
+    for c in _candidates():
+        is_path = _os.sep in c
+        if is_path and not _Path(c).exists():
+            tried.append(f"{c} (no such file)")
+            continue
+        try:
+            lib = _c.CDLL(c)
+        except OSError as e:
+            tried.append(f"{c} ({e})")
+            continue
+        lib.digilap_version.restype = _c.c_char_p
+        found = lib.digilap_version().decode()
+        if __version__ is not None and _soname(found) != _soname(__version__):
+            raise ImportError(
+                f"digilap: the C library {c} is version {found}, whose ABI differs from this "
+                f"package's ({__version__}); reinstall the package (pip install .) or point "
+                "DIGILAP_LIBRARY at a matching libdigilap.so")
+        return lib, c
+    raise ImportError(
+        "digilap: the C library was not found; tried " + "; ".join(tried) +
+        ". Install the package with `pip install .` from the repository (it builds and bundles "
+        "the library), or set DIGILAP_LIBRARY to a libdigilap.so")
+
+
+_lib, library_path = _load()
 _P = _c.c_void_p
 _D = _c.POINTER(_c.c_double)
 _U32 = _c.POINTER(_c.c_uint32)
@@ -64,19 +127,62 @@ def _sig(name, *args):
     return f
 
 
-# The context of the calls in a ``with Context(...):`` block (None: the library's defaults).
+# The context of the calls in a ``with Context(...):`` block (None: the thread's default).
 _CURRENT = _contextvars.ContextVar("digilap_context", default=None)
+# Each thread's default context (made on its first call outside any ``with Context``): all
+# cores, and a progress callback that does nothing but give the interpreter the hand about every
+# 40 ms, so that Ctrl-C (KeyboardInterrupt, raised in the main thread's callback) cancels a
+# long call; the C library releases the GIL in between (ctypes drops it around every call).
+_DEFAULT = _threading.local()
+
+
+def _default_context():
+    ctx = getattr(_DEFAULT, "context", None)
+    if ctx is None:
+        from .context import Context
+        ctx = _DEFAULT.context = Context(progress=_keep_going)
+    return ctx
+
+
+def _keep_going(_fraction, _stage):
+    return True
+
+
+# Set by the SIGINT handler a call installs in the main thread: the progress callbacks then
+# cancel the call, which raises KeyboardInterrupt once the library has returned. (The Python
+# handler runs at the next callback's entry, before any ``try`` of ours could catch what it
+# raises, and ctypes drops exceptions that leave a callback: so it only sets this flag.)
+_INTERRUPTED = _threading.Event()
+
+
+def _on_sigint(_signum, _frame):
+    _INTERRUPTED.set()
 
 
 def _sig_ctx(name, *args):
     """A function whose C signature starts with a ``digilap_context *``: the current context
-    is passed first, and an exception its progress callback raised is re-raised here."""
+    (else the thread's default one) is passed first; Ctrl-C during the call cancels it and
+    raises KeyboardInterrupt (in the main thread, unless the program installed its own SIGINT
+    handler); an exception the context's progress callback raised is re-raised here."""
     f = _sig(name, _P, *args)
 
     def call(*a):
-        ctx = _CURRENT.get()
-        status = f(ctx.handle if ctx is not None else None, *a)
-        if ctx is not None and ctx._raised is not None:
+        ctx = _CURRENT.get() or _default_context()
+        previous = None
+        if (_threading.current_thread() is _threading.main_thread()
+                and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler):
+            _INTERRUPTED.clear()
+            previous = _signal.signal(_signal.SIGINT, _on_sigint)
+        try:
+            status = f(ctx.handle, *a)
+        finally:
+            if previous is not None:
+                _signal.signal(_signal.SIGINT, previous)
+        if previous is not None and _INTERRUPTED.is_set():
+            _INTERRUPTED.clear()
+            ctx._raised = None
+            raise KeyboardInterrupt
+        if ctx._raised is not None:
             raised, ctx._raised = ctx._raised, None
             raise raised
         return status
@@ -201,15 +307,17 @@ def _vector(values, n=None, name="array"):
     return a
 
 
-def version():
+def version() -> str:
     """The library version string."""
     return _lib.digilap_version().decode()
 
 
 class _Handle:
+    """An owned C handle, freed with its ``digilap_<kind>_free`` when the object goes."""
+
     _kind = ""
 
-    def __init__(self, ptr):
+    def __init__(self, ptr: "_c.c_void_p") -> None:
         self._ptr = ptr
 
     def __del__(self):

@@ -1,5 +1,9 @@
 """``Context``: threads, progress and cancellation of the calls made inside it."""
 
+from __future__ import annotations
+
+from typing import Callable, Optional
+
 from ._native import *  # noqa: F401,F403 (the binding's internals)
 
 
@@ -17,7 +21,9 @@ class Context(_Handle):
 
     _kind = "context"
 
-    def __init__(self, threads=0, progress=None, memory_budget=0):
+    def __init__(self, threads: int = 0,
+                 progress: Optional[Callable[[float, str], Optional[bool]]] = None,
+                 memory_budget: int = 0) -> None:
         options = _ContextOptions()
         _check(_F["context_options_default"](_c.byref(options), _c.sizeof(options)))
         options.threads = int(threads)
@@ -32,6 +38,8 @@ class Context(_Handle):
         super().__init__(_new(_F["context_new"], _c.byref(options)))
 
     def _report(self, _user, fraction, stage):
+        if _INTERRUPTED.is_set():  # Ctrl-C during the call
+            return 1
         try:
             go_on = self._callback(fraction, stage.decode("utf-8", "replace"))
         except BaseException as e:  # noqa: B036 — KeyboardInterrupt must cancel too
@@ -41,16 +49,16 @@ class Context(_Handle):
         return 1 if go_on is False else 0
 
     @property
-    def threads(self):
+    def threads(self) -> int:
         """The number of worker threads of the context's pool."""
         n = _c.c_size_t()
         _check(_F["context_threads"](self.handle, _c.byref(n)))
         return n.value
 
-    def __enter__(self):
+    def __enter__(self) -> "Context":
         self._tokens.append(_CURRENT.set(self))
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> bool:
         _CURRENT.reset(self._tokens.pop())
         return False

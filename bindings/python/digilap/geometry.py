@@ -1,6 +1,13 @@
 """Inputs and surfaces: shapes, images, volumes, digital surfaces, their dual meshes, normals
 and measures."""
 
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any, Optional, Sequence, Tuple, Union
+
+from numpy.typing import ArrayLike, NDArray
+
 from ._native import *  # noqa: F401,F403 (the binding's internals)
 
 
@@ -9,7 +16,7 @@ class Shape(_Handle):
 
     _kind = "shape"
 
-    def __init__(self, spec):
+    def __init__(self, spec: str) -> None:
         super().__init__(_new(_F["shape_from_spec"], spec.encode()))
 
 
@@ -26,13 +33,15 @@ class Image(_Handle):
     _kind = "image"
 
     @classmethod
-    def read(cls, path, apply_scaling=False):
+    def read(cls, path: Union[str, PathLike], apply_scaling: bool = False) -> "Image":
         """Reads ``.vol``, ``.longvol``, ``.pgm3d``, ``.nii``/``.nii.gz``/``.hdr``/``.img``,
         ``.nrrd``/``.nhdr`` or ``.mha``/``.mhd``; ``apply_scaling`` applies NIfTI's slope and intercept."""
         return cls(_new(_F["image_read"], str(path).encode(), int(bool(apply_scaling))))
 
     @classmethod
-    def from_array(cls, array, spacing=None, origin=None, direction=None):
+    def from_array(cls, array: ArrayLike, spacing: Optional[ArrayLike] = None,
+                   origin: Optional[ArrayLike] = None,
+                   direction: Optional[ArrayLike] = None) -> "Image":
         """An image from a 3-D array indexed ``array[x, y, z]`` of a supported type (uint8 …
         float64); ``direction`` is 3 × 3, column ``c`` the direction of index axis ``c``."""
         a = _np.asarray(array)
@@ -50,7 +59,7 @@ class Image(_Handle):
         return cls(_new(_F["image_from_buffer"], _DTYPES[name], flat.ctypes.data, flat.size,
                         dims, *ptrs))
 
-    def info(self):
+    def info(self) -> dict:
         """``dict(dims, dtype, spacing, origin, direction)`` (direction 3 × 3)."""
         dims = (_c.c_size_t * 3)()
         dtype = _c.c_int()
@@ -61,7 +70,7 @@ class Image(_Handle):
         return {"dims": tuple(dims), "dtype": name, "spacing": spacing, "origin": origin,
                 "direction": direction.reshape(3, 3)}
 
-    def range(self):
+    def range(self) -> Tuple[float, float, int]:
         """``(min, max, nan_count)`` over the voxels."""
         lo, hi, nan = _c.c_double(), _c.c_double(), _c.c_size_t()
         _check(_F["image_range"](self.handle, _c.byref(lo), _c.byref(hi), _c.byref(nan)))
@@ -94,14 +103,16 @@ class Volume(_Handle):
     _kind = "volume"
 
     @classmethod
-    def from_shape(cls, shape, h):
+    def from_shape(cls, shape: Shape, h: float) -> "Volume":
         """Gauss digitization of ``shape`` at grid step ``h``."""
         v = cls(_new(_F["volume_from_shape"], shape.handle, float(h)))
         v._keep = shape
         return v
 
     @classmethod
-    def from_mask(cls, mask, h=1.0, spacing=None, origin=None, direction=None):
+    def from_mask(cls, mask: ArrayLike, h: float = 1.0, spacing: Optional[ArrayLike] = None,
+                  origin: Optional[ArrayLike] = None,
+                  direction: Optional[ArrayLike] = None) -> "Volume":
         """A volume from a 3-D array indexed ``mask[x, y, z]`` (non-zero = inside), at grid
         step ``h``, or on a physical grid: voxel ``(i, j, k)`` at ``origin + D @ (spacing *
         (i, j, k))`` with ``direction`` ``D`` 3 × 3 orthonormal (column ``c`` the direction of
@@ -122,7 +133,9 @@ class Volume(_Handle):
         return cls(_new(_F["volume_from_mask_on_grid"], ptr, flat.size, dims, *ptrs))
 
     @classmethod
-    def from_image(cls, image, threshold=None, labels=None):
+    def from_image(cls, image: Image,
+                   threshold: Optional[Tuple[Optional[float], Optional[float]]] = None,
+                   labels: Optional[Sequence[int]] = None) -> Tuple["Volume", int]:
         """The voxels of ``image`` that a selection keeps: ``threshold=(lo, hi)`` is DGtal's
         ``]lo, hi]`` (``None`` for an open side), ``labels=[...]`` a label set, neither:
         non-zero. Returns ``(volume, selected_count)``."""
@@ -134,7 +147,8 @@ class Volume(_Handle):
         return cls(out), selected.value
 
     @classmethod
-    def from_mesh(cls, V, F, h=0.0, resolution=0):
+    def from_mesh(cls, V: ArrayLike, F: ArrayLike, h: float = 0.0,
+                  resolution: int = 0) -> "Volume":
         """Voxelizes the triangle mesh ``V`` (``(n, 3)`` floats) / ``F`` (``(m, 3)`` vertex
         indices) by its generalized winding number (≥ ½ inside; holes, flipped or duplicated
         faces allowed): voxel size ``h`` when > 0, else the longest side over ``resolution``
@@ -144,18 +158,18 @@ class Volume(_Handle):
                         f.ctypes.data_as(_U32), f.shape[0], int(resolution), float(h)))
 
     @classmethod
-    def read_vol(cls, path):
+    def read_vol(cls, path: Union[str, PathLike]) -> "Volume":
         """Reads a DGtal ``.vol`` file (grid step 1)."""
         return cls(_new(_F["volume_read_vol"], str(path).encode()))
 
-    def info(self):
+    def info(self) -> Tuple[Tuple[int, int, int], int]:
         """``(dims, inside_count)``."""
         dims = (_c.c_size_t * 3)()
         inside = _c.c_size_t()
         _check(_F["volume_info"](self.handle, dims, _c.byref(inside)))
         return tuple(dims), inside.value
 
-    def mask(self):
+    def mask(self) -> NDArray[_np.uint8]:
         """The voxels as a ``uint8`` array indexed ``[x, y, z]`` (1 inside)."""
         (nx, ny, nz), _ = self.info()
         flat = _np.empty(nx * ny * nz, dtype=_np.uint8)
@@ -163,7 +177,7 @@ class Volume(_Handle):
                                  flat.size))
         return flat.reshape(nz, ny, nx).transpose(2, 1, 0).copy()
 
-    def grid(self):
+    def grid(self) -> dict:
         """``dict(spacing, origin, direction)`` (direction 3 × 3): where the voxels are."""
         spacing, origin, direction = _np.empty(3), _np.empty(3), _np.empty(9)
         _check(_F["volume_grid"](self.handle, _dptr(spacing), _dptr(origin), _dptr(direction)))
@@ -175,7 +189,8 @@ class Surface(_Handle):
 
     _kind = "surface"
 
-    def __init__(self, volume, adjacency="interior", _ptr=None):
+    def __init__(self, volume: Optional[Volume], adjacency: str = "interior",
+                 _ptr: Any = None) -> None:
         code = {"interior": 0, "exterior": 1}[adjacency]
         super().__init__(_ptr or _new(_F["surface_extract"], volume.handle, code))
         n = _c.c_size_t()
@@ -183,7 +198,7 @@ class Surface(_Handle):
         self.size = n.value
 
     @classmethod
-    def from_shape(cls, shape, h, adjacency="interior"):
+    def from_shape(cls, shape: Shape, h: float, adjacency: str = "interior") -> "Surface":
         """The surface of ``shape`` digitized at grid step ``h`` by bricks, without a byte per
         voxel of the box (boxes beyond the 4 GiB voxel limit): the same surfels as
         ``Surface(Volume.from_shape(shape, h))``."""
@@ -196,14 +211,14 @@ class Surface(_Handle):
         _check(fn(self.handle, out.ctypes.data_as(ptr_type), out.size))
         return out
 
-    def length_scale(self):
+    def length_scale(self) -> float:
         """The object's length scale ℓ (length units) the default ``t`` and II radius follow:
         ``sqrt(area/4π)``, the area from the surfel faces / 1.5 (about 1 for the unit sphere)."""
         v = _c.c_double()
         _check(_F["surface_length_scale"](self.handle, _c.byref(v)))
         return v.value
 
-    def nearest(self, points):
+    def nearest(self, points: ArrayLike) -> NDArray[_np.uint32]:
         """The surfel nearest to each of ``points`` (``(p, 3)``), as ``(p,)`` uint32 ids."""
         pts = _np.ascontiguousarray(points, dtype=_np.float64).reshape(-1, 3)
         ids = _np.empty(pts.shape[0], dtype=_np.uint32)
@@ -211,19 +226,20 @@ class Surface(_Handle):
                                      ids.ctypes.data_as(_U32), ids.size))
         return ids
 
-    def centroids(self):
+    def centroids(self) -> NDArray[_np.float64]:
         """Surfel centroids, shape ``(n, 3)``."""
         return self._copy3(_F["surface_centroids"])
 
-    def trivial_normals(self):
+    def trivial_normals(self) -> NDArray[_np.float64]:
         """Axis normals, shape ``(n, 3)``."""
         return self._copy3(_F["surface_trivial_normals"])
 
-    def adjacency(self):
+    def adjacency(self) -> NDArray[_np.uint32]:
         """The 4 neighbours of each surfel (counter-clockwise), shape ``(n, 4)``."""
         return self._copy3(_F["surface_adjacency"], 4, _np.uint32, _U32)
 
-    def at_crossings(self, image, threshold):
+    def at_crossings(self, image: Image,
+                     threshold: Tuple[Optional[float], Optional[float]]) -> "Surface":
         """A copy with the surfels at the iso-surface crossings of ``image``'s grey levels under
         ``threshold=(lo, hi)`` (DGtal's ``]lo, hi]``); this surface must come from a volume of
         ``image``. Its dual mesh (``Mesh``) and operators use the crossings."""
@@ -242,18 +258,21 @@ class Mesh(_Handle):
 
     _kind = "mesh"
 
-    def __init__(self, surface):
+    def __init__(self, surface: Surface) -> None:
         super().__init__(_new(_F["mesh_from_surface"], surface.handle))
         v, t = _c.c_size_t(), _c.c_size_t()
         _check(_F["mesh_size"](self.handle, _c.byref(v), _c.byref(t)))
         self.vertex_count, self.triangle_count = v.value, t.value
 
-    def vertices(self):
+    def vertices(self) -> NDArray[_np.float64]:
+        """Vertex positions (length units), shape ``(vertex_count, 3)``."""
         out = _np.empty((self.vertex_count, 3))
         _check(_F["mesh_vertices"](self.handle, _dptr(out), out.size))
         return out
 
-    def triangles(self):
+    def triangles(self) -> NDArray[_np.uint32]:
+        """Vertex indices of each triangle (counter-clockwise seen from outside), shape
+        ``(triangle_count, 3)``."""
         out = _np.empty((self.triangle_count, 3), dtype=_np.uint32)
         _check(_F["mesh_triangles"](self.handle, out.ctypes.data_as(_U32), out.size))
         return out
@@ -265,7 +284,7 @@ class Normals(_Handle):
     _kind = "normals"
 
     @classmethod
-    def from_image_gradient(cls, surface, image):
+    def from_image_gradient(cls, surface: Surface, image: Image) -> "Normals":
         """Normals from ``image``'s grey-level gradient (the surface must come from a volume of
         it); most accurate on float images."""
         n = cls(_new(_F["normals_from_image_gradient"], surface.handle, image.handle))
@@ -273,7 +292,8 @@ class Normals(_Handle):
         return n
 
     @classmethod
-    def estimate(cls, surface, estimator="ii", radius=0.0, shape=None):
+    def estimate(cls, surface: Surface, estimator: str = "ii", radius: float = 0.0,
+                 shape: Optional[Shape] = None) -> "Normals":
         """``estimator``: ``"trivial"``, ``"exact"`` (needs ``shape``) or ``"ii"``
         (``radius`` in length units; ≤ 0: DGtal's default)."""
         code = {"trivial": 0, "exact": 1, "ii": 2}[estimator]
@@ -283,7 +303,7 @@ class Normals(_Handle):
         return n
 
     @classmethod
-    def from_array(cls, surface, normals):
+    def from_array(cls, surface: Optional[Surface], normals: ArrayLike) -> "Normals":
         """One normal per surfel of ``surface``; or, with ``surface`` None, one per vertex of a
         caller's mesh (for ``Operator.from_mesh(...).geodesic``), shape ``(n, 3)``."""
         if surface is None:
@@ -296,7 +316,8 @@ class Normals(_Handle):
         n.size = surface.size
         return n
 
-    def values(self):
+    def values(self) -> NDArray[_np.float64]:
+        """The unit normals, shape ``(n, 3)``."""
         out = _np.empty((self.size, 3))
         _check(_F["normals_copy"](self.handle, _dptr(out), out.size))
         return out
@@ -307,11 +328,12 @@ class Measures(_Handle):
 
     _kind = "measures"
 
-    def __init__(self, surface, normals):
+    def __init__(self, surface: Surface, normals: Normals) -> None:
         super().__init__(_new(_F["measures_new"], surface.handle, normals.handle))
         self.size = surface.size
 
-    def values(self):
+    def values(self) -> NDArray[_np.float64]:
+        """The measures μ (area units; ``Σμ`` is the surface's area), shape ``(n,)``."""
         out = _np.empty(self.size)
         _check(_F["measures_copy"](self.handle, _dptr(out), out.size))
         return out

@@ -1,6 +1,13 @@
 """Operators, eigenpairs and the transfer of per-surfel values to other points."""
 
+from __future__ import annotations
+
+from typing import Optional, Sequence, Tuple, Union
+
+from numpy.typing import ArrayLike, NDArray
+
 from ._native import *  # noqa: F401,F403 (the binding's internals)
+from .geometry import Measures, Mesh, Normals, Shape, Surface
 
 
 def _operator_kinds():
@@ -48,9 +55,10 @@ class Operator(_Handle):
 
     _kind = "operator"
 
-    def __init__(self, surface, kind="heat", t="auto", evaluation="fast", tolerance=1e-9,
-                 mesh=None, measures=None, shape=None, mixed_voronoi=False,
-                 polygonal_lambda=1.0):
+    def __init__(self, surface: Surface, kind: str = "heat", t: Union[str, float] = "auto",
+                 evaluation: str = "fast", tolerance: float = 1e-9, mesh: Optional[Mesh] = None,
+                 measures: Optional[Measures] = None, shape: Optional[Shape] = None,
+                 mixed_voronoi: bool = False, polygonal_lambda: float = 1.0) -> None:
         p = _operator_params(kind, t, evaluation, tolerance, mixed_voronoi, polygonal_lambda)
         h = lambda x: x.handle if x is not None else None  # noqa: E731
         super().__init__(_new(_F["operator_new"], surface.handle, h(mesh), h(measures),
@@ -58,8 +66,9 @@ class Operator(_Handle):
         self._sized()
 
     @classmethod
-    def from_mesh(cls, V, F, kind="cotan", t="auto", evaluation="fast", tolerance=1e-9,
-                  mixed_voronoi=False):
+    def from_mesh(cls, V: ArrayLike, F: ArrayLike, kind: str = "cotan",
+                  t: Union[str, float] = "auto", evaluation: str = "fast",
+                  tolerance: float = 1e-9, mixed_voronoi: bool = False) -> "Operator":
         """An operator on the caller's own mesh ``V`` (``(n, 3)``), ``F`` (``(m, 3)``):
         ``cotan`` (oriented manifolds only; broken meshes go through ``Volume.from_mesh``),
         ``mesh``, ``heat``, ``heat-extrapolated``; vertex ``i`` is ``V[i]``."""
@@ -77,13 +86,13 @@ class Operator(_Handle):
         self.size = n.value
 
     @property
-    def time(self):
+    def time(self) -> float:
         """The kernel time ``t`` (length²) of a heat or heat-extrapolated operator."""
         t = _c.c_double()
         _check(_F["operator_time"](self.handle, _c.byref(t)))
         return t.value
 
-    def points(self):
+    def points(self) -> Optional[NDArray[_np.float64]]:
         """The ``(n, 3)`` positions of the degrees of freedom when they are not the surfels
         (``polygonal``: the pointels), else ``None`` (entry ``i`` is surfel ``i``)."""
         count = _c.c_size_t()
@@ -94,19 +103,22 @@ class Operator(_Handle):
         _check(_F["operator_points"](self.handle, _dptr(out), out.size, _c.byref(count)))
         return out
 
-    def weights(self):
+    def weights(self) -> NDArray[_np.float64]:
+        """The weights ``w`` (area units: measures, vertex areas; 1 for ``combi``) for which
+        ``diag(w)·L`` is symmetric, shape ``(n,)``."""
         out = _np.empty(self.size)
         _check(_F["operator_weights"](self.handle, _dptr(out), out.size))
         return out
 
-    def apply(self, u):
-        """``L·u``."""
+    def apply(self, u: ArrayLike) -> NDArray[_np.float64]:
+        """``L·u`` (``u``: ``n`` values; the result in units of ``u`` per length²; sign
+        ``Δ = div ∇``, so ``L·1 = 0`` and ``L`` is negative semi-definite)."""
         a = _vector(u, self.size, "u")
         out = _np.empty(self.size)
         _check(_F["operator_apply"](self.handle, _dptr(a), a.size, _dptr(out), out.size))
         return out
 
-    def apply_block(self, u):
+    def apply_block(self, u: ArrayLike) -> NDArray[_np.float64]:
         """``L·u`` for each row of the ``(count, n)`` array ``u``, in one block application
         (the kernel operators' lattice passes share their work across the rows); the same
         values as ``apply`` row by row."""
@@ -118,7 +130,7 @@ class Operator(_Handle):
                                           out.size))
         return out
 
-    def csr(self, drop_tolerance=0.0):
+    def csr(self, drop_tolerance: float = 0.0) -> Tuple[NDArray[_np.uintp], NDArray[_np.uint32], NDArray[_np.float64]]:
         """``(row_ptr, cols, vals)``; ``scipy.sparse.csr_matrix((vals, cols, row_ptr))``."""
         nnz = _c.c_size_t()
         _check(_F["operator_csr"](self.handle, drop_tolerance, _c.byref(nnz), None, 0, None,
@@ -131,8 +143,9 @@ class Operator(_Handle):
                                   cols.ctypes.data_as(_U32), _dptr(vals), nnz.value))
         return row_ptr, cols, vals
 
-    def diffusion_step(self, g0, tau, tolerance=1e-10, max_iterations=10000):
-        """One implicit step ``(I − τL) g = g0``: ``(g, cg_iterations)``."""
+    def diffusion_step(self, g0: ArrayLike, tau: float, tolerance: float = 1e-10,
+                       max_iterations: int = 10000) -> Tuple[NDArray[_np.float64], int]:
+        """One implicit step ``(I − τL) g = g0`` (``τ`` in length²): ``(g, cg_iterations)``."""
         a = _vector(g0, self.size, "g0")
         out = _np.empty(self.size)
         its = _c.c_size_t()
@@ -140,8 +153,10 @@ class Operator(_Handle):
                                     max_iterations, _dptr(out), out.size, _c.byref(its)))
         return out, its.value
 
-    def geodesic(self, normals, sources, tau=0.0):
-        """Heat-method distance from surfel ids ``sources`` (heat operators)."""
+    def geodesic(self, normals: Normals, sources: Sequence[int],
+                 tau: float = 0.0) -> NDArray[_np.float64]:
+        """Heat-method distance (length units) from surfel ids ``sources`` (heat operators;
+        ``tau`` ≤ 0: the operator's ``t``), shape ``(n,)``."""
         s = _np.ascontiguousarray(sources, dtype=_np.uint32).ravel()
         out = _np.empty(self.size)
         _check(_F["geodesic_distance"](self.handle, normals.handle, s.ctypes.data_as(_U32),
@@ -149,7 +164,9 @@ class Operator(_Handle):
         return out
 
 
-def transfer_to_points(surface, points, values, measures=None, width=0.0):
+def transfer_to_points(surface: Surface, points: ArrayLike, values: ArrayLike,
+                       measures: Optional[Measures] = None,
+                       width: float = 0.0) -> NDArray[_np.float64]:
     """Per-surfel ``values`` (``(n,)`` or ``(n, k)``: ``k`` fields, e.g. eigenvectors) carried to
     ``points`` (``(p, 3)``, e.g. the input mesh's vertices): a normalized Gaussian of width
     ``width`` (≤ 0: ``h/√2``) over nearby surfels weighted by ``measures``, with one Richardson
@@ -173,7 +190,8 @@ def transfer_to_points(surface, points, values, measures=None, width=0.0):
     return result[:, 0].copy() if single else result.copy()
 
 
-def transfer_to_surface(surface, points, values, width=0.0):
+def transfer_to_surface(surface: Surface, points: ArrayLike, values: ArrayLike,
+                        width: float = 0.0) -> NDArray[_np.float64]:
     """``values`` given at ``points`` (``(p,)`` or ``(p, k)``; ``points`` ``(p, 3)``, e.g. a
     mesh's vertices) carried to the surfels: the same Gaussian average as
     ``transfer_to_points`` with the points in the surfels' place (width ≤ 0:
@@ -196,8 +214,10 @@ def transfer_to_surface(surface, points, values, width=0.0):
     return result[:, 0].copy() if single else result.copy()
 
 
-def eigenpairs(op, k, dense=False, tolerance=1e-10):
-    """First ``k`` pairs of ``(−M·L)x = λMx``: ``(values (k,), vectors (n, k), residual_max)``."""
+def eigenpairs(op: Operator, k: int, dense: bool = False, tolerance: float = 1e-10
+               ) -> Tuple[NDArray[_np.float64], NDArray[_np.float64], float]:
+    """First ``k`` pairs of ``(−M·L)x = λMx`` (``M = diag(w)``): ``(values (k,), vectors (n, k),
+    residual_max)``; values ascending in length⁻², vectors M-orthonormal (``xᵀMx = 1``)."""
     pairs = _new(_F["eigenpairs_compute"], op.handle, int(k), int(bool(dense)), float(tolerance))
     try:
         kk, n, res = _c.c_size_t(), _c.c_size_t(), _c.c_double()

@@ -11,8 +11,9 @@ use super::{
     FfiError,
 };
 use digilap::numeric::Interval;
-use digilap::Digitization;
+use digilap::pipeline::{Input, Recipe, Storage};
 use digilap::{DigitalSurface, DualMesh, Error};
+use digilap::{Digitization, Grid};
 use std::ffi::{c_int, c_void};
 
 /// A digital surface (surfels, centroids, adjacency). Immutable; shareable across threads.
@@ -72,11 +73,15 @@ pub extern "C" fn digilap_surface_from_shape(
         let shape = handle(shape, "shape")?;
         let h = finite(h, "h")?;
         let adjacency = digilap_adjacency::try_from(adjacency)?.into();
-        let inner = run(ctx, "surface", || {
-            let voxels =
-                digilap::digitize(shape.inner.as_ref(), &Digitization::step(h).by_bricks())?;
-            DigitalSurface::extract(voxels, adjacency)
-        })?;
+        let recipe = Recipe {
+            adjacency,
+            storage: Storage::Sparse,
+            ..Recipe::new(Input::Shape {
+                shape: Box::new(shape.inner.clone()),
+                grid: Grid::isotropic(h)?,
+            })
+        };
+        let inner = run(ctx, "surface", || Ok(recipe.prepare(&[])?.surface))?;
         emit(out, digilap_surface { inner }, "out")
     })
 }

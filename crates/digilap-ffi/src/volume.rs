@@ -14,7 +14,8 @@ use std::ffi::{c_char, c_int, c_void};
 
 /// An implicit shape (built-in, by spec). Immutable; shareable across threads.
 pub struct digilap_shape {
-    pub(crate) inner: Box<dyn ImplicitShape>,
+    // Shared: a recipe (`digilap_surface_from_shape`) holds it while the handle may be freed.
+    pub(crate) inner: std::sync::Arc<dyn ImplicitShape>,
 }
 
 /// A binary volume with its grid step. Immutable; shareable across threads.
@@ -51,7 +52,7 @@ pub extern "C" fn digilap_shape_from_spec(
     out: *mut *mut digilap_shape,
 ) -> digilap_status {
     guard(|| {
-        let inner = parse_shape(input_str(spec, "spec")?)?;
+        let inner = parse_shape(input_str(spec, "spec")?)?.into();
         emit(out, digilap_shape { inner }, "out")
     })
 }

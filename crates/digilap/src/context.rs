@@ -421,6 +421,13 @@ impl Counter {
         s.advance_to(self.lo + (self.hi - self.lo) * (done as f64 / self.total).min(1.0));
         !s.cancelled.load(Ordering::Relaxed)
     }
+
+    /// Whether the host asked the work to stop (without recording progress).
+    pub(crate) fn cancelled(&self) -> bool {
+        self.shared
+            .as_ref()
+            .is_some_and(|s| s.cancelled.load(Ordering::Relaxed))
+    }
 }
 
 /// An empty vector with room for `len` values: the one checked path of large allocations.

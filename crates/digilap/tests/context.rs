@@ -132,8 +132,13 @@ fn every_phase_of_the_bunny_128_pipeline_reports_and_cancels_within_half_a_secon
     phase(&ctx, "apply", || op.apply(&u, &mut lu.clone()));
     op.apply(&u, &mut lu).unwrap();
     let g0: Vec<f64> = (0..u.len()).map(|i| f64::from(i == 0)).collect();
-    // Long phases (4 to 300 s): cancelled only, 0.3 s in.
-    let long: [(&str, &(dyn Fn() -> digilap::Result<()> + Sync)); 4] = [
+    // Long phases (4 to 300 s): cancelled only, 0.3 s in. The brick digitization of a sphere
+    // at h = 1/2000 (a 4000³ box, 50 million surfels) stops its classification too.
+    let fine = digilap::Digitization::step(1.0 / 2000.0).by_bricks();
+    let long: [(&str, &(dyn Fn() -> digilap::Result<()> + Sync)); 5] = [
+        ("digitization by bricks", &|| {
+            digilap::digitize(&digilap::shape::Sphere::unit(), &fine).map(|_| ())
+        }),
         ("diffusion step", &|| {
             digilap::diffusion::implicit_step(&op, &g0, 30.0, 1e-10, 10_000).map(|_| ())
         }),

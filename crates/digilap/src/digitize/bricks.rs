@@ -41,6 +41,11 @@ pub(super) struct BrickFill<'a, S: ?Sized> {
 impl<S: Membership + ?Sized> BrickFill<'_, S> {
     /// The contents of the bricks `[lo, hi)` (brick coordinates).
     fn region(&self, lo: [usize; 3], hi: [usize; 3]) -> Vec<(usize, BrickContent)> {
+        // Cancelled: no more classification either (the error is returned above); without
+        // this the recursion would still classify every region down to the surface's bricks.
+        if self.progress.cancelled() {
+            return Vec::new();
+        }
         let count: usize = (0..3).map(|a| hi[a] - lo[a]).product();
         let vlo = lo.map(|b| b * BRICK);
         let vhi = [0, 1, 2].map(|a| (hi[a] * BRICK).min(self.dims[a]));

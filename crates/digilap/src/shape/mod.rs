@@ -104,6 +104,41 @@ pub trait ImplicitShape: Send + Sync {
     }
 }
 
+/// A shared shape is the shape: a caller's handle (the C ABI's) can give a recipe its shape
+/// without copying it.
+impl<S: ImplicitShape + ?Sized> ImplicitShape for std::sync::Arc<S> {
+    fn describe(&self) -> String {
+        (**self).describe()
+    }
+    fn value(&self, x: [f64; 3]) -> f64 {
+        (**self).value(x)
+    }
+    fn gradient(&self, x: [f64; 3]) -> [f64; 3] {
+        (**self).gradient(x)
+    }
+    fn hessian(&self, x: [f64; 3]) -> [[f64; 3]; 3] {
+        (**self).hessian(x)
+    }
+    fn project(&self, x: [f64; 3]) -> [f64; 3] {
+        (**self).project(x)
+    }
+    fn bounds(&self) -> Aabb {
+        (**self).bounds()
+    }
+    fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval {
+        (**self).interval(lo, hi)
+    }
+    fn laplacian_spectrum(&self, count: usize) -> Option<Vec<f64>> {
+        (**self).laplacian_spectrum(count)
+    }
+    fn area(&self) -> Option<f64> {
+        (**self).area()
+    }
+    fn unit_normal(&self, x: [f64; 3]) -> [f64; 3] {
+        (**self).unit_normal(x)
+    }
+}
+
 /// DGtal's `goursat` polynomial shape (as in its `Shortcuts` polynomial list).
 pub const GOURSAT: &str = "-1*(8-0.03*x^4-0.03*y^4-0.03*z^4+2*x^2+2*y^2+2*z^2)";
 
