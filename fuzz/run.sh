@@ -22,6 +22,8 @@ RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
 -Cforce-frame-pointers" \
     cargo build --locked --release --target "$host" --bins
 bin="$here/target/$host/release"
+# FUZZ_BUILD_ONLY=1: the build alone (CI starts it early, in the background).
+[ "${FUZZ_BUILD_ONLY:-0}" = 1 ] && exit 0
 # The targets side by side (libFuzzer is single-threaded; 2 cores share the runs).
 pids=()
 targets="vol_reader longvol_reader pgm3d_reader nifti_reader nrrd_reader metaimage_reader mesh_reader shape_spec c_abi"
