@@ -2,9 +2,10 @@
 # The Python wheel, as a user gets it: built by maturin (pyproject.toml) with zig as the linker
 # for manylinux2014, checked (tag, the library inside, version = Cargo.toml's), installed into a
 # fresh virtual environment, and the binding's pytest run there with cargo off PATH, the
-# repository's sources out of sys.path and DIGILAP_REQUIRE_WHEEL=1 (the library must be the
-# one inside the installed package). Then `pip install .` from the root into another fresh
-# environment, as the README says, and the same tests.
+# repository's sources out of sys.path, DIGILAP_REQUIRE_WHEEL=1 (the library must be the one
+# inside the installed package) and DIGILAP_REQUIRE_NIBABEL=1 (nibabel, installed beside it,
+# must be used). Then `pip install .` from the root into another fresh environment, as the
+# README says, and the same tests.
 #
 # Environment: DIGILAP_WHEEL_DIR (scratch, default a temporary directory); CARGO_TARGET_DIR is
 # honoured by both builds (CI points it at a target directory its earlier stages filled).
@@ -37,15 +38,15 @@ run_tests() {
     (cd "$work" && env -i HOME="$work" PATH="$venv/bin:/usr/bin:/bin" DIGILAP_REQUIRE_WHEEL=1 \
         "$venv/bin/python" -c "import shutil, digilap; assert shutil.which('cargo') is None; print('import digilap', digilap.__version__, 'from', digilap.library_path)")
     (cd "$work" && env -i HOME="$work" PATH="$venv/bin:/usr/bin:/bin" DIGILAP_REQUIRE_WHEEL=1 \
-        "$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/bindings/python/tests")
+        DIGILAP_REQUIRE_NIBABEL=1 "$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/bindings/python/tests")
 }
 python3 -m venv "$work/venv-wheel"
-"$work/venv-wheel/bin/pip" install -q --disable-pip-version-check "$wheel" pytest
+"$work/venv-wheel/bin/pip" install -q --disable-pip-version-check "$wheel" pytest nibabel
 run_tests "$work/venv-wheel"
 
 # The README's command, from the root: a local (host) build, installed.
 python3 -m venv "$work/venv-source"
-"$work/venv-source/bin/pip" install -q --disable-pip-version-check pytest
+"$work/venv-source/bin/pip" install -q --disable-pip-version-check pytest nibabel
 "$work/venv-source/bin/pip" install -q --disable-pip-version-check "$root"
 run_tests "$work/venv-source"
 echo "wheel: all passed"

@@ -27,6 +27,27 @@ _NUMPY_DTYPES = {"u8": _np.uint8, "i8": _np.int8, "u16": _np.uint16, "i16": _np.
                  "u32": _np.uint32, "i32": _np.int32, "f32": _np.float32, "f64": _np.float64}
 
 
+def _image_array(array: ArrayLike) -> NDArray:
+    """``array`` as a 3-D array of one of the library's types, in native byte order."""
+    a = _np.asarray(array)
+    if a.ndim != 3:
+        raise DigilapError(1, f"array must be 3-dimensional, indexed [x, y, z], got {a.shape}")
+    if a.dtype == _np.bool_:
+        return a.astype(_np.uint8)
+    if a.dtype.byteorder not in ("=", "|"):
+        a = a.astype(a.dtype.newbyteorder("="))
+    if a.dtype in (_np.int64, _np.uint64):
+        narrow = _np.int32 if a.dtype == _np.int64 else _np.uint32
+        info = _np.iinfo(narrow)
+        if a.size and (a.min() < info.min or a.max() > info.max):
+            raise DigilapError(1, f"{a.dtype} values outside the range of {_np.dtype(narrow)}")
+        return a.astype(narrow)
+    if not any(a.dtype == t for t in _NUMPY_DTYPES.values()):
+        raise DigilapError(1, f"unsupported dtype {a.dtype} (uint8 … float64, bool, 64-bit "
+                              "integers within 32 bits)")
+    return a
+
+
 class Image(_Handle):
     """A scalar image: typed voxels with spacing, origin and direction (as the file says)."""
 
@@ -42,14 +63,14 @@ class Image(_Handle):
     def from_array(cls, array: ArrayLike, spacing: Optional[ArrayLike] = None,
                    origin: Optional[ArrayLike] = None,
                    direction: Optional[ArrayLike] = None) -> "Image":
-        """An image from a 3-D array indexed ``array[x, y, z]`` of a supported type (uint8 …
-        float64); ``direction`` is 3 × 3, column ``c`` the direction of index axis ``c``."""
-        a = _np.asarray(array)
-        if a.ndim != 3:
-            raise DigilapError(1, "array must be 3-dimensional, indexed [x, y, z]")
-        name = next((k for k, t in _NUMPY_DTYPES.items() if a.dtype == t), None)
-        if name is None:
-            raise DigilapError(1, f"unsupported dtype {a.dtype}")
+        """An image from a 3-D array-like indexed ``array[x, y, z]`` (any memory order or byte
+        order; copied once, into the library): uint8 … float64 keep their type, bool becomes
+        uint8, 64-bit integers become 32-bit ones when every value fits (else an error);
+        ``spacing`` (length units, default 1), ``origin`` (default 0) and ``direction``
+        (3 × 3, column ``c`` the direction of index axis ``c``, orthonormal; default the
+        identity) place voxel ``(i, j, k)`` at ``origin + direction @ (spacing * (i, j, k))``."""
+        a = _image_array(array)
+        name = next(k for k, t in _NUMPY_DTYPES.items() if a.dtype == t)
         flat = _np.ascontiguousarray(a.transpose(2, 1, 0)).ravel()
         dims = (_c.c_size_t * 3)(*a.shape)
         # The arrays stay alive (in `keep`) until the call has copied them.
@@ -58,6 +79,32 @@ class Image(_Handle):
         ptrs = [None if k is None else _dptr(k) for k in keep]
         return cls(_new(_F["image_from_buffer"], _DTYPES[name], flat.ctypes.data, flat.size,
                         dims, *ptrs))
+
+    @classmethod
+    def from_nibabel(cls, img: Any, apply_scaling: bool = False) -> "Image":
+        """An image from a nibabel image (``nibabel.load(...)``: NIfTI-1/2, MGH/MGZ such as
+        FreeSurfer's ``aseg.mgz``, Analyze), as ``Image.read`` gives for the same file:
+        the voxels ``img.dataobj`` indexed ``[i, j, k]`` (unscaled unless ``apply_scaling``,
+        then float64 as ``img.get_fdata()``), and the geometry from ``img.affine``, the
+        voxel-to-world map in nibabel's RAS+ frame (millimetres): spacing ``s_j = |A[:3, j]|``,
+        direction ``A[:3, j] / s_j`` (must be orthonormal: sheared affines are refused),
+        origin ``A[:3, 3]``. A fourth axis of length 1 is dropped."""
+        if apply_scaling:
+            data = _np.asarray(img.get_fdata(dtype=_np.float64))
+        else:
+            proxy = img.dataobj
+            data = _np.asarray(proxy.get_unscaled() if hasattr(proxy, "get_unscaled") else proxy)
+        if data.ndim == 4 and data.shape[3] == 1:
+            data = data[..., 0]
+        affine = _np.asarray(img.affine, dtype=_np.float64)
+        if affine.shape != (4, 4):
+            raise DigilapError(1, f"the affine must be 4 × 4, got {affine.shape}")
+        spacing = _np.linalg.norm(affine[:3, :3], axis=0)
+        if not _np.all(spacing > 0):
+            raise DigilapError(1, f"the affine has a zero column: {affine[:3, :3].tolist()}")
+        direction = affine[:3, :3] / spacing
+        return cls.from_array(data, spacing=spacing, origin=affine[:3, 3],
+                              direction=direction)
 
     def info(self) -> dict:
         """``dict(dims, dtype, spacing, origin, direction)`` (direction 3 × 3)."""

@@ -1,7 +1,6 @@
 """pytest for long calls: they release the GIL (two Python threads overlap on two cores) and
 Ctrl-C cancels them (KeyboardInterrupt within 0.5 s, and the next call works)."""
 
-import os
 import signal
 import subprocess
 import sys
@@ -26,26 +25,33 @@ def timed(fn):
     return time.perf_counter() - start
 
 
-@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs two cores")
 def test_two_threads_run_two_long_calls_at_once():
-    def one_core_call(out, i):
+    # Each thread records when its call started and ended. Were the GIL held during a call,
+    # the second thread could not even start its call (a Python statement) before the first
+    # one ended; released, both calls are under way at once.
+    barrier = threading.Barrier(2)
+    spans, sizes = [None, None], [None, None]
+
+    def one_core_call(i):
         with digilap.Context(threads=1):
-            out[i] = long_call()
+            barrier.wait()
+            start = time.perf_counter()
+            sizes[i] = long_call()
+            spans[i] = (start, time.perf_counter())
 
-    out = [None, None]
-    one = timed(lambda: one_core_call(out, 0))
-    threads = [threading.Thread(target=one_core_call, args=(out, i)) for i in range(2)]
-
-    def both():
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-
-    two = timed(both)
-    assert out[0] == out[1] and out[0] > 1_500_000
-    # Serialised by the GIL, two calls would take 2 × one; overlapping, about one.
-    assert two < 1.5 * one, f"one call {one:.2f} s, two in parallel {two:.2f} s"
+    threads = [threading.Thread(target=one_core_call, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sizes[0] == sizes[1] and sizes[0] > 1_500_000
+    last_start = max(s for s, _ in spans)
+    first_end = min(e for _, e in spans)
+    longest = max(e - s for s, e in spans)
+    # Released, the two calls run together for nearly all of each (on one core or two);
+    # held, the second thread's span holds both calls and shares under half of it with the
+    # first (measured with ctypes.PyDLL, which keeps the GIL: 0.46).
+    assert first_end - last_start > 0.75 * longest, spans
 
 
 CHILD = textwrap.dedent("""
