@@ -3,8 +3,8 @@
 # for manylinux2014, checked (tag, the library inside, version = Cargo.toml's), installed into a
 # fresh virtual environment, and the binding's pytest run there with cargo off PATH, the
 # repository's sources out of sys.path, DIGILAP_REQUIRE_WHEEL=1 (the library must be the one
-# inside the installed package) and DIGILAP_REQUIRE_NIBABEL=1 (nibabel, installed beside it,
-# must be used). Then `pip install .` from the root into another fresh environment, as the
+# inside the installed package) and DIGILAP_REQUIRE_{NIBABEL,TRIMESH,PYVISTA}=1 (those
+# packages, installed beside it, must be used). Then `pip install .` from the root into another fresh environment, as the
 # README says, and the same tests.
 #
 # Environment: DIGILAP_WHEEL_DIR (scratch, default a temporary directory); CARGO_TARGET_DIR is
@@ -32,21 +32,24 @@ for required in ["digilap/__init__.py", "digilap/_native.py", "digilap/_lib/lib_
 assert not any("/tests/" in n for n in names), names
 EOF
 
-# A fresh environment without cargo, rustc or the source tree.
+# A fresh environment without cargo, rustc or the source tree; "$@": what its tests require.
 run_tests() {
     local venv="$1"
+    shift
     (cd "$work" && env -i HOME="$work" PATH="$venv/bin:/usr/bin:/bin" DIGILAP_REQUIRE_WHEEL=1 \
         "$venv/bin/python" -c "import shutil, digilap; assert shutil.which('cargo') is None; print('import digilap', digilap.__version__, 'from', digilap.library_path)")
     (cd "$work" && env -i HOME="$work" PATH="$venv/bin:/usr/bin:/bin" DIGILAP_REQUIRE_WHEEL=1 \
-        DIGILAP_REQUIRE_NIBABEL=1 "$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/bindings/python/tests")
+        "$@" "$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/bindings/python/tests")
 }
 python3 -m venv "$work/venv-wheel"
-"$work/venv-wheel/bin/pip" install -q --disable-pip-version-check "$wheel" pytest nibabel
-run_tests "$work/venv-wheel"
+"$work/venv-wheel/bin/pip" install -q --disable-pip-version-check "$wheel" pytest nibabel \
+    trimesh pyvista
+run_tests "$work/venv-wheel" DIGILAP_REQUIRE_NIBABEL=1 DIGILAP_REQUIRE_TRIMESH=1 \
+    DIGILAP_REQUIRE_PYVISTA=1
 
 # The README's command, from the root: a local (host) build, installed.
 python3 -m venv "$work/venv-source"
-"$work/venv-source/bin/pip" install -q --disable-pip-version-check pytest nibabel
+"$work/venv-source/bin/pip" install -q --disable-pip-version-check pytest nibabel trimesh
 "$work/venv-source/bin/pip" install -q --disable-pip-version-check "$root"
-run_tests "$work/venv-source"
+run_tests "$work/venv-source" DIGILAP_REQUIRE_NIBABEL=1 DIGILAP_REQUIRE_TRIMESH=1
 echo "wheel: all passed"

@@ -337,8 +337,13 @@ def _new(fn, *args):
 
 
 
-def _mesh_arrays(V, F):
-    """``V`` as C-contiguous ``(n, 3)`` float64, ``F`` as ``(m, 3)`` uint32 (checked)."""
+def _mesh_arrays(V, F=None):
+    """``V`` as C-contiguous ``(n, 3)`` float64, ``F`` as ``(m, 3)`` uint32 (checked). With
+    ``F`` None, ``V`` is a mesh object: a trimesh ``Trimesh`` (``vertices``, ``faces``) or a
+    pyvista ``PolyData`` (``points``, ``faces``; triangulated first when it has other
+    polygons)."""
+    if F is None:
+        V, F = _mesh_object_arrays(V)
     v = _np.ascontiguousarray(V, dtype=_np.float64)
     f_in = _np.asarray(F)
     if v.ndim != 2 or v.shape[1] != 3 or f_in.ndim != 2 or f_in.shape[1] != 3:
@@ -346,6 +351,19 @@ def _mesh_arrays(V, F):
     if f_in.size and (f_in.min() < 0 or f_in.max() >= 2**32):
         raise DigilapError(1, "F holds indices outside 0 … 2^32 − 1")
     return v, _np.ascontiguousarray(f_in, dtype=_np.uint32)
+
+
+def _mesh_object_arrays(mesh):
+    """``(V, F)`` of a trimesh or pyvista mesh object."""
+    if hasattr(mesh, "vertices") and hasattr(mesh, "faces"):  # trimesh
+        return _np.asarray(mesh.vertices), _np.asarray(mesh.faces)
+    if hasattr(mesh, "points") and hasattr(mesh, "faces") and hasattr(mesh, "triangulate"):
+        if not mesh.is_all_triangles:  # pyvista: faces are [3, a, b, c, 3, …]
+            mesh = mesh.triangulate()
+        faces = _np.asarray(mesh.faces).reshape(-1, 4)
+        return _np.asarray(mesh.points), faces[:, 1:]
+    raise DigilapError(1, f"a mesh is (V, F) arrays, a trimesh.Trimesh or a pyvista.PolyData, "
+                          f"not {type(mesh).__name__}")
 
 
 # Everything above, underscored names included, for the binding's own modules.

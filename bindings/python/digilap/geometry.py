@@ -194,10 +194,10 @@ class Volume(_Handle):
         return cls(out), selected.value
 
     @classmethod
-    def from_mesh(cls, V: ArrayLike, F: ArrayLike, h: float = 0.0,
+    def from_mesh(cls, V: Any, F: Optional[ArrayLike] = None, h: float = 0.0,
                   resolution: int = 0) -> "Volume":
         """Voxelizes the triangle mesh ``V`` (``(n, 3)`` floats) / ``F`` (``(m, 3)`` vertex
-        indices) by its generalized winding number (≥ ½ inside; holes, flipped or duplicated
+        indices), or the trimesh / pyvista mesh ``V`` (``F`` None), by its generalized winding number (≥ ½ inside; holes, flipped or duplicated
         faces allowed): voxel size ``h`` when > 0, else the longest side over ``resolution``
         (0: 256)."""
         v, f = _mesh_arrays(V, F)
@@ -310,6 +310,33 @@ class Mesh(_Handle):
         v, t = _c.c_size_t(), _c.c_size_t()
         _check(_F["mesh_size"](self.handle, _c.byref(v), _c.byref(t)))
         self.vertex_count, self.triangle_count = v.value, t.value
+
+    def to_trimesh(self, values: Optional[dict] = None) -> Any:
+        """The mesh as a ``trimesh.Trimesh`` (trimesh must be installed), with ``values``
+        (``{name: (vertex_count,) or (vertex_count, k) array}``) as ``vertex_attributes``."""
+        import trimesh
+        mesh = trimesh.Trimesh(self.vertices(), self.triangles(), process=False)
+        for name, v in (values or {}).items():
+            mesh.vertex_attributes[name] = self._point_values(name, v)
+        return mesh
+
+    def to_pyvista(self, values: Optional[dict] = None) -> Any:
+        """The mesh as a ``pyvista.PolyData`` (pyvista must be installed), with ``values``
+        (``{name: (vertex_count,) or (vertex_count, k) array}``) as point data."""
+        import pyvista
+        t = self.triangles().astype(_np.int64)
+        faces = _np.hstack([_np.full((t.shape[0], 1), 3, dtype=_np.int64), t]).ravel()
+        mesh = pyvista.PolyData(self.vertices(), faces)
+        for name, v in (values or {}).items():
+            mesh.point_data[name] = self._point_values(name, v)
+        return mesh
+
+    def _point_values(self, name: str, values: ArrayLike) -> NDArray:
+        a = _np.asarray(values)
+        if a.shape[:1] != (self.vertex_count,):
+            raise DigilapError(9, f"values {name!r} have shape {a.shape}, "
+                                  f"({self.vertex_count}, …) required")
+        return a
 
     def vertices(self) -> NDArray[_np.float64]:
         """Vertex positions (length units), shape ``(vertex_count, 3)``."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Optional, Sequence, Tuple, Union
+from typing import Any, Optional, Sequence, Tuple, Union
 
 from numpy.typing import ArrayLike, NDArray
 
@@ -66,10 +66,11 @@ class Operator(_Handle):
         self._sized()
 
     @classmethod
-    def from_mesh(cls, V: ArrayLike, F: ArrayLike, kind: str = "cotan",
+    def from_mesh(cls, V: Any, F: Optional[ArrayLike] = None, kind: str = "cotan",
                   t: Union[str, float] = "auto", evaluation: str = "fast",
                   tolerance: float = 1e-9, mixed_voronoi: bool = False) -> "Operator":
-        """An operator on the caller's own mesh ``V`` (``(n, 3)``), ``F`` (``(m, 3)``):
+        """An operator on the caller's own mesh ``V`` (``(n, 3)``), ``F`` (``(m, 3)``), or the
+        trimesh / pyvista mesh ``V`` (``F`` None):
         ``cotan`` (oriented manifolds only; broken meshes go through ``Volume.from_mesh``),
         ``mesh``, ``heat``, ``heat-extrapolated``; vertex ``i`` is ``V[i]``."""
         v, f = _mesh_arrays(V, F)
