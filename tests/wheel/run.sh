@@ -3,7 +3,7 @@
 # for manylinux2014, checked (tag, the library inside, version = Cargo.toml's), installed into a
 # fresh virtual environment, and the binding's pytest run there with cargo off PATH, the
 # repository's sources out of sys.path, DIGILAP_REQUIRE_WHEEL=1 (the library must be the one
-# inside the installed package) and DIGILAP_REQUIRE_{NIBABEL,TRIMESH,PYVISTA}=1 (those
+# inside the installed package) and DIGILAP_REQUIRE_{NIBABEL,SITK,TRIMESH,PYVISTA}=1 (those
 # packages, installed beside it, must be used). Then `pip install .` from the root into another fresh environment, as the
 # README says, and the same tests.
 #
@@ -43,9 +43,9 @@ run_tests() {
 }
 python3 -m venv "$work/venv-wheel"
 "$work/venv-wheel/bin/pip" install -q --disable-pip-version-check "$wheel" pytest nibabel \
-    trimesh pyvista
-run_tests "$work/venv-wheel" DIGILAP_REQUIRE_NIBABEL=1 DIGILAP_REQUIRE_TRIMESH=1 \
-    DIGILAP_REQUIRE_PYVISTA=1
+    SimpleITK trimesh pyvista
+run_tests "$work/venv-wheel" DIGILAP_REQUIRE_NIBABEL=1 DIGILAP_REQUIRE_SITK=1 \
+    DIGILAP_REQUIRE_TRIMESH=1 DIGILAP_REQUIRE_PYVISTA=1
 
 # The README's command, from the root: a local (host) build, installed.
 python3 -m venv "$work/venv-source"

@@ -106,6 +106,21 @@ class Image(_Handle):
         return cls.from_array(data, spacing=spacing, origin=affine[:3, 3],
                               direction=direction)
 
+    @classmethod
+    def from_sitk(cls, img: Any) -> "Image":
+        """An image from a SimpleITK image, as ``Image.read`` gives for the ``.mha``/``.nrrd``
+        file SimpleITK writes: the voxels (SimpleITK's array ``[z, y, x]`` transposed to
+        ``[x, y, z]``), ``GetSpacing()``, ``GetOrigin()`` and ``GetDirection()`` (row-major,
+        column ``c`` the direction of index axis ``c``) in ITK's physical frame, LPS+
+        (millimetres). The frames differ from nibabel's: SimpleITK reports a NIfTI file in
+        LPS, nibabel (and ``Image.read`` of the ``.nii``) in RAS, x and y negated."""
+        import SimpleITK as sitk
+        if img.GetDimension() != 3 or img.GetNumberOfComponentsPerPixel() != 1:
+            raise DigilapError(1, "a 3-D scalar SimpleITK image is required")
+        data = sitk.GetArrayViewFromImage(img).transpose(2, 1, 0)
+        return cls.from_array(data, spacing=img.GetSpacing(), origin=img.GetOrigin(),
+                              direction=_np.asarray(img.GetDirection(), dtype=_np.float64))
+
     def info(self) -> dict:
         """``dict(dims, dtype, spacing, origin, direction)`` (direction 3 × 3)."""
         dims = (_c.c_size_t * 3)()

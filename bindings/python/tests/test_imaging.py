@@ -1,7 +1,9 @@
-"""pytest for images from nibabel: ``Image.from_nibabel`` gives what the library's own readers
-give for the same file (NIfTI, MGZ), geometry in nibabel's RAS+ frame.
+"""pytest for images from the imaging packages: ``Image.from_nibabel`` and ``Image.from_sitk``
+give what the library's own readers give for the same file (NIfTI and MGZ through nibabel, in
+its RAS+ frame; MetaImage through SimpleITK, in ITK's LPS+ frame).
 
-Skipped without nibabel, unless ``DIGILAP_REQUIRE_NIBABEL=1`` (CI)."""
+Skipped without nibabel (SimpleITK), unless ``DIGILAP_REQUIRE_NIBABEL=1``
+(``DIGILAP_REQUIRE_SITK=1``), as in CI."""
 
 import os
 
@@ -100,3 +102,24 @@ def test_sheared_affines_are_refused():
     affine[0, 1] = 0.3
     with pytest.raises(digilap.DigilapError):
         digilap.Image.from_nibabel(nib.Nifti1Image(label_ball(), affine))
+
+
+def test_simpleitk_images_are_the_metaimage_reader_s(tmp_path):
+    if os.environ.get("DIGILAP_REQUIRE_SITK") == "1":
+        import SimpleITK as sitk
+    else:
+        sitk = pytest.importorskip("SimpleITK")
+    labels = label_ball()
+    img = sitk.GetImageFromArray(labels.transpose(2, 1, 0).copy())  # SimpleITK's [z, y, x]
+    affine = rotated_affine()
+    spacing = np.linalg.norm(affine[:3, :3], axis=0)
+    img.SetSpacing(spacing.tolist())
+    img.SetOrigin(affine[:3, 3].tolist())
+    img.SetDirection((affine[:3, :3] / spacing).ravel().tolist())
+    path = tmp_path / "labels.mha"
+    sitk.WriteImage(img, str(path))
+    given = digilap.Image.from_sitk(sitk.ReadImage(str(path)))
+    same_image(digilap.Image.read(path), given)
+    assert np.allclose(given.info()["direction"], affine[:3, :3] / spacing)
+    # The same array and geometry through nibabel's RAS: the same world positions.
+    same_image(digilap.Image.from_nibabel(nib.Nifti1Image(labels, affine)), given)
