@@ -45,9 +45,9 @@
 #include <stdint.h>
 
 #define DIGILAP_VERSION_MAJOR 0
-#define DIGILAP_VERSION_MINOR 2
+#define DIGILAP_VERSION_MINOR 3
 #define DIGILAP_VERSION_PATCH 0
-#define DIGILAP_VERSION_STRING "0.2.0"
+#define DIGILAP_VERSION_STRING "0.3.0"
 
 
 // Status codes. Values are fixed and never renumbered.
@@ -298,6 +298,13 @@ typedef int (*digilap_implicit_fn)(void *user, const double *point, double *valu
 // and an upper bound of `f` over `lo[3]..hi[3]` and returns 0, or non-zero to abort. Bounds
 // that are not certain make the digitization wrong; ±∞ are fine.
 typedef int (*digilap_interval_fn)(void *user, const double *lo, const double *hi, double *range);
+
+// A caller's vectorized implicit function: writes `f(points[i])` (inside where ≤ 0) to
+// `values[i]` for the `count` points `points[3·count]` (x, y, z each) and returns 0, or
+// non-zero to abort. Called one call at a time (serialised by a lock), possibly from the
+// context's worker threads, with at most 64 points per call by bricks and one row of the box
+// (its x extent) per call dense.
+typedef int (*digilap_points_fn)(void *user, const double *points, size_t count, double *values);
 
 #ifdef __cplusplus
 extern "C" {
@@ -849,6 +856,27 @@ digilap_status digilap_surface_from_function(digilap_context *ctx,
                                              int adjacency,
                                              digilap_surface **out);
 
+// [`digilap_surface_from_function`] with a vectorized function: `function` is given up to 64
+// points per call (`points[3·count]`, x, y, z each) and writes their values, so that a caller
+// whose function is cheaper per point in batches (numpy, a GPU) pays its call overhead once
+// per batch. The same surfels as the one-point form for the same values.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+// budget); `DIGILAP_CALLBACK_FAILED` (the caller's callback returned non-zero);
+// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+digilap_status digilap_surface_from_points_function(digilap_context *ctx,
+                                                    digilap_points_fn function,
+                                                    digilap_interval_fn interval,
+                                                    void *user,
+                                                    const double *lo,
+                                                    const double *hi,
+                                                    double h,
+                                                    int adjacency,
+                                                    digilap_surface **out);
+
 // The object's length scale ℓ (length units) in `*length`: `sqrt(A/4π)` with the area `A`
 // estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from
 // (`DIGILAP_TIME_AUTO`, the II radius `ℓ·(h/ℓ)^0.33`). About 1 for the unit sphere.
@@ -1065,6 +1093,25 @@ digilap_status digilap_volume_from_function(digilap_implicit_fn function,
                                             const double *hi,
                                             double h,
                                             digilap_volume **out);
+
+// [`digilap_volume_from_function`] with a vectorized function, in a context: `function` is
+// given one row of the box per call (`count` = its x extent, `points[3·count]`, x, y, z each,
+// rows in storage order) from the calling thread, and writes their values. The same voxels as
+// the one-point form for the same values.
+// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+// be freed in any order.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+// budget); `DIGILAP_CALLBACK_FAILED` (the caller's callback returned non-zero);
+// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+digilap_status digilap_volume_from_points_function(digilap_context *ctx,
+                                                   digilap_points_fn function,
+                                                   void *user,
+                                                   const double *lo,
+                                                   const double *hi,
+                                                   double h,
+                                                   digilap_volume **out);
 
 // A volume from a mask of `nx·ny·nz` bytes (x fastest; non-zero = inside), grid step `h`,
 // lattice origin 0.

@@ -43,6 +43,25 @@ static int sphere_fn(void *user, const double *p, double *value) {
     return 0;
 }
 
+/* The vectorized sphere: counts its calls in calls[0] and its points in calls[1]. */
+static int sphere_points_fn(void *user, const double *p, size_t count, double *values) {
+    int *calls = (int *)user;
+    calls[0]++;
+    calls[1] += (int)count;
+    for (size_t i = 0; i < count; i++) {
+        const double *q = p + 3 * i;
+        values[i] = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - 1.0;
+    }
+    return 0;
+}
+
+static int failing_points_fn(void *user, const double *p, size_t count, double *values) {
+    (void)user;
+    (void)p;
+    for (size_t i = 0; i < count; i++) values[i] = 0.0;
+    return 5;
+}
+
 static int failing_fn(void *user, const double *p, double *value) {
     (void)user;
     (void)p;
@@ -201,6 +220,28 @@ int main(void) {
     EXPECT(digilap_volume_info(by_callback, dims2, &inside2), DIGILAP_OK);
     CHECK(inside2 == inside && calls == (int)(dims2[0] * dims2[1] * dims2[2]));
     digilap_volume_free(by_callback);
+    /* Vectorized: one call per row of x, the same voxels. */
+    {
+        int counts[2] = {0, 0};
+        digilap_volume *by_rows = NULL;
+        EXPECT(digilap_volume_from_points_function(NULL, NULL, counts, lo, hi, 0.2, &by_rows),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_volume_from_points_function(NULL, failing_points_fn, NULL, lo, hi, 0.2,
+                                                   &by_rows),
+               DIGILAP_CALLBACK_FAILED);
+        EXPECT(digilap_volume_from_points_function(NULL, sphere_points_fn, counts, lo, hi, nan,
+                                                   &by_rows),
+               DIGILAP_INVALID_ARGUMENT);
+        CHECK(by_rows == NULL);
+        EXPECT(digilap_volume_from_points_function(NULL, sphere_points_fn, counts, lo, hi, 0.2,
+                                                   &by_rows),
+               DIGILAP_OK);
+        size_t dims3[3], inside3 = 0;
+        EXPECT(digilap_volume_info(by_rows, dims3, &inside3), DIGILAP_OK);
+        CHECK(inside3 == inside);
+        CHECK(counts[0] == (int)(dims3[1] * dims3[2]) && counts[1] == calls);
+        digilap_volume_free(by_rows);
+    }
 
     /* Enumerations are ints: unknown values are rejected, not undefined behaviour. */
     EXPECT(digilap_surface_extract(NULL, volume, 42, &surface), DIGILAP_INVALID_ARGUMENT);
@@ -271,6 +312,34 @@ int main(void) {
                 CHECK(with_enclosure < calls);
             }
         }
+        /* Vectorized by bricks: batches of at most 64 points, the same surfels. */
+        int counts[2] = {0, 0};
+        EXPECT(digilap_surface_from_points_function(NULL, NULL, NULL, counts, one_lo, one_hi,
+                                                    0.2, DIGILAP_ADJACENCY_INTERIOR,
+                                                    &by_function),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_surface_from_points_function(NULL, failing_points_fn, NULL, NULL, one_lo,
+                                                    one_hi, 0.2, DIGILAP_ADJACENCY_INTERIOR,
+                                                    &by_function),
+               DIGILAP_CALLBACK_FAILED);
+        EXPECT(digilap_surface_from_points_function(NULL, sphere_points_fn, sphere_interval,
+                                                    counts, one_lo, one_hi, 0.2, 42,
+                                                    &by_function),
+               DIGILAP_INVALID_ARGUMENT);
+        CHECK(by_function == NULL);
+        counts[0] = counts[1] = 0;
+        EXPECT(digilap_surface_from_points_function(NULL, sphere_points_fn, NULL, counts, one_lo,
+                                                    one_hi, 0.2, DIGILAP_ADJACENCY_INTERIOR,
+                                                    &by_function),
+               DIGILAP_OK);
+        size_t nv = 0;
+        EXPECT(digilap_surface_size(by_function, &nv), DIGILAP_OK);
+        CHECK(nv == n);
+        EXPECT(digilap_surface_centroids(by_function, b, 3 * n), DIGILAP_OK);
+        CHECK(memcmp(a, b, 3 * n * sizeof(double)) == 0);
+        /* Every voxel of the box once (no enclosure), in far fewer calls. */
+        CHECK(counts[1] == (int)(dims[0] * dims[1] * dims[2]) && counts[0] * 8 < counts[1]);
+        digilap_surface_free(by_function);
         free(a);
         free(b);
     }

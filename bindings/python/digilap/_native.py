@@ -193,6 +193,12 @@ def _sig_ctx(name, *args):
 _PROGRESS = _c.CFUNCTYPE(_c.c_int, _c.c_void_p, _c.c_double, _c.c_char_p)
 
 
+# A caller's vectorized function and its enclosure (include/digilap.h: digilap_points_fn,
+# digilap_interval_fn).
+_POINTS_FN = _c.CFUNCTYPE(_c.c_int, _c.c_void_p, _D, _c.c_size_t, _D)
+_INTERVAL_FN = _c.CFUNCTYPE(_c.c_int, _c.c_void_p, _D, _D, _D)
+
+
 class _ContextOptions(_c.Structure):
     _fields_ = [("struct_size", _c.c_size_t), ("threads", _c.c_size_t),
                 ("memory_budget", _c.c_uint64), ("progress", _PROGRESS),
@@ -239,6 +245,13 @@ _F = {
                                  _c.POINTER(_P)),
     "normals_from_image_gradient": _sig_ctx("digilap_normals_from_image_gradient", _P, _P,
                                         _c.POINTER(_P)),
+    "surface_from_points_function": _sig_ctx("digilap_surface_from_points_function", _POINTS_FN,
+                                             _INTERVAL_FN, _P, _D, _D, _c.c_double, _c.c_int,
+                                             _c.POINTER(_P)),
+    "volume_from_points_function": _sig_ctx("digilap_volume_from_points_function", _POINTS_FN,
+                                            _P, _D, _D, _c.c_double, _c.POINTER(_P)),
+    "surface_voxels": _sig("digilap_surface_voxels", _P, _c.POINTER(_c.c_int64),
+                           _c.POINTER(_c.c_int64), _c.c_size_t),
     "surface_size": _sig("digilap_surface_size", _P, _SZ),
     "surface_length_scale": _sig("digilap_surface_length_scale", _P, _D),
     "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
@@ -335,6 +348,52 @@ def _new(fn, *args):
     _check(fn(*args, _c.byref(out)))
     return out
 
+
+
+class _CallerFunction:
+    """A Python implicit function (and optional enclosure) as the C callbacks: ``f`` gets an
+    ``(m, 3)`` float64 array of points (read-only) and returns ``m`` values (inside where
+    ``≤ 0``); ``interval(lo, hi)`` returns certain ``(lower, upper)`` bounds of ``f`` over the
+    box. An exception either raises stops the call and is re-raised by it."""
+
+    def __init__(self, f, interval=None):
+        self.f, self.interval, self.raised = f, interval, None
+        self.points_fn = _POINTS_FN(self._points)
+        self.interval_fn = _INTERVAL_FN(self._interval) if interval else _c.cast(None, _INTERVAL_FN)
+
+    def _points(self, _user, points, count, values):
+        if _INTERRUPTED.is_set():
+            return 1
+        try:
+            pts = _np.ctypeslib.as_array(points, shape=(count, 3))
+            pts.flags.writeable = False
+            v = _np.asarray(self.f(pts), dtype=_np.float64).reshape(-1)
+            if v.size != count:
+                raise ValueError(f"the function returned {v.size} values for {count} points")
+            _np.ctypeslib.as_array(values, shape=(count,))[:] = v
+            return 0
+        except BaseException as e:  # noqa: B036 — re-raised by the call
+            self.raised = self.raised or e
+            return 1
+
+    def _interval(self, _user, lo, hi, out):
+        if _INTERRUPTED.is_set():
+            return 1
+        try:
+            lower, upper = self.interval(_np.ctypeslib.as_array(lo, shape=(3,)).copy(),
+                                         _np.ctypeslib.as_array(hi, shape=(3,)).copy())
+            out[0], out[1] = float(lower), float(upper)
+            return 0
+        except BaseException as e:  # noqa: B036 — re-raised by the call
+            self.raised = self.raised or e
+            return 1
+
+    def check(self, status):
+        """Raises what a callback raised, else the status's error."""
+        if self.raised is not None:
+            raised, self.raised = self.raised, None
+            raise raised
+        _check(status)
 
 
 def _mesh_arrays(V, F=None):

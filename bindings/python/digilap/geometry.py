@@ -4,7 +4,7 @@ and measures."""
 from __future__ import annotations
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Optional, Sequence, Tuple, Union
 
 from numpy.typing import ArrayLike, NDArray
 
@@ -220,6 +220,21 @@ class Volume(_Handle):
                         f.ctypes.data_as(_U32), f.shape[0], int(resolution), float(h)))
 
     @classmethod
+    def from_function(cls, f: Callable[[NDArray[_np.float64]], ArrayLike], lo: ArrayLike,
+                      hi: ArrayLike, h: float) -> "Volume":
+        """Gauss digitization of a vectorized implicit function over the box ``lo..hi``
+        (length units, padded by 2 voxels) at grid step ``h``: voxel ``p`` is inside where
+        ``f(h·p) ≤ 0``. ``f`` gets an ``(m, 3)`` read-only float64 array (one row of x of the
+        box per call) and returns ``m`` values; an exception it raises stops the call and is
+        re-raised. ``O(box)`` evaluations; ``Surface.from_function`` follows the surface."""
+        fn = _CallerFunction(f)
+        a, b = _vector(lo, 3, "lo"), _vector(hi, 3, "hi")
+        out = _P()
+        fn.check(_F["volume_from_points_function"](fn.points_fn, None, _dptr(a), _dptr(b),
+                                                   float(h), _c.byref(out)))
+        return cls(out)
+
+    @classmethod
     def read_vol(cls, path: Union[str, PathLike]) -> "Volume":
         """Reads a DGtal ``.vol`` file (grid step 1)."""
         return cls(_new(_F["volume_read_vol"], str(path).encode()))
@@ -267,6 +282,40 @@ class Surface(_Handle):
         code = {"interior": 0, "exterior": 1}[adjacency]
         ptr = _new(_F["surface_from_shape"], shape.handle, float(h), code)
         return cls(None, adjacency, _ptr=ptr)
+
+    @classmethod
+    def from_function(cls, f: Callable[[NDArray[_np.float64]], ArrayLike], lo: ArrayLike,
+                      hi: ArrayLike, h: float,
+                      interval: Optional[Callable[[NDArray[_np.float64], NDArray[_np.float64]],
+                                                  Tuple[float, float]]] = None,
+                      adjacency: str = "interior") -> "Surface":
+        """The surface of a vectorized implicit function digitized by bricks over the box
+        ``lo..hi`` (length units, padded by 2 voxels) at grid step ``h`` (inside where
+        ``f ≤ 0``): ``f`` gets an ``(m, 3)`` read-only float64 array (at most 64 points per
+        call) and returns ``m`` values. ``interval(lo, hi)``, when given, returns certain
+        ``(lower, upper)`` bounds of ``f`` over a box (±inf are fine): boxes it proves inside
+        or outside are decided whole, so ``f`` is asked only near the surface. An exception
+        either raises stops the call and is re-raised; Ctrl-C cancels it."""
+        code = {"interior": 0, "exterior": 1}[adjacency]
+        fn = _CallerFunction(f, interval)
+        a, b = _vector(lo, 3, "lo"), _vector(hi, 3, "hi")
+        out = _P()
+        fn.check(_F["surface_from_points_function"](fn.points_fn, fn.interval_fn, None,
+                                                    _dptr(a), _dptr(b), float(h), code,
+                                                    _c.byref(out)))
+        return cls(None, adjacency, _ptr=out)
+
+    def voxels(self) -> Tuple[NDArray[_np.int64], NDArray[_np.int64]]:
+        """The voxels of each surfel as indices of the volume's box (``[i, j, k]``, as
+        ``Volume.mask()``): ``(inner, outer)``, each ``(n, 3)`` int64, the inside voxel and the
+        outside one (which may lie one step outside the box: −1 or the dimension). To read
+        values of the caller's own image at the surfels."""
+        inner = _np.empty((self.size, 3), dtype=_np.int64)
+        outer = _np.empty((self.size, 3), dtype=_np.int64)
+        p = _c.POINTER(_c.c_int64)
+        _check(_F["surface_voxels"](self.handle, inner.ctypes.data_as(p),
+                                    outer.ctypes.data_as(p), inner.size))
+        return inner, outer
 
     def _copy3(self, fn, cols=3, dtype=_np.float64, ptr_type=_D):
         out = _np.empty((self.size, cols), dtype=dtype)

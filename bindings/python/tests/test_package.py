@@ -120,3 +120,32 @@ def test_every_public_callable_has_type_hints_and_a_docstring():
             missing.append(f"{name}: no docstring")
     assert not missing, missing
     assert (Path(digilap.__file__).parent / "py.typed").exists()
+
+
+# The C functions the package does not call, each with the reason.
+NOT_CALLED = {
+    "digilap_last_error_copy": "the binding reads digilap_last_error on the calling thread "
+                               "right after each call",
+    "digilap_context_last_error": "as digilap_last_error_copy: the thread's message is read at once",
+    "digilap_volume_from_function": "the one-point callback form: Python uses the vectorized "
+                                    "digilap_volume_from_points_function (the same voxels)",
+    "digilap_surface_from_function": "the one-point callback form: Python uses the vectorized "
+                                     "digilap_surface_from_points_function (the same surfels)",
+}
+
+
+def test_every_c_function_is_reachable_from_python():
+    header = (ROOT / "include" / "digilap.h").read_text()
+    code = [line.split("//")[0] for line in header.splitlines()]
+    functions = sorted({name for line in code if not line.lstrip().startswith(("typedef", "#"))
+                        for name in re.findall(r"\b(digilap_[a-z0-9_]+)\(", line)})
+    assert len(functions) > 70, functions
+    package = Path(digilap.__file__).parent
+    source = "".join(p.read_text() for p in package.glob("*.py"))
+    # Handles are freed by their objects: `digilap_{kind}_free` for each kind in _FREE.
+    freed = {f"digilap_{kind}_free" for kind in _native._FREE}
+    unused = [f for f in functions
+              if f not in source and f not in freed and f not in NOT_CALLED]
+    assert not unused, f"C functions Python cannot reach: {unused}"
+    stale = [f for f in NOT_CALLED if f not in functions or f in source]
+    assert not stale, f"allow-list entries that are called or gone: {stale}"

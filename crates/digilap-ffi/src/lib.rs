@@ -29,6 +29,7 @@
 
 mod context;
 mod enums;
+mod function;
 mod geodesic;
 mod image;
 mod normals;
@@ -40,6 +41,7 @@ mod volume;
 
 pub use context::*;
 pub use enums::*;
+pub use function::digilap_points_fn;
 pub use geodesic::*;
 pub use image::*;
 pub use normals::*;

@@ -2,17 +2,16 @@
 
 use super::context::{digilap_context, guard_in, run};
 use super::enums::digilap_adjacency;
+use super::function::{digilap_points_fn, with_caller_function, CallerFunction};
 use super::volume::{
-    call_implicit, caller_bounds, digilap_implicit_fn, digilap_interval_fn, digilap_shape,
-    digilap_volume,
+    caller_bounds, digilap_implicit_fn, digilap_interval_fn, digilap_shape, digilap_volume,
 };
 use super::{
     copy_rows, digilap_status, emit, finite, guard, handle, output_slice, release, write_out,
     FfiError,
 };
-use digilap::numeric::Interval;
 use digilap::pipeline::{Input, Recipe, Storage};
-use digilap::{DigitalSurface, DualMesh, Error};
+use digilap::{DigitalSurface, DualMesh};
 use digilap::{Digitization, Grid};
 use std::ffi::{c_int, c_void};
 
@@ -113,75 +112,83 @@ pub extern "C" fn digilap_surface_from_function(
     adjacency: c_int,
     out: *mut *mut digilap_surface,
 ) -> digilap_status {
+    surface_of_function(
+        ctx,
+        CallerFunction::Point(function),
+        interval,
+        user,
+        [lo, hi],
+        h,
+        adjacency,
+        out,
+    )
+}
+
+/// [`digilap_surface_from_function`] with a vectorized function: `function` is given up to 64
+/// points per call (`points[3·count]`, x, y, z each) and writes their values, so that a caller
+/// whose function is cheaper per point in batches (numpy, a GPU) pays its call overhead once
+/// per batch. The same surfels as the one-point form for the same values.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CALLBACK_FAILED` (the caller's callback returned non-zero);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+#[no_mangle]
+pub extern "C" fn digilap_surface_from_points_function(
+    ctx: *mut digilap_context,
+    function: digilap_points_fn,
+    interval: digilap_interval_fn,
+    user: *mut c_void,
+    lo: *const f64,
+    hi: *const f64,
+    h: f64,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
+    surface_of_function(
+        ctx,
+        CallerFunction::Points(function),
+        interval,
+        user,
+        [lo, hi],
+        h,
+        adjacency,
+        out,
+    )
+}
+
+/// The brick digitization of a caller's function into its surface, in the context.
+#[allow(clippy::too_many_arguments)]
+fn surface_of_function(
+    ctx: *mut digilap_context,
+    function: CallerFunction,
+    interval: digilap_interval_fn,
+    user: *mut c_void,
+    [lo, hi]: [*const f64; 2],
+    h: f64,
+    adjacency: c_int,
+    out: *mut *mut digilap_surface,
+) -> digilap_status {
     guard_in(ctx, || {
-        let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
         let bounds = caller_bounds(lo, hi)?;
         let h = finite(h, "h")?;
         let adjacency = digilap_adjacency::try_from(adjacency)?.into();
-        let user = CallerPointer(user);
-        let failed = std::sync::atomic::AtomicBool::new(false);
-        let callback_error = |code: c_int, what: &str| {
-            failed.store(true, std::sync::atomic::Ordering::Relaxed);
-            Error::InvalidArgument(format!("the {what} callback returned {code}"))
-        };
-        let mut value = |p: [f64; 3]| -> digilap::Result<f64> {
-            let user = &user;
-            match call_implicit(f, user.0, p) {
-                (0, v) => Ok(v),
-                (code, _) => Err(callback_error(code, "implicit function")),
-            }
-        };
-        let mut enclosure = interval.map(|g| {
-            let user = &user;
-            let callback_error = &callback_error;
-            move |a: [f64; 3], b: [f64; 3]| -> digilap::Result<Interval> {
-                let mut range = [f64::NAN; 2];
-                // SAFETY: the caller's callback, given valid pointers to 3 + 3 bounds and 2
-                // outputs; serialised by the digitizer's lock.
-                let code = unsafe { g(user.0, a.as_ptr(), b.as_ptr(), range.as_mut_ptr()) };
-                if code != 0 {
-                    return Err(callback_error(code, "interval"));
-                }
-                if range.iter().any(|v| v.is_nan()) {
-                    return Err(Error::InvalidArgument(format!(
-                        "the interval callback gave NaN over {a:?}..{b:?}"
-                    )));
-                }
-                Ok(Interval {
-                    lo: range[0],
-                    hi: range[1],
-                })
-            }
-        });
-        let result = run(ctx, "surface", || {
-            let bound = enclosure
-                .as_mut()
-                .map(|e| e as &mut digilap::digitize::BoxEnclosure);
-            let voxels = digilap::digitize_function(
-                &mut value,
-                bound,
-                bounds,
-                &Digitization::step(h).by_bricks(),
-            )?;
-            DigitalSurface::extract(voxels, adjacency)
-        });
-        match result {
-            Err(e) if failed.load(std::sync::atomic::Ordering::Relaxed) => Err(FfiError::new(
-                digilap_status::DIGILAP_CALLBACK_FAILED,
-                e.message,
-            )),
-            r => emit(out, digilap_surface { inner: r? }, "out"),
-        }
+        let inner = with_caller_function(function, interval, user, |values, bound| {
+            run(ctx, "surface", || {
+                let voxels = digilap::digitize_points_function(
+                    values,
+                    bound,
+                    bounds,
+                    &Digitization::step(h).by_bricks(),
+                )?;
+                DigitalSurface::extract(voxels, adjacency)
+            })
+        })?;
+        emit(out, digilap_surface { inner }, "out")
     })
 }
-
-/// The caller's `user` pointer, sent to the worker thread that runs a serialised callback (the
-/// caller vouches for that by using the function; the dense digitization calls it from the
-/// calling thread only).
-pub(crate) struct CallerPointer(pub(crate) *mut c_void);
-// SAFETY: only dereferenced by the caller's own callbacks, one call at a time.
-unsafe impl Send for CallerPointer {}
-unsafe impl Sync for CallerPointer {}
 
 /// The object's length scale ℓ (length units) in `*length`: `sqrt(A/4π)` with the area `A`
 /// estimated from the surfel faces (their area / 1.5), the scale the defaults are derived from

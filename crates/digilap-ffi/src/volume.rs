@@ -1,6 +1,7 @@
 //! Shapes and volumes: `digilap_shape`, `digilap_volume`.
 
 use super::context::{digilap_context, guard_in, run};
+use super::function::{digilap_points_fn, with_caller_function, CallerFunction};
 use super::input_exact;
 use super::voxel_dims;
 use super::{
@@ -9,7 +10,7 @@ use super::{
 };
 use digilap::shape::{Aabb, ImplicitShape};
 use digilap::voxelize::MeshGrid;
-use digilap::{digitize, digitize_function, parse_shape, Digitization, Error, Volume, Voxels};
+use digilap::{digitize, parse_shape, Digitization, Volume, Voxels};
 use std::ffi::{c_char, c_int, c_void};
 
 /// An implicit shape (built-in, by spec). Immutable; shareable across threads.
@@ -145,31 +146,47 @@ pub extern "C" fn digilap_volume_from_function(
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
     guard(|| {
-        let f = function.ok_or_else(|| FfiError::null_pointer("function"))?;
         let bounds = caller_bounds(lo, hi)?;
-        let mut failed = false;
-        let user = super::surface::CallerPointer(user);
-        let mut call = |p: [f64; 3]| -> digilap::Result<f64> {
-            // The whole wrapper is captured (not its raw field): it is what may be sent.
-            let user = &user;
-            let (code, value) = call_implicit(f, user.0, p);
-            if code != 0 {
-                failed = true;
-                return Err(Error::InvalidArgument(format!(
-                    "the implicit function returned {code} at {p:?}"
-                )));
-            }
-            Ok(value)
-        };
         let how = Digitization::step(finite(h, "h")?);
-        let result = digitize_function(&mut call, None, bounds, &how).and_then(Voxels::into_dense);
-        match result {
-            Err(e) if failed => Err(FfiError::new(
-                digilap_status::DIGILAP_CALLBACK_FAILED,
-                e.to_string(),
-            )),
-            r => emit(out, digilap_volume { inner: r? }, "out"),
-        }
+        let inner = with_caller_function(CallerFunction::Point(function), None, user, |f, _| {
+            Ok(digilap::digitize_points_function(f, None, bounds, &how)
+                .and_then(Voxels::into_dense)?)
+        })?;
+        emit(out, digilap_volume { inner }, "out")
+    })
+}
+
+/// [`digilap_volume_from_function`] with a vectorized function, in a context: `function` is
+/// given one row of the box per call (`count` = its x extent, `points[3·count]`, x, y, z each,
+/// rows in storage order) from the calling thread, and writes their values. The same voxels as
+/// the one-point form for the same values.
+/// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
+/// be freed in any order.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain (NaN or ∞, an unknown enumeration value, a bad options
+/// struct)); `DIGILAP_TOO_LARGE` (a size beyond the library's limits or the context's memory
+/// budget); `DIGILAP_CALLBACK_FAILED` (the caller's callback returned non-zero);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+#[no_mangle]
+pub extern "C" fn digilap_volume_from_points_function(
+    ctx: *mut digilap_context,
+    function: digilap_points_fn,
+    user: *mut c_void,
+    lo: *const f64,
+    hi: *const f64,
+    h: f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let bounds = caller_bounds(lo, hi)?;
+        let how = Digitization::step(finite(h, "h")?);
+        let inner = with_caller_function(CallerFunction::Points(function), None, user, |f, _| {
+            run(ctx, "digitization", || {
+                digilap::digitize_points_function(f, None, bounds, &how)
+                    .and_then(Voxels::into_dense)
+            })
+        })?;
+        emit(out, digilap_volume { inner }, "out")
     })
 }
 
@@ -181,18 +198,6 @@ pub(crate) fn caller_bounds(lo: *const f64, hi: *const f64) -> super::FfiResult<
         min: [lo[0], lo[1], lo[2]],
         max: [hi[0], hi[1], hi[2]],
     })
-}
-
-/// Calls a caller's implicit function at `p`: `(return code, value)`.
-pub(crate) fn call_implicit(
-    f: unsafe extern "C" fn(*mut c_void, *const f64, *mut f64) -> c_int,
-    user: *mut c_void,
-    p: [f64; 3],
-) -> (c_int, f64) {
-    let mut value = f64::NAN;
-    // SAFETY: the caller's callback, given valid pointers to 3 coordinates and 1 value.
-    let code = unsafe { f(user, p.as_ptr(), &mut value) };
-    (code, value)
 }
 
 /// A volume from a mask of `nx·ny·nz` bytes (x fastest; non-zero = inside), grid step `h`,

@@ -83,7 +83,9 @@ pub mod transfer;
 pub mod ground_truth;
 
 pub use context::Context;
-pub use digitize::{digitize, digitize_function, Digitization, LatticeBox};
+pub use digitize::{
+    digitize, digitize_function, digitize_points_function, Digitization, LatticeBox,
+};
 pub use dual_mesh::DualMesh;
 pub use error::{Error, Result};
 pub use grid::Grid;

@@ -129,13 +129,28 @@ impl<S: Membership + ?Sized> Fill<'_, S> {
         }
     }
 
+    /// The voxels of a leaf box (at most `LEAF_VOXELS`), their values asked in one batch.
     fn evaluate_block(&self, slab: &mut [u8], lo: [usize; 3], hi: [usize; 3]) {
+        let mut points = [[0.0; 3]; LEAF_VOXELS];
+        let mut values = [0.0; LEAF_VOXELS];
+        let mut n = 0;
+        for k in lo[2]..hi[2] {
+            for j in lo[1]..hi[1] {
+                for i in lo[0]..hi[0] {
+                    let p = [self.global(i, 0), self.global(j, 1), self.global(k, 2)];
+                    points[n] = grid_point(&self.grid, p);
+                    n += 1;
+                }
+            }
+        }
+        self.shape.values(&points[..n], &mut values[..n]);
+        let mut n = 0;
         for k in lo[2]..hi[2] {
             for j in lo[1]..hi[1] {
                 let r = self.row_offset(j, k);
                 for i in lo[0]..hi[0] {
-                    let p = [self.global(i, 0), self.global(j, 1), self.global(k, 2)];
-                    slab[r + i] = u8::from(self.shape.value(grid_point(&self.grid, p)) <= 0.0);
+                    slab[r + i] = u8::from(values[n] <= 0.0);
+                    n += 1;
                 }
             }
         }

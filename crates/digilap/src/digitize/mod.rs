@@ -27,7 +27,7 @@ mod tests;
 use bricks::*;
 use dense::*;
 use function::*;
-pub use function::{BoxEnclosure, PointFunction};
+pub use function::{BoxEnclosure, PointFunction, PointsFunction};
 
 /// Boxes of at most this many voxels that straddle the surface are evaluated point by point.
 pub(crate) const LEAF_VOXELS: usize = 64;
@@ -149,6 +149,13 @@ pub fn grid_point(grid: &Grid, p: [i64; 3]) -> [f64; 3] {
 pub(crate) trait Membership: Sync {
     /// `f(x)`; inside where `≤ 0`.
     fn value(&self, x: [f64; 3]) -> f64;
+    /// `f` at each of `xs` into `out` (same length): one call for a leaf box, so that a
+    /// caller's vectorized function is asked once per batch.
+    fn values(&self, xs: &[[f64; 3]], out: &mut [f64]) {
+        for (x, v) in xs.iter().zip(out.iter_mut()) {
+            *v = self.value(*x);
+        }
+    }
     /// An enclosure of `f` over the box `[lo, hi]` ([`Interval::ENTIRE`] when unknown).
     fn interval(&self, lo: [f64; 3], hi: [f64; 3]) -> Interval;
 }
@@ -246,17 +253,37 @@ pub fn digitize<S: ImplicitShape + ?Sized>(shape: &S, how: &Digitization) -> Res
 
 /// Gauss digitization of a caller's function `f` (inside where `f(x) ≤ 0`) over the lattice box
 /// covering `bounds` (padded by 2 voxels; `how.domain` replaces it), with the optional enclosure
-/// `bound` of `f` over a box. An `Err` or a NaN value from `f`, or an enclosure with `lo > hi`
-/// or NaN bounds, stops the digitization with that error (±∞ are fine).
+/// `bound` of `f` over a box: [`digitize_points_function`] asking `f` one point at a time.
+pub fn digitize_function(
+    f: &mut PointFunction<'_>,
+    bound: Option<&mut BoxEnclosure<'_>>,
+    bounds: Aabb,
+    how: &Digitization,
+) -> Result<Voxels> {
+    let mut each = |xs: &[[f64; 3]], out: &mut [f64]| -> Result<()> {
+        for (x, v) in xs.iter().zip(out.iter_mut()) {
+            *v = f(*x)?;
+        }
+        Ok(())
+    };
+    digitize_points_function(&mut each, bound, bounds, how)
+}
+
+/// Gauss digitization of a caller's vectorized function `f` (it writes `f(x)` for a batch of
+/// points; inside where `f(x) ≤ 0`) over the lattice box covering `bounds` (padded by 2
+/// voxels; `how.domain` replaces it), with the optional enclosure `bound` of `f` over a box.
+/// An `Err` or a NaN value from `f`, or an enclosure with `lo > hi` or NaN bounds, stops the
+/// digitization with that error (±∞ are fine).
 /// - By bricks (`how.bricks`): the callbacks are called one at a time (a lock serialises them;
-///   calls may come from the context's worker threads); with `bound`, boxes it proves inside
-///   (`hi < 0`) or outside (`lo > 0`) are decided whole, so calls follow the surface; without it
-///   every voxel of the box is evaluated.
-/// - Dense: `f` is called once per voxel, in storage order, from the calling thread only (for
-///   callbacks that are not thread-safe); `bound` is not used. `O(voxels)` calls.
-pub fn digitize_function<'a>(
-    f: &'a mut PointFunction<'a>,
-    bound: Option<&'a mut BoxEnclosure<'a>>,
+///   calls may come from the context's worker threads), `f` with the voxel centres of a box of
+///   at most `LEAF_VOXELS` = 64 voxels; with `bound`, boxes it proves inside (`hi < 0`) or
+///   outside (`lo > 0`) are decided whole, so calls follow the surface; without it every voxel
+///   of the box is evaluated.
+/// - Dense: `f` is called once per row of x (in storage order) from the calling thread only
+///   (for callbacks that are not thread-safe); `bound` is not used. `O(voxels)` evaluations.
+pub fn digitize_points_function(
+    f: &mut PointsFunction<'_>,
+    bound: Option<&mut BoxEnclosure<'_>>,
     bounds: Aabb,
     how: &Digitization,
 ) -> Result<Voxels> {

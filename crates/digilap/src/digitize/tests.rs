@@ -274,3 +274,53 @@ fn absurd_grids_are_errors() {
     assert!(digitize(&Sphere::unit(), &crate::Digitization::step(f64::NAN)).is_err());
     assert!(digitize(&Sphere::unit(), &crate::Digitization::step(-0.1)).is_err());
 }
+
+/// A vectorized function is asked for batches (a leaf box of at most 64 voxels by bricks, a
+/// row of x dense) and gives the voxels the one-point function gives, in both storages, with
+/// and without an enclosure; a NaN anywhere in a batch is an error naming its point.
+#[test]
+fn vectorized_functions_are_asked_in_batches_for_the_same_voxels() {
+    let ball = Sphere::new([0.1, -0.05, 0.02], 0.7).unwrap();
+    let h = 0.05;
+    for bricks in [false, true] {
+        let how = if bricks {
+            crate::Digitization::step(h).by_bricks()
+        } else {
+            crate::Digitization::step(h)
+        };
+        let reference = digitize(&ball, &how).unwrap();
+        let (mut calls, mut points, mut largest) = (0usize, 0usize, 0usize);
+        let mut f = |xs: &[[f64; 3]], out: &mut [f64]| {
+            calls += 1;
+            points += xs.len();
+            largest = largest.max(xs.len());
+            for (x, v) in xs.iter().zip(out.iter_mut()) {
+                *v = ImplicitShape::value(&ball, *x);
+            }
+            Ok(())
+        };
+        let mut bound = |lo: [f64; 3], hi: [f64; 3]| Ok(ImplicitShape::interval(&ball, lo, hi));
+        let enclosure: Option<&mut BoxEnclosure> = if bricks { Some(&mut bound) } else { None };
+        let v = digitize_points_function(&mut f, enclosure, ball.bounds(), &how).unwrap();
+        assert_eq!(v, reference, "bricks: {bricks}");
+        if bricks {
+            assert!(
+                largest <= crate::digitize::LEAF_VOXELS && largest > 8,
+                "{largest}"
+            );
+        } else {
+            let nx = v.clone().into_dense().unwrap().dims()[0];
+            assert_eq!(largest, nx);
+            assert_eq!(points, calls * nx);
+        }
+        assert!(points > 4 * calls, "{points} points in {calls} calls");
+        let mut nan = |xs: &[[f64; 3]], out: &mut [f64]| {
+            for (x, v) in xs.iter().zip(out.iter_mut()) {
+                *v = if x[0] > 0.3 { f64::NAN } else { -1.0 };
+            }
+            Ok(())
+        };
+        let e = digitize_points_function(&mut nan, None, ball.bounds(), &how).unwrap_err();
+        assert!(e.to_string().contains("NaN at"), "{e}");
+    }
+}
