@@ -1096,8 +1096,9 @@ digilap_status digilap_volume_from_function(digilap_implicit_fn function,
 
 // [`digilap_volume_from_function`] with a vectorized function, in a context: `function` is
 // given one row of the box per call (`count` = its x extent, `points[3·count]`, x, y, z each,
-// rows in storage order) from the calling thread, and writes their values. The same voxels as
-// the one-point form for the same values.
+// rows in storage order), one call at a time from one thread (the calling thread when `ctx` is
+// NULL, else one of the context's workers), and writes their values. The same voxels as the
+// one-point form for the same values.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 // be freed in any order.
 // Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a

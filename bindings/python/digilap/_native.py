@@ -159,6 +159,30 @@ def _on_sigint(_signum, _frame):
     _INTERRUPTED.set()
 
 
+class _Callbacks:
+    """The owner of C callbacks (a context's progress, a caller's function): each runs through
+    ``_guard``, which returns 1 (stop) once Ctrl-C was pressed during the call or when the
+    callback raises, keeping the first exception for the call to re-raise (``_reraise``):
+    ctypes would drop an exception that leaves a callback."""
+
+    _raised = None
+
+    def _guard(self, body, *args):
+        if _INTERRUPTED.is_set():
+            return 1
+        try:
+            return body(*args)
+        except BaseException as e:  # noqa: B036 — KeyboardInterrupt must stop it too
+            if self._raised is None:
+                self._raised = e
+            return 1
+
+    def _reraise(self):
+        if self._raised is not None:
+            raised, self._raised = self._raised, None
+            raise raised
+
+
 def _sig_ctx(name, *args):
     """A function whose C signature starts with a ``digilap_context *``: the current context
     (else the thread's default one) is passed first; Ctrl-C during the call cancels it and
@@ -182,9 +206,7 @@ def _sig_ctx(name, *args):
             _INTERRUPTED.clear()
             ctx._raised = None
             raise KeyboardInterrupt
-        if ctx._raised is not None:
-            raised, ctx._raised = ctx._raised, None
-            raise raised
+        ctx._reraise()
         return status
 
     return call
@@ -350,49 +372,36 @@ def _new(fn, *args):
 
 
 
-class _CallerFunction:
+class _CallerFunction(_Callbacks):
     """A Python implicit function (and optional enclosure) as the C callbacks: ``f`` gets an
     ``(m, 3)`` float64 array of points (read-only) and returns ``m`` values (inside where
     ``≤ 0``); ``interval(lo, hi)`` returns certain ``(lower, upper)`` bounds of ``f`` over the
     box. An exception either raises stops the call and is re-raised by it."""
 
     def __init__(self, f, interval=None):
-        self.f, self.interval, self.raised = f, interval, None
-        self.points_fn = _POINTS_FN(self._points)
-        self.interval_fn = _INTERVAL_FN(self._interval) if interval else _c.cast(None, _INTERVAL_FN)
+        self.f, self.interval = f, interval
+        self.points_fn = _POINTS_FN(lambda _u, p, n, v: self._guard(self._points, p, n, v))
+        self.interval_fn = (_INTERVAL_FN(lambda _u, lo, hi, r: self._guard(self._interval, lo, hi, r))
+                            if interval else _c.cast(None, _INTERVAL_FN))
 
-    def _points(self, _user, points, count, values):
-        if _INTERRUPTED.is_set():
-            return 1
-        try:
-            pts = _np.ctypeslib.as_array(points, shape=(count, 3))
-            pts.flags.writeable = False
-            v = _np.asarray(self.f(pts), dtype=_np.float64).reshape(-1)
-            if v.size != count:
-                raise ValueError(f"the function returned {v.size} values for {count} points")
-            _np.ctypeslib.as_array(values, shape=(count,))[:] = v
-            return 0
-        except BaseException as e:  # noqa: B036 — re-raised by the call
-            self.raised = self.raised or e
-            return 1
+    def _points(self, points, count, values):
+        pts = _np.ctypeslib.as_array(points, shape=(count, 3))
+        pts.flags.writeable = False
+        v = _np.asarray(self.f(pts), dtype=_np.float64).reshape(-1)
+        if v.size != count:
+            raise ValueError(f"the function returned {v.size} values for {count} points")
+        _np.ctypeslib.as_array(values, shape=(count,))[:] = v
+        return 0
 
-    def _interval(self, _user, lo, hi, out):
-        if _INTERRUPTED.is_set():
-            return 1
-        try:
-            lower, upper = self.interval(_np.ctypeslib.as_array(lo, shape=(3,)).copy(),
-                                         _np.ctypeslib.as_array(hi, shape=(3,)).copy())
-            out[0], out[1] = float(lower), float(upper)
-            return 0
-        except BaseException as e:  # noqa: B036 — re-raised by the call
-            self.raised = self.raised or e
-            return 1
+    def _interval(self, lo, hi, out):
+        lower, upper = self.interval(_np.ctypeslib.as_array(lo, shape=(3,)).copy(),
+                                     _np.ctypeslib.as_array(hi, shape=(3,)).copy())
+        out[0], out[1] = float(lower), float(upper)
+        return 0
 
     def check(self, status):
         """Raises what a callback raised, else the status's error."""
-        if self.raised is not None:
-            raised, self.raised = self.raised, None
-            raise raised
+        self._reraise()
         _check(status)
 
 

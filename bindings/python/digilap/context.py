@@ -7,7 +7,7 @@ from typing import Callable, Optional
 from ._native import *  # noqa: F401,F403 (the binding's internals)
 
 
-class Context(_Handle):
+class Context(_Handle, _Callbacks):
     """Where calls run: ``threads`` worker threads (0: one per core; 1: one core), a
     ``progress(fraction, stage)`` callable and a ``memory_budget`` in bytes (0: none).
 
@@ -28,7 +28,6 @@ class Context(_Handle):
         _check(_F["context_options_default"](_c.byref(options), _c.sizeof(options)))
         options.threads = int(threads)
         options.memory_budget = int(memory_budget)
-        self._raised = None
         self._tokens = []
         if progress is not None:
             self._callback = progress
@@ -38,14 +37,10 @@ class Context(_Handle):
         super().__init__(_new(_F["context_new"], _c.byref(options)))
 
     def _report(self, _user, fraction, stage):
-        if _INTERRUPTED.is_set():  # Ctrl-C during the call
-            return 1
-        try:
-            go_on = self._callback(fraction, stage.decode("utf-8", "replace"))
-        except BaseException as e:  # noqa: B036 — KeyboardInterrupt must cancel too
-            if self._raised is None:
-                self._raised = e
-            return 1
+        return self._guard(self._progress, fraction, stage)
+
+    def _progress(self, fraction, stage):
+        go_on = self._callback(fraction, stage.decode("utf-8", "replace"))
         return 1 if go_on is False else 0
 
     @property

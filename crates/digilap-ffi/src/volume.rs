@@ -145,21 +145,22 @@ pub extern "C" fn digilap_volume_from_function(
     h: f64,
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
-    guard(|| {
-        let bounds = caller_bounds(lo, hi)?;
-        let how = Digitization::step(finite(h, "h")?);
-        let inner = with_caller_function(CallerFunction::Point(function), None, user, |f, _| {
-            Ok(digilap::digitize_points_function(f, None, bounds, &how)
-                .and_then(Voxels::into_dense)?)
-        })?;
-        emit(out, digilap_volume { inner }, "out")
-    })
+    // No context: the digitization runs on the calling thread, as the header says.
+    volume_of_function(
+        std::ptr::null_mut(),
+        CallerFunction::Point(function),
+        user,
+        [lo, hi],
+        h,
+        out,
+    )
 }
 
 /// [`digilap_volume_from_function`] with a vectorized function, in a context: `function` is
 /// given one row of the box per call (`count` = its x extent, `points[3·count]`, x, y, z each,
-/// rows in storage order) from the calling thread, and writes their values. The same voxels as
-/// the one-point form for the same values.
+/// rows in storage order), one call at a time from one thread (the calling thread when `ctx` is
+/// NULL, else one of the context's workers), and writes their values. The same voxels as the
+/// one-point form for the same values.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may
 /// be freed in any order.
 /// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
@@ -177,10 +178,29 @@ pub extern "C" fn digilap_volume_from_points_function(
     h: f64,
     out: *mut *mut digilap_volume,
 ) -> digilap_status {
+    volume_of_function(
+        ctx,
+        CallerFunction::Points(function),
+        user,
+        [lo, hi],
+        h,
+        out,
+    )
+}
+
+/// The dense digitization of a caller's function, in the context (NULL: the calling thread).
+fn volume_of_function(
+    ctx: *mut digilap_context,
+    function: CallerFunction,
+    user: *mut c_void,
+    [lo, hi]: [*const f64; 2],
+    h: f64,
+    out: *mut *mut digilap_volume,
+) -> digilap_status {
     guard_in(ctx, || {
         let bounds = caller_bounds(lo, hi)?;
         let how = Digitization::step(finite(h, "h")?);
-        let inner = with_caller_function(CallerFunction::Points(function), None, user, |f, _| {
+        let inner = with_caller_function(function, None, user, |f, _| {
             run(ctx, "digitization", || {
                 digilap::digitize_points_function(f, None, bounds, &how)
                     .and_then(Voxels::into_dense)

@@ -419,7 +419,7 @@ impl Counter {
         };
         let done = self.done.fetch_add(items as u64, Ordering::Relaxed) + items as u64;
         s.advance_to(self.lo + (self.hi - self.lo) * (done as f64 / self.total).min(1.0));
-        !s.cancelled.load(Ordering::Relaxed)
+        !self.cancelled()
     }
 
     /// Whether the host asked the work to stop (without recording progress).

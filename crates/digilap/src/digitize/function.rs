@@ -69,20 +69,24 @@ pub(super) struct SerializedState<'s, 'f, 'b> {
 /// After an error everything is "certainly outside", which ends the recursion quickly.
 const AFTER_ERROR: Interval = Interval { lo: 1.0, hi: 1.0 };
 
+/// `f` at `xs` into `out`: its error, or one naming the first point where it is NaN.
+fn evaluate(f: &mut PointsFunction<'_>, xs: &[[f64; 3]], out: &mut [f64]) -> Result<()> {
+    f(xs, out)?;
+    match out.iter().position(|v| v.is_nan()) {
+        Some(i) => Err(Error::InvalidArgument(format!(
+            "the implicit function is NaN at {:?}",
+            xs[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
 impl SerializedState<'_, '_, '_> {
     /// `f` at `xs` into `out`; after an error (now or before) every value is "outside".
     fn evaluate(&mut self, xs: &[[f64; 3]], out: &mut [f64]) {
         if self.error.is_none() {
-            match (self.f)(xs, out) {
-                Ok(()) => {
-                    if let Some(i) = out.iter().position(|v| v.is_nan()) {
-                        self.error = Some(Error::InvalidArgument(format!(
-                            "the implicit function is NaN at {:?}",
-                            xs[i]
-                        )));
-                    }
-                }
-                Err(e) => self.error = Some(e),
+            if let Err(e) = evaluate(self.f, xs, out) {
+                self.error = Some(e);
             }
         }
         if self.error.is_some() {
@@ -151,14 +155,8 @@ pub(super) fn dense_of_function(
                     ],
                 );
             }
-            f(&points, &mut values)?;
+            evaluate(f, &points, &mut values)?;
             for (i, v) in values.iter().enumerate() {
-                if v.is_nan() {
-                    return Err(Error::InvalidArgument(format!(
-                        "the implicit function is NaN at {:?}",
-                        points[i]
-                    )));
-                }
                 if *v <= 0.0 {
                     vol.set_local(i, j, k, true)?;
                 }
