@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The Python wheel, as a user gets it: built by maturin (pyproject.toml) with zig as the linker
-# for manylinux2014, checked (tag, the library inside, version = Cargo.toml's), installed into a
+# for manylinux2014 (tests/wheel/zig-linker.sh: only the final link is zig's, so the wheel reuses
+# the Rust build a host build made in the same target directory; `maturin build --zig` makes the
+# same wheel but also compiles every crate again, for the explicit target), checked (tag, the library inside, version = Cargo.toml's), installed into a
 # fresh virtual environment, and the binding's pytest run there with cargo off PATH, the
 # repository's sources out of sys.path, DIGILAP_REQUIRE_WHEEL=1 (the library must be the one
 # inside the installed package) and DIGILAP_REQUIRE_{NIBABEL,SITK,TRIMESH,PYVISTA}=1 (those
@@ -16,7 +18,8 @@ version="$(sed -n 's/^version = "\(.*\)"$/\1/p' "$root/Cargo.toml" | head -n 1)"
 python3 -m pip install -q --disable-pip-version-check "maturin>=1.5,<2" ziglang cffi
 
 cd "$root"
-maturin build --release --locked --zig --compatibility manylinux2014 -o "$work/dist"
+maturin build --release --locked --compatibility manylinux2014 -o "$work/dist" \
+    -- -C linker="$root/tests/wheel/zig-linker.sh"
 wheel="$(ls "$work"/dist/digilap-"$version"-*.whl)"
 name="$(basename "$wheel")"
 echo "wheel: $name, $(du -k "$wheel" | cut -f1) KiB"
