@@ -26,7 +26,7 @@ bin="$here/target/$host/release"
 [ "${FUZZ_BUILD_ONLY:-0}" = 1 ] && exit 0
 # The targets side by side (libFuzzer is single-threaded; 2 cores share the runs).
 pids=()
-targets="vol_reader longvol_reader pgm3d_reader nifti_reader nrrd_reader metaimage_reader mesh_reader shape_spec c_abi"
+targets="vol_reader longvol_reader pgm3d_reader nifti_reader nrrd_reader metaimage_reader mgh_reader mesh_reader shape_spec c_abi"
 for target in $targets; do mkdir -p "artifacts/$target"; done
 for target in $targets; do
     mkdir -p "$scratch/$target"

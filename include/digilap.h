@@ -427,7 +427,7 @@ digilap_status digilap_geodesic_distance(digilap_context *ctx,
 digilap_status digilap_selection_default(digilap_selection *selection, size_t struct_size);
 
 // Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
-// `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
+// `.nhdr`, `.mha`, `.mhd`, `.mgh`, `.mgz` (FreeSurfer). `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
 // float image). Malformed files are `DIGILAP_PARSE_ERROR` (the message names the file and
 // the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
 // On failure `*out` is left untouched. The new handle owns everything it needs: handles may

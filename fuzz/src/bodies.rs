@@ -97,6 +97,15 @@ pub fn metaimage_reader(data: &[u8]) {
     }
 }
 
+/// FreeSurfer MGH bytes (`.mgh`; `.mgz` is the same after gzip).
+pub fn mgh_reader(data: &[u8]) {
+    if let Ok(image) = digilap::image::parse_mgh(data) {
+        if small(&image) {
+            select(&image);
+        }
+    }
+}
+
 fn small(image: &digilap::Image) -> bool {
     let d = image.dims();
     d[0] * d[1] * d[2] <= 1 << 18

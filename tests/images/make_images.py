@@ -1,4 +1,5 @@
-"""Writes the small image files of data/images/ with independent writers: NIfTI with nibabel,
+"""Writes the small image files of data/images/ with independent writers: NIfTI and FreeSurfer
+MGH/MGZ with nibabel,
 MetaImage and NRRD with SimpleITK, NRRD encodings SimpleITK does not write with pynrrd.
 
 Run from the repository root: python3 tests/images/make_images.py (nibabel 5, SimpleITK 2,
@@ -78,6 +79,11 @@ def main():
     a = np.eye(4)
     a[:3, 3] = -12.0
     nib.save(nib.Nifti1Image(labels, a), OUT + "spheres-u8.nii.gz")
+    # FreeSurfer MGH (the four voxel types; gzipped as .mgz) and the spheres as an aseg-like .mgz.
+    for name, dtype in [("u8", "u1"), ("i16", ">i2"), ("i32", ">i4"), ("f32", ">f4")]:
+        nib.save(nib.MGHImage(ramp(dtype), affine()), OUT + f"ramp-{name}.mgz")
+    nib.save(nib.MGHImage(ramp(">i2"), affine()), OUT + "ramp-i16.mgh")
+    nib.save(nib.MGHImage(labels.astype(">i4"), a), OUT + "spheres-i32.mgz")
     # SimpleITK: MetaImage (raw, zlib, detached) and NRRD (raw, gzip) of the i16 ramp and the
     # spheres, with the same numbers for spacing, origin and direction.
     def itk(array_xyz, spacing, origin, direction):

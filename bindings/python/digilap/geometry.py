@@ -56,7 +56,8 @@ class Image(_Handle):
     @classmethod
     def read(cls, path: Union[str, PathLike], apply_scaling: bool = False) -> "Image":
         """Reads ``.vol``, ``.longvol``, ``.pgm3d``, ``.nii``/``.nii.gz``/``.hdr``/``.img``,
-        ``.nrrd``/``.nhdr`` or ``.mha``/``.mhd``; ``apply_scaling`` applies NIfTI's slope and intercept."""
+        ``.nrrd``/``.nhdr``, ``.mha``/``.mhd`` or FreeSurfer's ``.mgh``/``.mgz`` (e.g.
+        ``aseg.mgz``; world frame RAS); ``apply_scaling`` applies NIfTI's slope and intercept."""
         return cls(_new(_F["image_read"], str(path).encode(), int(bool(apply_scaling))))
 
     @classmethod

@@ -119,7 +119,7 @@ pub extern "C" fn digilap_selection_default(
 }
 
 /// Reads an image file by extension: `.vol`, `.longvol`, `.pgm3d`, `.nii`, `.nii.gz`, `.hdr`/`.img`, `.nrrd`,
-/// `.nhdr`, `.mha`, `.mhd`. `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
+/// `.nhdr`, `.mha`, `.mhd`, `.mgh`, `.mgz` (FreeSurfer). `apply_scaling != 0` applies NIfTI's `scl_slope`/`scl_inter` (a
 /// float image). Malformed files are `DIGILAP_PARSE_ERROR` (the message names the file and
 /// the field), absurd sizes `DIGILAP_TOO_LARGE`, before any large allocation.
 /// On failure `*out` is left untouched. The new handle owns everything it needs: handles may

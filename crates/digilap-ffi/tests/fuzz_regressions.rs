@@ -64,6 +64,11 @@ fn metaimage_reader_corpus() {
 }
 
 #[test]
+fn mgh_reader_corpus() {
+    replay("mgh_reader", bodies::mgh_reader);
+}
+
+#[test]
 fn shape_spec_corpus() {
     replay("shape_spec", bodies::shape_spec);
 }

@@ -134,6 +134,76 @@ fn sorted_centroids(s: &DigitalSurface) -> Vec<[i64; 3]> {
     c
 }
 
+/// nibabel's MGH writer: the four voxel types, gzipped (`.mgz`) or not, the geometry from
+/// nibabel's affine (stored as f32 voxel sizes, direction cosines and centre: 1e-5).
+#[test]
+fn freesurfer_mgh_and_mgz_read_back_exactly() {
+    for (name, t) in [
+        ("u8.mgz", ScalarType::U8),
+        ("i16.mgz", ScalarType::I16),
+        ("i16.mgh", ScalarType::I16),
+        ("i32.mgz", ScalarType::I32),
+        ("f32.mgz", ScalarType::F32),
+    ] {
+        let (format, image) = Image::read(data(&format!("ramp-{name}"))).unwrap();
+        assert_eq!(format, digilap::image::ImageFormat::Mgh);
+        assert_eq!(image.scalar_type(), t, "{name}");
+        check_ramp_geometry(&image, name, 1e-5);
+        let signed = name.starts_with('i');
+        for n in 0..120 {
+            assert_eq!(image.data().value(n), ramp(n, signed), "{name} voxel {n}");
+        }
+    }
+    // The same label map as NIfTI and as an aseg-like int32 .mgz: the same surface.
+    let (_, nifti) = Image::read(data("spheres-u8.nii.gz")).unwrap();
+    let (_, mgz) = Image::read(data("spheres-i32.mgz")).unwrap();
+    assert_eq!(mgz.dims(), nifti.dims());
+    let centroids = |image: &Image| {
+        let (volume, _) = image.to_volume(&Selection::Labels(vec![1])).unwrap();
+        sorted_centroids(&DigitalSurface::extract(volume, Adjacency::Interior).unwrap())
+    };
+    assert_eq!(centroids(&mgz), centroids(&nifti));
+}
+
+/// Written MGH bytes read back (values and geometry); malformed headers are errors naming the
+/// field.
+#[test]
+fn mgh_bytes_round_trip_and_malformed_headers_are_errors() {
+    use digilap::image::{mgh_bytes, parse_mgh};
+    let (_, ramp_image) = Image::read(data("ramp-i16.mgh")).unwrap();
+    let bytes = mgh_bytes(&ramp_image).unwrap();
+    let back = parse_mgh(&bytes).unwrap();
+    check_ramp_geometry(&back, "written", 1e-5);
+    assert_eq!(back.data(), ramp_image.data());
+    let with = |offset: usize, patch: &[u8]| {
+        let mut b = bytes.clone();
+        b[offset..offset + patch.len()].copy_from_slice(patch);
+        b
+    };
+    for (bytes, needle) in [
+        (bytes[..100].to_vec(), "284 bytes"),
+        (bytes[..bytes.len() - 1].to_vec(), "truncated"),
+        (with(0, &2i32.to_be_bytes()), "version 2"),
+        (with(4, &0i32.to_be_bytes()), "width 0"),
+        (with(16, &3i32.to_be_bytes()), "3 frames"),
+        (with(20, &2i32.to_be_bytes()), "voxel type 2"),
+        (with(30, &(-1f32).to_be_bytes()), "spacing"),
+        (with(42, &2f32.to_be_bytes()), "rotation"),
+    ] {
+        let e = parse_mgh(&bytes).unwrap_err().to_string();
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    // Without the RAS flag: FreeSurfer's defaults (1 mm, LIA, centred on 0).
+    let plain = parse_mgh(&with(28, &0i16.to_be_bytes())).unwrap();
+    let g = plain.geometry();
+    assert_eq!(g.spacing, [1.0; 3]);
+    assert_eq!(
+        g.direction,
+        [[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]
+    );
+    assert_eq!(g.origin, [3.0, -2.0, 2.5]);
+}
+
 #[test]
 fn label_maps_give_each_label_and_the_union() {
     let (_, image) = Image::read(data("spheres-u8.nii.gz")).unwrap();
@@ -430,7 +500,15 @@ fn absurd_dimensions_are_too_large_in_every_format() {
     nifti[108..112].copy_from_slice(&352f32.to_le_bytes()); // vox_offset
     nifti[344..348].copy_from_slice(b"n+1\0");
     nifti.extend_from_slice(b"abcd");
-    let files: [(&str, Vec<u8>); 5] = [
+    let mut mgh = vec![0u8; 284];
+    for (k, v) in [1i32, 100_000, 100_000, 100_000, 1, 0]
+        .into_iter()
+        .enumerate()
+    {
+        mgh[4 * k..4 * k + 4].copy_from_slice(&v.to_be_bytes()); // version, dims, frames, uchar
+    }
+    mgh.extend_from_slice(b"abcd");
+    let files: [(&str, Vec<u8>); 6] = [
         (
             "absurd.vol",
             b"X: 100000\nY: 100000\nZ: 100000\nVoxel-Size: 1\nInt-Endian: 0123\nVoxel-Endian: 0\nAlpha-Color: 0\nVersion: 2\n.\nabcd".to_vec(),
@@ -448,6 +526,7 @@ fn absurd_dimensions_are_too_large_in_every_format() {
             b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: gzip\n\nabcd".to_vec(),
         ),
         ("absurd.nii", nifti),
+        ("absurd.mgh", mgh),
     ];
     for (name, bytes) in files {
         let path = dir.path().join(name);

@@ -13,6 +13,7 @@
 
 mod dgtal;
 mod metaimage;
+mod mgh;
 mod nifti;
 mod nrrd;
 mod payload;
@@ -20,6 +21,7 @@ mod selection;
 mod vol;
 
 pub use metaimage::{parse_metaimage, read_metaimage};
+pub use mgh::{mgh_bytes, parse_mgh, read_mgh};
 pub use nifti::{nifti_bytes, parse_nifti, read_nifti, write_nifti, NiftiOptions};
 pub use nrrd::{parse_nrrd, read_nrrd};
 pub use selection::{Bound, Selection};
@@ -52,6 +54,8 @@ pub enum ImageFormat {
     Nrrd,
     /// MetaImage: `.mha`, `.mhd`.
     MetaImage,
+    /// FreeSurfer MGH: `.mgh`, `.mgz` (gzipped).
+    Mgh,
 }
 
 crate::named!(
@@ -68,18 +72,20 @@ crate::named!(
         ),
         (ImageFormat::Nrrd, "nrrd", "NRRD: .nrrd, .nhdr"),
         (ImageFormat::MetaImage, "metaimage", "MetaImage: .mha, .mhd"),
+        (ImageFormat::Mgh, "mgh", "FreeSurfer MGH: .mgh, .mgz"),
     ]
 );
 
 impl ImageFormat {
     /// Every format.
-    pub const ALL: [ImageFormat; 6] = [
+    pub const ALL: [ImageFormat; 7] = [
         ImageFormat::Vol,
         ImageFormat::Longvol,
         ImageFormat::Pgm3d,
         ImageFormat::Nifti,
         ImageFormat::Nrrd,
         ImageFormat::MetaImage,
+        ImageFormat::Mgh,
     ];
 
     /// The format of `path` by its extension (`None`: not recognised).
@@ -98,6 +104,8 @@ impl ImageFormat {
             Some(ImageFormat::Nrrd)
         } else if name.ends_with(".mha") || name.ends_with(".mhd") {
             Some(ImageFormat::MetaImage)
+        } else if name.ends_with(".mgh") || name.ends_with(".mgz") {
+            Some(ImageFormat::Mgh)
         } else {
             None
         }
@@ -265,7 +273,7 @@ impl Image {
         let path = path.as_ref();
         let format = ImageFormat::of(path).ok_or_else(|| {
             Error::InvalidArgument(format!(
-                "{}: unknown image format (.vol, .longvol, .pgm3d, .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd; \
+                "{}: unknown image format (.vol, .longvol, .pgm3d, .nii, .nii.gz, .hdr/.img, .nrrd, .nhdr, .mha, .mhd, .mgh, .mgz; \
                  .raw with its layout)",
                 path.display()
             ))
@@ -283,6 +291,7 @@ impl Image {
             ImageFormat::Nifti => read_nifti(path, NiftiOptions::default()),
             ImageFormat::Nrrd => read_nrrd(path),
             ImageFormat::MetaImage => read_metaimage(path),
+            ImageFormat::Mgh => read_mgh(path),
         }
     }
 

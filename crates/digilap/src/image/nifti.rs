@@ -162,7 +162,7 @@ fn scale(values: &ImageData, slope: f64, inter: f64) -> ImageData {
 }
 
 /// Reads until `buf` is full or the stream ends; the count read.
-fn read_up_to(r: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
+pub(super) fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
         match r.read(&mut buf[n..]) {
