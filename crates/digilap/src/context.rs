@@ -61,6 +61,22 @@ struct Frame {
 thread_local! {
     /// The context whose pool this thread belongs to (set once when the worker starts).
     static CURRENT: RefCell<Option<Arc<Shared>>> = const { RefCell::new(None) };
+    /// Inside [`quietly`]: stages, reports and counters leave the progress alone.
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f` with its stages, reports and counters silent (cancellation still observed): for
+/// work items of a parallel loop, whose own stages would otherwise interleave in the one
+/// progress frame. The loop reports its items itself (a [`Counter`] made outside).
+pub(crate) fn quietly<R>(f: impl FnOnce() -> R) -> R {
+    let before = QUIET.with(|q| q.replace(true));
+    let result = f();
+    QUIET.with(|q| q.set(before));
+    result
+}
+
+fn quiet() -> bool {
+    QUIET.with(|q| q.get())
 }
 
 fn current() -> Option<Arc<Shared>> {
@@ -258,7 +274,7 @@ impl Drop for Context {
 /// the whole call) of the progress; at its end the progress is at `hi`. Call it from the
 /// work's sequential flow, not from inside parallel loops. Outside a context it just runs `f`.
 pub fn stage<R>(name: impl Into<Cow<'static, str>>, lo: f64, hi: f64, f: impl FnOnce() -> R) -> R {
-    let Some(shared) = current() else {
+    let Some(shared) = current().filter(|_| !quiet()) else {
         return f();
     };
     let outer = {
@@ -281,7 +297,7 @@ pub fn stage<R>(name: impl Into<Cow<'static, str>>, lo: f64, hi: f64, f: impl Fn
 
 /// Reports that the innermost stage is `fraction` (0..1) done.
 pub fn report(fraction: f64) {
-    if let Some(shared) = current() {
+    if let Some(shared) = current().filter(|_| !quiet()) {
         let frame = lock(&shared.frame);
         shared.advance_to(frame.lo + (frame.hi - frame.lo) * fraction.clamp(0.0, 1.0));
     }
@@ -386,6 +402,8 @@ impl<R: std::io::Read> std::io::Read for CancellableRead<R> {
 /// on (false once the host asked to stop).
 pub(crate) struct Counter {
     shared: Option<Arc<Shared>>,
+    /// Made inside [`quietly`]: counts for cancellation only.
+    quiet: bool,
     total: f64,
     done: AtomicU64,
     lo: f64,
@@ -405,6 +423,7 @@ impl Counter {
             .unwrap_or((0.0, 1.0));
         Counter {
             shared,
+            quiet: quiet(),
             total: total.max(1) as f64,
             done: AtomicU64::new(0),
             lo,
@@ -418,6 +437,9 @@ impl Counter {
             return true;
         };
         let done = self.done.fetch_add(items as u64, Ordering::Relaxed) + items as u64;
+        if self.quiet {
+            return !self.cancelled();
+        }
         s.advance_to(self.lo + (self.hi - self.lo) * (done as f64 / self.total).min(1.0));
         !self.cancelled()
     }

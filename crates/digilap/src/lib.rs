@@ -31,6 +31,7 @@
 //! | geometry | [`normals`], [`measures`] | normal fields; surfel measures μ |
 //! | operators | [`operators`], [`preconditioner`] | every Laplace–Beltrami operator behind [`LaplaceOperator`]; the kernel's near-field preconditioner |
 //! | solvers | [`spectral`], [`diffusion`], [`geodesic`], [`transfer`] | eigenpairs (dense ones by the `digilap-dense-eigen` crate); heat steps; the heat method; values carried to other points |
+//! | descriptors | [`shape_dna`] | ShapeDNA/BrainPrint spectra, area and volume of every structure of a label map |
 //! | reference | [`ground_truth`] | exact Laplace–Beltrami values to test against |
 //!
 //! Tuning constants (cost-model calibrations, thresholds) are crate-private; limits and defaults
@@ -79,6 +80,8 @@ pub mod diffusion;
 pub mod geodesic;
 pub mod spectral;
 pub mod transfer;
+// Descriptors of segmented structures.
+pub mod shape_dna;
 // Reference.
 pub mod ground_truth;
 

@@ -360,6 +360,21 @@ fn finish(
     })
 }
 
+/// The first `k` eigenpairs by the method expected to be faster ([`prefers_dense`]): the
+/// dense path (residuals checked for the first 512 pairs) or [`smallest_eigenpairs`] with
+/// `options`. The front ends' default.
+pub fn first_eigenpairs(
+    op: &dyn LaplaceOperator,
+    k: usize,
+    options: &EigenOptions,
+) -> Result<Eigenpairs> {
+    if prefers_dense(op.len(), k) {
+        dense_eigenpairs(op, Some(k), 0.0, k.min(512))
+    } else {
+        smallest_eigenpairs(op, k, options)
+    }
+}
+
 /// The first `k` eigenpairs (smallest `λ`) by the block Krylov method (see the module doc).
 ///
 /// Cost per iteration: `block` applications (or sparse solves) plus `O(n·m·block)` for the

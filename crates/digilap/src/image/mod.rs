@@ -235,7 +235,7 @@ impl Image {
 
     /// The grid and integer lattice origin of the volume of this image (see
     /// [`to_volume`](Self::to_volume)).
-    fn lattice(&self) -> (Grid, [i64; 3]) {
+    pub(crate) fn lattice(&self) -> (Grid, [i64; 3]) {
         let g = self.geometry;
         if g.direction == crate::grid::IDENTITY {
             let p = [0, 1, 2].map(|a| g.origin[a] / g.spacing[a]);
