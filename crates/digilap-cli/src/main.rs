@@ -23,6 +23,7 @@ mod operator_cmds;
 mod plot;
 mod render;
 mod render_cmd;
+mod shape_dna_cmd;
 mod spectral_cmd;
 mod surface_cmd;
 
@@ -99,6 +100,8 @@ enum Command {
     Diffusion(diffusion_cmd::DiffusionArgs),
     /// Eigenpairs of (−M·L)x = λMx (Figs. 4, 5): reconstructions, eigenfunction renders.
     Spectral(spectral_cmd::SpectralArgs),
+    /// ShapeDNA spectra, area and volume of every structure of a label map (BrainPrint's layout).
+    ShapeDna(shape_dna_cmd::ShapeDnaArgs),
     /// Geodesic distance by the heat method; error table against great circles on spheres.
     Geodesic(geodesic_cmd::GeodesicArgs),
     /// Render the dual mesh to PNG (offscreen), optionally coloured by a function.
@@ -159,6 +162,7 @@ fn command_name(command: &Command) -> &'static str {
         Command::Convergence(_) => "convergence",
         Command::Render(_) => "render",
         Command::Spectral(_) => "spectral",
+        Command::ShapeDna(_) => "shape-dna",
         Command::Geodesic(_) => "geodesic",
         Command::Diffusion(_) => "diffusion",
         Command::Properties(_) => "properties",
@@ -177,6 +181,7 @@ fn run(command: Command, json: bool) -> digilap::Result<()> {
         Command::Convergence(a) => convergence_cmd::convergence(&a, json),
         Command::Render(a) => render_cmd::render(&a, json),
         Command::Spectral(a) => spectral_cmd::spectral(&a, json),
+        Command::ShapeDna(a) => shape_dna_cmd::shape_dna_command(&a, json),
         Command::Geodesic(a) => geodesic_cmd::geodesic(&a, json),
         Command::Diffusion(a) => diffusion_cmd::diffusion(&a, json),
         Command::Properties(a) => operator_cmds::properties(&a, json),

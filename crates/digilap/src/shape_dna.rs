@@ -93,9 +93,7 @@ pub fn parse_structures(text: &str) -> Result<Vec<Structure>> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let mut fields = line
-            .split(['\t', ',', ' '])
-            .filter(|f| !f.is_empty());
+        let mut fields = line.split(['\t', ',', ' ']).filter(|f| !f.is_empty());
         let name = fields.next().unwrap_or_default();
         let labels: Vec<i64> = fields
             .map(|f| {

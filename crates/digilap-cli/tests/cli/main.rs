@@ -5,6 +5,7 @@ mod inputs;
 mod meshes;
 mod operators;
 mod runs;
+mod shape_dna;
 
 pub use std::process::Command;
 

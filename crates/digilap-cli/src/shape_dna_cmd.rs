@@ -1,0 +1,317 @@
+//! `digilap shape-dna IMAGE`: the ShapeDNA spectrum, area and volume of every structure of a
+//! label map, written in BrainPrint's layout (`<subject>.brainprint.csv`, the asymmetry CSV,
+//! eigenvectors on request). A structure that fails is a NaN column and a message on stderr;
+//! only an unreadable image or a usage error fails the command.
+
+use crate::input::{create_dir, read_image, write_file, RawArgs};
+use crate::operator_args::named;
+use clap::Args;
+use digilap::operators::OperatorKind;
+use digilap::shape_dna::{
+    aseg_structures, lateral_pairs, normalized, parse_structures, reweighted, shape_dna,
+    spectral_distance, Components, Descriptor, Normalization, ShapeDnaOptions, Structure,
+};
+use digilap::{Error, Named, Result};
+use serde_json::json;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct ShapeDnaArgs {
+    /// The label map (aseg.mgz, .nii.gz, .nrrd, .mha, … or .raw with --dims and --dtype)
+    pub image: PathBuf,
+    /// A named list of structures: `aseg` (BrainPrint's 25 structures of a FreeSurfer aseg)
+    #[arg(long, value_parser = ["aseg"], conflicts_with = "structures")]
+    pub preset: Option<String>,
+    /// The structures: a table (one per line: name, then its label ids, tab/comma/space
+    /// separated) or a JSON object {"name": [labels], …}
+    #[arg(long, value_name = "FILE")]
+    pub structures: Option<PathBuf>,
+    /// Eigenvalues per structure (the first ≈ 0, as BrainPrint lists them)
+    #[arg(long, default_value_t = 50)]
+    pub k: usize,
+    /// The operator (default: the most accurate for spectra)
+    #[arg(long, value_parser = named::<OperatorKind>(), default_value = "polygonal")]
+    pub operator: OperatorKind,
+    /// Which connected components of each structure
+    #[arg(long, value_parser = named::<Components>(), default_value = "largest")]
+    pub components: Components,
+    /// Eigenvalue normalization (LaPy's): none, surface (λ·area), volume (λ·volume^(2/3))
+    #[arg(long, value_parser = named::<Normalization>(), default_value = "none")]
+    pub normalize: Normalization,
+    /// Divide eigenvalue i (0-based) by i + 1
+    #[arg(long)]
+    pub reweight: bool,
+    /// Also write each structure's eigenvectors (eigenvectors/<subject>.brainprint.evecs-<name>.csv)
+    #[arg(long)]
+    pub eigenvectors: bool,
+    /// The subject's name in the file names (default: the image's name without extensions)
+    #[arg(long)]
+    pub subject: Option<String>,
+    /// Output directory
+    #[arg(long, default_value = "shape-dna")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub raw: RawArgs,
+}
+
+/// The structures the flags name.
+fn structures(args: &ShapeDnaArgs) -> Result<Vec<Structure>> {
+    match (&args.preset, &args.structures) {
+        (Some(_), _) => Ok(aseg_structures()),
+        (None, Some(path)) => {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path.display(), e))?;
+            let in_file = |e: Error| e.in_file(path.display());
+            if text.trim_start().starts_with('{') {
+                structures_from_json(&text).map_err(in_file)
+            } else {
+                parse_structures(&text).map_err(in_file)
+            }
+        }
+        (None, None) => Err(Error::InvalidArgument(
+            "which structures? --preset aseg or --structures FILE".into(),
+        )),
+    }
+}
+
+/// `{"name": [labels], …}` in the file's order.
+fn structures_from_json(text: &str) -> Result<Vec<Structure>> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| Error::Parse(format!("JSON: {e}")))?;
+    let object = value
+        .as_object()
+        .ok_or_else(|| Error::Parse("a JSON object {\"name\": [labels], …} expected".into()))?;
+    let structures: Vec<Structure> = object
+        .iter()
+        .map(|(name, labels)| {
+            let labels: Option<Vec<i64>> = match labels {
+                serde_json::Value::Array(a) => a.iter().map(|l| l.as_i64()).collect(),
+                l => l.as_i64().map(|l| vec![l]),
+            };
+            match labels {
+                Some(l) if !l.is_empty() => Ok(Structure::new(name.clone(), &l)),
+                _ => Err(Error::Parse(format!(
+                    "{name}: a label id or a list of label ids expected"
+                ))),
+            }
+        })
+        .collect::<Result<_>>()?;
+    if structures.is_empty() {
+        return Err(Error::Parse("the JSON object lists no structure".into()));
+    }
+    Ok(structures)
+}
+
+/// The subject name: the flag, else the file name without its extensions (`aseg.mgz` → `aseg`).
+fn subject_name(args: &ShapeDnaArgs) -> String {
+    if let Some(s) = &args.subject {
+        return s.clone();
+    }
+    let name = args
+        .image
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "subject".into());
+    name.split('.').next().unwrap_or("subject").to_string()
+}
+
+/// A value as pandas writes it (`repr`; NaN as `NaN`).
+fn number(v: f64) -> String {
+    if v.is_nan() {
+        "NaN".into()
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// Writes `bytes` under a temporary name and renames it, so that the file, once present, is whole.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut temporary = path.as_os_str().to_owned();
+    temporary.push(".partial");
+    let temporary = PathBuf::from(temporary);
+    write_file(&temporary, bytes)?;
+    std::fs::rename(&temporary, path).map_err(|e| Error::io(path.display(), e))
+}
+
+/// A descriptor's BrainPrint column: area, volume, then the processed eigenvalues.
+fn column(d: &Descriptor, args: &ShapeDnaArgs) -> Vec<f64> {
+    let mut values = normalized(&d.eigenvalues, d.area, d.volume, args.normalize);
+    if args.reweight {
+        values = reweighted(&values);
+    }
+    [vec![d.area, d.volume], values].concat()
+}
+
+pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
+    let start = Instant::now();
+    let structures = structures(args)?;
+    let (_, image) = read_image(&args.image, &args.raw)?;
+    let subject = subject_name(args);
+    eprintln!(
+        "{subject}: {} structures, {} eigenvalues each ({})",
+        structures.len(),
+        args.k,
+        args.operator.name()
+    );
+    let options = ShapeDnaOptions {
+        k: args.k,
+        operator: args.operator,
+        components: args.components,
+        eigenvectors: args.eigenvectors,
+        ..ShapeDnaOptions::default()
+    };
+    let rows = shape_dna(&image, &structures, &options)?;
+    create_dir(&args.out)?;
+    let mut files = Vec::new();
+
+    // BrainPrint's table: structures as columns sorted by name, rows area, volume, ev0….
+    let mut sorted: Vec<&Descriptor> = rows.iter().collect();
+    sorted.sort_by(|a, b| a.name.cmp(&b.name));
+    let columns: Vec<Vec<f64>> = sorted.iter().map(|d| column(d, args)).collect();
+    let mut csv = String::new();
+    for d in &sorted {
+        let _ = write!(csv, ",{}", d.name);
+    }
+    csv.push('\n');
+    let row_names = ["area".to_string(), "volume".to_string()]
+        .into_iter()
+        .chain((0..args.k).map(|i| format!("ev{i}")));
+    for (r, row_name) in row_names.enumerate() {
+        csv.push_str(&row_name);
+        for c in &columns {
+            let _ = write!(csv, ",{}", number(c[r]));
+        }
+        csv.push('\n');
+    }
+    let table = args.out.join(format!("{subject}.brainprint.csv"));
+    write_whole(&table, csv.as_bytes())?;
+    files.push(table.display().to_string());
+
+    // Asymmetry: the distance between each Left/Right pair's processed eigenvalues.
+    let names: Vec<&str> = rows.iter().map(|d| d.name.as_str()).collect();
+    let processed = |name: &str| {
+        let d = rows.iter().find(|d| d.name == name).expect("a listed name");
+        column(d, args)[2..].to_vec()
+    };
+    let mut asymmetry = Vec::new();
+    for (left, right) in lateral_pairs(&names) {
+        let distance = spectral_distance(&processed(left), &processed(right))?;
+        asymmetry.push((format!("{left}_{right}"), distance));
+    }
+    if !asymmetry.is_empty() {
+        let header: Vec<&str> = asymmetry.iter().map(|(n, _)| n.as_str()).collect();
+        let values: Vec<String> = asymmetry.iter().map(|(_, d)| number(*d)).collect();
+        let path = args.out.join(format!("{subject}.brainprint.asymmetry.csv"));
+        write_whole(
+            &path,
+            format!("{}\n{}\n", header.join(","), values.join(",")).as_bytes(),
+        )?;
+        files.push(path.display().to_string());
+    }
+
+    // Eigenvectors: one CSV per structure, a row per degree of freedom, a column per pair.
+    if args.eigenvectors {
+        let folder = args.out.join("eigenvectors");
+        create_dir(&folder)?;
+        for d in &rows {
+            let Some(pairs) = &d.eigenpairs else {
+                continue;
+            };
+            let mut text = String::new();
+            for i in 0..pairs.len() {
+                let _ = write!(text, ",{i}");
+            }
+            text.push('\n');
+            for v in 0..pairs.dimension() {
+                text.push_str(&v.to_string());
+                for i in 0..pairs.len() {
+                    let _ = write!(text, ",{}", number(pairs.vector(i)[v]));
+                }
+                text.push('\n');
+            }
+            let path = folder.join(format!("{subject}.brainprint.evecs-{}.csv", d.name));
+            write_whole(&path, text.as_bytes())?;
+            files.push(path.display().to_string());
+        }
+    }
+
+    let failed: Vec<&Descriptor> = rows.iter().filter(|d| d.error.is_some()).collect();
+    for d in &failed {
+        eprintln!("failed: {}", d.error.as_deref().unwrap_or_default());
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    if json {
+        let structures: Vec<_> = rows
+            .iter()
+            .map(|d| {
+                json!({
+                    "name": d.name,
+                    "labels": d.labels,
+                    "voxels": d.voxels,
+                    "components": d.components,
+                    "surfels": d.surfels,
+                    "area": finite(d.area),
+                    "volume": finite(d.volume),
+                    "eigenvalues": d.eigenvalues.iter().map(|l| finite(*l)).collect::<Vec<_>>(),
+                    "error": d.error,
+                })
+            })
+            .collect();
+        let asymmetry: serde_json::Map<String, serde_json::Value> = asymmetry
+            .iter()
+            .map(|(n, d)| (n.clone(), finite(*d)))
+            .collect();
+        println!(
+            "{}",
+            json!({
+                "subject": subject,
+                "image": args.image.display().to_string(),
+                "operator": args.operator.name(),
+                "k": args.k,
+                "normalize": args.normalize.name(),
+                "reweight": args.reweight,
+                "components": args.components.name(),
+                "structures": structures,
+                "failed": failed.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(),
+                "asymmetry": asymmetry,
+                "files": files,
+                "seconds": seconds,
+            })
+        );
+        return Ok(());
+    }
+    println!(
+        "{:<26} {:>8} {:>12} {:>12} {:>12}",
+        "structure", "surfels", "area", "volume", "ev1"
+    );
+    for d in &sorted {
+        match &d.error {
+            None => println!(
+                "{:<26} {:>8} {:>12.2} {:>12.2} {:>12.6}",
+                d.name,
+                d.surfels,
+                d.area,
+                d.volume,
+                d.eigenvalues.get(1).copied().unwrap_or(f64::NAN)
+            ),
+            Some(_) => println!("{:<26} failed", d.name),
+        }
+    }
+    println!(
+        "{} of {} structures in {seconds:.2} s; wrote {}",
+        rows.len() - failed.len(),
+        rows.len(),
+        files.join(", ")
+    );
+    Ok(())
+}
+
+/// A number for JSON: NaN as null.
+fn finite(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
