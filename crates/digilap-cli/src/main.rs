@@ -24,6 +24,7 @@ mod plot;
 mod render;
 mod render_cmd;
 mod shape_dna_cmd;
+mod signatures_cmd;
 mod spectral_cmd;
 mod surface_cmd;
 
@@ -102,6 +103,8 @@ enum Command {
     Spectral(spectral_cmd::SpectralArgs),
     /// ShapeDNA spectra, area and volume of every structure of a label map (BrainPrint's layout).
     ShapeDna(shape_dna_cmd::ShapeDnaArgs),
+    /// Heat and wave kernel signatures from the first k eigenpairs (CSV and PLY).
+    Signatures(signatures_cmd::SignaturesArgs),
     /// Geodesic distance by the heat method; error table against great circles on spheres.
     Geodesic(geodesic_cmd::GeodesicArgs),
     /// Render the dual mesh to PNG (offscreen), optionally coloured by a function.
@@ -163,6 +166,7 @@ fn command_name(command: &Command) -> &'static str {
         Command::Render(_) => "render",
         Command::Spectral(_) => "spectral",
         Command::ShapeDna(_) => "shape-dna",
+        Command::Signatures(_) => "signatures",
         Command::Geodesic(_) => "geodesic",
         Command::Diffusion(_) => "diffusion",
         Command::Properties(_) => "properties",
@@ -182,6 +186,7 @@ fn run(command: Command, json: bool) -> digilap::Result<()> {
         Command::Render(a) => render_cmd::render(&a, json),
         Command::Spectral(a) => spectral_cmd::spectral(&a, json),
         Command::ShapeDna(a) => shape_dna_cmd::shape_dna_command(&a, json),
+        Command::Signatures(a) => signatures_cmd::signatures(&a, json),
         Command::Geodesic(a) => geodesic_cmd::geodesic(&a, json),
         Command::Diffusion(a) => diffusion_cmd::diffusion(&a, json),
         Command::Properties(a) => operator_cmds::properties(&a, json),

@@ -37,7 +37,8 @@ pub struct ShapeDnaArgs {
     /// Which connected components of each structure
     #[arg(long, value_parser = named::<Components>(), default_value = "largest")]
     pub components: Components,
-    /// Eigenvalue normalization (LaPy's): none, surface (λ·area), volume (λ·volume^(2/3))
+    /// Eigenvalue normalization (LaPy's): none, surface (λ·area), volume (λ·volume^(2/3)),
+    /// geometry (surface, for surfaces)
     #[arg(long, value_parser = named::<Normalization>(), default_value = "none")]
     pub normalize: Normalization,
     /// Divide eigenvalue i (0-based) by i + 1

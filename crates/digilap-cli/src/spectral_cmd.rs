@@ -8,8 +8,8 @@ use crate::render::{mosaic, render_mesh_rgb, Colormap, View};
 use clap::{Args, ValueEnum};
 use digilap::operators::{LaplaceOperator, OperatorKind};
 use digilap::spectral::{
-    dense_eigenpairs, prefers_dense, smallest_eigenpairs, EigenOptions, Eigenpairs,
-    SpectralTransform,
+    dense_eigenpairs, heat_eigenvalue_bias, prefers_dense, smallest_eigenpairs, EigenOptions,
+    Eigenpairs, SpectralTransform,
 };
 use digilap::{DualMesh, Error, Named, Result};
 use serde_json::json;
@@ -23,8 +23,8 @@ pub struct SpectralArgs {
     pub input: InputArgs,
     #[command(flatten)]
     pub operator_args: OperatorArgs,
-    /// Operators, comma-separated
-    #[arg(long, value_parser = named::<OperatorKind>(), value_delimiter = ',', default_value = "heat")]
+    /// Operators, comma-separated (default: the most accurate for spectra, docs/results.md)
+    #[arg(long, value_parser = named::<OperatorKind>(), value_delimiter = ',', default_value = "polygonal")]
     pub operator: Vec<OperatorKind>,
     /// Number of eigenpairs (smallest eigenvalues)
     #[arg(long, default_value_t = 100)]
@@ -78,6 +78,28 @@ pub enum Transform {
     None,
     /// Shift-invert by sparse Cholesky (sparse operators)
     ShiftInvert,
+}
+
+/// Expected underestimation of the largest eigenvalue (above this, the heat operator warns).
+const HEAT_BIAS_WARNING: f64 = 0.01;
+
+/// The warning for a heat operator whose time is too large for the eigenvalues asked: its
+/// expected relative error on the largest ([`heat_eigenvalue_bias`]).
+fn heat_bias_warning(kind: OperatorKind, pairs: &Eigenpairs, t: f64) -> Option<String> {
+    if kind != OperatorKind::Heat {
+        return None;
+    }
+    let last = *pairs.values().last()?;
+    let bias = heat_eigenvalue_bias(last, t);
+    (bias > HEAT_BIAS_WARNING).then(|| {
+        format!(
+            "heat at t = {t:.4}: λ{} = {last:.6} is expected {:.1} % too low (on a plane the \
+             heat operator gives (1 − e^(−λt))/t); --operator polygonal is accurate for \
+             spectra, or lower --t",
+            pairs.len() - 1,
+            100.0 * bias
+        )
+    })
 }
 
 /// M-weighted RMS and max distance between positions and their reconstruction.
@@ -217,6 +239,10 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
             eprintln!("  {}", phases.join(", "));
         }
         residual_max = residual_max.max(pairs.residual_max());
+        let bias = heat_bias_warning(kind, &pairs, prepared.scales.t);
+        if let Some(warning) = &bias {
+            eprintln!("warning: {warning}");
+        }
         let mut eig_csv = String::from("index,lambda,residual\n");
         for (i, l) in pairs.values().iter().enumerate() {
             let r = pairs.residuals().get(i).copied().unwrap_or(f64::NAN);
@@ -307,6 +333,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
             "seconds": seconds,
             "phases": pairs.phases().iter().map(|(name, s)| json!({"phase": name, "seconds": s})).collect::<Vec<_>>(),
             "reconstruction": recon_json,
+            "warning": bias,
         }));
     }
     if !args.reconstruct.is_empty() {

@@ -31,7 +31,7 @@
 //! | geometry | [`normals`], [`measures`] | normal fields; surfel measures μ |
 //! | operators | [`operators`], [`preconditioner`] | every Laplace–Beltrami operator behind [`LaplaceOperator`]; the kernel's near-field preconditioner |
 //! | solvers | [`spectral`], [`diffusion`], [`geodesic`], [`transfer`] | eigenpairs (dense ones by the `digilap-dense-eigen` crate); heat steps; the heat method; values carried to other points |
-//! | descriptors | [`shape_dna`] | ShapeDNA/BrainPrint spectra, area and volume of every structure of a label map |
+//! | descriptors | [`shape_dna`], [`signatures`] | ShapeDNA/BrainPrint spectra, area and volume of every structure of a label map; heat and wave kernel signatures |
 //! | reference | [`ground_truth`] | exact Laplace–Beltrami values to test against |
 //!
 //! Tuning constants (cost-model calibrations, thresholds) are crate-private; limits and defaults
@@ -80,8 +80,9 @@ pub mod diffusion;
 pub mod geodesic;
 pub mod spectral;
 pub mod transfer;
-// Descriptors of segmented structures.
+// Descriptors: of segmented structures, of points.
 pub mod shape_dna;
+pub mod signatures;
 // Reference.
 pub mod ground_truth;
 

@@ -166,6 +166,8 @@ pub enum Normalization {
     Surface,
     /// `λ·V^(2/3)` (dimensionless; `V` the enclosed volume).
     Volume,
+    /// LaPy's and BrainPrint's `geometry`: [`Surface`](Self::Surface) for a surface.
+    Geometry,
 }
 
 crate::named!(
@@ -175,6 +177,11 @@ crate::named!(
         (Normalization::None, "none", "the eigenvalues as computed"),
         (Normalization::Surface, "surface", "λ·area"),
         (Normalization::Volume, "volume", "λ·volume^(2/3)"),
+        (
+            Normalization::Geometry,
+            "geometry",
+            "surface normalization (LaPy's choice for a surface)"
+        ),
     ]
 );
 
@@ -653,7 +660,7 @@ fn lattice_volume(
 pub fn normalized(eigenvalues: &[f64], area: f64, volume: f64, how: Normalization) -> Vec<f64> {
     let factor = match how {
         Normalization::None => 1.0,
-        Normalization::Surface => area,
+        Normalization::Surface | Normalization::Geometry => area,
         Normalization::Volume => volume.powf(2.0 / 3.0),
     };
     eigenvalues.iter().map(|l| l * factor).collect()

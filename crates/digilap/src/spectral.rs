@@ -360,6 +360,23 @@ fn finish(
     })
 }
 
+/// How much the heat operator at time `t` (length²) underestimates an eigenvalue it computed
+/// as `computed` (length⁻²), as a fraction of the true eigenvalue: on a plane the heat
+/// operator maps the mode of eigenvalue λ to `(1 − e^(−λt))/t`, so the true value is
+/// `λ = −ln(1 − computed·t)/t` and the relative error `1 − computed/λ` (about `λt/2` for small
+/// `λt`). 1 when `computed·t ≥ 1` (no true eigenvalue gives it: the mode is beyond what the
+/// kernel resolves); 0 for `computed ≤ 0`.
+pub fn heat_eigenvalue_bias(computed: f64, t: f64) -> f64 {
+    let x = computed * t;
+    if !(x > 0.0) {
+        0.0
+    } else if x >= 1.0 {
+        1.0
+    } else {
+        1.0 - x / -(1.0 - x).ln()
+    }
+}
+
 /// The first `k` eigenpairs by the method expected to be faster ([`prefers_dense`]): the
 /// dense path (residuals checked for the first 512 pairs) or [`smallest_eigenpairs`] with
 /// `options`. The front ends' default.

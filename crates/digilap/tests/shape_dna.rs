@@ -196,6 +196,10 @@ fn post_processing_is_lapy_s() {
         normalized(&l, 10.0, 8.0, Normalization::Surface),
         [0.0, 20.0, 20.0, 60.0]
     );
+    assert_eq!(
+        normalized(&l, 10.0, 8.0, Normalization::Geometry),
+        normalized(&l, 10.0, 8.0, Normalization::Surface)
+    );
     let v = normalized(&l, 10.0, 8.0, Normalization::Volume);
     assert!((v[3] - 24.0).abs() < 1e-12, "{v:?}"); // 8^(2/3) = 4
     assert_eq!(reweighted(&l), [0.0, 1.0, 2.0 / 3.0, 1.5]);

@@ -136,6 +136,31 @@ fn heat_eigenvalues_approach_the_continuous_operator() {
     }
 }
 
+/// The heat operator's expected bias (the plane's model) against the continuous operator on
+/// the unit sphere: within 0.04 of the true relative error 1 − λ_l(t)/l(l+1) from degree 3 on
+/// (where the warning matters; degree 1 is exact on the sphere, which the plane cannot know).
+#[test]
+fn the_heat_bias_model_predicts_the_sphere_s_underestimation() {
+    use digilap::spectral::heat_eigenvalue_bias;
+    for t in [0.01, 0.04] {
+        for l in 3..=9 {
+            let computed = continuous_heat_eigenvalue(l, t);
+            let truth = 1.0 - computed / (l * (l + 1)) as f64;
+            let model = heat_eigenvalue_bias(computed, t);
+            assert!(
+                (model - truth).abs() < 0.04,
+                "t = {t}, l = {l}: {model} vs {truth}"
+            );
+        }
+    }
+    assert_eq!(heat_eigenvalue_bias(0.0, 0.1), 0.0);
+    assert_eq!(heat_eigenvalue_bias(20.0, 0.1), 1.0);
+    assert!(
+        (heat_eigenvalue_bias(1e-4, 1.0) - 0.5e-4).abs() < 1e-8,
+        "λt/2 for small λt"
+    );
+}
+
 #[test]
 fn shift_invert_and_plain_krylov_agree_on_sparse_operators() {
     let (s, _) = sphere_surface(0.15);

@@ -234,7 +234,9 @@ fn spectral_reports_eigenvalues_residuals_and_writes_figures() {
             out,
             "--json",
         ]);
-        assert_eq!(run["operators"][0]["method"], method, "k = {k} of {n}");
+        // (the default polygonal operator is sparse: Krylov with shift-invert)
+        let used = run["operators"][0]["method"].as_str().unwrap();
+        assert!(used.starts_with(method), "k = {k} of {n}: {used}");
         for (a, b) in run["eigenvalues"]
             .as_array()
             .unwrap()
@@ -308,4 +310,29 @@ fn geodesic_error_table_on_the_sphere() {
     );
     let bad = digilap(&["geodesic", "--shape", "sphere", "--source", "1,2"]);
     assert!(!bad.status.success());
+}
+
+/// The default spectral operator is polygonal; a heat operator whose time is too large for the
+/// eigenvalues asked says so (stderr and the operator's `warning`), with the expected error.
+#[test]
+fn spectral_defaults_to_polygonal_and_warns_of_heat_bias() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let base = [
+        "spectral", "--shape", "sphere", "--h", "0.2", "--k", "16", "--out", out,
+    ];
+    let default = json(&[&base[..], &["--json"]].concat());
+    assert_eq!(default["operators"][0]["operator"], "polygonal");
+    assert!(default["operators"][0]["warning"].is_null());
+    let heat = digilap(&[&base[..], &["--operator", "heat", "--json"]].concat());
+    assert!(heat.status.success());
+    let stderr = String::from_utf8_lossy(&heat.stderr);
+    assert!(
+        stderr.contains("warning: heat at t = 0.0550: λ15 = "),
+        "{stderr}"
+    );
+    assert!(stderr.contains("% too low"), "{stderr}");
+    let report: serde_json::Value = serde_json::from_slice(&heat.stdout).unwrap();
+    let warning = report["operators"][0]["warning"].as_str().unwrap();
+    assert!(stderr.contains(warning));
 }

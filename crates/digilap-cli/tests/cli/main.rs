@@ -6,6 +6,7 @@ mod meshes;
 mod operators;
 mod runs;
 mod shape_dna;
+mod signatures;
 
 pub use std::process::Command;
 
