@@ -3,18 +3,17 @@
 //! eigenvectors on request). A structure that fails is a NaN column and a message on stderr;
 //! only an unreadable image or a usage error fails the command.
 
-use crate::input::{create_dir, read_image, write_file, RawArgs};
+use crate::input::{read_image, RawArgs};
 use crate::operator_args::named;
 use clap::Args;
 use digilap::operators::OperatorKind;
 use digilap::shape_dna::{
-    aseg_structures, lateral_pairs, normalized, parse_structures, reweighted, shape_dna,
-    spectral_distance, Components, Descriptor, Normalization, ShapeDnaOptions, Structure,
+    aseg_structures, asymmetry, parse_structures, shape_dna, write_brainprint, Components,
+    Descriptor, Normalization, PostProcessing, ShapeDnaOptions, Structure,
 };
 use digilap::{Error, Named, Result};
 use serde_json::json;
-use std::fmt::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Args, Debug)]
@@ -117,33 +116,6 @@ fn subject_name(args: &ShapeDnaArgs) -> String {
     name.split('.').next().unwrap_or("subject").to_string()
 }
 
-/// A value as pandas writes it (`repr`; NaN as `NaN`).
-fn number(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".into()
-    } else {
-        format!("{v:?}")
-    }
-}
-
-/// Writes `bytes` under a temporary name and renames it, so that the file, once present, is whole.
-fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut temporary = path.as_os_str().to_owned();
-    temporary.push(".partial");
-    let temporary = PathBuf::from(temporary);
-    write_file(&temporary, bytes)?;
-    std::fs::rename(&temporary, path).map_err(|e| Error::io(path.display(), e))
-}
-
-/// A descriptor's BrainPrint column: area, volume, then the processed eigenvalues.
-fn column(d: &Descriptor, args: &ShapeDnaArgs) -> Vec<f64> {
-    let mut values = normalized(&d.eigenvalues, d.area, d.volume, args.normalize);
-    if args.reweight {
-        values = reweighted(&values);
-    }
-    [vec![d.area, d.volume], values].concat()
-}
-
 pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
     let start = Instant::now();
     let structures = structures(args)?;
@@ -163,80 +135,17 @@ pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
         ..ShapeDnaOptions::default()
     };
     let rows = shape_dna(&image, &structures, &options)?;
-    create_dir(&args.out)?;
-    let mut files = Vec::new();
-
-    // BrainPrint's table: structures as columns sorted by name, rows area, volume, ev0….
-    let mut sorted: Vec<&Descriptor> = rows.iter().collect();
-    sorted.sort_by(|a, b| a.name.cmp(&b.name));
-    let columns: Vec<Vec<f64>> = sorted.iter().map(|d| column(d, args)).collect();
-    let mut csv = String::new();
-    for d in &sorted {
-        let _ = write!(csv, ",{}", d.name);
-    }
-    csv.push('\n');
-    let row_names = ["area".to_string(), "volume".to_string()]
-        .into_iter()
-        .chain((0..args.k).map(|i| format!("ev{i}")));
-    for (r, row_name) in row_names.enumerate() {
-        csv.push_str(&row_name);
-        for c in &columns {
-            let _ = write!(csv, ",{}", number(c[r]));
-        }
-        csv.push('\n');
-    }
-    let table = args.out.join(format!("{subject}.brainprint.csv"));
-    write_whole(&table, csv.as_bytes())?;
-    files.push(table.display().to_string());
-
-    // Asymmetry: the distance between each Left/Right pair's processed eigenvalues.
-    let names: Vec<&str> = rows.iter().map(|d| d.name.as_str()).collect();
-    let processed = |name: &str| {
-        let d = rows.iter().find(|d| d.name == name).expect("a listed name");
-        column(d, args)[2..].to_vec()
+    let post = PostProcessing {
+        normalization: args.normalize,
+        reweight: args.reweight,
     };
-    let mut asymmetry = Vec::new();
-    for (left, right) in lateral_pairs(&names) {
-        let distance = spectral_distance(&processed(left), &processed(right))?;
-        asymmetry.push((format!("{left}_{right}"), distance));
-    }
-    if !asymmetry.is_empty() {
-        let header: Vec<&str> = asymmetry.iter().map(|(n, _)| n.as_str()).collect();
-        let values: Vec<String> = asymmetry.iter().map(|(_, d)| number(*d)).collect();
-        let path = args.out.join(format!("{subject}.brainprint.asymmetry.csv"));
-        write_whole(
-            &path,
-            format!("{}\n{}\n", header.join(","), values.join(",")).as_bytes(),
-        )?;
-        files.push(path.display().to_string());
-    }
-
-    // Eigenvectors: one CSV per structure, a row per degree of freedom, a column per pair.
-    if args.eigenvectors {
-        let folder = args.out.join("eigenvectors");
-        create_dir(&folder)?;
-        for d in &rows {
-            let Some(pairs) = &d.eigenpairs else {
-                continue;
-            };
-            let mut text = String::new();
-            for i in 0..pairs.len() {
-                let _ = write!(text, ",{i}");
-            }
-            text.push('\n');
-            for v in 0..pairs.dimension() {
-                text.push_str(&v.to_string());
-                for i in 0..pairs.len() {
-                    let _ = write!(text, ",{}", number(pairs.vector(i)[v]));
-                }
-                text.push('\n');
-            }
-            let path = folder.join(format!("{subject}.brainprint.evecs-{}.csv", d.name));
-            write_whole(&path, text.as_bytes())?;
-            files.push(path.display().to_string());
-        }
-    }
-
+    let written = write_brainprint(&rows, &args.out, &subject, &post)?;
+    let files: Vec<String> = written
+        .all()
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let asymmetry = asymmetry(&rows, &post)?;
     let failed: Vec<&Descriptor> = rows.iter().filter(|d| d.error.is_some()).collect();
     for d in &failed {
         eprintln!("failed: {}", d.error.as_deref().unwrap_or_default());
@@ -286,6 +195,8 @@ pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
         "{:<26} {:>8} {:>12} {:>12} {:>12}",
         "structure", "surfels", "area", "volume", "ev1"
     );
+    let mut sorted: Vec<&Descriptor> = rows.iter().collect();
+    sorted.sort_by(|a, b| a.name.cmp(&b.name));
     for d in &sorted {
         match &d.error {
             None => println!(

@@ -25,6 +25,11 @@ use crate::spectral::{first_eigenpairs, EigenOptions, Eigenpairs};
 use crate::volume::{Volume, Voxels};
 use rayon::prelude::*;
 
+mod brainprint;
+pub use brainprint::{
+    asymmetry, brainprint_table, processed, write_brainprint, BrainPrintFiles, PostProcessing,
+};
+
 /// A named structure of a label map: the union of the voxels holding any of `labels`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Structure {

@@ -151,7 +151,7 @@ pub fn wave_kernel_signature(
                 })
                 .collect();
             let total: f64 = weights.iter().sum();
-            if !(total > 0.0) {
+            if total.is_nan() || total <= 0.0 {
                 return Err(Error::InvalidArgument(format!(
                     "energy {e} is too far from every log-eigenvalue for σ = {sigma}"
                 )));

@@ -368,7 +368,7 @@ fn finish(
 /// kernel resolves); 0 for `computed ≤ 0`.
 pub fn heat_eigenvalue_bias(computed: f64, t: f64) -> f64 {
     let x = computed * t;
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         0.0
     } else if x >= 1.0 {
         1.0

@@ -293,3 +293,48 @@ fn a_context_runs_the_structures_reports_progress_and_cancels() {
         cancelled.err()
     );
 }
+
+/// BrainPrint's files: the sorted table with NaN for a failure, the asymmetry of the
+/// Left/Right pair on the processed eigenvalues, and names that cannot be file names refused.
+#[test]
+fn brainprint_files_are_written_whole_in_its_layout() {
+    use digilap::shape_dna::{asymmetry, processed, write_brainprint, PostProcessing};
+    let image = phantom(1.0);
+    let structures = [
+        Structure::new("Right-x", &[2]),
+        Structure::new("Left-x", &[1]),
+        Structure::new("Gone", &[99]),
+    ];
+    let rows = shape_dna(&image, &structures, &options(4)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let post = PostProcessing {
+        normalization: Normalization::Volume,
+        reweight: true,
+    };
+    let files = write_brainprint(&rows, dir.path(), "sub", &post).unwrap();
+    let table = std::fs::read_to_string(&files.table).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines[0], ",Gone,Left-x,Right-x");
+    assert_eq!(lines.len(), 1 + 2 + 4);
+    assert!(lines[1].starts_with("area,NaN,"));
+    let left = processed(&rows[1], &post);
+    let scale = rows[1].volume.powf(2.0 / 3.0);
+    assert!((left[3] - rows[1].eigenvalues[3] * scale / 4.0).abs() <= 1e-12 * left[3]);
+    assert_eq!(
+        lines[6],
+        format!("ev3,NaN,{:?},{:?}", left[3], processed(&rows[0], &post)[3])
+    );
+    let pairs = asymmetry(&rows, &post).unwrap();
+    assert_eq!(pairs.len(), 1);
+    assert_eq!(pairs[0].0, "Left-x_Right-x");
+    let written = std::fs::read_to_string(files.asymmetry.as_ref().unwrap()).unwrap();
+    assert_eq!(written, format!("Left-x_Right-x\n{:?}\n", pairs[0].1));
+    assert!(files.eigenvectors.is_empty());
+    assert!(!dir.path().join("sub.brainprint.csv.partial").exists());
+    for bad in ["", "a/b", ".."] {
+        assert!(
+            write_brainprint(&rows, dir.path(), bad, &post).is_err(),
+            "{bad:?}"
+        );
+    }
+}
