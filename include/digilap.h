@@ -45,9 +45,9 @@
 #include <stdint.h>
 
 #define DIGILAP_VERSION_MAJOR 0
-#define DIGILAP_VERSION_MINOR 3
+#define DIGILAP_VERSION_MINOR 4
 #define DIGILAP_VERSION_PATCH 0
-#define DIGILAP_VERSION_STRING "0.3.0"
+#define DIGILAP_VERSION_STRING "0.4.0"
 
 
 // Status codes. Values are fixed and never renumbered.
@@ -180,6 +180,27 @@ typedef enum {
   DIGILAP_SELECT_LABELS = 2,
 } digilap_selection_kind;
 
+// Which connected components of a structure `digilap_shape_dna_compute` describes.
+typedef enum {
+  // The component with the most surfels, its cavities filled (BrainPrint's rule; the
+  // default).
+  DIGILAP_COMPONENTS_LARGEST = 0,
+  // Every component (one zero eigenvalue each).
+  DIGILAP_COMPONENTS_ALL = 1,
+} digilap_components;
+
+// Eigenvalue normalization of BrainPrint's table (LaPy's definitions).
+typedef enum {
+  // The eigenvalues as computed (length⁻²).
+  DIGILAP_NORMALIZE_NONE = 0,
+  // `λ·area`.
+  DIGILAP_NORMALIZE_SURFACE = 1,
+  // `λ·volume^(2/3)`.
+  DIGILAP_NORMALIZE_VOLUME = 2,
+  // LaPy's `geometry`: the surface normalization for a surface.
+  DIGILAP_NORMALIZE_GEOMETRY = 3,
+} digilap_normalization;
+
 // A context: its own thread pool, a progress callback and a memory budget, and the message of
 // its last call. Every long-running function takes one as its first argument (NULL: the
 // defaults — rayon's global pool, no progress, no budget). One call at a time per context: a
@@ -209,6 +230,9 @@ typedef struct digilap_operator digilap_operator;
 
 // An implicit shape (built-in, by spec). Immutable; shareable across threads.
 typedef struct digilap_shape digilap_shape;
+
+// The descriptors of a label map's structures. Immutable; shareable across threads.
+typedef struct digilap_shape_dna digilap_shape_dna;
 
 // A digital surface (surfels, centroids, adjacency). Immutable; shareable across threads.
 typedef struct digilap_surface digilap_surface;
@@ -289,6 +313,27 @@ typedef struct {
   // 1). Appended in the second release: a caller compiled against the first header gets 1.
   double polygonal_lambda;
 } digilap_operator_params;
+
+// Options of `digilap_shape_dna_compute`; `digilap_shape_dna_options_default(&o, sizeof o)` fills
+// BrainPrint's: 50 eigenvalues, the polygonal operator, the largest component, no
+// eigenvectors, tolerance 1e-10. Grows by appending fields (`struct_size` first). The first
+// release's size: 40 bytes on 64-bit platforms.
+typedef struct {
+  // `sizeof` of this struct as the caller compiled it (set by the `_default` function).
+  size_t struct_size;
+  // Eigenvalues per structure (≥ 1; the first ≈ 0).
+  size_t k;
+  // The Krylov method's relative residual tolerance (finite, > 0).
+  double tolerance;
+  // A `digilap_operator_kind` value.
+  int operator_kind;
+  // A `digilap_components` value.
+  int components;
+  // Non-zero: keep each structure's eigenvectors (`digilap_shape_dna_eigenpairs`).
+  int eigenvectors;
+  // 0 (keeps the struct free of padding; a later field may take its place).
+  int reserved;
+} digilap_shape_dna_options;
 
 // A caller's implicit function: writes `f(point)` (inside where ≤ 0) to `*value` and returns
 // 0, or non-zero to abort. Called from the calling thread only.
@@ -752,6 +797,169 @@ digilap_status digilap_operator_csr(digilap_context *ctx,
                                     uint32_t *cols,
                                     double *vals,
                                     size_t capacity);
+
+// Fills `*options`, a struct of `struct_size` bytes (the caller's
+// `sizeof(digilap_shape_dna_options)`), with the defaults. On failure nothing is written.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`size` below the first release's 40 bytes).
+digilap_status digilap_shape_dna_options_default(digilap_shape_dna_options *options,
+                                                 size_t struct_size);
+
+// Number of BrainPrint's `aseg` structures (25) into `*count`.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
+digilap_status digilap_shape_dna_aseg_count(size_t *count);
+
+// BrainPrint's `aseg` structure `index`: its name and label ids (static storage, valid for the
+// library's lifetime). On failure the outputs are left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`index` ≥ the count).
+digilap_status digilap_shape_dna_aseg(size_t index,
+                                      const char **name,
+                                      const int64_t **labels,
+                                      size_t *label_count);
+
+// The descriptors of `count` structures of the label image `image`: structure `i` is named
+// `names[i]` (UTF-8) and merges the `label_counts[i]` label ids that follow the previous
+// structures' in `labels` (so `labels` has `Σ label_counts` entries). Each structure's surface
+// (its largest component by default), area `Σμ` (length²), enclosed volume (length³) and first
+// `k` eigenvalues (length⁻²) are computed in parallel on `ctx`'s threads. A structure that fails
+// (absent labels, too small, no convergence) is kept with NaN values and its message
+// (`digilap_shape_dna_error`); only the statuses below fail the call. `options` NULL: the
+// defaults. On failure `*out` is left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (count 0, a structure without labels, a repeated or non-UTF-8 name, k = 0, a bad options
+// struct or enumeration value); `DIGILAP_TOO_LARGE` (above the context's memory budget);
+// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+digilap_status digilap_shape_dna_compute(digilap_context *ctx,
+                                         const digilap_image *image,
+                                         size_t count,
+                                         const char *const *names,
+                                         const int64_t *labels,
+                                         const size_t *label_counts,
+                                         const digilap_shape_dna_options *options,
+                                         digilap_shape_dna **out);
+
+// Frees descriptors (NULL allowed).
+// Runs inside the panic boundary.
+void digilap_shape_dna_free(digilap_shape_dna *dna);
+
+// Number of structures and eigenvalues per structure. On failure the outputs are left
+// untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL).
+digilap_status digilap_shape_dna_info(const digilap_shape_dna *dna, size_t *count, size_t *k);
+
+// Structure `index`'s name (valid while `dna` lives) and, when it failed, its message naming
+// the structure and the cause (`*error` NULL when it succeeded). On failure the outputs are
+// left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`index` ≥ the count).
+digilap_status digilap_shape_dna_name(const digilap_shape_dna *dna,
+                                      size_t index,
+                                      const char **name,
+                                      const char **error);
+
+// Structure `index`'s counts and measures: selected voxels (all components), its components,
+// surfels of the described surface, area (length²) and enclosed volume (length³); NaN area and
+// volume (and zero counts) for a failed structure. On failure the outputs are left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`index` ≥ the count).
+digilap_status digilap_shape_dna_measures(const digilap_shape_dna *dna,
+                                          size_t index,
+                                          size_t *voxels,
+                                          size_t *components,
+                                          size_t *surfels,
+                                          double *area,
+                                          double *volume);
+
+// Structure `index`'s first `k` eigenvalues of `−Δ` (length⁻², ascending; NaN when it failed)
+// into `values[k]`. On failure the outputs are left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`index` ≥ the count); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated
+// length).
+digilap_status digilap_shape_dna_eigenvalues(const digilap_shape_dna *dna,
+                                             size_t index,
+                                             double *values,
+                                             size_t len);
+
+// Structure `index`'s eigenpairs as a new handle (its own copy: free it with
+// `digilap_eigenpairs_free`), when the options asked for eigenvectors and the structure
+// succeeded. On failure `*out` is left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`index` ≥ the count, eigenvectors not kept, or the structure failed).
+digilap_status digilap_shape_dna_eigenpairs(const digilap_shape_dna *dna,
+                                            size_t index,
+                                            digilap_eigenpairs **out);
+
+// Writes BrainPrint's files of the subject `subject` into `folder` (created):
+// `<subject>.brainprint.csv`, `<subject>.brainprint.asymmetry.csv` when a Left/Right pair is
+// present, and `eigenvectors/<subject>.brainprint.evecs-<name>.csv` for kept eigenvectors;
+// eigenvalues normalized (a `digilap_normalization` value) and, when `reweight != 0`, divided
+// by their 1-based index. Each file is written under a temporary name and renamed.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (an unknown normalization, a subject or structure name that cannot be a file name, a
+// non-UTF-8 string); `DIGILAP_IO_ERROR` (a file or folder cannot be written).
+digilap_status digilap_shape_dna_write_brainprint(const digilap_shape_dna *dna,
+                                                  const char *folder,
+                                                  const char *subject,
+                                                  int normalization,
+                                                  int reweight);
+
+// `count` heat-kernel times (length²) into `times[count]`: geometric from `4·ln 10/λ_max` to
+// `4·ln 10/λ_1` (λ_1 the smallest positive eigenvalue). On failure the outputs are left
+// untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (fewer than two distinct positive eigenvalues); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer
+// is not of the stated length).
+digilap_status digilap_heat_times_default(const digilap_eigenpairs *pairs,
+                                          size_t count,
+                                          double *times,
+                                          size_t len);
+
+// The heat kernel signature `HKS(x, t) = Σᵢ e^(−λᵢt) φᵢ(x)²` (length⁻²) at each of
+// `times[count]` (length², finite, > 0), time-major into `out[count·n]` (`n` the eigenpairs'
+// dimension); `scaled != 0` divides each time's values by `Σᵢ e^(−λᵢt)`. On failure the outputs
+// are left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+// time that is not finite and positive); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not
+// of the stated length); `DIGILAP_TOO_LARGE` (above the context's memory budget);
+// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+digilap_status digilap_heat_kernel_signature(digilap_context *ctx,
+                                             const digilap_eigenpairs *pairs,
+                                             const double *times,
+                                             size_t count,
+                                             int scaled,
+                                             double *out,
+                                             size_t len);
+
+// `count` wave-kernel energies (log λ) into `energies[count]` and the band width into
+// `*sigma`: σ = 7·(log λ_max − log λ_1)/count, energies linear from `log λ_1 + 2σ` to
+// `log λ_max − 2σ` (the shrink capped at a quarter of the range). On failure the outputs are
+// left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (count 0, fewer than two distinct positive eigenvalues); `DIGILAP_BUFFER_TOO_SMALL` (an
+// output buffer is not of the stated length).
+digilap_status digilap_wave_energies_default(const digilap_eigenpairs *pairs,
+                                             size_t count,
+                                             double *energies,
+                                             size_t len,
+                                             double *sigma);
+
+// The wave kernel signature `WKS(x, e) = Σᵢ φᵢ(x)² g(e − log λᵢ)/Σᵢ g(e − log λᵢ)` (`g` a
+// Gaussian of width `sigma`; over the positive eigenvalues; `Σₓ Mₓ·WKS(x, e) = 1`) at each of
+// `energies[count]`, energy-major into `out[count·n]`. On failure the outputs are left
+// untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (σ not finite and positive, an energy not finite or too far from every log-eigenvalue, no
+// positive eigenvalue); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated
+// length); `DIGILAP_TOO_LARGE` (above the context's memory budget); `DIGILAP_CANCELLED` (the
+// context's progress callback stopped the call).
+digilap_status digilap_wave_kernel_signature(digilap_context *ctx,
+                                             const digilap_eigenpairs *pairs,
+                                             const double *energies,
+                                             size_t count,
+                                             double sigma,
+                                             double *out,
+                                             size_t len);
 
 // The first `k` eigenpairs of `(−M·L)x = λMx` (block Krylov; `dense != 0`: dense
 // diagonalisation), relative residual `tolerance` (Krylov only; 1e-10 is a good default).

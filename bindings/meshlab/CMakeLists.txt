@@ -41,7 +41,7 @@ get_filename_component(MESHLAB_LIBRARY_DIR "${MESHLAB_COMMON_LIBRARY}" DIRECTORY
 set(MESHLAB_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/meshlab/plugins" CACHE STRING
   "Where the plugin is installed, relative to the prefix (Debian's MeshLab reads lib/<arch>/meshlab/plugins)")
 
-find_package(digilap 0.3 CONFIG REQUIRED)
+find_package(digilap 0.4 CONFIG REQUIRED)
 find_package(Qt5 REQUIRED COMPONENTS Core Gui Widgets OpenGL Xml XmlPatterns)
 find_package(GLEW REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)

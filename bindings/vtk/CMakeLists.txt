@@ -14,7 +14,7 @@
 # rendering test needs an X display (e.g. xvfb-run) because Debian's VTK renders through GLX;
 # set DIGILAP_VTK_RENDER_TEST=OFF where there is none. The ParaView plugin is ./paraview.
 cmake_minimum_required(VERSION 3.16)
-project(digilap_vtk VERSION 0.3.0 LANGUAGES C CXX)  # C: for find_package(MPI)
+project(digilap_vtk VERSION 0.4.0 LANGUAGES C CXX)  # C: for find_package(MPI)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -30,10 +30,10 @@ find_package(VTK 9 REQUIRED COMPONENTS
   ImagingCore ImagingSources ImagingHybrid
   FiltersCore FiltersSources IOImage
   RenderingCore RenderingOpenGL2 InteractionStyle)
-find_package(digilap 0.3 CONFIG REQUIRED)
+find_package(digilap 0.4 CONFIG REQUIRED)
 
 if(DIGILAP_VTK_USE_INSTALLED)
-  find_package(digilapVTK 0.3 CONFIG REQUIRED)
+  find_package(digilapVTK 0.4 CONFIG REQUIRED)
 else()
   # The installed module finds libdigilap where digilap was installed.
   get_target_property(_digilap_location digilap::digilap LOCATION)

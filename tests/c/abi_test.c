@@ -1069,6 +1069,190 @@ int main(void) {
         digilap_operator_free(theirs);
     }
 
+    /* Shape descriptors of a label map: two balls (labels 1 and 2) in a 24³ image, a
+     * Left/Right pair, an absent structure; then kernel signatures of one ball's eigenpairs. */
+    {
+        enum { N = 24 };
+        int32_t *labels = malloc(sizeof(int32_t) * N * N * N);
+        for (int z = 0; z < N; z++)
+            for (int y = 0; y < N; y++)
+                for (int x = 0; x < N; x++) {
+                    double a = (x - 7.3) * (x - 7.3) + (y - 11.8) * (y - 11.8) + (z - 12.1) * (z - 12.1);
+                    double b = (x - 17.2) * (x - 17.2) + (y - 12.3) * (y - 12.3) + (z - 11.6) * (z - 11.6);
+                    labels[(z * N + y) * N + x] = a <= 25.0 ? 1 : (b <= 16.0 ? 2 : 0);
+                }
+        size_t ldims[3] = {N, N, N};
+        digilap_image *label_image = NULL;
+        EXPECT(digilap_image_from_buffer(DIGILAP_DTYPE_I32, labels, N * N * N, ldims, NULL, NULL,
+                                         NULL, &label_image),
+               DIGILAP_OK);
+        size_t aseg = 0;
+        EXPECT(digilap_shape_dna_aseg_count(NULL), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_aseg_count(&aseg), DIGILAP_OK);
+        CHECK(aseg == 25);
+        const char *aseg_name = NULL;
+        const int64_t *aseg_labels = NULL;
+        size_t aseg_label_count = 0;
+        EXPECT(digilap_shape_dna_aseg(0, &aseg_name, &aseg_labels, &aseg_label_count), DIGILAP_OK);
+        CHECK(strcmp(aseg_name, "CorpusCallosum") == 0 && aseg_label_count == 5 &&
+              aseg_labels[0] == 251);
+        EXPECT(digilap_shape_dna_aseg(25, &aseg_name, &aseg_labels, &aseg_label_count),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_aseg(0, NULL, &aseg_labels, &aseg_label_count),
+               DIGILAP_NULL_POINTER);
+
+        digilap_shape_dna_options dna_options;
+        EXPECT(digilap_shape_dna_options_default(NULL, sizeof dna_options), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_options_default(&dna_options, 8), DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_options_default(&dna_options, sizeof dna_options), DIGILAP_OK);
+        CHECK(dna_options.k == 50 && dna_options.operator_kind == DIGILAP_OP_POLYGONAL &&
+              dna_options.components == DIGILAP_COMPONENTS_LARGEST);
+        dna_options.k = 6;
+        dna_options.eigenvectors = 1;
+        const char *names[3] = {"Left-ball", "Right-ball", "Gone"};
+        int64_t structure_labels[3] = {1, 2, 99};
+        size_t label_counts[3] = {1, 1, 1};
+        digilap_shape_dna *dna = NULL;
+        EXPECT(digilap_shape_dna_compute(NULL, NULL, 3, names, structure_labels, label_counts,
+                                         &dna_options, &dna),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_compute(NULL, label_image, 0, names, structure_labels,
+                                         label_counts, &dna_options, &dna),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_compute(NULL, label_image, 3, names, NULL, label_counts,
+                                         &dna_options, &dna),
+               DIGILAP_NULL_POINTER);
+        dna_options.operator_kind = 99;
+        EXPECT(digilap_shape_dna_compute(NULL, label_image, 3, names, structure_labels,
+                                         label_counts, &dna_options, &dna),
+               DIGILAP_INVALID_ARGUMENT);
+        dna_options.operator_kind = DIGILAP_OP_POLYGONAL;
+        dna_options.tolerance = nan;
+        EXPECT(digilap_shape_dna_compute(NULL, label_image, 3, names, structure_labels,
+                                         label_counts, &dna_options, &dna),
+               DIGILAP_INVALID_ARGUMENT);
+        dna_options.tolerance = 1e-10;
+        EXPECT(digilap_shape_dna_compute(NULL, label_image, 3, names, structure_labels,
+                                         label_counts, &dna_options, &dna),
+               DIGILAP_OK);
+        size_t dna_count = 0, dna_k = 0;
+        EXPECT(digilap_shape_dna_info(NULL, &dna_count, &dna_k), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_info(dna, &dna_count, &dna_k), DIGILAP_OK);
+        CHECK(dna_count == 3 && dna_k == 6);
+        const char *row_name = NULL, *row_error = NULL;
+        EXPECT(digilap_shape_dna_name(dna, 0, &row_name, &row_error), DIGILAP_OK);
+        CHECK(strcmp(row_name, "Left-ball") == 0 && row_error == NULL);
+        EXPECT(digilap_shape_dna_name(dna, 2, &row_name, &row_error), DIGILAP_OK);
+        CHECK(row_error != NULL && strcmp(row_error, "Gone: label 99 absent") == 0);
+        EXPECT(digilap_shape_dna_name(dna, 3, &row_name, &row_error), DIGILAP_INVALID_ARGUMENT);
+        size_t row_voxels = 0, row_components = 0, row_surfels = 0;
+        double row_area = 0.0, row_volume = 0.0;
+        EXPECT(digilap_shape_dna_measures(dna, 0, &row_voxels, &row_components, &row_surfels,
+                                          &row_area, &row_volume),
+               DIGILAP_OK);
+        CHECK(row_components == 1 && row_volume == (double)row_voxels);
+        CHECK(fabs(row_area - 4.0 * PI * 25.0) < 0.05 * 4.0 * PI * 25.0);
+        EXPECT(digilap_shape_dna_measures(dna, 0, NULL, &row_components, &row_surfels, &row_area,
+                                          &row_volume),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_measures(dna, 2, &row_voxels, &row_components, &row_surfels,
+                                          &row_area, &row_volume),
+               DIGILAP_OK);
+        CHECK(isnan(row_area) && isnan(row_volume));
+        double ev[6];
+        EXPECT(digilap_shape_dna_eigenvalues(dna, 0, ev, 5), DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_shape_dna_eigenvalues(dna, 9, ev, 6), DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_eigenvalues(dna, 0, ev, 6), DIGILAP_OK);
+        CHECK(fabs(ev[0]) < 1e-8 && fabs(ev[1] - 2.0 / 25.0) < 0.05 * 2.0 / 25.0);
+        EXPECT(digilap_shape_dna_eigenvalues(dna, 2, ev, 6), DIGILAP_OK);
+        CHECK(isnan(ev[0]));
+        digilap_eigenpairs *ball = NULL;
+        EXPECT(digilap_shape_dna_eigenpairs(dna, 2, &ball), DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_eigenpairs(dna, 0, NULL), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_eigenpairs(dna, 0, &ball), DIGILAP_OK);
+        const char *dna_tmp = getenv("TMPDIR");
+        char dna_dir[4096], dna_file[4200];
+        snprintf(dna_dir, sizeof dna_dir, "%s/digilap-abi-dna", dna_tmp ? dna_tmp : "/tmp");
+        EXPECT(digilap_shape_dna_write_brainprint(dna, NULL, "sub", DIGILAP_NORMALIZE_NONE, 0),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_shape_dna_write_brainprint(dna, dna_dir, "a/b",
+                                                  DIGILAP_NORMALIZE_NONE, 0),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_write_brainprint(dna, dna_dir, "sub", 9, 0),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_shape_dna_write_brainprint(dna, "/proc/abi-test-dna", "sub",
+                                                  DIGILAP_NORMALIZE_NONE, 0),
+               DIGILAP_IO_ERROR);
+        EXPECT(digilap_shape_dna_write_brainprint(dna, dna_dir, "sub", DIGILAP_NORMALIZE_VOLUME,
+                                                  1),
+               DIGILAP_OK);
+        snprintf(dna_file, sizeof dna_file, "%s/sub.brainprint.csv", dna_dir);
+        FILE *table = fopen(dna_file, "rb");
+        char header[64] = {0};
+        CHECK(table != NULL && fgets(header, sizeof header, table) != NULL);
+        CHECK(strcmp(header, ",Gone,Left-ball,Right-ball\n") == 0);
+        if (table) fclose(table);
+        remove(dna_file);
+        snprintf(dna_file, sizeof dna_file, "%s/sub.brainprint.asymmetry.csv", dna_dir);
+        FILE *asym = fopen(dna_file, "rb");
+        CHECK(asym != NULL);
+        if (asym) fclose(asym);
+        remove(dna_file);
+        const char *kept[2] = {"Left-ball", "Right-ball"};
+        for (int i = 0; i < 2; i++) {
+            snprintf(dna_file, sizeof dna_file, "%s/eigenvectors/sub.brainprint.evecs-%s.csv",
+                     dna_dir, kept[i]);
+            CHECK(remove(dna_file) == 0);
+        }
+        snprintf(dna_file, sizeof dna_file, "%s/eigenvectors", dna_dir);
+        remove(dna_file);
+        remove(dna_dir);
+
+        /* Kernel signatures of the ball's 6 pairs. */
+        size_t pk = 0, pn = 0;
+        double pres = 0.0;
+        EXPECT(digilap_eigenpairs_info(ball, &pk, &pn, &pres), DIGILAP_OK);
+        double times[3], energies[2], sigma = 0.0;
+        EXPECT(digilap_heat_times_default(NULL, 3, times, 3), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_heat_times_default(ball, 3, times, 2), DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_heat_times_default(ball, 3, times, 3), DIGILAP_OK);
+        CHECK(times[0] < times[1] && times[1] < times[2]);
+        double *hks = malloc(sizeof(double) * 3 * pn);
+        EXPECT(digilap_heat_kernel_signature(NULL, ball, times, 3, 0, hks, 3 * pn - 1),
+               DIGILAP_BUFFER_TOO_SMALL);
+        double bad_times[1] = {-1.0};
+        EXPECT(digilap_heat_kernel_signature(NULL, ball, bad_times, 1, 0, hks, pn),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_heat_kernel_signature(NULL, NULL, times, 3, 0, hks, 3 * pn),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_heat_kernel_signature(NULL, ball, times, 3, 1, hks, 3 * pn), DIGILAP_OK);
+        double first = 0.0;
+        for (size_t i = 0; i < pn; i++) first += hks[i];
+        CHECK(first > 0.0);
+        EXPECT(digilap_wave_energies_default(ball, 2, energies, 2, NULL), DIGILAP_NULL_POINTER);
+        EXPECT(digilap_wave_energies_default(ball, 0, energies, 0, &sigma),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_wave_energies_default(ball, 2, energies, 2, &sigma), DIGILAP_OK);
+        CHECK(sigma > 0.0 && energies[0] < energies[1]);
+        double *wks = malloc(sizeof(double) * 2 * pn);
+        EXPECT(digilap_wave_kernel_signature(NULL, ball, energies, 2, 0.0, wks, 2 * pn),
+               DIGILAP_INVALID_ARGUMENT);
+        EXPECT(digilap_wave_kernel_signature(NULL, ball, energies, 2, sigma, wks, 2 * pn + 1),
+               DIGILAP_BUFFER_TOO_SMALL);
+        EXPECT(digilap_wave_kernel_signature(NULL, NULL, energies, 2, sigma, wks, 2 * pn),
+               DIGILAP_NULL_POINTER);
+        EXPECT(digilap_wave_kernel_signature(NULL, ball, energies, 2, sigma, wks, 2 * pn),
+               DIGILAP_OK);
+        CHECK(wks[0] >= 0.0);
+        free(hks);
+        free(wks);
+        digilap_eigenpairs_free(ball);
+        digilap_shape_dna_free(dna);
+        digilap_shape_dna_free(NULL);
+        digilap_image_free(label_image);
+        free(labels);
+    }
+
     free(xyz);
     free(mu);
     free(u);

@@ -113,6 +113,12 @@ class _OperatorParams(_c.Structure):
                 ("polygonal_lambda", _c.c_double)]
 
 
+class _ShapeDnaOptions(_c.Structure):
+    _fields_ = [("struct_size", _c.c_size_t), ("k", _c.c_size_t), ("tolerance", _c.c_double),
+                ("operator_kind", _c.c_int), ("components", _c.c_int),
+                ("eigenvectors", _c.c_int), ("reserved", _c.c_int)]
+
+
 class _Selection(_c.Structure):
     _fields_ = [("struct_size", _c.c_size_t), ("lo", _c.c_double), ("hi", _c.c_double),
                 ("labels", _c.POINTER(_c.c_int64)), ("label_count", _c.c_size_t),
@@ -316,10 +322,36 @@ _F = {
     "eigenpairs_info": _sig("digilap_eigenpairs_info", _P, _SZ, _SZ, _D),
     "eigenpairs_values": _sig("digilap_eigenpairs_values", _P, _D, _c.c_size_t),
     "eigenpairs_vector": _sig("digilap_eigenpairs_vector", _P, _c.c_size_t, _D, _c.c_size_t),
+    "heat_times_default": _sig("digilap_heat_times_default", _P, _c.c_size_t, _D, _c.c_size_t),
+    "heat_kernel_signature": _sig_ctx("digilap_heat_kernel_signature", _P, _D, _c.c_size_t,
+                                      _c.c_int, _D, _c.c_size_t),
+    "wave_energies_default": _sig("digilap_wave_energies_default", _P, _c.c_size_t, _D,
+                                  _c.c_size_t, _D),
+    "wave_kernel_signature": _sig_ctx("digilap_wave_kernel_signature", _P, _D, _c.c_size_t,
+                                      _c.c_double, _D, _c.c_size_t),
+    "shape_dna_options_default": _sig("digilap_shape_dna_options_default",
+                                      _c.POINTER(_ShapeDnaOptions), _c.c_size_t),
+    "shape_dna_aseg_count": _sig("digilap_shape_dna_aseg_count", _SZ),
+    "shape_dna_aseg": _sig("digilap_shape_dna_aseg", _c.c_size_t, _c.POINTER(_c.c_char_p),
+                           _c.POINTER(_c.POINTER(_c.c_int64)), _SZ),
+    "shape_dna_compute": _sig_ctx("digilap_shape_dna_compute", _P, _c.c_size_t,
+                                  _c.POINTER(_c.c_char_p), _c.POINTER(_c.c_int64), _SZ,
+                                  _c.POINTER(_ShapeDnaOptions), _c.POINTER(_P)),
+    "shape_dna_info": _sig("digilap_shape_dna_info", _P, _SZ, _SZ),
+    "shape_dna_name": _sig("digilap_shape_dna_name", _P, _c.c_size_t, _c.POINTER(_c.c_char_p),
+                           _c.POINTER(_c.c_char_p)),
+    "shape_dna_measures": _sig("digilap_shape_dna_measures", _P, _c.c_size_t, _SZ, _SZ, _SZ,
+                               _D, _D),
+    "shape_dna_eigenvalues": _sig("digilap_shape_dna_eigenvalues", _P, _c.c_size_t, _D,
+                                  _c.c_size_t),
+    "shape_dna_eigenpairs": _sig("digilap_shape_dna_eigenpairs", _P, _c.c_size_t,
+                                 _c.POINTER(_P)),
+    "shape_dna_write_brainprint": _sig("digilap_shape_dna_write_brainprint", _P, _c.c_char_p,
+                                       _c.c_char_p, _c.c_int, _c.c_int),
 }
 _FREE = {}
 for _name in ["shape", "image", "volume", "surface", "mesh", "normals", "measures",
-              "operator", "eigenpairs", "context"]:
+              "operator", "eigenpairs", "context", "shape_dna"]:
     _f = getattr(_lib, f"digilap_{_name}_free")
     _f.argtypes = [_P]
     _f.restype = None

@@ -9,7 +9,7 @@
 # Load it in ParaView (Tools → Manage Plugins → Load New…) or from pvpython/pvbatch with
 # LoadPlugin("<prefix>/lib/paraview-5.11/plugins/DigilapPlugin/DigilapPlugin.so", ns=globals()).
 cmake_minimum_required(VERSION 3.16)
-project(digilap_paraview VERSION 0.3.0 LANGUAGES C CXX)
+project(digilap_paraview VERSION 0.4.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -18,7 +18,7 @@ set(BUILD_SHARED_LIBS ON)
 
 # Only the remoting components: all of ParaView would want Qt's development packages too.
 find_package(ParaView 5.10 REQUIRED COMPONENTS RemotingCore RemotingServerManager)
-find_package(digilap 0.3 CONFIG REQUIRED)
+find_package(digilap 0.4 CONFIG REQUIRED)
 set(DIGILAP_VTK_MODULE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../Digilap")
 
 set(DIGILAP_PARAVIEW_PLUGIN_SUBDIR

@@ -534,6 +534,32 @@ fn python_tables_match_the_header_enumerations() {
         names_of("_DTYPES"),
         library(&digilap_core::image::ScalarType::names())
     );
+    let components: Vec<(String, i64)> = header_enum("digilap_components")
+        .into_iter()
+        .map(|(k, v)| {
+            (
+                k.trim_start_matches("DIGILAP_COMPONENTS_").to_lowercase(),
+                v,
+            )
+        })
+        .collect();
+    assert_eq!(sorted(python_table("_COMPONENTS")), sorted(components));
+    let normalizations: Vec<(String, i64)> = header_enum("digilap_normalization")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_NORMALIZE_").to_lowercase(), v))
+        .collect();
+    assert_eq!(
+        sorted(python_table("_NORMALIZATIONS")),
+        sorted(normalizations)
+    );
+    assert_eq!(
+        names_of("_COMPONENTS"),
+        library(&digilap_core::shape_dna::Components::names())
+    );
+    assert_eq!(
+        names_of("_NORMALIZATIONS"),
+        library(&digilap_core::shape_dna::Normalization::names())
+    );
     for preset in names_of("_TIMES").into_iter().filter(|p| p != "value") {
         let t: digilap_core::operators::KernelTime = preset.parse().unwrap();
         assert_eq!(t.to_string(), preset);
@@ -594,6 +620,7 @@ fn python_structs_match_the_header_structs() {
     for (c_name, class) in [
         ("digilap_operator_params", "_OperatorParams"),
         ("digilap_selection", "_Selection"),
+        ("digilap_shape_dna_options", "_ShapeDnaOptions"),
         ("digilap_context_options", "_ContextOptions"),
     ] {
         let header: Vec<(String, String)> = header_struct(c_name)

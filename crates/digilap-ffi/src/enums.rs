@@ -10,6 +10,7 @@
 
 use super::{FfiError, FfiResult};
 use digilap::operators::{EvaluationMethod, KernelEvaluation, KernelTime, OperatorKind};
+use digilap::shape_dna::{Components, Normalization};
 use digilap::ScalarType;
 use digilap::{Adjacency, Named};
 use std::ffi::c_int;
@@ -198,6 +199,89 @@ c_enum_from_int!(
         DIGILAP_EVAL_EXACT,
     ]
 );
+
+/// Which connected components of a structure `digilap_shape_dna_compute` describes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum digilap_components {
+    /// The component with the most surfels, its cavities filled (BrainPrint's rule; the
+    /// default).
+    DIGILAP_COMPONENTS_LARGEST = 0,
+    /// Every component (one zero eigenvalue each).
+    DIGILAP_COMPONENTS_ALL = 1,
+}
+
+/// Eigenvalue normalization of BrainPrint's table (LaPy's definitions).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum digilap_normalization {
+    /// The eigenvalues as computed (length⁻²).
+    DIGILAP_NORMALIZE_NONE = 0,
+    /// `λ·area`.
+    DIGILAP_NORMALIZE_SURFACE = 1,
+    /// `λ·volume^(2/3)`.
+    DIGILAP_NORMALIZE_VOLUME = 2,
+    /// LaPy's `geometry`: the surface normalization for a surface.
+    DIGILAP_NORMALIZE_GEOMETRY = 3,
+}
+
+c_enum_from_int!(
+    digilap_components,
+    "components",
+    [DIGILAP_COMPONENTS_LARGEST, DIGILAP_COMPONENTS_ALL,]
+);
+c_enum_from_int!(
+    digilap_normalization,
+    "normalization",
+    [
+        DIGILAP_NORMALIZE_NONE,
+        DIGILAP_NORMALIZE_SURFACE,
+        DIGILAP_NORMALIZE_VOLUME,
+        DIGILAP_NORMALIZE_GEOMETRY,
+    ]
+);
+
+impl From<digilap_components> for Components {
+    fn from(c: digilap_components) -> Components {
+        match c {
+            digilap_components::DIGILAP_COMPONENTS_LARGEST => Components::Largest,
+            digilap_components::DIGILAP_COMPONENTS_ALL => Components::All,
+        }
+    }
+}
+
+impl From<Components> for digilap_components {
+    fn from(c: Components) -> digilap_components {
+        match c {
+            Components::Largest => digilap_components::DIGILAP_COMPONENTS_LARGEST,
+            Components::All => digilap_components::DIGILAP_COMPONENTS_ALL,
+        }
+    }
+}
+
+impl From<digilap_normalization> for Normalization {
+    fn from(n: digilap_normalization) -> Normalization {
+        use digilap_normalization as C;
+        match n {
+            C::DIGILAP_NORMALIZE_NONE => Normalization::None,
+            C::DIGILAP_NORMALIZE_SURFACE => Normalization::Surface,
+            C::DIGILAP_NORMALIZE_VOLUME => Normalization::Volume,
+            C::DIGILAP_NORMALIZE_GEOMETRY => Normalization::Geometry,
+        }
+    }
+}
+
+impl From<Normalization> for digilap_normalization {
+    fn from(n: Normalization) -> digilap_normalization {
+        use digilap_normalization as C;
+        match n {
+            Normalization::None => C::DIGILAP_NORMALIZE_NONE,
+            Normalization::Surface => C::DIGILAP_NORMALIZE_SURFACE,
+            Normalization::Volume => C::DIGILAP_NORMALIZE_VOLUME,
+            Normalization::Geometry => C::DIGILAP_NORMALIZE_GEOMETRY,
+        }
+    }
+}
 
 c_enum_from_int!(
     digilap_dtype,

@@ -9,6 +9,7 @@ fn first_release_sizes_are_the_documented_numbers() {
     assert_eq!(image::digilap_selection::FIRST_RELEASE_SIZE, 56);
     assert_eq!(operator::digilap_operator_params::FIRST_RELEASE_SIZE, 40);
     assert_eq!(std::mem::size_of::<operator::digilap_operator_params>(), 48);
+    assert_eq!(shape_dna::digilap_shape_dna_options::FIRST_RELEASE_SIZE, 40);
 }
 
 /// A "second release" of an options struct: `b` appended after the first release's `a`.
@@ -135,5 +136,13 @@ fn options_structs_have_no_padding() {
     assert_eq!(
         digilap_selection::defaults().struct_size,
         size_of::<digilap_selection>()
+    );
+    assert_eq!(
+        size_of::<digilap_shape_dna_options>(),
+        2 * size_of::<usize>() + size_of::<f64>() + 4 * size_of::<c_int>()
+    );
+    assert_eq!(
+        digilap_shape_dna_options::defaults().struct_size,
+        size_of::<digilap_shape_dna_options>()
     );
 }

@@ -91,8 +91,10 @@ pub fn heat_kernel_signature(
 }
 
 /// `count` wave-kernel energies (log λ) and the band width σ: σ = 7·(log λ_max − log λ_first)/count,
-/// the energies linear from `log λ_first + 2σ` to `log λ_max − 2σ` (the standard sampling).
-/// `count ≥ 1`. Errors: fewer than two distinct positive eigenvalues.
+/// the energies linear from `log λ_first + s` to `log λ_max − s` with `s = 2σ` (the standard
+/// sampling), `s` capped at a quarter of the log range so that fewer than 56 energies still
+/// increase inside it. `count ≥ 1` (one: the middle). Errors: fewer than two distinct positive
+/// eigenvalues.
 pub fn default_wave_energies(pairs: &Eigenpairs, count: usize) -> Result<(Vec<f64>, f64)> {
     if count == 0 {
         return Err(Error::InvalidArgument("at least one energy".into()));
@@ -100,7 +102,8 @@ pub fn default_wave_energies(pairs: &Eigenpairs, count: usize) -> Result<(Vec<f6
     let (first, max) = positive_range(pairs)?;
     let (lo, hi) = (first.ln(), max.ln());
     let sigma = 7.0 * (hi - lo) / count as f64;
-    let (a, b) = (lo + 2.0 * sigma, hi - 2.0 * sigma);
+    let shrink = (2.0 * sigma).min((hi - lo) / 4.0);
+    let (a, b) = (lo + shrink, hi - shrink);
     let energies = match count {
         1 => vec![(lo + hi) / 2.0],
         _ => (0..count)

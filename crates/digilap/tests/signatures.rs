@@ -102,14 +102,18 @@ fn the_heat_kernel_signature_scales_as_the_theory_says() {
 #[test]
 fn the_wave_kernel_signature_has_unit_mass_at_every_energy_and_samplings_are_standard() {
     let pairs = ball_pairs(1.0, 30);
-    let (energies, sigma) = default_wave_energies(&pairs, 20).unwrap();
+    let (energies, sigma) = default_wave_energies(&pairs, 100).unwrap();
     let values = pairs.values();
     let (first, max) = (values[1], values[29]);
-    assert!((sigma - 7.0 * (max.ln() - first.ln()) / 20.0).abs() < 1e-12);
+    assert!((sigma - 7.0 * (max.ln() - first.ln()) / 100.0).abs() < 1e-12);
     assert!((energies[0] - (first.ln() + 2.0 * sigma)).abs() < 1e-12);
-    assert!((energies[19] - (max.ln() - 2.0 * sigma)).abs() < 1e-12);
+    assert!((energies[99] - (max.ln() - 2.0 * sigma)).abs() < 1e-12);
+    // Few energies: the shrink is capped at a quarter of the range, the energies increase.
+    let (few, _) = default_wave_energies(&pairs, 3).unwrap();
+    let quarter = (max.ln() - first.ln()) / 4.0;
+    assert!((few[0] - (first.ln() + quarter)).abs() < 1e-12 && few[0] < few[1] && few[1] < few[2]);
     let wks = wave_kernel_signature(&pairs, &energies, sigma).unwrap();
-    assert_eq!((wks.len(), wks[0].len()), (20, pairs.dimension()));
+    assert_eq!((wks.len(), wks[0].len()), (100, pairs.dimension()));
     for (e, w) in energies.iter().zip(&wks) {
         let mass: f64 = w.iter().zip(pairs.weights()).map(|(v, m)| v * m).sum();
         assert!((mass - 1.0).abs() < 1e-10, "energy {e}: mass {mass}");

@@ -1,7 +1,7 @@
 # A consumer of the installed package: find_package(digilap CONFIG REQUIRED).
 cmake_minimum_required(VERSION 3.16)
 project(digilap_consumer LANGUAGES C CXX)
-find_package(digilap 0.3 CONFIG REQUIRED)
+find_package(digilap 0.4 CONFIG REQUIRED)
 add_executable(consumer_c ../main.c)
 target_link_libraries(consumer_c PRIVATE digilap::digilap)
 add_executable(consumer_cpp ../main.cpp)
