@@ -431,19 +431,9 @@ pub extern "C" fn digilap_heat_kernel_signature(
     len: usize,
 ) -> digilap_status {
     guard_in(ctx, || {
-        let p = &handle(pairs, "pairs")?.inner;
-        let times = input_slice(times, count, "times")?.to_vec();
-        let expected = count
-            .checked_mul(p.dimension())
-            .ok_or_else(|| FfiError::invalid("count·n overflows"))?;
-        let buffer = output_slice(out, len, expected, "out")?;
-        let values = run(ctx, "heat kernel signature", || {
-            heat_kernel_signature(p, &times, scaled != 0)
-        })?;
-        for (o, v) in buffer.chunks_exact_mut(p.dimension().max(1)).zip(&values) {
-            o.copy_from_slice(v);
-        }
-        Ok(())
+        signature_into(ctx, pairs, times, count, "times", out, len, |p, t| {
+            heat_kernel_signature(p, t, scaled != 0)
+        })
     })
 }
 
@@ -494,18 +484,35 @@ pub extern "C" fn digilap_wave_kernel_signature(
     len: usize,
 ) -> digilap_status {
     guard_in(ctx, || {
-        let p = &handle(pairs, "pairs")?.inner;
-        let energies = input_slice(energies, count, "energies")?.to_vec();
-        let expected = count
-            .checked_mul(p.dimension())
-            .ok_or_else(|| FfiError::invalid("count·n overflows"))?;
-        let buffer = output_slice(out, len, expected, "out")?;
-        let values = run(ctx, "wave kernel signature", || {
-            wave_kernel_signature(p, &energies, sigma)
-        })?;
-        for (o, v) in buffer.chunks_exact_mut(p.dimension().max(1)).zip(&values) {
-            o.copy_from_slice(v);
-        }
-        Ok(())
+        signature_into(ctx, pairs, energies, count, "energies", out, len, |p, e| {
+            wave_kernel_signature(p, e, sigma)
+        })
     })
+}
+
+/// A signature of `pairs` at the caller's `count` parameters (times or energies), computed on
+/// `ctx` and copied parameter-major into `out[count·n]` (checked before the work).
+#[allow(clippy::too_many_arguments)]
+fn signature_into(
+    ctx: *mut digilap_context,
+    pairs: *const digilap_eigenpairs,
+    parameters: *const f64,
+    count: usize,
+    name: &str,
+    out: *mut f64,
+    len: usize,
+    compute: impl FnOnce(&digilap::spectral::Eigenpairs, &[f64]) -> digilap::Result<Vec<Vec<f64>>>
+        + Send,
+) -> FfiResult<()> {
+    let p = &handle(pairs, "pairs")?.inner;
+    let parameters = input_slice(parameters, count, name)?.to_vec();
+    let expected = count
+        .checked_mul(p.dimension())
+        .ok_or_else(|| FfiError::invalid("count·n overflows"))?;
+    let buffer = output_slice(out, len, expected, "out")?;
+    let values = run(ctx, "kernel signature", || compute(p, &parameters))?;
+    for (o, v) in buffer.chunks_exact_mut(p.dimension().max(1)).zip(&values) {
+        o.copy_from_slice(v);
+    }
+    Ok(())
 }
