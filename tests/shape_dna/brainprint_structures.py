@@ -1,0 +1,30 @@
+"""BrainPrint's aseg structures (its brainprint/surfaces.py), for the LaPy route of the
+comparisons; digilap's own list is `digilap shape-dna --preset aseg` (shape_dna::aseg_structures)."""
+
+ASEG = {
+    "CorpusCallosum": [251, 252, 253, 254, 255],
+    "Cerebellum": [7, 8, 16, 46, 47],
+    "3rd-Ventricle": [14, 24],
+    "4th-Ventricle": [15],
+    "Brain-Stem": [16],
+    "Left-Lateral-Ventricle": [4, 5, 31],
+    "Left-Cerebellum": [7, 8],
+    "Left-Thalamus-Proper": [10],
+    "Left-Caudate": [11],
+    "Left-Putamen": [12],
+    "Left-Pallidum": [13],
+    "Left-Hippocampus": [17],
+    "Left-Amygdala": [18],
+    "Left-Accumbens-area": [26],
+    "Left-VentralDC": [28],
+    "Right-Lateral-Ventricle": [43, 44, 63],
+    "Right-Cerebellum": [46, 47],
+    "Right-Thalamus-Proper": [49],
+    "Right-Caudate": [50],
+    "Right-Putamen": [51],
+    "Right-Pallidum": [52],
+    "Right-Hippocampus": [53],
+    "Right-Amygdala": [54],
+    "Right-Accumbens-area": [58],
+    "Right-VentralDC": [60],
+}
