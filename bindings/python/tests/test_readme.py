@@ -35,3 +35,8 @@ def test_the_readme_python_example_runs_and_gives_the_spheres_spectrum(tmp_path,
     assert abs(values[0]) < 1e-8
     assert np.all(np.abs(values[1:4] / 0.02 - 1) < 0.1), values[:4]
     assert scope["lu"].shape == (n,)
+    # The structure's ShapeDNA by the default (polygonal) operator: within 2 % of 0.02, and
+    # BrainPrint's table written.
+    hippocampus = scope["dna"]["Left-Hippocampus"]
+    assert np.all(np.abs(hippocampus.eigenvalues[1:4] / 0.02 - 1) < 0.02), hippocampus.eigenvalues[:4]
+    assert (tmp_path / "dna" / "sub-01.brainprint.csv").exists()
