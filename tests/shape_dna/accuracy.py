@@ -36,13 +36,15 @@ def errors(values, exact):
     return float(rel.mean()), float(rel.max())
 
 
-def ball_map(radius, path):
-    n = int(2 * radius + 8)
-    c = np.array([n / 2 + 0.31, n / 2 - 0.17, n / 2 + 0.23])
-    idx = np.indices((n, n, n)).astype(float)
-    d2 = sum((idx[a] - c[a]) ** 2 for a in range(3))
+def ball_map(radius, path, spacing=(1.0, 1.0, 1.0)):
+    """A ball of radius `radius` (length units) on a grid of `spacing`, label 17; the labels."""
+    spacing = np.asarray(spacing, dtype=float)
+    n = [int(2 * radius / s + 8) for s in spacing]
+    c = np.array(n) * spacing / 2 + np.array([0.31, -0.17, 0.23])
+    idx = np.indices(n).astype(float)
+    d2 = sum((idx[a] * spacing[a] - c[a]) ** 2 for a in range(3))
     labels = (d2 <= radius**2).astype(np.int32) * 17
-    nib.save(nib.Nifti1Image(labels, np.eye(4)), path)
+    nib.save(nib.Nifti1Image(labels, np.diag([*spacing, 1.0])), path)
     return labels
 
 
@@ -60,7 +62,7 @@ def digilap_row(binary, image, operator, k):
     return row["eigenvalues"], seconds
 
 
-def lapy_rows(labels, k):
+def lapy_rows(labels, k, spacing=(1.0, 1.0, 1.0)):
     from lapy import Solver, TriaMesh
     from skimage.measure import marching_cubes
 
@@ -68,7 +70,7 @@ def lapy_rows(labels, k):
     start = time.perf_counter()
     v, t, _, _ = marching_cubes((labels > 0).astype(np.float32), level=0.5,
                                 allow_degenerate=False, method="lorensen")
-    mesh = TriaMesh(v, t)
+    mesh = TriaMesh(v * np.asarray(spacing, dtype=float), t)
     for name, smooth in [("lapy (marching cubes)", 0), ("lapy (marching cubes, smooth_(3))", 3)]:
         if smooth:
             mesh.smooth_(smooth)
@@ -84,6 +86,7 @@ def main():
     parser.add_argument("--k", type=int, default=50)
     parser.add_argument("--operators", default="polygonal,heat,heat-extrapolated,cotan,intrinsic-delaunay")
     parser.add_argument("--digilap", default=os.environ.get("DIGILAP_BIN", "target/release/digilap"))
+    parser.add_argument("--spacing", default="1,1,1", help="voxel spacing, e.g. 1,1,1.5")
     parser.add_argument("--no-lapy", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
@@ -95,20 +98,22 @@ def main():
         with open(STRUCTURES, "w") as f:
             f.write("ball\t17\n")
         image = os.path.join(work, "ball.nii.gz")
-        labels = ball_map(args.radius, image)
+        spacing = tuple(float(v) for v in args.spacing.split(","))
+        labels = ball_map(args.radius, image, spacing)
         for operator in args.operators.split(","):
             values, seconds = digilap_row(args.digilap, image, operator, args.k)
             mean, worst = errors(values, exact)
             results.append({"method": f"digilap {operator}", "mean": mean, "max": worst,
                             "seconds": seconds})
         if not args.no_lapy:
-            for name, (values, seconds) in lapy_rows(labels, args.k).items():
+            for name, (values, seconds) in lapy_rows(labels, args.k, spacing).items():
                 mean, worst = errors(values, exact)
                 results.append({"method": name, "mean": mean, "max": worst, "seconds": seconds})
     if args.json:
-        print(json.dumps({"radius": args.radius, "k": args.k, "rows": results}))
+        print(json.dumps({"radius": args.radius, "spacing": args.spacing, "k": args.k,
+                          "rows": results}))
         return
-    print(f"ball of radius {args.radius} voxels, λ1…λ{args.k - 1} against l(l+1)/r²")
+    print(f"ball of radius {args.radius} at spacing {args.spacing}, λ1…λ{args.k - 1} against l(l+1)/r²")
     print(f"{'method':40} {'mean %':>8} {'max %':>8} {'s':>7}")
     for r in results:
         print(f"{r['method']:40} {100 * r['mean']:8.2f} {100 * r['max']:8.2f} {r['seconds']:7.2f}")
