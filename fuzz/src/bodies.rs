@@ -201,6 +201,167 @@ impl Bytes<'_> {
     }
 }
 
+/// The shape-descriptor and signature entry points on a small fuzzed label image: fuzzed
+/// structures (absent labels, empty lists), options (k, operator, components, NaN tolerance),
+/// indices and buffer lengths.
+fn shape_dna_calls(
+    b: &mut Bytes,
+    ctx: *mut digilap_context,
+    check: &dyn Fn(digilap_status) -> digilap_status,
+) {
+    let dims = [b.u8() % 12, b.u8() % 12, b.u8() % 12].map(usize::from);
+    let n = dims[0] * dims[1] * dims[2];
+    // Labels 0..3 in runs, so that structures have a few voxels.
+    let run = usize::from(b.u8() % 7) + 1;
+    let labels: Vec<i32> = (0..n)
+        .map(|i| i32::from(b.0.get(i / run).copied().unwrap_or(0) % 4))
+        .collect();
+    let mut image: *mut digilap_image = null_mut();
+    let ptr = if n == 0 {
+        null()
+    } else {
+        labels.as_ptr().cast()
+    };
+    check(digilap_image_from_buffer(
+        digilap_dtype::DIGILAP_DTYPE_I32 as std::ffi::c_int,
+        ptr,
+        n,
+        dims.as_ptr(),
+        null(),
+        null(),
+        null(),
+        &mut image,
+    ));
+    let count = usize::from(b.u8() % 4);
+    let names: Vec<CString> = (0..count)
+        .map(|i| CString::new(format!("s{}", i % 3)).unwrap())
+        .collect();
+    let name_ptrs: Vec<*const std::ffi::c_char> = names.iter().map(|n| n.as_ptr()).collect();
+    let label_counts: Vec<usize> = (0..count).map(|_| usize::from(b.u8() % 3)).collect();
+    let ids: Vec<i64> = (0..label_counts.iter().sum::<usize>())
+        .map(|_| i64::from(b.int()))
+        .collect();
+    let mut options = digilap_shape_dna_options {
+        struct_size: 0,
+        k: 0,
+        tolerance: 0.0,
+        operator_kind: 0,
+        components: 0,
+        eigenvectors: 0,
+        reserved: 0,
+    };
+    check(digilap_shape_dna_options_default(
+        &mut options,
+        std::mem::size_of_val(&options),
+    ));
+    options.k = usize::from(b.u8() % 12);
+    options.operator_kind = b.int();
+    options.components = b.int() % 3;
+    options.eigenvectors = b.int();
+    if b.u8() % 4 == 0 {
+        options.tolerance = b.f64();
+    }
+    let mut dna: *mut digilap_shape_dna = null_mut();
+    check(digilap_shape_dna_compute(
+        ctx,
+        image,
+        count,
+        if count == 0 {
+            null()
+        } else {
+            name_ptrs.as_ptr()
+        },
+        if ids.is_empty() { null() } else { ids.as_ptr() },
+        if count == 0 {
+            null()
+        } else {
+            label_counts.as_ptr()
+        },
+        if b.u8() % 5 == 0 { null() } else { &options },
+        &mut dna,
+    ));
+    let (mut rows, mut k) = (0usize, 0usize);
+    check(digilap_shape_dna_info(dna, &mut rows, &mut k));
+    for _ in 0..usize::from(b.u8() % 4) {
+        let index = usize::from(b.u8() % 4);
+        let (mut name, mut error) = (null(), null());
+        check(digilap_shape_dna_name(dna, index, &mut name, &mut error));
+        let (mut v, mut c, mut s) = (0usize, 0usize, 0usize);
+        let (mut area, mut volume) = (0.0f64, 0.0f64);
+        check(digilap_shape_dna_measures(
+            dna,
+            index,
+            &mut v,
+            &mut c,
+            &mut s,
+            &mut area,
+            &mut volume,
+        ));
+        with_buffer::<f64, _>(b.len(k), true, |p, l| {
+            check(digilap_shape_dna_eigenvalues(dna, index, p, l));
+        });
+        let mut pairs: *mut digilap_eigenpairs = null_mut();
+        if check(digilap_shape_dna_eigenpairs(dna, index, &mut pairs)) == digilap_status::DIGILAP_OK
+        {
+            let (mut pk, mut pn, mut residual) = (0usize, 0usize, 0.0f64);
+            check(digilap_eigenpairs_info(
+                pairs,
+                &mut pk,
+                &mut pn,
+                &mut residual,
+            ));
+            let samples = usize::from(b.u8() % 4);
+            let mut times = vec![0.0f64; samples];
+            check(digilap_heat_times_default(
+                pairs,
+                samples,
+                times.as_mut_ptr(),
+                b.len(samples),
+            ));
+            if b.u8() % 3 == 0 {
+                times.iter_mut().for_each(|t| *t = b.f64());
+            }
+            with_buffer::<f64, _>(b.len(samples * pn), true, |p, l| {
+                check(digilap_heat_kernel_signature(
+                    ctx,
+                    pairs,
+                    times.as_ptr(),
+                    samples,
+                    b.int(),
+                    p,
+                    l,
+                ));
+            });
+            let mut energies = vec![0.0f64; samples];
+            let mut sigma = 0.0f64;
+            check(digilap_wave_energies_default(
+                pairs,
+                samples,
+                energies.as_mut_ptr(),
+                samples,
+                &mut sigma,
+            ));
+            if b.u8() % 3 == 0 {
+                sigma = b.f64();
+            }
+            with_buffer::<f64, _>(b.len(samples * pn), true, |p, l| {
+                check(digilap_wave_kernel_signature(
+                    ctx,
+                    pairs,
+                    energies.as_ptr(),
+                    samples,
+                    sigma,
+                    p,
+                    l,
+                ));
+            });
+            digilap_eigenpairs_free(pairs);
+        }
+    }
+    digilap_shape_dna_free(dna);
+    digilap_image_free(image);
+}
+
 /// Calls `f` with a pointer to a buffer of `len` elements (NULL when `len` is 0 and `null_ok`).
 fn with_buffer<T: Clone + Default, R>(
     len: usize,
@@ -523,6 +684,7 @@ pub fn c_abi(data: &[u8]) {
                     check(digilap_eigenpairs_vector(pairs, index, p, l));
                 });
             }
+            14 => shape_dna_calls(&mut b, ctx, &check),
             13 => {
                 let mut dims = [0usize; 3];
                 let mut inside = 0;
