@@ -258,7 +258,7 @@ fn shape_dna_calls(
     options.operator_kind = b.int();
     options.components = b.int() % 3;
     options.eigenvectors = b.int();
-    if b.u8() % 4 == 0 {
+    if b.u8().is_multiple_of(4) {
         options.tolerance = b.f64();
     }
     let mut dna: *mut digilap_shape_dna = null_mut();
@@ -277,7 +277,11 @@ fn shape_dna_calls(
         } else {
             label_counts.as_ptr()
         },
-        if b.u8() % 5 == 0 { null() } else { &options },
+        if b.u8().is_multiple_of(5) {
+            null()
+        } else {
+            &options
+        },
         &mut dna,
     ));
     let (mut rows, mut k) = (0usize, 0usize);
@@ -318,7 +322,7 @@ fn shape_dna_calls(
                 times.as_mut_ptr(),
                 b.len(samples),
             ));
-            if b.u8() % 3 == 0 {
+            if b.u8().is_multiple_of(3) {
                 times.iter_mut().for_each(|t| *t = b.f64());
             }
             with_buffer::<f64, _>(b.len(samples * pn), true, |p, l| {
@@ -341,7 +345,7 @@ fn shape_dna_calls(
                 samples,
                 &mut sigma,
             ));
-            if b.u8() % 3 == 0 {
+            if b.u8().is_multiple_of(3) {
                 sigma = b.f64();
             }
             with_buffer::<f64, _>(b.len(samples * pn), true, |p, l| {
