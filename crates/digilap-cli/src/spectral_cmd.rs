@@ -149,6 +149,15 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
     let prepared = args.input.prepare(&args.operator_args, &args.operator)?;
     let surface = &prepared.surface;
     let n = surface.len();
+    // Each connected component adds a zero eigenvalue: say so before the user reads them.
+    let components = surface.components().0;
+    if components > 1 {
+        eprintln!(
+            "warning: the surface has {components} connected components: the first \
+             {components} eigenvalues are 0 (one constant mode each); select one structure, or \
+             use `digilap shape-dna`, which keeps the largest component"
+        );
+    }
     let k = if args.all { n } else { args.k };
     let dense = args.all
         || args.method == Method::Dense
@@ -353,7 +362,7 @@ pub fn spectral(args: &SpectralArgs, json: bool) -> Result<()> {
     if json {
         println!(
             "{}",
-            json!({"n": n, "k": k, "eigenvalues": first["eigenvalues"], "residual_max": residual_max,
+            json!({"n": n, "k": k, "components": components, "eigenvalues": first["eigenvalues"], "residual_max": residual_max,
                    "scales": scales_json(&scales),
                    "seconds": seconds, "operators": reports, "files": files})
         );

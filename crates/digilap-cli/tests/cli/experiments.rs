@@ -336,3 +336,39 @@ fn spectral_defaults_to_polygonal_and_warns_of_heat_bias() {
     let warning = report["operators"][0]["warning"].as_str().unwrap();
     assert!(stderr.contains(warning));
 }
+
+/// Disconnected surfaces: the spectral command says how many components (and so how many zero
+/// eigenvalues) there are.
+#[test]
+fn spectral_warns_of_several_components() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let run = digilap(&[
+        "spectral",
+        "--input",
+        "data/images/spheres-u8.nii.gz",
+        "--k",
+        "4",
+        "--out",
+        out,
+        "--json",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("warning: the surface has 2 connected components"),
+        "{stderr}"
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["components"], 2);
+    let values = report["eigenvalues"].as_array().unwrap();
+    assert!(values[0].as_f64().unwrap().abs() < 1e-8 && values[1].as_f64().unwrap().abs() < 1e-8);
+    let one = json(&[
+        "spectral", "--shape", "sphere", "--h", "0.3", "--k", "4", "--out", out, "--json",
+    ]);
+    assert_eq!(one["components"], 1);
+}
