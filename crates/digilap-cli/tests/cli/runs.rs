@@ -81,10 +81,20 @@ fn threads_sizes_the_pool_the_work_runs_in() {
 
 #[test]
 fn ctrl_c_cancels_a_long_command_cleanly_with_exit_code_130() {
-    // 100 eigenpairs of bunny-64 take about 17 s: interrupted 1.5 s in.
+    // 100 eigenpairs of bunny-64 by the heat operator take about 17 s: interrupted 1.5 s in
+    // (the default polygonal operator finishes in about 1.5 s, too close to the signal).
     let vol = format!("{}/../../data/bunny-64.vol", env!("CARGO_MANIFEST_DIR"));
     let child = Command::new(env!("CARGO_BIN_EXE_digilap"))
-        .args(["spectral", "--vol", &vol, "--k", "100", "--json"])
+        .args([
+            "spectral",
+            "--vol",
+            &vol,
+            "--k",
+            "100",
+            "--operator",
+            "heat",
+            "--json",
+        ])
         .args([
             "--out",
             std::env::temp_dir()
