@@ -27,13 +27,13 @@ use crate::context::stage;
 use crate::error::{ensure_positive, Error, Result};
 use crate::numeric::SplitMix;
 use crate::operators::LaplaceOperator;
-use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::SparseColMat;
-use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer::{Mat, MatMut, Side};
 
 mod eigenpairs;
 mod krylov;
+mod tall;
 pub use eigenpairs::*;
 use krylov::*;
 

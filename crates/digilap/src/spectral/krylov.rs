@@ -79,19 +79,10 @@ pub(super) fn project_out(n: usize, v: &[f64], z: &mut [f64]) -> Mat<f64> {
     if m == 0 {
         return Mat::zeros(0, cols);
     }
-    let vm = MatRef::from_column_major_slice(v, n, m);
     let norms = |z: &[f64]| -> Vec<f64> { z.chunks_exact(n).map(norm2).collect() };
     let one_pass = |z: &mut [f64]| -> Mat<f64> {
-        let coef: Mat<f64> = vm.transpose() * MatRef::from_column_major_slice(z, n, cols);
-        let zm = MatMut::from_column_major_slice_mut(z, n, cols);
-        matmul(
-            zm,
-            Accum::Add,
-            vm,
-            &coef,
-            -1.0,
-            faer::get_global_parallelism(),
-        );
+        let coef = tall::gram(v, z, n);
+        tall::add_product(z, v, coef.as_ref(), -1.0, n);
         coef
     };
     let before = norms(z);
@@ -118,15 +109,11 @@ pub(super) fn orthonormalize_within(n: usize, v: &[f64], z: &mut [f64], rng: &mu
         let mut attempts = 0;
         loop {
             let before = norm2(&z[c * n..(c + 1) * n]);
-            // Classical Gram–Schmidt against the previous columns, twice (vectorised
-            // matrix–vector products; one thread, as the block is small).
-            let (head, tail) = z.split_at_mut(c * n);
-            let previous = MatRef::from_column_major_slice(head, n, c);
+            // Classical Gram–Schmidt against the previous columns, twice.
+            let (previous, tail) = z.split_at_mut(c * n);
             for _ in 0..2 {
-                let coef: Mat<f64> =
-                    previous.transpose() * MatRef::from_column_major_slice(&tail[..n], n, 1);
-                let zc = MatMut::from_column_major_slice_mut(&mut tail[..n], n, 1);
-                matmul(zc, Accum::Add, previous, &coef, -1.0, Par::Seq);
+                let coef = tall::gram(previous, &tail[..n], n);
+                tall::add_product(&mut tail[..n], previous, coef.as_ref(), -1.0, n);
             }
             let after = norm2(&z[c * n..(c + 1) * n]);
             if after > 1e-10 * before && after > 0.0 && attempts < 8 {
@@ -143,16 +130,6 @@ pub(super) fn orthonormalize_within(n: usize, v: &[f64], z: &mut [f64], rng: &mu
                 col.iter_mut().for_each(|x| *x /= nrm);
                 break;
             }
-        }
-    }
-}
-
-/// `z −= part` for a column-major `n × b` block `z`.
-pub(super) fn subtract(z: &mut [f64], part: &Mat<f64>) {
-    let n = part.nrows();
-    for (c, col) in z.chunks_exact_mut(n).enumerate() {
-        for (x, p) in col.iter_mut().zip(part.col_as_slice(c)) {
-            *x -= p;
         }
     }
 }
@@ -253,17 +230,14 @@ pub(super) fn largest_eigenpairs(
         let (start, known_coef) = (known.0, &known.1);
         let rows = known_coef.nrows();
         if rows > 0 {
-            let vk = MatRef::from_column_major_slice(&v[start * n..(start + rows) * n], n, rows);
-            let part: Mat<f64> = vk * known_coef;
-            subtract(&mut z, &part);
+            let vk = &v[start * n..(start + rows) * n];
+            tall::add_product(&mut z, vk, known_coef.as_ref(), -1.0, n);
             coef.as_mut()
                 .submatrix_mut(start, 0, rows, b)
                 .copy_from(known_coef.as_ref());
         }
-        let qm = MatRef::from_column_major_slice(&q, n, b);
-        let diagonal: Mat<f64> = qm.transpose() * MatRef::from_column_major_slice(&z, n, b);
-        let part: Mat<f64> = qm * &diagonal;
-        subtract(&mut z, &part);
+        let diagonal = tall::gram(&q, &z, n);
+        tall::add_product(&mut z, &q, diagonal.as_ref(), -1.0, n);
         coef += project_out(n, &v, &mut z);
         for c in 0..b {
             for r in 0..b {
@@ -295,8 +269,7 @@ pub(super) fn largest_eigenpairs(
         let exact_relation = b_next == b;
         let mut q_next = z[..n * b_next].to_vec();
         orthonormalize_within(n, &v, &mut q_next, &mut rng);
-        let coupling: Mat<f64> = MatRef::from_column_major_slice(&q_next, n, b_next).transpose()
-            * MatRef::from_column_major_slice(&z, n, b);
+        let coupling = tall::gram(&q_next, &z, n);
         clock.accumulate("eigenpairs: orthogonalisation");
         // Rayleigh–Ritz: eigenpairs of H in decreasing order.
         let eig = h
@@ -325,13 +298,9 @@ pub(super) fn largest_eigenpairs(
             .count();
         crate::context::report(converged as f64 / k as f64);
         clock.accumulate("eigenpairs: Rayleigh–Ritz");
-        let vm = MatRef::from_column_major_slice(&v, n, m);
         if (converged >= k && exact_relation) || m == n {
-            let xk: Mat<f64> = vm * y.as_ref().submatrix(0, 0, m, k);
-            let mut vectors = Vec::with_capacity(n * k);
-            for c in 0..k {
-                vectors.extend_from_slice(xk.col_as_slice(c));
-            }
+            let mut vectors = vec![0.0; n * k];
+            tall::add_product(&mut vectors, &v, y.as_ref().submatrix(0, 0, m, k), 1.0, n);
             clock.accumulate("eigenpairs: restarts and Ritz vectors");
             return Ok(KrylovResult {
                 vectors,
@@ -350,11 +319,10 @@ pub(super) fn largest_eigenpairs(
         // projection is diagonal and the next block's coupling is B·y_last.
         if m + b_next > max_basis {
             let keep = restart_keep(tracked, block, max_basis).min(m);
-            let vk: Mat<f64> = vm * y.as_ref().submatrix(0, 0, m, keep);
+            let mut kept = vec![0.0; n * keep];
+            tall::add_product(&mut kept, &v, y.as_ref().submatrix(0, 0, m, keep), 1.0, n);
             v.clear();
-            for c in 0..keep {
-                v.extend_from_slice(vk.col_as_slice(c));
-            }
+            v.extend_from_slice(&kept);
             h = Mat::<f64>::from_fn(keep, keep, |r, c| if r == c { theta[r] } else { 0.0 });
             // Qᵀ_next A V_keep = B·y_last.
             let b_y: Mat<f64> = &coupling * y.as_ref().submatrix(m_old, 0, b, keep);
