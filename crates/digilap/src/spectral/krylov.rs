@@ -158,6 +158,25 @@ pub(super) fn max_basis(n: usize, k: usize, block: usize) -> usize {
         .min(n)
 }
 
+/// Lanczos steps per Rayleigh–Ritz step for a basis of `m` vectors in blocks of `b` on an
+/// operator of size `n`: the dense `m × m` eigenproblem (about `RITZ_FLOPS·m³` flops) against a
+/// step's orthogonalisation (about `4·n·m·b`), clamped to `1..=MAX_RITZ_STRIDE`. At most
+/// `MAX_RITZ_STRIDE − 1` steps are taken after the wanted pairs converged.
+///
+/// Measured on a synthetic aseg (25 structures of 400–20 000 surfels, k = 50, m up to 224):
+/// the Rayleigh–Ritz steps took a fifth of the whole table's time when run at every step.
+pub(super) fn ritz_stride(n: usize, m: usize, b: usize) -> usize {
+    let ritz = RITZ_FLOPS * (m as f64).powi(3);
+    let step = 4.0 * n as f64 * m as f64 * b.max(1) as f64;
+    ((ritz / step).round() as usize).clamp(1, MAX_RITZ_STRIDE)
+}
+
+/// Flops of a dense symmetric eigendecomposition with vectors, per `m³`.
+const RITZ_FLOPS: f64 = 9.0;
+
+/// The most Lanczos steps between two Rayleigh–Ritz steps.
+const MAX_RITZ_STRIDE: usize = 4;
+
 /// Vectors a thick restart keeps out of a full basis of `max_basis`, leaving room for a block.
 pub(super) fn restart_keep(tracked: usize, block: usize, max_basis: usize) -> usize {
     (tracked + block)
@@ -206,6 +225,7 @@ pub(super) fn largest_eigenpairs(
     // `start..start + known.nrows()` of V (up to rounding) and is otherwise found by the
     // orthogonalisation.
     let mut known: (usize, Mat<f64>) = (0, Mat::zeros(0, block.min(n)));
+    let mut steps_since_ritz = 0;
     loop {
         crate::context::check()?;
         // One Lanczos step: Z = A·Q, appended Q, Z orthogonalised against the basis.
@@ -271,6 +291,20 @@ pub(super) fn largest_eigenpairs(
         orthonormalize_within(n, &v, &mut q_next, &mut rng);
         let coupling = tall::gram(&q_next, &z, n);
         clock.accumulate("eigenpairs: orthogonalisation");
+        // Rayleigh–Ritz only every few steps when it costs more than a step (small n, large
+        // basis); always before a restart, at the end of the space, and near max_applications.
+        steps_since_ritz += 1;
+        let ritz_due = m + b_next > max_basis
+            || m == n
+            || !exact_relation
+            || applications + b * ritz_stride(n, m, b) >= options.max_applications
+            || steps_since_ritz >= ritz_stride(n, m, b);
+        if !ritz_due {
+            known = (m_old, coupling.transpose().to_owned());
+            q = q_next;
+            continue;
+        }
+        steps_since_ritz = 0;
         // Rayleigh–Ritz: eigenpairs of H in decreasing order.
         let eig = h
             .self_adjoint_eigen(Side::Lower)
