@@ -32,8 +32,10 @@ use faer::sparse::SparseColMat;
 use faer::{Mat, MatMut, Side};
 
 mod eigenpairs;
+mod generalized;
 mod krylov;
 mod tall;
+pub use generalized::fem_eigenpairs;
 pub use eigenpairs::*;
 use krylov::*;
 
@@ -358,6 +360,36 @@ fn finish(
         phases: Vec::new(),
         approximation: None,
     })
+}
+
+/// Pairs already normalised, with their residuals, sorted by increasing `λ` (vectors
+/// column-major `n × k`, permuted along).
+fn finish_order(
+    n: usize,
+    values: Vec<f64>,
+    vectors: Vec<f64>,
+    residuals: Vec<f64>,
+    weights: &[f64],
+    applications: usize,
+    method: &'static str,
+) -> Eigenpairs {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let mut sorted = Vec::with_capacity(vectors.len());
+    for &i in &order {
+        sorted.extend_from_slice(&vectors[i * n..(i + 1) * n]);
+    }
+    Eigenpairs {
+        n,
+        values: order.iter().map(|&i| values[i]).collect(),
+        residuals: order.iter().map(|&i| residuals[i]).collect(),
+        vectors: sorted,
+        weights: weights.to_vec(),
+        applications,
+        method,
+        phases: Vec::new(),
+        approximation: None,
+    }
 }
 
 /// How much the heat operator at time `t` (length²) underestimates an eigenvalue it computed

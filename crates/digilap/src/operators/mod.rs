@@ -26,6 +26,7 @@ mod combinatorial;
 mod cotan;
 mod csr;
 mod extrapolated;
+mod fem;
 mod intrinsic_delaunay;
 mod kernel;
 mod kinds;
@@ -41,6 +42,7 @@ pub(crate) use cotan::check_indices as check_triangle_indices;
 pub use cotan::Cotan;
 pub use csr::{write_mass_matrix_market, CsrMatrix};
 pub use extrapolated::Extrapolated;
+pub use fem::{LinearFem, MassMatrix};
 pub use intrinsic_delaunay::IntrinsicDelaunay;
 #[cfg(feature = "internals")]
 #[doc(hidden)]
