@@ -723,11 +723,12 @@ pub fn mesh_reader(data: &[u8]) {
     let Some((&which, bytes)) = data.split_first() else {
         return;
     };
-    let format = match which % 4 {
+    let format = match which % 5 {
         0 => MeshFormat::Ply(PlyEncoding::Binary),
         1 => MeshFormat::Obj,
         2 => MeshFormat::Off,
-        _ => MeshFormat::Stl,
+        3 => MeshFormat::Stl,
+        _ => MeshFormat::FreeSurfer,
     };
     if let Ok(mesh) = parse_mesh(bytes, format) {
         if mesh.triangle_count() <= 2000 {

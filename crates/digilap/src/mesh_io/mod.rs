@@ -1,6 +1,7 @@
 //! Mesh files. Writers: PLY (binary little-endian or ASCII, with per-vertex normals, colours
 //! and named scalar properties that MeshLab and ParaView display), OBJ and OFF. Readers
-//! ([`read_mesh`]): PLY, OBJ, OFF and STL, into a [`TriangleMesh`](crate::mesh::TriangleMesh).
+//! ([`read_mesh`]): PLY, OBJ, OFF, STL and FreeSurfer surfaces, into a
+//! [`TriangleMesh`](crate::mesh::TriangleMesh).
 
 mod read;
 
@@ -44,6 +45,9 @@ pub enum MeshFormat {
     Off,
     /// STL, ASCII or binary (read only: it carries no per-vertex values).
     Stl,
+    /// FreeSurfer's binary triangle surface (`lh.white`, `rh.pial`, …; read only), recognised
+    /// by its magic bytes rather than a name; coordinates in millimetres (surface RAS).
+    FreeSurfer,
 }
 
 impl MeshFormat {
@@ -260,9 +264,9 @@ pub fn write_mesh(
     triangles: &[[u32; 3]],
     attrs: &VertexAttributes,
 ) -> Result<()> {
-    if format == MeshFormat::Stl {
+    if matches!(format, MeshFormat::Stl | MeshFormat::FreeSurfer) {
         return Err(Error::InvalidArgument(format!(
-            "'{}': STL is read only (write .ply, .obj or .off)",
+            "'{}': {format:?} is read only (write .ply, .obj or .off)",
             path.display()
         )));
     }
@@ -272,7 +276,7 @@ pub fn write_mesh(
         MeshFormat::Ply(enc) => write_ply(&mut w, positions, triangles, attrs, enc)?,
         MeshFormat::Obj => write_obj(&mut w, positions, triangles, attrs.normals)?,
         MeshFormat::Off => write_off(&mut w, positions, triangles)?,
-        MeshFormat::Stl => {} // refused above, before creating the file
+        MeshFormat::Stl | MeshFormat::FreeSurfer => {} // refused above, before creating the file
     }
     w.flush().map_err(|e| Error::io(path.display(), e))
 }

@@ -1,5 +1,6 @@
 //! Mesh readers: PLY (ASCII, binary little- and big-endian, any extra elements and properties
-//! skipped), OBJ, OFF and STL (ASCII and binary, through `stl_io`).
+//! skipped), OBJ, OFF, STL (ASCII and binary, through `stl_io`) and FreeSurfer's binary
+//! triangle surfaces (recognised by their magic, whatever the file's name).
 //!
 //! Every reader keeps the file's vertex order (vertex `i` of the result is the file's `i`-th
 //! vertex), so that values computed on the mesh go back to the caller's own vertices; polygons
@@ -20,11 +21,16 @@ const MAX_HEADER: usize = 1 << 20;
 /// Largest polygon accepted (vertices per face).
 const MAX_POLYGON: usize = 1 << 16;
 
-/// Reads a mesh file, its format chosen by extension (`.ply`, `.obj`, `.off`, `.stl`).
-/// Cancellable: the bytes are read through the running context.
+/// Reads a mesh file: a FreeSurfer surface (`lh.white`, …) by its magic bytes, any other by
+/// its extension (`.ply`, `.obj`, `.off`, `.stl`). Cancellable: the bytes are read through the
+/// running context.
 pub fn read_mesh(path: &Path) -> Result<TriangleMesh> {
-    let format = MeshFormat::from_path(path)?;
     let bytes = crate::context::read_file(path)?;
+    let format = if freesurfer::looks_like_freesurfer(&bytes) {
+        MeshFormat::FreeSurfer
+    } else {
+        MeshFormat::from_path(path)?
+    };
     parse_mesh(&bytes, format).map_err(|e| match e {
         Error::Parse(m) => Error::Parse(format!("{}: {m}", path.display())),
         e => e,
@@ -39,6 +45,7 @@ pub fn parse_mesh(bytes: &[u8], format: MeshFormat) -> Result<TriangleMesh> {
         MeshFormat::Obj => parse_obj(bytes),
         MeshFormat::Off => parse_off(bytes),
         MeshFormat::Stl => parse_stl(bytes),
+        MeshFormat::FreeSurfer => freesurfer::parse_freesurfer(bytes),
     }
 }
 
@@ -571,5 +578,6 @@ fn parse_stl(bytes: &[u8]) -> Result<TriangleMesh> {
     TriangleMesh::new(positions, triangles).map_err(|e| parse_error(format!("STL: {e}")))
 }
 
+mod freesurfer;
 #[cfg(test)]
 mod tests;

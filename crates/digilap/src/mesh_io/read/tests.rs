@@ -119,3 +119,64 @@ fn stl_ascii_and_binary_weld_corners() {
     );
     assert!(parse_stl(&bin[..bin.len() - 1]).is_err());
 }
+
+/// A FreeSurfer triangle surface as `mris_convert` writes it (big-endian, two header lines).
+fn freesurfer_bytes(p: &[[f64; 3]], t: &[[u32; 3]]) -> Vec<u8> {
+    let mut b = vec![0xFF, 0xFF, 0xFE];
+    b.extend_from_slice(b"created by digilap on today\n\n");
+    b.extend_from_slice(&(p.len() as i32).to_be_bytes());
+    b.extend_from_slice(&(t.len() as i32).to_be_bytes());
+    for c in p.iter().flatten() {
+        b.extend_from_slice(&(*c as f32).to_be_bytes());
+    }
+    for v in t.iter().flatten() {
+        b.extend_from_slice(&(*v as i32).to_be_bytes());
+    }
+    // A trailing tag, as recon-all writes (volume geometry): ignored.
+    b.extend_from_slice(&[0, 0, 0, 20, 0, 0, 0, 1]);
+    b
+}
+
+#[test]
+fn freesurfer_surfaces_are_read_by_their_magic_and_bad_ones_refused() {
+    let (p, t) = square();
+    let bytes = freesurfer_bytes(&p, &t);
+    let m = parse_mesh(&bytes, MeshFormat::FreeSurfer).unwrap();
+    assert_eq!((m.positions(), m.triangles()), (&p[..], &t[..]));
+    // No extension: recognised by the magic, whatever the name.
+    let dir = std::env::temp_dir().join(format!("digilap-fs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("lh.white");
+    std::fs::write(&path, &bytes).unwrap();
+    let m = read_mesh(&path).unwrap();
+    assert_eq!(m.triangles(), &t[..]);
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let fails = |b: &[u8], needle: &str| {
+        let e = parse_mesh(b, MeshFormat::FreeSurfer).unwrap_err().to_string();
+        assert!(e.contains(needle), "{e}");
+    };
+    // Every truncation is an error, never a panic.
+    let body = bytes.len() - 8;
+    for cut in 0..body {
+        assert!(parse_mesh(&bytes[..cut], MeshFormat::FreeSurfer).is_err(), "{cut}");
+    }
+    let mut quad = bytes.clone();
+    quad[2] = 0xFF;
+    fails(&quad, "quad");
+    let mut other = bytes.clone();
+    other[0] = b'p';
+    fails(&other, "magic");
+    // Index out of range: the last triangle's last corner set to 4 (of 4 vertices).
+    let mut bad = bytes.clone();
+    bad[body - 4..body].copy_from_slice(&4i32.to_be_bytes());
+    fails(&bad, "out of range");
+    // Counts larger than the file: refused before any allocation.
+    let mut huge = bytes.clone();
+    let at = 3 + b"created by digilap on today\n\n".len();
+    huge[at..at + 4].copy_from_slice(&i32::MAX.to_be_bytes());
+    fails(&huge, "need");
+    let mut negative = bytes;
+    negative[at + 4..at + 8].copy_from_slice(&(-1i32).to_be_bytes());
+    fails(&negative, "triangles");
+}
