@@ -1,14 +1,17 @@
 //! `digilap shape-dna IMAGE`: the ShapeDNA spectrum, area and volume of every structure of a
 //! label map, written in BrainPrint's layout (`<subject>.brainprint.csv`, the asymmetry CSV,
-//! eigenvectors on request). A structure that fails is a NaN column and a message on stderr;
-//! only an unreadable image or a usage error fails the command.
+//! eigenvectors on request), with a FreeSurfer subject's cortical surfaces (`--surfaces DIR`:
+//! `lh-white-2d` … by the linear FEM, consistent mass as LaPy's). A structure that fails is a
+//! NaN column and a message on stderr; only an unreadable image or a usage error fails the
+//! command.
 
 use crate::input::{read_image, RawArgs};
 use crate::operator_args::named;
 use clap::Args;
-use digilap::operators::OperatorKind;
+use digilap::operators::{MassMatrix, OperatorKind};
 use digilap::shape_dna::{
-    aseg_structures, asymmetry, parse_structures, shape_dna, write_brainprint, Components,
+    aseg_structures, asymmetry, parse_structures, shape_dna, shape_dna_cortical_surfaces,
+    write_brainprint, Components,
     Descriptor, Normalization, PostProcessing, ShapeDnaOptions, Structure,
 };
 use digilap::{Error, Named, Result};
@@ -18,8 +21,17 @@ use std::time::Instant;
 
 #[derive(Args, Debug)]
 pub struct ShapeDnaArgs {
-    /// The label map (aseg.mgz, .nii.gz, .nrrd, .mha, … or .raw with --dims and --dtype)
-    pub image: PathBuf,
+    /// The label map (aseg.mgz, .nii.gz, .nrrd, .mha, … or .raw with --dims and --dtype);
+    /// optional with --surfaces
+    #[arg(required_unless_present = "surfaces")]
+    pub image: Option<PathBuf>,
+    /// A FreeSurfer subject directory (or its surf/ folder): lh.white, rh.white, lh.pial and
+    /// rh.pial are described too, as BrainPrint's lh-white-2d, rh-white-2d, lh-pial-2d, rh-pial-2d
+    #[arg(long, value_name = "DIR")]
+    pub surfaces: Option<PathBuf>,
+    /// The linear FEM's mass matrix on the surfaces (consistent: LaPy's and BrainPrint's)
+    #[arg(long, value_parser = named::<MassMatrix>(), default_value = "consistent")]
+    pub mass: MassMatrix,
     /// A named list of structures: `aseg` (BrainPrint's 25 structures of a FreeSurfer aseg)
     #[arg(long, value_parser = ["aseg"], conflicts_with = "structures")]
     pub preset: Option<String>,
@@ -103,13 +115,24 @@ fn structures_from_json(text: &str) -> Result<Vec<Structure>> {
     Ok(structures)
 }
 
-/// The subject name: the flag, else the file name without its extensions (`aseg.mgz` → `aseg`).
+/// The subject name: the flag, else the image's file name without its extensions (`aseg.mgz`
+/// → `aseg`), else the surfaces' subject directory's name (`…/bert/surf` → `bert`).
 fn subject_name(args: &ShapeDnaArgs) -> String {
     if let Some(s) = &args.subject {
         return s.clone();
     }
-    let name = args
-        .image
+    let named = match (&args.image, &args.surfaces) {
+        (Some(image), _) => image.clone(),
+        (None, Some(dir)) => {
+            let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.clone());
+            match dir.file_name() {
+                Some(n) if n == "surf" => dir.parent().map(|p| p.to_path_buf()).unwrap_or(dir),
+                _ => dir,
+            }
+        }
+        (None, None) => PathBuf::from("subject"),
+    };
+    let name = named
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "subject".into());
@@ -118,23 +141,40 @@ fn subject_name(args: &ShapeDnaArgs) -> String {
 
 pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
     let start = Instant::now();
-    let structures = structures(args)?;
-    let (_, image) = read_image(&args.image, &args.raw)?;
     let subject = subject_name(args);
-    eprintln!(
-        "{subject}: {} structures, {} eigenvalues each ({})",
-        structures.len(),
-        args.k,
-        args.operator.name()
-    );
     let options = ShapeDnaOptions {
         k: args.k,
         operator: args.operator,
         components: args.components,
+        mass: args.mass,
         eigenvectors: args.eigenvectors,
         ..ShapeDnaOptions::default()
     };
-    let rows = shape_dna(&image, &structures, &options)?;
+    let mut rows = Vec::new();
+    if let Some(path) = &args.image {
+        let structures = structures(args)?;
+        let (_, image) = read_image(path, &args.raw)?;
+        eprintln!(
+            "{subject}: {} structures, {} eigenvalues each ({})",
+            structures.len(),
+            args.k,
+            args.operator.name()
+        );
+        rows = shape_dna(&image, &structures, &options)?;
+    } else if args.preset.is_some() || args.structures.is_some() {
+        return Err(Error::InvalidArgument(
+            "--preset and --structures select structures of an IMAGE: give one".into(),
+        ));
+    }
+    if let Some(dir) = &args.surfaces {
+        eprintln!(
+            "{subject}: cortical surfaces of {}, {} eigenvalues each (linear FEM, {} mass)",
+            dir.display(),
+            args.k,
+            args.mass.name()
+        );
+        rows.extend(shape_dna_cortical_surfaces(dir, &options)?);
+    }
     let post = PostProcessing {
         normalization: args.normalize,
         reweight: args.reweight,
@@ -176,8 +216,10 @@ pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
             "{}",
             json!({
                 "subject": subject,
-                "image": args.image.display().to_string(),
+                "image": args.image.as_ref().map(|p| p.display().to_string()),
+                "surfaces": args.surfaces.as_ref().map(|p| p.display().to_string()),
                 "operator": args.operator.name(),
+                "mass": args.mass.name(),
                 "k": args.k,
                 "normalize": args.normalize.name(),
                 "reweight": args.reweight,

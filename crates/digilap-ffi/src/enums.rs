@@ -9,7 +9,9 @@
 //! here until the C side knows it.
 
 use super::{FfiError, FfiResult};
-use digilap::operators::{EvaluationMethod, KernelEvaluation, KernelTime, OperatorKind};
+use digilap::operators::{
+    EvaluationMethod, KernelEvaluation, KernelTime, MassMatrix, OperatorKind,
+};
 use digilap::shape_dna::{Components, Normalization};
 use digilap::ScalarType;
 use digilap::{Adjacency, Named};
@@ -211,6 +213,16 @@ pub enum digilap_components {
     DIGILAP_COMPONENTS_ALL = 1,
 }
 
+/// The mass matrix of the linear FEM on a caller's mesh (`digilap_shape_dna_compute_meshes`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum digilap_mass_matrix {
+    /// The exact Gram matrix of the hat functions (LaPy's and BrainPrint's default).
+    DIGILAP_MASS_CONSISTENT = 0,
+    /// Its row sums on the diagonal (barycentric vertex areas).
+    DIGILAP_MASS_LUMPED = 1,
+}
+
 /// Eigenvalue normalization of BrainPrint's table (LaPy's definitions).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -231,6 +243,11 @@ c_enum_from_int!(
     [DIGILAP_COMPONENTS_LARGEST, DIGILAP_COMPONENTS_ALL,]
 );
 c_enum_from_int!(
+    digilap_mass_matrix,
+    "mass matrix",
+    [DIGILAP_MASS_CONSISTENT, DIGILAP_MASS_LUMPED,]
+);
+c_enum_from_int!(
     digilap_normalization,
     "normalization",
     [
@@ -240,6 +257,24 @@ c_enum_from_int!(
         DIGILAP_NORMALIZE_GEOMETRY,
     ]
 );
+
+impl From<digilap_mass_matrix> for MassMatrix {
+    fn from(m: digilap_mass_matrix) -> MassMatrix {
+        match m {
+            digilap_mass_matrix::DIGILAP_MASS_CONSISTENT => MassMatrix::Consistent,
+            digilap_mass_matrix::DIGILAP_MASS_LUMPED => MassMatrix::Lumped,
+        }
+    }
+}
+
+impl From<MassMatrix> for digilap_mass_matrix {
+    fn from(m: MassMatrix) -> digilap_mass_matrix {
+        match m {
+            MassMatrix::Consistent => digilap_mass_matrix::DIGILAP_MASS_CONSISTENT,
+            MassMatrix::Lumped => digilap_mass_matrix::DIGILAP_MASS_LUMPED,
+        }
+    }
+}
 
 impl From<digilap_components> for Components {
     fn from(c: digilap_components) -> Components {

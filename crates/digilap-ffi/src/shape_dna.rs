@@ -1,15 +1,18 @@
 //! Shape descriptors of label maps (`digilap_shape_dna_compute`) and kernel signatures of eigenpairs.
 
 use super::context::{digilap_context, guard_in, run};
-use super::enums::{digilap_components, digilap_normalization, digilap_operator_kind};
+use super::enums::{
+    digilap_components, digilap_mass_matrix, digilap_normalization, digilap_operator_kind,
+};
 use super::image::digilap_image;
 use super::spectral::digilap_eigenpairs;
 use super::{
     digilap_status, emit, finite, guard, handle, input_slice, input_str, output_slice,
     read_options, release, write_defaults, write_out, FfiError, FfiResult, SizedOptions,
 };
+use digilap::mesh::TriangleMesh;
 use digilap::shape_dna::{
-    aseg_structures, shape_dna, write_brainprint, Descriptor, PostProcessing, ShapeDnaOptions,
+    aseg_structures, shape_dna, shape_dna_cortical_surfaces, shape_dna_meshes, write_brainprint, Descriptor, PostProcessing, ShapeDnaOptions,
     Structure,
 };
 use digilap::signatures::{
@@ -21,8 +24,8 @@ use std::sync::LazyLock;
 
 /// Options of `digilap_shape_dna_compute`; `digilap_shape_dna_options_default(&o, sizeof o)` fills
 /// BrainPrint's: 50 eigenvalues, the polygonal operator, the largest component, no
-/// eigenvectors, tolerance 1e-10. Grows by appending fields (`struct_size` first). The first
-/// release's size: 40 bytes on 64-bit platforms.
+/// eigenvectors, tolerance 1e-10, the consistent mass matrix on meshes. Grows by appending
+/// fields (`struct_size` first). The first release's size: 40 bytes on 64-bit platforms.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct digilap_shape_dna_options {
@@ -38,8 +41,9 @@ pub struct digilap_shape_dna_options {
     pub components: c_int,
     /// Non-zero: keep each structure's eigenvectors (`digilap_shape_dna_eigenpairs`).
     pub eigenvectors: c_int,
-    /// 0 (keeps the struct free of padding; a later field may take its place).
-    pub reserved: c_int,
+    /// A `digilap_mass_matrix` value: the linear FEM's mass matrix on meshes
+    /// (`digilap_shape_dna_compute_meshes`); unused on label maps.
+    pub mass: c_int,
 }
 
 // SAFETY: repr(C), `struct_size` first, no padding (3 × 8 + 4 × 4 bytes), plain fields.
@@ -55,7 +59,7 @@ unsafe impl SizedOptions for digilap_shape_dna_options {
             operator_kind: digilap_operator_kind::from(d.operator) as c_int,
             components: digilap_components::from(d.components) as c_int,
             eigenvectors: 0,
-            reserved: 0,
+            mass: digilap_mass_matrix::from(d.mass) as c_int,
         }
     }
 }
@@ -153,21 +157,148 @@ pub extern "C" fn digilap_shape_dna_compute(
         let structures = structures_of(count, names, labels, label_counts)?;
         let options = options_of(options)?;
         let rows = run(ctx, "shape-dna", || shape_dna(image, &structures, &options))?;
+        emit(out, digilap_shape_dna::new(rows, options.k), "out")
+    })
+}
+
+impl digilap_shape_dna {
+    fn new(rows: Vec<Descriptor>, k: usize) -> digilap_shape_dna {
         let names = rows.iter().map(|d| c_string(&d.name)).collect();
         let errors = rows
             .iter()
             .map(|d| d.error.as_deref().map(c_string))
             .collect();
-        emit(
-            out,
-            digilap_shape_dna {
-                rows,
-                names,
-                errors,
-                k: options.k,
-            },
-            "out",
-        )
+        digilap_shape_dna {
+            rows,
+            names,
+            errors,
+            k,
+        }
+    }
+}
+
+/// The descriptors of `count` caller's triangle meshes (e.g. FreeSurfer's `lh.white`, read by
+/// the caller), after the rows of `base` (NULL: none; else its `k`
+/// must be `options->k`), so that a label map's structures and a subject's surfaces make one
+/// table. Mesh `i` is named `names[i]` (UTF-8), has `vertex_counts[i]` vertices
+/// `vertices[i][3·vertex_counts[i]]` (x, y, z, length units) and `triangle_counts[i]`
+/// triangles `triangles[i][3·triangle_counts[i]]` (vertex indices). Each mesh's area
+/// (length²), enclosed volume (length³; NaN unless the mesh is closed) and first `k`
+/// eigenvalues of the linear FEM `K x = λ B x` (length⁻², `B` the mass matrix
+/// `options->mass`, consistent by default as LaPy's) are computed in parallel on `ctx`'s
+/// threads; `options->operator_kind` and `options->components` do not apply. A mesh that
+/// fails (degenerate triangles, fewer vertices than `k`, no convergence) is kept with NaN values
+/// and its message; only the statuses below fail the call. On failure `*out` is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (count 0, a repeated or non-UTF-8 name, an index out of range or a non-finite vertex, k = 0
+/// or not `base`'s, a bad options struct or enumeration value); `DIGILAP_TOO_LARGE` (a size
+/// beyond the library's limits or the context's memory budget); `DIGILAP_CANCELLED` (the
+/// context's progress callback stopped the call).
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub extern "C" fn digilap_shape_dna_compute_meshes(
+    ctx: *mut digilap_context,
+    base: *const digilap_shape_dna,
+    count: usize,
+    names: *const *const c_char,
+    vertices: *const *const f64,
+    vertex_counts: *const usize,
+    triangles: *const *const u32,
+    triangle_counts: *const usize,
+    options: *const digilap_shape_dna_options,
+    out: *mut *mut digilap_shape_dna,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let options = options_of(options)?;
+        let base = base_of(base, &options)?;
+        if count == 0 {
+            return Err(FfiError::invalid("count is 0: no mesh"));
+        }
+        let names = input_slice(names, count, "names")?;
+        let vertices = input_slice(vertices, count, "vertices")?;
+        let vertex_counts = input_slice(vertex_counts, count, "vertex_counts")?;
+        let triangles = input_slice(triangles, count, "triangles")?;
+        let triangle_counts = input_slice(triangle_counts, count, "triangle_counts")?;
+        let mut meshes = Vec::with_capacity(count);
+        for i in 0..count {
+            let name = input_str(names[i], &format!("names[{i}]"))?;
+            let mesh = super::caller_mesh(
+                vertices[i],
+                vertex_counts[i],
+                triangles[i],
+                triangle_counts[i],
+            )
+            .map_err(|e| FfiError::new(e.status, format!("mesh {name}: {}", e.message)))?;
+            meshes.push((name, mesh));
+        }
+        let named: Vec<(&str, &TriangleMesh)> =
+            meshes.iter().map(|(n, m)| (*n, m)).collect();
+        let described = run(ctx, "shape-dna", || shape_dna_meshes(&named, &options))?;
+        emit(out, appended(base, described, options.k)?, "out")
+    })
+}
+
+/// The base's options check: `Some(base)` when given, its `k` that of `options`.
+fn base_of<'a>(
+    base: *const digilap_shape_dna,
+    options: &ShapeDnaOptions,
+) -> FfiResult<Option<&'a digilap_shape_dna>> {
+    if base.is_null() {
+        return Ok(None);
+    }
+    let b = handle(base, "base")?;
+    if b.k != options.k {
+        return Err(FfiError::invalid(format!(
+            "options->k is {} but base has {} eigenvalues per structure",
+            options.k, b.k
+        )));
+    }
+    Ok(Some(b))
+}
+
+/// `base`'s rows followed by `described` (names must not repeat).
+fn appended(
+    base: Option<&digilap_shape_dna>,
+    described: Vec<Descriptor>,
+    k: usize,
+) -> FfiResult<digilap_shape_dna> {
+    let mut rows: Vec<Descriptor> = base.map(|b| b.rows.clone()).unwrap_or_default();
+    if let Some(d) = described.iter().find(|d| rows.iter().any(|r| r.name == d.name)) {
+        return Err(FfiError::invalid(format!(
+            "structure {} is in base already",
+            d.name
+        )));
+    }
+    rows.extend(described);
+    Ok(digilap_shape_dna::new(rows, k))
+}
+
+/// The descriptors of a FreeSurfer subject's cortical surfaces under BrainPrint's names
+/// (`lh-white-2d`, `rh-white-2d`, `lh-pial-2d`, `rh-pial-2d`), read from `dir/surf/lh.white` …
+/// when `dir` has a `surf` folder (a subject directory), else from `dir/lh.white` …, after the
+/// rows of `base` (NULL: none; else its `k` must be `options->k`), as
+/// `digilap_shape_dna_compute_meshes` describes them. A missing or malformed file gives that
+/// surface's row of NaN and its message. On failure `*out` is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+/// (`dir` holds none of the four files, a non-UTF-8 path, k = 0 or not `base`'s, a bad options
+/// struct or enumeration value); `DIGILAP_TOO_LARGE` (above the context's memory budget);
+/// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+#[no_mangle]
+pub extern "C" fn digilap_shape_dna_compute_surfaces(
+    ctx: *mut digilap_context,
+    base: *const digilap_shape_dna,
+    dir: *const c_char,
+    options: *const digilap_shape_dna_options,
+    out: *mut *mut digilap_shape_dna,
+) -> digilap_status {
+    guard_in(ctx, || {
+        let options = options_of(options)?;
+        let base = base_of(base, &options)?;
+        let dir = std::path::Path::new(input_str(dir, "dir")?);
+        let described = run(ctx, "shape-dna", || {
+            shape_dna_cortical_surfaces(dir, &options)
+        })?;
+        emit(out, appended(base, described, options.k)?, "out")
     })
 }
 
@@ -210,16 +341,12 @@ fn options_of(ptr: *const digilap_shape_dna_options) -> FfiResult<ShapeDnaOption
     } else {
         read_options(ptr)?
     };
-    if o.reserved != 0 {
-        return Err(FfiError::invalid(
-            "digilap_shape_dna_options: reserved must be 0",
-        ));
-    }
     let tolerance = finite(o.tolerance, "tolerance")?;
     Ok(ShapeDnaOptions {
         k: o.k,
         operator: digilap_operator_kind::try_from(o.operator_kind)?.into(),
         components: digilap_components::try_from(o.components)?.into(),
+        mass: digilap_mass_matrix::try_from(o.mass)?.into(),
         eigenvectors: o.eigenvectors != 0,
         eigen: EigenOptions {
             tolerance,

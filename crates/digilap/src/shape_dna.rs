@@ -19,16 +19,18 @@
 use crate::context::{self, Counter};
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::operators::OperatorKind;
+use crate::operators::{MassMatrix, OperatorKind};
 use crate::pipeline::{Input, Recipe};
 use crate::spectral::{first_eigenpairs, EigenOptions, Eigenpairs};
 use crate::volume::{Volume, Voxels};
 use rayon::prelude::*;
 
 mod brainprint;
+mod surfaces;
 pub use brainprint::{
     asymmetry, brainprint_table, processed, write_brainprint, BrainPrintFiles, PostProcessing,
 };
+pub use surfaces::{shape_dna_cortical_surfaces, shape_dna_meshes, CORTICAL_SURFACES};
 
 /// A named structure of a label map: the union of the voxels holding any of `labels`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -199,6 +201,9 @@ pub struct ShapeDnaOptions {
     pub operator: OperatorKind,
     /// Which components are described.
     pub components: Components,
+    /// The mass matrix of the linear FEM on meshes ([`shape_dna_meshes`]; default
+    /// consistent, as LaPy and BrainPrint); unused on label maps.
+    pub mass: MassMatrix,
     /// Keep the eigenvectors (M-orthonormal, on the operator's degrees of freedom).
     pub eigenvectors: bool,
     /// The eigensolver's options.
@@ -211,6 +216,7 @@ impl Default for ShapeDnaOptions {
             k: 50,
             operator: OperatorKind::Polygonal,
             components: Components::Largest,
+            mass: MassMatrix::Consistent,
             eigenvectors: false,
             eigen: EigenOptions::default(),
         }
@@ -229,7 +235,7 @@ pub struct Descriptor {
     /// Connected components of the selected voxels (6-connected, as the surface separates
     /// them).
     pub components: usize,
-    /// Surfels of the described surface.
+    /// Surfels of the described surface (vertices, for a mesh).
     pub surfels: usize,
     /// Area `Σμ` of the described surface (length²).
     pub area: f64,

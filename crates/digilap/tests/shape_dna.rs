@@ -338,3 +338,97 @@ fn brainprint_files_are_written_whole_in_its_layout() {
         );
     }
 }
+
+/// FreeSurfer's binary triangle surface of `mesh` (big-endian, as `mris_convert` writes it).
+fn freesurfer_surface(mesh: &digilap::mesh::TriangleMesh) -> Vec<u8> {
+    let mut b = vec![0xFF, 0xFF, 0xFE];
+    b.extend_from_slice(b"created by test\n\n");
+    b.extend_from_slice(&(mesh.vertex_count() as i32).to_be_bytes());
+    b.extend_from_slice(&(mesh.triangles().len() as i32).to_be_bytes());
+    for c in mesh.positions().iter().flatten() {
+        b.extend_from_slice(&(*c as f32).to_be_bytes());
+    }
+    for v in mesh.triangles().iter().flatten() {
+        b.extend_from_slice(&(*v as i32).to_be_bytes());
+    }
+    b
+}
+
+#[test]
+fn cortical_surfaces_are_described_by_linear_fem_under_brainprint_names() {
+    use digilap::mesh::TriangleMesh;
+    use digilap::operators::{LinearFem, MassMatrix};
+    use digilap::shape_dna::{shape_dna_cortical_surfaces, shape_dna_meshes};
+    use digilap::spectral::{fem_eigenpairs, EigenOptions};
+    // A subject directory with surf/lh.white (sphere r = 30 mm), rh.white (r = 31 mm) and a
+    // malformed lh.pial; rh.pial missing.
+    let dir = std::env::temp_dir().join(format!("digilap-subject-{}", std::process::id()));
+    let surf = dir.join("surf");
+    std::fs::create_dir_all(&surf).unwrap();
+    let left = TriangleMesh::icosphere(30.0, 3).unwrap();
+    let right = TriangleMesh::icosphere(31.0, 3).unwrap();
+    std::fs::write(surf.join("lh.white"), freesurfer_surface(&left)).unwrap();
+    std::fs::write(surf.join("rh.white"), freesurfer_surface(&right)).unwrap();
+    std::fs::write(surf.join("lh.pial"), [0xFF, 0xFF, 0xFE, b'x']).unwrap();
+    let options = options(10);
+    let rows = shape_dna_cortical_surfaces(&dir, &options).unwrap();
+    let names: Vec<&str> = rows.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(names, ["lh-white-2d", "rh-white-2d", "lh-pial-2d", "rh-pial-2d"]);
+    // The file's f32 coordinates: the same mesh rounded to f32.
+    let rounded = |m: &TriangleMesh| {
+        let p = m.positions().iter().map(|p| p.map(|c| c as f32 as f64)).collect();
+        TriangleMesh::new(p, m.triangles().to_vec()).unwrap()
+    };
+    let (left32, right32) = (rounded(&left), rounded(&right));
+    let expected = fem_eigenpairs(
+        &LinearFem::new(&left32).unwrap(),
+        MassMatrix::Consistent,
+        10,
+        &EigenOptions::default(),
+    )
+    .unwrap();
+    for (a, b) in rows[0].eigenvalues.iter().zip(expected.values()) {
+        assert!((a - b).abs() <= 1e-10 * b.abs().max(1e-3), "{a} vs {b}");
+    }
+    // Sphere r = 30 mm: area 4πr², volume 4πr³/3 (within the icosphere's chord error), λ₁
+    // within 2 % of 2/r², the first ≈ 0.
+    let r = 30.0;
+    assert!(relative(rows[0].area, 4.0 * std::f64::consts::PI * r * r) < 0.01);
+    assert!(relative(rows[0].volume, 4.0 * std::f64::consts::PI * r * r * r / 3.0) < 0.02);
+    assert!(rows[0].eigenvalues[0].abs() < 1e-9);
+    assert!(relative(rows[0].eigenvalues[1], 2.0 / (r * r)) < 0.02);
+    assert_eq!((rows[0].surfels, rows[0].components), (left.vertex_count(), 1));
+    assert!(rows[1].error.is_none() && rows[1].eigenvalues[1] < rows[0].eigenvalues[1]);
+    // The malformed and the missing file: NaN rows naming the surface and the cause.
+    let pial = rows[2].error.as_deref().unwrap();
+    assert!(pial.starts_with("lh-pial-2d:") && pial.contains("lh.pial"), "{pial}");
+    assert!(rows[2].eigenvalues.iter().all(|l| l.is_nan()) && rows[2].area.is_nan());
+    let missing = rows[3].error.as_deref().unwrap();
+    assert!(missing.starts_with("rh-pial-2d:") && missing.contains("not found"), "{missing}");
+    // The surf/ folder itself works too; a folder without any surface is an error.
+    assert_eq!(
+        shape_dna_cortical_surfaces(&surf, &options).unwrap()[1].eigenvalues,
+        rows[1].eigenvalues
+    );
+    assert!(shape_dna_cortical_surfaces(&dir.join("nowhere"), &options).is_err());
+    // Meshes given directly: the same values; lumped mass below consistent (sphere modes).
+    let direct = shape_dna_meshes(&[("rh", &right32)], &options).unwrap();
+    assert_eq!(direct[0].eigenvalues, rows[1].eigenvalues);
+    let lumped = ShapeDnaOptions {
+        mass: MassMatrix::Lumped,
+        ..options
+    };
+    let l = shape_dna_meshes(&[("rh", &right32)], &lumped).unwrap();
+    assert!(l[0].eigenvalues[1] < direct[0].eigenvalues[1]);
+    // Too few vertices for k: that mesh's row fails, named.
+    let tiny = TriangleMesh::new(
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    )
+    .unwrap();
+    let rows = shape_dna_meshes(&[("tiny", &tiny), ("rh", &right32)], &options).unwrap();
+    assert!(rows[0].error.as_deref().unwrap().starts_with("tiny:"));
+    assert!(rows[1].error.is_none());
+    assert!(shape_dna_meshes(&[("a", &tiny), ("a", &tiny)], &options).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
