@@ -189,6 +189,14 @@ typedef enum {
   DIGILAP_COMPONENTS_ALL = 1,
 } digilap_components;
 
+// The mass matrix of the linear FEM on a caller's mesh (`digilap_shape_dna_compute_meshes`).
+typedef enum {
+  // The exact Gram matrix of the hat functions (LaPy's and BrainPrint's default).
+  DIGILAP_MASS_CONSISTENT = 0,
+  // Its row sums on the diagonal (barycentric vertex areas).
+  DIGILAP_MASS_LUMPED = 1,
+} digilap_mass_matrix;
+
 // Eigenvalue normalization of BrainPrint's table (LaPy's definitions).
 typedef enum {
   // The eigenvalues as computed (length⁻²).
@@ -316,8 +324,8 @@ typedef struct {
 
 // Options of `digilap_shape_dna_compute`; `digilap_shape_dna_options_default(&o, sizeof o)` fills
 // BrainPrint's: 50 eigenvalues, the polygonal operator, the largest component, no
-// eigenvectors, tolerance 1e-10. Grows by appending fields (`struct_size` first). The first
-// release's size: 40 bytes on 64-bit platforms.
+// eigenvectors, tolerance 1e-10, the consistent mass matrix on meshes. Grows by appending
+// fields (`struct_size` first). The first release's size: 40 bytes on 64-bit platforms.
 typedef struct {
   // `sizeof` of this struct as the caller compiled it (set by the `_default` function).
   size_t struct_size;
@@ -331,8 +339,9 @@ typedef struct {
   int components;
   // Non-zero: keep each structure's eigenvectors (`digilap_shape_dna_eigenpairs`).
   int eigenvectors;
-  // 0 (keeps the struct free of padding; a later field may take its place).
-  int reserved;
+  // A `digilap_mass_matrix` value: the linear FEM's mass matrix on meshes
+  // (`digilap_shape_dna_compute_meshes`); unused on label maps.
+  int mass;
 } digilap_shape_dna_options;
 
 // A caller's implicit function: writes `f(point)` (inside where ≤ 0) to `*value` and returns
@@ -838,6 +847,50 @@ digilap_status digilap_shape_dna_compute(digilap_context *ctx,
                                          const size_t *label_counts,
                                          const digilap_shape_dna_options *options,
                                          digilap_shape_dna **out);
+
+// The descriptors of `count` caller's triangle meshes (e.g. FreeSurfer's `lh.white`, read by
+// the caller), after the rows of `base` (NULL: none; else its `k`
+// must be `options->k`), so that a label map's structures and a subject's surfaces make one
+// table. Mesh `i` is named `names[i]` (UTF-8), has `vertex_counts[i]` vertices
+// `vertices[i][3·vertex_counts[i]]` (x, y, z, length units) and `triangle_counts[i]`
+// triangles `triangles[i][3·triangle_counts[i]]` (vertex indices). Each mesh's area
+// (length²), enclosed volume (length³; NaN unless the mesh is closed) and first `k`
+// eigenvalues of the linear FEM `K x = λ B x` (length⁻², `B` the mass matrix
+// `options->mass`, consistent by default as LaPy's) are computed in parallel on `ctx`'s
+// threads; `options->operator_kind` and `options->components` do not apply. A mesh that
+// fails (degenerate triangles, fewer vertices than `k`, no convergence) is kept with NaN values
+// and its message; only the statuses below fail the call. On failure `*out` is left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (count 0, a repeated or non-UTF-8 name, an index out of range or a non-finite vertex, k = 0
+// or not `base`'s, a bad options struct or enumeration value); `DIGILAP_TOO_LARGE` (a size
+// beyond the library's limits or the context's memory budget); `DIGILAP_CANCELLED` (the
+// context's progress callback stopped the call).
+digilap_status digilap_shape_dna_compute_meshes(digilap_context *ctx,
+                                                const digilap_shape_dna *base,
+                                                size_t count,
+                                                const char *const *names,
+                                                const double *const *vertices,
+                                                const size_t *vertex_counts,
+                                                const uint32_t *const *triangles,
+                                                const size_t *triangle_counts,
+                                                const digilap_shape_dna_options *options,
+                                                digilap_shape_dna **out);
+
+// The descriptors of a FreeSurfer subject's cortical surfaces under BrainPrint's names
+// (`lh-white-2d`, `rh-white-2d`, `lh-pial-2d`, `rh-pial-2d`), read from `dir/surf/lh.white` …
+// when `dir` has a `surf` folder (a subject directory), else from `dir/lh.white` …, after the
+// rows of `base` (NULL: none; else its `k` must be `options->k`), as
+// `digilap_shape_dna_compute_meshes` describes them. A missing or malformed file gives that
+// surface's row of NaN and its message. On failure `*out` is left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT`
+// (`dir` holds none of the four files, a non-UTF-8 path, k = 0 or not `base`'s, a bad options
+// struct or enumeration value); `DIGILAP_TOO_LARGE` (above the context's memory budget);
+// `DIGILAP_CANCELLED` (the context's progress callback stopped the call).
+digilap_status digilap_shape_dna_compute_surfaces(digilap_context *ctx,
+                                                  const digilap_shape_dna *base,
+                                                  const char *dir,
+                                                  const digilap_shape_dna_options *options,
+                                                  digilap_shape_dna **out);
 
 // Frees descriptors (NULL allowed).
 // Runs inside the panic boundary.

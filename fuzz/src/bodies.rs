@@ -248,7 +248,7 @@ fn shape_dna_calls(
         operator_kind: 0,
         components: 0,
         eigenvectors: 0,
-        reserved: 0,
+        mass: 0,
     };
     check(digilap_shape_dna_options_default(
         &mut options,
@@ -258,6 +258,7 @@ fn shape_dna_calls(
     options.operator_kind = b.int();
     options.components = b.int() % 3;
     options.eigenvectors = b.int();
+    options.mass = b.int() % 3;
     if b.u8().is_multiple_of(4) {
         options.tolerance = b.f64();
     }
@@ -362,6 +363,31 @@ fn shape_dna_calls(
             digilap_eigenpairs_free(pairs);
         }
     }
+    // A caller's mesh (fuzzed vertices, indices possibly out of range) after those rows.
+    let vertex_count = usize::from(b.u8() % 8);
+    let vertices: Vec<f64> = (0..3 * vertex_count).map(|_| b.f64()).collect();
+    let triangle_count = usize::from(b.u8() % 6);
+    let triangles: Vec<u32> = (0..3 * triangle_count).map(|_| b.u32() % 9).collect();
+    let mesh_name = CString::new(format!("s{}", b.u8() % 4)).unwrap();
+    let (names, vp, tp) = (
+        [mesh_name.as_ptr()],
+        [vertices.as_ptr()],
+        [triangles.as_ptr()],
+    );
+    let mut with_mesh: *mut digilap_shape_dna = null_mut();
+    check(digilap_shape_dna_compute_meshes(
+        ctx,
+        dna,
+        usize::from(b.u8() % 2),
+        names.as_ptr(),
+        vp.as_ptr(),
+        &vertex_count,
+        tp.as_ptr(),
+        &triangle_count,
+        &options,
+        &mut with_mesh,
+    ));
+    digilap_shape_dna_free(with_mesh);
     digilap_shape_dna_free(dna);
     digilap_image_free(image);
 }

@@ -100,6 +100,32 @@ typedef struct {
     char stage[64];
 } progress_log;
 
+static void put_be32(FILE *f, uint32_t v) {
+    unsigned char b[4] = {(unsigned char)(v >> 24), (unsigned char)(v >> 16),
+                          (unsigned char)(v >> 8), (unsigned char)v};
+    fwrite(b, 1, 4, f);
+}
+
+/* An octahedron of radius r as FreeSurfer's binary triangle surface (big-endian). */
+static int write_freesurfer_octahedron(const char *path, double r) {
+    FILE *f = fopen(path, "wb");
+    if (!f) return -1;
+    static const char stamp[] = "\xff\xff\xfe" "created by abi_test\n\n";
+    fwrite(stamp, 1, sizeof stamp - 1, f);
+    put_be32(f, 6);
+    put_be32(f, 8);
+    const float v[18] = {(float)r, 0, 0, (float)-r, 0, 0, 0, (float)r, 0,
+                         0, (float)-r, 0, 0, 0, (float)r, 0, 0, (float)-r};
+    for (int i = 0; i < 18; i++) {
+        uint32_t bits;
+        memcpy(&bits, &v[i], 4);
+        put_be32(f, bits);
+    }
+    const uint32_t t[24] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+    for (int i = 0; i < 24; i++) put_be32(f, t[i]);
+    return fclose(f);
+}
+
 static int record_progress(void *user, double fraction, const char *stage) {
     progress_log *log = (progress_log *)user;
     if (log->calls == 0) log->first = fraction;
@@ -1206,6 +1232,92 @@ int main(void) {
         }
         snprintf(dna_file, sizeof dna_file, "%s/eigenvectors", dna_dir);
         remove(dna_file);
+        /* A caller's mesh after the label map's rows; a subject's cortical surfaces. */
+        {
+            const double r = 10.0;
+            const double octa_v[18] = {r, 0, 0, -r, 0, 0, 0, r, 0, 0, -r, 0, 0, 0, r, 0, 0, -r};
+            const uint32_t octa_t[24] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
+                                         2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5};
+            const char *mesh_names[1] = {"octahedron"};
+            const double *mesh_v[1] = {octa_v};
+            const uint32_t *mesh_t[1] = {octa_t};
+            size_t mesh_nv[1] = {6}, mesh_nt[1] = {8};
+            digilap_shape_dna *with_mesh = NULL;
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, dna, 1, mesh_names, NULL, mesh_nv,
+                                                    mesh_t, mesh_nt, &dna_options, &with_mesh),
+                   DIGILAP_NULL_POINTER);
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, dna, 0, mesh_names, mesh_v, mesh_nv,
+                                                    mesh_t, mesh_nt, &dna_options, &with_mesh),
+                   DIGILAP_INVALID_ARGUMENT);
+            dna_options.mass = 9;
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, dna, 1, mesh_names, mesh_v, mesh_nv,
+                                                    mesh_t, mesh_nt, &dna_options, &with_mesh),
+                   DIGILAP_INVALID_ARGUMENT);
+            dna_options.mass = DIGILAP_MASS_CONSISTENT;
+            dna_options.k = 5;
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, dna, 1, mesh_names, mesh_v, mesh_nv,
+                                                    mesh_t, mesh_nt, &dna_options, &with_mesh),
+                   DIGILAP_INVALID_ARGUMENT);
+            dna_options.k = 6;
+            const uint32_t bad_t[24] = {0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4,
+                                        2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 6};
+            const uint32_t *mesh_bad[1] = {bad_t};
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, dna, 1, mesh_names, mesh_v, mesh_nv,
+                                                    mesh_bad, mesh_nt, &dna_options, &with_mesh),
+                   DIGILAP_INVALID_ARGUMENT);
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, dna, 1, mesh_names, mesh_v, mesh_nv,
+                                                    mesh_t, mesh_nt, &dna_options, &with_mesh),
+                   DIGILAP_OK);
+            size_t mesh_count = 0, mesh_k = 0;
+            EXPECT(digilap_shape_dna_info(with_mesh, &mesh_count, &mesh_k), DIGILAP_OK);
+            CHECK(mesh_count == 4 && mesh_k == 6);
+            const char *mesh_row = NULL, *mesh_error = NULL;
+            EXPECT(digilap_shape_dna_name(with_mesh, 3, &mesh_row, &mesh_error), DIGILAP_OK);
+            CHECK(strcmp(mesh_row, "octahedron") == 0 && mesh_error == NULL);
+            size_t mv = 1, mc = 0, ms = 0;
+            double ma = 0.0, mvol = 0.0;
+            EXPECT(digilap_shape_dna_measures(with_mesh, 3, &mv, &mc, &ms, &ma, &mvol),
+                   DIGILAP_OK);
+            /* Area 4√3·r², volume 4r³/3. */
+            CHECK(mv == 0 && mc == 1 && ms == 6);
+            CHECK(fabs(ma - 4.0 * sqrt(3.0) * r * r) < 1e-9 * ma);
+            CHECK(fabs(mvol - 4.0 * r * r * r / 3.0) < 1e-9 * mvol);
+            double mesh_ev[6];
+            EXPECT(digilap_shape_dna_eigenvalues(with_mesh, 3, mesh_ev, 6), DIGILAP_OK);
+            CHECK(fabs(mesh_ev[0]) < 1e-9 && mesh_ev[1] > 0.0 && mesh_ev[5] >= mesh_ev[1]);
+            /* The same name twice is refused. */
+            digilap_shape_dna *twice = NULL;
+            EXPECT(digilap_shape_dna_compute_meshes(NULL, with_mesh, 1, mesh_names, mesh_v,
+                                                    mesh_nv, mesh_t, mesh_nt, &dna_options,
+                                                    &twice),
+                   DIGILAP_INVALID_ARGUMENT);
+            CHECK(twice == NULL);
+
+            char surf_file[4300];
+            snprintf(surf_file, sizeof surf_file, "%s/lh.white", dna_dir);
+            CHECK(write_freesurfer_octahedron(surf_file, r) == 0);
+            digilap_shape_dna *surfaces = NULL;
+            EXPECT(digilap_shape_dna_compute_surfaces(NULL, NULL, NULL, &dna_options, &surfaces),
+                   DIGILAP_NULL_POINTER);
+            EXPECT(digilap_shape_dna_compute_surfaces(NULL, NULL, "/nonexistent-subject",
+                                                      &dna_options, &surfaces),
+                   DIGILAP_INVALID_ARGUMENT);
+            EXPECT(digilap_shape_dna_compute_surfaces(NULL, NULL, dna_dir, &dna_options,
+                                                      &surfaces),
+                   DIGILAP_OK);
+            EXPECT(digilap_shape_dna_info(surfaces, &mesh_count, &mesh_k), DIGILAP_OK);
+            CHECK(mesh_count == 4);
+            EXPECT(digilap_shape_dna_name(surfaces, 0, &mesh_row, &mesh_error), DIGILAP_OK);
+            CHECK(strcmp(mesh_row, "lh-white-2d") == 0 && mesh_error == NULL);
+            double surf_ev[6];
+            EXPECT(digilap_shape_dna_eigenvalues(surfaces, 0, surf_ev, 6), DIGILAP_OK);
+            for (int i = 0; i < 6; i++) CHECK(fabs(surf_ev[i] - mesh_ev[i]) <= 1e-9 * mesh_ev[5]);
+            EXPECT(digilap_shape_dna_name(surfaces, 1, &mesh_row, &mesh_error), DIGILAP_OK);
+            CHECK(strcmp(mesh_row, "rh-white-2d") == 0 && mesh_error != NULL);
+            remove(surf_file);
+            digilap_shape_dna_free(surfaces);
+            digilap_shape_dna_free(with_mesh);
+        }
         remove(dna_dir);
 
         /* Kernel signatures of the ball's 6 pairs. */

@@ -116,7 +116,7 @@ class _OperatorParams(_c.Structure):
 class _ShapeDnaOptions(_c.Structure):
     _fields_ = [("struct_size", _c.c_size_t), ("k", _c.c_size_t), ("tolerance", _c.c_double),
                 ("operator_kind", _c.c_int), ("components", _c.c_int),
-                ("eigenvectors", _c.c_int), ("reserved", _c.c_int)]
+                ("eigenvectors", _c.c_int), ("mass", _c.c_int)]
 
 
 class _Selection(_c.Structure):
@@ -337,6 +337,13 @@ _F = {
     "shape_dna_compute": _sig_ctx("digilap_shape_dna_compute", _P, _c.c_size_t,
                                   _c.POINTER(_c.c_char_p), _c.POINTER(_c.c_int64), _SZ,
                                   _c.POINTER(_ShapeDnaOptions), _c.POINTER(_P)),
+    "shape_dna_compute_meshes": _sig_ctx("digilap_shape_dna_compute_meshes", _P, _c.c_size_t,
+                                         _c.POINTER(_c.c_char_p), _c.POINTER(_D), _SZ,
+                                         _c.POINTER(_U32), _SZ, _c.POINTER(_ShapeDnaOptions),
+                                         _c.POINTER(_P)),
+    "shape_dna_compute_surfaces": _sig_ctx("digilap_shape_dna_compute_surfaces", _P,
+                                           _c.c_char_p, _c.POINTER(_ShapeDnaOptions),
+                                           _c.POINTER(_P)),
     "shape_dna_info": _sig("digilap_shape_dna_info", _P, _SZ, _SZ),
     "shape_dna_name": _sig("digilap_shape_dna_name", _P, _c.c_size_t, _c.POINTER(_c.c_char_p),
                            _c.POINTER(_c.c_char_p)),

@@ -1,5 +1,5 @@
-"""Shape descriptors: ShapeDNA spectra of every structure of a label map in BrainPrint's layout
-(``shape_dna``), and the heat and wave kernel signatures of eigenpairs (``Eigenpairs``).
+"""Shape descriptors: ShapeDNA spectra of every structure of a label map and of a subject's
+cortical surfaces in BrainPrint's layout (``shape_dna``), and the heat and wave kernel signatures of eigenpairs (``Eigenpairs``).
 
 Units are the image's (mm for FreeSurfer): areas mm², volumes mm³, eigenvalues mm⁻² (of
 ``−Δ``, ascending, the first ≈ 0, as LaPy and BrainPrint list them).
@@ -21,6 +21,7 @@ from .operators import Operator, _KINDS
 # These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
 _COMPONENTS = {"largest": 0, "all": 1}
 _NORMALIZATIONS = {"none": 0, "surface": 1, "volume": 2, "geometry": 3}
+_MASS = {"consistent": 0, "lumped": 1}
 
 
 class Eigenpairs(_Handle):
@@ -233,27 +234,68 @@ class ShapeDNA(_Handle):
         return paths
 
 
-def shape_dna(image: Union[Image, str, PathLike, Any],
+class _Rows(_Handle):
+    """A ``digilap_shape_dna`` handle between two appending calls."""
+
+    _kind = "shape_dna"
+
+
+def _mesh_inputs(meshes):
+    """Names and C arrays of ``{name: (V, F) or mesh object}``; the arrays are returned too,
+    so that they outlive the call."""
+    items = list(meshes.items()) if isinstance(meshes, Mapping) else list(meshes)
+    if not items:
+        raise ValueError("meshes is empty")
+    names, arrays = [], []
+    for name, mesh in items:
+        v, f = _mesh_arrays(*mesh) if isinstance(mesh, (tuple, list)) else _mesh_arrays(mesh)
+        names.append(str(name).encode())
+        arrays.append((v, f))
+    n = len(items)
+    c_names = (_c.c_char_p * n)(*names)
+    c_vertices = (_D * n)(*[_dptr(v) for v, _ in arrays])
+    c_vertex_counts = (_c.c_size_t * n)(*[v.shape[0] for v, _ in arrays])
+    c_triangles = (_U32 * n)(*[f.ctypes.data_as(_U32) for _, f in arrays])
+    c_triangle_counts = (_c.c_size_t * n)(*[f.shape[0] for _, f in arrays])
+    return n, (c_names, c_vertices, c_vertex_counts, c_triangles, c_triangle_counts), arrays
+
+
+def shape_dna(image: Union[Image, str, PathLike, Any, None] = None,
               structures: Union[str, Mapping[str, Union[int, Sequence[int]]],
                                 Sequence[Tuple[str, Union[int, Sequence[int]]]]] = "aseg",
               k: int = 50, operator: str = "polygonal", components: str = "largest",
-              eigenvectors: bool = False, tolerance: float = 1e-10) -> ShapeDNA:
-    """The ShapeDNA descriptor of every structure of a label map: its surface (the largest
-    connected component by default, as BrainPrint), area (length²), enclosed volume (length³)
-    and first ``k`` eigenvalues (length⁻²) by ``operator`` (default ``polygonal``, the most
-    accurate for spectra). ``image``: an ``Image``, a path (``aseg.mgz``, ``.nii.gz``, …) or a
-    nibabel image; ``structures``: ``"aseg"`` (BrainPrint's 25), ``{name: label or labels}`` or
-    ``[(name, labels), …]``. Structures run in parallel on the current context's threads; one
-    that fails is kept with NaN values and its ``error``."""
-    if isinstance(image, (str, PathLike)):
-        image = Image.read(image)
-    elif not isinstance(image, Image):
-        image = Image.from_nibabel(image)
-    items = _structure_list(structures)
+              eigenvectors: bool = False, tolerance: float = 1e-10, *,
+              surfaces: Union[str, PathLike, None] = None,
+              meshes: Optional[Mapping[str, Any]] = None,
+              mass: str = "consistent") -> ShapeDNA:
+    """The ShapeDNA descriptor of every structure of a label map, of a FreeSurfer subject's
+    cortical surfaces and of the caller's meshes, in one table (rows in that order).
+
+    Label map ``image`` (an ``Image``, a path such as ``aseg.mgz`` or ``.nii.gz``, or a nibabel
+    image; optional when ``surfaces`` or ``meshes`` is given): each structure's digital surface
+    (the largest connected component by default, as BrainPrint), area (length²), enclosed volume
+    (length³) and first ``k`` eigenvalues (length⁻², of −Δ, ascending, the first ≈ 0) by
+    ``operator`` (default ``polygonal``, the most accurate for spectra). ``structures``:
+    ``"aseg"`` (BrainPrint's 25), ``{name: label or labels}`` or ``[(name, labels), …]``.
+
+    ``surfaces``: a FreeSurfer subject directory (or its ``surf`` folder) whose ``lh.white``,
+    ``rh.white``, ``lh.pial``, ``rh.pial`` become the rows ``lh-white-2d`` … (BrainPrint's
+    names); a missing file gives a NaN row with its message. ``meshes``: ``{name: (V, F)}``
+    (``V`` (n, 3) float, ``F`` (m, 3) vertex indices) or ``{name: trimesh/pyvista mesh}``. Both
+    use linear FEM, ``K x = λ B x``, with ``B`` the ``mass`` matrix: ``"consistent"`` (LaPy's
+    and BrainPrint's default) or ``"lumped"``; a mesh's volume is NaN unless it is closed.
+
+    Structures run in parallel on the current context's threads; one that fails is kept with
+    NaN values and its ``error``. Raises ``DigilapError`` for a usage error (an unreadable
+    image, a directory without any surface, a repeated name)."""
+    if image is None and surfaces is None and meshes is None:
+        raise ValueError("nothing to describe: give an image, surfaces or meshes")
     if components not in _COMPONENTS:
         raise ValueError(f"components must be one of {sorted(_COMPONENTS)}")
     if operator not in _KINDS:
         raise ValueError(f"operator must be one of {sorted(_KINDS)}")
+    if mass not in _MASS:
+        raise ValueError(f"mass must be one of {sorted(_MASS)}")
     options = _ShapeDnaOptions()
     _check(_F["shape_dna_options_default"](_c.byref(options), _c.sizeof(options)))
     options.k = int(k)
@@ -261,11 +303,27 @@ def shape_dna(image: Union[Image, str, PathLike, Any],
     options.operator_kind = _KINDS[operator]
     options.components = _COMPONENTS[components]
     options.eigenvectors = int(bool(eigenvectors))
-    count = len(items)
-    names = (_c.c_char_p * max(count, 1))(*[n.encode() for n, _ in items])
-    flat = [label for _, labels in items for label in labels]
-    labels = (_c.c_int64 * max(len(flat), 1))(*flat)
-    counts = (_c.c_size_t * max(count, 1))(*[len(l) for _, l in items])
-    ptr = _new(_F["shape_dna_compute"], image.handle, count, names, labels, counts,
-               _c.byref(options))
+    options.mass = _MASS[mass]
+    rows: Optional[_Rows] = None
+    if image is not None:
+        if isinstance(image, (str, PathLike)):
+            image = Image.read(image)
+        elif not isinstance(image, Image):
+            image = Image.from_nibabel(image)
+        items = _structure_list(structures)
+        count = len(items)
+        names = (_c.c_char_p * max(count, 1))(*[n.encode() for n, _ in items])
+        flat = [label for _, labels in items for label in labels]
+        labels = (_c.c_int64 * max(len(flat), 1))(*flat)
+        counts = (_c.c_size_t * max(count, 1))(*[len(l) for _, l in items])
+        rows = _Rows(_new(_F["shape_dna_compute"], image.handle, count, names, labels, counts,
+                          _c.byref(options)))
+    if surfaces is not None:
+        rows = _Rows(_new(_F["shape_dna_compute_surfaces"], rows and rows.handle,
+                          str(surfaces).encode(), _c.byref(options)))
+    if meshes is not None:
+        n, c_arrays, _keep = _mesh_inputs(meshes)
+        rows = _Rows(_new(_F["shape_dna_compute_meshes"], rows and rows.handle, n, *c_arrays,
+                          _c.byref(options)))
+    ptr, rows._ptr = rows._ptr, None  # the table takes the handle over
     return ShapeDNA(ptr, bool(eigenvectors))

@@ -118,3 +118,88 @@ def test_kernel_signatures_have_their_invariants():
         pairs.wave_kernel_signature([1.0, 2.0])
     with pytest.raises(digilap.DigilapError):
         pairs.heat_kernel_signature([-1.0])
+
+
+def icosphere(r, levels=4):
+    """An octahedron subdivided ``levels`` times, projected on the sphere of radius ``r``:
+    ``(V, F)`` with outward triangles."""
+    v = [np.array(p, float) for p in
+         [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]]
+    f = [(0, 2, 4), (2, 1, 4), (1, 3, 4), (3, 0, 4), (2, 0, 5), (1, 2, 5), (3, 1, 5), (0, 3, 5)]
+    for _ in range(levels):
+        mid, out = {}, []
+
+        def middle(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in mid:
+                m = v[a] + v[b]
+                v.append(m / np.linalg.norm(m))
+                mid[key] = len(v) - 1
+            return mid[key]
+
+        for a, b, c in f:
+            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+            out += [(a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca)]
+        f = out
+    return r * np.array(v), np.array(f, dtype=np.int64)
+
+
+def write_freesurfer_surface(path, V, F):
+    """FreeSurfer's binary triangle surface (big-endian: magic FF FF FE, a comment line,
+    vertex and face counts, float32 coordinates, int32 indices), as nibabel writes it."""
+    with open(path, "wb") as out:
+        out.write(b"\xff\xff\xfe" + b"created by test_descriptors\n\n")
+        out.write(np.array([len(V), len(F)], dtype=">i4").tobytes())
+        out.write(np.asarray(V, dtype=">f4").tobytes())
+        out.write(np.asarray(F, dtype=">i4").tobytes())
+
+
+def test_meshes_and_cortical_surfaces_by_linear_fem(tmp_path):
+    r = 5.0
+    V, F = icosphere(r)
+    sphere = {"sphere": (V, F)}
+    consistent = digilap.shape_dna(meshes=sphere, k=9)["sphere"]
+    lumped = digilap.shape_dna(meshes=sphere, k=9, mass="lumped")["sphere"]
+    assert consistent.error is None and consistent.eigenvalues.shape == (9,)
+    assert abs(consistent.area - 4 * np.pi * r**2) < 0.02 * 4 * np.pi * r**2
+    assert abs(consistent.volume - 4 / 3 * np.pi * r**3) < 0.04 * 4 / 3 * np.pi * r**3
+    exact = np.array([2.0] * 3 + [6.0] * 5) / r**2
+    for row in (consistent, lumped):
+        assert abs(row.eigenvalues[0]) < 1e-8
+        assert np.max(np.abs(row.eigenvalues[1:] - exact) / exact) < 0.015
+    # The consistent mass is a Rayleigh–Ritz bound from above; lumping lowers the spectrum.
+    assert np.all(consistent.eigenvalues[1:] > lumped.eigenvalues[1:])
+
+    write_freesurfer_surface(tmp_path / "lh.white", V, F)
+    subject = digilap.shape_dna(surfaces=tmp_path, k=9)
+    assert [s.name for s in subject.structures] == [
+        "lh-white-2d", "rh-white-2d", "lh-pial-2d", "rh-pial-2d"]
+    # float32 coordinates in the file: the spectrum to float32's precision.
+    lh = subject["lh-white-2d"]
+    assert lh.error is None
+    assert np.max(np.abs(lh.eigenvalues[1:] - consistent.eigenvalues[1:])
+                  / consistent.eigenvalues[1:]) < 1e-6
+    assert "rh.white" in subject["rh-white-2d"].error
+    assert np.all(np.isnan(subject["rh-white-2d"].eigenvalues))
+    assert subject.failed == ["rh-white-2d", "lh-pial-2d", "rh-pial-2d"]
+
+    # One table: the label map's structures, then the surfaces, then the caller's meshes.
+    image = digilap.Image.from_array(two_balls(), spacing=(0.9, 0.9, 0.9))
+    both = digilap.shape_dna(image, {"Left-Hippocampus": 17}, k=9, surfaces=tmp_path,
+                             meshes={"ico": (V.tolist(), F.astype(np.uint32))})
+    assert [s.name for s in both.structures] == [
+        "Left-Hippocampus", "lh-white-2d", "rh-white-2d", "lh-pial-2d", "rh-pial-2d", "ico"]
+    paths = both.write_brainprint(tmp_path / "out", "subj")
+    with open(paths[0]) as f:
+        assert next(csv.reader(f))[1:] == sorted(s.name for s in both.structures)
+
+    with pytest.raises(ValueError, match="nothing to describe"):
+        digilap.shape_dna()
+    with pytest.raises(ValueError, match="mass"):
+        digilap.shape_dna(meshes=sphere, mass="diagonal")
+    with pytest.raises(digilap.DigilapError, match="none of"):
+        digilap.shape_dna(surfaces=tmp_path / "out", k=9)
+    with pytest.raises(digilap.DigilapError, match="in base already"):
+        digilap.shape_dna(image, {"ico": 17}, k=9, meshes={"ico": (V, F)})
+    with pytest.raises(digilap.DigilapError, match="out of range|outside"):
+        digilap.shape_dna(meshes={"bad": (V, F + len(V))}, k=9)

@@ -552,6 +552,15 @@ fn python_tables_match_the_header_enumerations() {
         sorted(python_table("_NORMALIZATIONS")),
         sorted(normalizations)
     );
+    let mass: Vec<(String, i64)> = header_enum("digilap_mass_matrix")
+        .into_iter()
+        .map(|(k, v)| (k.trim_start_matches("DIGILAP_MASS_").to_lowercase(), v))
+        .collect();
+    assert_eq!(sorted(python_table("_MASS")), sorted(mass));
+    assert_eq!(
+        names_of("_MASS"),
+        library(&digilap_core::operators::MassMatrix::names())
+    );
     assert_eq!(
         names_of("_COMPONENTS"),
         library(&digilap_core::shape_dna::Components::names())

@@ -11,8 +11,8 @@ use clap::Args;
 use digilap::operators::{MassMatrix, OperatorKind};
 use digilap::shape_dna::{
     aseg_structures, asymmetry, parse_structures, shape_dna, shape_dna_cortical_surfaces,
-    write_brainprint, Components,
-    Descriptor, Normalization, PostProcessing, ShapeDnaOptions, Structure,
+    write_brainprint, Components, Descriptor, Normalization, PostProcessing, ShapeDnaOptions,
+    Structure,
 };
 use digilap::{Error, Named, Result};
 use serde_json::json;
@@ -23,7 +23,6 @@ use std::time::Instant;
 pub struct ShapeDnaArgs {
     /// The label map (aseg.mgz, .nii.gz, .nrrd, .mha, … or .raw with --dims and --dtype);
     /// optional with --surfaces
-    #[arg(required_unless_present = "surfaces")]
     pub image: Option<PathBuf>,
     /// A FreeSurfer subject directory (or its surf/ folder): lh.white, rh.white, lh.pial and
     /// rh.pial are described too, as BrainPrint's lh-white-2d, rh-white-2d, lh-pial-2d, rh-pial-2d
@@ -150,6 +149,11 @@ pub fn shape_dna_command(args: &ShapeDnaArgs, json: bool) -> Result<()> {
         eigenvectors: args.eigenvectors,
         ..ShapeDnaOptions::default()
     };
+    if args.image.is_none() && args.surfaces.is_none() {
+        return Err(Error::InvalidArgument(
+            "nothing to describe: give a label map IMAGE, --surfaces DIR, or both".into(),
+        ));
+    }
     let mut rows = Vec::new();
     if let Some(path) = &args.image {
         let structures = structures(args)?;

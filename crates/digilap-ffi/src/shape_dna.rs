@@ -12,8 +12,8 @@ use super::{
 };
 use digilap::mesh::TriangleMesh;
 use digilap::shape_dna::{
-    aseg_structures, shape_dna, shape_dna_cortical_surfaces, shape_dna_meshes, write_brainprint, Descriptor, PostProcessing, ShapeDnaOptions,
-    Structure,
+    aseg_structures, shape_dna, shape_dna_cortical_surfaces, shape_dna_meshes, write_brainprint,
+    Descriptor, PostProcessing, ShapeDnaOptions, Structure,
 };
 use digilap::signatures::{
     default_heat_times, default_wave_energies, heat_kernel_signature, wave_kernel_signature,
@@ -231,8 +231,7 @@ pub extern "C" fn digilap_shape_dna_compute_meshes(
             .map_err(|e| FfiError::new(e.status, format!("mesh {name}: {}", e.message)))?;
             meshes.push((name, mesh));
         }
-        let named: Vec<(&str, &TriangleMesh)> =
-            meshes.iter().map(|(n, m)| (*n, m)).collect();
+        let named: Vec<(&str, &TriangleMesh)> = meshes.iter().map(|(n, m)| (*n, m)).collect();
         let described = run(ctx, "shape-dna", || shape_dna_meshes(&named, &options))?;
         emit(out, appended(base, described, options.k)?, "out")
     })
@@ -263,7 +262,10 @@ fn appended(
     k: usize,
 ) -> FfiResult<digilap_shape_dna> {
     let mut rows: Vec<Descriptor> = base.map(|b| b.rows.clone()).unwrap_or_default();
-    if let Some(d) = described.iter().find(|d| rows.iter().any(|r| r.name == d.name)) {
+    if let Some(d) = described
+        .iter()
+        .find(|d| rows.iter().any(|r| r.name == d.name))
+    {
         return Err(FfiError::invalid(format!(
             "structure {} is in base already",
             d.name

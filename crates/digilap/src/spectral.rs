@@ -35,8 +35,8 @@ mod eigenpairs;
 mod generalized;
 mod krylov;
 mod tall;
-pub use generalized::fem_eigenpairs;
 pub use eigenpairs::*;
+pub use generalized::fem_eigenpairs;
 use krylov::*;
 
 /// Largest problem [`dense_eigenpairs`] accepts (three `n × n` matrices of f64: 9.8 GB at the

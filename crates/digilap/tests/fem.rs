@@ -61,8 +61,13 @@ fn generalized_pairs_match_the_dense_reference_and_are_mass_orthonormal() {
     let mut reference: Vec<f64> = s.symmetric_eigen().eigenvalues.iter().copied().collect();
     reference.sort_by(f64::total_cmp);
     let wanted = 30;
-    let pairs = fem_eigenpairs(&fem, MassMatrix::Consistent, wanted, &EigenOptions::default())
-        .unwrap();
+    let pairs = fem_eigenpairs(
+        &fem,
+        MassMatrix::Consistent,
+        wanted,
+        &EigenOptions::default(),
+    )
+    .unwrap();
     assert_eq!(pairs.len(), wanted);
     let top = reference[wanted - 1];
     for (i, (got, want)) in pairs.values().iter().zip(&reference).enumerate() {
@@ -80,7 +85,9 @@ fn generalized_pairs_match_the_dense_reference_and_are_mass_orthonormal() {
         let r = &k * &xi - pairs.values()[i] * (&b * &xi);
         assert!(r.amax() <= 1e-8 * top, "residual {i}: {}", r.amax());
         // Largest entry positive.
-        let big = xi.iter().fold(0.0f64, |m, v| if v.abs() > m.abs() { *v } else { m });
+        let big = xi
+            .iter()
+            .fold(0.0f64, |m, v| if v.abs() > m.abs() { *v } else { m });
         assert!(big > 0.0);
     }
     assert_eq!(pairs.residuals().len(), wanted);
@@ -103,7 +110,10 @@ fn sphere_spectrum_converges_and_consistent_mass_is_above_lumped() {
         let exact = (l * (l + 1)) as f64 / (r * r);
         for _ in 0..2 * l + 1 {
             let c = consistent.values()[i];
-            assert!((c - exact).abs() <= 0.01 * exact, "λ{i} = {c}, exact {exact}");
+            assert!(
+                (c - exact).abs() <= 0.01 * exact,
+                "λ{i} = {c}, exact {exact}"
+            );
             // The consistent mass is larger in the Rayleigh quotient's denominator for smooth
             // modes' oscillating part: its eigenvalues lie above the lumped ones here.
             assert!(c > lumped.values()[i], "λ{i}: {c} ≤ {}", lumped.values()[i]);

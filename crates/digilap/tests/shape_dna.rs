@@ -373,10 +373,17 @@ fn cortical_surfaces_are_described_by_linear_fem_under_brainprint_names() {
     let options = options(10);
     let rows = shape_dna_cortical_surfaces(&dir, &options).unwrap();
     let names: Vec<&str> = rows.iter().map(|d| d.name.as_str()).collect();
-    assert_eq!(names, ["lh-white-2d", "rh-white-2d", "lh-pial-2d", "rh-pial-2d"]);
+    assert_eq!(
+        names,
+        ["lh-white-2d", "rh-white-2d", "lh-pial-2d", "rh-pial-2d"]
+    );
     // The file's f32 coordinates: the same mesh rounded to f32.
     let rounded = |m: &TriangleMesh| {
-        let p = m.positions().iter().map(|p| p.map(|c| c as f32 as f64)).collect();
+        let p = m
+            .positions()
+            .iter()
+            .map(|p| p.map(|c| c as f32 as f64))
+            .collect();
         TriangleMesh::new(p, m.triangles().to_vec()).unwrap()
     };
     let (left32, right32) = (rounded(&left), rounded(&right));
@@ -397,14 +404,23 @@ fn cortical_surfaces_are_described_by_linear_fem_under_brainprint_names() {
     assert!(relative(rows[0].volume, 4.0 * std::f64::consts::PI * r * r * r / 3.0) < 0.02);
     assert!(rows[0].eigenvalues[0].abs() < 1e-9);
     assert!(relative(rows[0].eigenvalues[1], 2.0 / (r * r)) < 0.02);
-    assert_eq!((rows[0].surfels, rows[0].components), (left.vertex_count(), 1));
+    assert_eq!(
+        (rows[0].surfels, rows[0].components),
+        (left.vertex_count(), 1)
+    );
     assert!(rows[1].error.is_none() && rows[1].eigenvalues[1] < rows[0].eigenvalues[1]);
     // The malformed and the missing file: NaN rows naming the surface and the cause.
     let pial = rows[2].error.as_deref().unwrap();
-    assert!(pial.starts_with("lh-pial-2d:") && pial.contains("lh.pial"), "{pial}");
+    assert!(
+        pial.starts_with("lh-pial-2d:") && pial.contains("lh.pial"),
+        "{pial}"
+    );
     assert!(rows[2].eigenvalues.iter().all(|l| l.is_nan()) && rows[2].area.is_nan());
     let missing = rows[3].error.as_deref().unwrap();
-    assert!(missing.starts_with("rh-pial-2d:") && missing.contains("not found"), "{missing}");
+    assert!(
+        missing.starts_with("rh-pial-2d:") && missing.contains("not found"),
+        "{missing}"
+    );
     // The surf/ folder itself works too; a folder without any surface is an error.
     assert_eq!(
         shape_dna_cortical_surfaces(&surf, &options).unwrap()[1].eigenvalues,
@@ -422,7 +438,12 @@ fn cortical_surfaces_are_described_by_linear_fem_under_brainprint_names() {
     assert!(l[0].eigenvalues[1] < direct[0].eigenvalues[1]);
     // Too few vertices for k: that mesh's row fails, named.
     let tiny = TriangleMesh::new(
-        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
         vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
     )
     .unwrap();

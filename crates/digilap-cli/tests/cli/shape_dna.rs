@@ -195,3 +195,143 @@ fn absent_structures_still_write_the_table_and_usage_errors_fail() {
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
 }
+
+/// An octahedron of radius `r` in FreeSurfer's binary triangle surface format (big-endian).
+fn write_freesurfer_octahedron(path: &std::path::Path, r: f32) {
+    let mut bytes = b"\xff\xff\xfecreated by the CLI test\n\n".to_vec();
+    bytes.extend(6u32.to_be_bytes());
+    bytes.extend(8u32.to_be_bytes());
+    let v = [
+        [r, 0., 0.],
+        [-r, 0., 0.],
+        [0., r, 0.],
+        [0., -r, 0.],
+        [0., 0., r],
+        [0., 0., -r],
+    ];
+    for c in v.iter().flatten() {
+        bytes.extend(c.to_be_bytes());
+    }
+    let t = [
+        0u32, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5,
+    ];
+    for i in t {
+        bytes.extend(i.to_be_bytes());
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn a_subject_s_cortical_surfaces_join_the_table_and_their_usage_errors_fail() {
+    let dir = tempfile::tempdir().unwrap();
+    let surf = dir.path().join("bert").join("surf");
+    std::fs::create_dir_all(&surf).unwrap();
+    write_freesurfer_octahedron(&surf.join("lh.white"), 10.0);
+    let subject = dir.path().join("bert");
+    let out = dir.path().join("out");
+    let (subject_s, out_s) = (subject.to_str().unwrap(), out.to_str().unwrap());
+    // The surfaces alone: the subject named by its directory, three files missing as NaN rows.
+    let report = json(&[
+        "shape-dna",
+        "--surfaces",
+        subject_s,
+        "--k",
+        "5",
+        "--out",
+        out_s,
+        "--json",
+    ]);
+    assert_eq!(report["subject"], "bert");
+    assert_eq!(report["mass"], "consistent");
+    assert_eq!(
+        report["failed"],
+        serde_json::json!(["rh-white-2d", "lh-pial-2d", "rh-pial-2d"])
+    );
+    let lh = &report["structures"][0];
+    assert_eq!(lh["name"], "lh-white-2d");
+    let area = lh["area"].as_f64().unwrap();
+    let volume = lh["volume"].as_f64().unwrap();
+    assert!(
+        (area - 4.0 * 3f64.sqrt() * 100.0).abs() < 1e-9 * area,
+        "{area}"
+    );
+    assert!((volume - 4000.0 / 3.0).abs() < 1e-9 * volume, "{volume}");
+    assert!(report["structures"][1]["error"]
+        .as_str()
+        .unwrap()
+        .contains("rh.white not found"));
+    let csv = read_csv(&out.join("bert.brainprint.csv"));
+    assert_eq!(
+        csv[0],
+        ["", "lh-pial-2d", "lh-white-2d", "rh-pial-2d", "rh-white-2d"]
+    );
+    // The label map's structures and the surfaces in one table; lumped mass lowers λ.
+    let table = dir.path().join("structures.tsv");
+    std::fs::write(&table, "Left-A\t1\n").unwrap();
+    let lumped = json(&[
+        "shape-dna",
+        IMAGE,
+        "--structures",
+        table.to_str().unwrap(),
+        "--surfaces",
+        surf.to_str().unwrap(),
+        "--mass",
+        "lumped",
+        "--k",
+        "5",
+        "--out",
+        out_s,
+        "--json",
+    ]);
+    let names: Vec<&str> = lumped["structures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "Left-A",
+            "lh-white-2d",
+            "rh-white-2d",
+            "lh-pial-2d",
+            "rh-pial-2d"
+        ]
+    );
+    let ev = |r: &serde_json::Value, i: usize| r["eigenvalues"][i].as_f64().unwrap();
+    assert!(ev(&lumped["structures"][1], 1) < ev(lh, 1));
+
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    for (args, needle) in [
+        (
+            vec![
+                "shape-dna",
+                "--surfaces",
+                empty.to_str().unwrap(),
+                "--out",
+                out_s,
+            ],
+            "holds none of lh.white",
+        ),
+        (
+            vec![
+                "shape-dna",
+                "--surfaces",
+                subject_s,
+                "--mass",
+                "diagonal",
+                "--out",
+                out_s,
+            ],
+            "consistent",
+        ),
+        (vec!["shape-dna", "--out", out_s], "--surfaces"),
+    ] {
+        let result = digilap(&args);
+        assert!(!result.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+}

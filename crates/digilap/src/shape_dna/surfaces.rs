@@ -35,7 +35,10 @@ pub fn shape_dna_meshes(
     meshes: &[(&str, &TriangleMesh)],
     options: &ShapeDnaOptions,
 ) -> Result<Vec<Descriptor>> {
-    let inputs: Vec<(&str, Readable)> = meshes.iter().map(|&(name, mesh)| (name, Ok(mesh))).collect();
+    let inputs: Vec<(&str, Readable)> = meshes
+        .iter()
+        .map(|&(name, mesh)| (name, Ok(mesh)))
+        .collect();
     describe_all(&inputs, options)
 }
 
@@ -46,7 +49,10 @@ pub fn shape_dna_meshes(
 ///
 /// Errors: [`Error::InvalidArgument`] when `dir` holds none of the four files (or as
 /// [`shape_dna_meshes`]); [`Error::Cancelled`].
-pub fn shape_dna_cortical_surfaces(dir: &Path, options: &ShapeDnaOptions) -> Result<Vec<Descriptor>> {
+pub fn shape_dna_cortical_surfaces(
+    dir: &Path,
+    options: &ShapeDnaOptions,
+) -> Result<Vec<Descriptor>> {
     let folder = if dir.join("surf").is_dir() {
         dir.join("surf")
     } else {
@@ -66,7 +72,10 @@ pub fn shape_dna_cortical_surfaces(dir: &Path, options: &ShapeDnaOptions) -> Res
         .par_iter()
         .map(|(_, path)| {
             if !path.is_file() {
-                return Err(Error::InvalidArgument(format!("{} not found", path.display())));
+                return Err(Error::InvalidArgument(format!(
+                    "{} not found",
+                    path.display()
+                )));
             }
             crate::mesh_io::read_mesh(path)
         })
@@ -86,10 +95,7 @@ pub fn shape_dna_cortical_surfaces(dir: &Path, options: &ShapeDnaOptions) -> Res
 type Readable<'a> = std::result::Result<&'a TriangleMesh, String>;
 
 /// Describes every input; an input that could not be read becomes its failed row.
-fn describe_all(
-    inputs: &[(&str, Readable)],
-    options: &ShapeDnaOptions,
-) -> Result<Vec<Descriptor>> {
+fn describe_all(inputs: &[(&str, Readable)], options: &ShapeDnaOptions) -> Result<Vec<Descriptor>> {
     if options.k == 0 {
         return Err(Error::InvalidArgument(
             "k must be ≥ 1 eigenvalue per surface".into(),

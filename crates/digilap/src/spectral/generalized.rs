@@ -54,7 +54,15 @@ pub fn fem_eigenpairs(
     let tolerance = ensure_positive("eigensolver tolerance", options.tolerance)?;
     let weights = fem.lumped_mass();
     if k == 0 {
-        return Ok(finish_order(n, Vec::new(), Vec::new(), Vec::new(), weights, 0, METHOD));
+        return Ok(finish_order(
+            n,
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+            weights,
+            0,
+            METHOD,
+        ));
     }
     let mut clock = crate::numeric::timing::PhaseClock::start();
     let shift = match options.transform {
@@ -191,7 +199,8 @@ impl ShiftedFactor {
             SymbolicCholeskyRaw::Supernodal(s) => s.solve_in_place_scratch::<f64>(cols, Par::Seq),
             SymbolicCholeskyRaw::Simplicial(_) => faer::dyn_stack::StackReq::EMPTY,
         };
-        MemBuffer::try_new(req).map_err(|_| Error::TooLarge("a triangular solve's workspace".into()))
+        MemBuffer::try_new(req)
+            .map_err(|_| Error::TooLarge("a triangular solve's workspace".into()))
     }
 
     /// `out = T·y = R⁻¹ P B Pᵀ R⁻ᵀ y` for a column-major block `y`.

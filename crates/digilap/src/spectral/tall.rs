@@ -29,8 +29,8 @@ fn row_slabs(n: usize) -> Vec<(usize, usize)> {
 /// `Aᵀ·B` for column-major `A` (`n × p`, slice of `n·p`) and `B` (`n × q`): `p × q`.
 /// `O(n·p·q)` flops, one read of each input.
 pub(super) fn gram(a: &[f64], b: &[f64], n: usize) -> Mat<f64> {
-    let p = if n == 0 { 0 } else { a.len() / n };
-    let q = if n == 0 { 0 } else { b.len() / n };
+    let p = a.len().checked_div(n).unwrap_or(0);
+    let q = b.len().checked_div(n).unwrap_or(0);
     if n == 0 || p == 0 || q == 0 {
         return Mat::zeros(p, q);
     }

@@ -20,7 +20,8 @@ const MAX_STAMP: usize = 1 << 16;
 
 /// Whether `bytes` start like a FreeSurfer surface (triangle or quad).
 pub(super) fn looks_like_freesurfer(bytes: &[u8]) -> bool {
-    bytes.len() >= 3 && (bytes[..3] == TRIANGLE_MAGIC || QUAD_MAGICS.iter().any(|m| bytes[..3] == *m))
+    bytes.len() >= 3
+        && (bytes[..3] == TRIANGLE_MAGIC || QUAD_MAGICS.iter().any(|m| bytes[..3] == *m))
 }
 
 fn be_i32(b: &[u8]) -> i32 {
@@ -30,7 +31,9 @@ fn be_i32(b: &[u8]) -> i32 {
 /// Parses a FreeSurfer triangle surface; vertex `i` is the file's `i`-th vertex.
 pub(super) fn parse_freesurfer(bytes: &[u8]) -> Result<TriangleMesh> {
     if bytes.len() < 3 {
-        return Err(parse_error("FreeSurfer surface: file shorter than its magic"));
+        return Err(parse_error(
+            "FreeSurfer surface: file shorter than its magic",
+        ));
     }
     if QUAD_MAGICS.iter().any(|m| bytes[..3] == *m) {
         return Err(parse_error(

@@ -153,13 +153,18 @@ fn freesurfer_surfaces_are_read_by_their_magic_and_bad_ones_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 
     let fails = |b: &[u8], needle: &str| {
-        let e = parse_mesh(b, MeshFormat::FreeSurfer).unwrap_err().to_string();
+        let e = parse_mesh(b, MeshFormat::FreeSurfer)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(needle), "{e}");
     };
     // Every truncation is an error, never a panic.
     let body = bytes.len() - 8;
     for cut in 0..body {
-        assert!(parse_mesh(&bytes[..cut], MeshFormat::FreeSurfer).is_err(), "{cut}");
+        assert!(
+            parse_mesh(&bytes[..cut], MeshFormat::FreeSurfer).is_err(),
+            "{cut}"
+        );
     }
     let mut quad = bytes.clone();
     quad[2] = 0xFF;
