@@ -1,5 +1,7 @@
-"""digilap's default spectral operator against LaPy (BrainPrint's route) on a ball of radius 20 mm
-written by nibabel at 1 mm and at (1, 1, 1.5) mm, both against the sphere's exact eigenvalues (accuracy.py).
+"""digilap's default spectral operator against LaPy (BrainPrint's route) on label maps written by
+nibabel at 1 mm and at (1, 1, 1.5) mm: a ball of radius 20 mm against the sphere's exact
+eigenvalues (accuracy.py); an ellipsoid, a torus and a concave peanut against LaPy on a fine mesh
+of their implicit functions (shapes.py); and LaPy's own solver on the same cortical-surface mesh.
 DIGILAP_REQUIRE_LAPY=1 (CI) turns a missing lapy/scikit-image into a failure."""
 
 import os
@@ -42,6 +44,23 @@ def test_the_default_operator_beats_lapy_on_the_ball(tmp_path, spacing, max_erro
     assert mean <= 0.005, f"digilap mean error {mean:.4f}"
     assert worst <= max_error, f"digilap max error {worst:.4f}"
     assert mean < lapy_mean and mean < smooth_mean, (mean, lapy_mean, smooth_mean)
+
+
+@pytest.mark.parametrize("shape", ["ellipsoid", "torus", "peanut"])
+def test_the_default_operator_beats_lapy_on_shapes_without_closed_form(tmp_path, shape):
+    """Against LaPy's FEM on a marching-cubes mesh of the implicit function at 1/3 mm (0.07 %
+    from the exact spectrum on the ball), at 1 mm and at (1, 1, 1.5) mm (shapes.py)."""
+    require("lapy")
+    require("skimage")
+    import shapes
+
+    rows = shapes.compare(shape, [(1.0, 1.0, 1.0), (1.0, 1.0, 1.5)], 50, 3, BIN, str(tmp_path))
+    for spacing in ["1,1,1", "1,1,1.5"]:
+        by = {r["method"]: r for r in rows if r["spacing"] == spacing}
+        ours = by["digilap default (polygonal)"]
+        smoothed = by["lapy (marching cubes, smooth_(3))"]
+        assert ours["mean"] <= 0.01 and ours["max"] <= 0.025, (spacing, ours)
+        assert ours["mean"] < smoothed["mean"] / 3, (spacing, ours, smoothed)
 
 
 def ellipsoid_mesh(a, b, c, rings=40, segments=64):
