@@ -2,10 +2,13 @@
 lattice) for each label BrainPrint's structures use, at about the volumes of an adult brain
 (mm³), written by nibabel as .mgz. Then digilap's whole table (`digilap shape-dna --preset aseg`)
 and BrainPrint's route (scikit-image marching cubes and LaPy's linear FEM per structure, as
-brainprint.surfaces and brainprint.brainprint do it) in the same run, with their times.
+brainprint.surfaces and brainprint.brainprint do it, in-process without their file I/O) in the
+same run, with their times; with --brainprint also BrainPrint itself (PyPI's `brainprint`,
+`run_brainprint(..., skip_cortex=True, asymmetry=True)` on a subject directory holding the
+same aseg.mgz), end to end as its users run it.
 
     python3 tests/shape_dna/synthetic_aseg.py [--out DIR] [--digilap target/release/digilap]
-        [--k 50] [--no-lapy] [--json]
+        [--k 50] [--no-lapy] [--brainprint] [--json]
 """
 
 import argparse
@@ -15,6 +18,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import nibabel as nib
@@ -86,6 +90,7 @@ def main():
     parser.add_argument("--digilap", default=os.environ.get("DIGILAP_BIN", "target/release/digilap"))
     parser.add_argument("--k", type=int, default=50)
     parser.add_argument("--no-lapy", action="store_true")
+    parser.add_argument("--brainprint", action="store_true")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     work = args.out or tempfile.mkdtemp()
@@ -109,6 +114,27 @@ def main():
         ours = {s["name"]: np.array(s["eigenvalues"], dtype=float) for s in report["structures"]}
         diffs = [float(np.mean(np.abs(ours[n][1:] - v[1:]) / v[1:])) for n, v in lapy.items()]
         result["mean_relative_difference_from_lapy"] = float(np.mean(diffs))
+    if args.brainprint:
+        import contextlib
+        import io
+
+        from brainprint.brainprint import run_brainprint
+
+        subjects = os.path.join(work, "subjects")
+        os.makedirs(os.path.join(subjects, "synth", "mri"), exist_ok=True)
+        nib.save(nib.MGHImage(labels, affine), os.path.join(subjects, "synth", "mri", "aseg.mgz"))
+        start = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):
+            values, _, _ = run_brainprint(subjects_dir=Path(subjects), subject_id="synth",
+                                          destination=Path(work) / "brainprint",
+                                          num=args.k, skip_cortex=True, asymmetry=True)
+        result["brainprint_seconds"] = time.perf_counter() - start
+        ours = {s["name"]: np.array(s["eigenvalues"], dtype=float) for s in report["structures"]}
+        theirs = {n: np.asarray(v, dtype=float) for n, v in values.items() if "NaN" not in v}
+        diffs = [float(np.mean(np.abs(ours[n][1:] - v[3:]) / v[3:]))
+                 for n, v in theirs.items() if n in ours]
+        result["brainprint_structures"] = len(theirs)
+        result["mean_relative_difference_from_brainprint"] = float(np.mean(diffs))
     if args.json:
         print(json.dumps(result))
     else:

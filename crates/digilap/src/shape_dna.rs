@@ -437,11 +437,14 @@ fn describe(
         .filter(|b| b.count > 0)
         .reduce(|a, b| a.union(&b))
         .expect("a present label");
-    let (mut mask, dims, first) = crop(image, labels, &mine, &bbox)?;
+    let (mut mask, mut dims, mut first) = crop(image, labels, &mine, &bbox)?;
     let voxels = mask.iter().filter(|&&v| v != 0).count();
     let components = label_components(&mut mask, dims);
     if options.components == Components::Largest {
         keep_largest(&mut mask, dims, &components);
+        // The kept component's own box: the labels of a structure may be far apart (the
+        // cerebellum's five, the corpus callosum's), and the cavity fill walks the whole box.
+        (mask, dims, first) = shrink_to_inside(mask, dims, first)?;
         fill_cavities(&mut mask, dims);
     }
     for v in mask.iter_mut() {
@@ -511,6 +514,42 @@ fn crop(
         }
     }
     Ok((mask, dims, first))
+}
+
+/// The mask cropped to the box of its inside voxels grown by one voxel on each side (the
+/// border outside again), with its dims and the image index of its first voxel. `O(N)`.
+fn shrink_to_inside(
+    mask: Vec<u8>,
+    dims: [usize; 3],
+    first: [i64; 3],
+) -> Result<(Vec<u8>, [usize; 3], [i64; 3])> {
+    let [nx, ny, _] = dims;
+    let mut lo = dims;
+    let mut hi = [0usize; 3];
+    for (v, _) in mask.iter().enumerate().filter(|(_, &m)| m != 0) {
+        let p = [v % nx, (v / nx) % ny, v / (nx * ny)];
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    // Empty, or already tight (one outside voxel on each side).
+    let empty = lo[0] > hi[0];
+    if empty || (0..3).all(|a| lo[a] == 1 && hi[a] + 2 == dims[a]) {
+        return Ok((mask, dims, first));
+    }
+    let lo = lo.map(|l| l - 1);
+    let new_dims = [0, 1, 2].map(|a| hi[a] + 2 - lo[a]);
+    let mut out = context::try_zeroed_bytes(new_dims[0] * new_dims[1] * new_dims[2])?;
+    for z in 0..new_dims[2] {
+        for y in 0..new_dims[1] {
+            let from = ((z + lo[2]) * ny + y + lo[1]) * nx + lo[0];
+            let to = (z * new_dims[1] + y) * new_dims[0];
+            out[to..to + new_dims[0]].copy_from_slice(&mask[from..from + new_dims[0]]);
+        }
+    }
+    let new_first = [0, 1, 2].map(|a| first[a] + lo[a] as i64);
+    Ok((out, new_dims, new_first))
 }
 
 /// Labels the 6-connected components of the inside voxels in place (component `c` gets
@@ -720,4 +759,45 @@ pub fn lateral_pairs<'a>(names: &[&'a str]) -> Vec<(&'a str, &'a str)> {
         }
     }
     pairs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two cubes (3³ at the corner, 4³ far away) in a 20³ box: the larger is kept, its box
+    /// is 6³ with one outside voxel around, placed where it was; a cavity inside is filled.
+    #[test]
+    fn the_largest_component_is_kept_in_its_own_box_with_its_cavities_filled() {
+        let dims = [20, 20, 20];
+        let at = |x: usize, y: usize, z: usize| (z * 20 + y) * 20 + x;
+        let mut mask = vec![0u8; 8000];
+        for (lo, side) in [(1, 3), (12, 4)] {
+            for z in lo..lo + side {
+                for y in lo..lo + side {
+                    for x in lo..lo + side {
+                        mask[at(x, y, z)] = 1;
+                    }
+                }
+            }
+        }
+        let components = label_components(&mut mask, dims);
+        assert_eq!(components.len(), 2);
+        assert_eq!(components[0].0, 6 * 9);
+        assert_eq!(components[1].0, 6 * 16);
+        keep_largest(&mut mask, dims, &components);
+        let (mut small, small_dims, first) = shrink_to_inside(mask, dims, [-1, 5, 7]).unwrap();
+        assert_eq!(small_dims, [6, 6, 6]);
+        assert_eq!(first, [10, 16, 18]);
+        assert_eq!(small.iter().filter(|&&v| v != 0).count(), 64);
+        assert_eq!(face_count(&small, small_dims), 6 * 16);
+        // A one-voxel cavity at the cube's centre-ish voxel is filled.
+        small[(2 * 6 + 2) * 6 + 2] = 0;
+        assert_eq!(face_count(&small, small_dims), 6 * 16 + 6);
+        fill_cavities(&mut small, small_dims);
+        assert_eq!(face_count(&small, small_dims), 6 * 16);
+        // A tight box comes back as it is.
+        let (again, again_dims, again_first) = shrink_to_inside(small, small_dims, first).unwrap();
+        assert_eq!((again.len(), again_dims, again_first), (216, [6, 6, 6], first));
+    }
 }
