@@ -1,6 +1,7 @@
 //! `digilap signatures`: heat and wave kernel signatures of a digital surface from its first k
 //! eigenpairs, per degree of freedom of the operator (surfels, or pointels for `polygonal`),
-//! written as a CSV table and as per-vertex properties of a PLY mesh of those degrees of freedom.
+//! written as a CSV table and as point data of a PLY and a VTK mesh of those degrees of
+//! freedom; with `--on-input`, carried to the `--mesh` input's own vertices.
 
 use crate::input::{create_dir, write_file, InputArgs};
 use crate::operator_args::{dof_mesh, named, OperatorArgs};
@@ -11,6 +12,7 @@ use digilap::signatures::{
     default_heat_times, default_wave_energies, heat_kernel_signature, wave_kernel_signature,
 };
 use digilap::spectral::{first_eigenpairs, EigenOptions};
+use digilap::transfer::Transfer;
 use digilap::{DualMesh, Error, Named, Result};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -38,9 +40,14 @@ pub struct SignaturesArgs {
     /// Wave kernel energies: linear in log λ, σ = 7·(log λ_max − log λ_1)/N (0: no WKS)
     #[arg(long, default_value_t = 16)]
     pub wks: usize,
-    /// Output directory (signatures.csv, signatures.ply)
+    /// Output directory (signatures.csv, samples.csv, signatures.ply, signatures.vtk)
     #[arg(long, default_value = "results/signatures")]
     pub out: PathBuf,
+    /// Also write the --mesh input itself with the signatures at its vertices (pointel values
+    /// averaged to the surfels, then the Gaussian transfer of width h/√2), to FILE (.ply, .vtk,
+    /// .obj or .off)
+    #[arg(long, value_name = "FILE")]
+    pub on_input: Option<PathBuf>,
 }
 
 pub fn signatures(args: &SignaturesArgs, json: bool) -> Result<()> {
@@ -50,6 +57,15 @@ pub fn signatures(args: &SignaturesArgs, json: bool) -> Result<()> {
             "nothing to compute: --hks 0 and --wks 0".into(),
         ));
     }
+    let on_input_format = match &args.on_input {
+        Some(_) if args.input.source.mesh.is_none() => {
+            return Err(Error::InvalidArgument(
+                "--on-input writes the --mesh input: give --mesh".into(),
+            ))
+        }
+        Some(path) => Some(MeshFormat::from_path(path)?),
+        None => None,
+    };
     let prepared = args.input.prepare(&args.operator_args, &[args.operator])?;
     let surface = &prepared.surface;
     let mesh = DualMesh::from_surface(surface)?;
@@ -131,7 +147,50 @@ pub fn signatures(args: &SignaturesArgs, json: bool) -> Result<()> {
         &triangles,
         &attributes,
     )?;
-    let files = [&csv_path, &samples_path, &ply_path].map(|p| p.display().to_string());
+    let vtk_path = args.out.join("signatures.vtk");
+    write_mesh(
+        &vtk_path,
+        MeshFormat::Vtk,
+        &positions,
+        &triangles,
+        &attributes,
+    )?;
+    let mut files: Vec<String> = [&csv_path, &samples_path, &ply_path, &vtk_path]
+        .map(|p| p.display().to_string())
+        .to_vec();
+    if let (Some(path), Some(format), Some(input_mesh)) =
+        (&args.on_input, on_input_format, prepared.mesh.as_ref())
+    {
+        let measures = prepared.estimates()?.measures;
+        let transfer = Transfer::new(surface, Some(&measures), input_mesh.positions(), None)?;
+        let moved: Vec<Vec<f64>> = columns
+            .iter()
+            .map(|c| {
+                let at_surfels = match op.points() {
+                    Some(_) => mesh.pointel_values_at_surfels(surface, c)?,
+                    None => c.to_vec(),
+                };
+                transfer.apply(&at_surfels)
+            })
+            .collect::<Result<_>>()?;
+        let attributes = VertexAttributes {
+            scalars: names
+                .iter()
+                .zip(&moved)
+                .map(|(n, c)| (n.as_str(), c.as_slice()))
+                .collect(),
+            comment: Some("digilap kernel signatures on the input mesh"),
+            ..VertexAttributes::default()
+        };
+        write_mesh(
+            path,
+            format,
+            input_mesh.positions(),
+            input_mesh.triangles(),
+            &attributes,
+        )?;
+        files.push(path.display().to_string());
+    }
     let seconds = start.elapsed().as_secs_f64();
     if json {
         println!(

@@ -167,6 +167,29 @@ impl DualMesh {
         self.ring_pointels[i]
     }
 
+    /// Values on the pointels (one per polygon, the degrees of freedom of the pointel
+    /// operators such as `polygonal`) carried to the surfels: each surfel gets the mean of its
+    /// four corners, the bilinear interpolant at its centre (exact for functions linear on the
+    /// quad). `O(N)`.
+    pub fn pointel_values_at_surfels(
+        &self,
+        surface: &DigitalSurface,
+        values: &[f64],
+    ) -> Result<Vec<f64>> {
+        if values.len() != self.polygon_count() {
+            return Err(Error::InvalidArgument(format!(
+                "{} values for {} pointels",
+                values.len(),
+                self.polygon_count()
+            )));
+        }
+        Ok(self
+            .surfel_corner_polygons(surface)?
+            .iter()
+            .map(|c| c.iter().map(|&r| values[r as usize]).sum::<f64>() / 4.0)
+            .collect())
+    }
+
     /// For each surfel, the polygon (pointel ring) of each of its four corners, in
     /// [`Surfel::corner`](crate::surface::Surfel::corner) order: the pointel numbering of the
     /// operators whose degrees of freedom are pointels. `O(N)`.
@@ -381,6 +404,31 @@ mod tests {
         assert_eq!(m.check_closed_manifold().unwrap(), 2);
         // Octahedron with vertices at distance 1/2 from the centre: volume (4/3)·(1/2)³.
         assert!((m.enclosed_volume() - 1.0 / 6.0).abs() < 1e-15);
+    }
+
+    /// Pointel values linear in the Khalimsky coordinates reach each surfel's centre exactly;
+    /// a wrong length is refused.
+    #[test]
+    fn pointel_values_reach_the_surfels_exactly_for_linear_functions() {
+        let points = [[1, 1, 1], [2, 1, 1], [2, 2, 1]];
+        let mut v = Volume::new([4, 4, 3], [0; 3], 1.0).unwrap();
+        for p in points {
+            v.set_local(p[0], p[1], p[2], true).unwrap();
+        }
+        let surface = DigitalSurface::extract(v, Adjacency::Interior).unwrap();
+        let m = DualMesh::from_surface(&surface).unwrap();
+        let f = |k: [i64; 3]| 0.5 * k[0] as f64 - 2.0 * k[1] as f64 + 0.25 * k[2] as f64 + 3.0;
+        let at_pointels: Vec<f64> = (0..m.polygon_count())
+            .map(|r| f(m.polygon_pointel(r)))
+            .collect();
+        let at_surfels = m.pointel_values_at_surfels(&surface, &at_pointels).unwrap();
+        assert_eq!(at_surfels.len(), surface.len());
+        for (i, value) in at_surfels.iter().enumerate() {
+            assert!((value - f(surface.surfel(i).khalimsky())).abs() < 1e-12);
+        }
+        assert!(m
+            .pointel_values_at_surfels(&surface, &at_pointels[1..])
+            .is_err());
     }
 
     #[test]

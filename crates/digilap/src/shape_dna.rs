@@ -798,6 +798,9 @@ mod tests {
         assert_eq!(face_count(&small, small_dims), 6 * 16);
         // A tight box comes back as it is.
         let (again, again_dims, again_first) = shrink_to_inside(small, small_dims, first).unwrap();
-        assert_eq!((again.len(), again_dims, again_first), (216, [6, 6, 6], first));
+        assert_eq!(
+            (again.len(), again_dims, again_first),
+            (216, [6, 6, 6], first)
+        );
     }
 }

@@ -95,3 +95,94 @@ fn signatures_usage_errors() {
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
 }
+
+/// The `SCALARS name` point data of a legacy VTK file written by digilap, and its point count.
+fn vtk_scalars(path: &std::path::Path, name: &str) -> (usize, Vec<f64>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let points = lines
+        .by_ref()
+        .find_map(|l| l.strip_prefix("POINTS "))
+        .and_then(|l| l.split(' ').next()?.parse().ok())
+        .unwrap();
+    let header = format!("SCALARS {name} double 1");
+    lines.by_ref().find(|l| *l == header).unwrap();
+    assert_eq!(lines.next(), Some("LOOKUP_TABLE default"));
+    let values = lines.take(points).map(|l| l.parse().unwrap()).collect();
+    (points, values)
+}
+
+#[test]
+fn signatures_as_vtk_point_data_and_on_the_caller_s_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let input = path("input.obj");
+    json(&[
+        "export",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.1",
+        "--out",
+        input.to_str().unwrap(),
+        "--json",
+    ]);
+    let back = path("back.vtk");
+    let report = json(&[
+        "signatures",
+        "--mesh",
+        input.to_str().unwrap(),
+        "--resolution",
+        "24",
+        "--k",
+        "16",
+        "--hks",
+        "3",
+        "--wks",
+        "2",
+        "--on-input",
+        back.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
+    let files: Vec<&str> = report["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(files.len(), 5, "{files:?}");
+    let n = report["degrees_of_freedom"].as_u64().unwrap() as usize;
+    let (points, on_dofs) = vtk_scalars(&path("signatures.vtk"), "hks_001");
+    assert_eq!((points, on_dofs.len()), (n, n));
+    // The caller's mesh: the unit sphere's dual mesh at h = 0.1 (1854 vertices).
+    let (vertices, moved) = vtk_scalars(&back, "hks_001");
+    assert_eq!((vertices, moved.len()), (1854, 1854));
+    let (_, wks) = vtk_scalars(&back, "wks_001");
+    assert!(wks.iter().all(|v| v.is_finite()));
+    // On a sphere the HKS is constant: the transferred values stay within a few percent of
+    // the values on the operator's degrees of freedom.
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (m_dofs, m_moved) = (mean(&on_dofs), mean(&moved));
+    assert!(
+        (m_moved - m_dofs).abs() < 0.05 * m_dofs,
+        "{m_moved} {m_dofs}"
+    );
+    let spread = moved.iter().fold(0.0f64, |a, v| a.max((v - m_moved).abs())) / m_moved;
+    assert!(spread < 0.25, "{spread}");
+    // --on-input needs a --mesh input.
+    let result = digilap(&[
+        "signatures",
+        "--shape",
+        "sphere",
+        "--h",
+        "0.2",
+        "--on-input",
+        back.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(!result.status.success());
+    assert!(String::from_utf8_lossy(&result.stderr).contains("give --mesh"));
+}

@@ -1,5 +1,6 @@
 //! Mesh files. Writers: PLY (binary little-endian or ASCII, with per-vertex normals, colours
-//! and named scalar properties that MeshLab and ParaView display), OBJ and OFF. Readers
+//! and named scalar properties that MeshLab and ParaView display), legacy VTK (the same as
+//! point data, for VTK, ParaView and pyvista), OBJ and OFF. Readers
 //! ([`read_mesh`]): PLY, OBJ, OFF, STL and FreeSurfer surfaces, into a
 //! [`TriangleMesh`](crate::mesh::TriangleMesh).
 
@@ -48,11 +49,13 @@ pub enum MeshFormat {
     /// FreeSurfer's binary triangle surface (`lh.white`, `rh.pial`, …; read only), recognised
     /// by its magic bytes rather than a name; coordinates in millimetres (surface RAS).
     FreeSurfer,
+    /// Legacy VTK polydata, ASCII (write only): normals, colours and scalars as point data.
+    Vtk,
 }
 
 impl MeshFormat {
-    /// The format named by a path's extension (`.ply`, `.obj`, `.off`, `.stl`; PLY is written
-    /// binary).
+    /// The format named by a path's extension (`.ply`, `.obj`, `.off`, `.stl`, `.vtk`; PLY is
+    /// written binary).
     pub fn from_path(path: &Path) -> Result<MeshFormat> {
         match path
             .extension()
@@ -64,8 +67,9 @@ impl MeshFormat {
             Some("obj") => Ok(MeshFormat::Obj),
             Some("off") => Ok(MeshFormat::Off),
             Some("stl") => Ok(MeshFormat::Stl),
+            Some("vtk") => Ok(MeshFormat::Vtk),
             _ => Err(Error::InvalidArgument(format!(
-                "unknown mesh format for '{}' (use .ply, .obj, .off or .stl)",
+                "unknown mesh format for '{}' (use .ply, .obj, .off, .stl or .vtk)",
                 path.display()
             ))),
         }
@@ -256,7 +260,65 @@ pub fn write_off(
     Ok(())
 }
 
-/// Writes a mesh to `path` in `format` (buffered). OBJ keeps normals; OFF keeps geometry only.
+/// Writes a legacy VTK (`# vtk DataFile Version 3.0`, ASCII) polydata: the triangles as
+/// `POLYGONS`, the normals as `NORMALS`, the colours as `COLOR_SCALARS` (in 0…1) and each
+/// scalar as `SCALARS name double` point data. Values print with round-trip precision.
+pub fn write_vtk(
+    out: &mut impl Write,
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    attrs: &VertexAttributes,
+) -> Result<()> {
+    let n = positions.len();
+    check_attributes(n, attrs)?;
+    check_triangles(n, triangles)?;
+    let io = |e| Error::io("writing VTK", e);
+    let title = attrs.comment.unwrap_or("digilap mesh");
+    if title.contains(['\n', '\r']) {
+        return Err(Error::InvalidArgument("a VTK title is one line".into()));
+    }
+    writeln!(
+        out,
+        "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA"
+    )
+    .map_err(io)?;
+    writeln!(out, "POINTS {n} double").map_err(io)?;
+    for p in positions {
+        writeln!(out, "{:?} {:?} {:?}", p[0], p[1], p[2]).map_err(io)?;
+    }
+    let m = triangles.len();
+    writeln!(out, "POLYGONS {m} {}", 4 * m).map_err(io)?;
+    for t in triangles {
+        writeln!(out, "3 {} {} {}", t[0], t[1], t[2]).map_err(io)?;
+    }
+    if attrs.normals.is_none() && attrs.colors.is_none() && attrs.scalars.is_empty() {
+        return Ok(());
+    }
+    writeln!(out, "POINT_DATA {n}").map_err(io)?;
+    if let Some(normals) = attrs.normals {
+        writeln!(out, "NORMALS normals double").map_err(io)?;
+        for v in normals {
+            writeln!(out, "{:?} {:?} {:?}", v[0], v[1], v[2]).map_err(io)?;
+        }
+    }
+    if let Some(colors) = attrs.colors {
+        writeln!(out, "COLOR_SCALARS colors 3").map_err(io)?;
+        for c in colors {
+            let [r, g, b] = c.map(|v| f64::from(v) / 255.0);
+            writeln!(out, "{r:?} {g:?} {b:?}").map_err(io)?;
+        }
+    }
+    for (name, values) in &attrs.scalars {
+        writeln!(out, "SCALARS {name} double 1\nLOOKUP_TABLE default").map_err(io)?;
+        for v in values.iter() {
+            writeln!(out, "{v:?}").map_err(io)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a mesh to `path` in `format` (buffered). PLY and VTK keep every attribute; OBJ keeps
+/// normals; OFF keeps geometry only.
 pub fn write_mesh(
     path: &Path,
     format: MeshFormat,
@@ -266,7 +328,7 @@ pub fn write_mesh(
 ) -> Result<()> {
     if matches!(format, MeshFormat::Stl | MeshFormat::FreeSurfer) {
         return Err(Error::InvalidArgument(format!(
-            "'{}': {format:?} is read only (write .ply, .obj or .off)",
+            "'{}': {format:?} is read only (write .ply, .vtk, .obj or .off)",
             path.display()
         )));
     }
@@ -276,6 +338,7 @@ pub fn write_mesh(
         MeshFormat::Ply(enc) => write_ply(&mut w, positions, triangles, attrs, enc)?,
         MeshFormat::Obj => write_obj(&mut w, positions, triangles, attrs.normals)?,
         MeshFormat::Off => write_off(&mut w, positions, triangles)?,
+        MeshFormat::Vtk => write_vtk(&mut w, positions, triangles, attrs)?,
         MeshFormat::Stl | MeshFormat::FreeSurfer => {} // refused above, before creating the file
     }
     w.flush().map_err(|e| Error::io(path.display(), e))
@@ -331,6 +394,55 @@ mod tests {
         let mut obj = Vec::new();
         write_obj(&mut obj, &TRI, &[[0, 1, 2]], None).unwrap();
         assert!(String::from_utf8(obj).unwrap().contains("\nf 1 2 3\n"));
+    }
+
+    #[test]
+    fn vtk_point_data_holds_every_attribute() {
+        let normals = [[0.0, 0.0, 1.0]; 3];
+        let colors = [[255u8, 0, 51]; 3];
+        let hks = [0.5, 1.0 / 3.0, 2.0];
+        let attrs = VertexAttributes {
+            normals: Some(&normals),
+            colors: Some(&colors),
+            scalars: vec![("hks_000", &hks)],
+            comment: Some("a triangle"),
+        };
+        let mut out = Vec::new();
+        write_vtk(&mut out, &TRI, &[[0, 1, 2]], &attrs).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[..5],
+            [
+                "# vtk DataFile Version 3.0",
+                "a triangle",
+                "ASCII",
+                "DATASET POLYDATA",
+                "POINTS 3 double"
+            ]
+        );
+        assert_eq!(lines[7], "0.0 0.5 0.25");
+        assert_eq!(lines[8..10], ["POLYGONS 1 4", "3 0 1 2"]);
+        assert_eq!(lines[10], "POINT_DATA 3");
+        assert_eq!(lines[11], "NORMALS normals double");
+        assert_eq!(lines[15], "COLOR_SCALARS colors 3");
+        assert_eq!(lines[16], "1.0 0.0 0.2");
+        assert_eq!(
+            lines[19..21],
+            ["SCALARS hks_000 double 1", "LOOKUP_TABLE default"]
+        );
+        // Round-trip precision.
+        assert_eq!(lines[22].parse::<f64>().unwrap(), 1.0 / 3.0);
+        assert_eq!(lines.len(), 24);
+        // Geometry only: no POINT_DATA section.
+        let mut bare = Vec::new();
+        write_vtk(&mut bare, &TRI, &[[0, 1, 2]], &VertexAttributes::default()).unwrap();
+        assert!(!String::from_utf8(bare).unwrap().contains("POINT_DATA"));
+        let bad = VertexAttributes {
+            scalars: vec![("hks", &hks[..2])],
+            ..VertexAttributes::default()
+        };
+        assert!(write_vtk(&mut Vec::new(), &TRI, &[[0, 1, 2]], &bad).is_err());
     }
 
     #[test]

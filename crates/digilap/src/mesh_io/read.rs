@@ -46,6 +46,9 @@ pub fn parse_mesh(bytes: &[u8], format: MeshFormat) -> Result<TriangleMesh> {
         MeshFormat::Off => parse_off(bytes),
         MeshFormat::Stl => parse_stl(bytes),
         MeshFormat::FreeSurfer => freesurfer::parse_freesurfer(bytes),
+        MeshFormat::Vtk => Err(Error::InvalidArgument(
+            "VTK files are written, not read: give a .ply, .obj, .off or .stl mesh".into(),
+        )),
     }
 }
 
