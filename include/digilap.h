@@ -1165,6 +1165,25 @@ digilap_status digilap_surface_size(const digilap_surface *surface, size_t *n);
 // struct)); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length).
 digilap_status digilap_surface_centroids(const digilap_surface *surface, double *xyz, size_t len);
 
+// Carries `field_count` fields given on the surface's pointels (the degrees of freedom of
+// `DIGILAP_OP_POLYGONAL`, in `digilap_operator_points` order; eigenvectors come this way) to
+// its surfels, so that `digilap_transfer_to_points` can take them to a caller's mesh: each
+// surfel gets the mean of its four corners (exact for functions linear on the face).
+// `values[values_len]` holds the fields one after the other, `values_len = field_count · p`
+// with `p` the pointel count (one per pointel ring, as the operator counts them);
+// `out[field_count · n]` (`n` = surfels) receives them in the same layout. `O(n)`. On failure
+// `out` is left untouched.
+// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+// parameter outside its domain: `field_count` 0, or `values_len` not `field_count` times the
+// pointel count); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+// `DIGILAP_TOO_LARGE` (a size beyond the library's limits).
+digilap_status digilap_surface_pointel_values_at_surfels(const digilap_surface *surface,
+                                                         const double *values,
+                                                         size_t values_len,
+                                                         size_t field_count,
+                                                         double *out,
+                                                         size_t out_len);
+
 // Trivial normals into `xyz[3n]`, pointing outside (world: `D·(q − p)`, an axis vector on an
 // axis-aligned grid).
 // On failure the outputs are left untouched.

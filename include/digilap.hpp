@@ -452,6 +452,17 @@ public:
         detail::check(digilap_surface_centroids(get(), v.data(), v.size()));
         return v;
     }
+    /// Fields on the pointels (the degrees of freedom of the polygonal operator, in
+    /// Operator::points() order; `values` holds `fields` fields one after the other) carried
+    /// to the surfels, each the mean of its four corners: `fields · size()` values in the same
+    /// layout, ready for transfer_to_points.
+    std::vector<double> pointel_values_at_surfels(View<double> values,
+                                                  std::size_t fields = 1) const {
+        std::vector<double> v(fields * size());
+        detail::check(digilap_surface_pointel_values_at_surfels(get(), values.data, values.size,
+                                                                fields, v.data(), v.size()));
+        return v;
+    }
     /// Trivial (axis) normals, 3n values (world: the grid's direction applied).
     std::vector<double> trivial_normals() const {
         std::vector<double> v(3 * size());

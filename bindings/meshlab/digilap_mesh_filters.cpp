@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 namespace digilap_meshlab {
 
@@ -19,6 +20,7 @@ const std::vector<OperatorChoice> &operator_choices() {
         {DIGILAP_OP_INTRINSIC_DELAUNAY, "intrinsic Delaunay cotan"},
         {DIGILAP_OP_MESH, "Belkin's mesh Laplacian"},
         {DIGILAP_OP_COMBI, "combinatorial"},
+        {DIGILAP_OP_POLYGONAL, "polygonal, corrected normals (the most accurate spectrum)"},
     };
     return choices;
 }
@@ -31,6 +33,15 @@ std::vector<double> Result::field(std::size_t i) const {
 namespace {
 
 bool is_heat(int kind) { return kind == DIGILAP_OP_HEAT || kind == DIGILAP_OP_HEAT_EXTRAPOLATED; }
+
+/// The polygonal operator's values live on the pointels: offered where values only come out
+/// (eigenfunctions), not where they go in at the surfels or the sources.
+void refuse_pointel_operator(const Settings &s, const char *what) {
+    if (s.kind == DIGILAP_OP_POLYGONAL) {
+        throw std::invalid_argument(std::string("the polygonal operator gives eigenfunctions; ") +
+                                    "for " + what + " choose another operator");
+    }
+}
 
 /// Splits the host's progress into `steps` equal parts, one per digilap call.
 class Steps {
@@ -104,14 +115,21 @@ struct Built {
     std::optional<digilap::Measures> measures;
     std::optional<digilap::Operator> op;
     double h = 0.0;
+    bool on_pointels = false;  ///< the operator's values are on the pointels (polygonal)
 
     std::size_t size() const { return op->size(); }
 
-    /// Values on the operator's points carried to the mesh vertices (identity on the mesh).
+    /// Values on the operator's points carried to the mesh vertices (identity on the mesh):
+    /// pointel values (polygonal) are averaged to the surfels first.
     std::vector<double> to_vertices(const TriangleMesh &mesh, const std::vector<double> &v,
                                     std::size_t fields, Steps &steps) const {
         if (!surface) return v;
         steps.next();
+        if (on_pointels) {
+            std::vector<double> at_surfels = surface->pointel_values_at_surfels(v, fields);
+            return digilap::transfer_to_points(*surface, &*measures, mesh.xyz, at_surfels,
+                                               fields);
+        }
         return digilap::transfer_to_points(*surface, &*measures, mesh.xyz, v, fields);
     }
 
@@ -163,6 +181,7 @@ Built build(const TriangleMesh &mesh, const Settings &s, Steps &steps) {
     b.measures.emplace(*b.surface, *b.normals);
     steps.next();
     b.op.emplace(*b.surface, params, nullptr, &*b.measures);
+    b.on_pointels = s.kind == DIGILAP_OP_POLYGONAL;
     return b;
 }
 
@@ -227,6 +246,7 @@ Result heat_diffusion(const TriangleMesh &mesh, const Settings &settings,
                       const Progress &progress) {
     check_mesh(mesh);
     check_settings(settings);
+    refuse_pointel_operator(settings, "heat diffusion");
     if (!std::isfinite(tau)) throw std::invalid_argument("the diffusion time must be finite");
     bool voxels = settings.domain == Domain::Voxels;
     int total = build_steps(settings) + 1 + 2 * voxels;
@@ -302,6 +322,7 @@ Result laplacian(const TriangleMesh &mesh, const Settings &settings, Attribute a
                  const std::vector<double> &quality, const Progress &progress) {
     check_mesh(mesh);
     check_settings(settings);
+    refuse_pointel_operator(settings, "the Laplacian of an attribute");
     std::size_t nv = mesh.vertex_count();
     if (attribute == Attribute::Quality) {
         if (quality.size() != nv) throw std::invalid_argument("the mesh has no vertex quality");

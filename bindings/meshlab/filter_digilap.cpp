@@ -226,8 +226,20 @@ void FilterDigilap::initParameterSet(QAction *action, MeshModel &, RichParameter
     par.addParam(RichInt("resolution", 128, "Voxels along the longest side",
                          "Voxelization resolution (8 … 1024): the bounding box's longest "
                          "side over this many voxels."));
-    par.addParam(RichEnum("operator", 0, operators, "Operator",
-                          "digilap's operator kind; the geodesic needs a heat operator."));
+    // Spectra default to the operator measured most accurate for them (docs/results.md);
+    // diffusion, geodesics and the Laplacian to the paper's heat operator.
+    int default_operator = 0;
+    if (ID(action) == FP_DIGILAP_EIGENFUNCTIONS) {
+        for (std::size_t i = 0; i < operator_choices().size(); ++i) {
+            if (operator_choices()[i].kind == DIGILAP_OP_POLYGONAL) {
+                default_operator = static_cast<int>(i);
+            }
+        }
+    }
+    par.addParam(RichEnum("operator", default_operator, operators, "Operator",
+                          "digilap's operator kind; the geodesic needs a heat operator, "
+                          "polygonal (the default for eigenfunctions) gives eigenfunctions "
+                          "only."));
     par.addParam(RichFloat("kernelTime", 0.0f, "Kernel time t",
                            "Heat kernel time in squared mesh units; ≤ 0: digilap's "
                            "scale-aware default 0.1·ℓ²·(h/ℓ)^(1/3)."));

@@ -654,6 +654,43 @@ int main(void) {
         double err = 0;
         for (size_t i = 0; i < np; i++) err += (plu[i] + 2 * pu[i]) * (plu[i] + 2 * pu[i]);
         CHECK(sqrt(err / np) < 0.5);
+        /* Pointel values to the surfels (then to a caller's mesh): a constant stays exact, x
+         * at the pointels gives the surfel centroids' x within a voxel (h = 0.2). */
+        {
+            double *fields = calloc(2 * np, sizeof(double));
+            double *at = calloc(2 * n, sizeof(double)), *cxyz = calloc(3 * n, sizeof(double));
+            for (size_t i = 0; i < np; i++) {
+                fields[i] = 1.5;
+                fields[np + i] = pts[3 * i];
+            }
+            EXPECT(digilap_surface_pointel_values_at_surfels(NULL, fields, 2 * np, 2, at, 2 * n),
+                   DIGILAP_NULL_POINTER);
+            EXPECT(digilap_surface_pointel_values_at_surfels(surface, fields, 2 * np, 0, at,
+                                                             2 * n),
+                   DIGILAP_INVALID_ARGUMENT);
+            EXPECT(digilap_surface_pointel_values_at_surfels(surface, fields, 2 * np - 1, 2, at,
+                                                             2 * n),
+                   DIGILAP_INVALID_ARGUMENT);
+            EXPECT(digilap_surface_pointel_values_at_surfels(surface, fields, 2 * n, 2, at,
+                                                             2 * n),
+                   DIGILAP_INVALID_ARGUMENT);
+            EXPECT(digilap_surface_pointel_values_at_surfels(surface, fields, 2 * np, 2, at,
+                                                             2 * n - 1),
+                   DIGILAP_BUFFER_TOO_SMALL);
+            EXPECT(digilap_surface_pointel_values_at_surfels(surface, fields, 2 * np, 2, at,
+                                                             2 * n),
+                   DIGILAP_OK);
+            EXPECT(digilap_surface_centroids(surface, cxyz, 3 * n), DIGILAP_OK);
+            double worst = 0.0;
+            for (size_t i = 0; i < n; i++) {
+                CHECK(at[i] == 1.5);
+                worst = fmax(worst, fabs(at[n + i] - cxyz[3 * i]));
+            }
+            CHECK(worst < 0.2);
+            free(fields);
+            free(at);
+            free(cxyz);
+        }
         free(pts);
         free(pu);
         free(plu);

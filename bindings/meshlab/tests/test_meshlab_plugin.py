@@ -30,7 +30,7 @@ XVFB = os.environ.get("XVFB_RUN") or shutil.which("xvfb-run")
 WORK = Path(os.environ.get("DIGILAP_MESHLAB_WORK", "/tmp/digilap-meshlab-test"))
 
 RESOLUTION = 48  # voxels along the longest side: ~9 000 surfels, a few seconds a filter
-OPERATORS = ["heat", "heat-extrapolated", "cotan", "intrinsic-delaunay", "mesh", "combi"]
+OPERATORS = ["heat", "heat-extrapolated", "cotan", "intrinsic-delaunay", "mesh", "combi", "polygonal"]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -211,6 +211,8 @@ class Voxelized:
         self.op = dl.Operator(self.surface, operator, measures=self.measures)
 
     def back(self, values):
+        if self.op.points() is not None:  # polygonal: pointel values, averaged to the surfels
+            values = self.surface.pointel_values_at_surfels(values)
         return dl.transfer_to_points(self.surface, self.V, values, measures=self.measures)
 
     def sources(self, vertices):
@@ -328,6 +330,32 @@ def test_eigenfunctions_match_the_c_abi(host, meshes):
     # The unit sphere's spectrum: 0, then l(l+1) = 2 three times (the heat operator's bias at
     # this resolution: +2 … +6 %).
     assert abs(lam[0]) < 1e-8 and np.all(np.abs(lam[1:4] / 2 - 1) < 0.08), lam
+
+
+def test_polygonal_eigenfunctions_match_the_c_abi(host, meshes):
+    """The spectral default: polygonal, its pointel eigenvectors carried to the vertices."""
+    V, F, path = meshes["icosphere"]
+    name = "eigen-polygonal"
+    values_file = WORK / name / "values.txt"
+    _, log, out, work = run_server(host, name, path, [
+        ("Digital heat Laplacian eigenfunctions",
+         params({"modes": ("RichInt", 9), "qualityMode": ("RichInt", 2)}, operator="polygonal",
+                values_file=values_file)),
+    ])
+    ref = Voxelized(V, F, "polygonal")
+    lam, vectors, _ = dl.eigenpairs(ref.op, 9)
+    expected = ref.back(fixed_sign(vectors))
+    check(work, out, expected)
+    # The unit sphere: 2 three times, 6 five times, within 1 % here (heat: 2 to 8 % off).
+    assert abs(lam[0]) < 1e-8
+    assert np.all(np.abs(lam[1:4] / 2 - 1) < 0.01) and np.all(np.abs(lam[4:9] / 6 - 1) < 0.02), lam
+    # Diffusion takes surfel values in: refused with polygonal, the filter fails.
+    code, log, _, _ = run_server(host, "diffusion-polygonal", path, [
+        select_first(1),
+        ("Heat diffusion from selected vertices",
+         params({"diffusionTime": ("RichFloat", 0.0)}, operator="polygonal")),
+    ], want_output=False)
+    assert code != 0 and "digilap: the polygonal operator gives eigenfunctions" in log, log
 
 
 @pytest.mark.parametrize("which", ["z", "quality"])

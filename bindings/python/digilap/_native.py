@@ -284,6 +284,8 @@ _F = {
     "surface_length_scale": _sig("digilap_surface_length_scale", _P, _D),
     "surface_centroids": _sig("digilap_surface_centroids", _P, _D, _c.c_size_t),
     "surface_trivial_normals": _sig("digilap_surface_trivial_normals", _P, _D, _c.c_size_t),
+    "surface_pointel_values_at_surfels": _sig("digilap_surface_pointel_values_at_surfels", _P, _D,
+                                              _c.c_size_t, _c.c_size_t, _D, _c.c_size_t),
     "surface_adjacency": _sig("digilap_surface_adjacency", _P, _U32, _c.c_size_t),
     "mesh_from_surface": _sig_ctx("digilap_mesh_from_surface", _P, _c.POINTER(_P)),
     "mesh_size": _sig("digilap_mesh_size", _P, _SZ, _SZ),

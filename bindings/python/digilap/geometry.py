@@ -342,6 +342,24 @@ class Surface(_Handle):
         """Surfel centroids, shape ``(n, 3)``."""
         return self._copy3(_F["surface_centroids"])
 
+    def pointel_values_at_surfels(self, values: ArrayLike) -> NDArray[_np.float64]:
+        """Values on the pointels (``(p,)`` or ``(p, k)``: the degrees of freedom of the
+        ``polygonal`` operator, in ``Operator.points()`` order, e.g. its eigenvectors) carried
+        to the surfels, each the mean of its four corners (exact for functions linear on the
+        face): ``(n,)`` or ``(n, k)``, ready for ``transfer_to_points``."""
+        vals = _np.asarray(values, dtype=_np.float64)
+        if vals.ndim not in (1, 2) or vals.shape[0] == 0:
+            raise DigilapError(9, f"values must be (p,) or (p, k), got {vals.shape}")
+        single = vals.ndim == 1
+        fields = vals.reshape(vals.shape[0], -1)
+        k = fields.shape[1]
+        flat = _np.ascontiguousarray(fields.T).ravel()  # field-major, as the C ABI takes them
+        out = _np.empty(k * self.size)
+        _check(_F["surface_pointel_values_at_surfels"](self.handle, _dptr(flat), flat.size, k,
+                                                       _dptr(out), out.size))
+        result = out.reshape(k, self.size).T
+        return result[:, 0].copy() if single else result.copy()
+
     def trivial_normals(self) -> NDArray[_np.float64]:
         """Axis normals, shape ``(n, 3)``."""
         return self._copy3(_F["surface_trivial_normals"])

@@ -90,6 +90,14 @@ def test_table1_operators_and_pointels(sphere):
     assert abs(poly.weights().sum() - measures.values().sum()) < 1e-12 * poly.weights().sum()
     with pytest.raises(digilap.DigilapError):
         digilap.Operator(surface, "polygonal")  # no measures, hence no normals
+    # Pointel values to the surfels (then to a caller's points): constants exact, a linear
+    # function at the pointels within a voxel of its value at the centroids.
+    both = digilap.Surface.pointel_values_at_surfels(surface, np.stack([np.ones(len(p)), p[:, 0]], 1))
+    assert both.shape == (surface.size, 2) and np.all(both[:, 0] == 1.0)
+    assert np.abs(both[:, 1] - surface.centroids()[:, 0]).max() < 0.1
+    assert np.array_equal(surface.pointel_values_at_surfels(p[:, 0]), both[:, 1])
+    with pytest.raises(digilap.DigilapError):
+        surface.pointel_values_at_surfels(np.ones(surface.size))
 
 
 def test_eigenpairs_are_m_orthonormal(sphere):

@@ -248,6 +248,57 @@ pub extern "C" fn digilap_surface_centroids(
     })
 }
 
+/// Carries `field_count` fields given on the surface's pointels (the degrees of freedom of
+/// `DIGILAP_OP_POLYGONAL`, in `digilap_operator_points` order; eigenvectors come this way) to
+/// its surfels, so that `digilap_transfer_to_points` can take them to a caller's mesh: each
+/// surfel gets the mean of its four corners (exact for functions linear on the face).
+/// `values[values_len]` holds the fields one after the other, `values_len = field_count · p`
+/// with `p` the pointel count (one per pointel ring, as the operator counts them);
+/// `out[field_count · n]` (`n` = surfels) receives them in the same layout. `O(n)`. On failure
+/// `out` is left untouched.
+/// Statuses: `DIGILAP_NULL_POINTER` (a required pointer is NULL); `DIGILAP_INVALID_ARGUMENT` (a
+/// parameter outside its domain: `field_count` 0, or `values_len` not `field_count` times the
+/// pointel count); `DIGILAP_BUFFER_TOO_SMALL` (an output buffer is not of the stated length);
+/// `DIGILAP_TOO_LARGE` (a size beyond the library's limits).
+#[no_mangle]
+pub extern "C" fn digilap_surface_pointel_values_at_surfels(
+    surface: *const digilap_surface,
+    values: *const f64,
+    values_len: usize,
+    field_count: usize,
+    out: *mut f64,
+    out_len: usize,
+) -> digilap_status {
+    guard(|| {
+        let s = &handle(surface, "surface")?.inner;
+        if field_count == 0 {
+            return Err(FfiError::invalid("field_count is 0"));
+        }
+        let mesh = DualMesh::from_surface(s)?;
+        let p = mesh.polygon_count();
+        if p == 0 {
+            return Err(FfiError::invalid("the surface has no pointel"));
+        }
+        if values_len / field_count != p || values_len % field_count != 0 {
+            return Err(FfiError::invalid(format!(
+                "values_len {values_len} is not field_count {field_count} times the surface's \
+                 {p} pointels"
+            )));
+        }
+        let values = super::input_slice(values, values_len, "values")?;
+        let expected = field_count
+            .checked_mul(s.len())
+            .ok_or_else(|| FfiError::invalid("field_count is absurd"))?;
+        let out = output_slice(out, out_len, expected, "out")?;
+        let mut at_surfels = Vec::with_capacity(expected);
+        for field in values.chunks_exact(p) {
+            at_surfels.extend(mesh.pointel_values_at_surfels(s, field)?);
+        }
+        out.copy_from_slice(&at_surfels);
+        Ok(())
+    })
+}
+
 /// Trivial normals into `xyz[3n]`, pointing outside (world: `D·(q − p)`, an axis vector on an
 /// axis-aligned grid).
 /// On failure the outputs are left untouched.
