@@ -279,7 +279,7 @@ pub extern "C" fn digilap_surface_pointel_values_at_surfels(
         if p == 0 {
             return Err(FfiError::invalid("the surface has no pointel"));
         }
-        if values_len / field_count != p || values_len % field_count != 0 {
+        if values_len / field_count != p || !values_len.is_multiple_of(field_count) {
             return Err(FfiError::invalid(format!(
                 "values_len {values_len} is not field_count {field_count} times the surface's \
                  {p} pointels"
