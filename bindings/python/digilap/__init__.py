@@ -14,11 +14,13 @@ increasing, eigenvectors M-orthonormal (``xᵀ diag(w) x = 1``).
 from ._native import DigilapError, __version__, library_path, version
 from .context import Context
 from .geometry import Image, Measures, Mesh, Normals, Shape, Surface, Volume
-from .operators import Operator, eigenpairs, transfer_to_points, transfer_to_surface
+from .operators import (AccuracyWarning, Operator, eigenpairs, heat_eigenvalue_bias,
+                        transfer_to_points, transfer_to_surface)
 from .descriptors import Eigenpairs, ShapeDNA, Structure, aseg_structures, shape_dna
 
 __all__ = [
     "DigilapError", "__version__", "library_path", "version", "Shape", "Image", "Volume", "Surface", "Mesh", "Normals",
     "Measures", "Operator", "eigenpairs", "Context", "transfer_to_points", "transfer_to_surface",
-    "Eigenpairs", "ShapeDNA", "Structure", "aseg_structures", "shape_dna",
+    "Eigenpairs", "ShapeDNA", "Structure", "aseg_structures", "shape_dna", "AccuracyWarning",
+    "heat_eigenvalue_bias",
 ]

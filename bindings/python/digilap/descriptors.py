@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._native import *  # noqa: F401,F403 (the binding's internals)
 from .geometry import Image
-from .operators import Operator, _KINDS
+from .operators import Operator, _KINDS, _warn_heat_bias
 
 # These tables mirror include/digilap.h; crates/digilap-capi/tests/abi.rs fails when they differ.
 _COMPONENTS = {"largest": 0, "all": 1}
@@ -33,9 +33,13 @@ class Eigenpairs(_Handle):
     @classmethod
     def compute(cls, op: Operator, k: int, dense: bool = False,
                 tolerance: float = 1e-10) -> "Eigenpairs":
-        """The first ``k`` pairs of ``op`` (block Krylov; ``dense``: dense diagonalisation)."""
-        return cls(_new(_F["eigenpairs_compute"], op.handle, int(k), int(bool(dense)),
-                        float(tolerance)))
+        """The first ``k`` pairs of ``op`` (block Krylov; ``dense``: dense diagonalisation);
+        an ``AccuracyWarning`` when ``op`` is a heat operator whose ``t`` is too large for them
+        (as ``eigenpairs``)."""
+        pairs = cls(_new(_F["eigenpairs_compute"], op.handle, int(k), int(bool(dense)),
+                         float(tolerance)))
+        _warn_heat_bias(op, pairs.values)
+        return pairs
 
     def _info(self):
         k, n, res = _c.c_size_t(), _c.c_size_t(), _c.c_double()

@@ -63,6 +63,7 @@ class Operator(_Handle):
         h = lambda x: x.handle if x is not None else None  # noqa: E731
         super().__init__(_new(_F["operator_new"], surface.handle, h(mesh), h(measures),
                               h(shape), _c.byref(p)))
+        self.kind = kind
         self._sized()
 
     @classmethod
@@ -78,6 +79,7 @@ class Operator(_Handle):
         op = cls.__new__(cls)
         _Handle.__init__(op, _new(_F["operator_from_mesh"], _dptr(v), v.shape[0],
                                   f.ctypes.data_as(_U32), f.shape[0], _c.byref(p)))
+        op.kind = kind
         op._sized()
         return op
 
@@ -215,10 +217,43 @@ def transfer_to_surface(surface: Surface, points: ArrayLike, values: ArrayLike,
     return result[:, 0].copy() if single else result.copy()
 
 
+class AccuracyWarning(UserWarning):
+    """A result expected to be less accurate than asked (e.g. heat eigenvalues at a large t)."""
+
+
+def heat_eigenvalue_bias(computed: float, t: float) -> float:
+    """How much the heat operator at time ``t`` (length²) underestimates an eigenvalue it
+    computed as ``computed`` (length⁻²), as a fraction of the true one: on a plane it maps λ to
+    ``(1 − e^(−λt))/t``, so ``λ = −ln(1 − computed·t)/t`` and the error is ``1 − computed/λ``
+    (about ``λt/2``); 1 when ``computed·t ≥ 1``, 0 for ``computed ≤ 0`` (the library's
+    ``spectral::heat_eigenvalue_bias``)."""
+    x = computed * t
+    if not x > 0:
+        return 0.0
+    if x >= 1:
+        return 1.0
+    return 1.0 - x / -_np.log1p(-x)
+
+
+def _warn_heat_bias(op: "Operator", values) -> None:
+    if getattr(op, "kind", None) != "heat" or len(values) == 0:
+        return
+    t = op.time
+    bias = heat_eigenvalue_bias(float(values[-1]), t)
+    if bias > 0.01:
+        import warnings
+        warnings.warn(f"heat at t = {t:.4g}: λ{len(values) - 1} = {values[-1]:.6g} is expected "
+                      f"{100 * bias:.1f} % too low (on a plane the heat operator gives "
+                      "(1 − e^(−λt))/t); the polygonal operator is accurate for spectra, or "
+                      "lower t", AccuracyWarning, stacklevel=3)
+
+
 def eigenpairs(op: Operator, k: int, dense: bool = False, tolerance: float = 1e-10
                ) -> Tuple[NDArray[_np.float64], NDArray[_np.float64], float]:
     """First ``k`` pairs of ``(−M·L)x = λMx`` (``M = diag(w)``): ``(values (k,), vectors (n, k),
-    residual_max)``; values ascending in length⁻², vectors M-orthonormal (``xᵀMx = 1``)."""
+    residual_max)``; values ascending in length⁻², vectors M-orthonormal (``xᵀMx = 1``). A
+    heat operator whose ``t`` is too large for the largest eigenvalue asked (expected error
+    above 1 %, ``heat_eigenvalue_bias``) emits an ``AccuracyWarning``."""
     pairs = _new(_F["eigenpairs_compute"], op.handle, int(k), int(bool(dense)), float(tolerance))
     try:
         kk, n, res = _c.c_size_t(), _c.c_size_t(), _c.c_double()
@@ -228,6 +263,7 @@ def eigenpairs(op: Operator, k: int, dense: bool = False, tolerance: float = 1e-
         vectors = _np.empty((kk.value, n.value))
         for i in range(kk.value):
             _check(_F["eigenpairs_vector"](pairs, i, _dptr(vectors[i]), n.value))
+        _warn_heat_bias(op, values)
         return values, vectors.T.copy(), res.value
     finally:
         _FREE["eigenpairs"](pairs)

@@ -103,7 +103,9 @@ def test_table1_operators_and_pointels(sphere):
 def test_eigenpairs_are_m_orthonormal(sphere):
     shape, surface, _, measures = sphere
     heat = digilap.Operator(surface, "heat", t=0.05, measures=measures, shape=shape)
-    values, vectors, residual = digilap.eigenpairs(heat, 4)
+    # t = 0.05 against λ ≈ 2: about λt/2 = 5 % too low, and said so.
+    with pytest.warns(digilap.AccuracyWarning, match=r"expected [45]\.\d % too low"):
+        values, vectors, residual = digilap.eigenpairs(heat, 4)
     assert heat.time == 0.05
     assert abs(values[0]) < 1e-9 and residual < 1e-7
     assert abs(values[3] - values[1]) < 1e-8 * values[1]  # the l = 1 triple
@@ -329,3 +331,19 @@ def test_normals_at_a_callers_vertices_drive_the_heat_method_on_its_mesh():
     assert np.abs(d[far] / arc[far] - 1).mean() < 0.05
     with pytest.raises(digilap.DigilapError):
         digilap.Normals.from_array(None, np.zeros(0))
+
+
+def test_heat_eigenvalue_bias_inverts_the_heat_operator_s_map():
+    # On a plane the heat operator computes (1 − e^(−λt))/t for λ.
+    for lam, t in [(2.0, 0.05), (30.0, 0.01), (1e-3, 1.0)]:
+        computed = -np.expm1(-lam * t) / t
+        assert abs(digilap.heat_eigenvalue_bias(computed, t) - (1 - computed / lam)) < 1e-12
+    assert digilap.heat_eigenvalue_bias(0.0, 1.0) == 0.0
+    assert digilap.heat_eigenvalue_bias(2.0, 0.5) == 1.0
+
+
+def test_polygonal_spectra_do_not_warn(sphere, recwarn):
+    _, surface, _, measures = sphere
+    poly = digilap.Operator(surface, "polygonal", measures=measures)
+    digilap.eigenpairs(poly, 4)
+    assert not [w for w in recwarn if issubclass(w.category, digilap.AccuracyWarning)]

@@ -28,12 +28,15 @@ def test_the_readme_python_example_runs_and_gives_the_spheres_spectrum(tmp_path,
     exec(compile(code, str(README), "exec"), scope)
     values, vectors, residual = scope["values"], scope["vectors"], scope["residual"]
     n = scope["surface"].size
-    assert values.shape == (50,) and vectors.shape == (n, 50) and residual < 1e-6
+    p = scope["poly"].size  # the pointels: two more than the surfels on a sphere
+    assert p == n + 2
+    assert values.shape == (50,) and vectors.shape == (p, 50) and residual < 1e-6
     assert scope["count"] == int((labels == 17).sum())
-    # λ_l = l(l+1)/r² on a ball of radius 10: λ1..λ3 = 0.02 (the default heat operator is
-    # within 10 % there), λ0 = 0.
+    # λ_l = l(l+1)/r² on a ball of radius 10: λ1..λ3 = 0.02, λ4..λ8 = 0.06 (polygonal within
+    # 2 % there), λ0 = 0.
     assert abs(values[0]) < 1e-8
-    assert np.all(np.abs(values[1:4] / 0.02 - 1) < 0.1), values[:4]
+    assert np.all(np.abs(values[1:4] / 0.02 - 1) < 0.02), values[:4]
+    assert np.all(np.abs(values[4:9] / 0.06 - 1) < 0.02), values[4:9]
     assert scope["lu"].shape == (n,)
     # The structure's ShapeDNA by the default (polygonal) operator: within 2 % of 0.02, and
     # BrainPrint's table written.
