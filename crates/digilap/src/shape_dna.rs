@@ -325,21 +325,7 @@ pub fn shape_dna(
                 let found =
                     context::quietly(|| describe(image, &labels, &boxes, structure, options));
                 counter.add(1);
-                match found {
-                    Err(Error::Cancelled) => Err(Error::Cancelled),
-                    // The structure's own refusals read as causes ("label 17 absent").
-                    Err(Error::InvalidArgument(cause)) => Ok(failed(
-                        structure,
-                        options.k,
-                        format!("{}: {cause}", structure.name),
-                    )),
-                    Err(e) => Ok(failed(
-                        structure,
-                        options.k,
-                        format!("{}: {e}", structure.name),
-                    )),
-                    Ok(d) => Ok(d),
-                }
+                row_or_failure(&structure.name, &structure.labels, options.k, found)
             })
             .collect::<Result<Vec<Descriptor>>>()
     })?;
@@ -347,11 +333,30 @@ pub fn shape_dna(
     Ok(described)
 }
 
+/// A structure's row: its descriptor, or NaN values and the cause when it could not be
+/// described (its own refusals read as causes: "Left-Hippocampus: label 17 absent");
+/// cancellation stops the table.
+pub(crate) fn row_or_failure(
+    name: &str,
+    labels: &[i64],
+    k: usize,
+    found: Result<Descriptor>,
+) -> Result<Descriptor> {
+    match found {
+        Err(Error::Cancelled) => Err(Error::Cancelled),
+        Err(Error::InvalidArgument(cause)) => {
+            Ok(failed(name, labels, k, format!("{name}: {cause}")))
+        }
+        Err(e) => Ok(failed(name, labels, k, format!("{name}: {e}"))),
+        Ok(d) => Ok(d),
+    }
+}
+
 /// A failed structure's row.
-fn failed(structure: &Structure, k: usize, error: String) -> Descriptor {
+fn failed(name: &str, labels: &[i64], k: usize, error: String) -> Descriptor {
     Descriptor {
-        name: structure.name.clone(),
-        labels: structure.labels.clone(),
+        name: name.to_string(),
+        labels: labels.to_vec(),
         voxels: 0,
         components: 0,
         surfels: 0,

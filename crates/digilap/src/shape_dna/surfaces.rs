@@ -121,34 +121,12 @@ fn describe_all(inputs: &[(&str, Readable)], options: &ShapeDnaOptions) -> Resul
                     Err(cause) => Err(Error::InvalidArgument(cause.clone())),
                 };
                 counter.add(1);
-                match found {
-                    Err(Error::Cancelled) => Err(Error::Cancelled),
-                    Err(Error::InvalidArgument(cause)) => {
-                        Ok(failed_mesh(name, options.k, format!("{name}: {cause}")))
-                    }
-                    Err(e) => Ok(failed_mesh(name, options.k, format!("{name}: {e}"))),
-                    Ok(d) => Ok(d),
-                }
+                super::row_or_failure(name, &[], options.k, found)
             })
             .collect::<Result<Vec<Descriptor>>>()
     })?;
     context::check()?;
     Ok(rows)
-}
-
-fn failed_mesh(name: &str, k: usize, error: String) -> Descriptor {
-    Descriptor {
-        name: name.to_string(),
-        labels: Vec::new(),
-        voxels: 0,
-        components: 0,
-        surfels: 0,
-        area: f64::NAN,
-        volume: f64::NAN,
-        eigenvalues: vec![f64::NAN; k],
-        eigenpairs: None,
-        error: Some(error),
-    }
 }
 
 fn describe_mesh(name: &str, mesh: &TriangleMesh, options: &ShapeDnaOptions) -> Result<Descriptor> {
