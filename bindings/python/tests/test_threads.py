@@ -25,10 +25,8 @@ def timed(fn):
     return time.perf_counter() - start
 
 
-def test_two_threads_run_two_long_calls_at_once():
-    # Each thread records when its call started and ended. Were the GIL held during a call,
-    # the second thread could not even start its call (a Python statement) before the first
-    # one ended; released, both calls are under way at once.
+def overlap_of_two_long_calls():
+    """The time two threads' calls were under way together, over the longer call's span."""
     barrier = threading.Barrier(2)
     spans, sizes = [None, None], [None, None]
 
@@ -48,10 +46,24 @@ def test_two_threads_run_two_long_calls_at_once():
     last_start = max(s for s, _ in spans)
     first_end = min(e for _, e in spans)
     longest = max(e - s for s, e in spans)
-    # Released, the two calls run together for nearly all of each (on one core or two);
-    # held, the second thread's span holds both calls and shares under half of it with the
-    # first (measured with ctypes.PyDLL, which keeps the GIL: 0.46).
-    assert first_end - last_start > 0.75 * longest, spans
+    return (first_end - last_start) / longest, spans
+
+
+def test_two_threads_run_two_long_calls_at_once():
+    # Each thread records when its call started and ended. Were the GIL held during a call,
+    # the second thread could not even start its call (a Python statement) before the first
+    # one ended; released, both calls are under way at once. Released, the two calls run
+    # together for nearly all of each (on one core or two); held, the second thread's span
+    # holds both calls and shares under half of it with the first (measured with
+    # ctypes.PyDLL, which keeps the GIL: 0.46 every time). A machine busy with other work can
+    # delay one thread's start (0.73 seen once under a parallel build): up to three tries.
+    seen = []
+    for _ in range(3):
+        overlap, spans = overlap_of_two_long_calls()
+        seen.append((overlap, spans))
+        if overlap > 0.75:
+            return
+    pytest.fail(f"the calls overlapped for {[round(o, 3) for o, _ in seen]} of the longer one: {seen}")
 
 
 CHILD = textwrap.dedent("""
