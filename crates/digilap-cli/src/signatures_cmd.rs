@@ -69,7 +69,15 @@ pub fn signatures(args: &SignaturesArgs, json: bool) -> Result<()> {
     let prepared = args.input.prepare(&args.operator_args, &[args.operator])?;
     let surface = &prepared.surface;
     let mesh = DualMesh::from_surface(surface)?;
-    let op = prepared.operator(args.operator, Some(&mesh), None)?;
+    // Normals and measures once: for the operator when it needs them, for the transfer to
+    // the --mesh input when it is asked.
+    let kind = args.operator;
+    let estimates = if args.on_input.is_some() || kind.needs_measures() || kind.needs_normals() {
+        Some(prepared.estimates()?)
+    } else {
+        None
+    };
+    let op = prepared.operator(kind, Some(&mesh), estimates.as_ref())?;
     if args.k < 2 || args.k > op.len() {
         return Err(Error::InvalidArgument(format!(
             "--k {} must be within 2..{} (the operator's degrees of freedom)",
@@ -158,11 +166,14 @@ pub fn signatures(args: &SignaturesArgs, json: bool) -> Result<()> {
     let mut files: Vec<String> = [&csv_path, &samples_path, &ply_path, &vtk_path]
         .map(|p| p.display().to_string())
         .to_vec();
-    if let (Some(path), Some(format), Some(input_mesh)) =
-        (&args.on_input, on_input_format, prepared.mesh.as_ref())
-    {
-        let measures = prepared.estimates()?.measures;
-        let transfer = Transfer::new(surface, Some(&measures), input_mesh.positions(), None)?;
+    if let (Some(path), Some(format), Some(input_mesh), Some(estimates)) = (
+        &args.on_input,
+        on_input_format,
+        prepared.mesh.as_ref(),
+        &estimates,
+    ) {
+        let measures = &estimates.measures;
+        let transfer = Transfer::new(surface, Some(measures), input_mesh.positions(), None)?;
         let moved: Vec<Vec<f64>> = columns
             .iter()
             .map(|c| {
